@@ -1,0 +1,1 @@
+"""Controllers: virtual heading model, undersampled MPC, NMFC, position/attitude cascade, PSO (Sec. IV-V)."""

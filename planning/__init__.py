@@ -1,0 +1,8 @@
+"""Flight plan -> minimum-jerk trajectory and camera references (Secs. II-III)."""
+from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint, WaypointType
+from .polynomial import PiecewisePolynomial, quintic_hermite
+
+__all__ = [
+    "AngleBehaviour", "AngleMode", "FlightPlan", "Limits", "PlanError", "Waypoint", "WaypointType",
+    "PiecewisePolynomial", "quintic_hermite",
+]

@@ -1,0 +1,1 @@
+"""MuJoCo world, vehicle, wind and drag, virtual gimbal, off-screen renderer."""
