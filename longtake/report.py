@@ -1,0 +1,183 @@
+"""Plots a person would rather look at than read: the plan and the flight.
+
+matplotlib (Agg) writes PNGs; every figure is saved atomically next to the other outputs.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from longtake.outputs import atomic_path  # noqa: E402
+from longtake.planning.flight_plan import WaypointType  # noqa: E402
+
+__all__ = ["plot_plan", "plot_flight", "format_leg_table"]
+
+_TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
+
+
+def _save(fig, path) -> Path:
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
+def _set_equal_3d(ax, pts: np.ndarray) -> None:
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c, r = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1.0)
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(max(0.0, c[2] - r), c[2] + r)
+
+
+def _cylinder(ax, p0, p1, radius, **kw) -> None:
+    d = np.asarray(p1) - np.asarray(p0)
+    L = np.linalg.norm(d)
+    if L < 1e-9:
+        return
+    d /= L
+    a = np.array([1.0, 0, 0]) if abs(d[0]) < 0.9 else np.array([0, 1.0, 0])
+    e1 = np.cross(d, a)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    th = np.linspace(0, 2 * math.pi, 24)
+    s = np.linspace(0, L, 2)
+    TH, S = np.meshgrid(th, s)
+    pts = (np.asarray(p0)[:, None, None] + d[:, None, None] * S + radius * (e1[:, None, None] * np.cos(TH) + e2[:, None, None] * np.sin(TH)))
+    ax.plot_surface(pts[0], pts[1], pts[2], **kw)
+
+
+def _sphere(ax, c, r, **kw) -> None:
+    u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
+    ax.plot_wireframe(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v), **kw)
+
+
+def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
+    """plan.png: 3-D path with waypoints, autonext balls and corridors; speed, drag-aware
+    acceleration and jerk against their limits; heading and elevation references.
+
+    ``flown`` (optional): {"t", "position", "cam_heading", "cam_elevation"} from a flight, drawn
+    over the plan.
+    """
+    plan, traj = result.plan, result.trajectory
+    lim = plan.limits
+    t = traj.sample(max(50.0, 2000.0 / max(traj.duration, 1e-3)))
+    p, v, a, j = (traj.evaluate(t, k) for k in range(4))
+    speed = np.linalg.norm(v, axis=1)
+    acc = np.linalg.norm(a + lim.drag * (v - plan.wind), axis=1)
+    jerk = np.linalg.norm(j, axis=1)
+
+    fig = plt.figure(figsize=(14, 9))
+    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+    ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned")
+    if flown is not None:
+        fp = flown["position"]
+        ax3.plot(fp[:, 0], fp[:, 1], fp[:, 2], "m--", lw=1.0, label="flown")
+    wps = plan.waypoints
+    for i, w in enumerate(wps):
+        ax3.scatter(*w.position, color=_TYPE_COLOUR[w.type], s=30)
+        ax3.text(*w.position, f" {w.name}", fontsize=8)
+        if w.type is WaypointType.AUTONEXT:
+            _sphere(ax3, w.position, w.radius, color="tab:green", lw=0.3, alpha=0.5)
+        if i > 0 and w.corridor is not None:
+            _cylinder(ax3, wps[i - 1].position, w.position, w.corridor, color="tab:gray", alpha=0.08, linewidth=0)
+    for name, poi in plan.pois.items():
+        ax3.scatter(*poi, color="magenta", marker="*", s=80)
+        ax3.text(*poi, f" {name}", color="magenta", fontsize=8)
+    ax3.scatter(*result.validation_positions.T, color="k", marker="x", s=15, label="validation")
+    _set_equal_3d(ax3, np.vstack([p, plan.positions]))
+    ax3.set_xlabel("x east [m]")
+    ax3.set_ylabel("y north [m]")
+    ax3.set_zlabel("z up [m]")
+    ax3.set_title(f"{plan.name}: {traj.duration:.1f} s, {plan.n_legs} legs")
+    ax3.legend(loc="upper left", fontsize=7)
+
+    knots = traj.knots
+    axk = fig.add_subplot(2, 2, 2)
+    axk.plot(t, speed, label="|v| [m/s]")
+    seg = traj.segment_index(t)
+    vlim = np.array([leg.speed_limit for leg in result.legs])[seg]
+    axk.plot(t, vlim, "C0:", lw=1, label="clamped speed v~_i")
+    axk.plot(t, acc, label="|a + λ(v - v_w)| [m/s²]")
+    axk.axhline(lim.acc_max, color="C1", ls=":", lw=1)
+    axk.plot(t, jerk, label="|j| [m/s³]")
+    axk.axhline(lim.jerk_max, color="C2", ls=":", lw=1)
+    for k in knots:
+        axk.axvline(k, color="0.85", lw=0.6, zorder=0)
+    axk.set_xlabel("t [s]")
+    axk.set_title("speed, drag-aware acceleration, jerk against limits (dotted)")
+    axk.legend(fontsize=7, loc="upper right")
+
+    axh = fig.add_subplot(2, 2, 3)
+    axh.plot(t, np.degrees(camera.heading(t)), label="heading ref")
+    if flown is not None:
+        axh.plot(flown["t"], np.degrees(flown["cam_heading"]), "--", label="camera heading")
+    for k in knots:
+        axh.axvline(k, color="0.85", lw=0.6, zorder=0)
+    axh.set_ylabel("heading [deg]")
+    axh.set_xlabel("t [s]")
+    axh.legend(fontsize=7)
+    axe = fig.add_subplot(2, 2, 4)
+    axe.plot(t, np.degrees(camera.elevation(t)), label="elevation ref")
+    if flown is not None:
+        axe.plot(flown["t"], np.degrees(flown["cam_elevation"]), "--", label="camera elevation")
+    for k in knots:
+        axe.axvline(k, color="0.85", lw=0.6, zorder=0)
+    axe.set_ylabel("elevation [deg]")
+    axe.set_xlabel("t [s]")
+    axe.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_flight(path, log: dict) -> Path:
+    """flight.png: tracking error, camera reference vs response, framing error and jolts over time.
+
+    ``log`` keys: t, position, ref_position, cam_heading, heading_ref, cam_elevation,
+    elevation_ref, framing_error, and optionally jolt (per-frame angular jerk) and clamped.
+    """
+    t = log["t"]
+    fig, axs = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
+    err = np.linalg.norm(log["position"] - log["ref_position"], axis=1)
+    axs[0].plot(t, err * 100)
+    axs[0].set_ylabel("position error [cm]")
+    axs[0].set_title("tracking")
+    axs[1].plot(t, np.degrees(log["heading_ref"]), label="heading ref")
+    axs[1].plot(t, np.degrees(log["cam_heading"]), "--", label="camera heading")
+    axs[1].plot(t, np.degrees(log["elevation_ref"]), label="elevation ref")
+    axs[1].plot(t, np.degrees(log["cam_elevation"]), "--", label="camera elevation")
+    axs[1].set_ylabel("[deg]")
+    axs[1].legend(fontsize=7, ncol=2)
+    axs[2].plot(t, np.degrees(log["framing_error"]))
+    if "clamped" in log and np.any(log["clamped"]):
+        c = np.asarray(log["clamped"], dtype=bool)
+        axs[2].fill_between(t, 0, np.degrees(np.max(log["framing_error"])), where=c, color="tab:red", alpha=0.15, label="gimbal clamped")
+        axs[2].legend(fontsize=7)
+    axs[2].set_ylabel("framing error [deg]")
+    if "jolt" in log:
+        axs[3].plot(log.get("jolt_t", t), log["jolt"])
+        axs[3].set_ylabel(log.get("jolt_label", "camera angular jerk [deg/s³]"))
+    axs[3].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def format_leg_table(result) -> str:
+    """One row per leg: type, time of flight, active constraints, maxima."""
+    rows = [("leg", "to", "type", "dt [s]", "active", "max |v|", "v~", "max acc", "max jerk", "corr exc [m]")]
+    for leg in result.legs:
+        rows.append((
+            str(leg.index), leg.name, leg.type, f"{leg.duration_s:.2f}", ",".join(leg.active) or "-",
+            f"{leg.max_speed:.2f}", f"{leg.speed_limit:.2f}", f"{leg.max_acc:.2f}", f"{leg.max_jerk:.2f}",
+            f"{leg.corridor_excursion_m:.3f}",
+        ))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
