@@ -1,0 +1,231 @@
+"""Jolts of the onboard video: from the camera's angular motion, and from the image itself.
+
+Definitions (used by :mod:`longtake.scoring` and ``metrics.json``):
+
+``jolt_score`` [deg/s^3]
+    The RMS over the flight of the norm of the camera's angular jerk (third time derivative of
+    its orientation). The camera orientation ``R_world_cam`` is first resampled (slerp) at the
+    video frame rate ``fps`` (default 30 Hz: what a viewer sees, and independent of the control
+    rate), then differentiated by finite differences with ``dt = 1/fps``:
+    ``omega_k = Log(R_{k+1} R_k^T) / dt`` (world-frame angular velocity, rad/s),
+    ``alpha_k = (omega_{k+1} - omega_k) / dt``, ``jerk_k = (alpha_{k+1} - alpha_k) / dt``.
+    A perfectly smooth pan (constant rate) scores 0; a pan that starts and stops smoothly scores
+    little; a sudden rotation of a few frames scores high. Higher = more jolts. It needs no
+    render, so headless runs have it too.
+
+``image_jolt_score`` [deg/s^2]
+    The RMS of the image-motion acceleration: the global frame-to-frame image motion ``s_k`` (px,
+    by phase correlation of downscaled grayscale frames, sub-pixel) is differenced twice,
+    ``(s_{k+1} - s_k) * fps^2`` (px/s^2), and converted to an angle with the pinhole focal length
+    ``f = (H/2) / tan(fovy/2)`` (rad = px / f). For a camera that only rotates, it approximates the
+    RMS angular acceleration about the image axes (``angular_acc_rms_deg_s2``), a check that the
+    video shows the motion the simulator says; translation (parallax) and scene motion add to it.
+    Differencing a measured signal three times would be too noisy, so the image score stops at
+    the acceleration.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+__all__ = [
+    "AngularMotion",
+    "angular_motion",
+    "resample_rotations",
+    "jolt_score",
+    "to_gray",
+    "phase_correlation",
+    "image_motion",
+    "ImageMotionMeter",
+    "image_jolt_score",
+]
+
+
+@dataclass(frozen=True)
+class AngularMotion:
+    """Finite-difference angular motion of a rotation sequence sampled every ``dt``.
+
+    t_omega (N-1,), omega (N-1, 3): angular velocity [rad/s] at interval midpoints.
+    t_alpha (N-2,), alpha (N-2, 3): angular acceleration [rad/s^2].
+    t_jerk (N-3,), jerk (N-3, 3): angular jerk [rad/s^3].
+    """
+
+    dt: float
+    t_omega: np.ndarray
+    omega: np.ndarray
+    t_alpha: np.ndarray
+    alpha: np.ndarray
+    t_jerk: np.ndarray
+    jerk: np.ndarray
+
+
+def resample_rotations(t: np.ndarray, R: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Resample rotations (T, 3, 3) at times ``t`` (s, increasing) every ``1/rate`` s by slerp.
+
+    Returns (t_new, R_new) from ``t[0]`` to the last whole sample not after ``t[-1]``.
+    """
+    t = np.asarray(t, dtype=float)
+    R = np.asarray(R, dtype=float)
+    if t.ndim != 1 or R.shape != (t.size, 3, 3):
+        raise ValueError(f"need t (T,) and R (T, 3, 3), got {t.shape} and {R.shape}")
+    if t.size < 2 or not np.all(np.diff(t) > 0):
+        raise ValueError("t must hold at least two strictly increasing times")
+    if not rate > 0:
+        raise ValueError(f"rate must be positive, got {rate!r}")
+    n = int(math.floor((t[-1] - t[0]) * rate + 1e-9)) + 1
+    t_new = t[0] + np.arange(n) / rate
+    t_new[-1] = min(t_new[-1], t[-1])
+    rot = Slerp(t, Rotation.from_matrix(R))(t_new)
+    return t_new, rot.as_matrix()
+
+
+def angular_motion(R: np.ndarray, dt: float, t0: float = 0.0) -> AngularMotion:
+    """Angular velocity, acceleration and jerk of rotations (N, 3, 3) sampled every ``dt`` [s]."""
+    R = np.asarray(R, dtype=float)
+    if R.ndim != 3 or R.shape[1:] != (3, 3) or R.shape[0] < 4:
+        raise ValueError(f"need at least 4 rotations (N, 3, 3), got shape {R.shape}")
+    if not dt > 0:
+        raise ValueError(f"dt must be positive, got {dt!r}")
+    rel = np.einsum("kij,klj->kil", R[1:], R[:-1])  # R_{k+1} R_k^T
+    omega = Rotation.from_matrix(rel).as_rotvec() / dt
+    alpha = np.diff(omega, axis=0) / dt
+    jerk = np.diff(alpha, axis=0) / dt
+    n = R.shape[0]
+    tk = t0 + dt * np.arange(n)
+    return AngularMotion(dt=float(dt), t_omega=tk[:-1] + 0.5 * dt, omega=omega,
+                         t_alpha=tk[1:-1], alpha=alpha, t_jerk=tk[1:-2] + 0.5 * dt, jerk=jerk)
+
+
+def jolt_score(t: np.ndarray, R_world_cam: np.ndarray, fps: float = 30.0) -> tuple[float, AngularMotion]:
+    """``jolt_score`` [deg/s^3] (module docstring) and the angular motion it came from."""
+    t_s, R_s = resample_rotations(t, R_world_cam, fps)
+    motion = angular_motion(R_s, 1.0 / fps, t0=float(t_s[0]))
+    jn = np.linalg.norm(motion.jerk, axis=1)
+    return math.degrees(float(np.sqrt(np.mean(jn ** 2)))), motion
+
+
+# ---- image-based -----------------------------------------------------------------------------
+
+def to_gray(frame: np.ndarray, factor: int = 4) -> np.ndarray:
+    """Grayscale float32 image downscaled by block averaging ``factor`` x ``factor`` pixels."""
+    f = np.asarray(frame)
+    g = f.astype(np.float32).mean(axis=2) if f.ndim == 3 else f.astype(np.float32)
+    if factor > 1:
+        h, w = (g.shape[0] // factor) * factor, (g.shape[1] // factor) * factor
+        g = g[:h, :w].reshape(h // factor, factor, w // factor, factor).mean(axis=(1, 3))
+    return g
+
+
+_WINDOWS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _window(shape: tuple[int, int]) -> np.ndarray:
+    w = _WINDOWS.get(shape)
+    if w is None:
+        w = np.outer(np.hanning(shape[0]), np.hanning(shape[1])).astype(np.float32)
+        _WINDOWS[shape] = w
+    return w
+
+
+def _subpixel(c_minus: float, c0: float, c_plus: float) -> float:
+    """Peak offset in (-1, 1) from three samples of a phase-correlation peak.
+
+    Foroosh et al. (2002): for a shift ``d`` the correlation samples follow a Dirichlet kernel, so
+    ``d = c_side / (c_side + c0)`` towards the larger neighbour.
+    """
+    if c_plus >= c_minus:
+        return c_plus / (c_plus + c0) if c_plus > 0 else 0.0
+    return -c_minus / (c_minus + c0) if c_minus > 0 else 0.0
+
+
+def phase_correlation(a: np.ndarray, b: np.ndarray, window: bool = True) -> tuple[float, float, float]:
+    """Global translation from image ``a`` to image ``b`` by phase correlation (numpy FFT).
+
+    Returns ``(dx, dy, peak)``: ``b(x, y) ~ a(x - dx, y - dy)`` (content moved dx px right and
+    dy px down), sub-pixel, and the normalised peak height (1 = perfect match, ~0 = none).
+    """
+    a = np.asarray(a, dtype=np.float32)
+    b = np.asarray(b, dtype=np.float32)
+    if a.shape != b.shape or a.ndim != 2:
+        raise ValueError(f"need two 2-D images of one shape, got {a.shape} and {b.shape}")
+    if window:
+        w = _window(a.shape)
+        a = (a - a.mean()) * w
+        b = (b - b.mean()) * w
+    cross = np.conj(np.fft.rfft2(a)) * np.fft.rfft2(b)
+    cross /= np.maximum(np.abs(cross), 1e-12)
+    c = np.fft.irfft2(cross, s=a.shape)
+    iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
+    h, w_ = c.shape
+    dy = _subpixel(c[(iy - 1) % h, ix], c[iy, ix], c[(iy + 1) % h, ix])
+    dx = _subpixel(c[iy, (ix - 1) % w_], c[iy, ix], c[iy, (ix + 1) % w_])
+    sy = iy - h if iy > h // 2 else iy
+    sx = ix - w_ if ix > w_ // 2 else ix
+    return float(sx + dx), float(sy + dy), float(c[iy, ix])
+
+
+class ImageMotionMeter:
+    """Frame-to-frame global image motion of a video, fed one frame at a time.
+
+    Keeps only the previous downscaled frame. ``step(frame)`` returns the motion (dx, dy) [px of
+    the full-size frame] from the previous frame, or None for the first.
+
+    Args:
+        factor: downscaling before the FFT (4: a 640 x 360 frame becomes 160 x 90).
+    """
+
+    def __init__(self, factor: int = 4) -> None:
+        if factor < 1:
+            raise ValueError(f"factor must be a positive integer, got {factor!r}")
+        self.factor = int(factor)
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev: np.ndarray | None = None
+        self.shifts: list[tuple[float, float]] = []
+        self.peaks: list[float] = []
+
+    def step(self, frame: np.ndarray) -> tuple[float, float] | None:
+        g = to_gray(frame, self.factor)
+        prev, self._prev = self._prev, g
+        if prev is None:
+            return None
+        dx, dy, peak = phase_correlation(prev, g)
+        s = (dx * self.factor, dy * self.factor)
+        self.shifts.append(s)
+        self.peaks.append(peak)
+        return s
+
+    def motion(self) -> np.ndarray:
+        """All motions so far, (N-1, 2) px."""
+        return np.asarray(self.shifts, dtype=float).reshape(-1, 2)
+
+
+def image_motion(frames, factor: int = 4) -> np.ndarray:
+    """Frame-to-frame global image motion (N-1, 2) [px] of a sequence of frames."""
+    meter = ImageMotionMeter(factor)
+    for f in frames:
+        meter.step(f)
+    return meter.motion()
+
+
+def image_jolt_score(shifts_px: np.ndarray, fps: float, focal_px: float) -> tuple[float, np.ndarray]:
+    """``image_jolt_score`` [deg/s^2] (module docstring) and the per-frame image acceleration.
+
+    Args:
+        shifts_px: (N-1, 2) frame-to-frame image motion [px].
+        fps: frame rate [1/s].
+        focal_px: pinhole focal length [px], ``(H/2) / tan(fovy/2)``.
+
+    Returns:
+        The score and the (N-2,) image-motion acceleration norms [deg/s^2].
+    """
+    s = np.asarray(shifts_px, dtype=float).reshape(-1, 2)
+    if s.shape[0] < 2:
+        raise ValueError("need at least 3 frames (2 motions) for an image-motion acceleration")
+    acc = np.linalg.norm(np.diff(s, axis=0), axis=1) * fps ** 2 / focal_px  # rad/s^2
+    acc_deg = np.degrees(acc)
+    return float(np.sqrt(np.mean(acc_deg ** 2))), acc_deg

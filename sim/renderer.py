@@ -1,0 +1,270 @@
+"""Off-screen renders of the onboard camera, and the clock that says when a video frame is due.
+
+MuJoCo renders off screen through EGL (``MUJOCO_GL=egl``) or OSMesa (``MUJOCO_GL=osmesa``). The
+variable is read once, when ``mujoco`` is first imported, so :func:`ensure_gl_backend` runs at the
+import of this module, before ``import mujoco``; code that imports ``mujoco`` earlier should call it
+first (or export ``MUJOCO_GL``).
+
+On a CPU (Mesa's software rasteriser) shadows, reflections and multisampling cost about ten times
+the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
+``quality=True`` turns them on.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import math
+import os
+import sys
+from fractions import Fraction
+
+__all__ = [
+    "RenderBackendError",
+    "ensure_gl_backend",
+    "OnboardRenderer",
+    "FrameClock",
+]
+
+_BACKENDS = {
+    # MUJOCO_GL value: (shared libraries to try, Debian/Ubuntu package that provides them)
+    "egl": (("libEGL.so.1", "libEGL.so"), "libegl1 (and libgl1-mesa-dri for the software renderer)"),
+    "osmesa": (("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so"), "libosmesa6"),
+}
+
+
+class RenderBackendError(RuntimeError):
+    """No usable off-screen OpenGL backend; the message names the system package to install."""
+
+
+def _loadable(names: tuple[str, ...]) -> bool:
+    for name in names:
+        try:
+            ctypes.CDLL(name)
+            return True
+        except OSError:
+            continue
+    return False
+
+
+def _missing_message() -> str:
+    return ("no off-screen OpenGL backend for MuJoCo: install the system package "
+            f"{_BACKENDS['egl'][1]} for MUJOCO_GL=egl, or {_BACKENDS['osmesa'][1]} for "
+            "MUJOCO_GL=osmesa (e.g. `apt-get install libegl1 libgl1-mesa-dri` or "
+            "`apt-get install libosmesa6`)")
+
+
+def ensure_gl_backend(preferred: str = "egl") -> str:
+    """Choose the off-screen backend before MuJoCo is imported; return its ``MUJOCO_GL`` name.
+
+    ``MUJOCO_GL`` set by the user wins. Otherwise ``preferred`` ('egl') is used when its library
+    loads, else 'osmesa'. Once ``mujoco`` has been imported the choice is fixed: this then only
+    checks that it is an off-screen backend.
+
+    Raises:
+        RenderBackendError: neither library loads, or ``mujoco`` was imported with an on-screen
+            (GLFW) or disabled backend.
+    """
+    if "mujoco" in sys.modules:
+        chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+        if chosen not in _BACKENDS:
+            raise RenderBackendError(
+                f"mujoco was imported with MUJOCO_GL={chosen or '(unset)'!r}, which cannot render "
+                "off screen here: set MUJOCO_GL=egl (or osmesa) in the environment, or import "
+                "longtake.sim.renderer before mujoco")
+        return chosen
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen:
+        if chosen in _BACKENDS and not _loadable(_BACKENDS[chosen][0]):
+            raise RenderBackendError(f"MUJOCO_GL={chosen} but its library cannot be loaded: "
+                                     f"install the system package {_BACKENDS[chosen][1]}")
+        return chosen
+    order = [preferred] + [b for b in _BACKENDS if b != preferred]
+    for backend in order:
+        if backend in _BACKENDS and _loadable(_BACKENDS[backend][0]):
+            os.environ["MUJOCO_GL"] = backend
+            if backend == "osmesa":
+                os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            return backend
+    raise RenderBackendError(_missing_message())
+
+
+try:  # must precede `import mujoco`
+    _BACKEND_AT_IMPORT: str | None = ensure_gl_backend()
+except RenderBackendError:  # raised again, clearly, when a renderer is made
+    _BACKEND_AT_IMPORT = None
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .errors import RateError  # noqa: E402
+
+
+class OnboardRenderer:
+    """Renders one camera of a model off screen, RGB uint8 (height, width, 3).
+
+    Args:
+        model: the MuJoCo model. Its off-screen buffer size and multisampling are set for the
+            GL context and restored afterwards, so the caller's model is left as it was.
+        camera: the camera's name (or id).
+        width, height: image size [px] (default 640 x 360).
+        quality: False (default): shadows, reflections and multisampling off, fast on a CPU;
+            True: MuJoCo's defaults (shadows, reflections, 4x multisampling).
+
+    Raises:
+        RenderBackendError: no GL context can be created (names the missing system package).
+        ValueError: unknown camera, or a non-positive size.
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera: str | int = "onboard", width: int = 640,
+                 height: int = 360, quality: bool = False) -> None:
+        ensure_gl_backend()
+        if int(width) <= 0 or int(height) <= 0:
+            raise ValueError(f"image size must be positive, got {width} x {height} px")
+        if isinstance(camera, str):
+            cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+            if cam_id < 0:
+                raise ValueError(f"the model has no camera named {camera!r}")
+        else:
+            cam_id = int(camera)
+            if not 0 <= cam_id < model.ncam:
+                raise ValueError(f"camera id {cam_id} out of range [0, {model.ncam})")
+        self.model = model
+        self.camera_id = int(cam_id)
+        self.width = int(width)
+        self.height = int(height)
+        self.quality = bool(quality)
+        g, q = model.vis.global_, model.vis.quality
+        saved = (g.offwidth, g.offheight, q.offsamples)
+        g.offwidth = max(g.offwidth, self.width)
+        g.offheight = max(g.offheight, self.height)
+        q.offsamples = max(q.offsamples, 4) if self.quality else 0
+        try:
+            self._renderer = mujoco.Renderer(model, self.height, self.width)
+        except Exception as err:  # EGL/OSMesa context creation failures come in many types
+            backend = os.environ.get("MUJOCO_GL", "")
+            pkg = _BACKENDS.get(backend, ("", "libegl1 or libosmesa6"))[1]
+            raise RenderBackendError(
+                f"cannot create an off-screen OpenGL context with MUJOCO_GL={backend!r} ({err}); "
+                f"install the system package {pkg}, or try MUJOCO_GL=osmesa (package "
+                f"{_BACKENDS['osmesa'][1]})") from err
+        finally:
+            g.offwidth, g.offheight, q.offsamples = saved
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.quality
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.quality
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = self.camera_id
+        self.scene_option = mujoco.MjvOption()
+
+    @property
+    def fovy(self) -> float:
+        """Vertical field of view of the camera [rad]."""
+        return math.radians(float(self.model.cam_fovy[self.camera_id]))
+
+    @property
+    def focal_px(self) -> float:
+        """Pinhole focal length [px]: (height / 2) / tan(fovy / 2); pixels are square."""
+        return 0.5 * self.height / math.tan(0.5 * self.fovy)
+
+    def render(self, data: mujoco.MjData, out: np.ndarray | None = None) -> np.ndarray:
+        """Render the camera as seen in ``data``'s current kinematics; (height, width, 3) uint8.
+
+        The camera pose is ``data.cam_xpos/cam_xmat`` (set by ``mj_kinematics``/``mj_camlight``,
+        which :class:`~longtake.sim.gimbal.VirtualGimbal.apply` calls). ``out``, if given, is
+        filled and returned; otherwise a new array is returned.
+        """
+        if self._renderer is None:
+            raise RuntimeError("OnboardRenderer.render called after close()")
+        self._renderer.update_scene(data, self._camera, self.scene_option)
+        return self._renderer.render(out=out)
+
+    def close(self) -> None:
+        """Free the GL context (idempotent)."""
+        r = getattr(self, "_renderer", None)
+        if r is not None:
+            r.close()
+        self._renderer = None
+
+    def __enter__(self) -> "OnboardRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _as_fraction(x: float, max_denominator: int) -> Fraction:
+    return Fraction(x).limit_denominator(max_denominator)
+
+
+class FrameClock:
+    """On which control steps a video frame is due (frames on the simulation clock).
+
+    Frame ``i`` belongs at time ``i / fps``; it is taken on the control step nearest to it,
+    ``k_i = floor(i * r + 1/2)`` with ``r = 1 / (fps * control_dt)`` control steps per frame,
+    computed in exact rational arithmetic (no drift over long flights). The capture time is then
+    off the nominal frame time by at most ``control_dt / 2`` (zero when ``r`` is a whole number).
+
+    Args:
+        fps: video frame rate [1/s] (e.g. 30).
+        control_dt: control step T_S [s] (frames are taken between control steps).
+        strict: require ``1 / fps`` to be a whole multiple of ``control_dt`` (no jitter).
+
+    Raises:
+        RateError: non-positive or non-finite rates; a control step longer than a frame period
+            (frames would be skipped); with ``strict``, a frame period that is not a whole multiple
+            of the control step.
+    """
+
+    def __init__(self, fps: float, control_dt: float, strict: bool = False) -> None:
+        if not (math.isfinite(fps) and fps > 0 and math.isfinite(control_dt) and control_dt > 0):
+            raise RateError(f"frame rate and control step must be positive and finite, got "
+                            f"fps={fps!r}, control_dt={control_dt!r} s")
+        self.fps = float(fps)
+        self.control_dt = float(control_dt)
+        self._r = 1 / (_as_fraction(fps, 1001000) * _as_fraction(control_dt, 10**9))
+        if self._r < 1:
+            raise RateError(f"control step {control_dt!r} s is longer than the frame period "
+                            f"1/{fps!r} s: frames would be skipped; use a control step of at most "
+                            f"{1.0 / fps!r} s or a lower frame rate")
+        if strict and self._r.denominator != 1:
+            raise RateError(f"frame period 1/{fps!r} s is not a whole multiple of the control step "
+                            f"{control_dt!r} s ({float(self._r):.6g} steps per frame); choose "
+                            f"control_dt = 1/(k * {fps!r}) s or pass strict=False")
+
+    @property
+    def steps_per_frame(self) -> float:
+        """Control steps per video frame (may be fractional)."""
+        return float(self._r)
+
+    @property
+    def max_jitter_s(self) -> float:
+        """Largest gap between a frame's capture time and its nominal time [s]."""
+        return 0.0 if self._r.denominator == 1 else 0.5 * self.control_dt
+
+    def frame_step(self, i: int) -> int:
+        """Control step on which frame ``i`` is taken."""
+        return math.floor(i * self._r + Fraction(1, 2))
+
+    def frame_index(self, step: int) -> int | None:
+        """Index of the frame due on control step ``step``, or None when none is due."""
+        if step < 0:
+            return None
+        i = math.ceil((step - Fraction(1, 2)) / self._r)
+        i = max(i, 0)
+        return i if self.frame_step(i) == step else None
+
+    def is_due(self, step: int) -> bool:
+        """True when a frame is due on control step ``step`` (step 0 is t = 0)."""
+        return self.frame_index(step) is not None
+
+    def frame_time(self, i: int) -> float:
+        """Nominal time of frame ``i`` [s]."""
+        return i / self.fps
+
+    def n_frames(self, n_steps: int) -> int:
+        """Number of frames due on control steps 0 .. n_steps - 1."""
+        if n_steps <= 0:
+            return 0
+        # frames i >= 0 with frame_step(i) <= n_steps - 1, i.e. i * r + 1/2 < n_steps
+        return math.ceil((n_steps - Fraction(1, 2)) / self._r)
