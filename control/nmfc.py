@@ -1,0 +1,103 @@
+"""Nominal Model Following Control of the yaw axis, Sec. IV-A, Fig. 6.
+
+Two stages: the nominal (virtual) model, run by the reference chain of ``control/heading.py``,
+supplies the reference (psi_ref, r_ref, r_dot_ref) and the feedforward; a stiff feedback stage on
+the real yaw (psi, r) rejects disturbances:
+
+.. math::
+
+    \\tau_z = I_{zz} \\left( \\dot r_{ref} + k_r (r_{ref} - r) + k_\\psi (\\psi_{ref} - \\psi)
+              + k_i \\int (\\psi_{ref} - \\psi) \\, dt \\right).
+
+On the rigid yaw axis I_zz r_dot = tau_z + d the tracking error e = psi_ref - psi obeys
+e''' + k_r e'' + k_psi e' + k_i e = -d'/I_zz, independent of the reference: the reference
+response is the nominal model's (smooth, ~1 s) while disturbances are rejected with the
+feedback's dynamics. ``NMFCGains.from_bandwidth`` places the three poles at -omega_fb.
+The feedforward acceleration is the virtual model's r_dot, i.e. a function of u_S through D.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from longtake.control.virtual_model import HeadingControlError
+
+I_ZZ_BEBOP2 = 3.34e-3
+"""Yaw inertia of the Bebop 2 [kg m^2] (DESIGN.md)."""
+
+
+@dataclass(frozen=True)
+class NMFCGains:
+    """Feedback gains of the NMFC stage.
+
+    k_psi [1/s^2], k_r [1/s], k_i [1/s^3] (0: no integral), i_zz: yaw inertia [kg m^2],
+    tau_max: yaw torque saturation [N m] (None: none); the integral is frozen while saturated.
+    """
+
+    k_psi: float = 3.0 * 25.0 ** 2
+    k_r: float = 3.0 * 25.0
+    k_i: float = 25.0 ** 3
+    i_zz: float = I_ZZ_BEBOP2
+    tau_max: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("k_psi", "k_r", "i_zz"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0.0):
+                raise HeadingControlError(f"NMFC gain {name} must be positive, got {v}")
+        if not (np.isfinite(self.k_i) and self.k_i >= 0.0):
+            raise HeadingControlError(f"NMFC gain k_i must be non-negative, got {self.k_i}")
+        if self.k_i > 0.0 and self.k_r * self.k_psi <= self.k_i:
+            raise HeadingControlError("NMFC gains unstable: need k_r k_psi > k_i (Routh-Hurwitz)")
+        if self.tau_max is not None and not (np.isfinite(self.tau_max) and self.tau_max > 0.0):
+            raise HeadingControlError(f"tau_max must be positive or None, got {self.tau_max}")
+
+    @classmethod
+    def from_bandwidth(cls, omega_fb: float, i_zz: float = I_ZZ_BEBOP2, integral: bool = True,
+                       tau_max: float | None = None) -> "NMFCGains":
+        """Poles at -omega_fb [rad/s]: triple with the integral, double (critical) without."""
+        w = float(omega_fb)
+        if integral:
+            return cls(3.0 * w * w, 3.0 * w, w ** 3, i_zz, tau_max)
+        return cls(w * w, 2.0 * w, 0.0, i_zz, tau_max)
+
+    def characteristic_polynomial(self, motor_tau: float = 0.0) -> np.ndarray:
+        """Closed-loop error polynomial (highest power first), with a first-order motor lag [s]."""
+        base = np.array([1.0, self.k_r, self.k_psi, self.k_i]) if self.k_i > 0 else \
+            np.array([1.0, self.k_r, self.k_psi])
+        if motor_tau <= 0.0:
+            return base
+        # (motor_tau s + 1) s^m + (k_r s^(m-1) + ...): multiply the open-loop denominator by the lag
+        m = len(base) - 1
+        den = np.zeros(m + 2)
+        den[0] = motor_tau
+        den[1] = 1.0
+        num = np.concatenate([[0.0, 0.0], base[1:]])
+        return den + num
+
+
+class NMFCYaw:
+    """The feedback stage; step(ref, psi, r) -> tau_z [N m], once per control step dt [s]."""
+
+    def __init__(self, gains: NMFCGains = NMFCGains(), dt: float = 0.005) -> None:
+        if not (np.isfinite(dt) and dt > 0.0):
+            raise HeadingControlError(f"NMFC step must be positive [s], got {dt}")
+        self.gains = gains
+        self.dt = float(dt)
+        self.reset()
+
+    def reset(self) -> None:
+        self._integral = 0.0
+
+    def step(self, psi_ref: float, r_ref: float, r_dot_ref: float, psi: float, r: float) -> float:
+        """Yaw torque [N m] from the reference (rad, rad/s, rad/s^2) and the measured psi, r."""
+        g = self.gains
+        e = psi_ref - psi
+        acc = r_dot_ref + g.k_r * (r_ref - r) + g.k_psi * e + g.k_i * (self._integral + e * self.dt)
+        tau = g.i_zz * acc
+        if g.tau_max is not None and abs(tau) > g.tau_max:
+            tau = float(np.clip(tau, -g.tau_max, g.tau_max))   # anti-windup: hold the integral
+        else:
+            self._integral += e * self.dt
+        return float(tau)

@@ -1,0 +1,96 @@
+"""`longtake tune`: PSO tuning of the heading MPC over a grid of (H_p, H_u), Sec. V-A.
+
+For every (H_p, H_u) of the grid a seeded PSO (``control/pso.py``) searches the four log10
+weights minimising the template cost of ``control/tuning.py``; the swarm is evaluated in
+parallel on ``workers`` processes. The best settings over the grid are written to
+``out_path`` (default ``control/tuned_heading.json``, which the runner reads by default), with
+the whole table of results.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from longtake.control.mpc import MPCSettings
+from longtake.control.pso import ParallelEvaluator, PSOParams, pso_minimise
+from longtake.control.tuning import (
+    DEFAULT_TUNED_PATH,
+    ResponseProblem,
+    TuningSpec,
+    save_tuned_settings,
+    spec_to_dict,
+)
+from longtake.control.virtual_model import HeadingControlError
+
+
+@dataclass(frozen=True)
+class GridResult:
+    """One (H_p, H_u) of the grid: its best settings, cost, terms and wall time [s]."""
+
+    hp: int
+    hu: int
+    settings: MPCSettings
+    cost: float
+    terms: dict
+    elapsed_s: float
+
+    def to_dict(self) -> dict:
+        return {"hp": self.hp, "hu": self.hu, "cost": self.cost, "elapsed_s": self.elapsed_s,
+                "terms": self.terms, "settings": self.settings.to_dict()}
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """best: the settings of least cost over the grid; grid: every grid point; out_path."""
+
+    best: MPCSettings
+    best_cost: float
+    grid: tuple[GridResult, ...]
+    out_path: Path | None
+    elapsed_s: float
+
+
+def tune_one(hp: int, hu: int, pso: PSOParams, seed: int, spec: TuningSpec = TuningSpec(),
+             workers: int | None = None, progress: tqdm | None = None) -> GridResult:
+    """PSO over the four log10 weights for one (H_p, H_u); deterministic for a seed."""
+    t0 = time.perf_counter()
+    problem = ResponseProblem(hp, hu, spec)
+    lo, hi = spec.log10_bounds
+    rng = np.random.default_rng([int(seed), int(hp), int(hu)])
+    with ParallelEvaluator(problem, workers) as evaluate:
+        res = pso_minimise(evaluate, np.full(4, lo), np.full(4, hi), pso, rng, progress)
+    terms = {k: float(v[0]) for k, v in problem.cost_terms(10.0 ** res.x_best[None, :]).items()}
+    return GridResult(hp, hu, problem.settings(res.x_best), float(res.f_best), terms,
+                      time.perf_counter() - t0)
+
+
+def run_tune(hp_values=(8, 10, 12, 15), hu_values=(1, 2, 3, 5), particles: int = 24, iterations: int = 40,
+             seed: int = 0, out_path: Path | str | None = DEFAULT_TUNED_PATH, workers: int | None = None,
+             spec: TuningSpec = TuningSpec(), show_progress: bool = True) -> TuneResult:
+    """Tune the heading MPC on the grid hp_values x hu_values (pairs with hu > hp are skipped).
+
+    Writes the best settings to out_path (None: write nothing) and returns a TuneResult.
+    """
+    pairs = [(int(hp), int(hu)) for hp in hp_values for hu in hu_values if hu <= hp]
+    if not pairs:
+        raise HeadingControlError("empty tuning grid: give hp_values and hu_values with some hu <= hp")
+    pso = PSOParams(particles=particles, iterations=iterations)
+    t0 = time.perf_counter()
+    results = []
+    with tqdm(total=len(pairs) * iterations, desc="PSO tuning", unit="it", disable=not show_progress) as bar:
+        for hp, hu in pairs:
+            bar.set_postfix(hp=hp, hu=hu)
+            results.append(tune_one(hp, hu, pso, seed, spec, workers, bar))
+    best = min(results, key=lambda r: (r.cost, r.hp, r.hu))
+    elapsed = time.perf_counter() - t0
+    path = None
+    if out_path is not None:
+        path = save_tuned_settings(
+            best.settings, out_path, cost=best.cost, terms=best.terms, seed=int(seed), particles=int(particles),
+            iterations=int(iterations), spec=spec_to_dict(spec), elapsed_s=elapsed,
+            grid=[r.to_dict() for r in results])
+    return TuneResult(best.settings, best.cost, tuple(results), path, elapsed)
