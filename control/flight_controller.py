@@ -1,0 +1,134 @@
+"""The cascaded flight controller: position loop -> geometric attitude -> mixer -> rotor thrusts.
+
+One ``step`` per control period T_S: the position loop (:mod:`.position`) turns the trajectory
+reference (p, v, a, j) into a desired force and body-rate feedforward; the heading command
+(the reference heading, or the NMFC stage's yaw torque, Sec. IV-A) closes the yaw channel of the
+attitude law (:mod:`.attitude`); the mixer (:mod:`.mixer`) allocates rotor thrusts.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .attitude import AttitudeGains, attitude_torque
+from .mixer import MixerParams, mix
+from .position import PositionController, PositionGains, body_rate_feedforward, desired_attitude
+
+__all__ = ["TrajectoryReference", "HeadingCommand", "FlightControllerParams", "FlightController"]
+
+
+@dataclass(frozen=True)
+class TrajectoryReference:
+    """Reference at one instant, world ENU: position p [m], velocity v [m/s], acceleration a
+    [m/s^2], jerk j [m/s^3] (each (3,))."""
+
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    j: np.ndarray
+
+    @staticmethod
+    def hold(position) -> "TrajectoryReference":
+        """Hover at ``position`` [m]: zero velocity, acceleration and jerk."""
+        z = np.zeros(3)
+        return TrajectoryReference(np.asarray(position, dtype=float), z, z, z)
+
+    @staticmethod
+    def from_trajectory(traj, t: float) -> "TrajectoryReference":
+        """Sample a trajectory with ``evaluate(t, derivative)`` (e.g. PiecewisePolynomial) at ``t`` [s]."""
+        return TrajectoryReference(*(np.asarray(traj.evaluate(t, k), dtype=float).reshape(3) for k in range(4)))
+
+
+@dataclass(frozen=True)
+class HeadingCommand:
+    """Heading command: psi [rad] (yaw about +z from +x), its rate r [rad/s] and acceleration
+    r_dot [rad/s^2]; tau_z [N m] overrides the yaw torque when given (NMFC stage)."""
+
+    psi: float
+    r: float = 0.0
+    r_dot: float = 0.0
+    tau_z: float | None = None
+
+
+@dataclass(frozen=True)
+class FlightControllerParams:
+    """What the controller believes and how it is tuned.
+
+    mass [kg], inertia (Jxx, Jyy, Jzz) [kg m^2], drag lambda [1/s], gravity [m/s^2],
+    dt: control period T_S [s]; mixer: rotor layout, yaw moment coefficient [m], thrust range [N];
+    position, attitude: gains.
+    """
+
+    mass: float = 0.5
+    inertia: tuple = (1.92e-3, 1.85e-3, 3.34e-3)
+    drag: float = 0.25
+    gravity: float = 9.81
+    dt: float = 0.005
+    mixer: MixerParams = field(default_factory=MixerParams)
+    position: PositionGains = field(default_factory=PositionGains)
+    attitude: AttitudeGains = field(default_factory=AttitudeGains)
+
+    def __post_init__(self) -> None:
+        if not (self.mass > 0 and math.isfinite(self.mass)):
+            raise ValueError(f"FlightControllerParams.mass must be > 0 [kg], got {self.mass!r}")
+        J = tuple(float(x) for x in self.inertia)
+        if len(J) != 3 or any(not (x > 0) for x in J):
+            raise ValueError(f"FlightControllerParams.inertia must be three values > 0 [kg m^2], got {self.inertia!r}")
+        object.__setattr__(self, "inertia", J)
+        if not (self.drag >= 0):
+            raise ValueError(f"FlightControllerParams.drag must be >= 0 [1/s], got {self.drag!r}")
+        if not (self.gravity > 0):
+            raise ValueError(f"FlightControllerParams.gravity must be > 0 [m/s^2], got {self.gravity!r}")
+        if not (self.dt > 0):
+            raise ValueError(f"FlightControllerParams.dt must be > 0 [s], got {self.dt!r}")
+        if 4 * self.mixer.thrust_max <= self.mass * self.gravity:
+            raise ValueError("FlightControllerParams: 4 * thrust_max cannot lift the believed weight")
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+class FlightController:
+    """``reset()``, then ``step(state, ref, heading, v_wind_est) -> rotor thrusts (4,) [N]``.
+
+    After each step, ``thrust`` [N], ``torque`` [N m] (3,) and ``R_des`` (3x3, world from desired
+    body) hold what was asked, for logging.
+    """
+
+    def __init__(self, params: FlightControllerParams | None = None) -> None:
+        self.params = p = params if params is not None else FlightControllerParams()
+        self.position = PositionController(p.position, mass=p.mass, drag=p.drag, gravity=p.gravity, dt=p.dt)
+        self.reset()
+
+    def reset(self) -> None:
+        self.position.reset()
+        self.thrust = self.params.mass * self.params.gravity
+        self.torque = [0.0, 0.0, 0.0]
+        self.R_des = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+    def step(self, state, ref: TrajectoryReference, heading: HeadingCommand,
+             v_wind_est=_ZERO3) -> np.ndarray:
+        """Rotor thrusts (fl, fr, rl, rr) [N] for one control period.
+
+        Args:
+            state: a VehicleState-like object (position, velocity, omega_body, R_world_body).
+            ref: the trajectory reference now.
+            heading: the heading command now (``tau_z`` given: used as the yaw torque).
+            v_wind_est: the wind the controller believes, world [m/s] (3,).
+        """
+        P = self.params
+        vw = v_wind_est.tolist() if isinstance(v_wind_est, np.ndarray) else v_wind_est
+        F, jf = self.position.step(state.position.tolist(), state.velocity.tolist(),
+                                   ref.p.tolist(), ref.v.tolist(), ref.a.tolist(), ref.j.tolist(), vw)
+        b1, b2, b3, fn = desired_attitude(F, heading.psi)
+        pd, qd, rd, rdd = body_rate_feedforward(b1, b2, b3, fn, P.mass, jf, heading.r, heading.r_dot)
+        R = state.R_world_body.tolist()
+        tau = attitude_torque(R, state.omega_body.tolist(), b1, b2, b3, (pd, qd, rd), (0.0, 0.0, rdd),
+                              P.attitude, P.inertia, heading.tau_z)
+        # Collective: the desired force projected on the actual body z axis.
+        f = F[0] * R[0][2] + F[1] * R[1][2] + F[2] * R[2][2]
+        self.thrust, self.torque = f, tau
+        self.R_des = ((b1[0], b2[0], b3[0]), (b1[1], b2[1], b3[1]), (b1[2], b2[2], b3[2]))
+        return mix(f, tau, P.mixer)

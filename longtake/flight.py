@@ -1,0 +1,164 @@
+"""The closed flight loop: controller at T_S, physics at its fixed step, a flight log.
+
+Loop shape (dm_control's before_step / physics.step / after_step): at each control step the
+controller reads the true state, its rotor thrusts are applied, and the vehicle advances
+``T_S / physics step`` physics steps (checked to divide exactly) with drag and wind; faults
+raise :class:`~longtake.sim.errors.FlightError` with the partial log attached.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from longtake.control.flight_controller import FlightController, HeadingCommand, TrajectoryReference
+from longtake.sim.errors import FlightError, RateError
+from longtake.sim.rates import compute_n_steps
+from longtake.sim.vehicle import Vehicle, VehicleState
+
+__all__ = ["FlightLog", "FlightLoop"]
+
+
+@dataclass
+class FlightLog:
+    """One row per control step, at its start (world ENU, SI units).
+
+    t (N,) [s]; position, velocity (N, 3); quat (N, 4) w, x, y, z; omega (N, 3) body p, q, r
+    [rad/s]; ref_position, ref_velocity (N, 3); heading_ref (N,) [rad]; rotor_cmd (N, 4) [N]
+    (the command applied from that row's time on; the last row's is NaN); wind (N, 3) [m/s].
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    quat: np.ndarray
+    omega: np.ndarray
+    ref_position: np.ndarray
+    ref_velocity: np.ndarray
+    heading_ref: np.ndarray
+    rotor_cmd: np.ndarray
+    wind: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """Position error norm ||p - p_ref|| per row [m]."""
+        return np.linalg.norm(self.position - self.ref_position, axis=1)
+
+    def tracking_rms(self, t_from: float = -math.inf) -> float:
+        """RMS of the position error over rows with ``t >= t_from`` [m]."""
+        e = self.position_error[self.t >= t_from]
+        return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
+
+    @property
+    def yaw(self) -> np.ndarray:
+        """Heading of the body x axis about +z [rad]."""
+        w, x, y, z = self.quat.T
+        return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class FlightLoop:
+    """``reset(...)``, then ``step(ref, heading) -> VehicleState`` (one control step) or ``fly``.
+
+    Args:
+        vehicle: the simulated vehicle.
+        controller: the flight controller (its ``params.dt`` must equal ``control_dt``).
+        control_dt: T_S [s], a whole multiple of the physics step.
+        wind_estimate: the wind the controller believes (3,) [m/s] (default: none known).
+    """
+
+    def __init__(self, vehicle: Vehicle, controller: FlightController, *, control_dt: float = 0.005,
+                 wind_estimate=(0.0, 0.0, 0.0)) -> None:
+        self.vehicle = vehicle
+        self.controller = controller
+        self.control_dt = float(control_dt)
+        self.n_physics = compute_n_steps(self.control_dt, vehicle.dt)
+        if abs(controller.params.dt - self.control_dt) > 1e-12:
+            raise RateError(f"the controller's dt {controller.params.dt!r} s differs from the loop's "
+                            f"control_dt {self.control_dt!r} s")
+        self.wind_estimate = np.asarray(wind_estimate, dtype=float).reshape(3)
+        self.state: VehicleState = vehicle.state()
+        self.last_command = np.zeros(4)
+
+    def reset(self, position=(0.0, 0.0, 1.0), yaw: float = 0.0, velocity=(0.0, 0.0, 0.0)) -> VehicleState:
+        """Reset vehicle (level, motors at hover), wind and controller; return the state."""
+        self.state = self.vehicle.reset(position, yaw, velocity)
+        self.controller.reset()
+        self.last_command = np.full(4, self.vehicle.hover_thrust)
+        return self.state
+
+    def step(self, ref: TrajectoryReference, heading: HeadingCommand, v_wind_est=None) -> VehicleState:
+        """One control step: command from the current state, then ``n_physics`` physics steps.
+
+        Raises:
+            FlightError: the flight diverged or crashed during this step.
+        """
+        u = self.controller.step(self.state, ref, heading,
+                                 self.wind_estimate if v_wind_est is None else v_wind_est)
+        self.last_command = u
+        self.vehicle.apply(u)
+        self.vehicle.step(self.n_physics)
+        self.state = self.vehicle.state()
+        return self.state
+
+    def fly(self, reference_fn: Callable[[float], TrajectoryReference],
+            heading_fn: Callable[[float], HeadingCommand], duration_s: float,
+            callback: Callable[[int, VehicleState, "FlightLoop"], None] | None = None) -> FlightLog:
+        """Fly from the current state for ``duration_s`` [s] (rounded up to whole control steps).
+
+        ``reference_fn(t)``, ``heading_fn(t)`` are called with the time at the start of each
+        control step; ``callback(k, state, loop)`` after step ``k``. On a fault the
+        :class:`FlightError` is raised with ``.log`` holding the rows logged so far (the last
+        one being the state at the fault).
+        """
+        n = int(math.ceil(duration_s / self.control_dt - 1e-9))
+        rows = n + 1
+        t = np.full(rows, np.nan)
+        pos, vel, om, refp, refv, wind = (np.full((rows, 3), np.nan) for _ in range(6))
+        quat = np.full((rows, 4), np.nan)
+        hd = np.full(rows, np.nan)
+        cmd = np.full((rows, 4), np.nan)
+
+        def record(k: int, s: VehicleState, ref: TrajectoryReference, heading: HeadingCommand) -> None:
+            t[k] = s.t
+            pos[k] = s.position
+            vel[k] = s.velocity
+            quat[k] = s.quat_wxyz
+            om[k] = s.omega_body
+            refp[k] = ref.p
+            refv[k] = ref.v
+            hd[k] = heading.psi
+            wind[k] = self.vehicle._v_wind
+
+        def log(k: int) -> FlightLog:
+            return FlightLog(t[:k], pos[:k], vel[:k], quat[:k], om[:k], refp[:k], refv[:k], hd[:k],
+                             cmd[:k], wind[:k])
+
+        s = self.state
+        k = 0
+        try:
+            for k in range(n):
+                ref = reference_fn(s.t)
+                heading = heading_fn(s.t)
+                record(k, s, ref, heading)
+                s = self.step(ref, heading)
+                cmd[k] = self.last_command
+                if callback is not None:
+                    callback(k, s, self)
+            k = n
+            record(n, s, reference_fn(s.t), heading_fn(s.t))
+        except FlightError as err:
+            # The state at the fault (as the vehicle holds it) closes the partial log.
+            cmd[k] = self.last_command
+            st = self.vehicle.state()
+            t[k + 1 if k + 1 < rows else k] = st.t
+            kk = k + 1 if k + 1 < rows else k
+            pos[kk], vel[kk], quat[kk], om[kk] = st.position, st.velocity, st.quat_wxyz, st.omega_body
+            refp[kk], refv[kk], hd[kk], wind[kk] = refp[k], refv[k], hd[k], self.vehicle._v_wind
+            err.log = log(kk + 1)
+            raise
+        return log(rows)

@@ -1,0 +1,32 @@
+"""Typed errors of the simulator."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["FlightError", "RateError"]
+
+
+class FlightError(RuntimeError):
+    """A flight diverged or crashed: NaN state, ground/obstacle contact, or attitude beyond 90 deg.
+
+    Attributes:
+        kind: ``"nan"``, ``"contact"`` or ``"flip"``.
+        t: simulation time at which it was detected [s].
+        position: world position (ENU) of the vehicle then [m] (may hold NaN for ``"nan"``).
+        detail: what happened, in words.
+        log: the partial flight log recorded up to the fault (set by the flight loop), or None.
+    """
+
+    def __init__(self, kind: str, t: float, position, detail: str) -> None:
+        self.kind = kind
+        self.t = float(t)
+        self.position = np.array(position, dtype=float)
+        self.detail = detail
+        self.log = None
+        x, y, z = self.position
+        super().__init__(f"flight stopped at t = {self.t:.3f} s, position "
+                         f"({x:.3f}, {y:.3f}, {z:.3f}) m: {kind}: {detail}")
+
+
+class RateError(ValueError):
+    """A period is not a whole multiple of the step it is built on."""
