@@ -1,0 +1,56 @@
+# The paper's outdoor flight (Sec. V-B): 5 waypoints, stop, autonext, autonext, lock, stop.
+# A park: the drone takes off west of a statue, travels east looking ahead, turns smoothly
+# towards the statue, arcs past it at 11 to 16 m keeping it framed, then eases into a still
+# view to the south at eye level.
+name: outdoor_flight
+description: "Tangent + constant, smooth, POI, smooth to south: the paper's outdoor flight (Sec. V-B)"
+limits:
+  speed_max: 8.0
+  climb_max: 2.0
+  descent_max: 1.5
+  acc_max: 3.0
+  drag: 0.25
+  jerk_max: 4.0
+  camera_rate_max_deg: 30
+wind: [0.0, 0.0, 0.0]
+pois:
+  statue: [30.0, 18.0, 2.5]      # the statue's head, 2.5 m above the lawn
+waypoints:
+  - {name: W0, position: [0, 0, 2], type: stop, heading_deg: 0, elevation_deg: -10}
+  - name: W1
+    position: [15, 0, 4]
+    type: autonext
+    radius: 2.0
+    speed: 4.0
+    corridor: 3.0
+    heading: {mode: tangent}
+    elevation: {mode: constant, deg: -10}
+  - name: W2
+    position: [30, 2, 6]
+    type: autonext
+    radius: 2.0
+    speed: 3.0
+    corridor: 3.0
+    heading: {mode: smooth}
+    elevation: {mode: smooth}
+  - name: W3
+    position: [44, 16, 6]
+    type: lock
+    speed: 2.5
+    corridor: 3.0
+    heading: {mode: poi, poi: statue}
+    elevation: {mode: poi, poi: statue}
+  - name: W4
+    position: [40, 32, 3]
+    type: stop
+    speed: 2.5
+    corridor: 3.0
+    heading: {mode: smooth, to_deg: -90}     # smooth transition to south
+    elevation: {mode: smooth, to_deg: 0}     # and to the horizontal
+seed: 1
+render: {width: 640, height: 360, fps: 30}
+camera_control: {controller: foh_mpc}
+# Placeholder bounds, generous on purpose: the lead calibrates them from measured flights.
+expect:
+  framing_rms_deg: 3.0
+  framing_max_deg: 10.0

@@ -1,0 +1,21 @@
+# The paper's panorama (Sec. III-B): two waypoints 2 m apart, a 120 deg heading ramp at a
+# camera rate of at most 5 deg/s, so the leg cannot take less than 24 s. From a hilltop,
+# the camera sweeps from east to north-west over the valley while the drone drifts sideways.
+name: panorama
+description: "A 120 deg heading panorama at 5 deg/s between two close waypoints (lower bound 24 s)"
+limits:
+  camera_rate_max_deg: 5
+wind: [0.0, 0.0, 0.0]
+waypoints:
+  - {name: W0, position: [0, 0, 3], type: stop, heading_deg: 0, elevation_deg: 0}
+  - name: W1
+    position: [0, 2, 3]
+    type: stop
+    speed: 1.0
+    heading: {mode: ramp, from_deg: 0, to_deg: 120}
+    elevation: {mode: constant, deg: 0}
+seed: 3
+# Placeholder bounds, generous on purpose: the lead calibrates them from measured flights.
+expect:
+  framing_rms_deg: 3.0
+  framing_max_deg: 10.0
