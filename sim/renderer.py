@@ -158,6 +158,11 @@ class OnboardRenderer:
         self.scene_option = mujoco.MjvOption()
 
     @property
+    def scene(self) -> mujoco.MjvScene:
+        """The MuJoCo scene (its ``flags`` hold the shadow/reflection settings)."""
+        return self._renderer.scene
+
+    @property
     def fovy(self) -> float:
         """Vertical field of view of the camera [rad]."""
         return math.radians(float(self.model.cam_fovy[self.camera_id]))

@@ -52,9 +52,10 @@ def scene_xml(seed: int = 0, n_boxes: int = 40) -> str:
 
 
 def set_pose(model, data, pos, quat_wxyz) -> None:
-    """Place the free body and update the kinematics."""
+    """Place the free body and update the kinematics and the camera poses (mj_camlight)."""
     import mujoco
 
     data.qpos[0:3] = pos
     data.qpos[3:7] = quat_wxyz
     mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
