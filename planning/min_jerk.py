@@ -1,0 +1,739 @@
+"""Minimum-jerk trajectory for given times of flight: the QP (1) of Sec. III-A.
+
+Parametrisation (DESIGN.md, after the paper's ref. [2]): the unknowns are the position, velocity
+and acceleration ``(p, v, a)`` at every knot (knot ``k`` is the validation of waypoint ``k`` of
+the problem); segment ``s`` is the quintic Hermite joining knot ``s`` to knot ``s + 1`` in
+``durations[s]`` seconds. Continuity up to the acceleration holds by construction, and
+
+* stop (and W0): ``p = W``, ``v = 0``, ``a = 0`` are fixed variables;
+* lock: ``p = W`` is fixed;
+* constrained (the receding-horizon start P_i, Sec. III-C): ``p, v, a`` given, fixed;
+* autonext: ``p`` inside the ball of the waypoint's radius, through an inscribed polyhedron
+  (``n . (p - W) <= rho`` for the face normals ``n``, ``rho`` chosen so that every vertex lies on
+  or inside the ball);
+* corridor of a leg: at checkpoints (local times on the segment), the position lies inside the
+  regular polygon inscribed in the corridor's circle in the plane orthogonal to the leg's axis
+  (the line through the leg's two waypoints). A checkpoint position is linear in the knot
+  variables, so these rows are linear.
+
+The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
+matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
+eliminated, so the equalities hold exactly; what is left is ``min 1/2 x_f^T P x_f + q^T x_f``
+s.t. ``G x_f <= h``. Without inequalities, or when the unconstrained optimum already satisfies
+them, it is a banded sparse linear solve; otherwise OSQP (set up once, then updated and
+warm-started while the sparsity is unchanged) with polishing.
+
+Beyond the paper: after each solve the corridors are checked exactly (the squared distance to
+the axis is a polynomial per segment, maximised from its derivative's roots) and a checkpoint is
+added at every excursion's argmax, then the QP is solved again, until no excursion is left.
+"""
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .flight_plan import FlightPlan, PlanError, WaypointType
+from .polynomial import PiecewisePolynomial, quintic_hermite_matrix
+
+__all__ = [
+    "KnotKind",
+    "MinJerkError",
+    "MinJerkProblem",
+    "MinJerkSolution",
+    "MinJerkSolver",
+    "QPData",
+    "assemble_qp",
+    "ball_polyhedron",
+    "batch_poly_max",
+    "hermite_jerk_hessians",
+    "hermite_matrices",
+    "hermite_position_weights",
+    "problem_from_plan",
+    "solve_min_jerk",
+]
+
+
+class MinJerkError(PlanError):
+    """The minimum-jerk QP could not be solved (infeasible constraints or a solver failure)."""
+
+
+class KnotKind(str, Enum):
+    STOP = "stop"
+    LOCK = "lock"
+    AUTONEXT = "autonext"
+    CONSTRAINED = "constrained"
+
+
+# --------------------------------------------------------------------------- Hermite algebra
+def _jerk_gram_unit() -> np.ndarray:
+    """6x6 Hessian of int_0^1 j^2 in the Hermite variables (p0, v0, a0, p1, v1, a1), T = 1."""
+    M = quintic_hermite_matrix(1.0)
+    # j(tau) = 6 c3 + 24 c4 tau + 60 c5 tau^2; Gram of (6, 24 tau, 60 tau^2) on [0, 1]
+    f = np.array([6.0, 24.0, 60.0])
+    G = np.zeros((6, 6))
+    for m in range(3):
+        for n in range(3):
+            G[3 + m, 3 + n] = f[m] * f[n] / (m + n + 1)
+    return M.T @ G @ M
+
+
+_H_UNIT = _jerk_gram_unit()
+
+
+def hermite_matrices(durations: np.ndarray) -> np.ndarray:
+    """Stack (S, 6, 6) of :func:`quintic_hermite_matrix` for every duration, vectorised."""
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    if np.any(~(T > 0)):
+        raise MinJerkError(f"segment durations must be > 0, got {T}")
+    out = np.zeros((T.size, 6, 6))
+    T2, T3, T4, T5 = T**2, T**3, T**4, T**5
+    out[:, 0, 0] = 1.0
+    out[:, 1, 1] = 1.0
+    out[:, 2, 2] = 0.5
+    out[:, 3] = np.stack([-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T], axis=1)
+    out[:, 4] = np.stack([15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2], axis=1)
+    out[:, 5] = np.stack([-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3], axis=1)
+    return out
+
+
+def hermite_jerk_hessians(durations: np.ndarray) -> np.ndarray:
+    """(S, 6, 6) exact jerk-cost Hessians per segment and axis, Eq. (1): int_0^T j^2 = s^T H s.
+
+    By time scaling, ``H(T) = D H(1) D / T^5`` with ``D = diag(1, T, T^2, 1, T, T^2)``.
+    """
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    D = np.stack([np.ones_like(T), T, T**2, np.ones_like(T), T, T**2], axis=1)
+    return D[:, :, None] * _H_UNIT[None] * D[:, None, :] / T[:, None, None] ** 5
+
+
+def hermite_position_weights(tau: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """(C, 6) weights w with p(tau) = w . (p0, v0, a0, p1, v1, a1) on a segment of given duration."""
+    tau = np.asarray(tau, dtype=float).reshape(-1)
+    M = hermite_matrices(durations)
+    powers = tau[:, None] ** np.arange(6)[None, :]
+    return np.einsum("ck,ckj->cj", powers, M)
+
+
+# --------------------------------------------------------------------------- exact maxima
+def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
+
+    Vectorised version of :func:`poly_max_on_interval`: in the scaled time ``sigma = tau / T``
+    the candidates are both ends and the real parts of all roots of the derivative (eigenvalues
+    of the companion matrices), clipped to [0, 1]. Every candidate is a point of the interval
+    and is evaluated exactly, so the result is never above the true maximum and equals it up to
+    the (second-order) effect of the roots' rounding. Returns ``(values, argmax_tau)``.
+    """
+    c = np.asarray(coeffs, dtype=float)
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    S, K = c.shape
+    cs = c * T[:, None] ** np.arange(K)[None, :]
+    cands = [np.zeros((S, 1)), np.ones((S, 1))]
+    if K > 2:
+        d = cs[:, 1:] * np.arange(1, K)[None, :]  # derivative, degree K - 2
+        scale = np.max(np.abs(d), axis=1, keepdims=True)
+        scale[scale == 0] = 1.0
+        d = d / scale
+        n = d.shape[1] - 1
+        lead = d[:, -1].copy()
+        tiny = np.abs(lead) < 1e-12
+        lead[tiny] = 1e-12  # a (near) degree drop becomes a far-away spurious root
+        comp = np.zeros((S, n, n))
+        if n > 1:
+            idx = np.arange(n - 1)
+            comp[:, idx + 1, idx] = 1.0
+        comp[:, :, -1] = -d[:, :-1] / lead[:, None]
+        roots = np.linalg.eigvals(comp)
+        cands.append(np.clip(roots.real, 0.0, 1.0))
+    sig = np.concatenate(cands, axis=1)
+    vals = np.zeros_like(sig)
+    for k in range(K - 1, -1, -1):
+        vals = vals * sig + cs[:, k : k + 1]
+    i = np.argmax(vals, axis=1)
+    r = np.arange(S)
+    return vals[r, i], sig[r, i] * T
+
+
+def squared_norm_coeffs(q: np.ndarray) -> np.ndarray:
+    """(S, 2K-1) coefficients of ||q(t)||^2 for vector polynomials q (S, 3, K)."""
+    S, _, K = q.shape
+    out = np.zeros((S, 2 * K - 1))
+    for m in range(K):
+        out[:, m : m + K] += np.einsum("sa,sak->sk", q[:, :, m], q)
+    return out
+
+
+# --------------------------------------------------------------------------- polyhedra
+def ball_polyhedron(n_faces: int) -> tuple[np.ndarray, float]:
+    """Face normals (F, 3) and offset factor f: {x : n . x <= f R} lies inside the ball of radius R.
+
+    n_faces: 6 (cube), 14 (cube + octahedron: axis pairs and the 8 diagonals) or 26 (also the
+    12 edge directions). f = 1 / (largest vertex norm of {n . x <= 1}), so the polyhedron is
+    inscribed: its vertices lie on the sphere.
+    """
+    return _ball_normals(n_faces), _inscribed_factor(n_faces)
+
+
+def _ball_normals(n_faces: int) -> np.ndarray:
+    dirs = [np.array(v, dtype=float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
+    by_kind = {1: [], 2: [], 3: []}
+    for v in dirs:
+        by_kind[int(np.count_nonzero(v))].append(v / np.linalg.norm(v))
+    if n_faces == 6:
+        normals = by_kind[1]
+    elif n_faces == 14:
+        normals = by_kind[1] + by_kind[3]
+    elif n_faces == 26:
+        normals = by_kind[1] + by_kind[3] + by_kind[2]
+    else:
+        raise ValueError(f"ball_faces must be 6, 14 or 26, got {n_faces}")
+    return np.array(normals)
+
+
+@functools.lru_cache(maxsize=None)
+def _inscribed_factor(n_faces: int) -> float:
+    N = _ball_normals(n_faces)
+    return 1.0 / _circumradius(N)
+
+
+def _circumradius(N: np.ndarray) -> float:
+    """Largest vertex norm of the polytope {x : N x <= 1} (enumerating triples of faces)."""
+    best = 0.0
+    for i, j, k in itertools.combinations(range(len(N)), 3):
+        A = N[[i, j, k]]
+        if abs(np.linalg.det(A)) < 1e-9:
+            continue
+        x = np.linalg.solve(A, np.ones(3))
+        if np.all(N @ x <= 1.0 + 1e-9):
+            best = max(best, float(np.linalg.norm(x)))
+    return best
+
+
+def _orthonormal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(u, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+# --------------------------------------------------------------------------- the problem
+@dataclass(frozen=True)
+class MinJerkProblem:
+    """Inputs of QP (1) for K knots / K - 1 segments (SI units).
+
+    positions: (K, 3) waypoint positions (stop/lock targets, autonext ball centres).
+    kinds: K knot kinds; knot 0 must be stop or constrained.
+    radii: (K,) autonext radii [m] (nan elsewhere).
+    corridor_radii: (K-1,) corridor radius per segment [m] (nan: no corridor).
+    corridor_axes: (K-1, 2, 3) two points on each corridor's axis (the leg's waypoints).
+    start_state: (3, 3) rows p, v, a of a constrained knot 0, else None.
+    ball_faces: face count of the inscribed ball polyhedron (6, 14, 26).
+    corridor_faces: side count of the polygon inscribed in a corridor's circle (>= 4).
+    waypoint_index: (K,) index in the flight plan of each knot's waypoint.
+    """
+
+    positions: np.ndarray
+    kinds: tuple[KnotKind, ...]
+    radii: np.ndarray
+    corridor_radii: np.ndarray
+    corridor_axes: np.ndarray
+    start_state: np.ndarray | None = None
+    ball_faces: int = 26
+    corridor_faces: int = 12
+    waypoint_index: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        P = np.array(self.positions, dtype=float)
+        K = P.shape[0]
+        if P.shape != (K, 3) or K < 2:
+            raise MinJerkError(f"positions must be (K>=2, 3), got {P.shape}")
+        kinds = tuple(KnotKind(k) for k in self.kinds)
+        if len(kinds) != K:
+            raise MinJerkError(f"need {K} knot kinds, got {len(kinds)}")
+        if kinds[0] not in (KnotKind.STOP, KnotKind.CONSTRAINED):
+            raise MinJerkError("knot 0 must be a stop or a constrained state")
+        if any(k is KnotKind.CONSTRAINED for k in kinds[1:]):
+            raise MinJerkError("only knot 0 may be a constrained state")
+        radii = np.array(self.radii, dtype=float).reshape(K)
+        for i, k in enumerate(kinds):
+            if k is KnotKind.AUTONEXT and not radii[i] > 0:
+                raise MinJerkError(f"knot {i}: an autonext knot needs a radius > 0, got {radii[i]}")
+        cr = np.array(self.corridor_radii, dtype=float).reshape(K - 1)
+        ca = np.array(self.corridor_axes, dtype=float).reshape(K - 1, 2, 3)
+        ss = None
+        if kinds[0] is KnotKind.CONSTRAINED:
+            if self.start_state is None:
+                raise MinJerkError("a constrained knot 0 needs a start_state (p, v, a)")
+            ss = np.array(self.start_state, dtype=float).reshape(3, 3)
+            if not np.all(np.isfinite(ss)):
+                raise MinJerkError("start_state must be finite")
+        if self.corridor_faces < 4:
+            raise MinJerkError(f"corridor_faces must be >= 4, got {self.corridor_faces}")
+        ball_polyhedron(self.ball_faces)  # validates
+        wi = np.arange(K) if self.waypoint_index is None else np.asarray(self.waypoint_index, dtype=int)
+        for name, v in (("positions", P), ("radii", radii), ("corridor_radii", cr), ("corridor_axes", ca),
+                        ("start_state", ss), ("waypoint_index", wi)):
+            if v is not None:
+                v.setflags(write=False)
+                object.__setattr__(self, name, v)
+        object.__setattr__(self, "kinds", kinds)
+
+    @property
+    def n_knots(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_segments(self) -> int:
+        return self.n_knots - 1
+
+
+def problem_from_plan(
+    plan: FlightPlan,
+    first: int = 0,
+    last: int | None = None,
+    *,
+    start_state: np.ndarray | None = None,
+    force_final_stop: bool = True,
+    ball_faces: int = 26,
+    corridor_faces: int = 12,
+) -> MinJerkProblem:
+    """The QP inputs for waypoints ``first..last`` of ``plan`` (a receding-horizon window).
+
+    start_state: (p, v, a) replacing waypoint ``first`` by a constrained state (Sec. III-C).
+    force_final_stop: the last waypoint becomes a stop (every receding window, Sec. III-C, and
+    the end of the whole plan, where the trajectory ends and the vehicle holds its position).
+    The corridor of a leg keeps the axis through the leg's two waypoints, also when its first
+    waypoint was replaced by a constrained state.
+    """
+    wps = plan.waypoints
+    last = len(wps) - 1 if last is None else last
+    if not 0 <= first < last <= len(wps) - 1:
+        raise MinJerkError(f"window {first}..{last} is not inside waypoints 0..{len(wps) - 1}")
+    sel = wps[first : last + 1]
+    kinds = []
+    for j, w in enumerate(sel):
+        k = KnotKind(w.type.value)
+        if j == 0:
+            k = KnotKind.CONSTRAINED if start_state is not None else KnotKind.STOP
+        elif j == len(sel) - 1 and force_final_stop:
+            k = KnotKind.STOP
+        kinds.append(k)
+    radii = np.array([w.radius if (w.type is WaypointType.AUTONEXT and w.radius) else np.nan for w in sel])
+    cr = np.array([w.corridor if w.corridor is not None else np.nan for w in sel[1:]])
+    pos = np.stack([w.position for w in sel])
+    axes = np.stack([pos[:-1], pos[1:]], axis=1)
+    return MinJerkProblem(pos, tuple(kinds), radii, cr, axes, start_state, ball_faces, corridor_faces,
+                          np.arange(first, last + 1))
+
+
+# --------------------------------------------------------------------------- assembly
+@dataclass(frozen=True)
+class QPData:
+    """Reduced QP: min 1/2 x_f^T P x_f + q^T x_f s.t. A x_f <= u (l = -inf), fixed x_c eliminated.
+
+    P_full: (n_f, n_f) symmetric; P: its upper triangle (OSQP); x_fixed: full-length vector with
+    the fixed values (zeros at free positions); free: indices of the free variables.
+    """
+
+    P_full: sp.csc_matrix
+    P: sp.csc_matrix
+    q: np.ndarray
+    A: sp.csc_matrix
+    l: np.ndarray
+    u: np.ndarray
+    free: np.ndarray
+    x_fixed: np.ndarray
+    row_keys: np.ndarray
+
+
+_CORRIDOR_KEY = 1 << 40
+
+
+def _var(knot, deriv, axis):
+    return 9 * np.asarray(knot) + 3 * np.asarray(deriv) + np.asarray(axis)
+
+
+class _Layout:
+    """Index bookkeeping that depends only on the problem (not on the durations)."""
+
+    def __init__(self, pr: MinJerkProblem) -> None:
+        K = pr.n_knots
+        self.n = 9 * K
+        fixed = np.zeros(self.n, dtype=bool)
+        x_fixed = np.zeros(self.n)
+        for k, kind in enumerate(pr.kinds):
+            if kind is KnotKind.STOP:
+                fixed[9 * k : 9 * k + 9] = True
+                x_fixed[9 * k : 9 * k + 3] = pr.positions[k]
+            elif kind is KnotKind.LOCK:
+                fixed[9 * k : 9 * k + 3] = True
+                x_fixed[9 * k : 9 * k + 3] = pr.positions[k]
+            elif kind is KnotKind.CONSTRAINED:
+                fixed[9 * k : 9 * k + 9] = True
+                x_fixed[9 * k : 9 * k + 9] = pr.start_state.reshape(-1)
+        self.fixed = fixed
+        self.x_fixed = x_fixed
+        self.free = np.flatnonzero(~fixed)
+        self.red = -np.ones(self.n, dtype=int)
+        self.red[self.free] = np.arange(self.free.size)
+        # Hessian COO pattern: segment s, axis a, local j (row) and l (column)
+        S = pr.n_segments
+        s, a, j, l = np.meshgrid(np.arange(S), np.arange(3), np.arange(6), np.arange(6), indexing="ij")
+        self.h_rows = _var(s + j // 3, j % 3, a).reshape(-1)
+        self.h_cols = _var(s + l // 3, l % 3, a).reshape(-1)
+        rr, cc = self.red[self.h_rows], self.red[self.h_cols]
+        self.ff = (rr >= 0) & (cc >= 0)
+        self.fc = (rr >= 0) & (cc < 0)
+        self.ff_r, self.ff_c = rr[self.ff], cc[self.ff]
+        self.fc_r, self.fc_c = rr[self.fc], self.h_cols[self.fc]
+        # autonext rows (independent of durations)
+        N, f = ball_polyhedron(pr.ball_faces)
+        rows, cols, vals, ub, keys = [], [], [], [], []
+        r0 = 0
+        for k, kind in enumerate(pr.kinds):
+            if kind is not KnotKind.AUTONEXT:
+                continue
+            F = N.shape[0]
+            rows.append(np.repeat(np.arange(r0, r0 + F), 3))
+            cols.append(np.tile(_var(k, 0, np.arange(3)), F))
+            vals.append(N.reshape(-1))
+            ub.append(N @ pr.positions[k] + f * pr.radii[k])
+            keys.append(k * 64 + np.arange(F))
+            r0 += F
+        self.n_ball_rows = r0
+        cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
+        self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
+        self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
+        self.ball_keys = cat(keys, np.int64)
+        # corridor polygon normals per segment (F, 3) and offsets
+        self.corr_normals = []
+        self.corr_offsets = []
+        nf = pr.corridor_faces
+        ang = 2 * np.pi * np.arange(nf) / nf
+        for s_ in range(S):
+            A0, B0 = pr.corridor_axes[s_]
+            u = B0 - A0
+            u = u / np.linalg.norm(u)
+            e1, e2 = _orthonormal_pair(u)
+            Nn = np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2
+            self.corr_normals.append(Nn)
+            r = pr.corridor_radii[s_]
+            self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nf) if np.isfinite(r) else np.inf))
+
+
+def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
+                *, _layout: _Layout | None = None) -> QPData:
+    """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
+
+    checkpoints[s]: local-time fractions in [0, 1] of segment s where the corridor polygon is imposed.
+    """
+    pr = problem
+    L = _layout or _Layout(pr)
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    if T.size != pr.n_segments:
+        raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
+    Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
+    hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
+    nf = L.free.size
+    P_full = sp.coo_matrix((2.0 * hv[L.ff], (L.ff_r, L.ff_c)), shape=(nf, nf)).tocsc()
+    P = sp.triu(P_full, format="csc")
+    q = np.zeros(nf)
+    np.add.at(q, L.fc_r, 2.0 * hv[L.fc] * L.x_fixed[L.fc_c])
+    # inequality rows in the full variables
+    rows, cols, vals, ub, keys = [L.ball_rows], [L.ball_cols], [L.ball_vals], [L.ball_ub], [L.ball_keys]
+    r0 = L.n_ball_rows
+    if checkpoints is not None:
+        for s_, fr in enumerate(checkpoints):
+            fr = np.asarray(fr, dtype=float)
+            if fr.size == 0 or not np.isfinite(pr.corridor_radii[s_]):
+                continue
+            W = hermite_position_weights(fr * T[s_], np.full(fr.size, T[s_]))  # (C, 6)
+            Nn = L.corr_normals[s_]  # (F, 3)
+            F = Nn.shape[0]
+            # row (c, f): sum_j sum_a W[c, j] Nn[f, a] x[var(s + j//3, j%3, a)]
+            jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")
+            vcols = _var(s_ + jj // 3, jj % 3, aa).reshape(-1)  # (18,)
+            coef = (W[:, None, :, None] * Nn[None, :, None, :]).reshape(fr.size * F, 18)
+            nr = fr.size * F
+            rows.append(np.repeat(np.arange(r0, r0 + nr), 18))
+            cols.append(np.tile(vcols, nr))
+            vals.append(coef.reshape(-1))
+            ub.append(np.tile(L.corr_offsets[s_], fr.size))
+            keys.append(_CORRIDOR_KEY + ((s_ * 4096 + np.arange(fr.size)[:, None]) * 64 + np.arange(F)).reshape(-1))
+            r0 += nr
+    rows, cols, vals, ub = (np.concatenate(z) for z in (rows, cols, vals, ub))
+    keys = np.concatenate(keys).astype(np.int64)
+    G = sp.coo_matrix((vals, (rows, cols)), shape=(r0, L.n)).tocsc()
+    h = ub - G @ L.x_fixed
+    A = sp.csc_matrix(G[:, L.free])
+    return QPData(P_full, sp.csc_matrix(P), q, A, np.full(r0, -np.inf), h, L.free, L.x_fixed, keys)
+
+
+# --------------------------------------------------------------------------- active set
+def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarray, working: np.ndarray,
+                  *, groups: np.ndarray | None = None, max_iter: int = 60,
+                  tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
+    """Exact solution of min 1/2 x^T P x + q^T x s.t. A x <= u by a primal-dual active-set method.
+
+    Each iteration solves the KKT system of the working set W (rows held as equalities) with a
+    sparse LU, then adds the violated rows and drops the rows with a negative multiplier (all at
+    once first, but at most the most violated row of each of the ``groups`` (the faces of one
+    ball or one checkpoint), one at a time after ``max_iter // 2`` iterations). A tiny
+    regularisation (1e-12 relative) keeps the KKT matrix regular when working rows are
+    linearly dependent (several faces of a polyhedron meeting at a vertex). Returns
+    ``(x, working, converged, iterations)``; ``converged`` means primal feasible within ``tol``
+    (1 + |u|)-relative and dual feasible, i.e. optimal.
+    """
+    n = P.shape[0]
+    W = np.asarray(working, dtype=bool).copy()
+    pscale = max(float(np.max(np.abs(P.data))) if P.nnz else 1.0, 1e-300)
+    x = np.zeros(n)
+    it = 0
+    for it in range(1, max_iter + 1):
+        idx = np.flatnonzero(W)
+        if idx.size:
+            Aw = A[idx]
+            K = sp.bmat([[P, Aw.T], [Aw, -1e-12 * pscale * sp.identity(idx.size)]], format="csc")
+            z = spla.splu(K).solve(np.concatenate([-q, u[idx]]))
+            x, lam = z[:n], z[n:]
+        else:
+            x = spla.splu(P).solve(-q) if n else np.zeros(0)
+            lam = np.zeros(0)
+        viol = A @ x - u
+        add = (viol > tol * (1.0 + np.abs(u))) & ~W
+        lscale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
+        neg = lam < -1e-9 * lscale
+        if not add.any() and not neg.any():
+            return x, W, True, it
+        if it <= max_iter // 2:
+            W[idx[neg]] = False
+            if groups is not None and add.any():
+                cand = np.flatnonzero(add)
+                order = cand[np.lexsort((-viol[cand], groups[cand]))]
+                first = np.ones(order.size, dtype=bool)
+                first[1:] = groups[order[1:]] != groups[order[:-1]]
+                W[order[first]] = True
+            else:
+                W |= add
+        elif neg.any():
+            W[idx[np.argmin(lam)]] = False
+        else:
+            W[int(np.argmax(np.where(add, viol, -np.inf)))] = True
+    return x, W, False, it
+
+
+# --------------------------------------------------------------------------- the solution
+@dataclass(frozen=True)
+class MinJerkSolution:
+    """Solution of QP (1).
+
+    trajectory: one quintic per segment.  knot_states: (K, 3, 3) rows p, v, a per knot.
+    corridor_excursion_m: (S,) largest exact distance outside each segment's corridor (0: none).
+    autonext_distance_m: (K,) exact distance of each autonext knot from its waypoint (nan else).
+    n_checkpoints: corridor checkpoints in the last QP.  solves: linear/QP solves used.
+    osqp_calls: how many of them were OSQP.  cost: int ||jerk||^2 dt.
+    """
+
+    trajectory: PiecewisePolynomial
+    knot_states: np.ndarray
+    corridor_excursion_m: np.ndarray
+    autonext_distance_m: np.ndarray
+    n_checkpoints: int
+    solves: int
+    osqp_calls: int
+    cost: float
+
+    @property
+    def max_corridor_excursion_m(self) -> float:
+        return float(np.max(self.corridor_excursion_m)) if self.corridor_excursion_m.size else 0.0
+
+
+def trajectory_from_knots(x: np.ndarray, durations: np.ndarray) -> tuple[PiecewisePolynomial, np.ndarray]:
+    """Quintic-Hermite trajectory (and its (S, 3, 6) coefficients) from the full knot vector."""
+    T = np.asarray(durations, dtype=float)
+    K = T.size + 1
+    X = x.reshape(K, 3, 3)  # knot, deriv, axis
+    loc = np.concatenate([X[:-1], X[1:]], axis=1)  # (S, 6, 3)
+    coef = np.einsum("sij,sja->sai", hermite_matrices(T), loc)
+    return PiecewisePolynomial(T, coef), coef
+
+
+def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np.ndarray):
+    """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius."""
+    pr = problem
+    S = pr.n_segments
+    exc = np.zeros(S)
+    taus = np.zeros(S)
+    has = np.flatnonzero(np.isfinite(pr.corridor_radii))
+    if has.size == 0:
+        return exc, taus
+    A0 = pr.corridor_axes[has, 0]
+    u = pr.corridor_axes[has, 1] - A0
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    r = coef[has].copy()
+    r[:, :, 0] -= A0
+    # distance^2 = ||r||^2 - (r . u)^2
+    ru = np.einsum("sak,sa->sk", r, u)
+    sq = squared_norm_coeffs(r)
+    for m in range(ru.shape[1]):
+        sq[:, m : m + ru.shape[1]] -= ru[:, m : m + 1] * ru
+    vals, tau = batch_poly_max(sq, np.asarray(durations)[has])
+    exc[has] = np.maximum(np.sqrt(np.maximum(vals, 0.0)) - pr.corridor_radii[has], 0.0)
+    taus[has] = tau
+    return exc, taus
+
+
+# --------------------------------------------------------------------------- the solver
+class MinJerkSolver:
+    """Stateful solver of QP (1) for one problem: OSQP set up once, updated and warm-started.
+
+    The corridor checkpoints it adds are kept (as fractions of their segment) for later calls
+    with other durations, which keeps the QP's sparsity, so OSQP is only updated.
+
+    corridor_tol_m: an excursion above this is fixed by a new checkpoint.  max_rounds: limit on
+    the checkpoint-insertion rounds per solve.  eps: OSQP's absolute/relative tolerance (its
+    solution is then polished, i.e. re-solved exactly on its active set).
+    """
+
+    def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
+                 eps: float = 1e-4, initial_checkpoints: int = 0) -> None:
+        self.problem = problem
+        self.corridor_tol_m = float(corridor_tol_m)
+        self.max_rounds = int(max_rounds)
+        self.eps = float(eps)
+        self._layout = _Layout(problem)
+        self._initial_checkpoints = int(initial_checkpoints)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget checkpoints, the OSQP set-up and its warm start."""
+        S = self.problem.n_segments
+        base = (np.arange(1, self._initial_checkpoints + 1) / (self._initial_checkpoints + 1))
+        self.checkpoints = [base.copy() if np.isfinite(self.problem.corridor_radii[s]) else np.zeros(0)
+                            for s in range(S)]
+        self._osqp = None
+        self._pattern = None
+        self._warm = None
+        self._active_keys = np.zeros(0, dtype=np.int64)
+        self.total_active_set = 0
+        self.total_solves = 0
+        self.total_osqp = 0
+
+    # -- linear algebra
+    def _direct(self, qp: QPData) -> np.ndarray:
+        if qp.free.size == 0:
+            return np.zeros(0)
+        return spla.spsolve(qp.P_full, -qp.q)
+
+    def _osqp_solve(self, qp: QPData) -> np.ndarray:
+        pattern = (qp.P.indptr.tobytes(), qp.P.indices.tobytes(), qp.A.indptr.tobytes(), qp.A.indices.tobytes())
+        if self._osqp is None or pattern != self._pattern:
+            self._osqp = osqp.OSQP()
+            self._osqp.setup(qp.P, qp.q, qp.A, qp.l, qp.u, verbose=False, eps_abs=self.eps, eps_rel=self.eps,
+                             polishing=False, max_iter=20000, scaling=10)
+            self._pattern = pattern
+            if self._warm is not None and self._warm[0].size == qp.P.shape[0]:
+                self._osqp.warm_start(x=self._warm[0])
+        else:
+            self._osqp.update(Px=qp.P.data, q=qp.q, Ax=qp.A.data, u=qp.u)
+            if self._warm is not None:
+                self._osqp.warm_start(x=self._warm[0], y=self._warm[1])
+        res = self._osqp.solve()
+        self.total_osqp += 1
+        status = res.info.status
+        if status not in ("solved", "solved inaccurate") or res.x is None or not np.all(np.isfinite(res.x)):
+            raise MinJerkError(f"minimum-jerk QP: OSQP returned '{status}' (autonext balls and corridors "
+                               "may be incompatible with the fixed waypoints)")
+        self._warm = (res.x.copy(), res.y.copy())
+        return res.x
+
+    # -- main entry
+    def _qp_solve(self, qp: QPData) -> np.ndarray:
+        """Exact QP solution: active set warm-started from the last working set, OSQP as a fallback guess."""
+        active = np.isin(qp.row_keys, self._active_keys)
+        groups = qp.row_keys // 64
+        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, active, groups=groups)
+        self.total_active_set += 1
+        if not ok:
+            # OSQP (moderate accuracy) to guess the active set, then the exact active-set finish
+            xo = self._osqp_solve(qp)
+            guess = (qp.A @ xo) >= qp.u - 1e-3 * (1.0 + np.abs(qp.u))
+            x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=200)
+            if not ok:
+                viol = float(np.max(qp.A @ x - qp.u)) if qp.A.shape[0] else 0.0
+                if viol > 1e-6:
+                    raise MinJerkError(f"minimum-jerk QP: no exact solution found (constraint violation {viol:.2e})")
+        self._active_keys = qp.row_keys[W]
+        return x
+
+    def solve(self, durations: np.ndarray) -> MinJerkSolution:
+        """Solve QP (1) for the given durations, adding corridor checkpoints until no excursion."""
+        pr = self.problem
+        L = self._layout
+        T = np.asarray(durations, dtype=float).reshape(-1)
+        if T.size != pr.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
+            raise MinJerkError(f"need {pr.n_segments} finite durations > 0, got {T}")
+        solves = 0
+        osqp_calls0 = self.total_osqp
+        for _ in range(self.max_rounds + 1):
+            qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
+            xf = None
+            if qp.A.shape[0] == 0 or self._active_keys.size == 0:
+                # the unconstrained optimum is the solution when it satisfies every inequality
+                xf = self._direct(qp)
+                solves += 1
+                if qp.A.shape[0] and np.any(qp.A @ xf > qp.u + 1e-9 * (1 + np.abs(qp.u))):
+                    xf = None
+            if xf is None:
+                xf = self._qp_solve(qp)
+                solves += 1
+            x = qp.x_fixed.copy()
+            x[qp.free] = xf
+            traj, coef = trajectory_from_knots(x, T)
+            exc, taus = corridor_excursions(pr, coef, T)
+            bad = np.flatnonzero(exc > self.corridor_tol_m)
+            added = False
+            for s_ in bad:
+                frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
+                # a point fixed by the knots cannot move: no checkpoint there
+                w = hermite_position_weights(np.array([frac * T[s_]]), np.array([T[s_]]))[0]
+                movable = any(L.red[_var(s_ + j // 3, j % 3, 0)] >= 0 and abs(w[j]) > 1e-9 for j in range(6))
+                cp = self.checkpoints[s_]
+                if movable and not np.any(np.abs(cp - frac) < 1e-12):
+                    self.checkpoints[s_] = np.append(cp, frac)  # append: row keys stay stable
+                    added = True
+            if not added:
+                break
+        self.total_solves += solves
+        K = pr.n_knots
+        knots = x.reshape(K, 3, 3)
+        dist = np.full(K, np.nan)
+        for k, kind in enumerate(pr.kinds):
+            if kind is KnotKind.AUTONEXT:
+                dist[k] = float(np.linalg.norm(knots[k, 0] - pr.positions[k]))
+        H = qp.P_full
+        xf = x[qp.free]
+        cost = float(0.5 * xf @ (H @ xf) + qp.q @ xf + self._fixed_cost(x, T))
+        ncp = int(sum(c.size for c in self.checkpoints))
+        return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, self.total_osqp - osqp_calls0, cost)
+
+    def _fixed_cost(self, x: np.ndarray, T: np.ndarray) -> float:
+        """Part of x^T H x from fixed-fixed pairs (so that ``cost`` is the full jerk integral)."""
+        L = self._layout
+        Hs = hermite_jerk_hessians(T)
+        hv = np.broadcast_to(Hs[:, None], (self.problem.n_segments, 3, 6, 6)).reshape(-1)
+        cc = (L.red[L.h_rows] < 0) & (L.red[L.h_cols] < 0)
+        return float(np.sum(hv[cc] * x[L.h_rows[cc]] * x[L.h_cols[cc]]))
+
+
+def solve_min_jerk(problem: MinJerkProblem, durations: np.ndarray, **solver_options) -> MinJerkSolution:
+    """One-shot QP (1): ``MinJerkSolver(problem, **solver_options).solve(durations)``."""
+    return MinJerkSolver(problem, **solver_options).solve(durations)

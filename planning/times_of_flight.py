@@ -1,0 +1,196 @@
+"""Times of flight: the upper level of the bilevel optimisation (2), Sec. III-B.
+
+    min sum_i dt_i  s.t.  dt_i >= dt_i,min                       (camera rate, Sec. III-B)
+                          ||v(t)|| <= v~_i          on segment i  (clamped reference speed)
+                          ||a(t) + lambda (v(t) - v_wind)|| <= a_max   everywhere
+                          ||j(t)|| <= j_max                            everywhere
+
+where the trajectory is the minimum-jerk solution of QP (1) for ``dt`` (:mod:`.min_jerk`). All
+constraints are checked exactly in continuous time (maxima of polynomials from the roots of their
+derivatives).
+
+Strategy (DESIGN.md). Pure minimum jerk with fixed positions scales exactly with a common time
+factor k: v as 1/k, a as 1/k^2, j as 1/k^3 (the drag and wind terms break this). That law, applied
+per leg, gives the update: each leg's duration is multiplied by the factor that would bring its
+most binding ratio (value / limit) to a target just below 1, e.g. ``(r_v / target)`` for the
+speed, ``(r_a / target)^(1/2)``, ``(r_j / target)^(1/3)``; all legs are updated together (the QP
+couples neighbours, so this is iterated, with per-leg damping where a leg oscillates) until every
+leg is feasible and either has a constraint active within ``tol`` (1 %) or sits at its lower
+bound, i.e. no leg can shrink. The speed at a knot is shared by the two legs that meet there, so
+the bound of the neighbouring leg at a shared knot ("junction_speed") counts for both.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .flight_plan import Limits, PlanError
+from .min_jerk import MinJerkProblem, MinJerkSolution, MinJerkSolver, batch_poly_max, squared_norm_coeffs
+from .polynomial import poly_derivative
+
+__all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios", "CONSTRAINT_NAMES"]
+
+CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk")
+
+
+@dataclass(frozen=True)
+class TimesOfFlight:
+    """Result of (2).
+
+    durations: (S,) times of flight [s].  active: per leg, the constraints active within the
+    tolerance ("speed", "junction_speed", "acc", "jerk", "camera_rate" or "min_time" for the lower
+    bound).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
+    (one QP (1) solve each).  ratios: (S, 4) value / limit per leg for CONSTRAINT_NAMES.
+    converged: every leg active within the tolerance (else the result is feasible, not tight).
+    """
+
+    durations: np.ndarray
+    active: tuple[tuple[str, ...], ...]
+    solution: MinJerkSolution
+    iterations: int
+    ratios: np.ndarray
+    converged: bool
+
+    @property
+    def total_s(self) -> float:
+        return float(np.sum(self.durations))
+
+
+def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limits: Limits,
+                      wind: np.ndarray | None = None) -> np.ndarray:
+    """(S, 4) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk."""
+    traj = solution.trajectory
+    c = traj.coefficients
+    T = traj.durations
+    vlim = np.asarray(speed_limits, dtype=float)
+    vc = poly_derivative(c, 1)[:, :, :-1]
+    ac = poly_derivative(c, 2)[:, :, :-2] + limits.drag * vc[:, :, :-1]
+    if wind is not None and limits.drag != 0.0:
+        ac = ac.copy()
+        ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
+    jc = poly_derivative(c, 3)[:, :, :-3]
+    vmax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(vc), T)[0], 0.0))
+    amax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(ac), T)[0], 0.0))
+    jmax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(jc), T)[0], 0.0))
+    ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
+    S = T.size
+    junction = np.zeros(S)
+    if S > 1:
+        junction[1:] = np.maximum(junction[1:], ks[1:-1] / vlim[:-1])  # start of s vs. leg s-1
+        junction[:-1] = np.maximum(junction[:-1], ks[1:-1] / vlim[1:])  # end of s vs. leg s+1
+    return np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max], axis=1)
+
+
+def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
+    """Per-leg duration factor from the time-scaling law (v ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
+    f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target)], 1)
+    return np.max(f, axis=1)
+
+
+def optimise_times_of_flight(
+    problem: MinJerkProblem,
+    speed_limits: np.ndarray,
+    limits: Limits,
+    *,
+    wind: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
+    camera_durations: np.ndarray | None = None,
+    initial: np.ndarray | None = None,
+    solver: MinJerkSolver | None = None,
+    tol: float = 0.01,
+    target: float = 0.996,
+    max_iter: int = 200,
+    floor_s: float = 1e-2,
+) -> TimesOfFlight:
+    """Solve (2) for ``problem``; deterministic.
+
+    speed_limits: (S,) clamped v~_i [m/s].  min_durations: (S,) lower bounds dt_i,min [s] (the
+    camera-rate bound, possibly raised by the online margin); ``floor_s`` is an absolute floor.
+    camera_durations: (S,) the camera part of min_durations, only used to name an active lower
+    bound "camera_rate" (else "min_time"); defaults to min_durations.
+    initial: (S,) first guess [s]; default from the leg lengths and the limits.
+    solver: a MinJerkSolver for ``problem`` to reuse (its checkpoints and OSQP warm start).
+    """
+    S = problem.n_segments
+    vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
+    if vlim.size != S or np.any(~(vlim > 0)):
+        raise PlanError(f"need {S} speed limits > 0, got {vlim}")
+    w = np.zeros(3) if wind is None else np.asarray(wind, dtype=float).reshape(3)
+    if limits.drag * np.linalg.norm(w) >= limits.acc_max:
+        raise PlanError(f"wind {np.linalg.norm(w):.2f} m/s needs drag * wind < acc_max: no feasible times of flight")
+    lo = np.zeros(S) if min_durations is None else np.asarray(min_durations, dtype=float).reshape(S)
+    if np.any(~np.isfinite(lo)) or np.any(lo < 0):
+        raise PlanError(f"min_durations must be finite and >= 0, got {lo}")
+    cam = lo if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
+    lo = np.maximum(lo, floor_s)
+    solver = solver or MinJerkSolver(problem)
+    if initial is None:
+        Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
+        dt = np.maximum.reduce([Lg / vlim, np.sqrt(2.0 * Lg / limits.acc_max), np.cbrt(6.0 * Lg / limits.jerk_max)])
+    else:
+        dt = np.asarray(initial, dtype=float).reshape(S).copy()
+    dt = np.maximum(dt, lo)
+    it = 0
+
+    def evaluate(d):
+        nonlocal it
+        it += 1
+        so = solver.solve(d)
+        rr = constraint_ratios(so, vlim, limits, w)
+        return so, rr, np.max(rr, axis=1)
+
+    # phase 1: a feasible start. Grow every leg by the scaling law of its worst ratio (a common
+    # factor where all legs violate keeps the min-jerk shape, so this converges in a few steps).
+    sol, r, rmax = evaluate(dt)
+    for _ in range(60):
+        if np.all(rmax <= 1.0):
+            break
+        f = _leg_factor(r, target)
+        kglob = float(np.max(f))
+        dt = np.maximum(dt * kglob, lo)
+        sol, r, rmax = evaluate(dt)
+    else:
+        raise PlanError("times of flight: could not find feasible durations")
+    # phase 2: shrink legs that are not tight, from feasible point to feasible point.
+    alpha = np.ones(S)
+    converged = False
+    for _ in range(max_iter):
+        at_lo = dt <= lo * (1 + 1e-9)
+        tight = (rmax >= 1.0 - tol) | at_lo
+        movable = ~tight & (alpha > 1e-3)
+        if not np.any(movable):
+            converged = bool(np.all(tight))
+            break
+        f = _leg_factor(r, target)
+        step = np.where(movable, np.minimum(f, 1.0) ** alpha, 1.0)
+        prop = np.maximum(dt * step, lo)
+        for attempt in range(4):
+            psol, pr_, prmax = evaluate(prop)
+            viol = prmax > 1.0
+            if not np.any(viol):
+                break
+            # undo the moves near the violations (the QP couples neighbours) and damp them
+            near = viol.copy()
+            for _k in range(attempt + 1):
+                near[1:] |= near[:-1].copy()
+                near[:-1] |= near[1:].copy()
+            moved = prop < dt
+            alpha = np.where(near & moved, alpha * 0.3, alpha)
+            prop = np.where(near, dt, prop)
+            if not np.any(prop < dt):
+                break
+        if np.any(viol) or not np.any(prop < dt):
+            continue
+        moved = prop < dt
+        alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
+        dt, sol, r, rmax = prop, psol, pr_, prmax
+    active = []
+    for s in range(S):
+        names = [CONSTRAINT_NAMES[k] for k in range(4) if r[s, k] >= 1.0 - tol]
+        if dt[s] <= lo[s] * (1 + 1e-9) + 1e-12:
+            names.append("camera_rate" if cam[s] >= lo[s] * (1 - 1e-9) and cam[s] > 0 else "min_time")
+        active.append(tuple(names))
+    dt = dt.copy()
+    dt.setflags(write=False)
+    return TimesOfFlight(dt, tuple(active), sol, it, r, converged)
