@@ -71,6 +71,7 @@ def _run_check(args: argparse.Namespace) -> int:
         except LongtakeError as e:
             print(_error_line(e), file=sys.stderr)
             rc = EXIT_USER_ERROR
+            continue
         except PlanError as e:  # not expected after the loader's checks; still one line
             print(f"{f}: {_error_line(e)}", file=sys.stderr)
             rc = EXIT_USER_ERROR

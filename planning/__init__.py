@@ -6,3 +6,5 @@ __all__ = [
     "AngleBehaviour", "AngleMode", "FlightPlan", "Limits", "PlanError", "Waypoint", "WaypointType",
     "PiecewisePolynomial", "quintic_hermite",
 ]
+from .camera_reference import CameraReference, camera_reference, leg_min_durations, max_rates  # noqa: E402
+__all__ += ["CameraReference", "camera_reference", "leg_min_durations", "max_rates"]
