@@ -40,9 +40,10 @@ class AttitudeGains:
 def attitude_error(R, b1, b2, b3):
     """``(e_R, M)`` for actual rotation ``R`` (3x3 nested sequence, world-from-body) and desired
     axes ``b1, b2, b3`` (world); ``M = R_d^T R`` with ``M[a][b] = b_a . r_b``."""
-    r = ((R[0][0], R[1][0], R[2][0]), (R[0][1], R[1][1], R[2][1]), (R[0][2], R[1][2], R[2][2]))
-    bd = (b1, b2, b3)
-    M = [[bd[a][0] * r[b][0] + bd[a][1] * r[b][1] + bd[a][2] * r[b][2] for b in range(3)] for a in range(3)]
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
+    M = [[b[0] * r00 + b[1] * r10 + b[2] * r20,
+          b[0] * r01 + b[1] * r11 + b[2] * r21,
+          b[0] * r02 + b[1] * r12 + b[2] * r22] for b in (b1, b2, b3)]
     e = (0.5 * (M[2][1] - M[1][2]), 0.5 * (M[0][2] - M[2][0]), 0.5 * (M[1][0] - M[0][1]))
     return e, M
 
@@ -58,8 +59,11 @@ def attitude_torque(R, omega, b1, b2, b3, omega_d, omega_dot_d, gains: AttitudeG
     """
     e, M = attitude_error(R, b1, b2, b3)
     # W = R^T R_d = M^T; omega_dB = W omega_d.
-    wd = [M[0][a] * omega_d[0] + M[1][a] * omega_d[1] + M[2][a] * omega_d[2] for a in range(3)]
-    wdd = [M[0][a] * omega_dot_d[0] + M[1][a] * omega_dot_d[1] + M[2][a] * omega_dot_d[2] for a in range(3)]
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M
+    w0, w1, w2 = omega_d
+    wd = (m00 * w0 + m10 * w1 + m20 * w2, m01 * w0 + m11 * w1 + m21 * w2, m02 * w0 + m12 * w1 + m22 * w2)
+    w0, w1, w2 = omega_dot_d
+    wdd = (m00 * w0 + m10 * w1 + m20 * w2, m01 * w0 + m11 * w1 + m21 * w2, m02 * w0 + m12 * w1 + m22 * w2)
     p, q, r = omega[0], omega[1], omega[2]
     # omega x omega_dB
     cx = (q * wd[2] - r * wd[1], r * wd[0] - p * wd[2], p * wd[1] - q * wd[0])

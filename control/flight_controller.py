@@ -94,7 +94,7 @@ class FlightController:
     """``reset()``, then ``step(state, ref, heading, v_wind_est) -> rotor thrusts (4,) [N]``.
 
     After each step, ``thrust`` [N], ``torque`` [N m] (3,) and ``R_des`` (3x3, world from desired
-    body) hold what was asked, for logging.
+    body) give what was asked, for logging.
     """
 
     def __init__(self, params: FlightControllerParams | None = None) -> None:
@@ -106,7 +106,7 @@ class FlightController:
         self.position.reset()
         self.thrust = self.params.mass * self.params.gravity
         self.torque = [0.0, 0.0, 0.0]
-        self.R_des = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        self._b = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
     def step(self, state, ref: TrajectoryReference, heading: HeadingCommand,
              v_wind_est=_ZERO3) -> np.ndarray:
@@ -129,6 +129,10 @@ class FlightController:
                               P.attitude, P.inertia, heading.tau_z)
         # Collective: the desired force projected on the actual body z axis.
         f = F[0] * R[0][2] + F[1] * R[1][2] + F[2] * R[2][2]
-        self.thrust, self.torque = f, tau
-        self.R_des = ((b1[0], b2[0], b3[0]), (b1[1], b2[1], b3[1]), (b1[2], b2[2], b3[2]))
+        self.thrust, self.torque, self._b = f, tau, (b1, b2, b3)
         return mix(f, tau, P.mixer)
+
+    @property
+    def R_des(self) -> np.ndarray:
+        """Desired attitude of the last step (3, 3), world from desired body."""
+        return np.array(self._b).T

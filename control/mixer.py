@@ -95,18 +95,19 @@ def mix(thrust: float, torque_body, params: MixerParams) -> np.ndarray:
     tx, ty, tz = float(torque_body[0]), float(torque_body[1]), float(torque_body[2])
     f = float(thrust)
     lo, hi = params.thrust_min, params.thrust_max
-    base, rp, yw = [], [], []
-    for r in params._inverse_rows:
-        base.append(r[0] * f)
-        rp.append(r[1] * tx + r[2] * ty)
-        yw.append(r[3] * tz)
+    base = [r[0] * f for r in params._inverse_rows]
+    rp = [r[1] * tx + r[2] * ty for r in params._inverse_rows]
     u = [b + q for b, q in zip(base, rp)]
     if min(u) >= lo and max(u) <= hi:
-        a = _largest_scale(u, yw, lo, hi)
-        out = [ui + a * yi for ui, yi in zip(u, yw)]
-    elif min(base) >= lo and max(base) <= hi:
+        yw = [r[3] * tz for r in params._inverse_rows]
+        out = [x + y for x, y in zip(u, yw)]
+        if min(out) < lo or max(out) > hi:
+            a = _largest_scale(u, yw, lo, hi)
+            out = [x + a * y for x, y in zip(u, yw)]
+        return np.array(out)
+    if min(base) >= lo and max(base) <= hi:
         b = _largest_scale(base, rp, lo, hi)
-        out = [bi + b * ri for bi, ri in zip(base, rp)]
+        out = [x + b * y for x, y in zip(base, rp)]
     else:
         out = u
     return np.array([lo if x < lo else (hi if x > hi else x) for x in out])

@@ -18,7 +18,7 @@ from longtake.sim.errors import FlightError, RateError
 from longtake.sim.rates import compute_n_steps
 from longtake.sim.vehicle import Vehicle, VehicleState
 
-__all__ = ["FlightLog", "FlightLoop"]
+__all__ = ["FlightLog", "FlightLoop", "sampled_reference", "demo_trajectory", "DEMO_WAYPOINTS"]
 
 
 @dataclass
@@ -162,3 +162,56 @@ class FlightLoop:
             err.log = log(kk + 1)
             raise
         return log(rows)
+
+
+def sampled_reference(trajectory, control_dt: float, duration_s: float | None = None
+                      ) -> Callable[[float], TrajectoryReference]:
+    """``reference_fn`` for :meth:`FlightLoop.fly` from a trajectory with ``evaluate(t, derivative)``
+    (e.g. :class:`~longtake.planning.PiecewisePolynomial`): p, v, a, j are evaluated once,
+    vectorised, on the grid ``k * control_dt``; a time on the grid (within 1e-6 of a step) is
+    looked up, any other time is evaluated exactly. Beyond the end the trajectory holds its end.
+    """
+    T = float(trajectory.duration if duration_s is None else duration_s)
+    n = int(math.ceil(T / control_dt - 1e-9)) + 2
+    grid = np.arange(n) * control_dt
+    tabs = [np.asarray(trajectory.evaluate(grid, k), dtype=float) for k in range(4)]
+    refs = [TrajectoryReference(tabs[0][i], tabs[1][i], tabs[2][i], tabs[3][i]) for i in range(n)]
+
+    def reference_fn(t: float) -> TrajectoryReference:
+        k = int(round(t / control_dt))
+        if 0 <= k < n and abs(t - k * control_dt) < 1e-6:
+            return refs[k]
+        return TrajectoryReference.from_trajectory(trajectory, t)
+
+    return reference_fn
+
+
+DEMO_WAYPOINTS = ((0.0, 0.0, 2.0), (15.0, 0.0, 4.0), (25.0, 5.0, 5.0), (30.0, 20.0, 5.0), (20.0, 30.0, 3.0))
+
+
+def demo_trajectory(speed: float = 4.0, waypoints=DEMO_WAYPOINTS, end_factor: float = 1.875):
+    """A handcrafted C2 multi-segment reference for tests and benchmarks (not the planner's).
+
+    Quintic Hermite segments through ``waypoints`` [m]: stopped at both ends; at interior
+    waypoints the velocity is ``speed`` [m/s] along the chord of its neighbours and the
+    acceleration is zero. Interior segments last ``length / speed``, the first and last
+    ``end_factor`` times longer (1.875 is the peak-to-mean speed ratio of a rest-to-rest quintic).
+    Returns a :class:`~longtake.planning.PiecewisePolynomial`.
+    """
+    from longtake.planning.polynomial import PiecewisePolynomial, quintic_hermite
+
+    P = np.asarray(waypoints, dtype=float)
+    n = len(P)
+    V = np.zeros_like(P)
+    for i in range(1, n - 1):
+        d = P[i + 1] - P[i - 1]
+        V[i] = speed * d / np.linalg.norm(d)
+    z = np.zeros(3)
+    durations, coeffs = [], []
+    for i in range(n - 1):
+        T = float(np.linalg.norm(P[i + 1] - P[i])) / speed
+        if i == 0 or i == n - 2:
+            T *= end_factor if n > 2 else 1.0
+        durations.append(T)
+        coeffs.append(quintic_hermite(P[i], V[i], z, P[i + 1], V[i + 1], z, T))
+    return PiecewisePolynomial(np.array(durations), np.array(coeffs))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -52,9 +53,8 @@ class VehicleParams:
             raise ValueError(f"VehicleParams.tilt_limit_rad must be in (0, pi], got {self.tilt_limit_rad!r}")
 
 
-@dataclass(frozen=True)
-class VehicleState:
-    """True vehicle state at time ``t`` [s].
+class VehicleState(NamedTuple):
+    """True vehicle state at time ``t`` [s] (immutable; a NamedTuple: cheap in the control loop).
 
     position: world ENU [m] (3,); velocity: world [m/s] (3,); quat_wxyz: body-to-world (4,);
     omega_body: body rates (p, q, r) [rad/s] (3,); R_world_body: rotation matrix (3, 3).
@@ -159,11 +159,9 @@ class Vehicle:
 
     def state(self) -> VehicleState:
         """The current true state (copies)."""
-        d = self.data
-        q = self._qpos
-        return VehicleState(t=d.time, position=q[0:3].copy(), velocity=self._linvel.copy(),
-                            quat_wxyz=q[3:7].copy(), omega_body=self._angvel.copy(),
-                            R_world_body=self._xmat.reshape(3, 3).copy())
+        q = self._qpos.copy()
+        v = self._qvel_all.copy()
+        return VehicleState(self.data.time, q[0:3], v[0:3], q[3:7], v[3:6], self._xmat.reshape(3, 3).copy())
 
     @property
     def time(self) -> float:

@@ -53,27 +53,42 @@ class Wind:
         self._gusty = bool(np.any(self._sigma > 0))
         self.reset()
 
+    _BLOCK = 1024  # normal draws are taken from the Generator in blocks of this many steps
+
     def reset(self) -> None:
         """Restart the gusts from the seed; the first gust sample is drawn from the stationary law."""
         self._rng = np.random.default_rng(self.params.seed)
-        self._gust = self._sigma * self._rng.standard_normal(3) if self._gusty else np.zeros(3)
+        g0 = self._sigma * self._rng.standard_normal(3) if self._gusty else np.zeros(3)
+        self._gust = g0.tolist()
+        self._noise: list = []
+        self._k = 0
         self._dt_cached = None
         self.t = 0.0
-        self._v = self._mean + self._gust
+        self._v = self._mean + g0
 
     def velocity(self) -> np.ndarray:
-        """Current wind velocity, world frame [m/s] (a view: copy it to keep it)."""
+        """Current wind velocity, world frame [m/s] (a view, updated in place: copy it to keep it)."""
         return self._v
 
     def step(self, dt: float) -> np.ndarray:
-        """Advance the gusts by ``dt`` [s] and return the new wind velocity (3,) [m/s]."""
+        """Advance the gusts by ``dt`` [s] and return the new wind velocity (3,) [m/s] (the same
+        array, updated in place)."""
         self.t += dt
         if self._gusty:
             if dt != self._dt_cached:
                 a = np.exp(-dt / self._tau)
-                self._a = a
-                self._b = self._sigma * np.sqrt(1.0 - a * a)
+                self._a = a.tolist()
+                self._b = (self._sigma * np.sqrt(1.0 - a * a)).tolist()
                 self._dt_cached = dt
-            self._gust = self._a * self._gust + self._b * self._rng.standard_normal(3)
-            np.add(self._mean, self._gust, out=self._v)
+            if self._k >= len(self._noise):
+                self._noise = self._rng.standard_normal((self._BLOCK, 3)).tolist()
+                self._k = 0
+            n = self._noise[self._k]
+            self._k += 1
+            a, b, g, mean = self._a, self._b, self._gust, self.params.mean
+            g0 = a[0] * g[0] + b[0] * n[0]
+            g1 = a[1] * g[1] + b[1] * n[1]
+            g2 = a[2] * g[2] + b[2] * n[2]
+            self._gust = [g0, g1, g2]
+            self._v[:] = (mean[0] + g0, mean[1] + g1, mean[2] + g2)
         return self._v

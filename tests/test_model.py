@@ -1,0 +1,171 @@
+"""The Bebop 2 MJCF model, the standalone scene and the scenario world (issue #3)."""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import math  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from longtake.control.mixer import MixerParams, allocation_matrix  # noqa: E402
+from longtake.sim.world import MODELS_DIR, build_world, poi_geom_name, world_xml  # noqa: E402
+
+BEBOP2 = MODELS_DIR / "bebop2.xml"
+SCENE = MODELS_DIR / "scene.xml"
+POIS = {"statue": np.array([25.0, 12.0, 3.0]), "tower": np.array([-10.0, 30.0, 8.0])}
+
+
+def _models():
+    return {
+        "bebop2.xml": mujoco.MjModel.from_xml_path(str(BEBOP2)),
+        "scene.xml": mujoco.MjModel.from_xml_path(str(SCENE)),
+        "world": build_world(POIS, seed=3),
+        "world_quality": build_world(POIS, quality=True, seed=4),
+    }
+
+
+@pytest.mark.parametrize("name", ["bebop2.xml", "scene.xml", "world", "world_quality"])
+def test_every_scene_steps_one_second_from_hover_without_warning(name):
+    m = _models()[name]
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("hover").id)
+    q0 = d.qpos.copy()
+    n = int(round(1.0 / m.opt.timestep))
+    mujoco.mj_step(m, d, n)
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert d.time == pytest.approx(1.0)
+    # The hover keyframe is an equilibrium: thrust = weight exactly, motors settled.
+    assert np.max(np.abs(d.qpos - q0)) < 1e-9
+    assert d.ncon == 0
+
+
+def test_model_parameters_match_design_table():
+    m = mujoco.MjModel.from_xml_path(str(BEBOP2))
+    b = m.body("bebop2").id
+    assert m.body_mass[b] == pytest.approx(0.5)
+    assert m.body_subtreemass[b] == pytest.approx(0.5)   # visual geoms carry no mass
+    np.testing.assert_allclose(m.body_inertia[b], [1.92e-3, 1.85e-3, 3.34e-3])
+    assert m.jnt_type[m.joint("root").id] == mujoco.mjtJoint.mjJNT_FREE
+    expected = {"fl": (0.088, 0.115), "fr": (0.088, -0.115), "rl": (-0.088, 0.115), "rr": (-0.088, -0.115)}
+    signs = []
+    for r, (x, y) in expected.items():
+        np.testing.assert_allclose(m.site(f"rotor_{r}").pos, [x, y, 0.0])
+        a = m.actuator(f"thrust_{r}")
+        assert m.actuator_dyntype[a.id] == mujoco.mjtDyn.mjDYN_FILTEREXACT
+        assert 0.0125 <= m.actuator_dynprm[a.id, 0] <= 0.033          # motor time constant [s]
+        np.testing.assert_allclose(m.actuator_gear[a.id, :5], [0, 0, 1, 0, 0])
+        assert abs(m.actuator_gear[a.id, 5]) == pytest.approx(0.016)
+        signs.append(np.sign(m.actuator_gear[a.id, 5]))
+        lo, hi = m.actuator_ctrlrange[a.id]
+        assert lo == 0.0 and 4 * hi / (0.5 * 9.81) == pytest.approx(2.45, abs=0.01)  # thrust-to-weight
+    # Diagonal rotors spin alike, neighbours oppositely: yaw signs (fl, fr, rl, rr) = (-, +, +, -).
+    assert signs == [-1, 1, 1, -1]
+    for s in ("gyro", "accelerometer", "body_quat"):
+        assert m.sensor(s).id >= 0
+    assert m.sensor("gyro").objid == m.site("imu").id
+
+
+def test_actuators_produce_the_mixer_wrench():
+    """Known answer: the model's rotor wrench equals the mixer's allocation matrix (same layout)."""
+    m = mujoco.MjModel.from_xml_path(str(BEBOP2))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    T = np.array([1.0, 1.7, 0.6, 2.2])
+    d.act[:4] = T
+    mujoco.mj_forward(m, d)
+    # At identity attitude body axes are world axes; qfrc_actuator on the free joint is
+    # (force world, torque body) about the body origin (= centre of mass).
+    f = d.qfrc_actuator[:6]
+    expected = allocation_matrix(MixerParams()) @ T
+    np.testing.assert_allclose([f[2], f[3], f[4], f[5]], expected, atol=1e-12)
+    np.testing.assert_allclose(f[:2], 0.0, atol=1e-12)
+
+
+def test_motor_lag_is_first_order_with_stated_time_constant():
+    m = mujoco.MjModel.from_xml_path(str(BEBOP2))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    tau = m.actuator_dynprm[0, 0]
+    d.act[:] = 1.0
+    d.ctrl[:] = 2.0
+    m.opt.gravity[:] = 0.0          # keep the body still enough; only the filter matters here
+    mujoco.mj_step(m, d, int(round(tau / m.opt.timestep)))
+    # After one time constant the exact first-order response is 1 + (1 - e^-1).
+    np.testing.assert_allclose(d.act, 1.0 + (1.0 - math.exp(-1.0)), rtol=1e-9)
+
+
+def test_camera_looks_along_body_x_with_z_up_at_identity_cam_quat():
+    m = build_world(POIS)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    yaw = 0.7
+    d.qpos[3:7] = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+    cam = m.camera("onboard").id
+    np.testing.assert_allclose(m.cam_quat[cam], [1, 0, 0, 0])
+    assert m.cam_fovy[cam] == pytest.approx(50.0)
+    assert m.body(m.cam_bodyid[cam]).name == "camera_mount"
+    assert m.body_parentid[m.cam_bodyid[cam]] == m.body("bebop2").id
+    mujoco.mj_forward(m, d)
+    R = d.cam_xmat[cam].reshape(3, 3)
+    np.testing.assert_allclose(-R[:, 2], [math.cos(yaw), math.sin(yaw), 0], atol=1e-12)  # look
+    np.testing.assert_allclose(R[:, 1], [0, 0, 1], atol=1e-12)                          # up
+    # Changing cam_quat at run time turns the camera (the virtual gimbal relies on it):
+    # a rotation about the camera's +y (up) by +20 deg turns the view to the left.
+    a = math.radians(20)
+    m.cam_quat[cam] = [math.cos(a / 2), 0, math.sin(a / 2), 0]
+    mujoco.mj_forward(m, d)
+    look = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(look, [math.cos(yaw + a), math.sin(yaw + a), 0], atol=1e-12)
+    # Off-screen buffer allows 1280x720 renders.
+    assert m.vis.global_.offwidth >= 1280 and m.vis.global_.offheight >= 720
+
+
+def test_sensors_read_the_state():
+    m = build_world()
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qvel[3:6] = [0.3, -0.2, 0.5]
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(d.sensor("gyro").data, [0.3, -0.2, 0.5])
+    np.testing.assert_allclose(d.sensor("body_quat").data, d.qpos[3:7])
+    # At hover the accelerometer measures the specific force +g along body z.
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(d.sensor("accelerometer").data, [0, 0, 9.81], atol=1e-9)
+
+
+def test_world_pois_buildings_and_render_settings():
+    path = [[0, 0, 2], [15, 0, 4], [25, 5, 5], [30, 20, 5]]
+    m = build_world(POIS, keep_clear=[path], clearance=6.0, seed=5)
+    for name, p in POIS.items():
+        g = m.geom(poi_geom_name(name))
+        np.testing.assert_allclose(g.pos, p)
+        assert g.size[0] == pytest.approx(0.5)
+        np.testing.assert_allclose(m.mat_rgba[int(g.matid[0])][:3], [1, 0, 1])
+    buildings = [m.geom(i) for i in range(m.ngeom) if (m.geom(i).name or "").startswith("building_")]
+    assert len(buildings) >= 10
+    seg = np.array(path, dtype=float)
+    for b in buildings:
+        c = b.pos[:2]
+        # Distance from the building's centre to the polyline exceeds clearance + its half-diagonal.
+        dmin = min(np.linalg.norm(c - (a[:2] + np.clip((c - a[:2]) @ (e[:2] - a[:2]) / ((e[:2] - a[:2]) @ (e[:2] - a[:2])), 0, 1) * (e[:2] - a[:2])))
+                   for a, e in zip(seg[:-1], seg[1:]))
+        assert dmin >= 6.0 + math.hypot(b.size[0], b.size[1]) - 1e-9
+    assert m.vis.quality.shadowsize == 0 and m.vis.quality.offsamples == 0
+    assert np.all(m.mat_reflectance == 0.0)
+    mq = build_world(POIS, quality=True)
+    assert mq.vis.quality.shadowsize == 4096 and mq.vis.quality.offsamples == 4
+    assert mq.mat_reflectance[int(mq.geom("ground").matid[0])] > 0
+    # Seeded placement: same seed same world, another seed another one.
+    assert world_xml(POIS, seed=5) == world_xml(POIS, seed=5)
+    assert world_xml(POIS, seed=5) != world_xml(POIS, seed=6)
+
+
+def test_world_rejects_bad_poi():
+    with pytest.raises(ValueError, match="POI 'x'"):
+        build_world({"x": np.array([1.0, 2.0])})
