@@ -31,12 +31,14 @@ __all__ = [
     "Bounds",
     "SampledTrajectory",
     "time_scaled",
+    "batched_poly_max",
     "peak_ratios",
     "worst_ratio",
     "minimal_time_scale",
     "scale_to_bounds",
     "ScaledPeer",
     "leg_times",
+    "waypoint_miss",
     "minsnap_trajectories_peer",
     "rotorpy_peer",
     "toppra_peer",
@@ -100,15 +102,62 @@ def time_scaled(traj: PiecewisePolynomial, k: float) -> PiecewisePolynomial:
     return PiecewisePolynomial(traj.durations * k, traj.coefficients / float(k) ** n)
 
 
+def batched_poly_max(coeffs: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """Exact maximum of each scalar polynomial ``coeffs[s]`` (lowest order first) on ``[0, durations[s]]``.
+
+    Candidates are both ends and the real parts of all roots of the derivative (companion-matrix
+    eigenvalues, batched over segments), clipped into the interval. Every candidate is a point
+    of the interval, so its value never exceeds the true maximum, and the real roots are among
+    the candidates, so the largest value is the maximum (to rounding). Vectorised: the same
+    answer as ``PiecewisePolynomial.norm_maxima`` at a fraction of its cost for many segments.
+    """
+    c = np.asarray(coeffs, float)
+    T = np.asarray(durations, float)
+    S, D = c.shape
+    cands = np.zeros((S, max(D, 2)))
+    cands[:, 1] = T
+    if D > 2:
+        d = c[:, 1:] * np.arange(1, D)  # derivative, (S, D-1)
+        scale = np.max(np.abs(d), axis=1, keepdims=True)
+        d = d / np.where(scale > 0, scale, 1.0)
+        big = np.abs(d) > 1e-13
+        deg = np.where(big.any(axis=1), D - 2 - np.argmax(big[:, ::-1], axis=1), 0)  # effective degree
+        for m in np.unique(deg[deg >= 1]):
+            sel = deg == m
+            comp = np.zeros((int(sel.sum()), m, m))
+            comp[:, 0, :] = -d[sel, m - 1 :: -1] / d[sel, m, None]
+            if m > 1:
+                comp[:, np.arange(1, m), np.arange(m - 1)] = 1.0
+            r = np.linalg.eigvals(comp).real
+            cands[sel, 2 : 2 + m] = np.clip(r, 0.0, T[sel, None])
+    val = np.zeros_like(cands)
+    for k in range(D - 1, -1, -1):
+        val = val * cands + c[:, k : k + 1]
+    return val.max(axis=1)
+
+
+def _square_norm(q: np.ndarray, axes=(0, 1, 2)) -> np.ndarray:
+    """Coefficients (S, 2K-1) of ``sum_axes q[:, axis](t)^2`` for q (S, 3, K)."""
+    S, _, K = q.shape
+    out = np.zeros((S, 2 * K - 1))
+    for ax in axes:
+        for i in range(K):
+            out[:, i : i + K] += q[:, ax, i : i + 1] * q[:, ax, :]
+    return out
+
+
 def _exact_peaks(traj: PiecewisePolynomial, bounds: Bounds) -> dict[str, float]:
     """Exact continuous-time peaks (polynomial roots) of the bounded quantities."""
-    vz_max, vz_min = traj.axis_extrema(1, 2)
+    T = traj.durations
+    v = traj.combination_coeffs({1: 1.0})
+    ad = traj.combination_coeffs({2: 1.0, 1: bounds.drag}, -bounds.drag * np.asarray(bounds.wind))
+    j = traj.combination_coeffs({3: 1.0})
     return {
-        "speed_h": traj.norm_maxima({1: 1.0}, axes=(0, 1)).max,
-        "climb": max(float(np.max(vz_max)), 0.0),
-        "descent": max(float(-np.min(vz_min)), 0.0),
-        "acc": traj.acceleration_maxima(bounds.drag, np.asarray(bounds.wind)).max,
-        "jerk": traj.jerk_maxima().max,
+        "speed_h": math.sqrt(max(batched_poly_max(_square_norm(v, (0, 1)), T).max(), 0.0)),
+        "climb": max(float(batched_poly_max(v[:, 2], T).max()), 0.0),
+        "descent": max(float(batched_poly_max(-v[:, 2], T).max()), 0.0),
+        "acc": math.sqrt(max(batched_poly_max(_square_norm(ad), T).max(), 0.0)),
+        "jerk": math.sqrt(max(batched_poly_max(_square_norm(j), T).max(), 0.0)),
     }
 
 
@@ -282,6 +331,21 @@ def leg_times(positions: np.ndarray, speeds: np.ndarray, *, acc: float,
     raise ValueError(f"unknown time allocation {allocation!r}: expected 'distance' or 'trapezoid'")
 
 
+def waypoint_miss(traj, positions: np.ndarray, rate_hz: float = 1000.0) -> float:
+    """Largest distance [m] from a waypoint to the trajectory (knots and ``rate_hz`` samples).
+
+    A fairness check: every peer must pass through the waypoints it was given.
+    """
+    P = np.asarray(positions, float)
+    if isinstance(traj, PiecewisePolynomial):
+        t = np.union1d(traj.sample(rate_hz), traj.knots)
+        X = traj.evaluate(t)
+    else:
+        raise TypeError("waypoint_miss needs a PiecewisePolynomial")
+    d = np.linalg.norm(X[None, :, :] - P[:, None, :], axis=2)
+    return float(np.max(np.min(d, axis=1)))
+
+
 def _fit(name: str, base, bounds: Bounds, compute_s: float, note: str) -> ScaledPeer:
     k, scaled = scale_to_bounds(base, bounds)
     return ScaledPeer(name, base, scaled, k, compute_s, note)
@@ -338,45 +402,48 @@ def rotorpy_peer(positions: np.ndarray, bounds: Bounds, *, v_avg: float, note: s
     return _fit("rotorpy MinSnap", base, bounds, dt, note)
 
 
-def toppra_peer(positions: np.ndarray, bounds: Bounds, *, box: str = "norm", note: str = "") -> ScaledPeer:
+def toppra_peer(positions: np.ndarray, bounds: Bounds, *, gridpoints: int | None = None,
+                box_factor: float = 1.0, note: str = "") -> ScaledPeer:
     """toppra: time-optimal parametrisation along a cubic spline through the waypoints, then scaled.
 
     The path is toppra's ``SplineInterpolator`` (not-a-knot cubic in the chord length) through
-    every waypoint. toppra bounds each axis separately, so the norms are given as boxes: ``box
-    = "norm"`` uses each norm bound per axis (optimistic; the scaling restores the norms),
-    ``"inscribed"`` divides by sqrt(3) for 3-D norms and sqrt(2) for the horizontal speed.
-    Vertical speed uses climb/descent. Drag and jerk are not expressible in toppra's canonical
-    second-order form and are left to the scaling. The output (``ParametrizeSpline``) is a cubic
-    spline in time; its coefficients are converted exactly. It starts and ends at rest but, unlike
-    the other peers, with a nonzero acceleration (the jerk impulse there is not counted).
+    every waypoint. toppra bounds each axis separately, so the norm bounds become boxes scaled by
+    ``box_factor``: per axis, horizontal speed ``speed_max``, vertical ``[-descent_max,
+    climb_max]``, acceleration ``acc_max`` (1: optimistic boxes, 1/sqrt(3): inscribed in the norm
+    balls; the uniform scaling restores the norms either way). Drag and jerk are not expressible
+    in toppra's canonical second-order form and are left to the scaling. ``gridpoints``: number
+    of evenly spaced gridpoints, to which the waypoints are added (the output interpolates the
+    path at the gridpoints only, so without them it would cut the waypoints' corners); None:
+    toppra's own, error-driven choice, a fine grid whose spline output has a large jerk. The output (``ParametrizeSpline``) is a cubic spline
+    in time, converted exactly. It starts and ends at rest but, unlike the other peers, with a
+    nonzero acceleration (the jerk impulse there is not counted).
     """
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
+    ta.setup_logging("WARNING")
     P = np.asarray(positions, float)
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
-    if box == "norm":
-        fh, f3 = 1.0, 1.0
-    elif box == "inscribed":
-        fh, f3 = 1.0 / math.sqrt(2.0), 1.0 / math.sqrt(3.0)
-    else:
-        raise ValueError(f"box must be 'norm' or 'inscribed', got {box!r}")
-    vlim = np.array([[-bounds.speed_max * fh, bounds.speed_max * fh],
-                     [-bounds.speed_max * fh, bounds.speed_max * fh],
-                     [-bounds.descent_max, bounds.climb_max]])
-    alim = np.tile([[-bounds.acc_max * f3, bounds.acc_max * f3]], (3, 1))
+    f = float(box_factor)
+    if not f > 0:
+        raise ValueError(f"box_factor must be > 0, got {box_factor}")
+    vlim = f * np.array([[-bounds.speed_max, bounds.speed_max], [-bounds.speed_max, bounds.speed_max],
+                         [-bounds.descent_max, bounds.climb_max]])
+    alim = f * np.tile([[-bounds.acc_max, bounds.acc_max]], (3, 1))
+    # the waypoints are gridpoints too, so the output spline passes through them
+    grid = None if gridpoints is None else np.union1d(np.linspace(0.0, ss[-1], int(gridpoints)), ss)
     t0 = time.perf_counter()
     path = ta.SplineInterpolator(ss, P)
     inst = algo.TOPPRA([constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
-                       path, parametrizer="ParametrizeSpline")
+                       path, gridpoints=grid, parametrizer="ParametrizeSpline")
     jt = inst.compute_trajectory(0.0, 0.0)
     dt = time.perf_counter() - t0
     if jt is None:
         raise RuntimeError("toppra found no parametrisation")
     cs = jt.cspl  # scipy CubicSpline in time: c[power (highest first), piece, dim], x breakpoints
     base = PiecewisePolynomial(np.diff(cs.x), np.transpose(cs.c[::-1], (1, 2, 0)))
-    return _fit(f"toppra ({box} boxes)", base, bounds, dt, note)
+    return _fit("toppra", base, bounds, dt, note)
 
 
 def ruckig_peer(positions: np.ndarray, bounds: Bounds, *, rate_hz: float = 1000.0,

@@ -92,3 +92,21 @@ def test_leg_times_allocations():
     np.testing.assert_allclose(peers.leg_times(P, 5.0, acc=2.0), [2 * math.sqrt(5.0), 2 * math.sqrt(0.5)])
     with pytest.raises(ValueError, match="unknown time allocation"):
         peers.leg_times(P, 5.0, acc=2.0, allocation="x")
+
+
+def test_batched_exact_peaks_match_polynomial_module():
+    """The vectorised exact maxima equal PiecewisePolynomial's per-segment ones (1e-9 rel)."""
+    tr = _trajectory(seed=11)
+    b = peers.Bounds(speed_max=8.0, climb_max=2.0, descent_max=1.5, acc_max=3.0, drag=0.25, jerk_max=4.0,
+                     wind=(0.5, 0.0, 0.0))
+    p = peers._exact_peaks(tr, b)
+    assert p["speed_h"] == pytest.approx(tr.norm_maxima({1: 1.0}, axes=(0, 1)).max, rel=1e-9)
+    assert p["acc"] == pytest.approx(tr.acceleration_maxima(0.25, np.array([0.5, 0, 0])).max, rel=1e-9)
+    assert p["jerk"] == pytest.approx(tr.jerk_maxima().max, rel=1e-9)
+    vz_max, vz_min = tr.axis_extrema(1, 2)
+    assert p["climb"] == pytest.approx(max(vz_max.max(), 0.0), rel=1e-9)
+    assert p["descent"] == pytest.approx(max(-vz_min.min(), 0.0), rel=1e-9)
+    # a lower-degree polynomial padded with zeros (a cubic in a quintic's slots) is handled
+    cubic = np.array([[1.0, -3.0, 0.0, 1.0, 0.0, 0.0]])  # 1 - 3t + t^3: max on [0, 2] is 3 at t=2, local max 1 at 0
+    assert peers.batched_poly_max(cubic, np.array([2.0]))[0] == pytest.approx(3.0)
+    assert peers.batched_poly_max(-cubic, np.array([2.0]))[0] == pytest.approx(1.0)  # its min is -1 at t=1
