@@ -125,46 +125,60 @@ _WINDOWS: dict[tuple[int, int], np.ndarray] = {}
 def _window(shape: tuple[int, int]) -> np.ndarray:
     w = _WINDOWS.get(shape)
     if w is None:
-        w = np.outer(np.hanning(shape[0]), np.hanning(shape[1])).astype(np.float32)
+        w = np.outer(np.hanning(shape[0]), np.hanning(shape[1]))
         _WINDOWS[shape] = w
     return w
 
 
-def _subpixel(c_minus: float, c0: float, c_plus: float) -> float:
-    """Peak offset in (-1, 1) from three samples of a phase-correlation peak.
+def _refine_peak(cross: np.ndarray, y0: float, x0: float, half: float, n: int) -> tuple[float, float]:
+    """Peak of the band-limited correlation surface near (y0, x0), on an (n x n) grid of ±half px.
 
-    Foroosh et al. (2002): for a shift ``d`` the correlation samples follow a Dirichlet kernel, so
-    ``d = c_side / (c_side + c0)`` towards the larger neighbour.
+    The surface is evaluated exactly from the normalised cross-power spectrum by a matrix DFT
+    (Guizar-Sicairos et al. 2008, "Efficient subpixel image registration algorithms"): no
+    interpolation model, so the estimate is unbiased for a pure translation.
     """
-    if c_plus >= c_minus:
-        return c_plus / (c_plus + c0) if c_plus > 0 else 0.0
-    return -c_minus / (c_minus + c0) if c_minus > 0 else 0.0
+    h, w = cross.shape
+    ky = np.fft.fftfreq(h)
+    kx = np.fft.fftfreq(w)
+    ys = y0 + np.linspace(-half, half, n)
+    xs = x0 + np.linspace(-half, half, n)
+    ey = np.exp(2j * np.pi * np.outer(ys, ky))          # (n, h)
+    ex = np.exp(2j * np.pi * np.outer(kx, xs))          # (w, n)
+    # einsum, not @: BLAS threads on small matrices are slow on a loaded 2-core machine
+    c = np.einsum("ij,jk->ik", np.einsum("ij,jk->ik", ey, cross, optimize=False), ex,
+                  optimize=False).real
+    iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
+    return float(ys[iy]), float(xs[ix])
 
 
 def phase_correlation(a: np.ndarray, b: np.ndarray, window: bool = True) -> tuple[float, float, float]:
     """Global translation from image ``a`` to image ``b`` by phase correlation (numpy FFT).
 
+    The integer peak of the inverse FFT of the normalised cross-power spectrum is refined to
+    0.01 px by evaluating the correlation surface exactly near it (matrix DFT). A Hann window
+    (default) suppresses the image borders, which do not move with the content.
+
     Returns ``(dx, dy, peak)``: ``b(x, y) ~ a(x - dx, y - dy)`` (content moved dx px right and
-    dy px down), sub-pixel, and the normalised peak height (1 = perfect match, ~0 = none).
+    dy px down) and the normalised peak height (1 = perfect match, ~0 = no match).
     """
-    a = np.asarray(a, dtype=np.float32)
-    b = np.asarray(b, dtype=np.float32)
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
     if a.shape != b.shape or a.ndim != 2:
         raise ValueError(f"need two 2-D images of one shape, got {a.shape} and {b.shape}")
     if window:
         w = _window(a.shape)
         a = (a - a.mean()) * w
         b = (b - b.mean()) * w
-    cross = np.conj(np.fft.rfft2(a)) * np.fft.rfft2(b)
+    cross = np.conj(np.fft.fft2(a)) * np.fft.fft2(b)
     cross /= np.maximum(np.abs(cross), 1e-12)
-    c = np.fft.irfft2(cross, s=a.shape)
+    c = np.fft.ifft2(cross).real
     iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
     h, w_ = c.shape
-    dy = _subpixel(c[(iy - 1) % h, ix], c[iy, ix], c[(iy + 1) % h, ix])
-    dx = _subpixel(c[iy, (ix - 1) % w_], c[iy, ix], c[iy, (ix + 1) % w_])
-    sy = iy - h if iy > h // 2 else iy
-    sx = ix - w_ if ix > w_ // 2 else ix
-    return float(sx + dx), float(sy + dy), float(c[iy, ix])
+    sy = float(iy - h if iy > h // 2 else iy)
+    sx = float(ix - w_ if ix > w_ // 2 else ix)
+    sy, sx = _refine_peak(cross, sy, sx, 1.0, 21)
+    sy, sx = _refine_peak(cross, sy, sx, 0.1, 21)
+    return sx, sy, float(c[iy, ix])
 
 
 class ImageMotionMeter:

@@ -1,9 +1,10 @@
 """Off-screen renders of the onboard camera, and the clock that says when a video frame is due.
 
-MuJoCo renders off screen through EGL (``MUJOCO_GL=egl``) or OSMesa (``MUJOCO_GL=osmesa``). The
-variable is read once, when ``mujoco`` is first imported, so :func:`ensure_gl_backend` runs at the
-import of this module, before ``import mujoco``; code that imports ``mujoco`` earlier should call it
-first (or export ``MUJOCO_GL``).
+MuJoCo renders off screen through EGL (``MUJOCO_GL=egl``) or OSMesa (``MUJOCO_GL=osmesa``). MuJoCo's
+own ``mujoco.Renderer`` reads the variable once, when ``mujoco`` is first imported;
+:class:`OnboardRenderer` makes its GL context itself (MuJoCo's EGL/OSMesa wrappers, then
+``MjrContext``/``mjr_render``), so it does not depend on the import order. :func:`ensure_gl_backend`
+still runs at the import of this module and sets ``MUJOCO_GL`` when unset.
 
 On a CPU (Mesa's software rasteriser) shadows, reflections and multisampling cost about ten times
 the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
@@ -12,10 +13,8 @@ the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import math
 import os
-import sys
 from fractions import Fraction
 
 __all__ = [
@@ -54,44 +53,55 @@ def _missing_message() -> str:
 
 
 def ensure_gl_backend(preferred: str = "egl") -> str:
-    """Choose the off-screen backend before MuJoCo is imported; return its ``MUJOCO_GL`` name.
+    """Choose the off-screen OpenGL backend, 'egl' or 'osmesa', and return its name.
 
-    ``MUJOCO_GL`` set by the user wins. Otherwise ``preferred`` ('egl') is used when its library
-    loads, else 'osmesa'. Once ``mujoco`` has been imported the choice is fixed: this then only
-    checks that it is an off-screen backend.
+    ``MUJOCO_GL`` (or ``PYOPENGL_PLATFORM``) set to one of them by the user wins. Otherwise
+    ``preferred`` is used when its library loads, else the other one, and ``MUJOCO_GL`` is set to
+    it (when unset) so that code importing ``mujoco`` later agrees. :class:`OnboardRenderer`
+    creates its GL context itself, so it works even when ``mujoco`` was imported first.
 
     Raises:
-        RenderBackendError: neither library loads, or ``mujoco`` was imported with an on-screen
-            (GLFW) or disabled backend.
+        RenderBackendError: the chosen or every library fails to load; the message names the
+            system package to install.
     """
-    if "mujoco" in sys.modules:
-        chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
-        if chosen not in _BACKENDS:
-            raise RenderBackendError(
-                f"mujoco was imported with MUJOCO_GL={chosen or '(unset)'!r}, which cannot render "
-                "off screen here: set MUJOCO_GL=egl (or osmesa) in the environment, or import "
-                "longtake.sim.renderer before mujoco")
-        return chosen
-    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if chosen:
-        if chosen in _BACKENDS and not _loadable(_BACKENDS[chosen][0]):
-            raise RenderBackendError(f"MUJOCO_GL={chosen} but its library cannot be loaded: "
-                                     f"install the system package {_BACKENDS[chosen][1]}")
-        return chosen
+    for var in ("MUJOCO_GL", "PYOPENGL_PLATFORM"):
+        chosen = os.environ.get(var, "").strip().lower()
+        if chosen in _BACKENDS:
+            if not _loadable(_BACKENDS[chosen][0]):
+                raise RenderBackendError(f"{var}={chosen} but its library cannot be loaded: "
+                                         f"install the system package {_BACKENDS[chosen][1]}")
+            return chosen
     order = [preferred] + [b for b in _BACKENDS if b != preferred]
     for backend in order:
         if backend in _BACKENDS and _loadable(_BACKENDS[backend][0]):
-            os.environ["MUJOCO_GL"] = backend
-            if backend == "osmesa":
-                os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            if not os.environ.get("MUJOCO_GL"):
+                os.environ["MUJOCO_GL"] = backend
             return backend
     raise RenderBackendError(_missing_message())
 
 
-try:  # must precede `import mujoco`
-    _BACKEND_AT_IMPORT: str | None = ensure_gl_backend()
+def _gl_context(backend: str, width: int, height: int):
+    """A current off-screen GL context of MuJoCo's EGL or OSMesa wrapper."""
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        else:
+            from mujoco.osmesa import GLContext
+        ctx = GLContext(width, height)
+        ctx.make_current()
+        return ctx
+    except Exception as err:  # ImportError, OSError, RuntimeError, OpenGL's GLError ...
+        other = "osmesa" if backend == "egl" else "egl"
+        raise RenderBackendError(
+            f"cannot create an off-screen OpenGL context with {backend} ({err}); install the "
+            f"system package {_BACKENDS[backend][1]}, or run with MUJOCO_GL={other} (package "
+            f"{_BACKENDS[other][1]}) in a fresh process") from err
+
+
+try:  # before `import mujoco` where possible, so that mujoco's own renderer agrees
+    ensure_gl_backend()
 except RenderBackendError:  # raised again, clearly, when a renderer is made
-    _BACKEND_AT_IMPORT = None
+    pass
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -117,7 +127,6 @@ class OnboardRenderer:
 
     def __init__(self, model: mujoco.MjModel, camera: str | int = "onboard", width: int = 640,
                  height: int = 360, quality: bool = False) -> None:
-        ensure_gl_backend()
         if int(width) <= 0 or int(height) <= 0:
             raise ValueError(f"image size must be positive, got {width} x {height} px")
         if isinstance(camera, str):
@@ -133,34 +142,38 @@ class OnboardRenderer:
         self.width = int(width)
         self.height = int(height)
         self.quality = bool(quality)
+        backend = ensure_gl_backend()
         g, q = model.vis.global_, model.vis.quality
         saved = (g.offwidth, g.offheight, q.offsamples)
         g.offwidth = max(g.offwidth, self.width)
         g.offheight = max(g.offheight, self.height)
         q.offsamples = max(q.offsamples, 4) if self.quality else 0
+        self._gl = None
+        self._ctx = None
         try:
-            self._renderer = mujoco.Renderer(model, self.height, self.width)
-        except Exception as err:  # EGL/OSMesa context creation failures come in many types
-            backend = os.environ.get("MUJOCO_GL", "")
-            pkg = _BACKENDS.get(backend, ("", "libegl1 or libosmesa6"))[1]
-            raise RenderBackendError(
-                f"cannot create an off-screen OpenGL context with MUJOCO_GL={backend!r} ({err}); "
-                f"install the system package {pkg}, or try MUJOCO_GL=osmesa (package "
-                f"{_BACKENDS['osmesa'][1]})") from err
+            self._gl = _gl_context(backend, g.offwidth, g.offheight)
+            self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+        except BaseException:
+            self.close()
+            raise
         finally:
             g.offwidth, g.offheight, q.offsamples = saved
-        flags = self._renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.quality
-        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.quality
+        self.backend = backend
+        self._scene = mujoco.MjvScene(model, maxgeom=10000)
+        self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.quality
+        self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.quality
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = self.camera_id
         self.scene_option = mujoco.MjvOption()
+        self._buffer = np.empty((self.height, self.width, 3), np.uint8)
 
     @property
     def scene(self) -> mujoco.MjvScene:
         """The MuJoCo scene (its ``flags`` hold the shadow/reflection settings)."""
-        return self._renderer.scene
+        return self._scene
 
     @property
     def fovy(self) -> float:
@@ -175,27 +188,45 @@ class OnboardRenderer:
     def render(self, data: mujoco.MjData, out: np.ndarray | None = None) -> np.ndarray:
         """Render the camera as seen in ``data``'s current kinematics; (height, width, 3) uint8.
 
-        The camera pose is ``data.cam_xpos/cam_xmat`` (set by ``mj_kinematics``/``mj_camlight``,
-        which :class:`~longtake.sim.gimbal.VirtualGimbal.apply` calls). ``out``, if given, is
-        filled and returned; otherwise a new array is returned.
+        The camera pose is ``data.cam_xpos/cam_xmat`` (set by ``mj_forward``/``mj_camlight``,
+        which :meth:`~longtake.sim.gimbal.VirtualGimbal.apply` calls). Row 0 is the top of the
+        image. ``out``, if given, is filled and returned; otherwise a new array is returned.
         """
-        if self._renderer is None:
+        if self._ctx is None:
             raise RuntimeError("OnboardRenderer.render called after close()")
-        self._renderer.update_scene(data, self._camera, self.scene_option)
-        return self._renderer.render(out=out)
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self.model, data, self.scene_option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjr_render(self._rect, self._scene, self._ctx)
+        mujoco.mjr_readPixels(self._buffer, None, self._rect, self._ctx)
+        if out is None:
+            return self._buffer[::-1].copy()   # OpenGL's rows go bottom-up
+        np.copyto(out, self._buffer[::-1])
+        return out
 
     def close(self) -> None:
-        """Free the GL context (idempotent)."""
-        r = getattr(self, "_renderer", None)
-        if r is not None:
-            r.close()
-        self._renderer = None
+        """Free the GL resources (idempotent)."""
+        ctx, gl = getattr(self, "_ctx", None), getattr(self, "_gl", None)
+        if ctx is not None:
+            if gl is not None:
+                gl.make_current()
+            ctx.free()
+        if gl is not None:
+            gl.free()
+        self._ctx = None
+        self._gl = None
 
     def __enter__(self) -> "OnboardRenderer":
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
 
 
 def _as_fraction(x: float, max_denominator: int) -> Fraction:
