@@ -115,19 +115,22 @@ class PositionController:
 
 
 def desired_attitude(F, psi: float):
-    """Desired body axes from the desired force ``F`` (3,) and heading ``psi`` [rad] (Lee et al.).
+    """Desired body axes from the desired force ``F`` (3,) and heading ``psi`` [rad].
 
-    ``b3 = F / |F|``, ``b2 = b3 x b1c / |.|`` with ``b1c = (cos psi, sin psi, 0)``,
-    ``b1 = b2 x b3``. Returns ``(b1, b2, b3, |F|)`` (lists of 3 floats, norm in N).
+    ``b3 = F / |F|``; ``b1 = y_c x b3 / |.|`` with ``y_c = (-sin psi, cos psi, 0)``;
+    ``b2 = b3 x b1``. Then ``b1`` is orthogonal to the horizontal ``y_c``, so it lies in the
+    vertical plane of the heading: the body x axis (the camera's neutral axis) points exactly
+    at heading ``psi`` however the vehicle tilts (Lee et al.'s ``b2 = b3 x b1c`` instead gives
+    the heading only approximately when tilted). Returns ``(b1, b2, b3, |F|)`` (lists, N).
     """
     fn = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
     b3 = [F[0] / fn, F[1] / fn, F[2] / fn]
     c, s = math.cos(psi), math.sin(psi)
-    # b3 x (c, s, 0)
-    x, y, z = -b3[2] * s, b3[2] * c, b3[0] * s - b3[1] * c
+    # (-s, c, 0) x b3
+    x, y, z = c * b3[2], s * b3[2], -s * b3[1] - c * b3[0]
     n = math.sqrt(x * x + y * y + z * z)
-    b2 = [x / n, y / n, z / n]
-    b1 = [b2[1] * b3[2] - b2[2] * b3[1], b2[2] * b3[0] - b2[0] * b3[2], b2[0] * b3[1] - b2[1] * b3[0]]
+    b1 = [x / n, y / n, z / n]
+    b2 = [b3[1] * b1[2] - b3[2] * b1[1], b3[2] * b1[0] - b3[0] * b1[2], b3[0] * b1[1] - b3[1] * b1[0]]
     return b1, b2, b3, fn
 
 
