@@ -90,8 +90,15 @@ class _Cubic:
     origin: float
     coeffs: np.ndarray  # (4,), lowest first
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_derivs", tuple(poly_derivative(self.coeffs, k) for k in (0, 1, 2)))
+
     def eval(self, t: np.ndarray, derivative: int) -> np.ndarray:
-        return _polyval(poly_derivative(self.coeffs, derivative), np.asarray(t) - self.origin)
+        return _polyval(self._derivs[derivative], np.asarray(t) - self.origin)
+
+    def eval_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = np.asarray(t) - self.origin
+        return tuple(_polyval(c, tau) for c in self._derivs)
 
     def max_abs_rate(self, t0: float, t1: float) -> float:
         """Exact max of |angle'| on [t0, t1]: at the ends or the vertex of the quadratic rate."""
@@ -215,16 +222,16 @@ class _Direction:
             f[m], f1[m], f2[m] = value, 0.0, 0.0
         return f, f1, f2
 
-    def eval(self, t: np.ndarray, derivative: int) -> np.ndarray:
+    def eval_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         tau = np.clip(np.asarray(t, dtype=float) - self.t0, 0.0, self.T)
-        out = self._held(tau)
-        if derivative > 0:
-            return out[derivative]
-        f = out[0]
+        f, f1, f2 = self._held(tau)
         if self.wrap:
             guide = np.interp(tau, self._grid, self._grid_values)
             f = f + TWO_PI * np.round((guide - f) / TWO_PI)
-        return f
+        return f, f1, f2
+
+    def eval(self, t: np.ndarray, derivative: int) -> np.ndarray:
+        return self.eval_all(t)[derivative]
 
 
 # --------------------------------------------------------------------------- the reference
@@ -255,19 +262,26 @@ class CameraReference:
         t = np.asarray(t, dtype=float)
         return np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, self.n_legs - 1)
 
+    def _eval_all(self, pieces, t) -> np.ndarray:
+        """(3, ...) angle, rate and acceleration at times ``t``."""
+        t = np.asarray(t, dtype=float)
+        tc = np.clip(t, 0.0, self.duration).reshape(-1)
+        legs = self.leg_index(tc)
+        out = np.zeros((3, tc.size))
+        if tc.size and legs[0] == legs[-1] and np.all(legs == legs[0]):
+            out[:] = pieces[int(legs[0])].eval_all(tc)
+        else:
+            for i in np.unique(legs):
+                m = legs == i
+                out[:, m] = pieces[int(i)].eval_all(tc[m])
+        outside = ((t < 0.0) | (t > self.duration)).reshape(-1)
+        out[1:, outside] = 0.0
+        return out.reshape((3,) + t.shape)
+
     def _eval(self, pieces, t, derivative: int):
         if derivative not in (0, 1, 2):
             raise ValueError(f"derivative must be 0, 1 or 2, got {derivative}")
-        t = np.asarray(t, dtype=float)
-        tc = np.clip(t, 0.0, self.duration)
-        legs = self.leg_index(tc)
-        out = np.zeros(t.shape)
-        flat_t, flat_leg, flat_out = tc.reshape(-1), legs.reshape(-1), out.reshape(-1)
-        for i in np.unique(flat_leg):
-            m = flat_leg == i
-            flat_out[m] = pieces[i].eval(flat_t[m], derivative)
-        if derivative > 0:
-            out[(t < 0.0) | (t > self.duration)] = 0.0
+        out = self._eval_all(pieces, t)[derivative]
         return out[()] if out.ndim == 0 else out
 
     def heading(self, t, derivative: int = 0):
@@ -280,7 +294,11 @@ class CameraReference:
 
     def heading_state(self, t) -> np.ndarray:
         """The MPC reference z = (psi, r, r_dot) of Eq. (3): shape (..., 3)."""
-        return np.stack([self.heading(t, k) for k in (0, 1, 2)], axis=-1)
+        return np.moveaxis(self._eval_all(self.heading_pieces, t), 0, -1)
+
+    def elevation_state(self, t) -> np.ndarray:
+        """(theta, theta', theta''): shape (..., 3)."""
+        return np.moveaxis(self._eval_all(self.elevation_pieces, t), 0, -1)
 
     def leg_end_values(self, axis: str, derivative: int = 0) -> np.ndarray:
         """(N, 2): each leg's own value at its start and at its end (one-sided at the knots)."""

@@ -24,9 +24,9 @@ waypoints:
   - {name: W0, position: [0.0, 0.0, 2.0], type: stop, heading_deg: 48, elevation_deg: -15}
   - {name: W1, position: [8.1, 8.9, 4.5], type: autonext, radius: 2.0, speed: 4.6, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W2, position: [16.2, 17.0, 10.3], type: autonext, radius: 2.0, speed: 5.4, corridor: 4.0,
+  - {name: W2, position: [16.2, 17.0, 8.0], type: autonext, radius: 2.0, speed: 5.4, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W3, position: [24.3, 23.5, 12.5], type: autonext, radius: 2.0, speed: 5.6, corridor: 4.0,
+  - {name: W3, position: [24.3, 23.5, 11.5], type: autonext, radius: 2.0, speed: 5.6, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
   - {name: W4, position: [32.4, 28.0, 14.9], type: autonext, radius: 2.0, speed: 5.4, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
@@ -118,17 +118,17 @@ waypoints:
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
   - {name: W48, position: [388.8, 2.3, 21.2], type: autonext, radius: 2.0, speed: 3.0, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W49, position: [396.9, -5.2, 22.2], type: autonext, radius: 2.0, speed: 3.4, corridor: 4.0,
+  - {name: W49, position: [396.9, -5.2, 21.0], type: autonext, radius: 2.0, speed: 3.4, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W50, position: [405.0, -13.2, 22.6], type: lock, speed: 4.2, corridor: 4.0,
+  - {name: W50, position: [405.0, -13.2, 18.0], type: lock, speed: 4.2, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W51, position: [413.1, -21.1, 22.4], type: autonext, radius: 2.0, speed: 4.2, corridor: 4.0,
+  - {name: W51, position: [413.1, -21.1, 15.0], type: autonext, radius: 2.0, speed: 4.2, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W52, position: [421.2, -27.8, 21.7], type: autonext, radius: 2.0, speed: 4.9, corridor: 4.0,
+  - {name: W52, position: [421.2, -27.8, 12.0], type: autonext, radius: 2.0, speed: 4.9, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W53, position: [429.3, -32.8, 20.6], type: autonext, radius: 2.0, speed: 4.8, corridor: 4.0,
+  - {name: W53, position: [429.3, -32.8, 9.0], type: autonext, radius: 2.0, speed: 4.8, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
-  - {name: W54, position: [437.4, -35.4, 5.0], type: autonext, radius: 2.0, speed: 5.5, corridor: 4.0,
+  - {name: W54, position: [437.4, -35.4, 6.0], type: autonext, radius: 2.0, speed: 5.5, corridor: 4.0,
      heading: {mode: tangent}, elevation: {mode: constant, deg: -15}}
   - {name: W55, position: [445.5, -35.5, 3.0], type: stop, speed: 5.7, corridor: 4.0,
      heading: {mode: smooth, to_deg: 0}, elevation: {mode: smooth, to_deg: 0}}
