@@ -113,8 +113,9 @@ class OnboardRenderer:
     """Renders one camera of a model off screen, RGB uint8 (height, width, 3).
 
     Args:
-        model: the MuJoCo model. Its off-screen buffer size and multisampling are set for the
-            GL context and restored afterwards, so the caller's model is left as it was.
+        model: the MuJoCo model. Its off-screen buffer size (set to the image size) and
+            multisampling are set for the GL context and restored afterwards, so the caller's
+            model is left as it was.
         camera: the camera's name (or id).
         width, height: image size [px] (default 640 x 360).
         quality: False (default): shadows, reflections and multisampling off, fast on a CPU;
@@ -145,8 +146,9 @@ class OnboardRenderer:
         backend = ensure_gl_backend()
         g, q = model.vis.global_, model.vis.quality
         saved = (g.offwidth, g.offheight, q.offsamples)
-        g.offwidth = max(g.offwidth, self.width)
-        g.offheight = max(g.offheight, self.height)
+        # an off-screen buffer of exactly the image size: a larger one (e.g. 1920 x 1080 in the
+        # world model) is cleared on every frame for nothing
+        g.offwidth, g.offheight = self.width, self.height
         q.offsamples = max(q.offsamples, 4) if self.quality else 0
         self._gl = None
         self._ctx = None

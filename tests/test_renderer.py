@@ -143,3 +143,49 @@ def test_frame_clock_rate_checks():
         FrameClock(30.0, 0.01, strict=True)
     with pytest.raises(RateError, match="positive"):
         FrameClock(0.0, 0.01)
+
+
+def test_world_model_marker_matches_projection():
+    """Integration with the project's world (models/bebop2.xml + sim/world.py) when it exists."""
+    world = pytest.importorskip("longtake.sim.world")
+    poi = np.array([25.0, 12.0, 3.0])
+    m = world.build_world({"statue": poi}, n_buildings=8)
+    d = mujoco.MjData(m)
+    gimbal = VirtualGimbal(m, "onboard")
+    with OnboardRenderer(m, "onboard", W, H) as r:
+        for pos, dh, de in [([0, 0, 2], 0.1, -0.05), ([10, 0, 4], -0.2, 0.08), ([18, 20, 5], 0.0, 0.0)]:
+            rel = poi - np.array(pos, float)
+            h = math.atan2(rel[1], rel[0])
+            e = math.asin(rel[2] / np.linalg.norm(rel))
+            d.qpos[:3] = pos
+            d.qpos[3:7] = [math.cos(h / 2), 0, 0, math.sin(h / 2)]
+            mujoco.mj_forward(m, d)
+            assert not gimbal.apply(d, h + dh, e + de).clamped
+            img = r.render(d)
+            uv = project_point(poi, d.cam_xpos[gimbal.cam_id],
+                               d.cam_xmat[gimbal.cam_id].reshape(3, 3), r.fovy, W, H)
+            det = find_marker(img, near=uv)
+            assert det is not None and not det.touches_border
+            assert math.hypot(det.u - uv[0], det.v - uv[1]) < 3.0
+
+
+def test_renders_even_when_mujoco_was_imported_first(tmp_path):
+    """MuJoCo reads MUJOCO_GL at import; the renderer makes its own context, so order is free."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import mujoco, numpy as np\n"
+            "from longtake.sim.renderer import OnboardRenderer\n"
+            "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><light pos=\"0 0 3\"/>"
+            "<geom type=\"sphere\" size=\"1\" rgba=\"1 0 1 1\"/><camera name=\"onboard\" "
+            "pos=\"0 0 5\"/></worldbody></mujoco>')\n"
+            "d = mujoco.MjData(m); mujoco.mj_forward(m, d)\n"
+            "img = OnboardRenderer(m, 'onboard', 64, 48).render(d)\n"
+            "print(int(img[24, 32, 0]), int(img[24, 32, 1]))\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    red, green = map(int, out.stdout.split())
+    assert red - green > 100     # the magenta sphere fills the image centre (not black)
