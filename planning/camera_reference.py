@@ -10,7 +10,8 @@ that of W_{i+1}; local time ``tau`` in ``[0, T_i]``):
 - **tangent**: along the trajectory's velocity: heading ``atan2(v_y, v_x)``, elevation
   ``atan2(v_z, ||v_xy||)``, derivatives analytic from the polynomial. Where the speed (horizontal
   speed for the heading) is below ``HOLD_SPEED`` the direction is undefined and the angle is
-  held: at the last well-defined value of the leg, or, where the leg starts slow (after a stop),
+  held (the heading also where ``||v_xy||^2 < HOLD_SPEED^2 + HOLD_STEEP^2 ||v||^2``, a nearly
+  vertical flight whose azimuth would spin; one polynomial inequality, so its ends are exact): at the last well-defined value of the leg, or, where the leg starts slow (after a stop),
   at its first well-defined value; a leg that is slow throughout holds the previous leg's end.
 - **poi**: towards the point of interest from the trajectory position, ``d = poi - p(t)``.
 - **smooth**: a cubic in time with angle and rate continuity: it starts with the previous leg's
@@ -41,6 +42,7 @@ from .polynomial import PiecewisePolynomial, poly_derivative
 
 __all__ = [
     "HOLD_SPEED",
+    "HOLD_STEEP",
     "CameraReference",
     "camera_reference",
     "camera_rate",
@@ -51,6 +53,9 @@ __all__ = [
 
 #: below this speed [m/s] (horizontal for the heading) the tangent direction is held
 HOLD_SPEED = 0.05
+#: the tangent heading is also held where the horizontal speed is below this fraction of the
+#: speed (a climb or descent steeper than about 84 deg), where the azimuth would spin
+HOLD_STEEP = 0.1
 #: below this distance [m] to the POI (horizontal for the heading) the POI direction is held
 HOLD_DISTANCE = 0.05
 #: a cubic from rest to rest peaks at 1.5 times its mean rate
@@ -157,8 +162,13 @@ class _Direction:
             u = [u0, poly_derivative(u0, 1), poly_derivative(u0, 2)]
             thr = HOLD_DISTANCE
         self._u = u
-        axes = (0, 1) if axis == "heading" else (0, 1, 2)
-        q = sum(np.convolve(u[0][a], u[0][a]) for a in axes)
+        sq = [np.convolve(u[0][a], u[0][a]) for a in range(3)]
+        if axis == "heading":
+            q = sq[0] + sq[1]
+            if kind is AngleMode.TANGENT:  # also hold where the flight is steeper than HOLD_STEEP
+                q = (1.0 - HOLD_STEEP**2) * q - HOLD_STEEP**2 * sq[2]
+        else:
+            q = sq[0] + sq[1] + sq[2]
         self._low = self._low_intervals(q, thr * thr)
         self._holds: list[tuple[float, float, float]] = []  # (a, b, value) in local time
         for a, b in self._low:

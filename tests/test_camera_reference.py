@@ -10,6 +10,7 @@ import pytest
 from longtake.planning import AngleBehaviour, AngleMode, FlightPlan, Limits, PiecewisePolynomial, PlanError, Waypoint, quintic_hermite
 from longtake.planning.camera_reference import (
     HOLD_SPEED,
+    HOLD_STEEP,
     camera_reference,
     leg_min_durations,
     max_rates,
@@ -187,6 +188,26 @@ def test_tangent_heading_on_a_vertical_leg_holds_the_previous_value():
     np.testing.assert_allclose(ref.heading(t), D(45), atol=0.0)
     v = np.linalg.norm(traj(P, [Z3, Z3], [4.0])(t, 1), axis=1)
     np.testing.assert_allclose(ref.elevation(t)[v > HOLD_SPEED], math.pi / 2, atol=1e-12)
+
+
+def test_tangent_heading_held_on_a_nearly_vertical_climb():
+    # a climb within 6 deg of the vertical: the azimuth of the small drift is not a direction
+    # to film along; the heading holds the first well-defined value (the leg starts steep),
+    # and once the climb flattens to 45 deg it follows the velocity as usual
+    P = [[0, 0, 2], [0.3, 0.2, 10], [8.3, 0.2, 18]]
+    V = [Z3, [0.5, 0, 0.5], Z3]
+    tr = traj(P, V, [5.0, 6.0])
+    ref = camera_reference(plan_of(P, [beh("tangent")] * 2, [beh("tangent")] * 2, h0=D(-60)), tr)
+    t = inside(ref, 0)
+    v = tr(t, 1)
+    steep = np.hypot(v[:, 0], v[:, 1]) ** 2 < HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1)
+    k = int(np.argmin(steep))
+    assert k > 10 and steep[:k].all() and not steep[k:].any()
+    np.testing.assert_allclose(ref.heading(t[:k]), ref.heading(t[k:k + 1])[0], atol=2e-3)
+    np.testing.assert_allclose(ref.heading(t[:k], 1), 0.0, atol=0.0)
+    t1 = inside(ref, 1)[10:-10]
+    v1 = tr(t1, 1)
+    np.testing.assert_allclose(ref.heading(t1), np.arctan2(v1[:, 1], v1[:, 0]), atol=1e-12)
 
 
 def test_poi_heading_unwrapped_around_a_full_orbit():

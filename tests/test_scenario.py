@@ -303,3 +303,11 @@ def test_scenarios_follow_the_paper():
     pano = load_scenario(SCENARIOS / "panorama.yaml").plan
     assert pano.n_legs == 1 and pano.waypoints[1].heading.mode is AngleMode.RAMP
     assert pano.limits.camera_rate_max == pytest.approx(math.radians(5))
+
+
+def test_scenario_error_survives_pickling_for_worker_processes():
+    import pickle
+
+    e = error_of(doc(waypoints__1__radius=-1))
+    e2 = pickle.loads(pickle.dumps(e))
+    assert type(e2) is ScenarioError and (e2.file, e2.field, e2.message) == (e.file, e.field, e.message)
