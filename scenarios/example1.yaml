@@ -13,7 +13,7 @@ limits:
   camera_rate_max_deg: 30
 wind: [0.0, 0.0, 0.0]
 pois:
-  fountain: [10.0, 14.0, 1.0]    # the fountain's top basin
+  fountain: [9.0, 14.0, 1.0]     # the fountain's top basin
 waypoints:
   - {name: W0, position: [0, 0, 1.5], type: stop, heading_deg: 18, elevation_deg: -5}
   - {name: W1, position: [12, 4, 3], type: autonext, radius: 1.5, speed: 4.0, corridor: 2.5,
