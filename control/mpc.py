@@ -123,12 +123,14 @@ class HeadingConstraints:
 
     r_max: yaw-rate bound [rad/s] (the smaller of the vehicle's max yaw rate and the camera
     rotation-speed limit); r_dot_max: yaw-acceleration bound [rad/s^2]; None: unbounded.
-    stride: check every stride-th T_S instant of the horizon (1: all of them).
+    stride: check every stride-th T_S instant of the horizon (1: all of them; the dense,
+    nearly parallel rows of stride 1 slow OSQP down about three-fold, for a bound held to ~2e-5
+    relative instead of ~3e-3 between the checked instants).
     """
 
     r_max: float | None = None
     r_dot_max: float | None = None
-    stride: int = 1
+    stride: int = 4
 
     def __post_init__(self) -> None:
         for name in ("r_max", "r_dot_max"):
@@ -312,6 +314,8 @@ class HeadingMPC:
         self._K = np.hstack([self.gain.Kx[0], self.gain.Ku[0], self.gain.Kr[0]])
         self.use_qp = self.constraints.active or force_qp
         self.qp_failures = 0
+        self.force_qp = force_qp
+        self.qp_solves = 0
         self._solver = None
         if self.use_qp:
             self._setup_qp()
@@ -344,14 +348,16 @@ class HeadingMPC:
             rows_x = [np.zeros((self.shape.hu, self.shape.fast.nx))]
             rows_u = [np.zeros((self.shape.hu, 1))]
             bounds = [np.full(self.shape.hu, 1e20)]
-        self._Ad = np.vstack(rows_d)
-        self._Ax = np.vstack(rows_x)
-        self._Au = np.vstack(rows_u)
-        self._bound = np.concatenate(bounds)
+        keep = np.abs(np.vstack(rows_d)).max(axis=1) > 1e-9   # rows free of dU cannot be acted on
+        self._Ad = np.vstack(rows_d)[keep]
+        self._Ax = np.vstack(rows_x)[keep]
+        self._Au = np.vstack(rows_u)[keep]
+        self._bound = np.concatenate(bounds)[keep]
         self._solver = osqp.OSQP()
         self._solver.setup(P=sp.csc_matrix(np.triu(H)), q=np.zeros(H.shape[0]), A=sp.csc_matrix(self._Ad),
                            l=-self._bound, u=self._bound, verbose=False, warm_starting=True,
-                           polishing=False, eps_abs=1e-9, eps_rel=1e-9, max_iter=20000)
+                           polishing=True, polish_refine_iter=10, alpha=1.0, eps_abs=1e-4, eps_rel=1e-4,
+                           max_iter=20000)
 
     def solve(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> tuple[float, np.ndarray]:
         """u_MPC[k] and dU from the oversampled state x = (psi, r), u_MPC[k-1], z_ref (hp, 3)."""
@@ -362,15 +368,19 @@ class HeadingMPC:
         if not self.use_qp:
             du0 = float(self._K @ np.concatenate([x, [u_prev], z_ref.ravel()]))
             return u_prev + du0, np.array([du0])
-        free = self.pred.Sx @ x + self.pred.Su[:, 0] * u_prev - z_ref.ravel()
+        du = self.gain.Kx @ x + self.gain.Ku[:, 0] * u_prev + self.gain.Kr @ z_ref.ravel()
         offset = self._Ax @ x + self._Au[:, 0] * u_prev
+        if not self.force_qp and np.all(np.abs(self._Ad @ du + offset) <= self._bound):
+            # a convex QP whose unconstrained minimiser is feasible has it as its solution
+            return u_prev + float(du[0]), du
+        free = self.pred.Sx @ x + self.pred.Su[:, 0] * u_prev - z_ref.ravel()
         self._solver.update(q=self._ThQ @ free, l=-self._bound - offset, u=self._bound - offset)
-        res = self._solver.solve()
-        if res.info.status_val not in (1, 2):   # solved / solved inaccurate
+        res = self._solver.solve(raise_error=False)
+        self.qp_solves += 1
+        if res.info.status_val not in (1, 2):   # not solved: count it
             self.qp_failures += 1
-            du = self.gain.Kx @ x + self.gain.Ku[:, 0] * u_prev + self.gain.Kr @ z_ref.ravel()
-        else:
-            du = np.asarray(res.x)
+        if res.x is not None and np.all(np.isfinite(res.x)):
+            du = np.asarray(res.x)               # also the iterate at the iteration limit
         return u_prev + float(du[0]), du
 
     def solve_gain(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> np.ndarray:

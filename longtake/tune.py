@@ -68,7 +68,7 @@ def tune_one(hp: int, hu: int, pso: PSOParams, seed: int, spec: TuningSpec = Tun
                       time.perf_counter() - t0)
 
 
-def run_tune(hp_values=(8, 10, 12, 15), hu_values=(1, 2, 3, 5), particles: int = 24, iterations: int = 40,
+def run_tune(hp_values=(6, 8, 10, 12, 15), hu_values=(1, 2, 3, 4, 5), particles: int = 32, iterations: int = 60,
              seed: int = 0, out_path: Path | str | None = DEFAULT_TUNED_PATH, workers: int | None = None,
              spec: TuningSpec = TuningSpec(), show_progress: bool = True) -> TuneResult:
     """Tune the heading MPC on the grid hp_values x hu_values (pairs with hu > hp are skipped).

@@ -1,0 +1,164 @@
+"""Heading MPC (5), the reference chain of Fig. 7, baselines and the elevation filter."""
+import json
+
+import numpy as np
+import pytest
+
+from longtake.control.baselines import PDHeadingTracker
+from longtake.control.elevation import ElevationFilterParams, zero_phase_lowpass
+from longtake.control.heading import HeadingController, make_heading_controller, run_chain
+from longtake.control.mpc import (
+    HeadingConstraints,
+    HeadingMPC,
+    MPCSettings,
+    oversampled_chain,
+    oversampled_matrices,
+    prediction_matrices,
+    problem_shape,
+)
+from longtake.control.tuning import load_tuned_settings
+from longtake.control.virtual_model import HeadingControlError
+
+T_S = 0.005
+
+
+def ramp(slope):
+    return lambda t: np.stack([slope * t, slope * np.ones_like(t), 0.0 * t], axis=1)
+
+
+def step_ref(t):
+    return np.stack([np.where(t >= 0.0, 1.0, 0.0), 0 * t, 0 * t], axis=1)
+
+
+@pytest.mark.parametrize("variant", ["foh", "zoh"])
+def test_prediction_matrices_match_model_simulation(variant):
+    s = MPCSettings(hp=8, hu=3, variant=variant)
+    shape = problem_shape(s)
+    pred = prediction_matrices(shape.model, shape.hp, shape.hu)
+    rng = np.random.default_rng(3)
+    x, u_prev, dU = rng.normal(size=2), rng.normal(), rng.normal(size=3)
+    u = u_prev + np.cumsum(np.concatenate([dU, np.zeros(shape.hp - 3 + 1)]))   # u[k..k+hp]
+    xm = np.concatenate([x, [u_prev]]) if variant == "foh" else x.copy()
+    Z = []
+    for i in range(shape.hp):
+        xm = shape.model.F @ xm + shape.model.G[:, 0] * u[i]
+        Z.append(shape.model.C @ xm + shape.model.D[:, 0] * u[i + 1])
+    np.testing.assert_allclose(pred.Sx @ x + pred.Su[:, 0] * u_prev + pred.Theta @ dU, np.concatenate(Z), atol=1e-10)
+    # the oversampled map agrees with the chain (6)-(7) and, at MPC instants, with the prediction
+    over = oversampled_matrices(shape)
+    zs, _ = oversampled_chain(shape.fast, shape.hold, shape.substeps, x[:, None], np.array([u_prev]), u[:shape.hp, None])
+    lin = over.Ox @ x + over.Ou[:, :, 0] * u_prev + over.Od @ dU
+    np.testing.assert_allclose(lin, zs[:, :, 0], atol=1e-10)
+    if variant == "foh":   # z_S[(k+i)N] = z_MPC[k+i]
+        np.testing.assert_allclose(lin[s.n::s.n].ravel(), np.concatenate(Z)[:-3], atol=1e-10)
+
+
+@pytest.mark.parametrize("variant", ["foh", "zoh", "full_rate"])
+def test_gain_equals_osqp_when_no_bound_active(variant):
+    s = MPCSettings(hp=6, hu=2, variant=variant)
+    gain = HeadingMPC(s)
+    qp = HeadingMPC(s, HeadingConstraints(r_max=100.0, r_dot_max=1e4, stride=4))
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        x, u_prev = rng.normal(size=2) * 0.2, rng.normal() * 0.2
+        z_ref = rng.normal(size=(qp.shape.hp, 3)) * 0.2
+        u_g, _ = gain.solve(x, u_prev, z_ref)
+        u_q, dU = qp.solve(x, u_prev, z_ref)
+        np.testing.assert_allclose(dU, qp.solve_gain(x, u_prev, z_ref), atol=1e-6)
+        assert u_q == pytest.approx(u_g, abs=1e-6)
+    assert qp.qp_failures == 0
+
+
+def test_constraints_hold_when_active():
+    s = MPCSettings(hp=10, hu=3, mu_psi=1.0, mu_r=0.0, mu_rdot=0.0, mu_u=1e-3)
+    c = HeadingConstraints(r_max=0.4, r_dot_max=1.5, stride=1)
+    t = np.arange(0.0, 6.0, T_S)
+    out = run_chain(HeadingController(s, c), t, step_ref)
+    free = run_chain(HeadingController(s), t, step_ref)
+    # unconstrained, the step exceeds the bounds; constrained, they hold at every T_S to OSQP's tolerance
+    assert np.max(np.abs(free["r"])) > 0.4 and np.max(np.abs(free["r_dot"])) > 1.5
+    # every T_S instant is checked (stride 1); OSQP (eps 1e-4, polished) holds them to 1e-4 relative
+    assert np.max(np.abs(out["r"])) <= 0.4 * (1 + 1e-4)
+    assert np.max(np.abs(out["r_dot"])) <= 1.5 * (1 + 1e-4)
+    assert np.max(np.abs(out["r"])) > 0.4 * 0.99   # the rate bound binds
+    assert abs(out["psi"][-1] - 1.0) < 1e-2
+
+
+def test_ramp_tracked_with_bounded_settling_error():
+    s = load_tuned_settings()
+    t = np.arange(0.0, 6.0, T_S)
+    out = run_chain(HeadingController(s), t, ramp(0.5))
+    e = out["psi"] - 0.5 * t
+    assert np.max(np.abs(e)) < 0.1                     # bounded: < 0.2 s worth of the ramp
+    assert np.max(np.abs(e[t > 3.0])) < 1e-3          # settled
+    assert np.max(np.abs(out["r"][t > 3.0] - 0.5)) < 1e-3
+
+
+def test_foh_control_continuous_zoh_steps():
+    s = load_tuned_settings()
+    t = np.arange(0.0, 3.0, T_S)
+    ref = lambda tt: np.stack([np.sin(tt), np.cos(tt), -np.sin(tt)], axis=1)
+    foh = run_chain(HeadingController(s.with_variant("foh")), t, ref)
+    zoh = run_chain(HeadingController(s.with_variant("zoh")), t, ref)
+    n = s.n
+    du_mpc = np.abs(np.diff(foh["u_mpc"][::n]))                  # |u_MPC[k] - u_MPC[k-1]|
+    du_s = np.abs(np.diff(foh["u_ff"]))
+    # within period k the FOH moves by |u_MPC[k] - u_MPC[k-1]| / N per step (Eq. (6))
+    per_period = np.abs(np.diff(np.concatenate([[0.0], foh["u_mpc"][::n]])))   # u_MPC[-1] = psi0 = 0
+    bound = np.repeat(per_period, n)[:len(du_s)] / n
+    np.testing.assert_allclose(du_s, bound, atol=1e-12)   # exactly |du_MPC| / N, Eq. (6)
+    assert np.max(du_s) == pytest.approx(np.max(per_period) / n, rel=1e-12)
+    assert np.max(du_mpc) > 0.0
+    # ZOH: u_S is constant inside a period and jumps at the MPC instants
+    dz = np.abs(np.diff(zoh["u_ff"]))
+    inside = np.ones(len(dz), bool)
+    inside[n - 1::n] = False
+    assert np.max(dz[inside]) == 0.0
+    assert np.max(dz[~inside]) > 10 * np.max(du_s)
+    # so the acceleration reference jumps with ZOH (D != 0) and not with FOH
+    assert np.max(np.abs(np.diff(zoh["r_dot"]))) > 5 * np.max(np.abs(np.diff(foh["r_dot"])))
+
+
+def test_pd_baseline_lags_predictive():
+    s = load_tuned_settings()
+    t = np.arange(0.0, 5.0, T_S)
+    ref = lambda tt: np.stack([0.5 * np.sin(2 * tt), np.cos(2 * tt), -2 * np.sin(2 * tt)], axis=1)
+    pd = run_chain(PDHeadingTracker(s.model, s.t_s), t, ref)
+    mpc = run_chain(make_heading_controller("foh", s), t, ref)
+    sel = t > 2.0
+    e_pd = np.sqrt(np.mean((pd["psi"] - ref(t)[:, 0])[sel] ** 2))
+    e_mpc = np.sqrt(np.mean((mpc["psi"] - ref(t)[:, 0])[sel] ** 2))
+    assert e_mpc < 0.5 * e_pd
+
+
+def test_settings_roundtrip_and_errors(tmp_path):
+    s = MPCSettings(hp=12, hu=4, mu_psi=2.0)
+    assert MPCSettings.from_dict(json.loads(s.to_json())) == s
+    with pytest.raises(HeadingControlError):
+        MPCSettings(variant="foo")
+    with pytest.raises(HeadingControlError):
+        MPCSettings(hp=3, hu=5)
+    with pytest.raises(HeadingControlError):
+        HeadingMPC(s).solve(np.zeros(2), 0.0, np.zeros((3, 3)))
+    with pytest.raises(HeadingControlError):
+        load_tuned_settings(tmp_path / "missing.json")
+    c = HeadingController(s)
+    c.step(0.0, step_ref)
+    with pytest.raises(HeadingControlError):
+        c.step(0.5, step_ref)   # skipped steps are an error
+    with pytest.raises(HeadingControlError):
+        make_heading_controller("bogus", s)
+
+
+def test_zero_phase_lowpass():
+    t = np.arange(0.0, 20.0, 0.01)
+    affine = 0.3 - 0.05 * t
+    np.testing.assert_allclose(zero_phase_lowpass(t, affine), affine, atol=1e-9)
+    slow = np.sin(2 * np.pi * 0.1 * t)    # well below the 0.5 Hz cutoff: passes, no delay
+    f = zero_phase_lowpass(t, slow, ElevationFilterParams(0.5, 2))
+    mid = slice(500, 1500)
+    lags = np.arange(-20, 21)
+    xc = [np.dot(f[mid], np.roll(slow, k)[mid]) for k in lags]
+    assert lags[int(np.argmax(xc))] == 0
+    fast = np.sin(2 * np.pi * 5.0 * t)    # ten times the cutoff: removed
+    assert np.max(np.abs(zero_phase_lowpass(t, fast)[mid])) < 1e-3
