@@ -151,6 +151,26 @@ def _refine_peak(cross: np.ndarray, y0: float, x0: float, half: float, n: int) -
     return float(ys[iy]), float(xs[ix])
 
 
+def _spectrum(img: np.ndarray, window: bool) -> np.ndarray:
+    g = np.asarray(img, dtype=np.float64)
+    if window:
+        g = (g - g.mean()) * _window(g.shape)
+    return np.fft.fft2(g)
+
+
+def _shift_from_spectra(fa: np.ndarray, fb: np.ndarray) -> tuple[float, float, float]:
+    cross = np.conj(fa) * fb
+    cross /= np.maximum(np.abs(cross), 1e-12)
+    c = np.fft.ifft2(cross).real
+    iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
+    h, w = c.shape
+    sy = float(iy - h if iy > h // 2 else iy)
+    sx = float(ix - w if ix > w // 2 else ix)
+    sy, sx = _refine_peak(cross, sy, sx, 1.0, 21)
+    sy, sx = _refine_peak(cross, sy, sx, 0.1, 21)
+    return sx, sy, float(c[iy, ix])
+
+
 def phase_correlation(a: np.ndarray, b: np.ndarray, window: bool = True) -> tuple[float, float, float]:
     """Global translation from image ``a`` to image ``b`` by phase correlation (numpy FFT).
 
@@ -161,31 +181,18 @@ def phase_correlation(a: np.ndarray, b: np.ndarray, window: bool = True) -> tupl
     Returns ``(dx, dy, peak)``: ``b(x, y) ~ a(x - dx, y - dy)`` (content moved dx px right and
     dy px down) and the normalised peak height (1 = perfect match, ~0 = no match).
     """
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
+    a = np.asarray(a)
+    b = np.asarray(b)
     if a.shape != b.shape or a.ndim != 2:
         raise ValueError(f"need two 2-D images of one shape, got {a.shape} and {b.shape}")
-    if window:
-        w = _window(a.shape)
-        a = (a - a.mean()) * w
-        b = (b - b.mean()) * w
-    cross = np.conj(np.fft.fft2(a)) * np.fft.fft2(b)
-    cross /= np.maximum(np.abs(cross), 1e-12)
-    c = np.fft.ifft2(cross).real
-    iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
-    h, w_ = c.shape
-    sy = float(iy - h if iy > h // 2 else iy)
-    sx = float(ix - w_ if ix > w_ // 2 else ix)
-    sy, sx = _refine_peak(cross, sy, sx, 1.0, 21)
-    sy, sx = _refine_peak(cross, sy, sx, 0.1, 21)
-    return sx, sy, float(c[iy, ix])
+    return _shift_from_spectra(_spectrum(a, window), _spectrum(b, window))
 
 
 class ImageMotionMeter:
     """Frame-to-frame global image motion of a video, fed one frame at a time.
 
-    Keeps only the previous downscaled frame. ``step(frame)`` returns the motion (dx, dy) [px of
-    the full-size frame] from the previous frame, or None for the first.
+    Keeps only the previous frame's spectrum (one FFT per frame). ``step(frame)`` returns the
+    motion (dx, dy) [px of the full-size frame] from the previous frame, or None for the first.
 
     Args:
         factor: downscaling before the FFT (4: a 640 x 360 frame becomes 160 x 90).
@@ -203,11 +210,11 @@ class ImageMotionMeter:
         self.peaks: list[float] = []
 
     def step(self, frame: np.ndarray) -> tuple[float, float] | None:
-        g = to_gray(frame, self.factor)
-        prev, self._prev = self._prev, g
-        if prev is None:
+        spec = _spectrum(to_gray(frame, self.factor), True)
+        prev, self._prev = self._prev, spec
+        if prev is None or prev.shape != spec.shape:
             return None
-        dx, dy, peak = phase_correlation(prev, g)
+        dx, dy, peak = _shift_from_spectra(prev, spec)
         s = (dx * self.factor, dy * self.factor)
         self.shifts.append(s)
         self.peaks.append(peak)

@@ -9,6 +9,17 @@ still runs at the import of this module and sets ``MUJOCO_GL`` when unset.
 On a CPU (Mesa's software rasteriser) shadows, reflections and multisampling cost about ten times
 the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
 ``quality=True`` turns them on.
+
+The loop shape (frames on the simulation clock, rendering overlapped with encoding)::
+
+    clock = FrameClock(fps, control_dt)
+    renderer = OnboardRenderer(model, "onboard", 640, 360)
+    with VideoWriter(out / "onboard.mp4", fps, 640, 360) as video:
+        for k in range(n_steps):                       # control step k at t = k * control_dt
+            ...                                        # control, then mj_step(s)
+            res = gimbal.apply(data, heading_ref, elevation_ref)   # every step: log res
+            if clock.is_due(k):
+                video.write(renderer.render(data))
 """
 from __future__ import annotations
 

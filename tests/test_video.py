@@ -34,6 +34,12 @@ def test_file_appears_only_after_close_with_all_frames(tmp_path):
         assert not path.exists()            # nothing at the destination while encoding
     assert path.exists() and path.stat().st_size > 0
     assert _leftovers(path.parent) == ["onboard.mp4"]   # temporary file moved, not copied
+    # H.264 in yuv420p, as players expect (ffmpeg's own description of the stream)
+    import subprocess
+    import imageio_ffmpeg
+    info = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i", str(path)],
+                          capture_output=True, text=True).stderr
+    assert "Video: h264" in info and "yuv420p" in info, info
     back, fps = read_video(path)
     assert back.shape == (25, H, W, 3)
     assert fps == pytest.approx(25.0)
