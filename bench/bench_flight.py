@@ -9,7 +9,7 @@ Measures, in one process and interleaved (so that a shared machine's load hits a
 
 Prints the real-time factors and the ratio full / bare. Target (issue #3): full >= 50x.
 
-Usage: python bench/bench_flight.py [--repeats 3] [--seconds 20]
+Usage: python bench/bench_flight.py [--chunks 10] [--chunk-seconds 2]
 """
 from __future__ import annotations
 
@@ -30,18 +30,22 @@ from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402
 
 
-def bare_rtf(model: mujoco.MjModel, seconds: float) -> float:
+def _bare(model: mujoco.MjModel):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     data.qpos[2] = 2.0
-    n = int(round(seconds / model.opt.timestep))
-    t0 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step(model, data)
-    return seconds / (time.perf_counter() - t0)
+
+    def run(seconds: float) -> float:
+        n = int(round(seconds / model.opt.timestep))
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+        return time.perf_counter() - t0
+
+    return run
 
 
-def loop_rtf(model: mujoco.MjModel, seconds: float, exact_reference: bool) -> tuple[float, float]:
+def _full(model: mujoco.MjModel, exact_reference: bool, total_s: float):
     traj = demo_trajectory(4.0)
     wind = WindParams(mean=(3.0, 0.0, 0.0), intensity=1.0, time_constant=2.0, seed=0)
     vehicle = Vehicle(model, mujoco.MjData(model), VehicleParams(drag=0.25), Wind(wind))
@@ -52,35 +56,56 @@ def loop_rtf(model: mujoco.MjModel, seconds: float, exact_reference: bool) -> tu
         def ref_fn(t):
             return TrajectoryReference.from_trajectory(traj, t)
     else:
-        ref_fn = sampled_reference(traj, 0.005, seconds)
+        ref_fn = sampled_reference(traj, 0.005, total_s + 1.0)
     heading = HeadingCommand(0.0)
-    t0 = time.perf_counter()
-    log = loop.fly(ref_fn, lambda t: heading, seconds)
-    wall = time.perf_counter() - t0
-    return log.t[-1] / wall, log.tracking_rms()
+    errors = []
+
+    def run(seconds: float) -> float:
+        t0 = time.perf_counter()
+        log = loop.fly(ref_fn, lambda t: heading, seconds)
+        wall = time.perf_counter() - t0
+        errors.append(log.position_error[:-1])
+        return wall
+
+    def rms() -> float:
+        e = np.concatenate(errors)
+        return float(np.sqrt(np.mean(e * e)))
+
+    return run, rms
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--chunks", type=int, default=10, help="interleaved timing chunks per variant")
+    ap.add_argument("--chunk-seconds", type=float, default=2.0, help="simulated seconds per chunk")
     args = ap.parse_args()
     model = build_world()
-    print(f"world: {model.ngeom} geoms, physics step {model.opt.timestep * 1e3:.1f} ms, control 5 ms")
-    bare, full, exact = [], [], []
-    for r in range(args.repeats):
-        bare.append(bare_rtf(model, args.seconds))
-        rtf, rms = loop_rtf(model, args.seconds, exact_reference=False)
-        full.append(rtf)
-        rtf_e, _ = loop_rtf(model, args.seconds, exact_reference=True)
-        exact.append(rtf_e)
-        print(f"run {r}: bare MuJoCo {bare[-1]:7.1f}x ({bare[-1] * 1e3:9.0f} steps/s) | full loop "
-              f"{full[-1]:6.1f}x (tracking RMS {rms * 100:.2f} cm) | with exact reference "
-              f"evaluation {exact[-1]:6.1f}x")
-    b, f, e = max(bare), max(full), max(exact)
-    print(f"best of {args.repeats}: bare {b:.1f}x real time, full loop {f:.1f}x "
-          f"(ratio full/bare {f / b:.2f}), exact-reference loop {e:.1f}x (ratio {e / b:.2f}); "
-          f"target full >= 50x: {'met' if f >= 50 else 'NOT met'}")
+    total = args.chunks * args.chunk_seconds
+    print(f"world: {model.ngeom} geoms, physics step {model.opt.timestep * 1e3:.1f} ms, control 5 ms, "
+          f"{args.chunks} interleaved chunks of {args.chunk_seconds:g} s simulated per variant")
+    bare = _bare(model)
+    full, full_rms = _full(model, False, total)
+    exact, exact_rms = _full(model, True, total)
+    walls = {"bare": [], "full": [], "exact": []}
+    for _ in range(args.chunks):
+        walls["bare"].append(bare(args.chunk_seconds))
+        walls["full"].append(full(args.chunk_seconds))
+        walls["exact"].append(exact(args.chunk_seconds))
+    # A shared machine's load only ever slows a chunk down: the fastest chunk is the cleanest
+    # figure (median given too).
+    best = {k: args.chunk_seconds / min(v) for k, v in walls.items()}
+    med = {k: args.chunk_seconds / float(np.median(v)) for k, v in walls.items()}
+    print(f"bare MuJoCo stepping : {best['bare']:7.1f}x real time (median {med['bare']:6.1f}x), "
+          f"{best['bare'] * 1e3:8.0f} steps/s")
+    print(f"full loop            : {best['full']:7.1f}x real time (median {med['full']:6.1f}x), "
+          f"ratio to bare {best['full'] / best['bare']:.2f}, tracking RMS {full_rms() * 100:.2f} cm "
+          f"(demo trajectory, 3 m/s wind + 1 m/s gusts)")
+    print(f"  + exact reference  : {best['exact']:7.1f}x real time (median {med['exact']:6.1f}x), "
+          f"ratio to bare {best['exact'] / best['bare']:.2f} (PiecewisePolynomial.evaluate x4 per control step)")
+    print(f"per control step (5 ms): bare physics {5e3 / best['bare']:.1f} us, "
+          f"full loop {5e3 / best['full']:.1f} us, of which Python (controller, wind, log) "
+          f"{5e3 / best['full'] - 5e3 / best['bare']:.1f} us")
+    print(f"target full loop >= 50x: {'met' if best['full'] >= 50 else 'NOT met'}")
 
 
 if __name__ == "__main__":

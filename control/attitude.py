@@ -41,9 +41,12 @@ def attitude_error(R, b1, b2, b3):
     """``(e_R, M)`` for actual rotation ``R`` (3x3 nested sequence, world-from-body) and desired
     axes ``b1, b2, b3`` (world); ``M = R_d^T R`` with ``M[a][b] = b_a . r_b``."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R
-    M = [[b[0] * r00 + b[1] * r10 + b[2] * r20,
-          b[0] * r01 + b[1] * r11 + b[2] * r21,
-          b[0] * r02 + b[1] * r12 + b[2] * r22] for b in (b1, b2, b3)]
+    x0, x1, x2 = b1
+    y0, y1, y2 = b2
+    z0, z1, z2 = b3
+    M = ((x0 * r00 + x1 * r10 + x2 * r20, x0 * r01 + x1 * r11 + x2 * r21, x0 * r02 + x1 * r12 + x2 * r22),
+         (y0 * r00 + y1 * r10 + y2 * r20, y0 * r01 + y1 * r11 + y2 * r21, y0 * r02 + y1 * r12 + y2 * r22),
+         (z0 * r00 + z1 * r10 + z2 * r20, z0 * r01 + z1 * r11 + z2 * r21, z0 * r02 + z1 * r12 + z2 * r22))
     e = (0.5 * (M[2][1] - M[1][2]), 0.5 * (M[0][2] - M[2][0]), 0.5 * (M[1][0] - M[0][1]))
     return e, M
 
@@ -58,22 +61,23 @@ def attitude_torque(R, omega, b1, b2, b3, omega_d, omega_dot_d, gains: AttitudeG
     [kg m^2]; tau_z: z torque override [N m] (None: internal yaw PD).
     """
     e, M = attitude_error(R, b1, b2, b3)
-    # W = R^T R_d = M^T; omega_dB = W omega_d.
+    # W = R^T R_d = M^T; omega_dB = W omega_d, and the same for omega_dot_d.
     (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M
     w0, w1, w2 = omega_d
-    wd = (m00 * w0 + m10 * w1 + m20 * w2, m01 * w0 + m11 * w1 + m21 * w2, m02 * w0 + m12 * w1 + m22 * w2)
+    d0 = m00 * w0 + m10 * w1 + m20 * w2
+    d1 = m01 * w0 + m11 * w1 + m21 * w2
+    d2 = m02 * w0 + m12 * w1 + m22 * w2
     w0, w1, w2 = omega_dot_d
-    wdd = (m00 * w0 + m10 * w1 + m20 * w2, m01 * w0 + m11 * w1 + m21 * w2, m02 * w0 + m12 * w1 + m22 * w2)
+    a0 = m00 * w0 + m10 * w1 + m20 * w2
+    a1 = m01 * w0 + m11 * w1 + m21 * w2
+    a2 = m02 * w0 + m12 * w1 + m22 * w2
     p, q, r = omega[0], omega[1], omega[2]
-    # omega x omega_dB
-    cx = (q * wd[2] - r * wd[1], r * wd[0] - p * wd[2], p * wd[1] - q * wd[0])
-    J = inertia
-    kR, kw = gains.k_R, gains.k_omega
-    u = [J[i] * (-kR[i] * e[i] - kw[i] * (omega[i] - wd[i]) + wdd[i] - cx[i]) for i in range(3)]
-    # gyroscopic term omega x J omega
-    u[0] += q * J[2] * r - r * J[1] * q
-    u[1] += r * J[0] * p - p * J[2] * r
-    u[2] += p * J[1] * q - q * J[0] * p
+    Jx, Jy, Jz = inertia
+    (kx, ky, kz), (cx, cy, cz) = gains.k_R, gains.k_omega
+    # J (-k_R e_R - k_omega e_omega + omega_dot_dB - omega x omega_dB) + omega x J omega
+    u = [Jx * (-kx * e[0] - cx * (p - d0) + a0 - (q * d2 - r * d1)) + (Jz - Jy) * q * r,
+         Jy * (-ky * e[1] - cy * (q - d1) + a1 - (r * d0 - p * d2)) + (Jx - Jz) * r * p,
+         Jz * (-kz * e[2] - cz * (r - d2) + a2 - (p * d1 - q * d0)) + (Jy - Jx) * p * q]
     if tau_z is not None:
         u[2] = float(tau_z)
     return u

@@ -92,22 +92,27 @@ def mix(thrust: float, torque_body, params: MixerParams) -> np.ndarray:
     Exact when feasible. Otherwise: yaw torque scaled down first (as little as needed), then the
     roll/pitch torques (with no yaw), then clipped to the rotor range.
     """
-    tx, ty, tz = float(torque_body[0]), float(torque_body[1]), float(torque_body[2])
-    f = float(thrust)
+    tx, ty, tz = torque_body[0], torque_body[1], torque_body[2]
     lo, hi = params.thrust_min, params.thrust_max
-    base = [r[0] * f for r in params._inverse_rows]
-    rp = [r[1] * tx + r[2] * ty for r in params._inverse_rows]
-    u = [b + q for b, q in zip(base, rp)]
+    (a0, x0, y0, z0), (a1, x1, y1, z1), (a2, x2, y2, z2), (a3, x3, y3, z3) = params._inverse_rows
+    u0 = a0 * thrust + x0 * tx + y0 * ty
+    u1 = a1 * thrust + x1 * tx + y1 * ty
+    u2 = a2 * thrust + x2 * tx + y2 * ty
+    u3 = a3 * thrust + x3 * tx + y3 * ty
+    o0, o1, o2, o3 = u0 + z0 * tz, u1 + z1 * tz, u2 + z2 * tz, u3 + z3 * tz
+    if lo <= o0 <= hi and lo <= o1 <= hi and lo <= o2 <= hi and lo <= o3 <= hi:
+        return np.array((o0, o1, o2, o3))       # the common case: no saturation
+    u = [u0, u1, u2, u3]
     if min(u) >= lo and max(u) <= hi:
-        yw = [r[3] * tz for r in params._inverse_rows]
-        out = [x + y for x, y in zip(u, yw)]
-        if min(out) < lo or max(out) > hi:
-            a = _largest_scale(u, yw, lo, hi)
-            out = [x + a * y for x, y in zip(u, yw)]
-        return np.array(out)
-    if min(base) >= lo and max(base) <= hi:
-        b = _largest_scale(base, rp, lo, hi)
-        out = [x + b * y for x, y in zip(base, rp)]
+        yw = [z0 * tz, z1 * tz, z2 * tz, z3 * tz]
+        a = _largest_scale(u, yw, lo, hi)
+        out = [x + a * y for x, y in zip(u, yw)]
     else:
-        out = u
+        base = [a0 * thrust, a1 * thrust, a2 * thrust, a3 * thrust]
+        if min(base) >= lo and max(base) <= hi:
+            rp = [x - b for x, b in zip(u, base)]
+            b = _largest_scale(base, rp, lo, hi)
+            out = [x + b * y for x, y in zip(base, rp)]
+        else:
+            out = u
     return np.array([lo if x < lo else (hi if x > hi else x) for x in out])

@@ -76,6 +76,7 @@ class PositionController:
 
     def __init__(self, gains: PositionGains, *, mass: float, drag: float, gravity: float, dt: float) -> None:
         self.gains, self.mass, self.drag, self.gravity, self.dt = gains, mass, drag, gravity, dt
+        self._tan_tilt = math.tan(gains.tilt_max_rad)
         self.reset()
 
     def reset(self) -> None:
@@ -88,30 +89,32 @@ class PositionController:
         """
         g = self.gains
         kp, kd, ki, lim = g.kp, g.kd, g.ki, g.integral_limit
-        lam, dt, m = self.drag, self.dt, self.mass
+        lam, dt = self.drag, self.dt
         I = self.integral
-        acc = [0.0, 0.0, 0.0]
-        jf = [0.0, 0.0, 0.0]
-        for i in range(3):
-            ep = p_ref[i] - p[i]
-            ev = v_ref[i] - v[i]
-            s = I[i] + ep * dt
-            li = lim[i]
-            I[i] = li if s > li else (-li if s < -li else s)
-            acc[i] = a_ref[i] + lam * (v_ref[i] - v_wind[i]) + kp[i] * ep + kd[i] * ev + ki[i] * I[i]
-            jf[i] = j_ref[i] + lam * a_ref[i]
-        acc[2] += self.gravity
+        ep0, ep1, ep2 = p_ref[0] - p[0], p_ref[1] - p[1], p_ref[2] - p[2]
+        s0, s1, s2 = I[0] + ep0 * dt, I[1] + ep1 * dt, I[2] + ep2 * dt
+        # anti wind-up: clamp each axis of the integral to +-integral_limit
+        s0 = lim[0] if s0 > lim[0] else (-lim[0] if s0 < -lim[0] else s0)
+        s1 = lim[1] if s1 > lim[1] else (-lim[1] if s1 < -lim[1] else s1)
+        s2 = lim[2] if s2 > lim[2] else (-lim[2] if s2 < -lim[2] else s2)
+        self.integral = [s0, s1, s2]
+        ax = a_ref[0] + lam * (v_ref[0] - v_wind[0]) + kp[0] * ep0 + kd[0] * (v_ref[0] - v[0]) + ki[0] * s0
+        ay = a_ref[1] + lam * (v_ref[1] - v_wind[1]) + kp[1] * ep1 + kd[1] * (v_ref[1] - v[1]) + ki[1] * s1
+        az = (a_ref[2] + lam * (v_ref[2] - v_wind[2]) + kp[2] * ep2 + kd[2] * (v_ref[2] - v[2]) + ki[2] * s2
+              + self.gravity)
+        jf = [j_ref[0] + lam * a_ref[0], j_ref[1] + lam * a_ref[1], j_ref[2] + lam * a_ref[2]]
         # Keep the vertical force above a floor and the tilt under tilt_max (scale horizontal).
         zmin = g.thrust_min_ratio * self.gravity
-        if acc[2] < zmin:
-            acc[2] = zmin
-        h = math.hypot(acc[0], acc[1])
-        hmax = acc[2] * math.tan(g.tilt_max_rad)
-        if h > hmax:
-            s = hmax / h
-            acc[0] *= s
-            acc[1] *= s
-        return [m * acc[0], m * acc[1], m * acc[2]], jf
+        if az < zmin:
+            az = zmin
+        h2 = ax * ax + ay * ay
+        hmax = az * self._tan_tilt
+        if h2 > hmax * hmax:
+            s = hmax / math.sqrt(h2)
+            ax *= s
+            ay *= s
+        m = self.mass
+        return [m * ax, m * ay, m * az], jf
 
 
 def desired_attitude(F, psi: float):

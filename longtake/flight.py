@@ -116,52 +116,59 @@ class FlightLoop:
         one being the state at the fault).
         """
         n = int(math.ceil(duration_s / self.control_dt - 1e-9))
-        rows = n + 1
-        t = np.full(rows, np.nan)
-        pos, vel, om, refp, refv, wind = (np.full((rows, 3), np.nan) for _ in range(6))
-        quat = np.full((rows, 4), np.nan)
-        hd = np.full(rows, np.nan)
-        cmd = np.full((rows, 4), np.nan)
-
-        def record(k: int, s: VehicleState, ref: TrajectoryReference, heading: HeadingCommand) -> None:
-            t[k] = s.t
-            pos[k] = s.position
-            vel[k] = s.velocity
-            quat[k] = s.quat_wxyz
-            om[k] = s.omega_body
-            refp[k] = ref.p
-            refv[k] = ref.v
-            hd[k] = heading.psi
-            wind[k] = self.vehicle._v_wind
-
-        def log(k: int) -> FlightLog:
-            return FlightLog(t[:k], pos[:k], vel[:k], quat[:k], om[:k], refp[:k], refv[:k], hd[:k],
-                             cmd[:k], wind[:k])
-
+        # Rows are gathered in lists (cheap appends) and stacked once at the end.
+        states: list[VehicleState] = []
+        refs: list[TrajectoryReference] = []
+        psis: list[float] = []
+        cmds: list = []
+        winds: list = []
+        vehicle = self.vehicle
         s = self.state
-        k = 0
         try:
             for k in range(n):
                 ref = reference_fn(s.t)
                 heading = heading_fn(s.t)
-                record(k, s, ref, heading)
+                states.append(s)
+                refs.append(ref)
+                psis.append(heading.psi)
+                winds.append(vehicle._v_wind.tolist())
                 s = self.step(ref, heading)
-                cmd[k] = self.last_command
+                cmds.append(self.last_command)
                 if callback is not None:
                     callback(k, s, self)
-            k = n
-            record(n, s, reference_fn(s.t), heading_fn(s.t))
+            ref = reference_fn(s.t)
+            states.append(s)
+            refs.append(ref)
+            psis.append(heading_fn(s.t).psi)
+            winds.append(vehicle._v_wind.tolist())
+            cmds.append(np.full(4, np.nan))
         except FlightError as err:
             # The state at the fault (as the vehicle holds it) closes the partial log.
-            cmd[k] = self.last_command
-            st = self.vehicle.state()
-            t[k + 1 if k + 1 < rows else k] = st.t
-            kk = k + 1 if k + 1 < rows else k
-            pos[kk], vel[kk], quat[kk], om[kk] = st.position, st.velocity, st.quat_wxyz, st.omega_body
-            refp[kk], refv[kk], hd[kk], wind[kk] = refp[k], refv[k], hd[k], self.vehicle._v_wind
-            err.log = log(kk + 1)
+            if len(cmds) < len(states):
+                cmds.append(self.last_command)
+            states.append(vehicle.state())
+            refs.append(refs[-1] if refs else TrajectoryReference.hold(np.full(3, np.nan)))
+            psis.append(psis[-1] if psis else np.nan)
+            winds.append(vehicle._v_wind.tolist())
+            cmds.append(np.full(4, np.nan))
+            err.log = _stack(states, refs, psis, cmds, winds)
             raise
-        return log(rows)
+        return _stack(states, refs, psis, cmds, winds)
+
+
+def _stack(states, refs, psis, cmds, winds) -> FlightLog:
+    return FlightLog(
+        t=np.array([s.t for s in states]),
+        position=np.array([s.position for s in states]).reshape(-1, 3),
+        velocity=np.array([s.velocity for s in states]).reshape(-1, 3),
+        quat=np.array([s.quat_wxyz for s in states]).reshape(-1, 4),
+        omega=np.array([s.omega_body for s in states]).reshape(-1, 3),
+        ref_position=np.array([r.p for r in refs], dtype=float).reshape(-1, 3),
+        ref_velocity=np.array([r.v for r in refs], dtype=float).reshape(-1, 3),
+        heading_ref=np.array(psis, dtype=float),
+        rotor_cmd=np.array(cmds, dtype=float).reshape(-1, 4),
+        wind=np.array(winds, dtype=float).reshape(-1, 3),
+    )
 
 
 def sampled_reference(trajectory, control_dt: float, duration_s: float | None = None
