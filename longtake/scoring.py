@@ -38,6 +38,8 @@ __all__ = [
     "marker_mask",
     "detect_markers",
     "find_marker",
+    "MarkerCheck",
+    "check_marker",
     "FlightScore",
     "score_flight",
 ]
@@ -199,6 +201,45 @@ def find_marker(frame: np.ndarray, near=None, max_distance_px: float | None = No
     if max_distance_px is not None and math.hypot(best.u - nu, best.v - nv) > max_distance_px:
         return None
     return best
+
+
+@dataclass(frozen=True)
+class MarkerCheck:
+    """A POI's marker found in a frame against its geometric projection.
+
+    projected: (u, v) pinhole projection of the POI centre [px], NaN when behind the camera.
+    detected: the blob nearest to it, or None when none is visible near it.
+    error_px: distance between the two [px]; NaN when not comparable (not detected, behind the
+        camera, or the blob touches the image border and its centroid is biased).
+    offset_px: the detected centroid's offset from the image centre (du, dv) [px], NaN if none.
+    """
+
+    projected: np.ndarray
+    detected: MarkerDetection | None
+    error_px: float
+    offset_px: np.ndarray
+
+
+def check_marker(frame: np.ndarray, p_world, cam_pos, R_world_cam, fovy: float,
+                 max_distance_px: float = 40.0) -> MarkerCheck:
+    """Find the POI's marker in ``frame`` and compare it with the projection (checks renders).
+
+    Args:
+        frame: (H, W, 3) uint8 rendered image.
+        p_world: (3,) POI (marker centre) [m]; cam_pos (3,), R_world_cam (3, 3): the camera pose
+            the frame was rendered with (``data.cam_xpos``/``cam_xmat``); fovy [rad].
+        max_distance_px: a blob farther than this from the projection is not this marker.
+    """
+    h, w = frame.shape[:2]
+    uv = project_point(p_world, cam_pos, R_world_cam, fovy, w, h)
+    det = find_marker(frame, near=uv if np.all(np.isfinite(uv)) else None,
+                      max_distance_px=max_distance_px if np.all(np.isfinite(uv)) else None)
+    if det is None:
+        return MarkerCheck(uv, None, math.nan, np.full(2, np.nan))
+    offset = np.array([det.u - 0.5 * w, det.v - 0.5 * h])
+    if det.touches_border or not np.all(np.isfinite(uv)):
+        return MarkerCheck(uv, det, math.nan, offset)
+    return MarkerCheck(uv, det, math.hypot(det.u - uv[0], det.v - uv[1]), offset)
 
 
 # ---- a flight's score -------------------------------------------------------------------------

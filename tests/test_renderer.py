@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from longtake.sim.renderer import FrameClock, OnboardRenderer, ensure_gl_backend
 import mujoco  # noqa: E402  (after the renderer module chose MUJOCO_GL)
 
-from longtake.scoring import find_marker, project_point
+from longtake.scoring import check_marker, find_marker, project_point
 from longtake.sim.errors import RateError
 from longtake.sim.gimbal import VirtualGimbal
 from scene_fixture import MARKER_POS, scene_xml, set_pose
@@ -82,7 +82,10 @@ def test_marker_absent_when_looking_away(scene):
     q = Rotation.from_euler("Z", h_away).as_quat()
     set_pose(m, d, [0, 0, 2], np.roll(q, 1))
     gimbal.apply(d, h_away, 0.0)
-    assert find_marker(r.render(d)) is None
+    img = r.render(d)
+    assert find_marker(img) is None
+    chk = check_marker(img, MARKER_POS, d.cam_xpos[0], d.cam_xmat[0].reshape(3, 3), r.fovy)
+    assert chk.detected is None and math.isnan(chk.error_px)
     uv = project_point(MARKER_POS, d.cam_xpos[0], d.cam_xmat[0].reshape(3, 3), r.fovy, W, H)
     assert np.all(np.isnan(uv))   # behind the camera
 
@@ -145,7 +148,8 @@ def test_frame_clock_rate_checks():
         FrameClock(0.0, 0.01)
 
 
-def test_world_model_marker_matches_projection():
+@pytest.mark.parametrize("W, H", [(640, 360), (320, 180)])
+def test_world_model_marker_matches_projection(W, H):
     """Integration with the project's world (models/bebop2.xml + sim/world.py) when it exists."""
     world = pytest.importorskip("longtake.sim.world")
     poi = np.array([25.0, 12.0, 3.0])
@@ -164,9 +168,12 @@ def test_world_model_marker_matches_projection():
             img = r.render(d)
             uv = project_point(poi, d.cam_xpos[gimbal.cam_id],
                                d.cam_xmat[gimbal.cam_id].reshape(3, 3), r.fovy, W, H)
-            det = find_marker(img, near=uv)
-            assert det is not None and not det.touches_border
-            assert math.hypot(det.u - uv[0], det.v - uv[1]) < 3.0
+            chk = check_marker(img, poi, d.cam_xpos[gimbal.cam_id],
+                               d.cam_xmat[gimbal.cam_id].reshape(3, 3), r.fovy)
+            np.testing.assert_allclose(chk.projected, uv)
+            assert chk.detected is not None and chk.error_px < 3.0
+            np.testing.assert_allclose(chk.offset_px, [chk.detected.u - W / 2,
+                                                       chk.detected.v - H / 2])
 
 
 def test_renders_even_when_mujoco_was_imported_first(tmp_path):
