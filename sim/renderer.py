@@ -130,7 +130,9 @@ class OnboardRenderer:
         camera: the camera's name (or id).
         width, height: image size [px] (default 640 x 360).
         quality: False (default): shadows, reflections and multisampling off, fast on a CPU;
-            True: MuJoCo's defaults (shadows, reflections, 4x multisampling).
+            True: MuJoCo's defaults (shadows, reflections, 4x multisampling; a 2048 shadow map
+            when the model has none). Which lights cast shadows and how reflective materials
+            are stays the model's (``light castshadow``, ``material reflectance``).
 
     Raises:
         RenderBackendError: no GL context can be created (names the missing system package).
@@ -156,11 +158,13 @@ class OnboardRenderer:
         self.quality = bool(quality)
         backend = ensure_gl_backend()
         g, q = model.vis.global_, model.vis.quality
-        saved = (g.offwidth, g.offheight, q.offsamples)
+        saved = (g.offwidth, g.offheight, q.offsamples, q.shadowsize)
         # an off-screen buffer of exactly the image size: a larger one (e.g. 1920 x 1080 in the
         # world model) is cleared on every frame for nothing
         g.offwidth, g.offheight = self.width, self.height
         q.offsamples = max(q.offsamples, 4) if self.quality else 0
+        if self.quality and q.shadowsize <= 0:
+            q.shadowsize = 2048   # the shadow map is allocated with the context
         self._gl = None
         self._ctx = None
         try:
@@ -171,7 +175,7 @@ class OnboardRenderer:
             self.close()
             raise
         finally:
-            g.offwidth, g.offheight, q.offsamples = saved
+            g.offwidth, g.offheight, q.offsamples, q.shadowsize = saved
         self.backend = backend
         self._scene = mujoco.MjvScene(model, maxgeom=10000)
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.quality
