@@ -94,13 +94,15 @@ def test_quality_mode_and_model_left_unchanged():
     m = mujoco.MjModel.from_xml_string(scene_xml(n_boxes=10))
     d = mujoco.MjData(m)
     set_pose(m, d, [0, 0, 2], [1, 0, 0, 0])
-    before = (m.vis.global_.offwidth, m.vis.global_.offheight, m.vis.quality.offsamples)
+    before = (m.vis.global_.offwidth, m.vis.global_.offheight, m.vis.quality.offsamples,
+              m.vis.quality.shadowsize)
     with OnboardRenderer(m, "onboard", 320, 180, quality=False) as fast, \
             OnboardRenderer(m, "onboard", 320, 180, quality=True) as nice:
         a, b = fast.render(d), nice.render(d)
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
             assert not fast.scene.flags[flag] and nice.scene.flags[flag]
-    assert (m.vis.global_.offwidth, m.vis.global_.offheight, m.vis.quality.offsamples) == before
+    assert (m.vis.global_.offwidth, m.vis.global_.offheight, m.vis.quality.offsamples,
+            m.vis.quality.shadowsize) == before
     # shadows/reflections/multisampling change the image, but not what it shows
     diff = np.abs(a.astype(int) - b.astype(int)).mean()
     assert 0.0 < diff < 30.0
