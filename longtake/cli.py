@@ -21,6 +21,8 @@ __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ER
 
 EXIT_OK = 0
 EXIT_USER_ERROR = 2
+EXIT_EXPECT_FAILED = 1
+EXIT_FLIGHT_FAILED = 3
 
 
 def _error_line(err: BaseException) -> str:
@@ -95,6 +97,175 @@ def add_check_command(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run_check)
 
 
+# --------------------------------------------------------------------------- plan
+def _default_out(scenario_path: str) -> str:
+    from pathlib import Path
+
+    return str(Path("renders") / Path(scenario_path).stem)
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    from .pipeline import plan_scenario, write_plan_outputs
+    from .report import format_leg_table
+    from .scenario import load_scenario
+
+    scn = load_scenario(args.scenario)
+    out = args.out or _default_out(args.scenario)
+    planned = plan_scenario(scn, args.horizon)
+    m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
+    print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
+          f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
+    print(format_leg_table(planned.result))
+    print(f"max |v| {m['max_speed']:.2f} m/s, max drag-aware acc {m['max_acc']:.2f} m/s^2 (limit "
+          f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
+          f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
+    print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png"))
+    return EXIT_OK
+
+
+def _horizon_arg(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0 (0: the whole plan), got {v}")
+    return v
+
+
+def add_plan_command(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plan", help="plan the trajectory only (no simulation) and export it",
+        description="Plan the minimum-jerk trajectory and camera references of a scenario; write "
+        "trajectory.json, samples.csv, metrics.json and plan.png; print a table per leg.")
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: renders/<scenario>)")
+    p.add_argument("--horizon", type=_horizon_arg, metavar="N",
+                   help="receding waypoint horizon N_H, overriding the scenario's (0: the whole plan)")
+    p.add_argument("--no-plot", action="store_true", help="skip plan.png")
+    p.set_defaults(func=_run_plan)
+
+
+# --------------------------------------------------------------------------- run
+def _run_run(args: argparse.Namespace) -> int:
+    from .run import RunOptions, run_scenario
+    from .scenario import load_scenario
+
+    scn = load_scenario(args.scenario)
+    out = args.out or _default_out(args.scenario)
+    opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
+                      width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
+                      progress=not args.no_progress)
+    res = run_scenario(scn, out, opts)
+    _print_summary(scn, res.metrics, out)
+    bad = scn.expect.violations(res.metrics)
+    if bad:
+        for b in bad:
+            print(f"{args.scenario}: expect: {b}", file=sys.stderr)
+        return EXIT_EXPECT_FAILED if args.strict else EXIT_OK
+    return EXIT_OK
+
+
+def _fmt(x, spec: str = ".2f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _print_summary(scn, metrics: dict, out: str) -> None:
+    p, f = metrics["plan"], metrics["flight"]
+    rows = [
+        ("plan duration", f"{p['duration_s']:.2f} s", "planned in", f"{p['compute_s'] * 1e3:.0f} ms"),
+        ("framing RMS", f"{_fmt(f.get('framing_rms_deg'))} deg", "framing max", f"{_fmt(f.get('framing_max_deg'))} deg"),
+        ("framing RMS (POI)", f"{_fmt(f.get('framing_rms_px'), '.1f')} px", "jolt score", f"{_fmt(f.get('jolt_score'), '.1f')} deg/s^3"),
+        ("tracking RMS", f"{_fmt(f.get('tracking_rms_m'), '.3f')} m", "real-time factor", f"{_fmt(f.get('real_time_factor'), '.1f')} x"),
+    ]
+    img = f.get("image")
+    if img:
+        rows.append(("marker vs projection", f"{img['marker_vs_projection_rms_px']:.2f} px RMS",
+                     "measured framing", f"{img['framing_rms_px_measured']:.1f} px RMS"))
+    if "image_jolt_score" in f:
+        rows.append(("image jolt score", f"{f['image_jolt_score']:.1f} deg/s^2", "gimbal clamped",
+                     f"{100 * (f.get('clamped_fraction') or 0):.1f} %"))
+    w = [max(len(r[i]) for r in rows) for i in range(4)]
+    print(f"{scn.name} [{f['controller']}]")
+    for r in rows:
+        print("  " + "  ".join(c.ljust(w[i]) for i, c in enumerate(r)))
+    files = "trajectory.json, samples.csv, flight.csv, metrics.json, plan.png, flight.png"
+    print(f"wrote {out}/{{{files}{', onboard.mp4' if f.get('video') else ''}}}")
+
+
+def add_run_command(sub: argparse._SubParsersAction) -> None:
+    from .run import CONTROLLER_VARIANTS
+
+    p = sub.add_parser(
+        "run", help="plan, fly, film and score a scenario",
+        description="Plan the scenario, fly it in MuJoCo under the cascaded controller and the camera "
+        "controller, render the onboard video and score framing and jolts. Writes onboard.mp4, "
+        "flight.csv, metrics.json, trajectory.json, samples.csv, plan.png and flight.png.")
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: renders/<scenario>)")
+    p.add_argument("--no-video", action="store_true", help="fly headless (geometric scores only)")
+    p.add_argument("--controller", choices=list(CONTROLLER_VARIANTS),
+                   help="heading controller (default: the scenario's, else foh_mpc)")
+    p.add_argument("--horizon", type=_horizon_arg, metavar="N", help="receding horizon override (0: whole plan)")
+    p.add_argument("--width", type=int, help="video width [px] (even)")
+    p.add_argument("--height", type=int, help="video height [px] (even)")
+    p.add_argument("--fps", type=int, help="video frame rate")
+    p.add_argument("--quality", action="store_true", help="shadows, reflections and multisampling (slow on a CPU)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--strict", action="store_true", help="exit 1 when a bound of the scenario's expect: block fails")
+    p.set_defaults(func=_run_run)
+
+
+# --------------------------------------------------------------------------- tune
+def _int_list(text: str) -> list[int]:
+    try:
+        vals = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+    if not vals or any(v < 1 for v in vals):
+        raise argparse.ArgumentTypeError(f"expected positive integers, got {text!r}")
+    return vals
+
+
+def _run_tune(args: argparse.Namespace) -> int:
+    from .tune import run_tune
+
+    res = run_tune(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
+                   seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress)
+    print(f"{'H_p':>4} {'H_u':>4} {'cost':>10} {'time [s]':>9}")
+    for g in res.grid:
+        print(f"{g.hp:>4} {g.hu:>4} {g.cost:>10.4g} {g.elapsed_s:>9.1f}")
+    b = res.best
+    print(f"best: {b.to_dict()} (cost {res.best_cost:.4g}), {res.elapsed_s:.1f} s in all")
+    if res.out_path is not None:
+        print(f"wrote {res.out_path}")
+    if args.figures:
+        from .figures import make_figures
+
+        for path in make_figures(args.figures, b):
+            print(f"wrote {path}")
+    return EXIT_OK
+
+
+def add_tune_command(sub: argparse._SubParsersAction) -> None:
+    from .control.tuning import DEFAULT_TUNED_PATH
+
+    p = sub.add_parser(
+        "tune", help="PSO tuning of the heading MPC weights (Sec. V-A)",
+        description="Tune the four MPC weights by particle swarm optimisation on ideal step and ramp "
+        "responses, for each (H_p, H_u) of a grid; write the best settings (used by `run` by default).")
+    p.add_argument("--hp", type=_int_list, default=[10], help="prediction horizons, e.g. 8,10,12 (default 10)")
+    p.add_argument("--hu", type=_int_list, default=[3], help="control horizons, e.g. 2,3 (default 3)")
+    p.add_argument("--particles", type=int, default=32)
+    p.add_argument("--iterations", type=int, default=60)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    p.add_argument("--out", default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
+    p.add_argument("--figures", metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_run_tune)
+
+
 # --------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -104,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"longtake {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     add_check_command(sub)
+    add_plan_command(sub)
+    add_run_command(sub)
+    add_tune_command(sub)
     return parser
 
 
@@ -119,7 +293,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USER_ERROR
     try:
         return int(args.func(args))
-    except (LongtakeError, PlanError) as e:
+    except LongtakeError as e:
+        print(_error_line(e), file=sys.stderr)
+        from .run import FlightFailed
+
+        return EXIT_FLIGHT_FAILED if isinstance(e, FlightFailed) else EXIT_USER_ERROR
+    except PlanError as e:
         print(_error_line(e), file=sys.stderr)
         return EXIT_USER_ERROR
     except KeyboardInterrupt:

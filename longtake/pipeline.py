@@ -1,0 +1,96 @@
+"""The run pipeline: scenario -> plan -> (flight, render, score) -> files under the output folder.
+
+``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan``; ``run_scenario`` (see
+``longtake.run``) serves ``longtake run``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from longtake.outputs import plan_samples, write_metrics_json, write_samples_csv, write_trajectory_json
+from longtake.planning import plan_trajectory
+from longtake.planning.camera_reference import CameraReference, camera_reference, max_rates
+from longtake.scenario import Scenario
+
+__all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs"]
+
+SAMPLES_RATE_HZ = 50.0
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannedScenario:
+    scenario: Scenario
+    result: object  # planning.PlanResult
+    camera: CameraReference
+
+
+def plan_scenario(scenario: Scenario, horizon: int | None = None) -> PlannedScenario:
+    """Plan the trajectory (Sec. III) and its camera references (Sec. II).
+
+    horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
+    """
+    plan = scenario.plan
+    kw = {}
+    if horizon is not None:
+        kw["horizon"] = None if horizon == 0 else int(horizon)
+    result = plan_trajectory(plan, **kw)
+    cam = camera_reference(plan, result.trajectory)
+    return PlannedScenario(scenario, result, cam)
+
+
+def plan_metrics(planned: PlannedScenario) -> dict:
+    """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report)."""
+    r = planned.result
+    lim = planned.scenario.plan.limits
+    cam_rates = np.asarray(max_rates(planned.camera, rate_hz=100.0))
+    return {
+        "duration_s": r.trajectory.duration,
+        "max_speed": r.max_speed,
+        "max_acc": r.max_acc,
+        "max_jerk": r.max_jerk,
+        "corridor_excursion_m": r.corridor_excursion_m,
+        "compute_s": r.compute_s,
+        "qp_solves": r.qp_solves,
+        "horizon": r.horizon,
+        "n_legs": r.trajectory.n_segments,
+        "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "limits": {
+            "speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
+            "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
+            "camera_rate_max_deg": float(np.degrees(lim.camera_rate_max)),
+        },
+        "margins": {
+            "acc": lim.acc_max - r.max_acc,
+            "jerk": lim.jerk_max - r.max_jerk,
+            "speed": float(min(leg.speed_limit - leg.max_speed for leg in r.legs)),
+            "camera_rate_deg_s": float(np.degrees(lim.camera_rate_max - np.max(cam_rates))) if cam_rates.size else None,
+        },
+        "legs": [
+            {
+                "index": leg.index, "name": leg.name, "type": leg.type, "duration_s": leg.duration_s,
+                "active": list(leg.active), "max_speed": leg.max_speed, "speed_limit": leg.speed_limit,
+                "max_acc": leg.max_acc, "max_jerk": leg.max_jerk,
+                "corridor_excursion_m": leg.corridor_excursion_m,
+                "autonext_distance_m": leg.autonext_distance_m,
+            }
+            for leg in r.legs
+        ],
+    }
+
+
+def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True) -> dict:
+    """trajectory.json, samples.csv, plan.png and metrics.json (plan part); returns the metrics."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
+    write_samples_csv(out_dir / "samples.csv", plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
+    metrics = {"scenario": planned.scenario.name, "plan": plan_metrics(planned)}
+    if plot:
+        from longtake.report import plot_plan
+
+        plot_plan(out_dir / "plan.png", planned.result, planned.camera)
+    write_metrics_json(out_dir / "metrics.json", metrics)
+    return metrics
