@@ -24,29 +24,34 @@ from longtake.tune import tune_one
 T_S = 0.005
 
 
-def camera_reference(duration=30.0):
-    """A heading reference with the paper's ingredients: hold, ramp, smooth transition, POI, smooth end."""
-    t = np.arange(-2.0, duration + 5.0, 0.001)
-    psi = np.zeros_like(t)
-    ramp = (t >= 3) & (t < 8)
-    psi[ramp] = 0.5 * (t[ramp] - 3)
-    after = t >= 8
-    psi[after] = 2.5
-    sm = (t >= 8) & (t < 11)        # smooth (cubic) transition 2.5 -> 1.5 with zero end rates
-    s = (t[sm] - 8) / 3
-    psi[sm] = 2.5 - 1.0 * (3 * s ** 2 - 2 * s ** 3)
-    poi = t >= 11                   # POI passing at 6 m/s, 8 m off the path, closest at t = 15 s
-    psi[poi] = 1.5 + np.arctan2(6.0 * (t[poi] - 15.0), 8.0) + np.arctan2(24.0, 8.0)
-    end = t >= 20
-    p20 = 1.5 + np.arctan2(30.0, 8.0) + np.arctan2(24.0, 8.0)
-    s = np.clip((t[end] - 20) / 4, 0, 1)
-    psi[end] = p20 + (-np.pi / 2 - p20) * (3 * s ** 2 - 2 * s ** 3)
-    r = np.gradient(psi, t)
-    r_dot = np.gradient(r, t)
+def camera_reference():
+    """A heading reference with the paper's ingredients, derivatives exact on each piece (as the
+    planner's CameraReference gives them): hold 0-3 s, ramp at 0.5 rad/s 3-8 s, smooth (cubic)
+    transition 8-11 s, POI passing 8 m off the path at 6 m/s 11-20 s, smooth turn to south 20-24 s."""
+    a = 6.0 / 8.0
+    p20 = 1.5 + np.arctan(a * 5.0) + np.arctan(a * 4.0)
+
+    def cubic(tt, t0, dur, p0, p1):
+        s = (tt - t0) / dur
+        d = p1 - p0
+        return np.stack([p0 + d * (3 * s ** 2 - 2 * s ** 3), d * (6 * s - 6 * s ** 2) / dur,
+                         d * (6 - 12 * s) / dur ** 2], axis=1)
 
     def ref(tt):
         tt = np.asarray(tt, dtype=float)
-        return np.stack([np.interp(tt, t, psi), np.interp(tt, t, r), np.interp(tt, t, r_dot)], axis=1)
+        z = np.zeros((len(tt), 3))
+        m = (tt >= 3) & (tt < 8)
+        z[m] = np.stack([0.5 * (tt[m] - 3), np.full(m.sum(), 0.5), np.zeros(m.sum())], axis=1)
+        m = (tt >= 8) & (tt < 11)
+        z[m] = cubic(tt[m], 8.0, 3.0, 2.5, 1.5)
+        m = (tt >= 11) & (tt < 20)
+        x = a * (tt[m] - 15.0)
+        z[m] = np.stack([1.5 + np.arctan(x) + np.arctan(a * 4.0), a / (1 + x * x), -2 * a * a * x / (1 + x * x) ** 2], axis=1)
+        m = (tt >= 20) & (tt < 24)
+        z[m] = cubic(tt[m], 20.0, 4.0, p20, -np.pi / 2)
+        m = tt >= 24
+        z[m, 0] = -np.pi / 2
+        return z
     return ref
 
 
@@ -120,6 +125,38 @@ def main():
     t0 = time.perf_counter()
     g = tune_one(10, 5, PSOParams(32, 60), seed=0, workers=2)
     print(f"  {time.perf_counter() - t0:.2f} s (target < 60 s), cost {g.cost:.3g}")
+
+    print("\n4. NMFC on a rigid yaw axis (I_zz r_dot = tau + d, 0.5 ms integration): 1 rad step reference,")
+    print("   0.02 N m yaw-torque step at 2 s")
+    tt = np.arange(0.0, 4.0, T_S)
+    step = lambda x: np.stack([np.ones_like(x), 0 * x, 0 * x], axis=1)
+    z = run_chain(HeadingController(s), tt, step)
+    clean, hit = fly_yaw(z, lambda _: 0.0), fly_yaw(z, lambda x: 0.02 if x >= 2.0 else 0.0)
+    e = hit - clean
+    late = tt >= 2.0
+    peak = np.max(np.abs(e[late]))
+    t_dist = tt[np.nonzero(late & (np.abs(e) > 0.05 * peak))[0][-1]] - 2.0
+    t_ref = tt[np.nonzero(np.abs(z["psi"] - 1.0) > 0.05)[0][-1]]
+    print(f"  reference 95 % time {t_ref:.3f} s; disturbance peak error {np.degrees(peak):.3f} deg, back within 5 % "
+          f"of it after {t_dist:.3f} s ({t_ref / t_dist:.1f}x faster); nominal-model following error "
+          f"{np.degrees(np.max(np.abs(clean - z['psi']))):.4f} deg max")
+
+
+def fly_yaw(ref, disturbance, sub=10):
+    from longtake.control.nmfc import NMFCGains, NMFCYaw
+    g = NMFCGains()
+    nmfc = NMFCYaw(g, T_S)
+    psi = r = 0.0
+    out = np.empty(len(ref["psi"]))
+    h = T_S / sub
+    for l in range(len(out)):
+        out[l] = psi
+        tau = nmfc.step(ref["psi"][l], ref["r"][l], ref["r_dot"][l], psi, r)
+        for k in range(sub):
+            acc = (tau + disturbance(l * T_S + k * h)) / g.i_zz
+            psi += h * r + 0.5 * h * h * acc
+            r += h * acc
+    return out
 
 
 if __name__ == "__main__":

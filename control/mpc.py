@@ -300,8 +300,14 @@ def unconstrained_gain(pred: Prediction, q: np.ndarray, mu_u: float) -> MPCGain:
 class HeadingMPC:
     """The heading MPC of one variant; ``solve`` returns u_MPC[k] and the increments dU.
 
-    Without active constraints the precomputed gain is used; with them an OSQP problem set up
-    once in the constructor, updated (q, l, u) and warm-started at every solve.
+    Without constraints the precomputed gain is used. With constraints, an OSQP problem is set
+    up once in the constructor; at each solve the unconstrained minimiser is checked against
+    the bounds first (a convex QP whose unconstrained minimiser is feasible has it as solution,
+    so this is exact and skips OSQP most of the time), otherwise OSQP is updated (q, l, u),
+    warm-started and polished. Rows of the oversampled bounds that no increment can act on
+    (the first T_S samples, set by the past) are left out. If OSQP reports the QP infeasible
+    (the state already beyond reach of the bounds), the unconstrained law is used and
+    ``qp_failures`` counts it; ``force_qp`` always calls OSQP (tests).
     """
 
     def __init__(self, settings: MPCSettings, constraints: HeadingConstraints | None = None,

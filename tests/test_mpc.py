@@ -162,3 +162,11 @@ def test_zero_phase_lowpass():
     assert lags[int(np.argmax(xc))] == 0
     fast = np.sin(2 * np.pi * 5.0 * t)    # ten times the cutoff: removed
     assert np.max(np.abs(zero_phase_lowpass(t, fast)[mid])) < 1e-3
+
+
+def test_make_figures_writes_pngs(tmp_path):
+    from longtake.figures import make_figures
+    paths = make_figures(tmp_path)
+    assert [p.name for p in paths] == ["fig8_foh_oversampling.png", "fig9_ramp_response.png"]
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
