@@ -37,6 +37,7 @@ from enum import Enum
 
 import numpy as np
 import osqp
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -246,7 +247,7 @@ class MinJerkProblem:
     corridor_radii: np.ndarray
     corridor_axes: np.ndarray
     start_state: np.ndarray | None = None
-    ball_faces: int = 26
+    ball_faces: int = 14
     corridor_faces: int = 12
     waypoint_index: np.ndarray | None = None
 
@@ -302,7 +303,7 @@ def problem_from_plan(
     *,
     start_state: np.ndarray | None = None,
     force_final_stop: bool = True,
-    ball_faces: int = 26,
+    ball_faces: int = 14,
     corridor_faces: int = 12,
 ) -> MinJerkProblem:
     """The QP inputs for waypoints ``first..last`` of ``plan`` (a receding-horizon window).
@@ -495,18 +496,33 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
     n = P.shape[0]
     W = np.asarray(working, dtype=bool).copy()
     pscale = max(float(np.max(np.abs(P.data))) if P.nnz else 1.0, 1e-300)
+    dense = n <= 400
+    if dense:
+        Pd, Ad = P.toarray(), A.toarray()
     x = np.zeros(n)
     it = 0
     for it in range(1, max_iter + 1):
         idx = np.flatnonzero(W)
-        if idx.size:
-            Aw = A[idx]
-            K = sp.bmat([[P, Aw.T], [Aw, -1e-12 * pscale * sp.identity(idx.size)]], format="csc")
-            z = spla.splu(K).solve(np.concatenate([-q, u[idx]]))
-            x, lam = z[:n], z[n:]
+        b = np.concatenate([-q, u[idx]])
+        reg = 1e-12 * pscale
+        if dense:
+            Aw = Ad[idx]
+            K0 = np.block([[Pd, Aw.T], [Aw, np.zeros((idx.size, idx.size))]])
+            Kr = K0.copy()
+            Kr[n:, n:] -= reg * np.eye(idx.size)
+            lu = sla.lu_factor(Kr, check_finite=False)
+            solve = lambda rhs, lu=lu: sla.lu_solve(lu, rhs, check_finite=False)
+            mul = lambda z: K0 @ z
         else:
-            x = spla.splu(P).solve(-q) if n else np.zeros(0)
-            lam = np.zeros(0)
+            Aw = A[idx]
+            K0 = sp.bmat([[P, Aw.T], [Aw, None]], format="csc") if idx.size else P
+            Kr = sp.bmat([[P, Aw.T], [Aw, -reg * sp.identity(idx.size)]], format="csc") if idx.size else P
+            solve = spla.splu(Kr).solve
+            mul = lambda z: K0 @ z
+        z = solve(b)
+        for _r in range(3):  # iterative refinement towards the unregularised KKT system
+            z = z + solve(b - mul(z))
+        x, lam = z[:n], z[n:]
         viol = A @ x - u
         add = (viol > tol * (1.0 + np.abs(u))) & ~W
         lscale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
@@ -608,6 +624,7 @@ class MinJerkSolver:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
+        self.max_active_iter = 12
         self.eps = float(eps)
         self._layout = _Layout(problem)
         self._initial_checkpoints = int(initial_checkpoints)
@@ -649,7 +666,8 @@ class MinJerkSolver:
         res = self._osqp.solve()
         self.total_osqp += 1
         status = res.info.status
-        if status not in ("solved", "solved inaccurate") or res.x is None or not np.all(np.isfinite(res.x)):
+        # the result only seeds the exact active-set finish, so an unconverged iterate is fine
+        if "infeasible" in status or res.x is None or not np.all(np.isfinite(res.x)):
             raise MinJerkError(f"minimum-jerk QP: OSQP returned '{status}' (autonext balls and corridors "
                                "may be incompatible with the fixed waypoints)")
         self._warm = (res.x.copy(), res.y.copy())
@@ -667,6 +685,7 @@ class MinJerkSolver:
             xo = self._osqp_solve(qp)
             guess = (qp.A @ xo) >= qp.u - 1e-3 * (1.0 + np.abs(qp.u))
             x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=200)
+            self.total_active_set += 1
             if not ok:
                 viol = float(np.max(qp.A @ x - qp.u)) if qp.A.shape[0] else 0.0
                 if viol > 1e-6:

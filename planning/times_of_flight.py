@@ -65,7 +65,7 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     T = traj.durations
     vlim = np.asarray(speed_limits, dtype=float)
     vc = poly_derivative(c, 1)[:, :, :-1]
-    ac = poly_derivative(c, 2)[:, :, :-2] + limits.drag * vc[:, :, :-1]
+    ac = poly_derivative(c, 2)[:, :, :-1] + limits.drag * vc  # degree 4: the drag term keeps v's
     if wind is not None and limits.drag != 0.0:
         ac = ac.copy()
         ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
@@ -100,8 +100,9 @@ def optimise_times_of_flight(
     solver: MinJerkSolver | None = None,
     tol: float = 0.01,
     target: float = 0.996,
-    max_iter: int = 200,
+    max_iter: int = 60,
     floor_s: float = 1e-2,
+    jacobi_steps: int = 3,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic.
 
@@ -140,56 +141,76 @@ def optimise_times_of_flight(
         rr = constraint_ratios(so, vlim, limits, w)
         return so, rr, np.max(rr, axis=1)
 
-    # phase 1: a feasible start. Grow every leg by the scaling law of its worst ratio (a common
-    # factor where all legs violate keeps the min-jerk shape, so this converges in a few steps).
+    # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
+    # steps from the first guess; the QP couples the legs, so this only brings them near.
     sol, r, rmax = evaluate(dt)
+    for _ in range(jacobi_steps):
+        f = np.clip(_leg_factor(r, target), 0.7, 1.5)
+        if np.all(np.abs(f - 1.0) < tol / 2):
+            break
+        dt = np.maximum(dt * f, lo)
+        sol, r, rmax = evaluate(dt)
+    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
     for _ in range(60):
         if np.all(rmax <= 1.0):
             break
-        f = _leg_factor(r, target)
-        kglob = float(np.max(f))
-        dt = np.maximum(dt * kglob, lo)
+        k = float(np.max(_leg_factor(r, target)))
+        dt = np.maximum(dt * max(k, 1.0 + 1e-6), lo)
         sol, r, rmax = evaluate(dt)
     else:
         raise PlanError("times of flight: could not find feasible durations")
-    # phase 2: shrink legs that are not tight, from feasible point to feasible point.
+    # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
+    # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
+    # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
     alpha = np.ones(S)
+    blocked_by = [set() for _ in range(S)]
     converged = False
     for _ in range(max_iter):
         at_lo = dt <= lo * (1 + 1e-9)
         tight = (rmax >= 1.0 - tol) | at_lo
-        movable = ~tight & (alpha > 1e-3)
+        f = np.clip(_leg_factor(r, target), 0.8, 1.0)
+        step = np.where(~tight, f**alpha, 1.0)
+        movable = step < 1.0 - tol / 2
         if not np.any(movable):
             converged = bool(np.all(tight))
             break
-        f = _leg_factor(r, target)
-        step = np.where(movable, np.minimum(f, 1.0) ** alpha, 1.0)
-        prop = np.maximum(dt * step, lo)
-        for attempt in range(4):
+        prop = np.maximum(dt * np.where(movable, step, 1.0), lo)
+        accepted = False
+        for attempt in range(3):
             psol, pr_, prmax = evaluate(prop)
             viol = prmax > 1.0
+            moved = prop < dt
             if not np.any(viol):
+                accepted = True
                 break
-            # undo the moves near the violations (the QP couples neighbours) and damp them
+            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j in np.flatnonzero(viol) for k in range(4) if pr_[j, k] > 1.0}
             near = viol.copy()
             for _k in range(attempt + 1):
                 near[1:] |= near[:-1].copy()
                 near[:-1] |= near[1:].copy()
-            moved = prop < dt
-            alpha = np.where(near & moved, alpha * 0.3, alpha)
+            for j in np.flatnonzero(near & moved):
+                blocked_by[j] |= names
+            alpha = np.where(near & moved, alpha * 0.4, alpha)
             prop = np.where(near, dt, prop)
             if not np.any(prop < dt):
                 break
-        if np.any(viol) or not np.any(prop < dt):
+        if not accepted:
+            # the coupling reaches further than the neighbours: damp every leg that moved
+            for j in np.flatnonzero(moved):
+                blocked_by[j] |= names
+            alpha = np.where(moved, alpha * 0.4, alpha)
             continue
-        moved = prop < dt
         alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
         dt, sol, r, rmax = prop, psol, pr_, prmax
     active = []
-    for s in range(S):
-        names = [CONSTRAINT_NAMES[k] for k in range(4) if r[s, k] >= 1.0 - tol]
-        if dt[s] <= lo[s] * (1 + 1e-9) + 1e-12:
-            names.append("camera_rate" if cam[s] >= lo[s] * (1 - 1e-9) and cam[s] > 0 else "min_time")
+    own = [[CONSTRAINT_NAMES[k] for k in range(4) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
+    for s_ in range(S):
+        names = list(own[s_])
+        if dt[s_] <= lo[s_] * (1 + 1e-9) + 1e-12:
+            names.append("camera_rate" if cam[s_] >= lo[s_] * (1 - 1e-9) and cam[s_] > 0 else "min_time")
+        if not names:
+            # shrinking this leg by 1 % violated these constraints (name@segment) during phase 3
+            names += sorted(n for n in blocked_by[s_] if not n.endswith(f"@{s_}")) or sorted(blocked_by[s_])
         active.append(tuple(names))
     dt = dt.copy()
     dt.setflags(write=False)

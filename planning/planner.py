@@ -1,0 +1,143 @@
+"""Flight plan -> minimum-jerk trajectory: the planner of Sec. III, end to end.
+
+Pre-processing of the reference speeds (Sec. III), the bilevel optimisation (times of flight (2)
+over the minimum-jerk QP (1), Secs. III-A, III-B) and the receding waypoint horizon (Sec. III-C).
+The plan's final waypoint is always planned as a stop: the trajectory ends there at rest.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from types import EllipsisType
+
+import numpy as np
+
+from .flight_plan import FlightPlan, PlanError, WaypointType
+from .min_jerk import batch_poly_max, squared_norm_coeffs
+from .polynomial import PiecewisePolynomial, poly_derivative
+from .preprocess import clamp_leg_speeds
+from .receding_horizon import plan_receding_horizon
+
+__all__ = ["LegReport", "PlanResult", "plan_trajectory"]
+
+
+@dataclass(frozen=True)
+class LegReport:
+    """One leg (index 1..N, reaching waypoint ``name``): its time of flight and exact maxima.
+
+    active: constraints active within 1 % ("speed", "junction_speed", "acc", "jerk",
+    "camera_rate", "min_time"; "name@legK" when shrinking this leg violated leg K's constraint).
+    max_acc is the drag-aware ||a + lambda (v - v_wind)|| [m/s^2].
+    """
+
+    index: int
+    name: str
+    type: str
+    duration_s: float
+    active: tuple[str, ...]
+    max_speed: float
+    speed_limit: float
+    max_acc: float
+    max_jerk: float
+    corridor_excursion_m: float
+    autonext_distance_m: float | None
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The planned trajectory and its report.
+
+    trajectory: one segment per leg, segment i joins the validation of W_i to that of W_{i+1}.
+    validation_positions: (N+1, 3) where each waypoint is validated.  compute_s: wall time [s].
+    qp_solves: QP (1) / linear solves.  corridor_excursion_m: largest excursion over the legs.
+    horizon: the N_H used (None: the whole plan at once).
+    """
+
+    plan: FlightPlan
+    trajectory: PiecewisePolynomial
+    legs: tuple[LegReport, ...]
+    validation_positions: np.ndarray
+    compute_s: float
+    qp_solves: int
+    corridor_excursion_m: float
+    horizon: int | None
+
+    @property
+    def duration_s(self) -> float:
+        return self.trajectory.duration
+
+    @property
+    def max_speed(self) -> float:
+        return max(leg.max_speed for leg in self.legs)
+
+    @property
+    def max_acc(self) -> float:
+        """Largest drag-aware acceleration ||a + lambda (v - v_wind)|| [m/s^2]."""
+        return max(leg.max_acc for leg in self.legs)
+
+    @property
+    def max_jerk(self) -> float:
+        return max(leg.max_jerk for leg in self.legs)
+
+
+def _segment_maxima(traj: PiecewisePolynomial, drag: float, wind: np.ndarray):
+    c = traj.coefficients
+    T = traj.durations
+    vc = poly_derivative(c, 1)
+    ac = poly_derivative(c, 2) + drag * vc
+    ac = ac.copy()
+    ac[:, :, 0] -= drag * wind
+    jc = poly_derivative(c, 3)
+    m = [np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(q), T)[0], 0.0)) for q in (vc, ac, jc)]
+    return m
+
+
+def plan_trajectory(
+    plan: FlightPlan,
+    *,
+    horizon: int | None | EllipsisType = ...,
+    camera_min_durations: np.ndarray | None = None,
+    online: bool = False,
+    margin_s: float = 0.5,
+) -> PlanResult:
+    """Plan ``plan`` (Sec. III).
+
+    horizon: N_H; ``...`` (default) takes ``plan.horizon``; None plans the whole plan at once (as
+    does a plan of fewer than N_H + 2 waypoints).  camera_min_durations: (N,) camera-rate lower
+    bounds per leg [s]; None computes them with ``camera_reference.leg_min_durations(plan)``.
+    online / margin_s: bound each window's first piece below by the planning time + margin [s].
+    """
+    t0 = time.perf_counter()
+    N = plan.n_legs
+    nh = plan.horizon if horizon is ... else horizon
+    if camera_min_durations is None:
+        try:
+            from .camera_reference import leg_min_durations
+        except ImportError as e:  # pragma: no cover - depends on the camera module being present
+            raise PlanError("camera-rate bounds need planning/camera_reference.py (leg_min_durations); "
+                            "pass camera_min_durations explicitly") from e
+        cam = np.asarray(leg_min_durations(plan), dtype=float)
+    else:
+        cam = np.asarray(camera_min_durations, dtype=float)
+    if cam.shape != (N,) or not np.all(np.isfinite(cam)) or np.any(cam < 0):
+        raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
+    vl = clamp_leg_speeds(plan)
+    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+    whole = nh is None or N + 1 < int(nh) + 2
+    traj = hr.trajectory
+    vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
+    legs = []
+    for i in range(N):
+        w = plan.waypoints[i + 1]
+        d = hr.autonext_distance_m[i + 1]
+        legs.append(LegReport(
+            index=i + 1, name=w.name, type=w.type.value, duration_s=float(hr.durations[i]),
+            active=hr.active[i], max_speed=float(vmax[i]), speed_limit=float(vl[i]), max_acc=float(amax[i]),
+            max_jerk=float(jmax[i]), corridor_excursion_m=float(hr.corridor_excursion_m[i]),
+            autonext_distance_m=float(d) if (w.type is WaypointType.AUTONEXT and i + 1 < N) else None))
+    vp = hr.knot_states[:, 0].copy()
+    vp.setflags(write=False)
+    return PlanResult(plan=plan, trajectory=traj, legs=tuple(legs), validation_positions=vp,
+                      compute_s=time.perf_counter() - t0, qp_solves=hr.qp_solves,
+                      corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
+                      horizon=None if whole else int(nh))

@@ -1,0 +1,132 @@
+"""Receding waypoint horizon, Sec. III-C.
+
+For a horizon N_H and a plan of at least N_H + 2 waypoints, the trajectory is computed on the
+window W_i..W_{i+N_H} (times of flight (2) on the minimum-jerk QP (1)), with the window's last
+waypoint forced to stop and, from the second window on, its first waypoint replaced by the
+constrained state P_i (position, velocity and acceleration at the end of the piece kept so far).
+Only the window's first piece is kept; the window then moves by one waypoint, until it holds the
+plan's final waypoint, when the whole window is kept. Continuity at each junction holds by
+construction (the constrained state is the previous piece's end state, exactly).
+
+Online option: the first piece of every window must last at least the measured planning time
+(the running mean of the window computation times so far; nothing is measured before the first
+window) plus ``margin_s``, so that the next window is ready before the piece is flown.
+"""
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .flight_plan import FlightPlan, PlanError
+from .min_jerk import MinJerkSolver, problem_from_plan
+from .polynomial import PiecewisePolynomial
+from .times_of_flight import TimesOfFlight, optimise_times_of_flight
+
+__all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
+
+
+@dataclass(frozen=True)
+class HorizonResult:
+    """Trajectory over the whole plan assembled from receding windows (or one window).
+
+    trajectory: N segments, segment i joins the validation of W_i to that of W_{i+1}.
+    durations: (N,) [s].  active: per leg, its active constraints ("name@legK" names a
+    constraint of plan leg K, 1-based, that blocked this leg).  corridor_excursion_m: (N,).
+    autonext_distance_m: (N+1,) exact distance of each autonext validation point (nan else).
+    knot_states: (N+1, 3, 3) p, v, a at each validation.  windows: number of windows solved.
+    qp_solves: QP (1) / linear solves in total.  iterations: outer iterations of (2) in total.
+    first_piece_bounds: (N,) the lower bound imposed on each piece when it was a window's first
+    piece [s] (camera rate and, online, planning time + margin).  window_compute_s: per window [s].
+    """
+
+    trajectory: PiecewisePolynomial
+    durations: np.ndarray
+    active: tuple[tuple[str, ...], ...]
+    corridor_excursion_m: np.ndarray
+    autonext_distance_m: np.ndarray
+    knot_states: np.ndarray
+    windows: int
+    qp_solves: int
+    iterations: int
+    first_piece_bounds: np.ndarray
+    window_compute_s: tuple[float, ...]
+
+
+def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
+    """Window-local "name@j" (segment j of the window) -> "name@legK" (plan leg K = first + j + 1)."""
+    return tuple(re.sub(r"@(\d+)$", lambda m: f"@leg{first + int(m.group(1)) + 1}", n) for n in names)
+
+
+def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
+                *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
+                initial: np.ndarray | None = None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+    """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last)."""
+    pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True, **problem_options)
+    solver = MinJerkSolver(pr)
+    sl = slice(first, last)
+    tof = optimise_times_of_flight(
+        pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
+        camera_durations=None if camera_durations is None else camera_durations[sl],
+        initial=initial, solver=solver)
+    return tof, solver
+
+
+def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
+                          camera_min_durations: np.ndarray, *, online: bool = False,
+                          margin_s: float = 0.5, **problem_options) -> HorizonResult:
+    """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once."""
+    N = plan.n_legs
+    vl = np.asarray(speed_limits, dtype=float).reshape(N)
+    cam = np.asarray(camera_min_durations, dtype=float).reshape(N)
+    if horizon is not None and int(horizon) < 1:
+        raise PlanError(f"horizon must be >= 1, got {horizon}")
+    if online and not (np.isfinite(margin_s) and margin_s >= 0):
+        raise PlanError(f"margin_s must be >= 0, got {margin_s}")
+    whole = horizon is None or N + 1 < int(horizon) + 2
+    nh = N if whole else int(horizon)
+    pieces: list[PiecewisePolynomial] = []
+    durations, active, exc = [], [], []
+    dist = np.full(N + 1, np.nan)
+    knots = np.zeros((N + 1, 3, 3))
+    knots[0, 0] = plan.positions[0]
+    bounds = np.zeros(N)
+    times: list[float] = []
+    qp_solves = iterations = 0
+    start_state = None
+    initial = None
+    i = 0
+    while True:
+        last = min(i + nh, N)
+        lo = cam.copy()
+        if online:
+            lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
+        bounds[i] = lo[i]
+        t0 = time.perf_counter()
+        tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
+                                  initial=initial, **problem_options)
+        times.append(time.perf_counter() - t0)
+        qp_solves += solver.total_solves
+        iterations += tof.iterations
+        sol = tof.solution
+        keep = last - i if last == N else 1
+        for j in range(keep):
+            pieces.append(sol.trajectory.segment(j))
+            durations.append(float(tof.durations[j]))
+            active.append(_relabel(tof.active[j], i))
+            exc.append(float(sol.corridor_excursion_m[j]))
+            knots[i + j + 1] = sol.knot_states[j + 1]
+            dist[i + j + 1] = sol.autonext_distance_m[j + 1]
+        if last == N:
+            break
+        start_state = sol.knot_states[1].copy()
+        # warm start: the window's remaining durations, and a speed-based guess for the new leg
+        Lnew = float(np.linalg.norm(plan.positions[last + 1] - plan.positions[last]))
+        initial = np.append(np.asarray(tof.durations[1:]), Lnew / vl[last])
+        i += 1
+    traj = PiecewisePolynomial.concatenate(pieces)
+    d = np.array(durations)
+    return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,
+                         bounds, tuple(times))
