@@ -8,3 +8,5 @@ __all__ = [
 ]
 from .camera_reference import CameraReference, camera_reference, leg_min_durations, max_rates  # noqa: E402
 __all__ += ["CameraReference", "camera_reference", "leg_min_durations", "max_rates"]
+from .planner import LegReport, PlanResult, plan_trajectory  # noqa: E402
+__all__ += ["LegReport", "PlanResult", "plan_trajectory"]
