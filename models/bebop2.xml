@@ -74,8 +74,12 @@
            body +x axis with the body +z axis up. quat (0.5, 0.5, -0.5, -0.5) maps mount axes to
            body axes: mount x = body -y (image right), mount y = body +z (image up),
            mount z = body -x (behind). The virtual gimbal overwrites model.cam_quat of "onboard". -->
-      <body name="camera_mount" pos="0.085 0 0" quat="0.5 0.5 -0.5 -0.5">
-        <geom name="lens" class="visual" type="cylinder" size="0.008 0.004" pos="0 0 -0.002" material="lens"/>
+      <!-- The camera sits ahead of the propeller discs' front edge (x = 0.163 m), so that no part
+           of the vehicle enters its view over the virtual gimbal's range (tilt -83..+17 deg,
+           pan +-35 deg); tests/test_model.py checks it with a segmentation render. -->
+      <geom name="camera_pod" class="visual" type="capsule" size="0.012" fromto="0.07 0 -0.004 0.158 0 -0.004" material="shell"/>
+      <body name="camera_mount" pos="0.172 0 0" quat="0.5 0.5 -0.5 -0.5">
+        <geom name="lens" class="visual" type="sphere" size="0.01" pos="0 0 0.011" material="lens"/>
         <camera name="onboard" mode="fixed" fovy="50"/>
       </body>
     </body>

@@ -18,6 +18,8 @@ VEHICLE_XML = MODELS_DIR / "bebop2.xml"
 
 OFFSCREEN_WIDTH = 1920
 OFFSCREEN_HEIGHT = 1080
+EXTENT = 20.0            # model extent [m] (MuJoCo scales znear/zfar and the free camera by it)
+ZNEAR = 0.05             # near clipping distance [m]
 POI_RADIUS = 0.5         # POI marker sphere radius [m]
 POI_RGBA = "1 0 1 1"     # bright magenta
 
@@ -101,11 +103,11 @@ def world_xml(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fals
     lines = [
         '<mujoco model="longtake_world">',
         f'  <include file="{Path(vehicle_xml).resolve()}"/>',
-        '  <statistic center="0 0 2" extent="20"/>',
+        f'  <statistic center="0 0 2" extent="{EXTENT:.6g}"/>',
         '  <visual>',
         f'    <global offwidth="{OFFSCREEN_WIDTH}" offheight="{OFFSCREEN_HEIGHT}" azimuth="-120" elevation="-20"/>',
         f'    <quality shadowsize="{shadow}" offsamples="{samples}"/>',
-        f'    <map znear="0.01" zfar="{max(500.0, 4 * ground_size):.6g}" haze="0.2"/>',
+        f'    <map znear="{ZNEAR / EXTENT:.6g}" zfar="{4 * ground_size / EXTENT:.6g}" haze="0.2"/>',
         '    <headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5" specular="0 0 0"/>',
         '    <rgba haze="0.72 0.82 0.95 1"/>',
         '  </visual>',

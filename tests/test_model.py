@@ -169,3 +169,42 @@ def test_world_pois_buildings_and_render_settings():
 def test_world_rejects_bad_poi():
     with pytest.raises(ValueError, match="POI 'x'"):
         build_world({"x": np.array([1.0, 2.0])})
+
+
+def _renderer_or_skip(model, h, w):
+    try:
+        return mujoco.Renderer(model, h, w)
+    except Exception as exc:  # no OpenGL context on this machine
+        pytest.skip(f"off-screen rendering unavailable: {exc}")
+
+
+def test_vehicle_never_enters_the_onboard_view():
+    """Segmentation renders at the virtual gimbal's extremes (tilt -83..+17, pan +-35 deg): no
+    pixel shows a vehicle geom (props, arms, pod, lens)."""
+    m = build_world(seed=0, n_buildings=0)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qpos[2] = 5.0
+    cam = m.camera("onboard").id
+    vehicle = {i for i in range(m.ngeom) if m.body_rootid[m.geom_bodyid[i]] == m.body("bebop2").id}
+    r = _renderer_or_skip(m, 90, 160)
+    r.enable_segmentation_rendering()
+    try:
+        for pan_deg, tilt_deg in [(0, 0), (35, 17), (-35, 17), (35, -83), (-35, -83), (0, -83), (0, 17)]:
+            a, e = math.radians(pan_deg), math.radians(tilt_deg)
+            q = np.zeros(4)
+            mujoco.mju_mulQuat(q, np.array([math.cos(a / 2), 0, math.sin(a / 2), 0]),
+                               np.array([math.cos(e / 2), math.sin(e / 2), 0, 0]))
+            m.cam_quat[cam] = q
+            mujoco.mj_forward(m, d)
+            look = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
+            assert math.degrees(math.asin(look[2])) == pytest.approx(tilt_deg, abs=1e-9)
+            r.update_scene(d, camera=cam)
+            seg = r.render()
+            ids = seg[..., 0][seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)]
+            seen = sorted({m.geom(int(i)).name for i in np.unique(ids) if int(i) in vehicle})
+            assert seen == [], (pan_deg, tilt_deg)
+            if tilt_deg < 0:
+                assert np.any(ids == m.geom("ground").id)   # the render is real: the ground is seen
+    finally:
+        r.close()
