@@ -73,13 +73,20 @@ class Timed:
 def run_variant(settings, variant, ref, t, constraints=None):
     c = HeadingController(settings.with_variant(variant), constraints)
     timer = Timed(c.mpc)
+    preview = [0.0]
+
+    def timed_ref(tt):
+        t1 = time.perf_counter()
+        z = ref(tt)
+        preview[0] += time.perf_counter() - t1
+        return z
     t0 = time.perf_counter()
-    out = run_chain(c, t, ref)
+    out = run_chain(c, t, timed_ref)
     wall = time.perf_counter() - t0
     flight = t[-1] - t[0] + T_S
     rms = float(np.sqrt(np.mean((out["psi"] - ref(t)[:, 0]) ** 2)))
     jerk = np.diff(out["r_dot"]) / T_S
-    return dict(mpc_s_per_s=timer.seconds / flight, chain_s_per_s=wall / flight, calls=timer.calls,
+    return dict(mpc_s_per_s=timer.seconds / flight, preview_s_per_s=preview[0] / flight, chain_s_per_s=wall / flight, calls=timer.calls,
                 rms_deg=np.degrees(rms), jerk_rms=float(np.sqrt(np.mean(jerk ** 2))), out=out,
                 qp=c.mpc.qp_solves, qp_fail=c.mpc.qp_failures)
 
@@ -95,14 +102,17 @@ def main():
     pd = run_chain(PDHeadingTracker(s.model, s.t_s), t, ref)
     pd_rms = np.degrees(np.sqrt(np.mean((pd["psi"] - ref(t)[:, 0]) ** 2)))
     for v, r in res.items():
-        print(f"  {v:9s}: MPC {r['mpc_s_per_s'] * 1e3:8.3f} ms/s ({r['calls']} solves), whole chain "
+        print(f"  {v:9s}: MPC {r['mpc_s_per_s'] * 1e3:8.3f} ms/s ({r['calls']} solves), + reference preview "
+              f"{(r['mpc_s_per_s'] + r['preview_s_per_s']) * 1e3:8.3f} ms/s, whole chain "
               f"{r['chain_s_per_s'] * 1e3:7.2f} ms/s, tracking RMS {r['rms_deg']:.3f} deg")
     print(f"  pd       : tracking RMS {pd_rms:.3f} deg (no preview)")
     hp_full = s.hp * s.n
     flops_foh = 2 * (3 + 3 * s.hp) / s.t_mpc
     flops_full = 2 * (3 + 3 * hp_full) / s.t_s
     f, fr = res["foh"], res["full_rate"]
-    print(f"  FOH vs full rate: {fr['mpc_s_per_s'] / f['mpc_s_per_s']:.1f}x less MPC time (measured), "
+    both = (fr['mpc_s_per_s'] + fr['preview_s_per_s']) / (f['mpc_s_per_s'] + f['preview_s_per_s'])
+    print(f"  FOH vs full rate: {fr['mpc_s_per_s'] / f['mpc_s_per_s']:.1f}x less MPC time (measured; Python-call bound),"
+          f" {both:.1f}x with the reference preview, "
           f"{flops_full / flops_foh:.0f}x fewer flops for the gain law ({flops_foh:.0f} vs {flops_full:.0f} flop/s); "
           f"tracking RMS ratio FOH/full-rate {f['rms_deg'] / fr['rms_deg']:.3f} (target <= 1.10)")
 

@@ -110,6 +110,19 @@ class HeadingController:
         return HeadingReference(float(z[0]), float(z[1]), float(z[2]), float(u), self._u_curr, updated)
 
 
+def camera_ref_fn(camera_reference, angle: str = "heading") -> RefFn:
+    """RefFn from any object with ``heading(t, derivative=d)`` / ``elevation(t, derivative=d)``
+    (vectorised, radians, d = 0..2), e.g. planning's CameraReference."""
+    if angle not in ("heading", "elevation"):
+        raise HeadingControlError(f"angle must be 'heading' or 'elevation', got {angle!r}")
+    fn = getattr(camera_reference, angle)
+
+    def ref(t: np.ndarray) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.stack([np.asarray(fn(t, derivative=d), dtype=float) * np.ones_like(t) for d in range(3)], axis=1)
+    return ref
+
+
 def make_heading_controller(name: str, settings: MPCSettings | None = None,
                             constraints: HeadingConstraints | None = None):
     """Heading reference generator by name: 'foh' (the paper), 'zoh', 'full_rate', or 'pd'.

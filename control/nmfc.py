@@ -82,6 +82,11 @@ class NMFCGains:
         return den + num
 
 
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to [-pi, pi) [rad]."""
+    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
+
+
 class NMFCYaw:
     """The feedback stage; step(ref, psi, r) -> tau_z [N m], once per control step dt [s]."""
 
@@ -96,9 +101,12 @@ class NMFCYaw:
         self._integral = 0.0
 
     def step(self, psi_ref: float, r_ref: float, r_dot_ref: float, psi: float, r: float) -> float:
-        """Yaw torque [N m] from the reference (rad, rad/s, rad/s^2) and the measured psi, r."""
+        """Yaw torque [N m] from the reference (rad, rad/s, rad/s^2) and the measured psi, r.
+
+        The heading error is wrapped to [-pi, pi), so psi may be wrapped or not.
+        """
         g = self.gains
-        e = psi_ref - psi
+        e = wrap_angle(psi_ref - psi)   # psi_ref is unwrapped, a measured yaw may be wrapped
         acc = r_dot_ref + g.k_r * (r_ref - r) + g.k_psi * e + g.k_i * (self._integral + e * self.dt)
         tau = g.i_zz * acc
         if g.tau_max is not None and abs(tau) > g.tau_max:

@@ -170,3 +170,18 @@ def test_make_figures_writes_pngs(tmp_path):
     assert [p.name for p in paths] == ["fig8_foh_oversampling.png", "fig9_ramp_response.png"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+def test_camera_ref_fn_duck_types_camera_reference():
+    from longtake.control.heading import camera_ref_fn
+
+    class Ref:
+        def heading(self, t, derivative=0):
+            return [np.sin(t), np.cos(t), -np.sin(t)][derivative]
+
+        def elevation(self, t, derivative=0):
+            return np.full_like(t, -0.1) if derivative == 0 else 0.0 * t
+
+    t = np.array([0.0, 0.5, 1.0])
+    np.testing.assert_allclose(camera_ref_fn(Ref())(t), np.stack([np.sin(t), np.cos(t), -np.sin(t)], 1))
+    np.testing.assert_allclose(camera_ref_fn(Ref(), "elevation")(t)[:, 0], -0.1)

@@ -105,3 +105,12 @@ def test_saturation_and_validation():
     with pytest.raises(HeadingControlError):
         NMFCGains(k_psi=1.0, k_r=1.0, k_i=5.0)
     assert NMFCGains().i_zz == I_ZZ_BEBOP2
+
+
+def test_wrapped_measurement_gives_the_same_torque():
+    a, b = NMFCYaw(), NMFCYaw()
+    psi_ref = 2 * np.pi + 0.3          # unwrapped reference after a full turn
+    tau_a = a.step(psi_ref, 0.1, 0.0, 2 * np.pi + 0.25, 0.1)
+    tau_b = b.step(psi_ref, 0.1, 0.0, 0.25, 0.1)   # the same yaw, wrapped
+    assert tau_a == pytest.approx(tau_b, rel=1e-9)
+    assert tau_a == pytest.approx(NMFCGains().i_zz * (NMFCGains().k_psi * 0.05 + NMFCGains().k_i * 0.05 * T_S), rel=1e-9)
