@@ -1,0 +1,235 @@
+"""Minimum-jerk QP (1): Hermite algebra, boundary conditions, optimality, corridors, balls."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from longtake.planning.flight_plan import FlightPlan, Waypoint
+from longtake.planning.min_jerk import (
+    KnotKind, MinJerkProblem, MinJerkSolver, active_set_qp, assemble_qp, ball_polyhedron, batch_poly_max,
+    hermite_jerk_hessians, hermite_position_weights, problem_from_plan, solve_min_jerk,
+)
+from longtake.planning.polynomial import PiecewisePolynomial, poly_max_on_interval, quintic_hermite
+
+REL = 1e-9  # continuity / boundary tolerance, relative to the magnitude (float64 linear solves)
+
+
+def _plan(points, types, radius=2.0, corridor=None, speed=4.0):
+    wps = [Waypoint("W0", points[0])]
+    for i, (p, t) in enumerate(zip(points[1:], types), start=1):
+        wps.append(Waypoint(f"W{i}", p, t, radius=radius if t == "autonext" else None, speed=speed,
+                            corridor=corridor))
+    return FlightPlan(tuple(wps))
+
+
+def test_jerk_hessian_equals_jerk_cost():
+    rng = np.random.default_rng(0)
+    for T in (0.3, 1.0, 4.7):
+        s = rng.normal(size=(6, 3))
+        pp = PiecewisePolynomial([T], quintic_hermite(*s, T)[None])
+        H = hermite_jerk_hessians([T])[0]
+        assert np.allclose(H, H.T)
+        assert sum(s[:, a] @ H @ s[:, a] for a in range(3)) == pytest.approx(pp.jerk_cost(), rel=1e-11)
+
+
+def test_position_weights_reproduce_the_quintic():
+    rng = np.random.default_rng(1)
+    s = rng.normal(size=(6, 3))
+    T = 2.3
+    pp = PiecewisePolynomial([T], quintic_hermite(*s, T)[None])
+    tau = np.linspace(0, T, 7)
+    W = hermite_position_weights(tau, np.full(7, T))
+    np.testing.assert_allclose(W @ s, pp(tau), rtol=1e-12, atol=1e-12)
+
+
+def test_batch_poly_max_equals_scalar_version():
+    rng = np.random.default_rng(2)
+    c = rng.normal(size=(40, 9))
+    T = rng.uniform(0.1, 20.0, size=40)
+    v, tau = batch_poly_max(c, T)
+    for i in range(40):
+        v1, _ = poly_max_on_interval(c[i], T[i])
+        assert v[i] == pytest.approx(v1, rel=1e-9, abs=1e-9 * (1 + abs(v1)))
+        assert 0.0 <= tau[i] <= T[i]
+
+
+def test_ball_polyhedron_is_inscribed():
+    rng = np.random.default_rng(3)
+    for nf in (6, 14, 26):
+        N, f = ball_polyhedron(nf)
+        assert N.shape == (nf, 3)
+        # random points of the polyhedron {N x <= f} (R = 1) lie in the unit ball; vertices reach it
+        x = rng.normal(size=(20000, 3))
+        x = x / np.max(N @ x.T, axis=0)[:, None] * f  # radial projection onto the boundary
+        assert np.max(np.linalg.norm(x, axis=1)) <= 1.0 + 1e-12
+        assert np.max(np.linalg.norm(x, axis=1)) > 0.99
+
+
+def test_single_rest_to_rest_segment_is_the_classic_min_jerk():
+    # known answer: p(s) = p0 + (p1 - p0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T
+    plan = _plan([[0, 0, 1], [4, -2, 3]], ["stop"])
+    T = 3.0
+    sol = solve_min_jerk(problem_from_plan(plan), [T])
+    t = np.linspace(0, T, 11)
+    s = t / T
+    p = plan.positions[0] + np.outer(10 * s**3 - 15 * s**4 + 6 * s**5, plan.positions[1] - plan.positions[0])
+    np.testing.assert_allclose(sol.trajectory(t), p, atol=1e-10)
+    assert sol.osqp_calls == 0
+
+
+def _check_c2(traj):
+    for i in range(traj.n_segments - 1):
+        for d in range(3):
+            end = traj.segment_end_state(i, d)
+            start = traj.evaluate(traj.knots[i + 1], d)
+            assert np.allclose(end, start, rtol=REL, atol=REL * (1 + np.abs(end).max()))
+
+
+def test_waypoint_types_boundary_conditions_and_continuity():
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4], [0, 24, 2]]
+    plan = _plan(pts, ["autonext", "lock", "stop", "autonext", "stop"], radius=1.5)
+    pr = problem_from_plan(plan)
+    sol = solve_min_jerk(pr, [4.0, 4.0, 4.0, 4.0, 4.0])
+    X = sol.knot_states
+    P = plan.positions
+    for k, kind in enumerate(pr.kinds):
+        scale = 1 + np.abs(P[k]).max()
+        if kind is KnotKind.STOP:
+            assert np.allclose(X[k, 0], P[k], atol=REL * scale)
+            assert np.allclose(X[k, 1:], 0.0, atol=REL)
+        elif kind is KnotKind.LOCK:
+            assert np.allclose(X[k, 0], P[k], atol=REL * scale)
+            assert np.linalg.norm(X[k, 1]) > 0.1  # passed, not stopped at
+        elif kind is KnotKind.AUTONEXT:
+            d = np.linalg.norm(X[k, 0] - P[k])
+            assert sol.autonext_distance_m[k] == pytest.approx(d, abs=1e-12)
+            assert d <= 1.5 * (1 + 1e-9)
+    # the trajectory's knots are the knot states
+    for k in range(pr.n_knots):
+        for d in range(3):
+            assert np.allclose(sol.trajectory.evaluate(sol.trajectory.knots[k], d) if k < pr.n_segments
+                               else sol.trajectory.segment_end_state(k - 1, d), X[k, d], atol=1e-9 * (1 + np.abs(X[k, d]).max()))
+    _check_c2(sol.trajectory)
+
+
+def test_constrained_start_is_exact():
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4]]
+    plan = _plan(pts, ["autonext", "stop"])
+    start = np.array([[0.3, -0.2, 2.1], [1.5, 0.5, 0.2], [0.4, -0.3, 0.0]])
+    pr = problem_from_plan(plan, start_state=start)
+    assert pr.kinds[0] is KnotKind.CONSTRAINED
+    sol = solve_min_jerk(pr, [4.0, 4.0])
+    for d in range(3):
+        np.testing.assert_allclose(sol.trajectory.evaluate(0.0, d), start[d], atol=1e-12)
+
+
+def _dense_kkt(pr, T):
+    """Independent dense solve: all 9K knot variables, equalities as KKT rows."""
+    K = pr.n_knots
+    n = 9 * K
+    H = np.zeros((n, n))
+    Hs = hermite_jerk_hessians(T)
+    for s in range(pr.n_segments):
+        for a in range(3):
+            idx = [9 * (s + j // 3) + 3 * (j % 3) + a for j in range(6)]
+            H[np.ix_(idx, idx)] += Hs[s]
+    rows, rhs = [], []
+    for k, kind in enumerate(pr.kinds):
+        nfix = {KnotKind.STOP: 9, KnotKind.LOCK: 3}.get(kind, 0)
+        vals = np.concatenate([pr.positions[k], np.zeros(6)])
+        for j in range(nfix):
+            e = np.zeros(n)
+            e[9 * k + j] = 1.0
+            rows.append(e)
+            rhs.append(vals[j])
+    A = np.array(rows)
+    KKT = np.block([[2 * H, A.T], [A, np.zeros((len(rows), len(rows)))]])
+    z = np.linalg.solve(KKT, np.concatenate([np.zeros(n), rhs]))
+    return z[:n], H
+
+
+def test_equality_only_qp_equals_dense_kkt_and_is_minimal():
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
+    plan = _plan(pts, ["lock", "lock", "stop", "lock"])
+    pr = problem_from_plan(plan)
+    T = np.array([3.0, 2.5, 4.0, 3.5])
+    sol = solve_min_jerk(pr, T)
+    assert sol.osqp_calls == 0
+    x_ref, H = _dense_kkt(pr, T)
+    np.testing.assert_allclose(sol.knot_states.reshape(-1), x_ref, rtol=1e-8, atol=1e-8)
+    assert sol.cost == pytest.approx(sol.trajectory.jerk_cost(), rel=1e-10)
+    # perturbing any free variable raises the exact jerk cost
+    rng = np.random.default_rng(7)
+    free = [9 * k + j for k, kind in enumerate(pr.kinds) for j in range(9)
+            if (kind is KnotKind.LOCK and j >= 3)]
+    for _ in range(10):
+        x = x_ref.copy()
+        x[free] += 1e-2 * rng.normal(size=len(free))
+        X = x.reshape(-1, 3, 3)
+        coef = np.stack([quintic_hermite(*X[s], *X[s + 1], T[s]) for s in range(len(T))])
+        assert PiecewisePolynomial(T, coef).jerk_cost() > sol.cost
+
+
+def test_active_set_solution_satisfies_kkt_against_random_feasible_points():
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
+    plan = _plan(pts, ["autonext", "autonext", "autonext", "stop"], radius=1.0)
+    pr = problem_from_plan(plan)
+    T = np.array([3.0, 2.5, 4.0, 3.5])
+    qp = assemble_qp(pr, T, [np.zeros(0)] * 4)
+    x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, np.zeros(qp.A.shape[0], bool),
+                                groups=qp.row_keys // 64)
+    assert ok
+    assert np.all(qp.A @ x <= qp.u + 1e-9)
+    f = lambda z: 0.5 * z @ (qp.P_full @ z) + qp.q @ z
+    # convexity: every feasible point on a segment towards a random feasible point costs more
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        y = x + rng.normal(size=x.size) * 0.05
+        if np.all(qp.A @ y <= qp.u):
+            assert f(y) >= f(x) - 1e-9 * abs(f(x))
+
+
+def test_corridor_checkpoints_remove_every_excursion():
+    # a tight zig-zag of locks: the unconstrained minimum-jerk path overshoots the corners
+    pts = [[0, 0, 2], [10, 0, 2], [10, 10, 2], [0, 10, 2], [0, 20, 2]]
+    T = np.full(4, 3.0)
+    free = solve_min_jerk(problem_from_plan(_plan(pts, ["lock", "lock", "lock", "stop"])), T)
+    plan = _plan(pts, ["lock", "lock", "lock", "stop"], corridor=0.3)
+    pr = problem_from_plan(plan)
+    # the unconstrained solution leaves the 0.3 m corridor
+    from longtake.planning.min_jerk import corridor_excursions
+    exc0, _ = corridor_excursions(pr, free.trajectory.coefficients, T)
+    assert exc0.max() > 0.05
+    sol = solve_min_jerk(pr, T)
+    assert sol.n_checkpoints > 0 and sol.max_corridor_excursion_m <= 1e-6
+    # independent check by dense sampling of the distance to each leg's axis
+    for s in range(4):
+        A, B = plan.positions[s], plan.positions[s + 1]
+        u = (B - A) / np.linalg.norm(B - A)
+        t = sol.trajectory.knots[s] + np.linspace(0, T[s], 4001)
+        r = sol.trajectory(t) - A
+        dist = np.linalg.norm(r - np.outer(r @ u, u), axis=1)
+        assert dist.max() <= 0.3 + 1e-6
+
+
+def test_solver_reuse_with_new_durations_matches_a_fresh_solve():
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
+    plan = _plan(pts, ["autonext", "lock", "autonext", "stop"], radius=1.5, corridor=2.0)
+    pr = problem_from_plan(plan)
+    solver = MinJerkSolver(pr)
+    solver.solve(np.full(4, 3.0))
+    T = np.array([2.5, 3.5, 3.0, 4.0])
+    a = solver.solve(T)
+    b = MinJerkSolver(pr).solve(T)
+    # same optimum (checkpoint sets may differ; both are corridor-feasible minimisers)
+    assert a.max_corridor_excursion_m <= 1e-6 and b.max_corridor_excursion_m <= 1e-6
+    assert a.cost == pytest.approx(b.cost, rel=1e-3)
+
+
+def test_bad_inputs_raise_typed_errors():
+    from longtake.planning.min_jerk import MinJerkError
+    with pytest.raises(MinJerkError, match="knot 0"):
+        MinJerkProblem(np.zeros((2, 3)) + [[0, 0, 0], [1, 0, 0]], ("lock", "stop"), [np.nan] * 2, [np.nan],
+                       np.zeros((1, 2, 3)))
+    plan = _plan([[0, 0, 2], [10, 2, 3]], ["stop"])
+    with pytest.raises(MinJerkError, match="durations"):
+        solve_min_jerk(problem_from_plan(plan), [0.0])
