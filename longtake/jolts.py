@@ -110,13 +110,20 @@ def jolt_score(t: np.ndarray, R_world_cam: np.ndarray, fps: float = 30.0) -> tup
 # ---- image-based -----------------------------------------------------------------------------
 
 def to_gray(frame: np.ndarray, factor: int = 4) -> np.ndarray:
-    """Grayscale float32 image downscaled by block averaging ``factor`` x ``factor`` pixels."""
+    """Grayscale float32 image (mean of R, G, B) downscaled by averaging ``factor`` x ``factor``
+    blocks (integer sums: ~5 ms for a 640 x 360 frame, five times faster than float means)."""
     f = np.asarray(frame)
-    g = f.astype(np.float32).mean(axis=2) if f.ndim == 3 else f.astype(np.float32)
+    if f.ndim == 3:
+        g = f[..., 0].astype(np.uint32) + f[..., 1] + f[..., 2]
+        scale = 3.0
+    else:
+        g, scale = f.astype(np.float64), 1.0
     if factor > 1:
         h, w = (g.shape[0] // factor) * factor, (g.shape[1] // factor) * factor
-        g = g[:h, :w].reshape(h // factor, factor, w // factor, factor).mean(axis=(1, 3))
-    return g
+        g = g[:h, :w].reshape(h, w // factor, factor).sum(axis=2)
+        g = g.reshape(h // factor, factor, w // factor).sum(axis=1)
+        scale *= factor * factor
+    return (g / scale).astype(np.float32)
 
 
 _WINDOWS: dict[tuple[int, int], np.ndarray] = {}
@@ -130,25 +137,28 @@ def _window(shape: tuple[int, int]) -> np.ndarray:
     return w
 
 
-def _refine_peak(cross: np.ndarray, y0: float, x0: float, half: float, n: int) -> tuple[float, float]:
-    """Peak of the band-limited correlation surface near (y0, x0), on an (n x n) grid of ±half px.
+def _refine_peak(cross: np.ndarray, y0: float, x0: float) -> tuple[float, float]:
+    """Sub-pixel peak of the band-limited correlation surface near the integer peak (y0, x0).
 
-    The surface is evaluated exactly from the normalised cross-power spectrum by a matrix DFT
-    (Guizar-Sicairos et al. 2008, "Efficient subpixel image registration algorithms"): no
-    interpolation model, so the estimate is unbiased for a pure translation.
+    The surface ``c(y, x) = Re sum_k R(k) exp(2 pi i (k_y y + k_x x))`` is evaluated exactly from
+    the normalised cross-power spectrum ``R`` (a matrix DFT, after Guizar-Sicairos et al. 2008,
+    "Efficient subpixel image registration algorithms"), so no interpolation model biases it.
+    For a translation ``R`` is separable, so the peak is searched along x at the current y and
+    along y at the current x, alternately, on grids of 0.05 px then 0.005 px.
     """
     h, w = cross.shape
     ky = np.fft.fftfreq(h)
     kx = np.fft.fftfreq(w)
-    ys = y0 + np.linspace(-half, half, n)
-    xs = x0 + np.linspace(-half, half, n)
-    ey = np.exp(2j * np.pi * np.outer(ys, ky))          # (n, h)
-    ex = np.exp(2j * np.pi * np.outer(kx, xs))          # (w, n)
-    # einsum, not @: BLAS threads on small matrices are slow on a loaded 2-core machine
-    c = np.einsum("ij,jk->ik", np.einsum("ij,jk->ik", ey, cross, optimize=False), ex,
-                  optimize=False).real
-    iy, ix = np.unravel_index(int(np.argmax(c)), c.shape)
-    return float(ys[iy]), float(xs[ix])
+    y, x = float(y0), float(x0)
+    for half, n in ((1.0, 41), (0.05, 21)):
+        for _ in range(2):
+            rx = (cross * np.exp(2j * np.pi * ky * y)[:, None]).sum(axis=0)      # (w,)
+            xs = x + np.linspace(-half, half, n)
+            x = float(xs[np.argmax((np.exp(2j * np.pi * np.outer(xs, kx)) * rx).sum(axis=1).real)])
+            ry = (cross * np.exp(2j * np.pi * kx * x)[None, :]).sum(axis=1)      # (h,)
+            ys = y + np.linspace(-half, half, n)
+            y = float(ys[np.argmax((np.exp(2j * np.pi * np.outer(ys, ky)) * ry).sum(axis=1).real)])
+    return y, x
 
 
 def _spectrum(img: np.ndarray, window: bool) -> np.ndarray:
@@ -166,8 +176,7 @@ def _shift_from_spectra(fa: np.ndarray, fb: np.ndarray) -> tuple[float, float, f
     h, w = c.shape
     sy = float(iy - h if iy > h // 2 else iy)
     sx = float(ix - w if ix > w // 2 else ix)
-    sy, sx = _refine_peak(cross, sy, sx, 1.0, 21)
-    sy, sx = _refine_peak(cross, sy, sx, 0.1, 21)
+    sy, sx = _refine_peak(cross, sy, sx)
     return sx, sy, float(c[iy, ix])
 
 
@@ -175,7 +184,7 @@ def phase_correlation(a: np.ndarray, b: np.ndarray, window: bool = True) -> tupl
     """Global translation from image ``a`` to image ``b`` by phase correlation (numpy FFT).
 
     The integer peak of the inverse FFT of the normalised cross-power spectrum is refined to
-    0.01 px by evaluating the correlation surface exactly near it (matrix DFT). A Hann window
+    0.005 px by evaluating the correlation surface exactly near it (matrix DFT). A Hann window
     (default) suppresses the image borders, which do not move with the content.
 
     Returns ``(dx, dy, peak)``: ``b(x, y) ~ a(x - dx, y - dy)`` (content moved dx px right and
