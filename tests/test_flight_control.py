@@ -235,3 +235,23 @@ def test_heading_ramp_and_yaw_torque_override(world):
     log = _fly(world, _Hold([0.0, 0.0, 3.0], 4.0), heading=lambda t: HeadingCommand(0.0, tau_z=tau), extra_s=0.0)
     k = np.searchsorted(log.t, 1.0)
     assert log.omega[k, 2] == pytest.approx(tau * log.t[k] / 3.34e-3, rel=0.05)
+
+
+def test_planned_scenario_trajectory_is_tracked(world):
+    """The planner's minimum-jerk trajectory of a scenario (when the planner and loader exist):
+    RMS <= 5 cm in still air, <= 20 cm in a 3 m/s wind with 1 m/s gusts."""
+    try:
+        from longtake.planning import plan_trajectory
+        from longtake.scenario import load_scenario
+    except ImportError as exc:  # the planner is another issue's work
+        pytest.skip(f"planner not available: {exc}")
+    root = os.path.join(os.path.dirname(__file__), "..", "scenarios", "example2.yaml")
+    plan = load_scenario(root).plan
+    traj = plan_trajectory(plan).trajectory
+    assert traj.speed_maxima().max >= 3.0
+    params = FlightControllerParams(drag=plan.limits.drag)
+    log = _fly(world, traj, params=params, extra_s=0.0)
+    assert log.tracking_rms() <= 0.05
+    wind = WindParams(mean=(3.0, 0.0, 0.0), intensity=1.0, time_constant=2.0, seed=5)
+    log = _fly(world, traj, params=params, wind=wind, wind_estimate=wind.mean, extra_s=0.0)
+    assert log.tracking_rms() <= 0.20
