@@ -13,12 +13,14 @@ On the rigid yaw axis I_zz r_dot = tau_z + d the tracking error e = psi_ref - ps
 e''' + k_r e'' + k_psi e' + k_i e = -d'/I_zz, independent of the reference: the reference
 response is the nominal model's (smooth, ~1 s) while disturbances are rejected with the
 feedback's dynamics. ``NMFCGains.from_bandwidth`` places the three poles at -omega_fb; the
-default gains are omega_fb = 30 rad/s (k_psi = 2700 s^-2, k_r = 90 s^-1, k_i = 27000 s^-3):
-a step torque disturbance is rejected to 5 % of its peak error in about 0.25 s, against the
-~1 s reference response. With a first-order motor lag tau_m the loop stays stable for
-tau_m < (k_r - k_i / k_psi) / k_psi = 29.6 ms (Routh-Hurwitz; keep a margin for the T_S
-sample-and-hold): for motors slower than ~20 ms use ``from_bandwidth(20.0)``.
-The feedforward acceleration is the virtual model's r_dot, i.e. a function of u_S through D.
+default gains are omega_fb = 20 rad/s (k_psi = 1200 s^-2, k_r = 60 s^-1, k_i = 8000 s^-3).
+With a first-order motor lag tau_m the loop is stable for
+tau_m < (k_r - k_i / k_psi) / k_psi = 44 ms (Routh-Hurwitz). Measured on the MuJoCo Bebop 2
+(20 ms motor lag, C's attitude loop taking tau_z): a 0.02 N m yaw-torque step is back within
+5 % of its peak error (0.35 deg) after 0.38 s, against the 1.0 s (95 %) reference response;
+omega_fb = 25 and 30 rad/s ring (settling 0.66 s and 2 s) because of the motor lag, though on a
+lag-free rigid axis they are faster. The NMFC-controlled simulated yaw identifies as the nominal
+model (omega_n 6.03 rad/s, zeta 1.005 for 6, 1).
 """
 from __future__ import annotations
 
@@ -40,9 +42,9 @@ class NMFCGains:
     tau_max: yaw torque saturation [N m] (None: none); the integral is frozen while saturated.
     """
 
-    k_psi: float = 3.0 * 30.0 ** 2
-    k_r: float = 3.0 * 30.0
-    k_i: float = 30.0 ** 3
+    k_psi: float = 3.0 * 20.0 ** 2
+    k_r: float = 3.0 * 20.0
+    k_i: float = 20.0 ** 3
     i_zz: float = I_ZZ_BEBOP2
     tau_max: float | None = None
 

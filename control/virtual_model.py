@@ -29,7 +29,7 @@ FOH makes it continuous and piecewise smooth (bounded jerk).
 Default parameters (stated, see ``VirtualModelParams``): ``omega_n = 6 rad/s``,
 ``zeta = 1`` (critically damped, no overshoot). Its own step response reaches 95 % in 0.79 s;
 the MPC shapes the closed-loop response to the ~1 s of Sec. V-A. The NMFC feedback stage is
-3-5 times stiffer (``omega_fb = 25 rad/s``), and a 90 deg step of the set-point asks for a peak
+about 3 times stiffer (``omega_fb = 20 rad/s``, three poles), and a 90 deg step of the set-point asks for a peak
 yaw acceleration of ``omega_n^2 pi/2 = 57 rad/s^2`` (0.19 N m on I_zz = 3.34e-3 kg m^2) only if
 the set-point itself jumps; the MPC's set-points are smooth, so the torques stay far lower.
 ``identify_second_order`` fits ``(omega_n, zeta)`` to a logged yaw response (used in the tests

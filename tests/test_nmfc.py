@@ -60,7 +60,7 @@ def test_disturbance_rejected_faster_than_reference_response(chain):
     t_dist = settle_time(t, e, 0.05, t_d)
     # reference response: 95 % of the 1 rad step
     t_ref = t[np.nonzero(np.abs(ref["psi"] - 1.0) > 0.05)[0][-1]]
-    assert t_dist < 0.3, t_dist
+    assert t_dist < 0.4, t_dist   # triple pole at -20 rad/s: about 7 / 20 s to 5 % of the peak
     assert t_ref > 0.7, t_ref
     assert t_ref > 2.5 * t_dist
     # the integral removes the steady error of a constant disturbance
@@ -114,3 +114,44 @@ def test_wrapped_measurement_gives_the_same_torque():
     tau_b = b.step(psi_ref, 0.1, 0.0, 0.25, 0.1)   # the same yaw, wrapped
     assert tau_a == pytest.approx(tau_b, rel=1e-9)
     assert tau_a == pytest.approx(NMFCGains().i_zz * (NMFCGains().k_psi * 0.05 + NMFCGains().k_i * 0.05 * T_S), rel=1e-9)
+
+
+def test_mujoco_yaw_loop_follows_nominal_model():
+    """Identify (3) from the simulated drone's yaw loop: MuJoCo Bebop 2 (20 ms motor lag) with the
+    flight controller's attitude loop taking the NMFC torque; the fit is the nominal model."""
+    import mujoco
+
+    from longtake.control.flight_controller import FlightController, HeadingCommand, TrajectoryReference
+    from longtake.control.virtual_model import VirtualModelParams, heading_model, simulate_discrete, zoh_discretise
+    from longtake.sim.vehicle import Vehicle
+
+    m = mujoco.MjModel.from_xml_path(str(__import__("pathlib").Path(__file__).parents[1] / "models" / "bebop2.xml"))
+    d = mujoco.MjData(m)
+    n_phys = int(round(T_S / m.opt.timestep))
+    params = VirtualModelParams()
+    t = np.arange(0.0, 3.0, T_S)
+    u = np.where(t >= 0.2, 0.5, 0.0)
+    _, z = simulate_discrete(zoh_discretise(heading_model(params), T_S), np.zeros(2), u)
+
+    def fly(disturbance):
+        v = Vehicle(m, d)
+        v.reset(position=(0.0, 0.0, 2.0))
+        fc, nmfc = FlightController(), NMFCYaw(NMFCGains(), T_S)
+        hold = TrajectoryReference(np.array([0.0, 0.0, 2.0]), np.zeros(3), np.zeros(3), np.zeros(3))
+        psi = np.empty(len(t))
+        for l in range(len(t)):
+            st = v.state()
+            psi[l] = np.arctan2(st.R_world_body[1, 0], st.R_world_body[0, 0])
+            tau = nmfc.step(z[l, 0], z[l, 1], z[l, 2], psi[l], st.omega_body[2])
+            v.apply(fc.step(st, hold, HeadingCommand(z[l, 0], z[l, 1], z[l, 2], tau)))
+            d.xfrc_applied[v.body_id, 5] = disturbance if t[l] >= 1.5 else 0.0
+            v.step(n_phys)
+        return np.unwrap(psi)
+
+    clean = fly(0.0)
+    est = identify_second_order(t, u, clean)
+    assert est.omega_n == pytest.approx(params.omega_n, rel=0.03)
+    assert est.zeta == pytest.approx(params.zeta, rel=0.03)
+    e = fly(0.02) - clean
+    t_dist = settle_time(t, e, 0.05, 1.5)
+    assert t_dist < 0.5, t_dist   # vs ~1 s for the reference response (test above)
