@@ -16,7 +16,6 @@ Python floats throughout (see :mod:`longtake.control.position`).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from .position import _triple

@@ -14,7 +14,7 @@ import pytest  # noqa: E402
 
 from longtake.control.attitude import AttitudeGains, attitude_error, attitude_torque  # noqa: E402
 from longtake.control.flight_controller import (FlightController, FlightControllerParams,  # noqa: E402
-                                                HeadingCommand, TrajectoryReference)
+                                                HeadingCommand)
 from longtake.control.mixer import MixerParams, allocation_matrix, mix, wrench  # noqa: E402
 from longtake.control.position import (PositionGains, body_rate_feedforward,  # noqa: E402
                                        desired_attitude)
