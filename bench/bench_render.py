@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
@@ -56,22 +57,30 @@ class _Pan:
         return self.d
 
 
+REPEATS = 3  # each figure is the best of REPEATS runs: the machine is shared
+
+
 def _render_rate(model, w, h, n, quality):
     pan = _Pan(model, n)
+    best = math.inf
     with OnboardRenderer(model, "onboard", w, h, quality=quality) as r:
         r.render(pan.pose(0))  # warm-up (shader compilation, textures)
-        t0 = time.perf_counter()
-        frames = [r.render(pan.pose(k)) for k in range(n)]
-        dt = time.perf_counter() - t0
-    return n / dt, frames
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            frames = [r.render(pan.pose(k)) for k in range(n)]
+            best = min(best, time.perf_counter() - t0)
+    return n / best, frames
 
 
 def _encode(frames, fps, w, h, folder, preset):
-    t0 = time.perf_counter()
-    with VideoWriter(Path(folder) / f"enc_{preset}.mp4", fps, w, h, preset=preset) as v:
-        for f in frames:
-            v.write(f)
-    return (time.perf_counter() - t0) / len(frames)
+    best = math.inf
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        with VideoWriter(Path(folder) / f"enc_{preset}.mp4", fps, w, h, preset=preset) as v:
+            for f in frames:
+                v.write(f)
+        best = min(best, time.perf_counter() - t0)
+    return best / len(frames)
 
 
 def main(argv=None) -> int:
@@ -83,8 +92,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     w, h, n, fps = args.width, args.height, args.frames, args.fps
     model, what = _model()
-    print(f"scene: {what}; {w} x {h}; {n} frames; backend MUJOCO_GL="
-          f"{__import__('os').environ.get('MUJOCO_GL')}")
+    print(f"scene: {what}; {w} x {h}; {n} frames; best of {REPEATS}; backend MUJOCO_GL="
+          f"{os.environ.get('MUJOCO_GL')}; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores")
 
     fast, frames = _render_rate(model, w, h, n, quality=False)
     nq = max(8, n // 8)
@@ -99,22 +109,24 @@ def main(argv=None) -> int:
         print(f"encode, x264 veryfast : {1 / enc_vf:7.1f} fps  ({1e3 * enc_vf:6.1f} ms/frame)")
         print(f"encode, x264 medium   : {1 / enc_md:7.1f} fps  ({1e3 * enc_md:6.1f} ms/frame)")
 
-        # sequential: render everything, then encode
         pan = _Pan(model, n)
+        seq = ovl = math.inf
         with OnboardRenderer(model, "onboard", w, h) as r:
             r.render(pan.pose(0))
-            t0 = time.perf_counter()
-            rendered = [r.render(pan.pose(k)) for k in range(n)]
-            with VideoWriter(Path(tmp) / "seq.mp4", fps, w, h) as v:
-                for f in rendered:
-                    v.write(f)
-            seq = time.perf_counter() - t0
-            # overlapped: each frame goes to the encoder thread as soon as it is rendered
-            t0 = time.perf_counter()
-            with VideoWriter(Path(tmp) / "ovl.mp4", fps, w, h) as v:
-                for k in range(n):
-                    v.write(r.render(pan.pose(k)))
-            ovl = time.perf_counter() - t0
+            for _ in range(REPEATS):
+                # sequential: render everything, then encode
+                t0 = time.perf_counter()
+                rendered = [r.render(pan.pose(k)) for k in range(n)]
+                with VideoWriter(Path(tmp) / "seq.mp4", fps, w, h) as v:
+                    for f in rendered:
+                        v.write(f)
+                seq = min(seq, time.perf_counter() - t0)
+                # overlapped: each frame goes to the encoder thread as soon as it is rendered
+                t0 = time.perf_counter()
+                with VideoWriter(Path(tmp) / "ovl.mp4", fps, w, h) as v:
+                    for k in range(n):
+                        v.write(r.render(pan.pose(k)))
+                ovl = min(ovl, time.perf_counter() - t0)
     print(f"render then encode    : {n / seq:7.1f} fps  ({1e3 * seq / n:6.1f} ms/frame)")
     print(f"render while encoding : {n / ovl:7.1f} fps  ({1e3 * ovl / n:6.1f} ms/frame)  "
           f"overlap speed-up = {seq / ovl:.2f}x; real-time factor at {fps:g} fps = "
