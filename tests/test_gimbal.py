@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from longtake.sim.renderer import ensure_gl_backend  # noqa: F401  (sets MUJOCO_GL before mujoco)
-import mujoco  # noqa: E402
+import mujoco
 
 from longtake.sim.gimbal import (GimbalError, GimbalLimits, VirtualGimbal, camera_orientation,
                                  look_rotation, mat_to_quat_wxyz)
@@ -57,8 +56,7 @@ def test_within_cone_actual_equals_desired():
     rng = np.random.default_rng(RNG_SEED + 1)
     for _ in range(200):
         R_wb = _body(*rng.uniform(-0.3, 0.3, size=2), rng.uniform(-3, 3))
-        d_body = None
-        # a desired direction inside the cone (margin 2 deg), built in the body frame
+        # a desired direction inside the cone (5 % margin), built in the body frame
         pan = rng.uniform(-LIM.pan_max, LIM.pan_max) * 0.95
         tilt = rng.uniform(LIM.tilt_min, LIM.tilt_max) * 0.95
         d_body = np.array([math.cos(tilt) * math.cos(pan), math.cos(tilt) * math.sin(pan),
