@@ -479,71 +479,109 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
 
 
 # --------------------------------------------------------------------------- active set
-def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarray, working: np.ndarray,
-                  *, groups: np.ndarray | None = None, max_iter: int = 60,
-                  tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
-    """Exact solution of min 1/2 x^T P x + q^T x s.t. A x <= u by a primal-dual active-set method.
+class _KKT:
+    """Factorised KKT matrix [[P, Aw^T], [Aw, 0]] (dense LU for small problems, sparse LU else)."""
 
-    Each iteration solves the KKT system of the working set W (rows held as equalities) with a
-    sparse LU, then adds the violated rows and drops the rows with a negative multiplier (all at
-    once first, but at most the most violated row of each of the ``groups`` (the faces of one
-    ball or one checkpoint), one at a time after ``max_iter // 2`` iterations). A tiny
-    regularisation (1e-12 relative) keeps the KKT matrix regular when working rows are
-    linearly dependent (several faces of a polyhedron meeting at a vertex). Returns
-    ``(x, working, converged, iterations)``; ``converged`` means primal feasible within ``tol``
-    (1 + |u|)-relative and dual feasible, i.e. optimal.
+    def __init__(self, P, Pd, A, Ad, idx: np.ndarray) -> None:
+        n = P.shape[0]
+        self.n = n
+        if Pd is not None:
+            Aw = Ad[idx]
+            K = np.block([[Pd, Aw.T], [Aw, np.zeros((idx.size, idx.size))]])
+            self._lu = sla.lu_factor(K, check_finite=False)
+            self.solve = lambda rhs: sla.lu_solve(self._lu, rhs, check_finite=False)
+        else:
+            if idx.size:
+                Aw = A[idx]
+                K = sp.bmat([[P, Aw.T], [Aw, None]], format="csc")
+            else:
+                K = sp.csc_matrix(P)
+            self.solve = spla.splu(K).solve
+
+
+def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarray, working: np.ndarray,
+                  *, groups: np.ndarray | None = None, max_iter: int = 0,
+                  tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
+    """Exact solution of min 1/2 x^T P x + q^T x s.t. A x <= u (P positive definite).
+
+    Goldfarb-Idnani dual active-set method (finite, no cycling): from a dual-feasible start
+    (the unconstrained minimum, or the minimum on a warm-start ``working`` set with every
+    negative multiplier dropped), add the most violated row, moving primal and dual variables
+    along the KKT directions with partial steps that drop a row whose multiplier reaches zero.
+    Each step solves one KKT system (dense LU for small problems, sparse LU otherwise).
+    ``groups`` is accepted for interface stability and unused. Returns
+    ``(x, working, converged, steps)``; converged means every row holds within
+    ``tol (1 + |u|)`` with non-negative multipliers, i.e. optimal.
     """
     n = P.shape[0]
-    W = np.asarray(working, dtype=bool).copy()
-    pscale = max(float(np.max(np.abs(P.data))) if P.nnz else 1.0, 1e-300)
+    m = A.shape[0]
     dense = n <= 400
-    if dense:
-        Pd, Ad = P.toarray(), A.toarray()
-    x = np.zeros(n)
-    it = 0
-    for it in range(1, max_iter + 1):
-        idx = np.flatnonzero(W)
-        b = np.concatenate([-q, u[idx]])
-        reg = 1e-12 * pscale
-        if dense:
-            Aw = Ad[idx]
-            K0 = np.block([[Pd, Aw.T], [Aw, np.zeros((idx.size, idx.size))]])
-            Kr = K0.copy()
-            Kr[n:, n:] -= reg * np.eye(idx.size)
-            lu = sla.lu_factor(Kr, check_finite=False)
-            solve = lambda rhs, lu=lu: sla.lu_solve(lu, rhs, check_finite=False)
-            mul = lambda z: K0 @ z
-        else:
-            Aw = A[idx]
-            K0 = sp.bmat([[P, Aw.T], [Aw, None]], format="csc") if idx.size else P
-            Kr = sp.bmat([[P, Aw.T], [Aw, -reg * sp.identity(idx.size)]], format="csc") if idx.size else P
-            solve = spla.splu(Kr).solve
-            mul = lambda z: K0 @ z
-        z = solve(b)
-        for _r in range(3):  # iterative refinement towards the unregularised KKT system
-            z = z + solve(b - mul(z))
-        x, lam = z[:n], z[n:]
-        viol = A @ x - u
-        add = (viol > tol * (1.0 + np.abs(u))) & ~W
-        lscale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
-        neg = lam < -1e-9 * lscale
-        if not add.any() and not neg.any():
-            return x, W, True, it
-        if it <= max_iter // 2:
-            W[idx[neg]] = False
-            if groups is not None and add.any():
-                cand = np.flatnonzero(add)
-                order = cand[np.lexsort((-viol[cand], groups[cand]))]
-                first = np.ones(order.size, dtype=bool)
-                first[1:] = groups[order[1:]] != groups[order[:-1]]
-                W[order[first]] = True
-            else:
-                W |= add
-        elif neg.any():
-            W[idx[np.argmin(lam)]] = False
-        else:
-            W[int(np.argmax(np.where(add, viol, -np.inf)))] = True
-    return x, W, False, it
+    Pd = P.toarray() if dense else None
+    Ad = A.toarray() if dense else None
+    Acsr = sp.csr_matrix(A)
+    pmax = max(float(np.max(np.abs(P.data))) if P.nnz else 1.0, 1e-300)
+    limit = max_iter if max_iter > 0 else 10 * m + 50
+    active = list(np.flatnonzero(np.asarray(working, dtype=bool)))
+    steps = 0
+
+    def stationary(act):
+        idx = np.asarray(act, dtype=int)
+        kkt = _KKT(P, Pd, A, Ad, idx)
+        z = kkt.solve(np.concatenate([-q, u[idx]]))
+        return z[:n], z[n:], kkt
+
+    # dual-feasible start
+    while True:
+        x, lam, kkt = stationary(active)
+        steps += 1
+        if not active or np.min(lam) >= 0.0:
+            break
+        active.pop(int(np.argmin(lam)))
+    lam = np.maximum(lam, 0.0)
+    while steps < limit:
+        slack = u - Acsr @ x
+        if active:
+            slack[np.asarray(active)] = np.inf
+        p = int(np.argmin(slack)) if m else 0
+        if m == 0 or slack[p] >= -tol * (1.0 + abs(u[p])):
+            W = np.zeros(m, dtype=bool)
+            W[np.asarray(active, dtype=int)] = True
+            return x, W, True, steps
+        ap = Acsr[p].toarray().ravel()
+        lam_p = 0.0
+        while steps < limit:
+            idx = np.asarray(active, dtype=int)
+            kkt = _KKT(P, Pd, A, Ad, idx)
+            sol = kkt.solve(np.concatenate([-ap, np.zeros(idx.size)]))
+            steps += 1
+            z, r = sol[:n], -sol[n:]
+            zn = -float(ap @ z)
+            sp_ = float(u[p] - ap @ x)
+            t2 = -sp_ / zn if zn > 1e-10 * float(ap @ ap) / pmax else np.inf
+            t1, k = np.inf, -1
+            if idx.size:
+                pos = r > 1e-12 * max(1.0, float(np.max(np.abs(r))))
+                if np.any(pos):
+                    ratios = np.where(pos, lam / np.where(pos, r, 1.0), np.inf)
+                    k = int(np.argmin(ratios))
+                    t1 = float(ratios[k])
+            if not np.isfinite(t1) and not np.isfinite(t2):
+                raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
+                                   "cannot all hold with the fixed waypoints")
+            t = min(t1, t2)
+            if np.isfinite(t2):
+                x = x + t * z
+            lam = lam - t * r if idx.size else lam
+            lam_p += t
+            if t2 <= t1:
+                active.append(p)
+                lam = np.append(np.maximum(lam, 0.0), lam_p)
+                break
+            active.pop(k)
+            lam = np.maximum(np.delete(lam, k), 0.0)
+    W = np.zeros(m, dtype=bool)
+    W[np.asarray(active, dtype=int)] = True
+    return x, W, False, steps
 
 
 # --------------------------------------------------------------------------- the solution
@@ -675,21 +713,21 @@ class MinJerkSolver:
 
     # -- main entry
     def _qp_solve(self, qp: QPData) -> np.ndarray:
-        """Exact QP solution: active set warm-started from the last working set, OSQP as a fallback guess."""
+        """Exact QP solution by the dual active-set method, warm-started from the last active set.
+
+        OSQP is kept as a fallback: should the active-set method stop at its step limit, OSQP's
+        (moderate-accuracy) solution seeds a second exact active-set pass.
+        """
         active = np.isin(qp.row_keys, self._active_keys)
-        groups = qp.row_keys // 64
-        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, active, groups=groups)
+        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, active)
         self.total_active_set += 1
         if not ok:
-            # OSQP (moderate accuracy) to guess the active set, then the exact active-set finish
             xo = self._osqp_solve(qp)
-            guess = (qp.A @ xo) >= qp.u - 1e-3 * (1.0 + np.abs(qp.u))
-            x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=200)
+            guess = (qp.A @ xo) >= qp.u - 1e-6 * (1.0 + np.abs(qp.u))
+            x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, max_iter=20 * qp.A.shape[0] + 100)
             self.total_active_set += 1
             if not ok:
-                viol = float(np.max(qp.A @ x - qp.u)) if qp.A.shape[0] else 0.0
-                if viol > 1e-6:
-                    raise MinJerkError(f"minimum-jerk QP: no exact solution found (constraint violation {viol:.2e})")
+                raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
         self._active_keys = qp.row_keys[W]
         return x
 
