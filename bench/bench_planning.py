@@ -202,7 +202,11 @@ def bench_wall_time(quick: bool) -> None:
                 horizon_label = "5 (= whole)"
             else:
                 horizon_label = "whole" if horizon is None else str(horizon)
-            r = timed_plan(fp, horizon, reps)
+            try:
+                r = timed_plan(fp, horizon, reps)
+            except Exception as e:  # reported in the table
+                rows.append([str(N), horizon_label, f"failed: {type(e).__name__}", "", "", "", "", "", ""])
+                continue
             base = baseline.get(N)
             base_s = "skipped" if base is None else f"{base:.3f}"
             if base is None and pred is not None:
@@ -314,7 +318,12 @@ def bench_fig5(quick: bool) -> None:
         hs = list(range(1, fp.n_legs + 1))
         losses = []
         for h in hs:
-            T = plan(fp, h).trajectory.duration
+            try:
+                T = plan(fp, h).trajectory.duration
+            except Exception as e:  # reported in the table, the curve gets a gap
+                losses.append(math.nan)
+                rows.append([str(h), "-", f"failed: {type(e).__name__}: {str(e)[:80]}"])
+                continue
             losses.append(T / whole - 1.0)
             rows.append([str(h), f"{T:.3f}", f"{100 * losses[-1]:.3f}"])
         kinds = "".join(w.type.value[0].upper() for w in fp.waypoints)
