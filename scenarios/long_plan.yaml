@@ -134,7 +134,10 @@ waypoints:
      heading: {mode: smooth, to_deg: 0}, elevation: {mode: smooth, to_deg: 0}}
 seed: 5
 render: {width: 640, height: 360, fps: 30}
-# Placeholder bounds, generous on purpose: the lead calibrates them from measured flights.
+# Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
+# each bound; see tests/test_scenarios.py, which holds every scenario to them).
 expect:
-  framing_rms_deg: 3.0
-  framing_max_deg: 10.0
+  framing_rms_deg: 0.25
+  framing_max_deg: 1.2
+  jolt_max: 25
+  tracking_rms_m: 0.03

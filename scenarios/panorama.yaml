@@ -15,7 +15,10 @@ waypoints:
     heading: {mode: ramp, from_deg: 0, to_deg: 120}
     elevation: {mode: constant, deg: 0}
 seed: 3
-# Placeholder bounds, generous on purpose: the lead calibrates them from measured flights.
+# Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
+# each bound; see tests/test_scenarios.py, which holds every scenario to them).
 expect:
-  framing_rms_deg: 3.0
-  framing_max_deg: 10.0
+  framing_rms_deg: 0.2
+  framing_max_deg: 1.4
+  jolt_max: 30
+  tracking_rms_m: 0.01
