@@ -340,14 +340,15 @@ def problem_from_plan(
 class QPData:
     """Reduced QP: min 1/2 x_f^T P x_f + q^T x_f s.t. A x_f <= u (l = -inf), fixed x_c eliminated.
 
-    P_full: (n_f, n_f) symmetric; P: its upper triangle (OSQP); x_fixed: full-length vector with
+    P_full: (n_f, n_f) symmetric; P: its upper triangle (OSQP). Small problems (n_f <=
+    DENSE_MAX) hold dense arrays, larger ones scipy CSC matrices. x_fixed: full-length vector with
     the fixed values (zeros at free positions); free: indices of the free variables.
     """
 
-    P_full: sp.csc_matrix
-    P: sp.csc_matrix
+    P_full: sp.csc_matrix | np.ndarray
+    P: sp.csc_matrix | np.ndarray
     q: np.ndarray
-    A: sp.csc_matrix
+    A: sp.csc_matrix | np.ndarray
     l: np.ndarray
     u: np.ndarray
     free: np.ndarray
@@ -356,6 +357,7 @@ class QPData:
 
 
 _CORRIDOR_KEY = 1 << 40
+DENSE_MAX = 400  # reduced QPs with at most this many free variables use dense linear algebra
 
 
 def _var(knot, deriv, axis):
@@ -444,8 +446,14 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
     hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
     nf = L.free.size
-    P_full = sp.coo_matrix((2.0 * hv[L.ff], (L.ff_r, L.ff_c)), shape=(nf, nf)).tocsc()
-    P = sp.triu(P_full, format="csc")
+    dense = nf <= DENSE_MAX
+    if dense:
+        P_full = np.zeros((nf, nf))
+        np.add.at(P_full, (L.ff_r, L.ff_c), 2.0 * hv[L.ff])
+        P = P_full
+    else:
+        P_full = sp.coo_matrix((2.0 * hv[L.ff], (L.ff_r, L.ff_c)), shape=(nf, nf)).tocsc()
+        P = sp.csc_matrix(sp.triu(P_full, format="csc"))
     q = np.zeros(nf)
     np.add.at(q, L.fc_r, 2.0 * hv[L.fc] * L.x_fixed[L.fc_c])
     # inequality rows in the full variables
@@ -472,10 +480,15 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
             r0 += nr
     rows, cols, vals, ub = (np.concatenate(z) for z in (rows, cols, vals, ub))
     keys = np.concatenate(keys).astype(np.int64)
-    G = sp.coo_matrix((vals, (rows, cols)), shape=(r0, L.n)).tocsc()
+    if dense:
+        G = np.zeros((r0, L.n))
+        np.add.at(G, (rows, cols), vals)
+        A = G[:, L.free]
+    else:
+        G = sp.coo_matrix((vals, (rows, cols)), shape=(r0, L.n)).tocsc()
+        A = sp.csc_matrix(G[:, L.free])
     h = ub - G @ L.x_fixed
-    A = sp.csc_matrix(G[:, L.free])
-    return QPData(P_full, sp.csc_matrix(P), q, A, np.full(r0, -np.inf), h, L.free, L.x_fixed, keys)
+    return QPData(P_full, P, q, A, np.full(r0, -np.inf), h, L.free, L.x_fixed, keys)
 
 
 # --------------------------------------------------------------------------- active set
@@ -515,11 +528,15 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
     """
     n = P.shape[0]
     m = A.shape[0]
-    dense = n <= 400
-    Pd = P.toarray() if dense else None
-    Ad = A.toarray() if dense else None
-    Acsr = sp.csr_matrix(A)
-    pmax = max(float(np.max(np.abs(P.data))) if P.nnz else 1.0, 1e-300)
+    dense = n <= DENSE_MAX
+    if dense:
+        Pd = P if isinstance(P, np.ndarray) else P.toarray()
+        Ad = A if isinstance(A, np.ndarray) else A.toarray()
+        Acsr = Ad
+    else:
+        Pd = Ad = None
+        Acsr = sp.csr_matrix(A)
+    pmax = max(float(np.max(np.abs(Pd if dense else P.data))) if n else 1.0, 1e-300)
     limit = max_iter if max_iter > 0 else 10 * m + 50
     active = list(np.flatnonzero(np.asarray(working, dtype=bool)))
     steps = 0
@@ -547,7 +564,7 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
             W = np.zeros(m, dtype=bool)
             W[np.asarray(active, dtype=int)] = True
             return x, W, True, steps
-        ap = Acsr[p].toarray().ravel()
+        ap = Acsr[p] if dense else Acsr[p].toarray().ravel()
         lam_p = 0.0
         while steps < limit:
             idx = np.asarray(active, dtype=int)
@@ -686,9 +703,14 @@ class MinJerkSolver:
     def _direct(self, qp: QPData) -> np.ndarray:
         if qp.free.size == 0:
             return np.zeros(0)
+        if isinstance(qp.P_full, np.ndarray):
+            return np.linalg.solve(qp.P_full, -qp.q)
         return spla.spsolve(qp.P_full, -qp.q)
 
     def _osqp_solve(self, qp: QPData) -> np.ndarray:
+        if isinstance(qp.P, np.ndarray):
+            qp = QPData(qp.P_full, sp.csc_matrix(np.triu(qp.P)), qp.q, sp.csc_matrix(qp.A), qp.l, qp.u, qp.free,
+                        qp.x_fixed, qp.row_keys)
         pattern = (qp.P.indptr.tobytes(), qp.P.indices.tobytes(), qp.A.indptr.tobytes(), qp.A.indices.tobytes())
         if self._osqp is None or pattern != self._pattern:
             self._osqp = osqp.OSQP()

@@ -62,7 +62,8 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
-                initial: np.ndarray | None = None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+                initial: np.ndarray | None = None, slp_max_legs: int = 0,
+                **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last)."""
     pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True, **problem_options)
     solver = MinJerkSolver(pr)
@@ -70,14 +71,18 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
     tof = optimise_times_of_flight(
         pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
         camera_durations=None if camera_durations is None else camera_durations[sl],
-        initial=initial, solver=solver)
+        initial=initial, solver=solver, slp_max_legs=slp_max_legs)
     return tof, solver
 
 
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                           camera_min_durations: np.ndarray, *, online: bool = False,
-                          margin_s: float = 0.5, **problem_options) -> HorizonResult:
-    """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once."""
+                          margin_s: float = 0.5, slp_max_legs: int = 12, **problem_options) -> HorizonResult:
+    """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
+
+    slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
+    (see :func:`optimise_times_of_flight`); receding windows do not (speed over the last percent).
+    """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
     cam = np.asarray(camera_min_durations, dtype=float).reshape(N)
@@ -106,7 +111,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         bounds[i] = lo[i]
         t0 = time.perf_counter()
         tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                  initial=initial, **problem_options)
+                                  initial=initial, slp_max_legs=slp_max_legs if whole else 0,
+                                  **problem_options)
         times.append(time.perf_counter() - t0)
         qp_solves += solver.total_solves
         iterations += tof.iterations

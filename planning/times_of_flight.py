@@ -70,9 +70,12 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
         ac = ac.copy()
         ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
     jc = poly_derivative(c, 3)[:, :, :-3]
-    vmax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(vc), T)[0], 0.0))
-    amax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(ac), T)[0], 0.0))
-    jmax = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(jc), T)[0], 0.0))
+    # one batched root-finding for the three squared norms (padded to the same degree)
+    sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
+    K = max(x.shape[1] for x in sq)
+    stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
+    m = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+    vmax, amax, jmax = m
     ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
     S = T.size
     junction = np.zeros(S)
@@ -103,6 +106,7 @@ def optimise_times_of_flight(
     max_iter: int = 60,
     floor_s: float = 1e-2,
     jacobi_steps: int = 3,
+    slp_max_legs: int = 0,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic.
 
@@ -112,6 +116,8 @@ def optimise_times_of_flight(
     bound "camera_rate" (else "min_time"); defaults to min_durations.
     initial: (S,) first guess [s]; default from the leg lengths and the limits.
     solver: a MinJerkSolver for ``problem`` to reuse (its checkpoints and OSQP warm start).
+    slp_max_legs: problems of at most this many legs get a final SLP polish (phase 4; S + 1 QP
+    solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
     """
     S = problem.n_segments
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -202,6 +208,15 @@ def optimise_times_of_flight(
             continue
         alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
         dt, sol, r, rmax = prop, psol, pr_, prmax
+    # phase 4 (small problems): sequential linear programming on log-durations with a
+    # finite-difference Jacobian of every ratio, a trust region, and only feasible steps
+    # accepted. It trades one constraint's growth for other legs' shrinking, which the
+    # shrink-only phase 3 cannot do.
+    if S <= slp_max_legs:
+        dt, sol, r = _slp_polish(dt, sol, r, evaluate, lo, target, tol)
+        rmax = np.max(r, axis=1)
+        blocked_by = [set() for _ in range(S)]
+        converged = bool(np.all((rmax >= 1.0 - tol) | (dt <= lo * (1 + 1e-9))))
     active = []
     own = [[CONSTRAINT_NAMES[k] for k in range(4) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
     for s_ in range(S):
@@ -215,3 +230,42 @@ def optimise_times_of_flight(
     dt = dt.copy()
     dt.setflags(write=False)
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged)
+
+
+def _slp_polish(dt, sol, r, evaluate, lo, target, tol, *, iterations: int = 8, h: float = 1e-4):
+    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only."""
+    from scipy.optimize import linprog
+
+    S = dt.size
+    rho = 0.2
+    for _ in range(iterations):
+        # forward-difference Jacobian of the (S, 4) ratios w.r.t. log dt_s
+        J = np.zeros((S * 4, S))
+        for s_ in range(S):
+            d = dt.copy()
+            d[s_] *= np.exp(h)
+            _, rs, _ = evaluate(d)
+            J[:, s_] = (rs - r).reshape(-1) / h
+        rv = r.reshape(-1)
+        rows = rv >= 0.2
+        lb = np.maximum(np.log(lo / dt), -rho)
+        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.full(S, rho))),
+                      method="highs")
+        if res.status != 0:
+            rho /= 3.0
+            if rho < 1e-3:
+                break
+            continue
+        step = res.x
+        if float(dt @ step) > -1e-5 * dt.sum():
+            break  # no first-order decrease left: a KKT point of the linearisation
+        prop = np.maximum(dt * np.exp(step), lo)
+        psol, pr_, prmax = evaluate(prop)
+        if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
+            dt, sol, r = prop, psol, pr_
+            rho = min(rho * 1.5, 0.3)
+        else:
+            rho /= 3.0
+            if rho < 1e-3:
+                break
+    return dt, sol, r

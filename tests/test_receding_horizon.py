@@ -1,0 +1,139 @@
+"""Receding waypoint horizon (Sec. III-C) and plan_trajectory end to end."""
+import numpy as np
+import pytest
+
+from longtake.planning import plan_trajectory
+from longtake.planning.flight_plan import FlightPlan, Waypoint
+from longtake.planning.preprocess import clamp_leg_speeds
+from longtake.planning.receding_horizon import plan_receding_horizon
+
+LIMIT_REL = 1e-6   # limits in continuous time (exact maxima)
+C2_REL = 1e-9      # continuity at junctions, relative to the magnitude
+
+PTS8 = [[0, 0, 2], [12, 3, 3], [22, 10, 4], [28, 20, 5], [24, 32, 5], [14, 38, 4], [2, 36, 3], [-6, 28, 2]]
+TYPES8 = ["autonext", "autonext", "lock", "autonext", "autonext", "autonext", "stop"]
+
+
+def _plan(points, types, *, horizon=None, wind=(0, 0, 0)):
+    wps = [Waypoint("W0", points[0])]
+    for i, (p, t) in enumerate(zip(points[1:], types), start=1):
+        wps.append(Waypoint(f"W{i}", p, t, radius=2.0 if t == "autonext" else None, speed=4.0, corridor=3.0))
+    return FlightPlan(tuple(wps), horizon=horizon, wind=np.array(wind, float))
+
+
+def _zeros(plan):
+    return np.zeros(plan.n_legs)
+
+
+def _assert_c2(traj):
+    for i in range(traj.n_segments - 1):
+        for d in range(3):
+            a = traj.segment_end_state(i, d)
+            b = traj.evaluate(traj.knots[i + 1], d)
+            assert np.allclose(a, b, rtol=C2_REL, atol=C2_REL * (1 + np.abs(a).max())), (i, d, a, b)
+
+
+def test_horizon_covering_the_plan_gives_the_whole_plan_trajectory():
+    plan = _plan(PTS8[:6], TYPES8[:4] + ["stop"])
+    whole = plan_trajectory(plan, horizon=None, camera_min_durations=_zeros(plan))
+    assert whole.horizon is None
+    for h in (plan.n_legs, plan.n_legs + 3):  # N + 1 < N_H + 2: one window, the whole plan
+        r = plan_trajectory(plan, horizon=h, camera_min_durations=_zeros(plan))
+        assert r.horizon is None
+        np.testing.assert_array_equal(r.trajectory.durations, whole.trajectory.durations)
+        np.testing.assert_array_equal(r.trajectory.coefficients, whole.trajectory.coefficients)
+
+
+def test_example2_two_windows_constrained_start_and_continuity():
+    # the paper's Example 2: 5 waypoints, N_H = 3 -> windows W0..W3 and P1..W4
+    plan = _plan(PTS8[:5], ["autonext", "lock", "autonext", "stop"], horizon=3)
+    vl = clamp_leg_speeds(plan)
+    hr = plan_receding_horizon(plan, 3, vl, _zeros(plan))
+    assert hr.windows == 2
+    traj = hr.trajectory
+    assert traj.n_segments == plan.n_legs
+    _assert_c2(traj)
+    # starts at rest at W0, ends at rest at W4, lock passed exactly, autonext within its ball
+    np.testing.assert_allclose(traj.evaluate(0.0, 0), plan.positions[0], atol=1e-12)
+    for d in (1, 2):
+        np.testing.assert_allclose(traj.evaluate(0.0, d), 0.0, atol=1e-12)
+        np.testing.assert_allclose(traj.segment_end_state(3, d), 0.0, atol=1e-9)
+    np.testing.assert_allclose(traj.segment_end_state(3, 0), plan.positions[4], atol=1e-9)
+    np.testing.assert_allclose(hr.knot_states[2, 0], plan.positions[2], atol=1e-9)
+    assert hr.autonext_distance_m[1] <= 2.0 * (1 + 1e-9)
+    assert hr.autonext_distance_m[3] <= 2.0 * (1 + 1e-9)
+    # P1 is not stopped at: the first window's forced stop at W3 is not kept
+    assert np.linalg.norm(hr.knot_states[1, 1]) > 0.5
+
+
+def test_receding_result_respects_every_limit_in_continuous_time():
+    plan = _plan(PTS8, TYPES8, horizon=3, wind=(1.5, -0.5, 0.0))
+    r = plan_trajectory(plan, camera_min_durations=_zeros(plan))
+    assert r.horizon == 3
+    tr = r.trajectory
+    lim = plan.limits
+    assert np.all(tr.speed_maxima().values <= clamp_leg_speeds(plan) * (1 + LIMIT_REL))
+    assert tr.acceleration_maxima(lim.drag, plan.wind).max <= lim.acc_max * (1 + LIMIT_REL)
+    assert tr.jerk_maxima().max <= lim.jerk_max * (1 + LIMIT_REL)
+    assert r.corridor_excursion_m <= 1e-6
+    _assert_c2(tr)
+    for leg in r.legs:
+        assert leg.active, f"leg {leg.index} has no active constraint"
+        if leg.autonext_distance_m is not None:
+            assert leg.autonext_distance_m <= 2.0 * (1 + 1e-9)
+
+
+def test_optimality_loss_shrinks_as_the_horizon_grows():
+    # Fig. 5: total duration against N_H. The shortest horizon (every waypoint a stop) loses
+    # most, the whole plan least. Each window's times of flight come from a local method, so
+    # the trend is checked with a tolerance of 2.5 % of the whole-plan duration.
+    plan = _plan(PTS8, TYPES8)
+    whole = plan_trajectory(plan, horizon=None, camera_min_durations=_zeros(plan)).duration_s
+    totals = [plan_trajectory(plan, horizon=h, camera_min_durations=_zeros(plan)).duration_s
+              for h in range(1, plan.n_legs + 1)]
+    loss = np.array(totals) / whole - 1.0
+    assert loss[-1] == pytest.approx(0.0, abs=1e-12)     # N_H = N is the whole plan
+    assert np.all(loss >= -1e-9)                          # no horizon beats the whole plan
+    assert loss[0] == pytest.approx(loss.max())           # N_H = 1 loses most
+    assert loss[0] > 0.2
+    assert np.all(np.diff(loss) <= 0.025)
+
+
+def test_online_margin_bounds_every_first_piece():
+    plan = _plan(PTS8, TYPES8)
+    vl = clamp_leg_speeds(plan)
+    margin = 9.0  # large enough to bind on these 10-15 m legs
+    hr = plan_receding_horizon(plan, 3, vl, _zeros(plan), online=True, margin_s=margin)
+    n_first = hr.windows  # each window's first piece carries the bound
+    b = hr.first_piece_bounds[:n_first]
+    assert np.all(b >= margin)
+    # the bound is the margin plus the mean of the window times measured before it
+    means = [0.0] + [float(np.mean(hr.window_compute_s[:k])) for k in range(1, n_first)]
+    np.testing.assert_allclose(b, margin + np.array(means), rtol=1e-12)
+    assert np.all(hr.durations[:n_first] >= b * (1 - 1e-12))
+    assert any("camera_rate" in a or "min_time" in a for a in hr.active[:n_first])
+    off = plan_receding_horizon(plan, 3, vl, _zeros(plan))
+    assert hr.durations.sum() > off.durations.sum()
+
+
+def test_plan_result_report_is_consistent():
+    plan = _plan(PTS8[:5], ["autonext", "lock", "autonext", "stop"])
+    r = plan_trajectory(plan, camera_min_durations=_zeros(plan))
+    assert [leg.index for leg in r.legs] == [1, 2, 3, 4]
+    assert [leg.type for leg in r.legs] == ["autonext", "lock", "autonext", "stop"]
+    np.testing.assert_allclose([leg.duration_s for leg in r.legs], r.trajectory.durations)
+    assert r.validation_positions.shape == (5, 3)
+    np.testing.assert_allclose(r.validation_positions[2], plan.positions[2], atol=1e-9)
+    assert r.max_speed == pytest.approx(r.trajectory.speed_maxima().max, rel=1e-9)
+    assert r.max_jerk == pytest.approx(r.trajectory.jerk_maxima().max, rel=1e-9)
+    assert r.legs[1].autonext_distance_m is None and r.legs[0].autonext_distance_m is not None
+    assert r.compute_s > 0 and r.qp_solves > 0
+
+
+def test_bad_camera_bounds_and_horizon_are_plan_errors():
+    from longtake.planning.flight_plan import PlanError
+    plan = _plan(PTS8[:3], ["autonext", "stop"])
+    with pytest.raises(PlanError, match="camera_min_durations"):
+        plan_trajectory(plan, camera_min_durations=np.array([1.0]))
+    with pytest.raises(PlanError, match="horizon"):
+        plan_trajectory(plan, horizon=0, camera_min_durations=_zeros(plan))

@@ -1,0 +1,135 @@
+"""Times of flight (2): limits in continuous time, active constraints, known answers, pre-processing."""
+import math
+
+import numpy as np
+import pytest
+
+from longtake.planning import plan_trajectory
+from longtake.planning.flight_plan import AngleBehaviour, FlightPlan, Limits, Waypoint
+from longtake.planning.min_jerk import problem_from_plan
+from longtake.planning.preprocess import clamp_leg_speeds
+from longtake.planning.times_of_flight import optimise_times_of_flight
+
+LIMIT_REL = 1e-6  # limits hold in continuous time up to this relative tolerance (exact maxima)
+
+
+def _plan(points, types, *, speeds=4.0, radius=2.0, corridor=None, limits=Limits(), wind=(0, 0, 0)):
+    speeds = np.broadcast_to(speeds, (len(points) - 1,))
+    wps = [Waypoint("W0", points[0])]
+    for i, (p, t) in enumerate(zip(points[1:], types), start=1):
+        wps.append(Waypoint(f"W{i}", p, t, radius=radius if t == "autonext" else None, speed=float(speeds[i - 1]),
+                            corridor=corridor))
+    return FlightPlan(tuple(wps), limits=limits, wind=np.array(wind, float))
+
+
+OUTDOOR = dict(points=[[0, 0, 2], [15, 0, 4], [25, 5, 5], [30, 20, 5], [20, 30, 3]],
+               types=["autonext", "autonext", "lock", "stop"], speeds=[5.0, 4.0, 3.0, 3.0], corridor=3.0)
+
+
+def test_clamp_leg_speeds_known_answers():
+    lim = Limits(speed_max=5.0, climb_max=1.0, descent_max=0.5)
+    plan = _plan([[0, 0, 0], [10, 0, 0], [10, 0, 10], [10, 0, 0], [13, 4, 5]], ["lock"] * 3 + ["stop"],
+                 speeds=[8.0, 3.0, 3.0, 3.0], limits=lim)
+    v = clamp_leg_speeds(plan)
+    assert v[0] == pytest.approx(5.0)   # horizontal: lateral bound
+    assert v[1] == pytest.approx(1.0)   # straight up: climb bound
+    assert v[2] == pytest.approx(0.5)   # straight down: descent bound
+    u = np.array([3, 4, 5]) / math.sqrt(50)
+    assert v[3] == pytest.approx(min(3.0, 1.0 / u[2], 5.0 / math.hypot(u[0], u[1])))
+
+
+def test_single_leg_speed_bound_gives_the_scaling_law_answer():
+    # rest to rest, only the speed binds: peak speed of the classic min jerk is 1.875 L / T
+    lim = Limits(acc_max=100.0, jerk_max=1000.0, drag=0.0, speed_max=8.0)
+    plan = _plan([[0, 0, 5], [12, 0, 5]], ["stop"], speeds=[3.0], limits=lim)
+    tof = optimise_times_of_flight(problem_from_plan(plan), clamp_leg_speeds(plan), lim)
+    assert tof.active == (("speed",),)
+    assert tof.durations[0] == pytest.approx(1.875 * 12 / 3.0, rel=0.01)
+    assert tof.durations[0] >= 1.875 * 12 / 3.0 * (1 - 1e-9)   # feasible side
+
+
+def test_single_leg_jerk_bound_known_answer():
+    # peak jerk of the rest-to-rest min jerk is 60 L / T^3 (at both ends)
+    lim = Limits(acc_max=100.0, jerk_max=2.0, drag=0.0, speed_max=50.0)
+    plan = _plan([[0, 0, 5], [10, 0, 5]], ["stop"], speeds=[50.0], limits=lim)
+    tof = optimise_times_of_flight(problem_from_plan(plan), clamp_leg_speeds(plan), lim)
+    assert "jerk" in tof.active[0]
+    assert tof.durations[0] == pytest.approx((60 * 10 / 2.0) ** (1 / 3), rel=0.01)
+
+
+@pytest.mark.parametrize("wind", [(0.0, 0.0, 0.0), (2.0, -1.0, 0.0)])
+def test_every_limit_holds_in_continuous_time_and_every_leg_is_active(wind):
+    plan = _plan(**OUTDOOR, wind=wind)
+    res = plan_trajectory(plan, horizon=None, camera_min_durations=np.zeros(plan.n_legs))
+    tr = res.trajectory
+    lim = plan.limits
+    vmax = tr.speed_maxima().values          # PiecewisePolynomial's own exact maxima
+    amax = tr.acceleration_maxima(lim.drag, plan.wind).values
+    jmax = tr.jerk_maxima().values
+    vlim = clamp_leg_speeds(plan)
+    assert np.all(vmax <= vlim * (1 + LIMIT_REL))
+    assert np.all(amax <= lim.acc_max * (1 + LIMIT_REL))
+    assert np.all(jmax <= lim.jerk_max * (1 + LIMIT_REL))
+    assert res.max_acc == pytest.approx(amax.max(), rel=1e-9)
+    for leg in res.legs:
+        assert leg.active, f"leg {leg.index} has no active constraint"
+        own = [a for a in leg.active if "@" not in a]
+        # an own constraint named active is within 1 % of its bound
+        for a in own:
+            value = {"speed": leg.max_speed / leg.speed_limit, "acc": leg.max_acc / lim.acc_max,
+                     "jerk": leg.max_jerk / lim.jerk_max}.get(a)
+            if value is not None:
+                assert value >= 0.99 - 1e-9
+
+
+def test_every_leg_active_through_blocking_is_real():
+    # a leg named as blocked by another leg's constraint cannot shrink by 1 % without violating
+    plan = _plan(**OUTDOOR)
+    pr = problem_from_plan(plan)
+    vl = clamp_leg_speeds(plan)
+    tof = optimise_times_of_flight(pr, vl, plan.limits)
+    from longtake.planning.min_jerk import MinJerkSolver
+    from longtake.planning.times_of_flight import constraint_ratios
+    for s, act in enumerate(tof.active):
+        assert act
+        if all("@" in a for a in act):
+            d = np.array(tof.durations)
+            d[s] *= 0.99
+            r = constraint_ratios(MinJerkSolver(pr).solve(d), vl, plan.limits)
+            assert np.max(r) > 1.0
+
+
+def test_panorama_lower_bound_from_camera_rate():
+    # the paper: a 120 deg heading panorama at 5 deg/s between close waypoints takes >= 24 s
+    lim = Limits(camera_rate_max=math.radians(5.0))
+    ramp = AngleBehaviour("ramp", start=0.0, end=math.radians(120.0))
+    wps = (Waypoint("W0", [0, 0, 3]),
+           Waypoint("W1", [1.0, 0, 3], "stop", speed=2.0, heading=ramp,
+                    elevation=AngleBehaviour("constant", value=0.0)))
+    plan = FlightPlan(wps, limits=lim)
+    res = plan_trajectory(plan, camera_min_durations=np.array([24.0]))
+    assert res.legs[0].duration_s >= 24.0 * (1 - 1e-12)
+    assert res.legs[0].duration_s == pytest.approx(24.0, rel=1e-9)
+    assert res.legs[0].active == ("camera_rate",)
+    # and through the camera-reference module's own bound
+    try:
+        from longtake.planning.camera_reference import leg_min_durations
+    except ImportError:
+        pytest.skip("camera_reference not available")
+    assert leg_min_durations(plan)[0] == pytest.approx(24.0, rel=1e-9)
+    res2 = plan_trajectory(plan)
+    assert res2.legs[0].duration_s >= 24.0 * (1 - 1e-12)
+
+
+def test_deterministic():
+    plan = _plan(**OUTDOOR)
+    a = plan_trajectory(plan, camera_min_durations=np.zeros(4))
+    b = plan_trajectory(plan, camera_min_durations=np.zeros(4))
+    np.testing.assert_array_equal(a.trajectory.coefficients, b.trajectory.coefficients)
+
+
+def test_infeasible_wind_is_a_plan_error():
+    from longtake.planning.flight_plan import PlanError
+    plan = _plan(**OUTDOOR, wind=(13.0, 0.0, 0.0))  # drag 0.25 * 13 > acc_max 3
+    with pytest.raises(PlanError, match="wind"):
+        plan_trajectory(plan, camera_min_durations=np.zeros(4))
