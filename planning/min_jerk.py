@@ -696,6 +696,7 @@ class MinJerkSolver:
         self._warm = None
         self._active_keys = np.zeros(0, dtype=np.int64)
         self.total_active_set = 0
+        self.refused_checkpoints = 0
         self.total_solves = 0
         self.total_osqp = 0
 
@@ -762,6 +763,7 @@ class MinJerkSolver:
             raise MinJerkError(f"need {pr.n_segments} finite durations > 0, got {T}")
         solves = 0
         osqp_calls0 = self.total_osqp
+        new_cps: list = []
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
             xf = None
@@ -772,14 +774,28 @@ class MinJerkSolver:
                 if qp.A.shape[0] and np.any(qp.A @ xf > qp.u + 1e-9 * (1 + np.abs(qp.u))):
                     xf = None
             if xf is None:
-                xf = self._qp_solve(qp)
+                try:
+                    xf = self._qp_solve(qp)
+                except MinJerkError:
+                    if not new_cps:
+                        raise
+                    # the checkpoints just added cannot hold (e.g. next to a fixed start state
+                    # inside the corridor's circle but outside its inscribed polygon): drop them,
+                    # keep the previous solution and report its exact excursion
+                    for s_, frac in new_cps:
+                        self.checkpoints[s_] = self.checkpoints[s_][self.checkpoints[s_] != frac]
+                    self.refused_checkpoints += len(new_cps)
+                    qp, x, traj, exc = last_ok
+                    break
                 solves += 1
             x = qp.x_fixed.copy()
             x[qp.free] = xf
             traj, coef = trajectory_from_knots(x, T)
             exc, taus = corridor_excursions(pr, coef, T)
+            last_ok = (qp, x, traj, exc)
             bad = np.flatnonzero(exc > self.corridor_tol_m)
             added = False
+            new_cps = []
             for s_ in bad:
                 frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
                 # a point fixed by the knots cannot move: no checkpoint there
@@ -788,6 +804,7 @@ class MinJerkSolver:
                 cp = self.checkpoints[s_]
                 if movable and not np.any(np.abs(cp - frac) < 1e-12):
                     self.checkpoints[s_] = np.append(cp, frac)  # append: row keys stay stable
+                    new_cps.append((s_, frac))
                     added = True
             if not added:
                 break

@@ -40,6 +40,8 @@ class HorizonResult:
     qp_solves: QP (1) / linear solves in total.  iterations: outer iterations of (2) in total.
     first_piece_bounds: (N,) the lower bound imposed on each piece when it was a window's first
     piece [s] (camera rate and, online, planning time + margin).  window_compute_s: per window [s].
+    fallback_stops: windows where no times of flight were found from the constrained state, so
+    that the piece kept before was re-planned to end at rest on its waypoint (0 normally).
     """
 
     trajectory: PiecewisePolynomial
@@ -53,6 +55,7 @@ class HorizonResult:
     iterations: int
     first_piece_bounds: np.ndarray
     window_compute_s: tuple[float, ...]
+    fallback_stops: int = 0
 
 
 def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
@@ -100,8 +103,10 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     bounds = np.zeros(N)
     times: list[float] = []
     qp_solves = iterations = 0
-    start_state = None
+    start_state = prev_start = None
+    prev_lo = cam
     initial = None
+    fallbacks = 0
     i = 0
     while True:
         last = min(i + nh, N)
@@ -110,9 +115,31 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
         t0 = time.perf_counter()
-        tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                  initial=initial, slp_max_legs=slp_max_legs if whole else 0,
-                                  **problem_options)
+        try:
+            tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
+                                      initial=initial, slp_max_legs=slp_max_legs if whole else 0,
+                                      **problem_options)
+        except PlanError:
+            if i == 0 or start_state is None:
+                raise
+            # fallback: no times of flight found from the constrained state P_i. Re-plan the
+            # piece kept last as a one-leg window ending at rest on W_i (always feasible), and
+            # go on from there as from a stop (reported in ``fallback_stops``).
+            tof1, solver1 = plan_window(plan, i - 1, i, vl, prev_lo, start_state=prev_start,
+                                        camera_durations=cam, **problem_options)
+            qp_solves += solver1.total_solves
+            iterations += tof1.iterations
+            s1 = tof1.solution
+            pieces[-1] = s1.trajectory.segment(0)
+            durations[-1] = float(tof1.durations[0])
+            active[-1] = _relabel(tof1.active[0], i - 1)
+            exc[-1] = float(s1.corridor_excursion_m[0])
+            knots[i] = s1.knot_states[1]
+            dist[i] = np.nan
+            fallbacks += 1
+            start_state = None
+            initial = None
+            continue
         times.append(time.perf_counter() - t0)
         qp_solves += solver.total_solves
         iterations += tof.iterations
@@ -127,6 +154,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             dist[i + j + 1] = sol.autonext_distance_m[j + 1]
         if last == N:
             break
+        prev_start, prev_lo = start_state, lo
         start_state = sol.knot_states[1].copy()
         # warm start: the window's remaining durations, and a speed-based guess for the new leg
         Lnew = float(np.linalg.norm(plan.positions[last + 1] - plan.positions[last]))
@@ -135,4 +163,4 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     traj = PiecewisePolynomial.concatenate(pieces)
     d = np.array(durations)
     return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,
-                         bounds, tuple(times))
+                         bounds, tuple(times), fallbacks)

@@ -106,6 +106,7 @@ def optimise_times_of_flight(
     max_iter: int = 60,
     floor_s: float = 1e-2,
     jacobi_steps: int = 3,
+    hi_factor: float = 6.0,
     slp_max_legs: int = 0,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic.
@@ -132,19 +133,33 @@ def optimise_times_of_flight(
     cam = lo if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
     lo = np.maximum(lo, floor_s)
     solver = solver or MinJerkSolver(problem)
-    if initial is None:
-        Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
-        dt = np.maximum.reduce([Lg / vlim, np.sqrt(2.0 * Lg / limits.acc_max), np.cbrt(6.0 * Lg / limits.jerk_max)])
-    else:
-        dt = np.asarray(initial, dtype=float).reshape(S).copy()
-    dt = np.maximum(dt, lo)
+    Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
+    guess = np.maximum.reduce([Lg / vlim, np.sqrt(2.0 * Lg / limits.acc_max), np.cbrt(6.0 * Lg / limits.jerk_max)])
+    # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
+    # further the longer it lasts (its speed can grow with its duration), so no search may
+    # run off to long durations; a few times the leg's rest-to-rest time is never binding
+    hi = np.maximum(lo, hi_factor * guess)
+
+    def clip(d):
+        return np.minimum(np.maximum(d, lo), hi)
+
+    dt = clip(guess if initial is None else np.asarray(initial, dtype=float).reshape(S).copy())
     it = 0
+
+    # a constrained start state (receding horizon) is fixed: what it already uses of the speed
+    # and acceleration bounds cannot be changed by any duration, so leg 0 is held to at least that
+    start_use = np.ones(4)
+    if problem.start_state is not None:
+        v0, a0 = problem.start_state[1], problem.start_state[2]
+        start_use[0] = max(1.0, float(np.linalg.norm(v0)) / vlim[0]) * (1 + 1e-9)
+        start_use[2] = max(1.0, float(np.linalg.norm(a0 + limits.drag * (v0 - w))) / limits.acc_max) * (1 + 1e-9)
 
     def evaluate(d):
         nonlocal it
         it += 1
         so = solver.solve(d)
         rr = constraint_ratios(so, vlim, limits, w)
+        rr[0] = rr[0] / start_use
         return so, rr, np.max(rr, axis=1)
 
     # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
@@ -154,17 +169,33 @@ def optimise_times_of_flight(
         f = np.clip(_leg_factor(r, target), 0.7, 1.5)
         if np.all(np.abs(f - 1.0) < tol / 2):
             break
-        dt = np.maximum(dt * f, lo)
+        dt = clip(dt * f)
         sol, r, rmax = evaluate(dt)
     # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
+    searches = 0
     for _ in range(60):
         if np.all(rmax <= 1.0):
             break
         k = float(np.max(_leg_factor(r, target)))
-        dt = np.maximum(dt * max(k, 1.0 + 1e-6), lo)
+        new = clip(dt * min(max(k, 1.0 + 1e-6), 4.0))
+        if np.allclose(new, dt, rtol=1e-9) and searches < 2:
+            # growing no longer helps (at the upper bound, or the ratios grow with the
+            # durations): search a common factor downwards for the least violation
+            searches += 1
+            cands = [clip(dt * f) for f in np.geomspace(0.2, 1.0, 9)]
+            evals = [evaluate(c) for c in cands]
+            best = min(range(len(cands)), key=lambda i: float(np.max(evals[i][2])))
+            dt = cands[best]
+            sol, r, rmax = evals[best]
+            continue
+        if np.allclose(new, dt, rtol=1e-9):
+            break
+        dt = new
         sol, r, rmax = evaluate(dt)
-    else:
-        raise PlanError("times of flight: could not find feasible durations")
+    if not np.all(rmax <= 1.0):
+        worst = int(np.argmax(rmax))
+        raise PlanError(f"times of flight: no feasible durations found (leg {worst} of the window keeps "
+                        f"{CONSTRAINT_NAMES[int(np.argmax(r[worst]))]} at {rmax[worst]:.3f} of its bound)")
     # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
@@ -180,7 +211,7 @@ def optimise_times_of_flight(
         if not np.any(movable):
             converged = bool(np.all(tight))
             break
-        prop = np.maximum(dt * np.where(movable, step, 1.0), lo)
+        prop = clip(dt * np.where(movable, step, 1.0))
         accepted = False
         for attempt in range(3):
             psol, pr_, prmax = evaluate(prop)
@@ -213,9 +244,16 @@ def optimise_times_of_flight(
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
     if S <= slp_max_legs:
-        dt, sol, r = _slp_polish(dt, sol, r, evaluate, lo, target, tol)
+        dt, sol, r, J = _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
+        if J is not None:
+            # shrinking leg s raises the active constraints c with dr_c / dlog dt_s < 0
+            act = np.flatnonzero(r.reshape(-1) >= 1.0 - tol)
+            for s_ in range(S):
+                for c in act:
+                    if J[c, s_] < -1e-6:
+                        blocked_by[s_].add(f"{CONSTRAINT_NAMES[c % 4]}@{c // 4}")
         converged = bool(np.all((rmax >= 1.0 - tol) | (dt <= lo * (1 + 1e-9))))
     active = []
     own = [[CONSTRAINT_NAMES[k] for k in range(4) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
@@ -232,12 +270,13 @@ def optimise_times_of_flight(
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged)
 
 
-def _slp_polish(dt, sol, r, evaluate, lo, target, tol, *, iterations: int = 8, h: float = 1e-4):
+def _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
     """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only."""
     from scipy.optimize import linprog
 
     S = dt.size
     rho = 0.2
+    J = None
     for _ in range(iterations):
         # forward-difference Jacobian of the (S, 4) ratios w.r.t. log dt_s
         J = np.zeros((S * 4, S))
@@ -249,7 +288,8 @@ def _slp_polish(dt, sol, r, evaluate, lo, target, tol, *, iterations: int = 8, h
         rv = r.reshape(-1)
         rows = rv >= 0.2
         lb = np.maximum(np.log(lo / dt), -rho)
-        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.full(S, rho))),
+        ub = np.minimum(np.log(hi / dt), rho)
+        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.maximum(ub, lb))),
                       method="highs")
         if res.status != 0:
             rho /= 3.0
@@ -259,7 +299,7 @@ def _slp_polish(dt, sol, r, evaluate, lo, target, tol, *, iterations: int = 8, h
         step = res.x
         if float(dt @ step) > -1e-5 * dt.sum():
             break  # no first-order decrease left: a KKT point of the linearisation
-        prop = np.maximum(dt * np.exp(step), lo)
+        prop = np.minimum(np.maximum(dt * np.exp(step), lo), hi)
         psol, pr_, prmax = evaluate(prop)
         if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
             dt, sol, r = prop, psol, pr_
@@ -268,4 +308,4 @@ def _slp_polish(dt, sol, r, evaluate, lo, target, tol, *, iterations: int = 8, h
             rho /= 3.0
             if rho < 1e-3:
                 break
-    return dt, sol, r
+    return dt, sol, r, J
