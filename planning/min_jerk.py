@@ -492,27 +492,7 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
 
 
 # --------------------------------------------------------------------------- active set
-class _KKT:
-    """Factorised KKT matrix [[P, Aw^T], [Aw, 0]] (dense LU for small problems, sparse LU else)."""
-
-    def __init__(self, P, Pd, A, Ad, idx: np.ndarray) -> None:
-        n = P.shape[0]
-        self.n = n
-        if Pd is not None:
-            Aw = Ad[idx]
-            K = np.block([[Pd, Aw.T], [Aw, np.zeros((idx.size, idx.size))]])
-            self._lu = sla.lu_factor(K, check_finite=False)
-            self.solve = lambda rhs: sla.lu_solve(self._lu, rhs, check_finite=False)
-        else:
-            if idx.size:
-                Aw = A[idx]
-                K = sp.bmat([[P, Aw.T], [Aw, None]], format="csc")
-            else:
-                K = sp.csc_matrix(P)
-            self.solve = spla.splu(K).solve
-
-
-def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarray, working: np.ndarray,
+def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                   *, groups: np.ndarray | None = None, max_iter: int = 0,
                   tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
     """Exact solution of min 1/2 x^T P x + q^T x s.t. A x <= u (P positive definite).
@@ -521,42 +501,67 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
     (the unconstrained minimum, or the minimum on a warm-start ``working`` set with every
     negative multiplier dropped), add the most violated row, moving primal and dual variables
     along the KKT directions with partial steps that drop a row whose multiplier reaches zero.
-    Each step solves one KKT system (dense LU for small problems, sparse LU otherwise).
+    P is factorised once (dense Cholesky for small problems, sparse LU else); the KKT systems
+    of the working set W are solved through the Schur complement ``A_W P^-1 A_W^T`` (small).
     ``groups`` is accepted for interface stability and unused. Returns
     ``(x, working, converged, steps)``; converged means every row holds within
     ``tol (1 + |u|)`` with non-negative multipliers, i.e. optimal.
     """
     n = P.shape[0]
     m = A.shape[0]
-    dense = n <= DENSE_MAX
-    if dense:
-        Pd = P if isinstance(P, np.ndarray) else P.toarray()
-        Ad = A if isinstance(A, np.ndarray) else A.toarray()
-        Acsr = Ad
+    if isinstance(P, np.ndarray):
+        cf = sla.cho_factor(P, check_finite=False)
+        psolve = lambda b: sla.cho_solve(cf, b, check_finite=False)
+        Ar = A if isinstance(A, np.ndarray) else A.toarray()
+        row = lambda j: Ar[j]
+        Amul = lambda x: Ar @ x
     else:
-        Pd = Ad = None
+        lu = spla.splu(sp.csc_matrix(P))
+        psolve = lu.solve
         Acsr = sp.csr_matrix(A)
-    pmax = max(float(np.max(np.abs(Pd if dense else P.data))) if n else 1.0, 1e-300)
+        row = lambda j: Acsr[j].toarray().ravel()
+        Amul = lambda x: Acsr @ x
     limit = max_iter if max_iter > 0 else 10 * m + 50
-    active = list(np.flatnonzero(np.asarray(working, dtype=bool)))
+    x0 = psolve(-q)
+    active = [int(j) for j in np.flatnonzero(np.asarray(working, dtype=bool))]
+    # working-set data kept up to date by appending / deleting: rows A_W, P^-1 A_W^T, Schur S
+    if active:
+        Aw = Ar[active] if isinstance(P, np.ndarray) else Acsr[active].toarray()
+        Zw = psolve(np.ascontiguousarray(Aw.T)).reshape(n, len(active))
+    else:
+        Aw, Zw = np.zeros((0, n)), np.zeros((n, 0))
+    S = Aw @ Zw
+
+    def drop(k):
+        nonlocal Aw, Zw, S
+        active.pop(k)
+        Aw = np.delete(Aw, k, axis=0)
+        Zw = np.delete(Zw, k, axis=1)
+        S = np.delete(np.delete(S, k, axis=0), k, axis=1)
+
+    def add(j, aj, zj):
+        nonlocal Aw, Zw, S
+        c = Aw @ zj
+        S = np.block([[S, c[:, None]], [c[None, :], np.array([[aj @ zj]])]])
+        Aw = np.vstack([Aw, aj[None, :]])
+        Zw = np.hstack([Zw, zj[:, None]])
+        active.append(j)
+
     steps = 0
-
-    def stationary(act):
-        idx = np.asarray(act, dtype=int)
-        kkt = _KKT(P, Pd, A, Ad, idx)
-        z = kkt.solve(np.concatenate([-q, u[idx]]))
-        return z[:n], z[n:], kkt
-
-    # dual-feasible start
+    # dual-feasible start: the minimum on the warm-start set, dropping negative multipliers
     while True:
-        x, lam, kkt = stationary(active)
         steps += 1
+        if active:
+            lam = np.linalg.lstsq(S, Aw @ x0 - u[active], rcond=None)[0]
+            x = x0 - Zw @ lam
+        else:
+            lam, x = np.zeros(0), x0.copy()
         if not active or np.min(lam) >= 0.0:
             break
-        active.pop(int(np.argmin(lam)))
+        drop(int(np.argmin(lam)))
     lam = np.maximum(lam, 0.0)
     while steps < limit:
-        slack = u - Acsr @ x
+        slack = u - Amul(x)
         if active:
             slack[np.asarray(active)] = np.inf
         p = int(np.argmin(slack)) if m else 0
@@ -564,22 +569,25 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
             W = np.zeros(m, dtype=bool)
             W[np.asarray(active, dtype=int)] = True
             return x, W, True, steps
-        ap = Acsr[p] if dense else Acsr[p].toarray().ravel()
+        ap = row(p)
+        zp = psolve(ap)
         lam_p = 0.0
         while steps < limit:
-            idx = np.asarray(active, dtype=int)
-            kkt = _KKT(P, Pd, A, Ad, idx)
-            sol = kkt.solve(np.concatenate([-ap, np.zeros(idx.size)]))
             steps += 1
-            z, r = sol[:n], -sol[n:]
+            if active:
+                rr = np.linalg.solve(S, Aw @ zp)
+                z = -zp + Zw @ rr
+            else:
+                rr = np.zeros(0)
+                z = -zp
             zn = -float(ap @ z)
             sp_ = float(u[p] - ap @ x)
-            t2 = -sp_ / zn if zn > 1e-10 * float(ap @ ap) / pmax else np.inf
+            t2 = -sp_ / zn if zn > 1e-10 * float(ap @ zp) else np.inf
             t1, k = np.inf, -1
-            if idx.size:
-                pos = r > 1e-12 * max(1.0, float(np.max(np.abs(r))))
+            if active:
+                pos = rr > 1e-12 * max(1.0, float(np.max(np.abs(rr))))
                 if np.any(pos):
-                    ratios = np.where(pos, lam / np.where(pos, r, 1.0), np.inf)
+                    ratios = np.where(pos, lam / np.where(pos, rr, 1.0), np.inf)
                     k = int(np.argmin(ratios))
                     t1 = float(ratios[k])
             if not np.isfinite(t1) and not np.isfinite(t2):
@@ -588,13 +596,14 @@ def active_set_qp(P: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, u: np.ndarr
             t = min(t1, t2)
             if np.isfinite(t2):
                 x = x + t * z
-            lam = lam - t * r if idx.size else lam
+            if active:
+                lam = lam - t * rr
             lam_p += t
             if t2 <= t1:
-                active.append(p)
+                add(p, ap, zp)
                 lam = np.append(np.maximum(lam, 0.0), lam_p)
                 break
-            active.pop(k)
+            drop(k)
             lam = np.maximum(np.delete(lam, k), 0.0)
     W = np.zeros(m, dtype=bool)
     W[np.asarray(active, dtype=int)] = True
