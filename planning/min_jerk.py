@@ -552,13 +552,17 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
     while True:
         steps += 1
         if active:
-            lam = np.linalg.lstsq(S, Aw @ x0 - u[active], rcond=None)[0]
+            try:
+                lam = sla.solve(S, Aw @ x0 - u[active], assume_a="pos", check_finite=False)
+            except (np.linalg.LinAlgError, sla.LinAlgError):  # dependent warm-start rows
+                lam = np.linalg.lstsq(S, Aw @ x0 - u[active], rcond=None)[0]
             x = x0 - Zw @ lam
         else:
             lam, x = np.zeros(0), x0.copy()
         if not active or np.min(lam) >= 0.0:
             break
-        drop(int(np.argmin(lam)))
+        for k in sorted(np.flatnonzero(lam < 0.0), reverse=True):  # any dual-feasible start will do
+            drop(int(k))
     lam = np.maximum(lam, 0.0)
     while steps < limit:
         slack = u - Amul(x)
@@ -575,7 +579,10 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
         while steps < limit:
             steps += 1
             if active:
-                rr = np.linalg.solve(S, Aw @ zp)
+                try:
+                    rr = sla.solve(S, Aw @ zp, assume_a="pos", check_finite=False)
+                except (np.linalg.LinAlgError, sla.LinAlgError):
+                    rr = np.linalg.lstsq(S, Aw @ zp, rcond=None)[0]
                 z = -zp + Zw @ rr
             else:
                 rr = np.zeros(0)
