@@ -11,10 +11,13 @@ the problem); segment ``s`` is the quintic Hermite joining knot ``s`` to knot ``
 * autonext: ``p`` inside the ball of the waypoint's radius, through an inscribed polyhedron
   (``n . (p - W) <= rho`` for the face normals ``n``, ``rho`` chosen so that every vertex lies on
   or inside the ball);
-* corridor of a leg: at checkpoints (local times on the segment), the position lies inside the
-  regular polygon inscribed in the corridor's circle in the plane orthogonal to the leg's axis
-  (the line through the leg's two waypoints). A checkpoint position is linear in the knot
-  variables, so these rows are linear.
+* corridor of a leg: at checkpoints (local times on the segment), the position satisfies a
+  cutting plane tangent to the corridor's cylinder (the line through the leg's two waypoints,
+  radius r) at the radial direction where the exact check found the excursion (or, for
+  checkpoints given in advance, the regular polygon inscribed in the circle). A checkpoint
+  position is linear in the knot variables, so these rows are linear; the tangent planes are
+  outer approximations, which the exact check and further cuts tighten to the tolerance, and
+  never cut off a fixed state that lies inside the corridor.
 
 The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
 matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
@@ -24,8 +27,9 @@ them, it is a banded sparse linear solve; otherwise OSQP (set up once, then upda
 warm-started while the sparsity is unchanged) with polishing.
 
 Beyond the paper: after each solve the corridors are checked exactly (the squared distance to
-the axis is a polynomial per segment, maximised from its derivative's roots) and a checkpoint is
-added at every excursion's argmax, then the QP is solved again, until no excursion is left.
+the axis is a polynomial per segment, maximised from its derivative's roots) and a checkpoint
+(cutting plane) is added at every excursion's argmax, then the QP is solved again, until no
+excursion above ``corridor_tol_m`` is left.
 """
 from __future__ import annotations
 
@@ -436,7 +440,10 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
                 *, _layout: _Layout | None = None) -> QPData:
     """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
 
-    checkpoints[s]: local-time fractions in [0, 1] of segment s where the corridor polygon is imposed.
+    checkpoints[s]: (C, 4) rows ``[fraction, n_x, n_y, n_z]`` of segment s: at local time
+    ``fraction * T_s`` the position satisfies the cutting plane ``n . (p - A) <= r`` tangent to
+    the corridor's circle (n the unit radial direction, orthogonal to the axis), or, for n = 0,
+    lies in the polygon inscribed in the circle.
     """
     pr = problem
     L = _layout or _Layout(pr)
@@ -460,24 +467,32 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     rows, cols, vals, ub, keys = [L.ball_rows], [L.ball_cols], [L.ball_vals], [L.ball_ub], [L.ball_keys]
     r0 = L.n_ball_rows
     if checkpoints is not None:
-        for s_, fr in enumerate(checkpoints):
-            fr = np.asarray(fr, dtype=float)
-            if fr.size == 0 or not np.isfinite(pr.corridor_radii[s_]):
+        jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")
+        for s_, cp in enumerate(checkpoints):
+            cp = np.asarray(cp, dtype=float).reshape(-1, 4)
+            if cp.shape[0] == 0 or not np.isfinite(pr.corridor_radii[s_]):
                 continue
+            fr, nrm = cp[:, 0], cp[:, 1:]
             W = hermite_position_weights(fr * T[s_], np.full(fr.size, T[s_]))  # (C, 6)
-            Nn = L.corr_normals[s_]  # (F, 3)
-            F = Nn.shape[0]
-            # row (c, f): sum_j sum_a W[c, j] Nn[f, a] x[var(s + j//3, j%3, a)]
-            jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")
-            vcols = _var(s_ + jj // 3, jj % 3, aa).reshape(-1)  # (18,)
-            coef = (W[:, None, :, None] * Nn[None, :, None, :]).reshape(fr.size * F, 18)
-            nr = fr.size * F
-            rows.append(np.repeat(np.arange(r0, r0 + nr), 18))
-            cols.append(np.tile(vcols, nr))
-            vals.append(coef.reshape(-1))
-            ub.append(np.tile(L.corr_offsets[s_], fr.size))
-            keys.append(_CORRIDOR_KEY + ((s_ * 4096 + np.arange(fr.size)[:, None]) * 64 + np.arange(F)).reshape(-1))
-            r0 += nr
+            vcols = _var(s_ + jj // 3, jj % 3, aa).reshape(-1)  # (18,): local j, axis a
+            A0 = pr.corridor_axes[s_, 0]
+            for c in range(fr.size):
+                if np.any(nrm[c]):
+                    # a cutting plane tangent to the corridor's circle, orthogonal to the radial
+                    # direction n of the excursion found there: n . (p - A) <= r
+                    Nn = nrm[c][None, :]
+                    off = np.array([Nn[0] @ A0 + pr.corridor_radii[s_]])
+                else:
+                    Nn = L.corr_normals[s_]  # the inscribed polygon
+                    off = L.corr_offsets[s_]
+                F = Nn.shape[0]
+                coef = (W[c][None, :, None] * Nn[:, None, :]).reshape(F, 18)
+                rows.append(np.repeat(np.arange(r0, r0 + F), 18))
+                cols.append(np.tile(vcols, F))
+                vals.append(coef.reshape(-1))
+                ub.append(off)
+                keys.append(_CORRIDOR_KEY + ((s_ * 4096 + c) * 64 + np.arange(F)))
+                r0 += F
     rows, cols, vals, ub = (np.concatenate(z) for z in (rows, cols, vals, ub))
     keys = np.concatenate(keys).astype(np.int64)
     if dense:
@@ -705,7 +720,8 @@ class MinJerkSolver:
         """Forget checkpoints, the OSQP set-up and its warm start."""
         S = self.problem.n_segments
         base = (np.arange(1, self._initial_checkpoints + 1) / (self._initial_checkpoints + 1))
-        self.checkpoints = [base.copy() if np.isfinite(self.problem.corridor_radii[s]) else np.zeros(0)
+        self.checkpoints = [np.column_stack([base, np.zeros((base.size, 3))])
+                            if np.isfinite(self.problem.corridor_radii[s]) else np.zeros((0, 4))
                             for s in range(S)]
         self._osqp = None
         self._pattern = None
@@ -780,6 +796,7 @@ class MinJerkSolver:
         solves = 0
         osqp_calls0 = self.total_osqp
         new_cps: list = []
+        cut_retry = False
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
             xf = None
@@ -795,14 +812,21 @@ class MinJerkSolver:
                 except MinJerkError:
                     if not new_cps:
                         raise
-                    # the checkpoints just added cannot hold (e.g. next to a fixed start state
-                    # inside the corridor's circle but outside its inscribed polygon): drop them,
-                    # keep the previous solution and report its exact excursion
-                    for s_, frac in new_cps:
-                        self.checkpoints[s_] = self.checkpoints[s_][self.checkpoints[s_] != frac]
+                    if not cut_retry:
+                        # a polygon checkpoint just added cannot hold (e.g. next to a fixed start
+                        # state inside the corridor's circle but outside its inscribed polygon):
+                        # make them tangent cutting planes, which never exclude such a state
+                        for s_, nrm_ in new_cps:
+                            self.checkpoints[s_][-1, 1:] = nrm_
+                        cut_retry = True
+                        continue
+                    # still infeasible: drop them, keep the previous solution, report its excursion
+                    for s_, _ in new_cps:
+                        self.checkpoints[s_] = self.checkpoints[s_][:-1]
                     self.refused_checkpoints += len(new_cps)
                     qp, x, traj, exc = last_ok
                     break
+                cut_retry = False
                 solves += 1
             x = qp.x_fixed.copy()
             x[qp.free] = xf
@@ -818,9 +842,16 @@ class MinJerkSolver:
                 w = hermite_position_weights(np.array([frac * T[s_]]), np.array([T[s_]]))[0]
                 movable = any(L.red[_var(s_ + j // 3, j % 3, 0)] >= 0 and abs(w[j]) > 1e-9 for j in range(6))
                 cp = self.checkpoints[s_]
-                if movable and not np.any(np.abs(cp - frac) < 1e-12):
-                    self.checkpoints[s_] = np.append(cp, frac)  # append: row keys stay stable
-                    new_cps.append((s_, frac))
+                A0, B0 = pr.corridor_axes[s_]
+                ax = (B0 - A0) / np.linalg.norm(B0 - A0)
+                rad = traj.evaluate(traj.knots[s_] + frac * T[s_]) - A0
+                rad = rad - (rad @ ax) * ax
+                nrm = rad / np.linalg.norm(rad)
+                # first the inscribed polygon (few rounds); a tangent cut where that is infeasible
+                entry = np.concatenate([[frac], np.zeros(3)])
+                if movable and not np.any(np.all(np.abs(cp - entry) < 1e-12, axis=1)):
+                    self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
+                    new_cps.append((s_, nrm))
                     added = True
             if not added:
                 break
@@ -834,7 +865,7 @@ class MinJerkSolver:
         H = qp.P_full
         xf = x[qp.free]
         cost = float(0.5 * xf @ (H @ xf) + qp.q @ xf + self._fixed_cost(x, T))
-        ncp = int(sum(c.size for c in self.checkpoints))
+        ncp = int(sum(c.shape[0] for c in self.checkpoints))
         return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, self.total_osqp - osqp_calls0, cost)
 
     def _fixed_cost(self, x: np.ndarray, T: np.ndarray) -> float:
