@@ -151,6 +151,29 @@ class _RefTable:
         return np.asarray(self.camera.heading_state(times), dtype=float)
 
 
+def _marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
+    """(u, v) of the POI marker found within ``radius_px`` of its projection, or None.
+
+    Only a window around the projection is searched (a full-frame labelling costs ~20 ms at
+    640 x 360); a blob cut by the window's or the image's edge is partly hidden, and its
+    centroid would be biased, so it does not count.
+    """
+    from longtake.scoring import find_marker
+
+    h, w = frame.shape[:2]
+    if not np.all(np.isfinite(proj)):
+        return None
+    r = int(math.ceil(radius_px))
+    c0, r0 = max(0, int(proj[0]) - r), max(0, int(proj[1]) - r)
+    c1, r1 = min(w, int(proj[0]) + r + 1), min(h, int(proj[1]) + r + 1)
+    if c1 <= c0 or r1 <= r0:
+        return None
+    det = find_marker(frame[r0:r1, c0:c1], near=(proj[0] - c0, proj[1] - r0), max_distance_px=radius_px)
+    if det is None or det.touches_border:
+        return None
+    return det.u + c0, det.v + r0
+
+
 def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions = RunOptions()) -> RunResult:
     """Plan, simulate, (render,) score and write every output of ``longtake run`` under ``out_dir``.
 
@@ -222,8 +245,8 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
         renderer = OnboardRenderer(model, "onboard", width, height, quality=quality)
         writer = VideoWriter(out_dir / "onboard.mp4", fps, width, height)
         gimbal = VirtualGimbal(model, "onboard", limits=limits)
-        meter = ImageMotionMeter()
-    from longtake.scoring import find_marker, project_point
+        meter = ImageMotionMeter(factor=max(2, width // 160))  # 160 px wide: ~2 ms a frame
+    from longtake.scoring import project_point
 
     poi_rows = _poi_rows(planned, grid)
     bar = None
@@ -271,9 +294,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                 if poi_rows is not None and np.all(np.isfinite(poi_rows[k])):
                     R_wc = data.cam_xmat[cam_id].reshape(3, 3)
                     proj = project_point(poi_rows[k], data.cam_xpos[cam_id], R_wc, renderer.fovy, width, height)
-                    det = find_marker(frame, near=proj, max_distance_px=0.1 * width)
-                    if det is not None and not det.touches_border:
-                        uv = np.array([det.u, det.v, proj[0], proj[1]])
+                    uv = _marker_near(frame, proj, 0.1 * width)
+                    if uv is not None:
+                        uv = np.array([uv[0], uv[1], proj[0], proj[1]])
                 frames_meta.append((k, uv))
                 t_render += time.perf_counter() - c0
             if k == n_steps:
