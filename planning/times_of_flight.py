@@ -10,14 +10,25 @@ constraints are checked exactly in continuous time (maxima of polynomials from t
 derivatives).
 
 Strategy (DESIGN.md). Pure minimum jerk with fixed positions scales exactly with a common time
-factor k: v as 1/k, a as 1/k^2, j as 1/k^3 (the drag and wind terms break this). That law, applied
-per leg, gives the update: each leg's duration is multiplied by the factor that would bring its
-most binding ratio (value / limit) to a target just below 1, e.g. ``(r_v / target)`` for the
-speed, ``(r_a / target)^(1/2)``, ``(r_j / target)^(1/3)``; all legs are updated together (the QP
-couples neighbours, so this is iterated, with per-leg damping where a leg oscillates) until every
-leg is feasible and either has a constraint active within ``tol`` (1 %) or sits at its lower
-bound, i.e. no leg can shrink. The speed at a knot is shared by the two legs that meet there, so
-the bound of the neighbouring leg at a shared knot ("junction_speed") counts for both.
+factor k: v as 1/k, a as 1/k^2, j as 1/k^3 (the drag and wind terms, and a moving start state,
+break this). Deterministic phases, each step one QP (1) solve and exact maxima:
+
+1. a few damped Jacobi steps: every leg's duration times the factor its worst ratio (value /
+   limit) asks for under that law, aiming just below 1;
+2. a feasible point by a common factor (with a two-way search where growing stops helping:
+   a leg that starts or ends moving wanders further the longer it lasts, so durations are also
+   capped at a few times the leg's rest-to-rest time);
+3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
+   shrink violates a constraint (their own, or through the QP's coupling another leg's,
+   recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
+   cannot shrink by 1 %;
+4. optionally (small problems) a trust-region SLP on log-durations with a finite-difference
+   Jacobian, accepting feasible steps only, which can trade one leg's growth for others'
+   shrinking.
+
+The speed at a knot is shared by the two legs that meet there, so the bound of the
+neighbouring leg at a shared knot ("junction_speed") counts for both. Problem (2) is not
+convex: the result is a feasible, locally tight point, not a certified global optimum.
 """
 from __future__ import annotations
 
