@@ -507,6 +507,98 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
 
 
 # --------------------------------------------------------------------------- active set
+class _WorkingSet:
+    """Rows A_W, columns P^-1 A_W^T and the Cholesky factor of S = A_W P^-1 A_W^T of a working set.
+
+    Preallocated buffers; a row is added with a rank-one extension of the factor (O(w^2)) and
+    deleted by moving the last row into its place and refactoring (O(w^3) / 3).
+    """
+
+    def __init__(self, n: int, m: int) -> None:
+        self.n = n
+        self.cap = 16
+        self.w = 0
+        self.active: list[int] = []
+        self._Aw = np.zeros((self.cap, n))
+        self._Zw = np.zeros((n, self.cap))
+        self._S = np.zeros((self.cap, self.cap))
+        self._L = None
+
+    @property
+    def Aw(self):
+        return self._Aw[: self.w]
+
+    @property
+    def Zw(self):
+        return self._Zw[:, : self.w]
+
+    def _grow(self, need: int) -> None:
+        if need <= self.cap:
+            return
+        cap = max(need, 2 * self.cap)
+        Aw, Zw, S = np.zeros((cap, self.n)), np.zeros((self.n, cap)), np.zeros((cap, cap))
+        Aw[: self.w], Zw[:, : self.w], S[: self.w, : self.w] = self.Aw, self.Zw, self._S[: self.w, : self.w]
+        self._Aw, self._Zw, self._S, self.cap = Aw, Zw, S, cap
+
+    def _factor(self) -> None:
+        w = self.w
+        try:
+            self._L = np.linalg.cholesky(self._S[:w, :w]) if w else np.zeros((0, 0))
+        except np.linalg.LinAlgError:
+            self._L = None  # dependent rows (warm start): least squares until the next change
+
+    def reset(self, active, Aw, Zw) -> None:
+        self.w = 0
+        self._grow(len(active))
+        self.w = len(active)
+        self.active = [int(j) for j in active]
+        self._Aw[: self.w], self._Zw[:, : self.w] = Aw, Zw
+        self._S[: self.w, : self.w] = Aw @ Zw
+        self._factor()
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self._L is None:
+            return np.linalg.lstsq(self._S[: self.w, : self.w], b, rcond=None)[0]
+        y = sla.solve_triangular(self._L, b, lower=True, check_finite=False)
+        return sla.solve_triangular(self._L.T, y, lower=False, check_finite=False)
+
+    def add(self, j: int, aj: np.ndarray, zj: np.ndarray) -> None:
+        w = self.w
+        self._grow(w + 1)
+        c = self.Aw @ zj
+        d = float(aj @ zj)
+        self._Aw[w], self._Zw[:, w] = aj, zj
+        self._S[:w, w] = c
+        self._S[w, :w] = c
+        self._S[w, w] = d
+        self.w = w + 1
+        self.active.append(int(j))
+        if self._L is not None:
+            l = sla.solve_triangular(self._L, c, lower=True, check_finite=False) if w else np.zeros(0)
+            d2 = d - float(l @ l)
+            if d2 > 1e-14 * max(d, 1e-300):
+                L = np.zeros((w + 1, w + 1))
+                L[:w, :w] = self._L
+                L[w, :w] = l
+                L[w, w] = np.sqrt(d2)
+                self._L = L
+                return
+        self._factor()
+
+    def drop(self, k: int) -> None:
+        last = self.w - 1
+        if k != last:
+            self._Aw[k] = self._Aw[last]
+            self._Zw[:, k] = self._Zw[:, last]
+            self._S[k, :] = self._S[last, :]
+            self._S[:, k] = self._S[:, last]
+            self._S[k, k] = self._S[last, last]
+            self.active[k] = self.active[last]
+        self.active.pop()
+        self.w = last
+        self._factor()
+
+
 def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                   *, groups: np.ndarray | None = None, max_iter: int = 0,
                   tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
@@ -539,45 +631,25 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
     limit = max_iter if max_iter > 0 else 10 * m + 50
     x0 = psolve(-q)
     active = [int(j) for j in np.flatnonzero(np.asarray(working, dtype=bool))]
-    # working-set data kept up to date by appending / deleting: rows A_W, P^-1 A_W^T, Schur S
+    ws = _WorkingSet(n, m)
     if active:
-        Aw = Ar[active] if isinstance(P, np.ndarray) else Acsr[active].toarray()
-        Zw = psolve(np.ascontiguousarray(Aw.T)).reshape(n, len(active))
-    else:
-        Aw, Zw = np.zeros((0, n)), np.zeros((n, 0))
-    S = Aw @ Zw
-
-    def drop(k):
-        nonlocal Aw, Zw, S
-        active.pop(k)
-        Aw = np.delete(Aw, k, axis=0)
-        Zw = np.delete(Zw, k, axis=1)
-        S = np.delete(np.delete(S, k, axis=0), k, axis=1)
-
-    def add(j, aj, zj):
-        nonlocal Aw, Zw, S
-        c = Aw @ zj
-        S = np.block([[S, c[:, None]], [c[None, :], np.array([[aj @ zj]])]])
-        Aw = np.vstack([Aw, aj[None, :]])
-        Zw = np.hstack([Zw, zj[:, None]])
-        active.append(j)
-
+        Aw0 = Ar[active] if isinstance(P, np.ndarray) else Acsr[active].toarray()
+        Zw0 = psolve(np.ascontiguousarray(Aw0.T)).reshape(n, len(active))
+        ws.reset(active, Aw0, Zw0)
     steps = 0
     # dual-feasible start: the minimum on the warm-start set, dropping negative multipliers
     while True:
         steps += 1
-        if active:
-            try:
-                lam = sla.solve(S, Aw @ x0 - u[active], assume_a="pos", check_finite=False)
-            except (np.linalg.LinAlgError, sla.LinAlgError):  # dependent warm-start rows
-                lam = np.linalg.lstsq(S, Aw @ x0 - u[active], rcond=None)[0]
-            x = x0 - Zw @ lam
+        if ws.w:
+            lam = ws.solve(ws.Aw @ x0 - u[ws.active])
+            x = x0 - ws.Zw @ lam
         else:
             lam, x = np.zeros(0), x0.copy()
-        if not active or np.min(lam) >= 0.0:
+        if not ws.w or np.min(lam) >= 0.0:
             break
         for k in sorted(np.flatnonzero(lam < 0.0), reverse=True):  # any dual-feasible start will do
-            drop(int(k))
+            ws.drop(int(k))
+    active = ws.active
     lam = np.maximum(lam, 0.0)
     while steps < limit:
         slack = u - Amul(x)
@@ -594,11 +666,8 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
         while steps < limit:
             steps += 1
             if active:
-                try:
-                    rr = sla.solve(S, Aw @ zp, assume_a="pos", check_finite=False)
-                except (np.linalg.LinAlgError, sla.LinAlgError):
-                    rr = np.linalg.lstsq(S, Aw @ zp, rcond=None)[0]
-                z = -zp + Zw @ rr
+                rr = ws.solve(ws.Aw @ zp)
+                z = -zp + ws.Zw @ rr
             else:
                 rr = np.zeros(0)
                 z = -zp
@@ -622,11 +691,12 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                 lam = lam - t * rr
             lam_p += t
             if t2 <= t1:
-                add(p, ap, zp)
+                ws.add(p, ap, zp)
                 lam = np.append(np.maximum(lam, 0.0), lam_p)
                 break
-            drop(k)
-            lam = np.maximum(np.delete(lam, k), 0.0)
+            ws.drop(k)
+            lam[k] = lam[-1]  # the working set deletes by moving its last row into k
+            lam = np.maximum(lam[:-1], 0.0)
     W = np.zeros(m, dtype=bool)
     W[np.asarray(active, dtype=int)] = True
     return x, W, False, steps
