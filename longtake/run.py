@@ -338,21 +338,17 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     desired = desired_axes(head_raw[:m], elev_raw[:m], flown["cam_pos"], pois)
     ferr = framing_error(axis, desired)
 
-    frame_steps = []
-    while clock.frame_step(len(frame_steps)) < m:
-        frame_steps.append(clock.frame_step(len(frame_steps)))
-    frame_steps = np.asarray(frame_steps, dtype=int)
     fovy = math.radians(float(model.cam_fovy[cam_id]))
     metrics_flight: dict = {"controller": ctrl_name, "video": bool(video), "flown_s": flown_s}
-    if frame_steps.size >= 5:
-        sc = score_flight(flown["t"][frame_steps], R_cam[frame_steps], desired[frame_steps],
-                          cam_pos=flown["cam_pos"][frame_steps],
-                          poi_world=None if pois is None else pois[frame_steps],
-                          fovy=fovy, width=width, height=height, fps=fps, clamped=clamped[frame_steps])
+    jolt_series = None
+    if m >= 5 * clock.steps_per_frame:
+        # Scored on every control step (jolts after resampling at the video rate): the frames are
+        # taken on the nearest control step, and scoring the dense log keeps that jitter (< T_S/2)
+        # out of the numbers, which are then the same with and without video.
+        sc = score_flight(flown["t"], R_cam, desired, cam_pos=flown["cam_pos"], poi_world=pois,
+                          fovy=fovy, width=width, height=height, fps=fps, clamped=clamped)
         metrics_flight.update(sc.summary())
         jolt_series = (sc.motion.t_jerk, np.degrees(np.linalg.norm(sc.motion.jerk, axis=1)))
-    else:
-        jolt_series = None
     e = np.linalg.norm(flown["position"] - flown["ref_position"], axis=1)
     metrics_flight["tracking_rms_m"] = float(np.sqrt(np.mean(e**2))) if e.size else None
     metrics_flight["tracking_max_m"] = float(np.max(e)) if e.size else None
