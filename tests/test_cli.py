@@ -1,0 +1,93 @@
+"""The command line: `plan`, `run`, `tune` write the files other programs read (DESIGN.md
+"Outputs"), and user mistakes give one line on stderr and exit code 2."""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from longtake.cli import main
+from longtake.planning.polynomial import PiecewisePolynomial
+
+SCN = Path(__file__).resolve().parents[1] / "scenarios"
+SAMPLES = "t,x,y,z,vx,vy,vz,ax,ay,az,jx,jy,jz,heading_ref_deg,elevation_ref_deg,segment"
+FLIGHT = ("t,x,y,z,vx,vy,vz,qw,qx,qy,qz,p,q,r,cam_heading_deg,cam_elevation_deg,heading_ref_deg,"
+          "elevation_ref_deg,framing_error_deg")
+
+
+def test_plan_writes_the_documented_files(tmp_path, capsys):
+    out = tmp_path / "ex2"
+    assert main(["plan", str(SCN / "example2.yaml"), "--out", str(out), "--horizon", "0"]) == 0
+    printed = capsys.readouterr().out
+    for name in ("W1", "W2", "W3", "W4"):
+        assert f" {name} " in printed  # one row per leg
+    doc = json.loads((out / "trajectory.json").read_text())
+    assert doc["basis"] == "power, local time from 0, lowest order first"
+    traj = PiecewisePolynomial.from_json(doc)
+    assert traj.n_segments == 4
+    rows = list(csv.reader((out / "samples.csv").read_text().splitlines()))
+    assert ",".join(rows[0]) == SAMPLES
+    data = np.array(rows[1:], dtype=float)
+    # samples.csv is the trajectory.json evaluated at a fixed rate (6 decimals written)
+    t = np.minimum(data[:, 0], traj.duration)  # the last time, rounded to 6 decimals, may pass the end
+    np.testing.assert_allclose(data[:, 1:4], traj.evaluate(t), atol=2e-6)
+    np.testing.assert_allclose(data[:, 10:13], traj.evaluate(t, 3), atol=2e-6)
+    assert np.allclose(np.diff(data[:-1, 0]), data[1, 0] - data[0, 0])
+    m = json.loads((out / "metrics.json").read_text())["plan"]
+    for key in ("duration_s", "max_speed", "max_acc", "max_jerk", "corridor_excursion_m", "compute_s"):
+        assert isinstance(m[key], float)
+    assert m["duration_s"] == pytest.approx(traj.duration)
+    assert m["horizon"] is None  # --horizon 0: the whole plan
+    assert (out / "plan.png").stat().st_size > 20_000
+
+
+def test_plan_horizon_override_changes_the_plan(tmp_path):
+    assert main(["plan", str(SCN / "example1.yaml"), "--out", str(tmp_path / "a"), "--horizon", "2", "--no-plot"]) == 0
+    m = json.loads((tmp_path / "a" / "metrics.json").read_text())["plan"]
+    assert m["horizon"] == 2
+    assert not (tmp_path / "a" / "plan.png").exists()
+
+
+def test_run_headless_writes_flight_outputs(tmp_path, capsys):
+    out = tmp_path / "orbit"
+    assert main(["run", str(SCN / "orbit_short.yaml"), "--out", str(out), "--no-video", "--no-progress"]) == 0
+    assert "framing RMS" in capsys.readouterr().out
+    header = (out / "flight.csv").read_text().splitlines()[0]
+    assert header.startswith(FLIGHT)
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("framing_rms_deg", "framing_max_deg", "framing_rms_px", "jolt_score", "tracking_rms_m",
+                "real_time_factor"):
+        assert isinstance(m["flight"][key], float), key
+    assert not (out / "onboard.mp4").exists()
+    for f in ("trajectory.json", "samples.csv", "plan.png", "flight.png"):
+        assert (out / f).exists()
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["plan", "missing.yaml"], "missing.yaml"),
+    (["run", "missing.yaml", "--no-video"], "missing.yaml"),
+    (["plan", str(SCN / "example1.yaml"), "--horizon", "-1"], "--horizon"),
+    (["run", str(SCN / "example1.yaml"), "--controller", "lqr"], "--controller"),
+    (["tune", "--hp", "x"], "--hp"),
+])
+def test_user_errors_are_one_line_exit_2(argv, expect, capsys, tmp_path):
+    assert main(argv + (["--out", str(tmp_path / "o")] if argv[0] != "tune" else [])) == 2
+    err = capsys.readouterr().err.strip()
+    assert expect in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()  # nothing half-written
+
+
+def test_tune_writes_settings_and_figures(tmp_path, capsys):
+    from longtake.control.tuning import load_tuned_settings
+
+    out = tmp_path / "tuned.json"
+    rc = main(["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "3", "--workers", "1",
+               "--out", str(out), "--figures", str(tmp_path / "fig"), "--no-progress"])
+    assert rc == 0
+    s = load_tuned_settings(out)
+    assert (s.hp, s.hu) == (6, 2)
+    assert {p.name for p in (tmp_path / "fig").glob("*.png")} == {"fig8_foh_oversampling.png", "fig9_ramp_response.png"}
