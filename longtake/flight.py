@@ -91,13 +91,15 @@ class FlightLoop:
         self.last_command = np.full(4, self.vehicle.hover_thrust)
         return self.state
 
-    def step(self, ref: TrajectoryReference, heading: HeadingCommand, v_wind_est=None) -> VehicleState:
-        """One control step: command from the current state, then ``n_physics`` physics steps.
+    def step(self, ref: TrajectoryReference, heading: HeadingCommand, v_wind_est=None,
+             measured: VehicleState | None = None) -> VehicleState:
+        """One control step: command from the current state (or ``measured``, the state as the
+        sensors see it, when given), then ``n_physics`` physics steps; returns the true state.
 
         Raises:
             FlightError: the flight diverged or crashed during this step.
         """
-        u = self.controller.step(self.state, ref, heading,
+        u = self.controller.step(self.state if measured is None else measured, ref, heading,
                                  self.wind_estimate if v_wind_est is None else v_wind_est)
         self.last_command = u
         self.vehicle.apply(u)

@@ -220,6 +220,12 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     head_raw = np.asarray(cam.heading(grid), dtype=float)
     limits = GimbalLimits()
 
+    sensor = None
+    if scn.sim.sensor_noise.enabled:
+        from longtake.sim.sensors import NoisySensor, SensorNoise
+
+        n = scn.sim.sensor_noise
+        sensor = NoisySensor(SensorNoise(n.position, n.velocity, n.attitude, n.rate), seed=scn.seed)
     psi0 = float(head_raw[0])
     loop.reset(position=P[0], yaw=psi0)
     chain.reset(psi0, 0.0, 0.0)
@@ -278,7 +284,8 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
             c0 = time.perf_counter()
             h = chain.step(t, ref_table)
             t_mpc += time.perf_counter() - c0
-            R = s.R_world_body
+            sm = s if sensor is None else sensor.measure(s)   # what the controllers see
+            R = sm.R_world_body
             yaw_meas = math.atan2(R[1, 0], R[0, 0])
             yaw = h.psi + float(_wrap(yaw_meas - h.psi))
             log["psi_cmd"][k] = h.psi
@@ -301,10 +308,10 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                 t_render += time.perf_counter() - c0
             if k == n_steps:
                 break
-            tau = nmfc.step(h.psi, h.r, h.r_dot, yaw, float(s.omega_body[2]))
+            tau = nmfc.step(h.psi, h.r, h.r_dot, yaw, float(sm.omega_body[2]))
             log["tau_z"][k] = tau
             ref = TrajectoryReference(P[k], V[k], A[k], J[k])
-            state = loop.step(ref, HeadingCommand(h.psi, h.r, h.r_dot, tau))
+            state = loop.step(ref, HeadingCommand(h.psi, h.r, h.r_dot, tau), measured=None if sensor is None else sm)
             if bar is not None and k % 200 == 199:
                 bar.update(200 * dt)
     except FlightError as err:

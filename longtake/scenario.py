@@ -42,6 +42,7 @@ __all__ = [
     "WindSpec",
     "RenderSpec",
     "SimSpec",
+    "SensorNoiseSpec",
     "CameraControlSpec",
     "ExpectSpec",
     "CONTROLLERS",
@@ -117,13 +118,39 @@ def _is_multiple(a: float, b: float) -> bool:
 
 
 @dataclass(frozen=True)
+class SensorNoiseSpec:
+    """White measurement noise on the state the controllers see (standard deviations, SI units).
+
+    position [m], velocity [m/s], attitude [rad] (a random rotation vector), rate [rad/s];
+    all 0: the controllers see the true state. Seeded by the scenario's ``seed``.
+    """
+
+    position: float = 0.0
+    velocity: float = 0.0
+    attitude: float = 0.0
+    rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "attitude", "rate"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ScenarioError(f"must be >= 0, got {v}", field=f"sim.sensor_noise.{name}")
+
+    @property
+    def enabled(self) -> bool:
+        return any(v > 0 for v in (self.position, self.velocity, self.attitude, self.rate))
+
+
+@dataclass(frozen=True)
 class SimSpec:
     """Simulation rates and model error (issues 3, 4).
 
     physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
     physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative
     error of the controller's mass (0.1: the vehicle is 10 % heavier than the controller
-    believes); duration_margin_s: flown time after the planned end [s].
+    believes); duration_margin_s: flown time after the planned end [s]; sensor_noise: noise on
+    the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
+    rate_deg_s}``).
     """
 
     physics_dt: float = 0.001
@@ -131,6 +158,7 @@ class SimSpec:
     mpc_dt: float = 0.1
     mass_error: float = 0.0
     duration_margin_s: float = 2.0
+    sensor_noise: SensorNoiseSpec = field(default_factory=SensorNoiseSpec)
 
     def __post_init__(self) -> None:
         for name in ("physics_dt", "control_dt", "mpc_dt"):
@@ -438,7 +466,8 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
 RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
-SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s")
+SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise")
+NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
 
@@ -678,6 +707,13 @@ class _ScenarioParser:
         for key, v in m.items():
             if key == "mass_error":
                 kw[key] = self.r.number(v, f"sim.{key}")
+            elif key == "sensor_noise":
+                n = self.r.mapping(v, "sim.sensor_noise", NOISE_KEYS)
+                units = {"position_m": ("position", "m", 1.0), "velocity_m_s": ("velocity", "m/s", 1.0),
+                         "attitude_deg": ("attitude", "deg", math.pi / 180), "rate_deg_s": ("rate", "deg/s", math.pi / 180)}
+                nk = {units[k][0]: self.r.number(x, f"sim.sensor_noise.{k}", ge=0.0, unit=units[k][1]) * units[k][2]
+                      for k, x in n.items()}
+                kw[key] = self._wrap("sim.sensor_noise", SensorNoiseSpec, **nk)
             elif key == "duration_margin_s":
                 kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, unit="s")
             else:

@@ -50,6 +50,8 @@ waypoints:
     heading: {mode: smooth, to_deg: -90}     # smooth transition to south
     elevation: {mode: smooth, to_deg: 0}     # and to the horizontal
 seed: 1
+sim:                       # the controllers see the state through noisy sensors
+  sensor_noise: {position_m: 0.01, velocity_m_s: 0.02, attitude_deg: 0.1, rate_deg_s: 0.3}
 render: {width: 640, height: 360, fps: 30}
 camera_control: {controller: foh_mpc}
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
