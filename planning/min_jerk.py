@@ -344,32 +344,49 @@ def problem_from_plan(
 class QPData:
     """Reduced QP: min 1/2 x_f^T P x_f + q^T x_f s.t. A x_f <= u (l = -inf), fixed x_c eliminated.
 
-    P_full: (n_f, n_f) symmetric; P: its upper triangle (OSQP). Small problems (n_f <=
-    DENSE_MAX) hold dense arrays, larger ones scipy CSC matrices. x_fixed: full-length vector with
-    the fixed values (zeros at free positions); free: indices of the free variables.
+    P_full: (n_f, n_f) symmetric, scipy CSC; P: its upper triangle (OSQP). A: CSC. P_band: the
+    upper band of P_full in the storage of ``scipy.linalg.solveh_banded`` (knot-major ordering:
+    the Hessian is block-tridiagonal, bandwidth <= 17). x_fixed: full-length vector with the fixed
+    values (zeros at free positions); free: indices of the free variables; row_keys: a stable key
+    per inequality row (ball face, corridor checkpoint face).
     """
 
-    P_full: sp.csc_matrix | np.ndarray
-    P: sp.csc_matrix | np.ndarray
+    P_full: sp.csc_matrix
+    P: sp.csc_matrix
     q: np.ndarray
-    A: sp.csc_matrix | np.ndarray
+    A: sp.csc_matrix
     l: np.ndarray
     u: np.ndarray
     free: np.ndarray
     x_fixed: np.ndarray
     row_keys: np.ndarray
+    P_band: np.ndarray | None = None
 
 
 _CORRIDOR_KEY = 1 << 40
-DENSE_MAX = 400  # reduced QPs with at most this many free variables use dense linear algebra
 
 
 def _var(knot, deriv, axis):
     return 9 * np.asarray(knot) + 3 * np.asarray(deriv) + np.asarray(axis)
 
 
+def _csc_plan(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]):
+    """CSC pattern of COO entries: (order of the unique entries, inverse map, indices, indptr)."""
+    m, n = shape
+    key = cols.astype(np.int64) * m + rows
+    uniq, inv = np.unique(key, return_inverse=True)
+    indices = (uniq % m).astype(np.int32)
+    indptr = np.searchsorted(uniq // m, np.arange(n + 1)).astype(np.int32)
+    return uniq, inv.ravel(), indices, indptr
+
+
 class _Layout:
-    """Index bookkeeping that depends only on the problem (not on the durations)."""
+    """Index bookkeeping that depends only on the problem (not on the durations).
+
+    The sparsity of P (and its upper triangle, and its banded storage) is fixed by the problem,
+    so each solve only scatters the new values; the inequality rows' structure is cached per
+    checkpoint set (it changes only when a checkpoint is added).
+    """
 
     def __init__(self, pr: MinJerkProblem) -> None:
         K = pr.n_knots
@@ -399,8 +416,20 @@ class _Layout:
         rr, cc = self.red[self.h_rows], self.red[self.h_cols]
         self.ff = (rr >= 0) & (cc >= 0)
         self.fc = (rr >= 0) & (cc < 0)
+        self.cc_mask = (rr < 0) & (cc < 0)
         self.ff_r, self.ff_c = rr[self.ff], cc[self.ff]
         self.fc_r, self.fc_c = rr[self.fc], self.h_cols[self.fc]
+        nf = self.free.size
+        self.nf = nf
+        uniq, self.p_inv, self.p_indices, self.p_indptr = _csc_plan(self.ff_r, self.ff_c, (nf, nf))
+        pr_, pc_ = uniq % max(nf, 1), uniq // max(nf, 1)
+        self.p_nnz = uniq.size
+        up = pr_ <= pc_
+        self.p_up = np.flatnonzero(up)
+        _, _, self.pu_indices, self.pu_indptr = _csc_plan(pr_[up], pc_[up], (nf, nf))
+        self.bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
+        self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
+        self.fc_x = x_fixed[self.fc_c]
         # autonext rows (independent of durations)
         N, f = ball_polyhedron(pr.ball_faces)
         rows, cols, vals, ub, keys = [], [], [], [], []
@@ -423,8 +452,8 @@ class _Layout:
         # corridor polygon normals per segment (F, 3) and offsets
         self.corr_normals = []
         self.corr_offsets = []
-        nf = pr.corridor_faces
-        ang = 2 * np.pi * np.arange(nf) / nf
+        nfc = pr.corridor_faces
+        ang = 2 * np.pi * np.arange(nfc) / nfc
         for s_ in range(S):
             A0, B0 = pr.corridor_axes[s_]
             u = B0 - A0
@@ -433,7 +462,73 @@ class _Layout:
             Nn = np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2
             self.corr_normals.append(Nn)
             r = pr.corridor_radii[s_]
-            self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nf) if np.isfinite(r) else np.inf))
+            self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nfc) if np.isfinite(r) else np.inf))
+        self._rows_key = None
+        self._rows = None
+
+    def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None):
+        """Structure of the inequality rows for a checkpoint set (cached while it is unchanged)."""
+        cps = [] if checkpoints is None else [np.asarray(c, dtype=float).reshape(-1, 4) for c in checkpoints]
+        key = tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0] and np.isfinite(pr.corridor_radii[s_]))
+        if key == self._rows_key:
+            return self._rows
+        seg, frac, rn, roff, rcp, rkeys = [], [], [], [], [], []
+        ncp = 0
+        for s_, cp in enumerate(cps):
+            if cp.shape[0] == 0 or not np.isfinite(pr.corridor_radii[s_]):
+                continue
+            A0 = pr.corridor_axes[s_, 0]
+            for c in range(cp.shape[0]):
+                nrm = cp[c, 1:]
+                if np.any(nrm):
+                    # a cutting plane tangent to the corridor's circle, orthogonal to the radial
+                    # direction n of the excursion found there: n . (p - A) <= r
+                    Nn = nrm[None, :]
+                    off = np.array([nrm @ A0 + pr.corridor_radii[s_]])
+                else:
+                    Nn = self.corr_normals[s_]  # the inscribed polygon
+                    off = self.corr_offsets[s_]
+                F = Nn.shape[0]
+                seg.append(s_)
+                frac.append(cp[c, 0])
+                rn.append(Nn)
+                roff.append(off)
+                rcp.append(np.full(F, ncp))
+                rkeys.append(_CORRIDOR_KEY + ((s_ * 4096 + c) * 64 + np.arange(F)))
+                ncp += 1
+        nb = self.n_ball_rows
+        if ncp:
+            seg = np.array(seg)
+            frac = np.array(frac)
+            rn = np.concatenate(rn)
+            roff = np.concatenate(roff)
+            rcp = np.concatenate(rcp)
+            R = rn.shape[0]
+            jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
+            rseg = seg[rcp]
+            ccols = _var(rseg[:, None, None] + jj[None] // 3, jj[None] % 3, aa[None])  # (R, 6, 3)
+            crows = np.broadcast_to(nb + np.arange(R)[:, None, None], ccols.shape)
+            cvals_n = np.broadcast_to(rn[:, None, :], ccols.shape)  # normal component per entry
+        else:
+            R = 0
+            seg = frac = np.zeros(0)
+            rcp = np.zeros(0, dtype=int)
+            ccols = crows = np.zeros((0, 6, 3), dtype=int)
+            cvals_n = np.zeros((0, 6, 3))
+            roff = np.zeros(0)
+        rows_all = np.concatenate([self.ball_rows, crows.reshape(-1)])
+        cols_all = np.concatenate([self.ball_cols, ccols.reshape(-1)])
+        m = nb + R
+        red = self.red[cols_all]
+        isfree = red >= 0
+        _, inv, indices, indptr = _csc_plan(rows_all[isfree], red[isfree], (m, self.nf))
+        st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
+                  ub=np.concatenate([self.ball_ub, roff]), isfree=isfree, inv=inv, indices=indices,
+                  indptr=indptr, rows_all=rows_all, cols_all=cols_all,
+                  keys=np.concatenate([self.ball_keys] + (rkeys if ncp else [])).astype(np.int64),
+                  pattern=(indptr.tobytes(), indices.tobytes()))
+        self._rows_key, self._rows = key, st
+        return st
 
 
 def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
@@ -452,58 +547,97 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
         raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
     Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
     hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
-    nf = L.free.size
-    dense = nf <= DENSE_MAX
-    if dense:
-        P_full = np.zeros((nf, nf))
-        np.add.at(P_full, (L.ff_r, L.ff_c), 2.0 * hv[L.ff])
-        P = P_full
+    nf = L.nf
+    pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
+    P_full = sp.csc_matrix((pdata, L.p_indices, L.p_indptr), shape=(nf, nf))
+    pu = pdata[L.p_up]
+    P = sp.csc_matrix((pu, L.pu_indices, L.pu_indptr), shape=(nf, nf))
+    band = np.zeros((L.bw + 1) * nf)
+    band[L.band_idx] = pu
+    q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
+    st = L.rows(pr, checkpoints)
+    m = st["m"]
+    if st["R"]:
+        seg = st["seg"]
+        W = hermite_position_weights(st["frac"] * T[seg], T[seg])  # (C, 6)
+        cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
+        vals = np.concatenate([L.ball_vals, cv])
     else:
-        P_full = sp.coo_matrix((2.0 * hv[L.ff], (L.ff_r, L.ff_c)), shape=(nf, nf)).tocsc()
-        P = sp.csc_matrix(sp.triu(P_full, format="csc"))
-    q = np.zeros(nf)
-    np.add.at(q, L.fc_r, 2.0 * hv[L.fc] * L.x_fixed[L.fc_c])
-    # inequality rows in the full variables
-    rows, cols, vals, ub, keys = [L.ball_rows], [L.ball_cols], [L.ball_vals], [L.ball_ub], [L.ball_keys]
-    r0 = L.n_ball_rows
-    if checkpoints is not None:
-        jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")
-        for s_, cp in enumerate(checkpoints):
-            cp = np.asarray(cp, dtype=float).reshape(-1, 4)
-            if cp.shape[0] == 0 or not np.isfinite(pr.corridor_radii[s_]):
-                continue
-            fr, nrm = cp[:, 0], cp[:, 1:]
-            W = hermite_position_weights(fr * T[s_], np.full(fr.size, T[s_]))  # (C, 6)
-            vcols = _var(s_ + jj // 3, jj % 3, aa).reshape(-1)  # (18,): local j, axis a
-            A0 = pr.corridor_axes[s_, 0]
-            for c in range(fr.size):
-                if np.any(nrm[c]):
-                    # a cutting plane tangent to the corridor's circle, orthogonal to the radial
-                    # direction n of the excursion found there: n . (p - A) <= r
-                    Nn = nrm[c][None, :]
-                    off = np.array([Nn[0] @ A0 + pr.corridor_radii[s_]])
-                else:
-                    Nn = L.corr_normals[s_]  # the inscribed polygon
-                    off = L.corr_offsets[s_]
-                F = Nn.shape[0]
-                coef = (W[c][None, :, None] * Nn[:, None, :]).reshape(F, 18)
-                rows.append(np.repeat(np.arange(r0, r0 + F), 18))
-                cols.append(np.tile(vcols, F))
-                vals.append(coef.reshape(-1))
-                ub.append(off)
-                keys.append(_CORRIDOR_KEY + ((s_ * 4096 + c) * 64 + np.arange(F)))
-                r0 += F
-    rows, cols, vals, ub = (np.concatenate(z) for z in (rows, cols, vals, ub))
-    keys = np.concatenate(keys).astype(np.int64)
-    if dense:
-        G = np.zeros((r0, L.n))
-        np.add.at(G, (rows, cols), vals)
-        A = G[:, L.free]
-    else:
-        G = sp.coo_matrix((vals, (rows, cols)), shape=(r0, L.n)).tocsc()
-        A = sp.csc_matrix(G[:, L.free])
-    h = ub - G @ L.x_fixed
-    return QPData(P_full, P, q, A, np.full(r0, -np.inf), h, L.free, L.x_fixed, keys)
+        vals = L.ball_vals
+    isfree = st["isfree"]
+    adata = np.zeros(st["indices"].size)
+    adata[st["inv"]] = vals[isfree]
+    A = sp.csc_matrix((adata, st["indices"], st["indptr"]), shape=(m, nf))
+    h = st["ub"] - np.bincount(st["rows_all"][~isfree], weights=vals[~isfree] * L.x_fixed[st["cols_all"][~isfree]],
+                               minlength=m)
+    return QPData(P_full, P, q, A, np.full(m, -np.inf), h, L.free, L.x_fixed, st["keys"],
+                  band.reshape(L.bw + 1, nf))
+
+
+# --------------------------------------------------------------------------- exact polish
+def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.ndarray, idx: np.ndarray,
+                      *, delta: float = 1e-10, refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
+    """min 1/2 x^T P x + q^T x s.t. A_W x = u_W: one sparse direct solve of the KKT system.
+
+    ``[[P, A_W^T], [A_W, -delta I]]`` is factorised by SuperLU (quasi-definite: the small
+    regularisation keeps it nonsingular when rows of W are dependent, e.g. several faces at a
+    vertex of a ball's polyhedron) and iterative refinement against the exact (unregularised)
+    system removes the regularisation's error. Returns ``(x, multipliers)``, or None when the
+    factorisation fails.
+    """
+    n = P.shape[0]
+    w = idx.size
+    Aw = A[idx]
+    K0 = sp.bmat([[P, Aw.T], [Aw, None]], format="csc") if w else sp.csc_matrix(P)
+    K = (K0 - sp.diags(np.concatenate([np.zeros(n), np.full(w, delta)]), format="csc")) if w else K0
+    rhs = np.concatenate([-q, u[idx]])
+    try:
+        lu = spla.splu(K)
+    except RuntimeError:
+        return None
+    z = lu.solve(rhs)
+    for _ in range(refine if w else 0):
+        z = z + lu.solve(rhs - K0 @ z)
+    if not np.all(np.isfinite(z)):
+        return None
+    return z[:n], z[n:]
+
+
+def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
+                      *, groups: np.ndarray | None = None, max_iter: int = 8,
+                      tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Exact solution from a guessed active set (OSQP's, or the previous solve's): KKT solves.
+
+    Solves the equality-constrained KKT system on the working set W (:func:`kkt_on_active_set`);
+    the result is optimal when every row holds (``A x <= u + tol (1 + |u|)``) and every multiplier
+    is non-negative (``>= -tol max(1, |lambda|)``). Otherwise the rows with negative multipliers
+    leave W and the most violated row of each violated group (``groups``: one ball or one
+    corridor checkpoint; rows of a group are faces of one polyhedron) joins it, and the KKT
+    system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
+    the caller falls back to :func:`active_set_qp`.
+    """
+    Acsr = sp.csr_matrix(A)
+    W = np.asarray(working, dtype=bool).copy()
+    g = np.arange(u.size) if groups is None else np.asarray(groups)
+    x = None
+    for _ in range(max_iter):
+        idx = np.flatnonzero(W)
+        res = kkt_on_active_set(P, q, Acsr, u, idx)
+        if res is None:
+            break
+        x, lam = res
+        r = Acsr @ x - u
+        viol = r > tol * (1.0 + np.abs(u))
+        neg = lam < -tol * max(1.0, float(np.max(np.abs(lam)))) if lam.size else np.zeros(0, dtype=bool)
+        if not np.any(viol) and not np.any(neg):
+            return x, W, True
+        W[idx[neg]] = False
+        if np.any(viol):
+            vi = np.flatnonzero(viol)
+            order = vi[np.argsort(-r[vi], kind="stable")]
+            _, first = np.unique(g[order], return_index=True)
+            W[order[first]] = True
+    return (np.zeros(P.shape[0]) if x is None else x), W, False
 
 
 # --------------------------------------------------------------------------- active set
@@ -780,7 +914,13 @@ class MinJerkSolver:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
-        self.max_active_iter = 12
+        self.osqp_max_iter = 400
+        self.polish_iter = 6
+        # above this many free variables OSQP's ADMM was measured to stall on QP (1) (a long
+        # chain of quintics is ill-conditioned: at ~1300 variables 4000 iterations did not reach
+        # the active set), so large problems go from the previous active set to the exact
+        # dual active-set method directly
+        self.osqp_max_vars = 600
         self.eps = float(eps)
         self._layout = _Layout(problem)
         self._initial_checkpoints = int(initial_checkpoints)
@@ -801,58 +941,98 @@ class MinJerkSolver:
         self.refused_checkpoints = 0
         self.total_solves = 0
         self.total_osqp = 0
+        self.total_polish = 0
+        self.total_warm_polish = 0
+        self.total_osqp_polish = 0
 
     # -- linear algebra
     def _direct(self, qp: QPData) -> np.ndarray:
+        """The equality-constrained minimum: one banded Cholesky solve (block-tridiagonal P), O(N)."""
         if qp.free.size == 0:
             return np.zeros(0)
-        if isinstance(qp.P_full, np.ndarray):
-            return np.linalg.solve(qp.P_full, -qp.q)
-        return spla.spsolve(qp.P_full, -qp.q)
+        try:
+            return sla.solveh_banded(qp.P_band, -qp.q, lower=False, check_finite=False)
+        except np.linalg.LinAlgError:
+            return spla.spsolve(qp.P_full, -qp.q)
 
-    def _osqp_solve(self, qp: QPData) -> np.ndarray:
-        if isinstance(qp.P, np.ndarray):
-            qp = QPData(qp.P_full, sp.csc_matrix(np.triu(qp.P)), qp.q, sp.csc_matrix(qp.A), qp.l, qp.u, qp.free,
-                        qp.x_fixed, qp.row_keys)
-        pattern = (qp.P.indptr.tobytes(), qp.P.indices.tobytes(), qp.A.indptr.tobytes(), qp.A.indices.tobytes())
+    def _osqp_solve(self, qp: QPData, x0: np.ndarray):
+        """OSQP on the reduced QP, shifted to the equality-constrained minimum ``x0``.
+
+        In ``d = x - x0`` the QP is ``min 1/2 d^T P d`` s.t. ``A d <= u - A x0`` (``P x0 + q = 0``):
+        its data are of the size of the correction, not of the waypoints' coordinates, which
+        OSQP's relative tolerances need. Set up once per sparsity pattern, then updated and
+        warm-started (x and y of the last solve). Returns ``(x, y, status)``, x None on failure.
+        """
+        pattern = (qp.A.indptr.tobytes(), qp.A.indices.tobytes())
+        ub = qp.u - qp.A @ x0
         if self._osqp is None or pattern != self._pattern:
             self._osqp = osqp.OSQP()
-            self._osqp.setup(qp.P, qp.q, qp.A, qp.l, qp.u, verbose=False, eps_abs=self.eps, eps_rel=self.eps,
-                             polishing=False, max_iter=20000, scaling=10)
+            self._osqp.setup(qp.P, np.zeros(qp.q.size), qp.A, qp.l, ub, verbose=False, eps_abs=self.eps,
+                             eps_rel=self.eps, polishing=False, max_iter=self.osqp_max_iter, scaling=10,
+                             warm_starting=True)
             self._pattern = pattern
             if self._warm is not None and self._warm[0].size == qp.P.shape[0]:
-                self._osqp.warm_start(x=self._warm[0])
+                self._osqp.warm_start(x=self._warm[0] - x0)
         else:
-            self._osqp.update(Px=qp.P.data, q=qp.q, Ax=qp.A.data, u=qp.u)
+            self._osqp.update(Px=qp.P.data, Ax=qp.A.data, u=ub)
             if self._warm is not None:
-                self._osqp.warm_start(x=self._warm[0], y=self._warm[1])
-        res = self._osqp.solve()
+                self._osqp.warm_start(x=self._warm[0] - x0, y=self._warm[1])
+        res = self._osqp.solve(raise_error=False)
         self.total_osqp += 1
-        status = res.info.status
-        # the result only seeds the exact active-set finish, so an unconverged iterate is fine
-        if "infeasible" in status or res.x is None or not np.all(np.isfinite(res.x)):
-            raise MinJerkError(f"minimum-jerk QP: OSQP returned '{status}' (autonext balls and corridors "
-                               "may be incompatible with the fixed waypoints)")
-        self._warm = (res.x.copy(), res.y.copy())
-        return res.x
+        status = str(res.info.status)
+        if res.x is not None and np.all(np.isfinite(res.x)) and "infeasible" not in status:
+            x = res.x + x0
+            self._warm = (x.copy(), res.y.copy())
+            return x, res.y, status
+        self._warm = None
+        return None, None, status
 
     # -- main entry
-    def _qp_solve(self, qp: QPData) -> np.ndarray:
-        """Exact QP solution by the dual active-set method, warm-started from the last active set.
+    def _qp_solve(self, qp: QPData, x0: np.ndarray) -> np.ndarray:
+        """Exact QP solution when the equality-constrained minimum ``x0`` violates a row.
 
-        OSQP is kept as a fallback: should the active-set method stop at its step limit, OSQP's
-        (moderate-accuracy) solution seeds a second exact active-set pass.
+        1. The active set of the previous solve (the outer iterations of (2) change the
+           durations a little, so it is usually still right) is tried by an exact KKT solve
+           (:func:`polish_active_set`: sparse direct solve, feasibility and multiplier check,
+           a few set corrections).
+        2. Otherwise OSQP (moderate accuracy, warm-started) identifies the active set (rows with
+           a positive multiplier) and the same exact polish finishes (problems of at most
+           ``osqp_max_vars`` free variables).
+        3. Should both fail, or OSQP stop without a solution, the dual active-set method
+           (:func:`active_set_qp`), warm-started from OSQP's set, finishes exactly (and
+           certifies infeasibility).
         """
-        active = np.isin(qp.row_keys, self._active_keys)
-        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, active)
+        groups = qp.row_keys // 64
+        big = qp.free.size > self.osqp_max_vars
+        if self._active_keys.size:
+            W0 = np.isin(qp.row_keys, self._active_keys)
+            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups,
+                                         max_iter=2 if big else self.polish_iter)
+            self.total_polish += 1
+            if ok:
+                self.total_warm_polish += 1
+                self._active_keys = qp.row_keys[W]
+                return x
+        xo = None
+        if not big:
+            xo, yo, status = self._osqp_solve(qp, x0)
+        if xo is not None:
+            ymax = float(np.max(yo)) if yo.size else 0.0
+            guess = yo > 1e-6 * max(ymax, 1e-12)
+            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=self.polish_iter)
+            self.total_polish += 1
+            if ok:
+                self.total_osqp_polish += 1
+                self._active_keys = qp.row_keys[W]
+                return x
+        if self._active_keys.size:
+            guess = np.isin(qp.row_keys, self._active_keys)  # a dual-feasible start from it is cheaper
+        elif xo is None:
+            guess = np.zeros(qp.row_keys.size, dtype=bool)
+        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, max_iter=20 * qp.A.shape[0] + 100)
         self.total_active_set += 1
         if not ok:
-            xo = self._osqp_solve(qp)
-            guess = (qp.A @ xo) >= qp.u - 1e-6 * (1.0 + np.abs(qp.u))
-            x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, max_iter=20 * qp.A.shape[0] + 100)
-            self.total_active_set += 1
-            if not ok:
-                raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
+            raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
         self._active_keys = qp.row_keys[W]
         return x
 
@@ -869,16 +1049,15 @@ class MinJerkSolver:
         cut_retry = False
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
-            xf = None
-            if qp.A.shape[0] == 0 or self._active_keys.size == 0:
-                # the unconstrained optimum is the solution when it satisfies every inequality
-                xf = self._direct(qp)
-                solves += 1
-                if qp.A.shape[0] and np.any(qp.A @ xf > qp.u + 1e-9 * (1 + np.abs(qp.u))):
-                    xf = None
+            # the equality-constrained optimum is the solution when it satisfies every inequality
+            x0 = self._direct(qp)
+            solves += 1
+            xf = x0
+            if qp.A.shape[0] and np.any(qp.A @ x0 > qp.u + 1e-9 * (1 + np.abs(qp.u))):
+                xf = None
             if xf is None:
                 try:
-                    xf = self._qp_solve(qp)
+                    xf = self._qp_solve(qp, x0)
                 except MinJerkError:
                     if not new_cps:
                         raise

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .flight_plan import FlightPlan, PlanError
+from .flight_plan import FlightPlan, PlanError, WaypointType
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
 from .times_of_flight import TimesOfFlight, optimise_times_of_flight
@@ -95,6 +95,15 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         raise PlanError(f"margin_s must be >= 0, got {margin_s}")
     whole = horizon is None or N + 1 < int(horizon) + 2
     nh = N if whole else int(horizon)
+    # a stop waypoint separates the problem: nothing after it changes (1) or (2) before it (the
+    # state there is fixed, the costs and constraints are per leg). So a receding window ends at
+    # its first interior stop (less work per window). The whole plan stays one problem: the
+    # heuristic of (2) finds shorter flights on it than stop to stop.
+    is_stop = [w.type is WaypointType.STOP for w in plan.waypoints]
+    next_stop = np.full(N + 1, N)  # the first stop (or the end) after each waypoint
+    for j in range(N - 1, 0, -1):
+        next_stop[j - 1] = j if is_stop[j] else next_stop[j]
+    slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
     pieces: list[PiecewisePolynomial] = []
     durations, active, exc = [], [], []
     dist = np.full(N + 1, np.nan)
@@ -109,7 +118,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     fallbacks = 0
     i = 0
     while True:
-        last = min(i + nh, N)
+        last = N if whole else min(i + nh, int(next_stop[i]))
         lo = cam.copy()
         if online:
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
@@ -117,8 +126,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         t0 = time.perf_counter()
         try:
             tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                      initial=initial, slp_max_legs=slp_max_legs if whole else 0,
-                                      **problem_options)
+                                      initial=initial, slp_max_legs=slp, **problem_options)
         except PlanError:
             if i == 0 or start_state is None:
                 raise
@@ -144,7 +152,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         qp_solves += solver.total_solves
         iterations += tof.iterations
         sol = tof.solution
-        keep = last - i if last == N else 1
+        keep = last - i if (whole or last == N) else 1
         for j in range(keep):
             pieces.append(sol.trajectory.segment(j))
             durations.append(float(tof.durations[j]))
@@ -152,14 +160,18 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             exc.append(float(sol.corridor_excursion_m[j]))
             knots[i + j + 1] = sol.knot_states[j + 1]
             dist[i + j + 1] = sol.autonext_distance_m[j + 1]
-        if last == N:
+        if i + keep == N:
             break
         prev_start, prev_lo = start_state, lo
-        start_state = sol.knot_states[1].copy()
-        # warm start: the window's remaining durations, and a speed-based guess for the new leg
-        Lnew = float(np.linalg.norm(plan.positions[last + 1] - plan.positions[last]))
-        initial = np.append(np.asarray(tof.durations[1:]), Lnew / vl[last])
-        i += 1
+        i += keep
+        # from a stop the next window starts at rest; else from the constrained state P_i
+        start_state = None if is_stop[i] else sol.knot_states[keep].copy()
+        # warm start: the window's remaining durations, and speed-based guesses for new legs
+        nlast = min(i + nh, int(next_stop[i]))
+        prev = np.asarray(tof.durations[keep:], dtype=float)[: nlast - i]
+        Lnew = np.linalg.norm(plan.positions[i + prev.size + 1 : nlast + 1] - plan.positions[i + prev.size : nlast],
+                              axis=1)
+        initial = np.concatenate([prev, Lnew / vl[i + prev.size : nlast]])
     traj = PiecewisePolynomial.concatenate(pieces)
     d = np.array(durations)
     return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,

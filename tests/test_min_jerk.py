@@ -233,3 +233,29 @@ def test_bad_inputs_raise_typed_errors():
     plan = _plan([[0, 0, 2], [10, 2, 3]], ["stop"])
     with pytest.raises(MinJerkError, match="durations"):
         solve_min_jerk(problem_from_plan(plan), [0.0])
+
+
+def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
+    # small autonext balls: the equality-constrained optimum leaves them, so the balls bind
+    from longtake.planning.min_jerk import kkt_on_active_set
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
+    plan = _plan(pts, ["autonext", "autonext", "autonext", "stop"], radius=0.5)
+    pr = problem_from_plan(plan)
+    T = np.array([3.0, 2.5, 4.0, 3.5])
+    solver = MinJerkSolver(pr)
+    sol = solver.solve(T)
+    # a fresh solver has no previous active set: OSQP found it, the polish finished, no fallback
+    assert sol.osqp_calls == 1 and solver.total_osqp_polish == 1 and solver.total_active_set == 0
+    qp = assemble_qp(pr, T, solver.checkpoints)
+    x = sol.knot_states.reshape(-1)[qp.free]
+    assert np.any(qp.A @ x > qp.u - 1e-9)  # some ball binds
+    # reference 1: the dual active-set method from a cold start (independent exact solver)
+    x_ref, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, np.zeros(qp.A.shape[0], bool))
+    assert ok
+    np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-9 * (1 + np.abs(x_ref).max()))
+    # reference 2: KKT conditions on the true active set, multipliers >= 0, all rows hold
+    xk, lam = kkt_on_active_set(qp.P_full, qp.q, sp.csr_matrix(qp.A), qp.u, np.flatnonzero(W))
+    np.testing.assert_allclose(x, xk, rtol=0, atol=1e-9 * (1 + np.abs(xk).max()))
+    assert np.all(lam >= -1e-9) and np.all(qp.A @ x <= qp.u + 1e-9)
+    stat = qp.P_full @ x + qp.q + qp.A[np.flatnonzero(W)].T @ lam
+    assert np.abs(stat).max() <= 1e-8 * (1 + np.abs(qp.q).max())
