@@ -447,8 +447,10 @@ class _Reader:
 # --------------------------------------------------------------------------- the schema
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
-    "seed", "render", "sim", "camera_control", "expect",
+    "seed", "render", "sim", "camera_control", "expect", "smooth_transition",
 )
+#: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
+SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
 LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg")
 WAYPOINT_KEYS = (
     "name", "position", "type", "radius", "speed", "corridor", "heading", "elevation",
@@ -763,11 +765,17 @@ class _ScenarioParser:
         horizon = None
         if top.get("horizon") is not None:
             horizon = self.r.integer(top["horizon"], "horizon", ge=1, what="an integer number of waypoints")
+        smooth_order = 5
+        if "smooth_transition" in top:
+            st = top["smooth_transition"]
+            if st not in SMOOTH_TRANSITIONS:
+                raise self.r.error("smooth_transition", f"expected one of {', '.join(SMOOTH_TRANSITIONS)}, got {_show(st)}")
+            smooth_order = SMOOTH_TRANSITIONS[st]
         pois = self.pois(top.get("pois"))
         wps, h0, e0 = self.waypoints(top.get("waypoints"), pois)
         plan = self._wrap(
             "waypoints", FlightPlan, waypoints=tuple(wps), limits=limits, wind=wind.mean, horizon=horizon,
-            pois=pois, initial_heading=h0, initial_elevation=e0, name=name,
+            pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
         )
         return Scenario(
             name=name,

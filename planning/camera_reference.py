@@ -14,9 +14,11 @@ that of W_{i+1}; local time ``tau`` in ``[0, T_i]``):
   vertical flight whose azimuth would spin; one polynomial inequality, so its ends are exact): at the last well-defined value of the leg, or, where the leg starts slow (after a stop),
   at its first well-defined value; a leg that is slow throughout holds the previous leg's end.
 - **poi**: towards the point of interest from the trajectory position, ``d = poi - p(t)``.
-- **smooth**: a cubic in time with angle and rate continuity: it starts with the previous leg's
-  end angle and rate and ends with the next leg's start angle and rate, or with ``end`` and zero
-  rate when ``end`` is given. Consecutive smooth legs without ``end`` form one chain and share one
+- **smooth**: a polynomial in time joining the previous leg's end to the next leg's start, or to
+  ``end`` at rest when ``end`` is given. ``plan.smooth_order = 3`` is the paper's cubic, with
+  angle and rate continuity; ``5`` (the default, beyond the paper) a quintic that also makes the
+  angular acceleration continuous, so the reference has no acceleration steps (jolts) at the
+  leg boundaries. Consecutive smooth legs without ``end`` form one chain and share one
   cubic over their whole time span. A last leg without ``end`` eases to a stop:
   ``end = start + rate * T / 2`` with zero end rate (the cubic term vanishes).
 
@@ -38,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
-from .polynomial import PiecewisePolynomial, poly_derivative
+from .polynomial import PiecewisePolynomial, poly_derivative, poly_max_on_interval, quintic_hermite_matrix
 
 __all__ = [
     "HOLD_SPEED",
@@ -49,6 +51,7 @@ __all__ = [
     "max_rates",
     "leg_min_durations",
     "SMOOTH_PEAK_FACTOR",
+    "SMOOTH_PEAK_FACTOR_QUINTIC",
 ]
 
 #: below this speed [m/s] (horizontal for the heading) the tangent direction is held
@@ -60,6 +63,8 @@ HOLD_STEEP = 0.1
 HOLD_DISTANCE = 0.05
 #: a cubic from rest to rest peaks at 1.5 times its mean rate
 SMOOTH_PEAK_FACTOR = 1.5
+#: peak-to-mean rate ratio of a rest-to-rest quintic (the quintic smooth transition)
+SMOOTH_PEAK_FACTOR_QUINTIC = 1.875
 
 TWO_PI = 2.0 * math.pi
 
@@ -89,11 +94,11 @@ def camera_rate(heading_rate, elevation_rate) -> np.ndarray:
 
 # --------------------------------------------------------------------------- pieces
 @dataclass(frozen=True)
-class _Cubic:
-    """A polynomial of degree <= 3 in ``t - origin`` (constant, ramp, smooth)."""
+class _Poly:
+    """A polynomial in ``t - origin`` (constant, ramp, smooth: degree 0, 1, 3 or 5)."""
 
     origin: float
-    coeffs: np.ndarray  # (4,), lowest first
+    coeffs: np.ndarray  # lowest first
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_derivs", tuple(poly_derivative(self.coeffs, k) for k in (0, 1, 2)))
@@ -106,22 +111,40 @@ class _Cubic:
         return tuple(_polyval(c, tau) for c in self._derivs)
 
     def max_abs_rate(self, t0: float, t1: float) -> float:
-        """Exact max of |angle'| on [t0, t1]: at the ends or the vertex of the quadratic rate."""
-        cands = [t0, t1]
-        c3 = self.coeffs[3]
-        if c3 != 0.0:
-            tv = self.origin - self.coeffs[2] / (3.0 * c3)
-            if t0 < tv < t1:
-                cands.append(tv)
-        return float(np.max(np.abs(self.eval(np.array(cands), 1))))
+        """Exact max of |angle'| on [t0, t1] (polynomial roots, at the ends or where angle'' = 0)."""
+        r = self._derivs[1]
+        T = t1 - t0
+        # re-centre the rate polynomial on t0 so the interval is [0, T]
+        shifted = _shift_poly(r, t0 - self.origin)
+        hi = poly_max_on_interval(shifted, T)[0]
+        lo = -poly_max_on_interval(-shifted, T)[0]
+        return float(max(abs(hi), abs(lo)))
 
 
-def _hermite_cubic(origin: float, a0: float, r0: float, a1: float, r1: float, T: float) -> _Cubic:
+def _shift_poly(c: np.ndarray, a: float) -> np.ndarray:
+    """Coefficients of ``p(tau + a)`` from those of ``p(tau)`` (lowest first)."""
+    c = np.asarray(c, dtype=float)
+    out = np.zeros_like(c)
+    for n in range(c.size):
+        for k in range(n + 1):
+            out[k] += c[n] * math.comb(n, k) * a ** (n - k)
+    return out
+
+
+def _hermite_cubic(origin: float, a0: float, r0: float, a1: float, r1: float, T: float) -> _Poly:
     """Cubic with angle/rate (a0, r0) at ``origin`` and (a1, r1) at ``origin + T``."""
     d = a1 - a0
     c2 = (3.0 * d - (2.0 * r0 + r1) * T) / T**2
     c3 = (-2.0 * d + (r0 + r1) * T) / T**3
-    return _Cubic(origin, np.array([a0, r0, c2, c3]))
+    return _Poly(origin, np.array([a0, r0, c2, c3]))
+
+
+def _hermite_quintic(origin: float, a0: float, r0: float, q0: float, a1: float, r1: float, q1: float,
+                     T: float) -> _Poly:
+    """Quintic with angle, rate and acceleration (a0, r0, q0) at ``origin`` and (a1, r1, q1) at
+    ``origin + T``: a smooth transition whose acceleration is continuous too (beyond the paper's
+    cubic, whose acceleration steps at both ends are jolts in the video)."""
+    return _Poly(origin, quintic_hermite_matrix(T) @ np.array([a0, r0, q0, a1, r1, q1]))
 
 
 def _atan2_derivs(x, y):
@@ -332,13 +355,15 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
     pieces: list = [None] * n
     prev_val = plan.initial_heading if wrap else plan.initial_elevation
     prev_rate = 0.0
+    prev_acc = 0.0
+    quintic = plan.smooth_order == 5
 
     def piece(i: int, prev: float):
         b = bs[i]
         t0, T = float(knots[i]), float(traj.durations[i])
         if b.mode is AngleMode.CONSTANT:
             v = _near(b.value, prev) if wrap else b.value
-            return _Cubic(t0, np.array([v, 0.0, 0.0, 0.0]))
+            return _Poly(t0, np.array([v, 0.0, 0.0, 0.0]))
         if b.mode is AngleMode.RAMP:
             if b.start is None:
                 a0 = prev
@@ -346,7 +371,7 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
             else:
                 a0 = _near(b.start, prev) if wrap else b.start
                 a1 = a0 + (b.end - b.start)
-            return _Cubic(t0, np.array([a0, (a1 - a0) / T, 0.0, 0.0]))
+            return _Poly(t0, np.array([a0, (a1 - a0) / T, 0.0, 0.0]))
         if b.mode in (AngleMode.TANGENT, AngleMode.POI):
             return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap)
         raise AssertionError(b.mode)
@@ -356,8 +381,7 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
         b = bs[i]
         if b.mode is not AngleMode.SMOOTH:
             pieces[i] = piece(i, prev_val)
-            prev_val = float(pieces[i].eval(np.array(knots[i + 1]), 0))
-            prev_rate = float(pieces[i].eval(np.array(knots[i + 1]), 1))
+            prev_val, prev_rate, prev_acc = (float(pieces[i].eval(np.array(knots[i + 1]), d)) for d in (0, 1, 2))
             i += 1
             continue
         j = i  # the chain of smooth legs i..j
@@ -365,24 +389,27 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
             j += 1
         ta, tb = float(knots[i]), float(knots[j + 1])
         nxt = None
+        q1 = 0.0
         if bs[j].end is not None:
             a1 = prev_val + _wrap_pi(bs[j].end - prev_val) if wrap else bs[j].end
             r1 = 0.0
         elif j + 1 < n:
             nxt = piece(j + 1, prev_val)
-            a1 = float(nxt.eval(np.array(tb), 0))
-            r1 = float(nxt.eval(np.array(tb), 1))
+            a1, r1, q1 = (float(nxt.eval(np.array(tb), d)) for d in (0, 1, 2))
         else:
             a1, r1 = prev_val + 0.5 * prev_rate * (tb - ta), 0.0
-        cubic = _hermite_cubic(ta, prev_val, prev_rate, a1, r1, tb - ta)
+        if quintic:
+            smooth = _hermite_quintic(ta, prev_val, prev_rate, prev_acc, a1, r1, q1, tb - ta)
+        else:
+            smooth = _hermite_cubic(ta, prev_val, prev_rate, a1, r1, tb - ta)
+            q1 = float(smooth.eval(np.array(tb), 2))
         for k in range(i, j + 1):
-            pieces[k] = cubic
-        prev_val, prev_rate = a1, r1
+            pieces[k] = smooth
+        prev_val, prev_rate, prev_acc = a1, r1, q1
         i = j + 1
         if nxt is not None:
             pieces[i] = nxt
-            prev_val = float(nxt.eval(np.array(knots[i + 1]), 0))
-            prev_rate = float(nxt.eval(np.array(knots[i + 1]), 1))
+            prev_val, prev_rate, prev_acc = (float(nxt.eval(np.array(knots[i + 1]), d)) for d in (0, 1, 2))
             i += 1
     return pieces
 
@@ -421,7 +448,7 @@ def max_rates(ref: CameraReference, rate_hz: float = 100.0, per_axis: bool = Fal
         ts = np.linspace(t0, t1, max(64, int(math.ceil((t1 - t0) * rate_hz)) + 1))
         for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
             p = pieces[i]
-            if isinstance(p, _Cubic):
+            if isinstance(p, _Poly):
                 out[i, a] = p.max_abs_rate(t0, t1)
             else:
                 out[i, a] = float(np.max(np.abs(p.eval(ts, 1))))
@@ -505,7 +532,8 @@ def leg_min_durations(plan: FlightPlan) -> np.ndarray:
             else:
                 target = prev
             share = lengths[i : j + 1] / lengths[i : j + 1].sum()
-            exc[i : j + 1, a] = SMOOTH_PEAK_FACTOR * abs(target - prev) * share
+            factor = SMOOTH_PEAK_FACTOR_QUINTIC if plan.smooth_order == 5 else SMOOTH_PEAK_FACTOR
+            exc[i : j + 1, a] = factor * abs(target - prev) * share
             prev = target
             i = j + 1
     return exc.max(axis=1) / plan.limits.camera_rate_max

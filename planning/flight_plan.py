@@ -144,6 +144,8 @@ class FlightPlan:
 
     initial_heading / initial_elevation: the camera angles at W0 [rad].
     horizon: receding waypoint horizon N_H (Sec. III-C); None plans the whole plan at once.
+    smooth_order: degree of the smooth camera transitions: 3, the paper's cubic (angle and rate
+    continuity), or 5, a quintic that also keeps the angular acceleration continuous (default).
     """
 
     waypoints: tuple[Waypoint, ...]
@@ -154,6 +156,7 @@ class FlightPlan:
     initial_heading: float = 0.0
     initial_elevation: float = 0.0
     name: str = "plan"
+    smooth_order: int = 5
 
     def __post_init__(self) -> None:
         wps = tuple(self.waypoints)
@@ -168,6 +171,8 @@ class FlightPlan:
                 raise PlanError(f"waypoints {a.name} and {b.name} coincide")
             if b.speed is None:
                 raise PlanError(f"waypoint {b.name}: the leg reaching it needs a speed")
+        if self.smooth_order not in (3, 5):
+            raise PlanError(f"smooth_order must be 3 (cubic) or 5 (quintic), got {self.smooth_order}")
         if self.horizon is not None and self.horizon < 1:
             raise PlanError(f"horizon must be >= 1, got {self.horizon}")
 

@@ -32,7 +32,8 @@ def beh(mode, **kw) -> AngleBehaviour:
     return AngleBehaviour(AngleMode(mode), **kw)
 
 
-def plan_of(P, headings, elevations, types=None, h0=0.0, e0=0.0, pois=None, limits=None) -> FlightPlan:
+def plan_of(P, headings, elevations, types=None, h0=0.0, e0=0.0, pois=None, limits=None, smooth_order=3) -> FlightPlan:
+    """A plan through P; smooth_order 3 (the paper's cubic) unless a test asks for the quintic."""
     n = len(P)
     types = types or ["stop"] + ["lock"] * (n - 2) + ["stop"]
     wps = [Waypoint("W0", P[0])]
@@ -43,7 +44,8 @@ def plan_of(P, headings, elevations, types=None, h0=0.0, e0=0.0, pois=None, limi
                 heading=headings[i - 1], elevation=elevations[i - 1],
             )
         )
-    return FlightPlan(tuple(wps), limits=limits or Limits(), initial_heading=h0, initial_elevation=e0, pois=pois or {})
+    return FlightPlan(tuple(wps), limits=limits or Limits(), initial_heading=h0, initial_elevation=e0, pois=pois or {},
+                      smooth_order=smooth_order)
 
 
 def inside(ref, i, n=101):
@@ -293,6 +295,43 @@ def test_smooth_last_leg_without_target_eases_out_of_its_start_rate():
     assert max_rates(ref2)[1] == pytest.approx(1.5 * D(60) / 4.0, rel=1e-12)
 
 
+def test_smooth_quintic_keeps_acceleration_continuous():
+    """smooth_order=5: angle, rate and acceleration continuous at every leg boundary (1e-9), the
+    end at rest (rate and acceleration 0), the transition a quintic (its second derivative a
+    cubic: fourth differences vanish), and a rest-to-rest quintic peaks at 1.875x its mean rate."""
+    P, tr = _curvy()
+    P2 = P + [[6, 24, 4]]
+    V = [Z3, [3, 1.0, 0.5], [0.5, 3, 0.2], [-2, 1, 0], Z3]
+    A = [Z3, [0.2, 0.5, 0.0], [-0.6, 0.3, 0.0], [0.1, 0.1, 0], Z3]
+    tr2 = traj(P2, V, [5.0, 4.0, 5.0, 4.0], A)
+    poi = np.array([20.0, 14.0, 1.0])
+    hd = [beh("tangent"), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=D(-90))]
+    el = [beh("constant", value=D(-10)), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=0.0)]
+    ref = camera_reference(plan_of(P2, hd, el, pois={"s": poi}, smooth_order=5), tr2)
+    cubic = camera_reference(plan_of(P2, hd, el, pois={"s": poi}, smooth_order=3), tr2)
+    for axis in ("heading", "elevation"):
+        for d in (0, 1, 2):
+            e = ref.leg_end_values(axis, d)
+            np.testing.assert_allclose(e[:-1, 1], e[1:, 0], atol=1e-9, rtol=0)
+        for d in (1, 2):
+            assert ref.leg_end_values(axis, d)[-1, 1] == pytest.approx(0.0, abs=1e-12)
+    # the cubic has an acceleration step where the tangent leg hands over to the smooth one
+    ec = cubic.leg_end_values("heading", 2)
+    assert abs(ec[0, 1] - ec[1, 0]) > 1e-3
+    t = inside(ref, 1, 9)
+    np.testing.assert_allclose(np.diff(ref.heading(t, 2), 4), 0.0, atol=1e-9)
+    P3 = [[0, 0, 2], [5, 0, 2], [10, 0, 2]]
+    ref3 = camera_reference(
+        plan_of(P3, [beh("constant", value=0.0), beh("smooth", end=D(60))], [beh("constant", value=0.0)] * 2,
+                smooth_order=5),
+        traj(P3, [Z3, [1, 0, 0], Z3], [3.0, 4.0]),
+    )
+    assert max_rates(ref3)[1] == pytest.approx(1.875 * D(60) / 4.0, rel=1e-12)
+    plan = plan_of(P3, [beh("constant", value=0.0), beh("smooth", end=D(60))], [beh("constant", value=0.0)] * 2,
+                   limits=Limits(camera_rate_max=D(10)), smooth_order=5)
+    np.testing.assert_allclose(leg_min_durations(plan), [0.0, 1.875 * 60 / 10], atol=1e-9)
+
+
 # ------------------------------------------------------------------ lower bound, errors
 def test_panorama_lower_bound_is_24_s():
     P = [[0, 0, 3], [0, 2, 3]]
@@ -329,3 +368,16 @@ def test_trajectory_and_plan_must_agree():
     plan = plan_of(P, [beh("tangent")] * 2, [beh("tangent")] * 2)
     with pytest.raises(PlanError, match="3 segments but the plan has 2 legs"):
         camera_reference(plan, traj(P + [[12, 0, 2]], [Z3] * 4, [1.0, 1.0, 1.0]))
+
+
+def test_scenario_selects_the_smooth_transition():
+    from pathlib import Path
+
+    from longtake.errors import ScenarioError
+    from longtake.scenario import parse_scenario
+
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "outdoor_flight.yaml").read_text()
+    assert parse_scenario(text).plan.smooth_order == 5            # default: quintic
+    assert parse_scenario(text + "smooth_transition: cubic\n").plan.smooth_order == 3
+    with pytest.raises(ScenarioError, match=r"^x.yaml: smooth_transition: expected one of cubic, quintic"):
+        parse_scenario(text + "smooth_transition: spline\n", file="x.yaml")
