@@ -16,7 +16,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 from longtake.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario
