@@ -575,11 +575,15 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
 
 
 # --------------------------------------------------------------------------- exact polish
+DENSE_KKT_MAX = 400  # KKT systems up to this size are factorised densely (less overhead)
+
+
 def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.ndarray, idx: np.ndarray,
                       *, delta: float = 1e-10, refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
     """min 1/2 x^T P x + q^T x s.t. A_W x = u_W: one sparse direct solve of the KKT system.
 
-    ``[[P, A_W^T], [A_W, -delta I]]`` is factorised by SuperLU (quasi-definite: the small
+    ``[[P, A_W^T], [A_W, -delta I]]`` is factorised by SuperLU, or by a dense LU when small
+    (at most ``DENSE_KKT_MAX`` rows), (quasi-definite: the small
     regularisation keeps it nonsingular when rows of W are dependent, e.g. several faces at a
     vertex of a ball's polyhedron) and iterative refinement against the exact (unregularised)
     system removes the regularisation's error. Returns ``(x, multipliers)``, or None when the
@@ -588,9 +592,29 @@ def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.n
     n = P.shape[0]
     w = idx.size
     Aw = A[idx]
+    rhs = np.concatenate([-q, u[idx]])
+    dense = isinstance(P, np.ndarray)
+    if dense or n + w <= DENSE_KKT_MAX:  # small (a block between stops, a receding window): dense LU
+        K0 = np.zeros((n + w, n + w))
+        K0[:n, :n] = P if dense else P.toarray()
+        if w:
+            Awd = Aw if isinstance(Aw, np.ndarray) else Aw.toarray()
+            K0[n:, :n] = Awd
+            K0[:n, n:] = Awd.T
+        K = K0.copy()
+        K[np.arange(n, n + w), np.arange(n, n + w)] = -delta
+        try:
+            lu = sla.lu_factor(K, check_finite=False)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        z = sla.lu_solve(lu, rhs, check_finite=False)
+        for _ in range(refine if w else 0):
+            z = z + sla.lu_solve(lu, rhs - K0 @ z, check_finite=False)
+        if not np.all(np.isfinite(z)):
+            return None
+        return z[:n], z[n:]
     K0 = sp.bmat([[P, Aw.T], [Aw, None]], format="csc") if w else sp.csc_matrix(P)
     K = (K0 - sp.diags(np.concatenate([np.zeros(n), np.full(w, delta)]), format="csc")) if w else K0
-    rhs = np.concatenate([-q, u[idx]])
     try:
         lu = spla.splu(K)
     except RuntimeError:
@@ -616,7 +640,11 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
     the caller falls back to :func:`active_set_qp`.
     """
-    Acsr = sp.csr_matrix(A)
+    if P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
+        P = P if isinstance(P, np.ndarray) else P.toarray()
+        Acsr = A if isinstance(A, np.ndarray) else A.toarray()
+    else:
+        Acsr = sp.csr_matrix(A)
     W = np.asarray(working, dtype=bool).copy()
     g = np.arange(u.size) if groups is None else np.asarray(groups)
     x = None
@@ -922,12 +950,35 @@ class MinJerkSolver:
         # dual active-set method directly
         self.osqp_max_vars = 600
         self.eps = float(eps)
-        self._layout = _Layout(problem)
         self._initial_checkpoints = int(initial_checkpoints)
+        # an interior stop fixes the whole state of its knot, so QP (1) separates there into
+        # independent blocks: each gets its own solver (small, well-conditioned QPs, warm starts
+        # per block), and a block whose durations did not change is not solved again
+        K = problem.n_knots
+        cuts = [k for k in range(1, K - 1) if problem.kinds[k] is KnotKind.STOP]
+        self._blocks: list[tuple[int, int, MinJerkSolver]] = []
+        if cuts:
+            opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
+                        initial_checkpoints=initial_checkpoints)
+            for a, b in zip([0] + cuts, cuts + [K - 1]):
+                sub = MinJerkProblem(problem.positions[a : b + 1], problem.kinds[a : b + 1],
+                                     problem.radii[a : b + 1], problem.corridor_radii[a:b],
+                                     problem.corridor_axes[a:b], problem.start_state if a == 0 else None,
+                                     problem.ball_faces, problem.corridor_faces,
+                                     problem.waypoint_index[a : b + 1])
+                self._blocks.append((a, b, MinJerkSolver(sub, **opts)))
+        else:
+            self._layout = _Layout(problem)
         self.reset()
 
     def reset(self) -> None:
         """Forget checkpoints, the OSQP set-up and its warm start."""
+        if self._blocks:
+            for _, _, blk in self._blocks:
+                blk.reset()
+            self._cache: list = [None] * len(self._blocks)
+            self._aggregate()
+            return
         S = self.problem.n_segments
         base = (np.arange(1, self._initial_checkpoints + 1) / (self._initial_checkpoints + 1))
         self.checkpoints = [np.column_stack([base, np.zeros((base.size, 3))])
@@ -1036,9 +1087,44 @@ class MinJerkSolver:
         self._active_keys = qp.row_keys[W]
         return x
 
+    _COUNTERS = ("total_active_set", "refused_checkpoints", "total_solves", "total_osqp", "total_polish",
+                 "total_warm_polish", "total_osqp_polish")
+
+    def _aggregate(self) -> None:
+        for name in self._COUNTERS:
+            setattr(self, name, sum(getattr(blk, name) for _, _, blk in self._blocks))
+        self.checkpoints = [c for _, _, blk in self._blocks for c in blk.checkpoints]
+
+    def _solve_blocks(self, T: np.ndarray) -> MinJerkSolution:
+        sols = []
+        solves = osqp_calls = 0
+        for i, (a, b, blk) in enumerate(self._blocks):
+            Tb = T[a:b]
+            hit = self._cache[i]
+            if hit is not None and np.array_equal(hit[0], Tb):
+                sols.append(hit[1])
+                continue
+            so = blk.solve(Tb)
+            self._cache[i] = (Tb.copy(), so)
+            solves += so.solves
+            osqp_calls += so.osqp_calls
+            sols.append(so)
+        self._aggregate()
+        traj = PiecewisePolynomial.concatenate([so.trajectory for so in sols])
+        knots = np.concatenate([so.knot_states[:-1] for so in sols] + [sols[-1].knot_states[-1:]])
+        dist = np.concatenate([so.autonext_distance_m[:-1] for so in sols] + [sols[-1].autonext_distance_m[-1:]])
+        exc = np.concatenate([so.corridor_excursion_m for so in sols])
+        return MinJerkSolution(traj, knots, exc, dist, int(sum(so.n_checkpoints for so in sols)), solves,
+                               osqp_calls, float(sum(so.cost for so in sols)))
+
     def solve(self, durations: np.ndarray) -> MinJerkSolution:
         """Solve QP (1) for the given durations, adding corridor checkpoints until no excursion."""
         pr = self.problem
+        if self._blocks:
+            T = np.asarray(durations, dtype=float).reshape(-1)
+            if T.size != pr.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
+                raise MinJerkError(f"need {pr.n_segments} finite durations > 0, got {T}")
+            return self._solve_blocks(T)
         L = self._layout
         T = np.asarray(durations, dtype=float).reshape(-1)
         if T.size != pr.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
@@ -1051,7 +1137,7 @@ class MinJerkSolver:
             qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
             # the equality-constrained optimum is the solution when it satisfies every inequality
             x0 = self._direct(qp)
-            solves += 1
+            solves += 1  # one QP (1) solve per round: the direct solve, finished by _qp_solve if needed
             xf = x0
             if qp.A.shape[0] and np.any(qp.A @ x0 > qp.u + 1e-9 * (1 + np.abs(qp.u))):
                 xf = None
@@ -1076,7 +1162,6 @@ class MinJerkSolver:
                     qp, x, traj, exc = last_ok
                     break
                 cut_retry = False
-                solves += 1
             x = qp.x_fixed.copy()
             x[qp.free] = xf
             traj, coef = trajectory_from_knots(x, T)
