@@ -69,26 +69,44 @@ class TimesOfFlight:
 
 
 def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limits: Limits,
-                      wind: np.ndarray | None = None) -> np.ndarray:
-    """(S, 4) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk."""
+                      wind: np.ndarray | None = None, *, cache: dict | None = None) -> np.ndarray:
+    """(S, 4) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk.
+
+    cache: a dict kept by the caller across calls with the same limits and wind; the maxima of
+    segments whose polynomial and duration are unchanged since the last call are reused.
+    """
     traj = solution.trajectory
-    c = traj.coefficients
-    T = traj.durations
+    c_all = traj.coefficients
+    T_all = traj.durations
+    S = T_all.size
     vlim = np.asarray(speed_limits, dtype=float)
-    vc = poly_derivative(c, 1)[:, :, :-1]
-    ac = poly_derivative(c, 2)[:, :, :-1] + limits.drag * vc  # degree 4: the drag term keeps v's
-    if wind is not None and limits.drag != 0.0:
-        ac = ac.copy()
-        ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
-    jc = poly_derivative(c, 3)[:, :, :-3]
-    # one batched root-finding for the three squared norms (padded to the same degree)
-    sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
-    K = max(x.shape[1] for x in sq)
-    stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
-    m = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+    changed = np.ones(S, dtype=bool)
+    if cache is not None and cache.get("c") is not None and cache["c"].shape == c_all.shape:
+        changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
+    prev = None if cache is None else cache.get("m")
+    if prev is not None and prev.shape == (3, S):
+        m = prev.copy()
+    else:
+        m = np.zeros((3, S))
+        changed[:] = True
+    if np.any(changed):
+        c = c_all[changed]
+        T = T_all[changed]
+        vc = poly_derivative(c, 1)[:, :, :-1]
+        ac = poly_derivative(c, 2)[:, :, :-1] + limits.drag * vc  # degree 4: the drag term keeps v's
+        if wind is not None and limits.drag != 0.0:
+            ac = ac.copy()
+            ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
+        jc = poly_derivative(c, 3)[:, :, :-3]
+        # one batched root-finding for the three squared norms (padded to the same degree)
+        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
+        K = max(x.shape[1] for x in sq)
+        stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
+        m[:, changed] = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+    if cache is not None:
+        cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
     vmax, amax, jmax = m
     ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
-    S = T.size
     junction = np.zeros(S)
     if S > 1:
         junction[1:] = np.maximum(junction[1:], ks[1:-1] / vlim[:-1])  # start of s vs. leg s-1
@@ -165,11 +183,13 @@ def optimise_times_of_flight(
         start_use[0] = max(1.0, float(np.linalg.norm(v0)) / vlim[0]) * (1 + 1e-9)
         start_use[2] = max(1.0, float(np.linalg.norm(a0 + limits.drag * (v0 - w))) / limits.acc_max) * (1 + 1e-9)
 
+    ratio_cache: dict = {}
+
     def evaluate(d):
         nonlocal it
         it += 1
         so = solver.solve(d)
-        rr = constraint_ratios(so, vlim, limits, w)
+        rr = constraint_ratios(so, vlim, limits, w, cache=ratio_cache)
         rr[0] = rr[0] / start_use
         return so, rr, np.max(rr, axis=1)
 

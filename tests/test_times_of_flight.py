@@ -133,3 +133,36 @@ def test_infeasible_wind_is_a_plan_error():
     plan = _plan(**OUTDOOR, wind=(13.0, 0.0, 0.0))  # drag 0.25 * 13 > acc_max 3
     with pytest.raises(PlanError, match="wind"):
         plan_trajectory(plan, camera_min_durations=np.zeros(4))
+
+
+def test_stop_separated_blocks_and_cached_ratios_equal_a_fresh_computation():
+    # an interior stop splits QP (1) into independent blocks; changing the second block's
+    # durations leaves the first block's segments bit-identical, and the cached maxima equal
+    # the fresh ones exactly
+    from longtake.planning.min_jerk import MinJerkSolver
+    from longtake.planning.times_of_flight import constraint_ratios
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4], [0, 24, 2]]
+    plan = _plan(pts, ["autonext", "stop", "lock", "autonext", "stop"], radius=0.5)
+    pr = problem_from_plan(plan)
+    vl = clamp_leg_speeds(plan)
+    solver = MinJerkSolver(pr)
+    cache: dict = {}
+    T1 = np.array([4.0, 3.5, 3.0, 4.0, 3.5])
+    T2 = T1 * np.array([1, 1, 0.8, 1.1, 0.9])
+    a = solver.solve(T1)
+    constraint_ratios(a, vl, plan.limits, cache=cache)
+    b = solver.solve(T2)
+    np.testing.assert_array_equal(a.trajectory.coefficients[:2], b.trajectory.coefficients[:2])
+    assert b.solves >= 1
+    r_cached = constraint_ratios(b, vl, plan.limits, cache=cache)
+    np.testing.assert_array_equal(r_cached, constraint_ratios(b, vl, plan.limits))
+    # the blocks' solution equals the one-piece solution of the same QP (no corridors, so no
+    # checkpoint sets that depend on the history of the solver)
+    ref = MinJerkSolver(pr)
+    ref._blocks = []  # force the undivided path (same QP)
+    from longtake.planning.min_jerk import _Layout
+    ref._layout = _Layout(pr)
+    ref.reset()
+    c = ref.solve(T2)
+    np.testing.assert_allclose(b.knot_states, c.knot_states, rtol=0, atol=1e-8)
+    assert b.cost == pytest.approx(c.cost, rel=1e-9)
