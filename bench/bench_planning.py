@@ -205,22 +205,23 @@ def bench_wall_time(quick: bool) -> None:
             try:
                 r = timed_plan(fp, horizon, reps)
             except Exception as e:  # reported in the table
-                rows.append([str(N), horizon_label, f"failed: {type(e).__name__}", "", "", "", "", "", ""])
+                rows.append([str(N), horizon_label, f"failed: {type(e).__name__}", "", "", "", "", "", "", ""])
                 continue
             base = baseline.get(N)
             base_s = "skipped" if base is None else f"{base:.3f}"
             if base is None and pred is not None:
                 base_s = f"skipped (~{pred:.0f} s predicted, dense O(N^3))"
             if r is None:
-                rows.append([str(N), horizon_label, f"> {TIME_LIMIT_S:.0f} (skipped)", "", "", "", "", base_s, ""])
+                rows.append([str(N), horizon_label, f"> {TIME_LIMIT_S:.0f} (skipped)", "", "", "", "", "", base_s, ""])
                 continue
             wall, cpu, res = r
             ratio = "" if base is None or not math.isfinite(base) else f"{wall / base:.2f}"
-            rows.append([str(N), horizon_label, f"{wall:.3f}", f"{1e3 * wall / N:.2f}", f"{cpu / wall:.2f}",
+            rows.append([str(N), horizon_label, f"{wall:.3f}", f"{cpu:.3f}", f"{1e3 * cpu / N:.2f}", f"{cpu / wall:.2f}",
                          str(res.qp_solves), f"{res.trajectory.duration:.1f}", base_s, ratio])
-    print(_table(["N", "N_H", "wall [s]", "ms/leg", "cpu/wall", "QP solves", "flight [s]",
+    print(_table(["N", "N_H", "wall [s]", "cpu [s]", "cpu ms/leg", "cpu/wall", "QP solves", "flight [s]",
                   "minsnap closed form [s]", "longtake/minsnap"], rows))
-    print("cpu/wall ~ 1 confirms one core; ms/leg flat under N_H = 5 means linear growth.")
+    print("cpu/wall < 1 means the process waited for a core (a shared machine); the CPU time is the figure to")
+    print("compare. cpu ms/leg flat under N_H = 5 means time linear in N. The ratio is wall over wall.")
 
 
 # ------------------------------------------------------------------- 2. peers
