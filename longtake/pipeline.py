@@ -46,6 +46,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
     r = planned.result
     lim = planned.scenario.plan.limits
     cam_rates = np.asarray(max_rates(planned.camera, rate_hz=100.0))
+    vz_max, vz_min = r.trajectory.axis_extrema(1, 2)  # exact vertical speed extrema per leg
     return {
         "duration_s": r.trajectory.duration,
         "max_speed": r.max_speed,
@@ -57,6 +58,8 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
         "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "max_climb": float(np.max(vz_max)),
+        "max_descent": float(-np.min(vz_min)),
         "limits": {
             "speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
             "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
@@ -66,6 +69,8 @@ def plan_metrics(planned: PlannedScenario) -> dict:
             "acc": lim.acc_max - r.max_acc,
             "jerk": lim.jerk_max - r.max_jerk,
             "speed": float(min(leg.speed_limit - leg.max_speed for leg in r.legs)),
+            "climb": lim.climb_max - float(np.max(vz_max)),
+            "descent": lim.descent_max + float(np.min(vz_min)),
             "camera_rate_deg_s": float(np.degrees(lim.camera_rate_max - np.max(cam_rates))) if cam_rates.size else None,
         },
         "legs": [
