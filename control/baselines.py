@@ -3,7 +3,12 @@
 The PD tracker drives the same oversampled virtual model (7) with the *current* reference
 heading as its set-point, u_S[l] = psi_ref(l T_S): the model's
 r_dot = omega_n^2 (psi_ref - psi) - 2 zeta omega_n r is a PD law on the heading error, and the
-whole is a second-order low-pass of the reference, without preview. Its output has the same
+whole is a second-order low-pass of the reference, without preview. With the third-order
+virtual model (``order = 3``) it is the same set-point tracker through that model, a
+third-order low-pass (a PD law on the heading error filtered by the extra pole). The runner
+gives the tracker the *same* virtual model as the MPC (``make_heading_controller``): the two
+then share the smoothing dynamics and differ only by the preview and the optimisation, which is
+what the comparison is about. Its output has the same
 type as the predictive chain's (``HeadingReference``), so the NMFC stage and the runner use
 either. The predictive variants ('zoh', 'full_rate') are selected in ``control/heading.py``.
 """
@@ -16,6 +21,7 @@ from longtake.control.virtual_model import (
     HeadingControlError,
     VirtualModelParams,
     heading_model,
+    initial_state,
     zoh_discretise,
 )
 
@@ -30,7 +36,7 @@ class PDHeadingTracker:
         self.reset()
 
     def reset(self, psi0: float = 0.0, r0: float = 0.0, t0: float | None = None) -> None:
-        self._x = np.array([psi0, r0], dtype=float)
+        self._x = initial_state(self.params, psi0, r0)
         self._l = 0
         self._t0 = t0
 

@@ -24,7 +24,7 @@ from typing import Callable
 import numpy as np
 
 from longtake.control.mpc import HeadingConstraints, HeadingMPC, MPCSettings
-from longtake.control.virtual_model import HeadingControlError
+from longtake.control.virtual_model import HeadingControlError, initial_state
 
 RefFn = Callable[[np.ndarray], np.ndarray]
 """ref_fn(t) -> (len(t), 3) array of (psi, r, r_dot) references [rad, rad/s, rad/s^2] at times t [s]."""
@@ -72,8 +72,9 @@ class HeadingController:
         self.reset()
 
     def reset(self, psi0: float = 0.0, r0: float = 0.0, t0: float | None = None) -> None:
-        """Start the virtual model at heading psi0 [rad], rate r0 [rad/s], at rest input u = psi0."""
-        self._x = np.array([psi0, r0], dtype=float)
+        """Start the virtual model at heading psi0 [rad], rate r0 [rad/s] (and zero acceleration
+        for the third-order model), input u = psi0."""
+        self._x = initial_state(self.settings.model, psi0, r0)
         self._u_prev = float(psi0)
         self._u_curr = float(psi0)
         self._l = 0
@@ -81,7 +82,7 @@ class HeadingController:
 
     @property
     def state(self) -> np.ndarray:
-        """Oversampled virtual state (psi, r) at the next step."""
+        """Oversampled virtual state ((psi, r), or (psi, r, r_dot) for order 3) at the next step."""
         return self._x.copy()
 
     def step(self, t: float, ref_fn: RefFn) -> HeadingReference:
@@ -127,7 +128,8 @@ def make_heading_controller(name: str, settings: MPCSettings | None = None,
                             constraints: HeadingConstraints | None = None):
     """Heading reference generator by name: 'foh' (the paper), 'zoh', 'full_rate', or 'pd'.
 
-    settings default to the tuned ones (control/tuned_heading.json).
+    settings default to the tuned ones (control/tuned_heading.json). The 'pd' tracker runs the
+    same virtual model (settings.model, of either order) as the predictive variants.
     """
     if settings is None:
         from longtake.control.tuning import load_tuned_settings

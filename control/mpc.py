@@ -60,7 +60,8 @@ class MPCSettings:
     hp, hu: prediction and control horizons [MPC steps of T_MPC]; mu_psi [1/rad^2],
     mu_r [s^2/rad^2], mu_rdot [s^4/rad^2]: output weights Q; mu_u [1/rad^2]: weight R on the
     increments of u_psi; n: undersampling factor N; t_s: control step T_S [s]; variant: one of
-    VARIANTS; model: the virtual model (3).
+    VARIANTS; model: the virtual model (3) (its ``order``, 2 or 3, defaults to 2 when a stored
+    settings dict has none: older files load unchanged).
     """
 
     hp: int = 10
@@ -179,20 +180,24 @@ def problem_shape(settings: MPCSettings) -> MPCProblemShape:
 class Prediction:
     """Stacked predictions Z = Sx x + Su u_prev + Theta dU, Z = (z[k+1], ..., z[k+hp]) flat.
 
-    x is the oversampled model's state (psi, r) at the MPC instant, u_prev = u_MPC[k-1].
+    x is the oversampled model's state ((psi, r), or (psi, r, r_dot) for the third-order model)
+    at the MPC instant, u_prev = u_MPC[k-1].
     """
 
-    Sx: np.ndarray      # (3 hp, 2)
+    Sx: np.ndarray      # (3 hp, nx)
     Su: np.ndarray      # (3 hp, 1)
     Theta: np.ndarray   # (3 hp, hu)
 
 
-def prediction_matrices(model: DiscreteModel, hp: int, hu: int, nx_fast: int = 2) -> Prediction:
+def prediction_matrices(model: DiscreteModel, hp: int, hu: int, nx_fast: int | None = None) -> Prediction:
     """Prediction matrices of the outputs z[k+i|k], i = 1..hp, in (x, u_prev, dU).
 
     Built from the Markov parameters h[m] = C F^m G and the free responses C F^i; for the FOH
-    model (8) the last state component is u_prev itself.
+    model (8) the last state component is u_prev itself. nx_fast: the virtual model's state
+    dimension (None: model.nx - 1 for the FOH-augmented model, model.nx otherwise).
     """
+    if nx_fast is None:
+        nx_fast = model.nx - 1 if model.hold == "foh" else model.nx
     p = model.C.shape[0]
     nxm = model.nx
     powers = [np.eye(nxm)]
@@ -221,7 +226,7 @@ def oversampled_chain(fast: DiscreteModel, hold: str, n: int, x0: np.ndarray, u_
                       U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The reference chain of Fig. 7 on many columns at once.
 
-    x0: (2, c) oversampled states at the first MPC instant; u_prev: (c,) u_MPC[k-1];
+    x0: (nx, c) oversampled states at the first MPC instant; u_prev: (c,) u_MPC[k-1];
     U: (J, c) u_MPC[k..k+J-1]. Each u_MPC is held ('zoh') or interpolated by (6) ('foh') over
     n T_S samples; the oversampled model (7) is simulated. Returns z_S (J n, 3, c) at the T_S
     instants kN .. (k+J)N - 1 and u_S (J n, c).
@@ -276,7 +281,7 @@ def oversampled_matrices(shape: MPCProblemShape) -> OversampledPrediction:
 class MPCGain:
     """Unconstrained MPC law dU = Kx x + Ku u_prev + Kr Zref_flat (all rows of dU)."""
 
-    Kx: np.ndarray   # (hu, 2)
+    Kx: np.ndarray   # (hu, nx)
     Ku: np.ndarray   # (hu, 1)
     Kr: np.ndarray   # (hu, 3 hp)
 
@@ -366,11 +371,14 @@ class HeadingMPC:
                            max_iter=20000)
 
     def solve(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> tuple[float, np.ndarray]:
-        """u_MPC[k] and dU from the oversampled state x = (psi, r), u_MPC[k-1], z_ref (hp, 3)."""
+        """u_MPC[k] and dU from the oversampled state x ((psi, r) or (psi, r, r_dot)), u_MPC[k-1],
+        z_ref (hp, 3)."""
         z_ref = np.asarray(z_ref, dtype=float)
         if z_ref.shape != (self.shape.hp, 3):
             raise HeadingControlError(f"z_ref must have shape (hp={self.shape.hp}, 3), got {z_ref.shape}")
         x = np.asarray(x, dtype=float)
+        if x.shape != (self.shape.fast.nx,):
+            raise HeadingControlError(f"x must be the virtual model's state of shape ({self.shape.fast.nx},), got {x.shape}")
         if not self.use_qp:
             du0 = float(self._K @ np.concatenate([x, [u_prev], z_ref.ravel()]))
             return u_prev + du0, np.array([du0])

@@ -126,7 +126,7 @@ class ResponseProblem:
                            mu_u=float(w[3]), n=self.spec.n, t_s=self.spec.t_s, variant="foh", model=self.spec.model)
 
     def gains(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """First rows of the unconstrained gains for weights W (P, 4): Kx (P,2), Ku (P,), Kr (P,3hp)."""
+        """First rows of the unconstrained gains for weights W (P, 4): Kx (P,nx), Ku (P,), Kr (P,3hp)."""
         Th, Sx, Su = self.pred.Theta, self.pred.Sx, self.pred.Su[:, 0]
         qbar = np.tile(W[:, None, :3], (1, self.hp, 1)).reshape(len(W), -1)            # (P, 3hp)
         ThQ = Th.T[None, :, :] * qbar[:, None, :]                                         # (P, hu, 3hp)
@@ -140,19 +140,20 @@ class ResponseProblem:
         F = self.shape.model.F
         G = self.shape.model.G[:, 0]
         P = len(W)
+        nx = self.shape.fast.nx
         out = []
         for z_ref in self.z_refs:
-            x = np.zeros((P, 3))                  # (psi, r, u_prev) of model (8)
+            x = np.zeros((P, nx + 1))             # (x, u_prev) of model (8), x = (psi, r[, r_dot])
             U = np.empty((self.k_steps, P))
-            X0 = np.empty((self.k_steps, 2, P))
+            X0 = np.empty((self.k_steps, nx, P))
             Up = np.empty((self.k_steps, P))
             for k in range(self.k_steps):
-                du = np.einsum("pj,pj->p", Kx, x[:, :2]) + Ku * x[:, 2] + Kr @ z_ref[k]
-                u = x[:, 2] + du
-                X0[k], Up[k], U[k] = x[:, :2].T, x[:, 2], u
+                du = np.einsum("pj,pj->p", Kx, x[:, :nx]) + Ku * x[:, nx] + Kr @ z_ref[k]
+                u = x[:, nx] + du
+                X0[k], Up[k], U[k] = x[:, :nx].T, x[:, nx], u
                 x = x @ F.T + u[:, None] * G[None, :]
             zs, us = oversampled_chain(self.shape.fast, "foh", self.spec.n,
-                                       X0.transpose(1, 0, 2).reshape(2, -1), Up.reshape(-1), U.reshape(1, -1))
+                                       X0.transpose(1, 0, 2).reshape(nx, -1), Up.reshape(-1), U.reshape(1, -1))
             # zs (n, 3, K*P) columns ordered (k, p) -> (K n, 3, P) in time order
             zs = zs.reshape(self.spec.n, 3, self.k_steps, P).transpose(2, 0, 1, 3).reshape(-1, 3, P)
             us = us.reshape(self.spec.n, self.k_steps, P).transpose(1, 0, 2).reshape(-1, P)

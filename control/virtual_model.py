@@ -26,7 +26,22 @@ exactly why the paper needs the FOH (6): a zero-order-held ``u`` makes ``r_dot``
 yaw torque feedforward ``I_zz r_dot``) jump at every MPC instant, a jolt in the video, while the
 FOH makes it continuous and piecewise smooth (bounded jerk).
 
-Default parameters (stated, see ``VirtualModelParams``): ``omega_n = 6 rad/s``,
+A third-order model (``order = 3``), the paper's form of (3) with state and output
+``x = z = (psi, r, r_dot)`` and no feedthrough (D = 0):
+
+.. math::
+
+    \\ddot r = a \\omega_n^2 (u_\\psi - \\psi) - (\\omega_n^2 + 2 \\zeta \\omega_n a) r
+               - (a + 2 \\zeta \\omega_n) \\dot r, \\qquad a = \\omega_n,
+
+i.e. the characteristic polynomial (s + omega_n)(s^2 + 2 zeta omega_n s + omega_n^2) (a triple
+pole at -omega_n for zeta = 1), unit DC gain. Its *jerk* psi^(3) = r_ddot depends directly on
+u, so under the FOH (6) (u continuous, du/dt piecewise constant) the jerk of the heading is
+continuous and only its snap steps every T_MPC, whereas the second-order model's jerk
+psi^(3) = omega_n^2 (du/dt - r) - 2 zeta omega_n r_dot steps with du/dt. The augmented model (8)
+is the same construction for either order.
+
+Default parameters of the second-order model (stated, see ``VirtualModelParams``): ``omega_n = 6 rad/s``,
 ``zeta = 1`` (critically damped, no overshoot). Its own step response reaches 95 % in 0.79 s;
 the MPC shapes the closed-loop response to the ~1 s of Sec. V-A. The NMFC feedback stage is
 about 3 times stiffer (``omega_fb = 20 rad/s``, three poles), and a 90 deg step of the set-point asks for a peak
@@ -52,13 +67,25 @@ class HeadingControlError(ValueError):
 class VirtualModelParams:
     """Parameters of the virtual heading model (3).
 
-    omega_n: natural frequency [rad/s]; zeta: damping ratio [-].
+    omega_n: natural frequency [rad/s]; zeta: damping ratio [-]; order: 2 (state (psi, r),
+    r_dot = omega_n^2 (u - psi) - 2 zeta omega_n r, D != 0) or 3 (state (psi, r, r_dot), an extra
+    real pole at -omega_n, D = 0; see the module docstring).
     """
 
     omega_n: float = 6.0
     zeta: float = 1.0
+    order: int = 2
+
+    @classmethod
+    def third_order(cls, omega_n: float = 8.0, zeta: float = 1.0) -> "VirtualModelParams":
+        """The stated third-order model: a triple pole at -8 rad/s (95 % of a step in 0.79 s,
+        like the second-order default at 6 rad/s)."""
+        return cls(omega_n, zeta, 3)
 
     def __post_init__(self) -> None:
+        if isinstance(self.order, bool) or self.order not in (2, 3):
+            raise HeadingControlError(f"order must be 2 or 3 (the virtual model's state dimension), got {self.order!r}")
+        object.__setattr__(self, "order", int(self.order))
         if not (np.isfinite(self.omega_n) and self.omega_n > 0.0):
             raise HeadingControlError(f"omega_n must be a positive frequency [rad/s], got {self.omega_n}")
         if not (np.isfinite(self.zeta) and self.zeta > 0.0):
@@ -103,8 +130,17 @@ class DiscreteModel:
 
 
 def heading_model(params: VirtualModelParams = VirtualModelParams()) -> ContinuousModel:
-    """The virtual heading model (3) with z = (psi, r, r_dot), u = u_psi (see module docstring)."""
+    """The virtual heading model (3) with z = (psi, r, r_dot), u = u_psi (see module docstring).
+
+    order 2: x = (psi, r), D != 0; order 3: x = z = (psi, r, r_dot), C = I, D = 0.
+    """
     w, z = params.omega_n, params.zeta
+    if params.order == 3:
+        a = w   # the extra real pole
+        A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0],
+                      [-a * w * w, -(w * w + 2.0 * z * w * a), -(a + 2.0 * z * w)]])
+        B = np.array([[0.0], [0.0], [a * w * w]])
+        return ContinuousModel(A, B, np.eye(3), np.zeros((3, 1)))
     A = np.array([[0.0, 1.0], [-w * w, -2.0 * z * w]])
     B = np.array([[0.0], [w * w]])
     C = np.vstack([np.eye(2), A[1:2, :]])
@@ -146,6 +182,15 @@ def undersampled_zoh(model: ContinuousModel, t_s: float, n: int = 20) -> Discret
     F_N = np.linalg.matrix_power(fast.F, n)
     G_sum = sum(np.linalg.matrix_power(fast.F, n - 1 - i) @ fast.G for i in range(n))
     return DiscreteModel(F_N, G_sum, model.C.copy(), model.D.copy(), t_mpc, "zoh")
+
+
+def initial_state(params: VirtualModelParams, psi0: float = 0.0, r0: float = 0.0,
+                  r_dot0: float = 0.0) -> np.ndarray:
+    """State of the virtual model of params.order at heading psi0 [rad], rate r0 [rad/s] and
+    (order 3) acceleration r_dot0 [rad/s^2]; order 2 drops r_dot0 (set by u through D)."""
+    if params.order == 3:
+        return np.array([psi0, r0, r_dot0], dtype=float)
+    return np.array([psi0, r0], dtype=float)
 
 
 def foh_input_matrices(fast: DiscreteModel, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -213,6 +258,8 @@ def identify_second_order(t: np.ndarray, u: np.ndarray, psi: np.ndarray,
                           guess: VirtualModelParams = VirtualModelParams()) -> VirtualModelParams:
     """Fit (omega_n, zeta) of (3) to a logged yaw response psi(t) [rad] to a set-point u(t) [rad].
 
+    The model order is guess.order (2 by default).
+
     ``t`` must be uniformly sampled; u is treated as held between samples (ZOH). Least squares
     on the heading, starting from rest at psi[0].
     """
@@ -226,10 +273,12 @@ def identify_second_order(t: np.ndarray, u: np.ndarray, psi: np.ndarray,
         raise HeadingControlError("identify_second_order needs uniformly sampled t")
 
     def residual(p: np.ndarray) -> np.ndarray:
-        params = VirtualModelParams(float(np.exp(p[0])), float(np.exp(p[1])))
+        params = VirtualModelParams(float(np.exp(p[0])), float(np.exp(p[1])), guess.order)
         disc = zoh_discretise(heading_model(params), float(dt[0]))
-        x, _ = simulate_discrete(disc, np.array([psi[0], 0.0]), u[:-1])
+        x0 = np.zeros(disc.nx)
+        x0[0] = psi[0]
+        x, _ = simulate_discrete(disc, x0, u[:-1])
         return x[:, 0] - psi
 
     sol = scipy.optimize.least_squares(residual, np.log([guess.omega_n, guess.zeta]), method="lm")
-    return VirtualModelParams(float(np.exp(sol.x[0])), float(np.exp(sol.x[1])))
+    return VirtualModelParams(float(np.exp(sol.x[0])), float(np.exp(sol.x[1])), guess.order)

@@ -68,7 +68,7 @@ def make_figures(out_dir: Path | str, settings: MPCSettings | None = None) -> li
     ax.plot(t, np.degrees(ideal_ramp(spec, t)), "--", color="tab:green", label="ideal response")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("heading [deg]")
-    ax.set_title(f"Fig. 9: heading ramp response, H_p = {s.hp}, H_u = {s.hu}")
+    ax.set_title(f"Fig. 9: heading ramp response, H_p = {s.hp}, H_u = {s.hu}, model order {s.model.order}")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
