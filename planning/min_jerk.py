@@ -608,8 +608,12 @@ def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.n
         except (ValueError, np.linalg.LinAlgError):
             return None
         z = sla.lu_solve(lu, rhs, check_finite=False)
+        tiny = 1e-13 * (1.0 + float(np.max(np.abs(rhs))))
         for _ in range(refine if w else 0):
-            z = z + sla.lu_solve(lu, rhs - K0 @ z, check_finite=False)
+            r = rhs - K0 @ z
+            if float(np.max(np.abs(r))) <= tiny:
+                break
+            z = z + sla.lu_solve(lu, r, check_finite=False)
         if not np.all(np.isfinite(z)):
             return None
         return z[:n], z[n:]
