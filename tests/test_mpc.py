@@ -17,9 +17,10 @@ from longtake.control.mpc import (
     problem_shape,
 )
 from longtake.control.tuning import load_tuned_settings
-from longtake.control.virtual_model import HeadingControlError
+from longtake.control.virtual_model import HeadingControlError, VirtualModelParams
 
 T_S = 0.005
+MODELS = {2: VirtualModelParams(), 3: VirtualModelParams.third_order()}
 
 
 def ramp(slope):
@@ -30,13 +31,15 @@ def step_ref(t):
     return np.stack([np.where(t >= 0.0, 1.0, 0.0), 0 * t, 0 * t], axis=1)
 
 
+@pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("variant", ["foh", "zoh"])
-def test_prediction_matrices_match_model_simulation(variant):
-    s = MPCSettings(hp=8, hu=3, variant=variant)
+def test_prediction_matrices_match_model_simulation(variant, order):
+    s = MPCSettings(hp=8, hu=3, variant=variant, model=MODELS[order])
     shape = problem_shape(s)
     pred = prediction_matrices(shape.model, shape.hp, shape.hu)
+    assert pred.Sx.shape == (3 * 8, order)
     rng = np.random.default_rng(3)
-    x, u_prev, dU = rng.normal(size=2), rng.normal(), rng.normal(size=3)
+    x, u_prev, dU = rng.normal(size=order), rng.normal(), rng.normal(size=3)
     u = u_prev + np.cumsum(np.concatenate([dU, np.zeros(shape.hp - 3 + 1)]))   # u[k..k+hp]
     xm = np.concatenate([x, [u_prev]]) if variant == "foh" else x.copy()
     Z = []
@@ -53,14 +56,15 @@ def test_prediction_matrices_match_model_simulation(variant):
         np.testing.assert_allclose(lin[s.n::s.n].ravel(), np.concatenate(Z)[:-3], atol=1e-10)
 
 
+@pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("variant", ["foh", "zoh", "full_rate"])
-def test_gain_equals_osqp_when_no_bound_active(variant):
-    s = MPCSettings(hp=6, hu=2, variant=variant)
+def test_gain_equals_osqp_when_no_bound_active(variant, order):
+    s = MPCSettings(hp=6, hu=2, variant=variant, model=MODELS[order])
     gain = HeadingMPC(s)
     qp = HeadingMPC(s, HeadingConstraints(r_max=100.0, r_dot_max=1e4, stride=4))
     rng = np.random.default_rng(7)
     for _ in range(3):
-        x, u_prev = rng.normal(size=2) * 0.2, rng.normal() * 0.2
+        x, u_prev = rng.normal(size=order) * 0.2, rng.normal() * 0.2
         z_ref = rng.normal(size=(qp.shape.hp, 3)) * 0.2
         u_g, _ = gain.solve(x, u_prev, z_ref)
         u_q, dU = qp.solve(x, u_prev, z_ref)
@@ -84,8 +88,12 @@ def test_constraints_hold_when_active():
     assert abs(out["psi"][-1] - 1.0) < 1e-2
 
 
-def test_ramp_tracked_with_bounded_settling_error():
-    s = load_tuned_settings()
+# weights of a PSO run (`run_tune` on order 3, H_p = 10, H_u = 5, seed 0), rounded
+THIRD_ORDER = MPCSettings(hp=10, hu=5, mu_psi=26.5, mu_r=2.03, mu_rdot=0.0232, mu_u=11.1, model=MODELS[3])
+
+
+@pytest.mark.parametrize("s", [load_tuned_settings(), THIRD_ORDER], ids=["tuned", "order3"])
+def test_ramp_tracked_with_bounded_settling_error(s):
     t = np.arange(0.0, 6.0, T_S)
     out = run_chain(HeadingController(s), t, ramp(0.5))
     e = out["psi"] - 0.5 * t
@@ -119,6 +127,51 @@ def test_foh_control_continuous_zoh_steps():
     assert np.max(np.abs(np.diff(zoh["r_dot"]))) > 5 * np.max(np.abs(np.diff(foh["r_dot"])))
 
 
+def _jerk(s, out):
+    """Heading jerk psi''' [rad/s^3] just after each T_S instant, from the chain's outputs.
+
+    order 3: psi''' = r_ddot = A[2] x + B[2] u_S (u continuous under the FOH); order 2:
+    psi''' = d/dt (A[1] x + D[2] u) = A[1] (A x + B u) + D[2] du/dt, du/dt the FOH slope of the period.
+    """
+    from longtake.control.virtual_model import heading_model
+    m = heading_model(s.model)
+    if s.model.order == 3:
+        x = np.stack([out["psi"], out["r"], out["r_dot"]], axis=1)
+        return x @ m.A[2] + m.B[2, 0] * out["u_ff"]
+    x = np.stack([out["psi"], out["r"]], axis=1)
+    xdot = x @ m.A.T + out["u_ff"][:, None] * m.B[:, 0][None, :]
+    u_mpc = out["u_mpc"][::s.n]
+    slope = np.diff(np.concatenate([[out["psi"][0]], u_mpc])) / s.t_mpc   # (u_MPC[k] - u_MPC[k-1]) / T_MPC
+    return xdot @ m.A[1] + m.D[2, 0] * np.repeat(slope, s.n)[: len(x)]
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_foh_heading_jerk_continuous_only_with_order_3(order):
+    # With FOH, u_S is continuous and du/dt steps every T_MPC: the jerk of psi steps with it for
+    # order 2 (it depends on du/dt through D) and is continuous for order 3 (it depends on u, D = 0).
+    s = MPCSettings(hp=10, hu=3, mu_psi=1.0, mu_r=0.1, mu_rdot=1e-3, mu_u=0.1, model=MODELS[order])
+    t = np.arange(0.0, 4.0, T_S)
+    ref = lambda tt: np.stack([np.sin(2 * tt), 2 * np.cos(2 * tt), -4 * np.sin(2 * tt)], axis=1)
+    out = run_chain(HeadingController(s), t, ref)
+    late = slice(int(round(1.5 / T_S)), None)  # past the start-up transient (from rest)
+    dj = np.abs(np.diff(_jerk(s, out)))
+    at_mpc = np.zeros(len(dj), bool)
+    at_mpc[s.n - 1::s.n] = True                 # the change from sample kN - 1 to kN
+    dj, at_mpc = dj[late], at_mpc[late]
+    inside = np.max(dj[~at_mpc])
+    # measured: order 2, 15.5 at the MPC instants vs 1.4 inside; order 3, 0.40 vs 0.71
+    if order == 3:
+        assert np.max(dj[at_mpc]) < 1.5 * inside   # no step: changes O(T_S) everywhere
+    else:
+        assert np.max(dj[at_mpc]) > 5.0 * inside   # a step at the MPC instants
+    # the ZOH of the same model steps the jerk (order 3) or the acceleration (order 2)
+    # (measured: 112 vs 14 for order 3, 7.3 vs 0.65 for order 2)
+    zoh = run_chain(HeadingController(s.with_variant("zoh")), t, ref)
+    sig = zoh["r_dot"] if order == 2 else _jerk(s.with_variant("zoh"), zoh)
+    d = np.abs(np.diff(sig))[late]
+    assert np.max(d[at_mpc]) > 5.0 * np.max(d[~at_mpc])
+
+
 def test_pd_baseline_lags_predictive():
     s = load_tuned_settings()
     t = np.arange(0.0, 5.0, T_S)
@@ -134,6 +187,13 @@ def test_pd_baseline_lags_predictive():
 def test_settings_roundtrip_and_errors(tmp_path):
     s = MPCSettings(hp=12, hu=4, mu_psi=2.0)
     assert MPCSettings.from_dict(json.loads(s.to_json())) == s
+    s3 = MPCSettings(hp=12, hu=4, model=MODELS[3])
+    assert MPCSettings.from_dict(json.loads(s3.to_json())) == s3
+    old = json.loads(s.to_json())
+    del old["model"]["order"]                   # a settings file written before the order field
+    assert MPCSettings.from_dict(old).model.order == 2
+    with pytest.raises(HeadingControlError, match="state of shape"):
+        HeadingMPC(s3).solve(np.zeros(2), 0.0, np.zeros((12, 3)))
     with pytest.raises(HeadingControlError):
         MPCSettings(variant="foo")
     with pytest.raises(HeadingControlError):

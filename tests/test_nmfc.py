@@ -33,10 +33,13 @@ def reference_step(t):
     return np.stack([np.ones_like(t), 0 * t, 0 * t], axis=1)
 
 
-@pytest.fixture(scope="module")
-def chain():
+@pytest.fixture(scope="module", params=[2, 3], ids=["order2", "order3"])
+def chain(request):
+    from longtake.control.virtual_model import VirtualModelParams
+
+    model = VirtualModelParams() if request.param == 2 else VirtualModelParams.third_order()
     t = np.arange(0.0, 4.0, T_S)
-    ref = run_chain(HeadingController(MPCSettings()), t, reference_step)
+    ref = run_chain(HeadingController(MPCSettings(model=model)), t, reference_step)
     return t, ref
 
 
@@ -67,18 +70,20 @@ def test_disturbance_rejected_faster_than_reference_response(chain):
     assert abs(e[-1]) < 0.01 * np.max(np.abs(e))
 
 
-def test_real_yaw_follows_nominal_model():
+@pytest.mark.parametrize("order", [2, 3])
+def test_real_yaw_follows_nominal_model(order):
     # Drive the virtual model (3) with a set-point step, fly it with NMFC, and identify (3)
-    # from the real yaw: the identified parameters are the nominal ones.
+    # from the real yaw: the identified parameters are the nominal ones (either order: the
+    # feedforward is the model's r_dot, the feedback its (psi, r)).
     from longtake.control.virtual_model import VirtualModelParams, heading_model, simulate_discrete, zoh_discretise
-    params = VirtualModelParams()
+    params = VirtualModelParams() if order == 2 else VirtualModelParams.third_order()
     t = np.arange(0.0, 3.0, T_S)
     u = np.where(t >= 0.2, 0.5, 0.0)
     fast = zoh_discretise(heading_model(params), T_S)
-    x, z = simulate_discrete(fast, np.zeros(2), u)
+    x, z = simulate_discrete(fast, np.zeros(order), u)
     ref = {"psi": z[:, 0], "r": z[:, 1], "r_dot": z[:, 2]}
     psi = fly_yaw(ref, NMFCGains(), lambda tt: 0.0)
-    est = identify_second_order(t, u, psi)
+    est = identify_second_order(t, u, psi, VirtualModelParams(6.0, 1.0, order))
     assert est.omega_n == pytest.approx(params.omega_n, rel=0.02)
     assert est.zeta == pytest.approx(params.zeta, rel=0.02)
 

@@ -26,13 +26,34 @@ def test_pso_deterministic_and_independent_of_workers():
     np.testing.assert_array_equal(a.history, b.history)
 
 
-def test_tuning_run_deterministic_for_a_seed():
+@pytest.mark.parametrize("order", [2, 3])
+def test_tuning_run_deterministic_for_a_seed(order):
+    from longtake.control.virtual_model import VirtualModelParams
+
+    spec = TuningSpec(model=VirtualModelParams() if order == 2 else VirtualModelParams.third_order())
     pso = PSOParams(8, 6)
-    r1 = tune_one(8, 2, pso, seed=3, workers=2)
-    r2 = tune_one(8, 2, pso, seed=3, workers=2)
-    r3 = tune_one(8, 2, pso, seed=4, workers=1)
+    r1 = tune_one(8, 2, pso, seed=3, spec=spec, workers=2)
+    r2 = tune_one(8, 2, pso, seed=3, spec=spec, workers=2)
+    r3 = tune_one(8, 2, pso, seed=4, spec=spec, workers=1)
     assert r1.settings == r2.settings and r1.cost == r2.cost
     assert r3.settings != r1.settings
+    assert r1.settings.model.order == order and np.isfinite(r1.cost)
+
+
+def test_third_order_responses_match_the_chain():
+    # The tuning's vectorised closed loop (MPC on (8), FOH, model (7)) equals the reference chain.
+    from longtake.control.heading import HeadingController, run_chain
+    from longtake.control.virtual_model import VirtualModelParams
+
+    spec = TuningSpec(model=VirtualModelParams.third_order(), duration_s=2.0)
+    prob = ResponseProblem(10, 3, spec)
+    logw = np.array([[0.5, -0.5, -2.0, 0.0]])
+    resp = prob.responses(10.0 ** logw)[1]            # the ramp
+    s = prob.settings(logw[0])
+    out = run_chain(HeadingController(s), prob.t_fast,
+                    lambda t: np.stack([spec.ramp_rad_s * t, spec.ramp_rad_s + 0 * t, 0 * t], axis=1))
+    np.testing.assert_allclose(resp["psi"][:, 0], out["psi"], atol=1e-10)
+    np.testing.assert_allclose(resp["r_dot"][:, 0], out["r_dot"], atol=1e-9)
 
 
 def test_ideal_responses():
