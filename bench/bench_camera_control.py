@@ -5,11 +5,13 @@
 2. Smoothness: RMS jerk of the heading reference (the oversampled virtual output) with FOH
    against ZOH undersampling on the same references.
 3. Wall time of one full PSO tuning run for one (H_p, H_u) with the default swarm.
-Run: .venv/bin/python bench/bench_camera_control.py
+Run: .venv/bin/python bench/bench_camera_control.py [SETTINGS.json]  (default: the tuned file;
+give a settings file written by `longtake tune` to bench another one, e.g. a third-order model)
 """
 from __future__ import annotations
 
 import os
+import sys
 import time
 
 import numpy as np
@@ -91,12 +93,12 @@ def run_variant(settings, variant, ref, t, constraints=None):
                 qp=c.mpc.qp_solves, qp_fail=c.mpc.qp_failures)
 
 
-def main():
-    s = load_tuned_settings()
+def main(path=None):
+    s = load_tuned_settings(path)
     ref = camera_reference()
     t = np.arange(0.0, 30.0, T_S)
     print(f"tuned settings: H_p={s.hp}, H_u={s.hu}, mu=({s.mu_psi:.3g}, {s.mu_r:.3g}, {s.mu_rdot:.3g}, {s.mu_u:.3g}),"
-          f" T_MPC={s.t_mpc} s, T_S={s.t_s} s; cores: {os.cpu_count()}")
+          f" T_MPC={s.t_mpc} s, T_S={s.t_s} s, virtual model {s.model}; cores: {os.cpu_count()}")
     print("\n1. MPC compute per second of flight (30 s heading reference), unconstrained gain")
     res = {v: run_variant(s, v, ref, t) for v in ("foh", "zoh", "full_rate")}
     pd = run_chain(PDHeadingTracker(s.model, s.t_s), t, ref)
@@ -130,10 +132,13 @@ def main():
           f"{res['full_rate']['jerk_rms']:.3g} rad/s^3: ZOH/FOH = {res['zoh']['jerk_rms'] / res['foh']['jerk_rms']:.1f}x (target >= 3)")
     print(f"  max |r_dot| step between T_S samples: FOH {np.max(np.abs(np.diff(res['foh']['out']['r_dot']))):.4f}, "
           f"ZOH {np.max(np.abs(np.diff(res['zoh']['out']['r_dot']))):.4f} rad/s^2")
+    dj = {v: np.max(np.abs(np.diff(np.diff(res[v]['out']['r_dot'])))) / T_S for v in ("foh", "zoh")}
+    print(f"  max |jerk| step between T_S samples (finite differences): FOH {dj['foh']:.3g}, ZOH {dj['zoh']:.3g} rad/s^3")
 
     print("\n3. PSO tuning run for one (H_p, H_u) = (10, 5), default swarm (32 particles, 60 iterations), 2 workers")
     t0 = time.perf_counter()
-    g = tune_one(10, 5, PSOParams(32, 60), seed=0, workers=2)
+    from longtake.control.tuning import TuningSpec
+    g = tune_one(10, 5, PSOParams(32, 60), seed=0, spec=TuningSpec(t_s=s.t_s, n=s.n, model=s.model), workers=2)
     print(f"  {time.perf_counter() - t0:.2f} s (target < 60 s), cost {g.cost:.3g}")
 
     print("\n4. NMFC on a rigid yaw axis (I_zz r_dot = tau + d, 0.5 ms integration): 1 rad step reference,")
@@ -170,4 +175,4 @@ def fly_yaw(ref, disturbance, sub=10):
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1] if len(sys.argv) > 1 else None)
