@@ -948,6 +948,7 @@ class MinJerkSolver:
         self.max_rounds = int(max_rounds)
         self.osqp_max_iter = 400
         self.polish_iter = 6
+        self.warm_polish_iter = 6
         # above this many free variables OSQP's ADMM was measured to stall on QP (1) (a long
         # chain of quintics is ill-conditioned: at ~1300 variables 4000 iterations did not reach
         # the active set), so large problems go from the previous active set to the exact
@@ -1062,7 +1063,7 @@ class MinJerkSolver:
         if self._active_keys.size:
             W0 = np.isin(qp.row_keys, self._active_keys)
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups,
-                                         max_iter=2 if big else self.polish_iter)
+                                         max_iter=2 if big else self.warm_polish_iter)
             self.total_polish += 1
             if ok:
                 self.total_warm_polish += 1
@@ -1084,7 +1085,10 @@ class MinJerkSolver:
             guess = np.isin(qp.row_keys, self._active_keys)  # a dual-feasible start from it is cheaper
         elif xo is None:
             guess = np.zeros(qp.row_keys.size, dtype=bool)
-        x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, guess, max_iter=20 * qp.A.shape[0] + 100)
+        small = qp.free.size <= DENSE_KKT_MAX  # dense factorisations: less overhead
+        x, W, ok, _ = active_set_qp(qp.P_full.toarray() if small else qp.P_full, qp.q,
+                                    qp.A.toarray() if small else qp.A, qp.u, guess,
+                                    max_iter=20 * qp.A.shape[0] + 100)
         self.total_active_set += 1
         if not ok:
             raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
