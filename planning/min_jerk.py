@@ -22,9 +22,13 @@ the problem); segment ``s`` is the quintic Hermite joining knot ``s`` to knot ``
 The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
 matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
 eliminated, so the equalities hold exactly; what is left is ``min 1/2 x_f^T P x_f + q^T x_f``
-s.t. ``G x_f <= h``. Without inequalities, or when the unconstrained optimum already satisfies
-them, it is a banded sparse linear solve; otherwise OSQP (set up once, then updated and
-warm-started while the sparsity is unchanged) with polishing.
+s.t. ``G x_f <= h``. Without inequalities, or when the equality-constrained optimum already
+satisfies them, it is one banded Cholesky solve (knot-major ordering: P is block-tridiagonal,
+bandwidth <= 17), cost linear in N. Otherwise the active set comes from the previous solve or
+from OSQP (set up once per sparsity pattern, then updated and warm-started), and an exact polish
+solves the KKT system on it (feasibility and multiplier signs checked, a few set corrections);
+the dual active-set method of Goldfarb and Idnani is the exact fallback. An interior stop fixes
+its knot's whole state, so the QP separates there into independent blocks, each solved alone.
 
 Beyond the paper: after each solve the corridors are checked exactly (the squared distance to
 the axis is a polynomial per segment, maximised from its derivative's roots) and a checkpoint
