@@ -13,6 +13,10 @@ output, so the chain lags by nothing but still starts every MPC period from u_MP
 the timing (8) accounts for. The 'zoh' variant holds u_MPC[k] over the period; the 'full_rate'
 variant runs the MPC at every T_S.
 
+Either virtual model order runs in the chain (``VirtualModelParams.order``: state (psi, r) or
+(psi, r, r_dot)). ``ZeroPhaseReference`` low-passes a previewed reference without lag (the
+reference is known ahead), for the predictive variants only.
+
 The virtual model runs in open loop from the state given to ``reset`` (the NMFC architecture:
 the nominal model is not reset to the measurement, the feedback stage absorbs the difference).
 """
@@ -151,3 +155,38 @@ def run_chain(controller, t: np.ndarray, ref_fn: RefFn, psi0: float = 0.0) -> di
         for k in out:
             out[k][j] = getattr(res, k)
     return out
+
+
+class ZeroPhaseReference:
+    """A RefFn whose (psi, r, r_dot) are zero-phase low-passed (non-causal, for predictive chains).
+
+    The reference is known ahead along the planned trajectory, so, as for the elevation
+    (``control/elevation.py``), it can be filtered forwards and backwards without phase lag:
+    ref_fn is tabulated every dt [s] on [t0, t_end] and each column filtered by
+    ``zero_phase_lowpass`` (Butterworth, cutoff_hz [Hz]); an LTI filter commutes with d/dt, so the
+    filtered r and r_dot stay the derivatives of the filtered psi (to the ends' padding).
+    Calls at times on the table interpolate linearly; times outside it use ref_fn itself.
+    Only a chain that previews the future can use it; the PD tracker (no preview) cannot.
+    """
+
+    def __init__(self, ref_fn: RefFn, t0: float, t_end: float, dt: float, cutoff_hz: float = 0.5,
+                 order: int = 2) -> None:
+        from longtake.control.elevation import ElevationFilterParams, zero_phase_lowpass
+
+        if not (np.isfinite(dt) and dt > 0.0 and t_end > t0 + 2 * dt):
+            raise HeadingControlError(f"ZeroPhaseReference needs dt > 0 and t_end > t0 + 2 dt, got {t0}, {t_end}, {dt}")
+        self.ref_fn = ref_fn
+        self.t = t0 + np.arange(int(np.floor((t_end - t0) / dt + 1e-9)) + 1) * dt
+        raw = _check_ref(ref_fn(self.t), len(self.t))
+        params = ElevationFilterParams(cutoff_hz, order)
+        self.z = np.stack([zero_phase_lowpass(self.t, raw[:, j], params) for j in range(3)], axis=1)
+
+    def __call__(self, times: np.ndarray) -> np.ndarray:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        inside = (times >= self.t[0]) & (times <= self.t[-1])
+        out = np.empty((len(times), 3))
+        if np.any(inside):
+            out[inside] = np.stack([np.interp(times[inside], self.t, self.z[:, j]) for j in range(3)], axis=1)
+        if not np.all(inside):
+            out[~inside] = _check_ref(self.ref_fn(times[~inside]), int(np.count_nonzero(~inside)))
+        return out

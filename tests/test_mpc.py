@@ -245,3 +245,28 @@ def test_camera_ref_fn_duck_types_camera_reference():
     t = np.array([0.0, 0.5, 1.0])
     np.testing.assert_allclose(camera_ref_fn(Ref())(t), np.stack([np.sin(t), np.cos(t), -np.sin(t)], 1))
     np.testing.assert_allclose(camera_ref_fn(Ref(), "elevation")(t)[:, 0], -0.1)
+
+
+def test_zero_phase_reference_keeps_slow_content_and_derivatives():
+    from longtake.control.heading import ZeroPhaseReference
+
+    dt = T_S
+    f_slow, f_fast = 0.1, 5.0                     # Hz, against a 0.5 Hz cutoff
+    w1, w2 = 2 * np.pi * f_slow, 2 * np.pi * f_fast
+
+    def ref(t):
+        psi = np.sin(w1 * t) + 0.01 * np.sin(w2 * t)
+        r = w1 * np.cos(w1 * t) + 0.01 * w2 * np.cos(w2 * t)
+        return np.stack([psi, r, -w1 * w1 * np.sin(w1 * t) - 0.01 * w2 * w2 * np.sin(w2 * t)], axis=1)
+    zp = ZeroPhaseReference(ref, 0.0, 40.0, dt, cutoff_hz=0.5)
+    t = np.arange(10.0, 30.0, 0.0123)            # off the table's grid: interpolated
+    z = zp(t)
+    slow = np.stack([np.sin(w1 * t), w1 * np.cos(w1 * t), -w1 * w1 * np.sin(w1 * t)], axis=1)
+    # the 5 Hz ripple (100x the cutoff's attenuation region) is removed, the 0.1 Hz wave kept, no lag
+    np.testing.assert_allclose(z[:, 0], slow[:, 0], atol=2e-3)
+    np.testing.assert_allclose(z[:, 1], slow[:, 1], atol=1e-2)
+    # the filtered r is the derivative of the filtered psi (the filter commutes with d/dt)
+    np.testing.assert_allclose(np.gradient(zp.z[:, 0], dt)[2000:6000], zp.z[2000:6000, 1], atol=1e-4)
+    np.testing.assert_allclose(zp(np.array([50.0])), ref(np.array([50.0])))   # beyond the table: raw
+    affine = ZeroPhaseReference(ramp(0.5), 0.0, 10.0, dt)
+    np.testing.assert_allclose(affine(np.array([0.0, 3.3, 10.0])), ramp(0.5)(np.array([0.0, 3.3, 10.0])), atol=1e-9)
