@@ -102,8 +102,12 @@ def test_ramp_tracked_with_bounded_settling_error(s):
     assert np.max(np.abs(out["r"][t > 3.0] - 0.5)) < 1e-3
 
 
+# the second-order model with the weights of its PSO run (control/tuned_heading.json, rounded)
+SECOND_ORDER = MPCSettings(hp=10, hu=5, mu_psi=0.175, mu_r=0.0103, mu_rdot=1.03e-4, mu_u=0.325, model=MODELS[2])
+
+
 def test_foh_control_continuous_zoh_steps():
-    s = load_tuned_settings()
+    s = SECOND_ORDER   # r_dot depends on u (D != 0): the order-2 case; order 3 is tested below
     t = np.arange(0.0, 3.0, T_S)
     ref = lambda tt: np.stack([np.sin(tt), np.cos(tt), -np.sin(tt)], axis=1)
     foh = run_chain(HeadingController(s.with_variant("foh")), t, ref)
