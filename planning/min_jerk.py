@@ -642,10 +642,10 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
 
     Solves the equality-constrained KKT system on the working set W (:func:`kkt_on_active_set`);
     the result is optimal when every row holds (``A x <= u + tol (1 + |u|)``) and every multiplier
-    is non-negative (``>= -tol max(1, |lambda|)``). Otherwise the rows with negative multipliers
-    leave W and the most violated row of each violated group (``groups``: one ball or one
-    corridor checkpoint; rows of a group are faces of one polyhedron) joins it, and the KKT
-    system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
+    is non-negative (``>= -tol max(1, |lambda|)``). Otherwise the row with the most negative
+    multiplier leaves W, or, with none negative, the most violated row of each violated group
+    (``groups``: one ball or one corridor checkpoint; rows of a group are faces of one
+    polyhedron) joins it, and the KKT system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
     the caller falls back to :func:`active_set_qp`.
     """
     if P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
@@ -667,8 +667,11 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
         neg = lam < -tol * max(1.0, float(np.max(np.abs(lam)))) if lam.size else np.zeros(0, dtype=bool)
         if not np.any(viol) and not np.any(neg):
             return x, W, True
-        W[idx[neg]] = False
-        if np.any(viol):
+        if np.any(neg):
+            # drop the most negative multiplier only (dropping several at once, next to
+            # dependent rows such as the faces at a polyhedron's vertex, makes the set cycle)
+            W[idx[int(np.argmin(lam))]] = False
+        elif np.any(viol):
             vi = np.flatnonzero(viol)
             order = vi[np.argsort(-r[vi], kind="stable")]
             _, first = np.unique(g[order], return_index=True)
