@@ -213,6 +213,12 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     chain = _heading_chain(scn, ctrl_name)
     nmfc = NMFCYaw(dt=dt)
     ref_table = _RefTable(cam, dt, duration + 5.0)
+    heading_ref = ref_table
+    if CONTROLLER_VARIANTS[ctrl_name] != "pd" and scn.camera.reference_filter_hz > 0:
+        from longtake.control.heading import ZeroPhaseReference
+
+        # the planned reference is known ahead: low-pass it without lag for the predictive chain
+        heading_ref = ZeroPhaseReference(ref_table, 0.0, float(ref_table.t[-1]), dt, scn.camera.reference_filter_hz)
     grid = np.arange(n_steps + 1) * dt
     P, V, A, J = (traj.evaluate(grid, k) for k in range(4))
     elev_raw = np.asarray(cam.elevation(grid), dtype=float)
@@ -282,7 +288,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
             log["cam_pos"][k] = data.cam_xpos[cam_id]
             log["wind"][k] = vehicle.wind.velocity()
             c0 = time.perf_counter()
-            h = chain.step(t, ref_table)
+            h = chain.step(t, heading_ref)
             t_mpc += time.perf_counter() - c0
             sm = s if sensor is None else sensor.measure(s)   # what the controllers see
             R = sm.R_world_body

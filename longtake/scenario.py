@@ -194,12 +194,22 @@ class SimSpec:
 
 @dataclass(frozen=True)
 class CameraControlSpec:
-    """Camera controller by name (one of ``CONTROLLERS``) and its tuning file (None: the default)."""
+    """Camera controller by name (one of ``CONTROLLERS``) and its tuning file (None: the default).
+
+    reference_filter_hz: cutoff [Hz] of the zero-phase low-pass applied to the heading reference
+    the predictive controllers preview (the reference is known ahead, so it is filtered without
+    lag, as the elevation is); 0 feeds them the raw reference. The PD tracker, which previews
+    nothing, always gets the raw reference.
+    """
 
     controller: str = "foh_mpc"
     tuning: Path | None = None
+    reference_filter_hz: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.reference_filter_hz) and self.reference_filter_hz >= 0):
+            raise ScenarioError(f"must be >= 0 Hz (0: no filter), got {self.reference_filter_hz}",
+                                field="camera_control.reference_filter_hz")
         if self.controller not in CONTROLLERS:
             raise ScenarioError(
                 f"unknown controller {self.controller!r}; expected one of {', '.join(CONTROLLERS)}",
@@ -470,7 +480,7 @@ GUST_KEYS = ("intensity", "time_constant_s", "seed")
 RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
-CAMERA_KEYS = ("controller", "tuning")
+CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
 
 
@@ -741,6 +751,9 @@ class _ScenarioParser:
             if not p.is_file():
                 raise self.r.error("camera_control.tuning", f"tuning file not found: {p}")
             kw["tuning"] = p
+        if "reference_filter_hz" in m:
+            kw["reference_filter_hz"] = self.r.number(m["reference_filter_hz"], "camera_control.reference_filter_hz",
+                                                      ge=0.0, unit="Hz")
         return self._wrap("camera_control", CameraControlSpec, **kw)
 
     def expect(self, node: Any) -> ExpectSpec:
