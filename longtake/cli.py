@@ -230,8 +230,13 @@ def _int_list(text: str) -> list[int]:
 def _run_tune(args: argparse.Namespace) -> int:
     from .tune import run_tune
 
+    from .control.tuning import TuningSpec
+    from .control.virtual_model import VirtualModelParams
+
+    model = VirtualModelParams.third_order() if args.order == 3 else VirtualModelParams()
     res = run_tune(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
-                   seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress)
+                   seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress,
+                   spec=TuningSpec(model=model))
     print(f"{'H_p':>4} {'H_u':>4} {'cost':>10} {'time [s]':>9}")
     for g in res.grid:
         print(f"{g.hp:>4} {g.hu:>4} {g.cost:>10.4g} {g.elapsed_s:>9.1f}")
@@ -259,6 +264,8 @@ def add_tune_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--particles", type=int, default=32)
     p.add_argument("--iterations", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--order", type=int, choices=(2, 3), default=2,
+                   help="virtual heading model: 2 (psi, r; D != 0, the default) or 3 (psi, r, r_dot; D = 0)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
     p.add_argument("--out", default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
     p.add_argument("--figures", metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")

@@ -91,3 +91,7 @@ def test_tune_writes_settings_and_figures(tmp_path, capsys):
     s = load_tuned_settings(out)
     assert (s.hp, s.hu) == (6, 2)
     assert {p.name for p in (tmp_path / "fig").glob("*.png")} == {"fig8_foh_oversampling.png", "fig9_ramp_response.png"}
+    out3 = tmp_path / "tuned3.json"
+    assert main(["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--workers", "1",
+                 "--order", "3", "--out", str(out3), "--no-progress"]) == 0
+    assert load_tuned_settings(out3).model.order == 3
