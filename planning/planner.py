@@ -25,7 +25,7 @@ __all__ = ["LegReport", "PlanResult", "plan_trajectory"]
 class LegReport:
     """One leg (index 1..N, reaching waypoint ``name``): its time of flight and exact maxima.
 
-    active: constraints active within 1 % ("speed", "junction_speed", "acc", "jerk",
+    active: constraints active within 1 % ("speed", "junction_speed", "acc", "jerk", "climb", "descent",
     "camera_rate", "min_time"; "name@legK" when shrinking this leg violated leg K's constraint).
     max_acc is the drag-aware ||a + lambda (v - v_wind)|| [m/s^2].
     """

@@ -4,6 +4,7 @@
                           ||v(t)|| <= v~_i          on segment i  (clamped reference speed)
                           ||a(t) + lambda (v(t) - v_wind)|| <= a_max   everywhere
                           ||j(t)|| <= j_max                            everywhere
+                          -descent_max <= v_z(t) <= climb_max          everywhere
 
 where the trajectory is the minimum-jerk solution of QP (1) for ``dt`` (:mod:`.min_jerk`). All
 constraints are checked exactly in continuous time (maxima of polynomials from the roots of their
@@ -42,7 +43,8 @@ from .polynomial import poly_derivative
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios", "CONSTRAINT_NAMES"]
 
-CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk")
+CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
+NC = len(CONSTRAINT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -50,9 +52,9 @@ class TimesOfFlight:
     """Result of (2).
 
     durations: (S,) times of flight [s].  active: per leg, the constraints active within the
-    tolerance ("speed", "junction_speed", "acc", "jerk", "camera_rate" or "min_time" for the lower
-    bound).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
-    (one QP (1) solve each).  ratios: (S, 4) value / limit per leg for CONSTRAINT_NAMES.
+    tolerance ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or
+    "min_time" for the lower bound).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
+    (one QP (1) solve each).  ratios: (S, 6) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     """
 
@@ -70,7 +72,8 @@ class TimesOfFlight:
 
 def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limits: Limits,
                       wind: np.ndarray | None = None, *, cache: dict | None = None) -> np.ndarray:
-    """(S, 4) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk.
+    """(S, 6) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk,
+    climb (max v_z / climb_max) and descent (-min v_z / descent_max).
 
     cache: a dict kept by the caller across calls with the same limits and wind; the maxima of
     segments whose polynomial and duration are unchanged since the last call are reused.
@@ -84,10 +87,10 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     if cache is not None and cache.get("c") is not None and cache["c"].shape == c_all.shape:
         changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
     prev = None if cache is None else cache.get("m")
-    if prev is not None and prev.shape == (3, S):
+    if prev is not None and prev.shape == (5, S):
         m = prev.copy()
     else:
-        m = np.zeros((3, S))
+        m = np.zeros((5, S))
         changed[:] = True
     if np.any(changed):
         c = c_all[changed]
@@ -99,24 +102,29 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
             ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
         jc = poly_derivative(c, 3)[:, :, :-3]
         # one batched root-finding for the three squared norms (padded to the same degree)
-        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
+        # and the vertical speed's maximum and minimum (signed, exact)
+        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)] + [vc[:, 2], -vc[:, 2]]
         K = max(x.shape[1] for x in sq)
         stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
-        m[:, changed] = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+        mx = batch_poly_max(stack, np.tile(T, 5))[0].reshape(5, -1)
+        m[:3, changed] = np.sqrt(np.maximum(mx[:3], 0.0))
+        m[3:, changed] = np.maximum(mx[3:], 0.0)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
-    vmax, amax, jmax = m
+    vmax, amax, jmax, upmax, downmax = m
     ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
     junction = np.zeros(S)
     if S > 1:
         junction[1:] = np.maximum(junction[1:], ks[1:-1] / vlim[:-1])  # start of s vs. leg s-1
         junction[:-1] = np.maximum(junction[:-1], ks[1:-1] / vlim[1:])  # end of s vs. leg s+1
-    return np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max], axis=1)
+    return np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max,
+                     upmax / limits.climb_max, downmax / limits.descent_max], axis=1)
 
 
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
-    """Per-leg duration factor from the time-scaling law (v ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
-    f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target)], 1)
+    """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
+    f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
+                  r[:, 4] / target, r[:, 5] / target], 1)
     return np.max(f, axis=1)
 
 
@@ -177,11 +185,13 @@ def optimise_times_of_flight(
 
     # a constrained start state (receding horizon) is fixed: what it already uses of the speed
     # and acceleration bounds cannot be changed by any duration, so leg 0 is held to at least that
-    start_use = np.ones(4)
+    start_use = np.ones(NC)
     if problem.start_state is not None:
         v0, a0 = problem.start_state[1], problem.start_state[2]
         start_use[0] = max(1.0, float(np.linalg.norm(v0)) / vlim[0]) * (1 + 1e-9)
         start_use[2] = max(1.0, float(np.linalg.norm(a0 + limits.drag * (v0 - w))) / limits.acc_max) * (1 + 1e-9)
+        start_use[4] = max(1.0, float(v0[2]) / limits.climb_max) * (1 + 1e-9)
+        start_use[5] = max(1.0, -float(v0[2]) / limits.descent_max) * (1 + 1e-9)
 
     ratio_cache: dict = {}
 
@@ -251,7 +261,7 @@ def optimise_times_of_flight(
             if not np.any(viol):
                 accepted = True
                 break
-            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j in np.flatnonzero(viol) for k in range(4) if pr_[j, k] > 1.0}
+            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j in np.flatnonzero(viol) for k in range(NC) if pr_[j, k] > 1.0}
             near = viol.copy()
             for _k in range(attempt + 1):
                 near[1:] |= near[:-1].copy()
@@ -284,10 +294,10 @@ def optimise_times_of_flight(
             for s_ in range(S):
                 for c in act:
                     if J[c, s_] < -1e-6:
-                        blocked_by[s_].add(f"{CONSTRAINT_NAMES[c % 4]}@{c // 4}")
+                        blocked_by[s_].add(f"{CONSTRAINT_NAMES[c % NC]}@{c // NC}")
         converged = bool(np.all((rmax >= 1.0 - tol) | (dt <= lo * (1 + 1e-9))))
     active = []
-    own = [[CONSTRAINT_NAMES[k] for k in range(4) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
+    own = [[CONSTRAINT_NAMES[k] for k in range(NC) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
     for s_ in range(S):
         names = list(own[s_])
         if dt[s_] <= lo[s_] * (1 + 1e-9) + 1e-12:
@@ -309,8 +319,8 @@ def _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol, *, iterations: int = 
     rho = 0.2
     J = None
     for _ in range(iterations):
-        # forward-difference Jacobian of the (S, 4) ratios w.r.t. log dt_s
-        J = np.zeros((S * 4, S))
+        # forward-difference Jacobian of the (S, NC) ratios w.r.t. log dt_s
+        J = np.zeros((S * NC, S))
         for s_ in range(S):
             d = dt.copy()
             d[s_] *= np.exp(h)

@@ -166,3 +166,53 @@ def test_stop_separated_blocks_and_cached_ratios_equal_a_fresh_computation():
     c = ref.solve(T2)
     np.testing.assert_allclose(b.knot_states, c.knot_states, rtol=0, atol=1e-8)
     assert b.cost == pytest.approx(c.cost, rel=1e-9)
+
+
+# ---- vertical speed bounds (climb_max / descent_max) in continuous time -------------------------
+
+SCENARIO_DIR = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def planned_scenarios():
+    from longtake.scenario import load_scenario
+    out = {}
+    for path in sorted(SCENARIO_DIR.glob("*.yaml")):
+        plan = load_scenario(path).plan
+        out[path.stem] = (plan, plan_trajectory(plan))
+    return out
+
+
+def _random_vertical_plan(n_legs, seed):
+    # steep climbs and dives between lock / autonext waypoints: the curve's v_z overshoots the leg's
+    rng = np.random.default_rng(seed)
+    P = [np.array([0.0, 0.0, 10.0])]
+    types = []
+    for i in range(n_legs):
+        step = rng.uniform(-1, 1, 3) * np.array([12.0, 12.0, 10.0])
+        P.append(P[-1] + step)
+        types.append("stop" if i == n_legs - 1 else str(rng.choice(["lock", "autonext"])))
+    lim = Limits(climb_max=float(rng.uniform(0.8, 2.0)), descent_max=float(rng.uniform(0.6, 1.5)))
+    return _plan(np.array(P), types, speeds=rng.uniform(3.0, 8.0, n_legs), limits=lim)
+
+
+def _assert_vertical_bounds(plan, res):
+    vz_max, vz_min = res.trajectory.axis_extrema(1, 2)
+    assert np.max(vz_max) <= plan.limits.climb_max * (1 + LIMIT_REL)
+    assert -np.min(vz_min) <= plan.limits.descent_max * (1 + LIMIT_REL)
+
+
+def test_vertical_speed_bounds_hold_on_every_scenario(planned_scenarios):
+    assert planned_scenarios
+    for plan, res in planned_scenarios.values():
+        _assert_vertical_bounds(plan, res)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_vertical_speed_bounds_hold_on_random_plans(seed):
+    plan = _random_vertical_plan(6, seed)
+    for horizon in (None, 2):
+        res = plan_trajectory(plan, horizon=horizon, camera_min_durations=np.zeros(plan.n_legs))
+        _assert_vertical_bounds(plan, res)
+    # the bounds bite: at least one leg is limited by its vertical speed
+    assert any(("climb" in leg.active or "descent" in leg.active) for leg in res.legs)
