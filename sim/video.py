@@ -153,6 +153,9 @@ class VideoWriter:
         if self.frames_written == 0:
             self._remove_tmp()
             raise VideoError(f"no frame was written to {self.path}")
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(self._tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the video the usual mode
         os.replace(self._tmp, self.path)
         return self.path
 

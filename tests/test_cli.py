@@ -42,6 +42,13 @@ def test_plan_writes_the_documented_files(tmp_path, capsys):
     assert m["duration_s"] == pytest.approx(traj.duration)
     assert m["horizon"] is None  # --horizon 0: the whole plan
     assert (out / "plan.png").stat().st_size > 20_000
+    import os
+    import stat
+
+    mask = os.umask(0)
+    os.umask(mask)
+    for f in ("trajectory.json", "samples.csv", "metrics.json", "plan.png"):
+        assert stat.S_IMODE((out / f).stat().st_mode) == 0o666 & ~mask, f  # not mkstemp's 0600
 
 
 def test_plan_horizon_override_changes_the_plan(tmp_path):
