@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -46,7 +47,11 @@ def test_rendered_framing_matches_geometry(tmp_path):
     path = next(p for p in SCENARIOS if p.stem == "orbit_short")
     m = _fly(path, tmp_path, video=True, width=320, height=180, fps=15)["flight"]
     img = m["image"]
-    assert (tmp_path / "onboard.mp4").stat().st_size > 10_000
+    video = tmp_path / "onboard.mp4"
+    assert video.stat().st_size > 10_000
+    mask = os.umask(0)
+    os.umask(mask)
+    assert video.stat().st_mode & 0o777 == 0o666 & ~mask  # the usual mode, not mkstemp's 0600
     assert img["marker_frames"] >= 0.9 * img["poi_frames"] > 100
     assert img["marker_vs_projection_rms_px"] < 1.5
     assert img["marker_vs_projection_max_px"] < 4.0
