@@ -18,7 +18,9 @@ from .polynomial import PiecewisePolynomial, poly_derivative
 from .preprocess import clamp_leg_speeds
 from .receding_horizon import plan_receding_horizon
 
-__all__ = ["LegReport", "PlanResult", "plan_trajectory"]
+__all__ = ["LegReport", "PlanResult", "plan_trajectory", "CAMERA_RATE_SLACK"]
+
+CAMERA_RATE_SLACK = 0.005  # the verified camera rate may exceed camera_rate_max by this fraction
 
 
 @dataclass(frozen=True)
@@ -50,7 +52,8 @@ class PlanResult:
     trajectory: one segment per leg, segment i joins the validation of W_i to that of W_{i+1}.
     validation_positions: (N+1, 3) where each waypoint is validated.  compute_s: wall time [s].
     qp_solves: QP (1) / linear solves.  corridor_excursion_m: largest excursion over the legs.
-    horizon: the N_H used (None: the whole plan at once).
+    horizon: the N_H used (None: the whole plan at once).  camera_replans: re-plans after which
+    the actual camera rate was verified within its bound (0: the first plan already was).
     """
 
     plan: FlightPlan
@@ -61,6 +64,7 @@ class PlanResult:
     qp_solves: int
     corridor_excursion_m: float
     horizon: int | None
+    camera_replans: int = 0
 
     @property
     def duration_s(self) -> float:
@@ -99,6 +103,7 @@ def plan_trajectory(
     camera_min_durations: np.ndarray | None = None,
     online: bool = False,
     margin_s: float = 0.5,
+    camera_rounds: int | None = None,
 ) -> PlanResult:
     """Plan ``plan`` (Sec. III).
 
@@ -106,6 +111,12 @@ def plan_trajectory(
     does a plan of fewer than N_H + 2 waypoints).  camera_min_durations: (N,) camera-rate lower
     bounds per leg [s]; None computes them with ``camera_reference.leg_min_durations(plan)``.
     online / margin_s: bound each window's first piece below by the planning time + margin [s].
+
+    camera_rounds: the camera-rate bounds per leg are straight-line estimates; after planning,
+    the actual camera references (``camera_reference``) are built and every leg whose largest
+    rate exceeds ``limits.camera_rate_max`` by more than ``CAMERA_RATE_SLACK`` gets its lower
+    bound raised to ``duration * rate / limit * 1.02`` and the plan is re-planned, at most
+    this many rounds.  None: 4 when the bounds are computed here, 0 when they are given.
     """
     t0 = time.perf_counter()
     N = plan.n_legs
@@ -123,6 +134,24 @@ def plan_trajectory(
         raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
     vl = clamp_leg_speeds(plan)
     hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+    qp_solves = hr.qp_solves
+    rounds = (4 if camera_min_durations is None else 0) if camera_rounds is None else int(camera_rounds)
+    replans = 0
+    lim_rate = plan.limits.camera_rate_max
+    while rounds > 0:
+        from .camera_reference import camera_reference, max_rates
+
+        rates = np.asarray(max_rates(camera_reference(plan, hr.trajectory), rate_hz=100.0), dtype=float)
+        over = rates > lim_rate * (1.0 + CAMERA_RATE_SLACK)
+        if not np.any(over) or replans == rounds:
+            break
+        # the rate scales about as 1 / duration: stretch the offending legs, a little beyond
+        cam = np.where(over, np.maximum(cam, hr.durations * rates / lim_rate * 1.02), cam)
+        # re-planned from scratch: a warm start from the previous durations (found under
+        # different bounds, their window ends passed through, not stopped) ends in worse points
+        hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+        qp_solves += hr.qp_solves
+        replans += 1
     whole = nh is None or N + 1 < int(nh) + 2
     traj = hr.trajectory
     vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
@@ -138,6 +167,6 @@ def plan_trajectory(
     vp = hr.knot_states[:, 0].copy()
     vp.setflags(write=False)
     return PlanResult(plan=plan, trajectory=traj, legs=tuple(legs), validation_positions=vp,
-                      compute_s=time.perf_counter() - t0, qp_solves=hr.qp_solves,
+                      compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
-                      horizon=None if whole else int(nh))
+                      horizon=None if whole else int(nh), camera_replans=replans)

@@ -216,3 +216,14 @@ def test_vertical_speed_bounds_hold_on_random_plans(seed):
         _assert_vertical_bounds(plan, res)
     # the bounds bite: at least one leg is limited by its vertical speed
     assert any(("climb" in leg.active or "descent" in leg.active) for leg in res.legs)
+
+
+def test_camera_rate_verified_on_every_scenario(planned_scenarios):
+    # the straight-line camera bounds are verified on the actual references and re-planned
+    from longtake.planning.camera_reference import camera_reference, max_rates
+    from longtake.planning.planner import CAMERA_RATE_SLACK
+    for name, (plan, res) in planned_scenarios.items():
+        rates = max_rates(camera_reference(plan, res.trajectory), rate_hz=100.0)
+        assert np.max(rates) <= plan.limits.camera_rate_max * (1 + CAMERA_RATE_SLACK), name
+        if res.camera_replans:
+            assert any("camera_rate" in leg.active for leg in res.legs), name
