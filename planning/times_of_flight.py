@@ -102,13 +102,13 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
             ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
         jc = poly_derivative(c, 3)[:, :, :-3]
         # one batched root-finding for the three squared norms (padded to the same degree)
-        # and the vertical speed's maximum and minimum (signed, exact)
-        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)] + [vc[:, 2], -vc[:, 2]]
+        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
         K = max(x.shape[1] for x in sq)
         stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
-        mx = batch_poly_max(stack, np.tile(T, 5))[0].reshape(5, -1)
-        m[:3, changed] = np.sqrt(np.maximum(mx[:3], 0.0))
-        m[3:, changed] = np.maximum(mx[3:], 0.0)
+        m[:3, changed] = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+        # the vertical speed's maximum and minimum (signed, exact; a second, low-degree batch)
+        vz = vc[:, 2]
+        m[3:, changed] = np.maximum(batch_poly_max(np.concatenate([vz, -vz]), np.tile(T, 2))[0], 0.0).reshape(2, -1)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
     vmax, amax, jmax, upmax, downmax = m
