@@ -194,13 +194,19 @@ def optimise_times_of_flight(
         start_use[5] = max(1.0, -float(v0[2]) / limits.descent_max) * (1 + 1e-9)
 
     ratio_cache: dict = {}
+    seen: dict = {}  # durations already evaluated (the searches revisit points): no second solve
 
     def evaluate(d):
         nonlocal it
+        key = np.asarray(d, dtype=float).tobytes()
+        if key in seen:
+            so, rr = seen[key]
+            return so, rr.copy(), np.max(rr, axis=1)
         it += 1
         so = solver.solve(d)
         rr = constraint_ratios(so, vlim, limits, w, cache=ratio_cache)
         rr[0] = rr[0] / start_use
+        seen[key] = (so, rr.copy())
         return so, rr, np.max(rr, axis=1)
 
     # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
