@@ -114,24 +114,16 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
     axk.set_title("speed, drag-aware acceleration, jerk against limits (dotted)")
     axk.legend(fontsize=7, loc="upper right")
 
-    axh = fig.add_subplot(2, 2, 3)
-    axh.plot(t, np.degrees(camera.heading(t)), label="heading ref")
-    if flown is not None:
-        axh.plot(flown["t"], np.degrees(flown["cam_heading"]), "--", label="camera heading")
-    for k in knots:
-        axh.axvline(k, color="0.85", lw=0.6, zorder=0)
-    axh.set_ylabel("heading [deg]")
-    axh.set_xlabel("t [s]")
-    axh.legend(fontsize=7)
-    axe = fig.add_subplot(2, 2, 4)
-    axe.plot(t, np.degrees(camera.elevation(t)), label="elevation ref")
-    if flown is not None:
-        axe.plot(flown["t"], np.degrees(flown["cam_elevation"]), "--", label="camera elevation")
-    for k in knots:
-        axe.axvline(k, color="0.85", lw=0.6, zorder=0)
-    axe.set_ylabel("elevation [deg]")
-    axe.set_xlabel("t [s]")
-    axe.legend(fontsize=7)
+    for slot, axis in ((3, "heading"), (4, "elevation")):
+        ax = fig.add_subplot(2, 2, slot)
+        ax.plot(t, np.degrees(getattr(camera, axis)(t)), label=f"{axis} ref")
+        if flown is not None:
+            ax.plot(flown["t"], np.degrees(flown[f"cam_{axis}"]), "--", label=f"camera {axis}")
+        for k in knots:
+            ax.axvline(k, color="0.85", lw=0.6, zorder=0)
+        ax.set_ylabel(f"{axis} [deg]")
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
 

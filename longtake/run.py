@@ -228,10 +228,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
 
     sensor = None
     if scn.sim.sensor_noise.enabled:
-        from longtake.sim.sensors import NoisySensor, SensorNoise
+        from longtake.sim.sensors import NoisySensor
 
-        n = scn.sim.sensor_noise
-        sensor = NoisySensor(SensorNoise(n.position, n.velocity, n.attitude, n.rate), seed=scn.seed)
+        sensor = NoisySensor(scn.sim.sensor_noise, seed=scn.seed)
     psi0 = float(head_raw[0])
     loop.reset(position=P[0], yaw=psi0)
     chain.reset(psi0, 0.0, 0.0)

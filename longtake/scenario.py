@@ -27,6 +27,7 @@ import numpy as np
 import yaml
 
 from .errors import ScenarioError
+from .sim.sensors import SensorNoise
 from .planning.flight_plan import (
     AngleBehaviour,
     AngleMode,
@@ -42,7 +43,6 @@ __all__ = [
     "WindSpec",
     "RenderSpec",
     "SimSpec",
-    "SensorNoiseSpec",
     "CameraControlSpec",
     "ExpectSpec",
     "CONTROLLERS",
@@ -118,30 +118,6 @@ def _is_multiple(a: float, b: float) -> bool:
 
 
 @dataclass(frozen=True)
-class SensorNoiseSpec:
-    """White measurement noise on the state the controllers see (standard deviations, SI units).
-
-    position [m], velocity [m/s], attitude [rad] (a random rotation vector), rate [rad/s];
-    all 0: the controllers see the true state. Seeded by the scenario's ``seed``.
-    """
-
-    position: float = 0.0
-    velocity: float = 0.0
-    attitude: float = 0.0
-    rate: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("position", "velocity", "attitude", "rate"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ScenarioError(f"must be >= 0, got {v}", field=f"sim.sensor_noise.{name}")
-
-    @property
-    def enabled(self) -> bool:
-        return any(v > 0 for v in (self.position, self.velocity, self.attitude, self.rate))
-
-
-@dataclass(frozen=True)
 class SimSpec:
     """Simulation rates and model error (issues 3, 4).
 
@@ -158,7 +134,7 @@ class SimSpec:
     mpc_dt: float = 0.1
     mass_error: float = 0.0
     duration_margin_s: float = 2.0
-    sensor_noise: SensorNoiseSpec = field(default_factory=SensorNoiseSpec)
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
 
     def __post_init__(self) -> None:
         for name in ("physics_dt", "control_dt", "mpc_dt"):
@@ -725,7 +701,7 @@ class _ScenarioParser:
                          "attitude_deg": ("attitude", "deg", math.pi / 180), "rate_deg_s": ("rate", "deg/s", math.pi / 180)}
                 nk = {units[k][0]: self.r.number(x, f"sim.sensor_noise.{k}", ge=0.0, unit=units[k][1]) * units[k][2]
                       for k, x in n.items()}
-                kw[key] = self._wrap("sim.sensor_noise", SensorNoiseSpec, **nk)
+                kw[key] = SensorNoise(**nk)  # each value checked >= 0 just above
             elif key == "duration_margin_s":
                 kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, unit="s")
             else:

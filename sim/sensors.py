@@ -33,6 +33,11 @@ class SensorNoise:
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"SensorNoise.{name} must be >= 0, got {v!r}")
 
+    @property
+    def enabled(self) -> bool:
+        """Whether any noise is added (all zero: the controllers see the true state)."""
+        return any(v > 0 for v in (self.position, self.velocity, self.attitude, self.rate))
+
 
 def _rotvec_to_matrix(w: np.ndarray) -> np.ndarray:
     """Rodrigues' formula, exact for any angle."""
