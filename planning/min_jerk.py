@@ -52,6 +52,10 @@ import scipy.sparse.linalg as spla
 from .flight_plan import FlightPlan, PlanError, WaypointType
 from .polynomial import PiecewisePolynomial, quintic_hermite_matrix
 
+# LAPACK routines called directly (the same ones scipy.linalg's lu_factor / lu_solve /
+# solveh_banded call, without their per-call validation, which dominated small solves)
+_GETRF, _GETRS, _PBSV = sla.get_lapack_funcs(("getrf", "getrs", "pbsv"), (np.zeros((1, 1)),))
+
 __all__ = [
     "KnotKind",
     "MinJerkError",
@@ -607,17 +611,16 @@ def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.n
             K0[:n, n:] = Awd.T
         K = K0.copy()
         K[np.arange(n, n + w), np.arange(n, n + w)] = -delta
-        try:
-            lu = sla.lu_factor(K, check_finite=False)
-        except (ValueError, np.linalg.LinAlgError):
+        lu, piv, info = _GETRF(K, overwrite_a=1)  # LAPACK getrf/getrs, as lu_factor/lu_solve call them
+        if info < 0:
             return None
-        z = sla.lu_solve(lu, rhs, check_finite=False)
-        tiny = 1e-13 * (1.0 + float(np.max(np.abs(rhs))))
+        z, info = _GETRS(lu, piv, rhs, trans=0, overwrite_b=0)
+        tiny = 1e-13 * (1.0 + float(np.abs(rhs).max()))
         for _ in range(refine if w else 0):
             r = rhs - K0 @ z
-            if float(np.max(np.abs(r))) <= tiny:
+            if float(np.abs(r).max()) <= tiny:
                 break
-            z = z + sla.lu_solve(lu, r, check_finite=False)
+            z = z + _GETRS(lu, piv, r, trans=0, overwrite_b=1)[0]
         if not np.all(np.isfinite(z)):
             return None
         return z[:n], z[n:]
@@ -1013,8 +1016,14 @@ class MinJerkSolver:
         """The equality-constrained minimum: one banded Cholesky solve (block-tridiagonal P), O(N)."""
         if qp.free.size == 0:
             return np.zeros(0)
+        band = qp.P_band
+        if band.shape[0] > 2:  # LAPACK pbsv, as solveh_banded calls it (ptsv for a tridiagonal band)
+            _, x, info = _PBSV(band, -qp.q, lower=0, overwrite_ab=0, overwrite_b=1)
+            if info == 0:
+                return x
+            return spla.spsolve(qp.P_full, -qp.q)
         try:
-            return sla.solveh_banded(qp.P_band, -qp.q, lower=False, check_finite=False)
+            return sla.solveh_banded(band, -qp.q, lower=False, check_finite=False)
         except np.linalg.LinAlgError:
             return spla.spsolve(qp.P_full, -qp.q)
 
