@@ -111,9 +111,11 @@ def hermite_matrices(durations: np.ndarray) -> np.ndarray:
     out[:, 0, 0] = 1.0
     out[:, 1, 1] = 1.0
     out[:, 2, 2] = 0.5
-    out[:, 3] = np.stack([-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T], axis=1)
-    out[:, 4] = np.stack([15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2], axis=1)
-    out[:, 5] = np.stack([-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3], axis=1)
+    for row, vals in ((3, (-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T)),
+                      (4, (15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2)),
+                      (5, (-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3))):
+        for col, v in enumerate(vals):
+            out[:, row, col] = v
     return out
 
 

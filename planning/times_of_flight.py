@@ -104,7 +104,10 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
         # one batched root-finding for the three squared norms (padded to the same degree)
         sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
         K = max(x.shape[1] for x in sq)
-        stack = np.concatenate([np.pad(x, ((0, 0), (0, K - x.shape[1]))) for x in sq])
+        n = T.size
+        stack = np.zeros((3 * n, K))
+        for b, x in enumerate(sq):
+            stack[b * n : (b + 1) * n, : x.shape[1]] = x
         m[:3, changed] = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
         # the vertical speed's maximum and minimum (signed, exact; a second, low-degree batch)
         vz = vc[:, 2]
