@@ -54,7 +54,8 @@ from .polynomial import PiecewisePolynomial, quintic_hermite_matrix
 
 # LAPACK routines called directly (the same ones scipy.linalg's lu_factor / lu_solve /
 # solveh_banded call, without their per-call validation, which dominated small solves)
-_GETRF, _GETRS, _PBSV = sla.get_lapack_funcs(("getrf", "getrs", "pbsv"), (np.zeros((1, 1)),))
+_GETRF, _GETRS, _PBSV, _PBTRF, _PBTRS = sla.get_lapack_funcs(("getrf", "getrs", "pbsv", "pbtrf", "pbtrs"),
+                                                             (np.zeros((1, 1)),))
 
 __all__ = [
     "KnotKind",
@@ -640,6 +641,77 @@ def kkt_on_active_set(P: sp.csc_matrix, q: np.ndarray, A: sp.csr_matrix, u: np.n
     return z[:n], z[n:]
 
 
+BANDED_KKT_MIN = 60  # a polish with at least this many variables and a narrow band of P: Schur complement
+
+
+class _BandedKKT:
+    """KKT solves on working sets through the banded Cholesky factor of P (factorised once).
+
+    For ``[[P, A_W^T], [A_W, -delta I]]`` with P block-banded (QP (1) in knot-major order):
+    ``Z = P^-1 A_W^T`` by banded solves, the small Schur complement ``A_W Z + delta I`` by a
+    dense LU, and the same iterative refinement against the unregularised system as
+    :func:`kkt_on_active_set`, so the result is the same KKT solution to rounding, at
+    O(n bw^2 + n bw w + w^3) instead of O((n + w)^3).
+    """
+
+    def __init__(self, P: np.ndarray, bw: int) -> None:
+        n = P.shape[0]
+        ab = np.zeros((bw + 1, n))
+        for d in range(bw + 1):
+            ab[bw - d, d:] = np.diagonal(P, d)
+        self.cf, info = _PBTRF(ab, lower=0, overwrite_ab=1)
+        self.ok = info == 0
+        self.P = P
+
+    def _psolve(self, b: np.ndarray) -> np.ndarray:
+        return _PBTRS(self.cf, b, lower=0)[0]
+
+    def solve(self, q: np.ndarray, Ad: np.ndarray, u: np.ndarray, idx: np.ndarray, *, delta: float = 1e-10,
+              refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
+        n = q.size
+        w = idx.size
+        r1, r2 = -q, u[idx]
+        if w == 0:
+            x = self._psolve(r1[:, None])[:, 0]
+            return (x, np.zeros(0)) if np.all(np.isfinite(x)) else None
+        Aw = Ad[idx]
+        Z = self._psolve(np.ascontiguousarray(Aw.T))
+        Sm = Aw @ Z
+        Sm[np.arange(w), np.arange(w)] += delta
+        lu, piv, info = _GETRF(Sm, overwrite_a=1)
+        if info < 0:
+            return None
+
+        def msolve(b1, b2):
+            y = self._psolve(b1[:, None])[:, 0]
+            lam = _GETRS(lu, piv, Aw @ y - b2, trans=0, overwrite_b=1)[0]
+            return y - Z @ lam, lam
+
+        x, lam = msolve(r1, r2)
+        tiny = 1e-13 * (1.0 + max(float(np.abs(r1).max()) if n else 0.0, float(np.abs(r2).max())))
+        for _ in range(refine):
+            e1 = r1 - self.P @ x - Aw.T @ lam
+            e2 = r2 - Aw @ x
+            if max(float(np.abs(e1).max()), float(np.abs(e2).max())) <= tiny:
+                break
+            dx, dl = msolve(e1, e2)
+            x, lam = x + dx, lam + dl
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(lam))):
+            return None
+        return x, lam
+
+
+def _bandwidth(P) -> int:
+    """Upper bandwidth of a square sparse (CSC) or dense matrix."""
+    if isinstance(P, np.ndarray):
+        r, c = np.nonzero(P)
+    else:
+        Pc = sp.csc_matrix(P)
+        r = Pc.indices
+        c = np.repeat(np.arange(Pc.shape[1]), np.diff(Pc.indptr))
+    return int(np.max(np.abs(c - r))) if r.size else 0
+
+
 def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                       *, groups: np.ndarray | None = None, max_iter: int = 8,
                       tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -653,9 +725,18 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     polyhedron) joins it, and the KKT system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
     the caller falls back to :func:`active_set_qp`.
     """
+    banded = None
     if P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
+        if P.shape[0] >= BANDED_KKT_MIN:
+            bw = _bandwidth(P)
+            if 4 * bw <= P.shape[0]:
+                banded = bw
         P = P if isinstance(P, np.ndarray) else P.toarray()
         Acsr = A if isinstance(A, np.ndarray) else A.toarray()
+        if banded is not None:
+            banded = _BandedKKT(P, banded)
+            if not banded.ok:
+                banded = None
     else:
         Acsr = sp.csr_matrix(A)
     W = np.asarray(working, dtype=bool).copy()
@@ -663,7 +744,9 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     x = None
     for _ in range(max_iter):
         idx = np.flatnonzero(W)
-        res = kkt_on_active_set(P, q, Acsr, u, idx)
+        res = banded.solve(q, Acsr, u, idx) if banded is not None else None
+        if res is None:
+            res = kkt_on_active_set(P, q, Acsr, u, idx)
         if res is None:
             break
         x, lam = res

@@ -259,3 +259,32 @@ def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
     assert np.all(lam >= -1e-9) and np.all(qp.A @ x <= qp.u + 1e-9)
     stat = qp.P_full @ x + qp.q + qp.A[np.flatnonzero(W)].T @ lam
     assert np.abs(stat).max() <= 1e-8 * (1 + np.abs(qp.q).max())
+
+
+def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
+    """The banded Schur-complement KKT solve (large polishes) gives the dense LU's solution."""
+    from longtake.planning.min_jerk import _BandedKKT, _bandwidth, kkt_on_active_set
+
+    rng = np.random.default_rng(3)
+    n, bw = 90, 8
+    B = np.zeros((n, n))
+    for d in range(bw + 1):
+        v = rng.normal(size=n - d)
+        B += np.diag(v, d)
+    P = B @ B.T  # banded (bandwidth bw: B is upper banded), SPD
+    P += n * np.eye(n)
+    assert _bandwidth(sp.csc_matrix(P)) == bw == _bandwidth(P)
+    q = rng.normal(size=n)
+    A = rng.normal(size=(6, n))
+    A[5] = A[0] + A[1]  # a dependent row (as several faces at a polyhedron's vertex)
+    u = A @ rng.normal(size=n)
+    u[5] = u[0] + u[1]
+    idx = np.array([0, 1, 3, 5])
+    kb = _BandedKKT(P, bw)
+    assert kb.ok
+    xb, lb = kb.solve(q, A, u, idx)
+    xd, ld = kkt_on_active_set(P, q, A, u, idx)
+    assert np.allclose(xb, xd, rtol=0, atol=1e-9 * np.max(np.abs(xd)))
+    assert np.allclose(A[idx] @ xb, u[idx], atol=1e-9 * (1 + np.max(np.abs(u))))
+    # stationarity: P x + q + A_W^T lambda = 0
+    assert np.max(np.abs(P @ xb + q + A[idx].T @ lb)) < 1e-8 * (1 + np.max(np.abs(q)))
