@@ -163,7 +163,6 @@ class ResponseProblem:
 
     def cost_terms(self, W: np.ndarray) -> dict[str, np.ndarray]:
         """The terms of the tuning cost for weights W (P, 4), each (P,)."""
-        s = self.spec
         terms = {k: np.zeros(len(W)) for k in ("mse", "template", "overshoot", "undershoot", "nmp", "oscillation")}
         for j, resp in enumerate(self.responses(W)):
             y = resp["psi"]

@@ -40,7 +40,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -1242,6 +1242,7 @@ class MinJerkSolver:
         osqp_calls0 = self.total_osqp
         new_cps: list = []
         cut_retry = False
+        last_ok = None  # (qp, x, traj, exc) of the last corridor-checked solve; set before any retry uses it
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
             # the equality-constrained optimum is the solution when it satisfies every inequality
