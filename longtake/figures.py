@@ -18,6 +18,16 @@ from longtake.control.tuning import TuningSpec, ideal_ramp, load_tuned_settings
 from longtake.control.virtual_model import foh_interpolate
 
 
+def _finish(fig, ax, path: Path) -> Path:
+    """Legend, grid, layout, and an atomic PNG save (longtake.report's)."""
+    from longtake.report import save_figure
+
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=120)
+
+
 def make_figures(out_dir: Path | str, settings: MPCSettings | None = None) -> list[Path]:
     """Write fig8_foh_oversampling.png and fig9_ramp_response.png into out_dir; return the paths."""
     import matplotlib
@@ -46,13 +56,7 @@ def make_figures(out_dir: Path | str, settings: MPCSettings | None = None) -> li
     ax.set_xlabel("t [s]")
     ax.set_ylabel("u [rad]")
     ax.set_title(f"Fig. 8: undersampling (T_MPC = {t_mpc:.2f} s), FOH and oversampling (T_S = {t_s * 1e3:.0f} ms)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    p = out / "fig8_foh_oversampling.png"
-    fig.savefig(p, dpi=120)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_finish(fig, ax, out / "fig8_foh_oversampling.png"))
 
     # Fig. 9: heading ramp response with the tuned settings.
     spec = TuningSpec(t_s=t_s, n=n, model=s.model)
@@ -69,11 +73,5 @@ def make_figures(out_dir: Path | str, settings: MPCSettings | None = None) -> li
     ax.set_xlabel("t [s]")
     ax.set_ylabel("heading [deg]")
     ax.set_title(f"Fig. 9: heading ramp response, H_p = {s.hp}, H_u = {s.hu}, model order {s.model.order}")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    p = out / "fig9_ramp_response.png"
-    fig.savefig(p, dpi=120)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_finish(fig, ax, out / "fig9_ramp_response.png"))
     return paths

@@ -16,16 +16,18 @@ import numpy as np  # noqa: E402
 from longtake.outputs import atomic_path  # noqa: E402
 from longtake.planning.flight_plan import WaypointType  # noqa: E402
 
-__all__ = ["plot_plan", "plot_flight", "format_leg_table"]
+__all__ = ["plot_plan", "plot_flight", "format_leg_table", "save_figure"]
 
 _TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
 
 
-def _save(fig, path) -> Path:
+def save_figure(fig, path, dpi: int = 110) -> Path:
+    """Save ``fig`` as a PNG at ``path`` atomically (temporary file, then moved) and close it."""
     with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=dpi, format="png")
     plt.close(fig)
     return Path(path)
+
 
 
 def _set_equal_3d(ax, pts: np.ndarray) -> None:
@@ -125,7 +127,7 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_flight(path, log: dict) -> Path:
@@ -157,7 +159,7 @@ def plot_flight(path, log: dict) -> Path:
         axs[3].set_ylabel(log.get("jolt_label", "camera angular jerk [deg/s³]"))
     axs[3].set_xlabel("t [s]")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def format_leg_table(result) -> str:
