@@ -155,7 +155,14 @@ def plot_flight(path, log: dict) -> Path:
         axs[2].legend(fontsize=7)
     axs[2].set_ylabel("framing error [deg]")
     if "jolt" in log:
-        axs[3].plot(log.get("jolt_t", t), log["jolt"])
+        tj, j = np.asarray(log.get("jolt_t", t)), np.asarray(log["jolt"])
+        axs[3].plot(tj, j, color="tab:blue", lw=0.5, alpha=0.35, label="per frame")
+        if tj.size > 3:
+            # RMS over a sliding 0.5 s window: the jolt_score's integrand, readable at a glance
+            w = max(1, int(round(0.5 / max(float(np.median(np.diff(tj))), 1e-9))))
+            rms = np.sqrt(np.convolve(j**2, np.ones(w) / w, mode="same"))
+            axs[3].plot(tj, rms, color="tab:blue", lw=1.8, label="RMS over 0.5 s")
+            axs[3].legend(fontsize=7)
         axs[3].set_ylabel(log.get("jolt_label", "camera angular jerk [deg/s³]"))
     axs[3].set_xlabel("t [s]")
     fig.tight_layout()
