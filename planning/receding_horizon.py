@@ -148,6 +148,25 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             start_state = None
             initial = None
             continue
+        if whole and slp:
+            # (2) is not convex: a second start from the legs' rest-to-rest times (each leg alone,
+            # from rest to rest: what a horizon of 1 would fly) and keep the shorter flight
+            rest = []
+            for k in range(N):
+                tk, sk = plan_window(plan, k, k + 1, vl, lo, camera_durations=cam, **problem_options)
+                rest.append(float(tk.durations[0]))
+                qp_solves += sk.total_solves
+                iterations += tk.iterations
+            try:
+                tof2, solver2 = plan_window(plan, i, last, vl, lo, camera_durations=cam, initial=np.array(rest),
+                                            slp_max_legs=slp, **problem_options)
+            except PlanError:
+                tof2 = None
+            if tof2 is not None:
+                qp_solves += solver2.total_solves
+                iterations += tof2.iterations
+                if float(np.sum(tof2.durations)) < float(np.sum(tof.durations)) - 1e-9:
+                    tof, solver = tof2, solver2
         times.append(time.perf_counter() - t0)
         qp_solves += solver.total_solves
         iterations += tof.iterations
