@@ -183,7 +183,8 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     """
     from longtake.control.elevation import zero_phase_lowpass
     from longtake.control.nmfc import NMFCYaw
-    from longtake.control.flight_controller import HeadingCommand, TrajectoryReference
+    from longtake.control.flight_controller import HeadingCommand
+    from longtake.flight import sampled_reference
     from longtake.scoring import angles_from_axis, desired_axes, framing_error, score_flight
     from longtake.sim.errors import FlightError
     from longtake.sim.gimbal import GimbalLimits, camera_orientation
@@ -220,7 +221,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
         # the planned reference is known ahead: low-pass it without lag for the predictive chain
         heading_ref = ZeroPhaseReference(ref_table, 0.0, float(ref_table.t[-1]), dt, scn.camera.reference_filter_hz)
     grid = np.arange(n_steps + 1) * dt
-    P, V, A, J = (traj.evaluate(grid, k) for k in range(4))
+    reference_fn = sampled_reference(traj, dt, duration)  # p, v, a, j tabulated on the T_S grid
     elev_raw = np.asarray(cam.elevation(grid), dtype=float)
     elev_ref = zero_phase_lowpass(grid, elev_raw) if grid.size > 20 else elev_raw
     head_raw = np.asarray(cam.heading(grid), dtype=float)
@@ -232,7 +233,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
 
         sensor = NoisySensor(scn.sim.sensor_noise, seed=scn.seed)
     psi0 = float(head_raw[0])
-    loop.reset(position=P[0], yaw=psi0)
+    loop.reset(position=reference_fn(0.0).p, yaw=psi0)
     chain.reset(psi0, 0.0, 0.0)
     nmfc.reset()
 
@@ -283,7 +284,8 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
             log["quat"][k] = s.quat_wxyz
             log["omega"][k] = s.omega_body
             log["R_body"][k] = s.R_world_body
-            log["ref_position"][k] = P[k]
+            ref = reference_fn(t)
+            log["ref_position"][k] = ref.p
             log["cam_pos"][k] = data.cam_xpos[cam_id]
             log["wind"][k] = vehicle.wind.velocity()
             c0 = time.perf_counter()
@@ -315,7 +317,6 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                 break
             tau = nmfc.step(h.psi, h.r, h.r_dot, yaw, float(sm.omega_body[2]))
             log["tau_z"][k] = tau
-            ref = TrajectoryReference(P[k], V[k], A[k], J[k])
             state = loop.step(ref, HeadingCommand(h.psi, h.r, h.r_dot, tau), measured=None if sensor is None else sm)
             if bar is not None and k % 200 == 199:
                 bar.update(200 * dt)
