@@ -232,7 +232,8 @@ def test_poi_heading_unwrapped_around_a_full_orbit():
 
 
 # ------------------------------------------------------------------ smooth
-def test_smooth_cubic_continuity_of_angle_and_rate_at_leg_boundaries():
+def _smooth_flight():
+    """Four legs: tangent, smooth, POI, smooth to a final heading (south) and elevation (0)."""
     P, tr = _curvy()
     P2 = P + [[6, 24, 4]]
     V = [Z3, [3, 1.0, 0.5], [0.5, 3, 0.2], [-2, 1, 0], Z3]
@@ -241,6 +242,11 @@ def test_smooth_cubic_continuity_of_angle_and_rate_at_leg_boundaries():
     poi = np.array([20.0, 14.0, 1.0])
     hd = [beh("tangent"), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=D(-90))]
     el = [beh("constant", value=D(-10)), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=0.0)]
+    return P2, tr2, hd, el, poi
+
+
+def test_smooth_cubic_continuity_of_angle_and_rate_at_leg_boundaries():
+    P2, tr2, hd, el, poi = _smooth_flight()
     ref = camera_reference(plan_of(P2, hd, el, pois={"s": poi}), tr2)
     for axis in ("heading", "elevation"):
         for d in (0, 1):
@@ -299,14 +305,7 @@ def test_smooth_quintic_keeps_acceleration_continuous():
     """smooth_order=5: angle, rate and acceleration continuous at every leg boundary (1e-9), the
     end at rest (rate and acceleration 0), the transition a quintic (its second derivative a
     cubic: fourth differences vanish), and a rest-to-rest quintic peaks at 1.875x its mean rate."""
-    P, tr = _curvy()
-    P2 = P + [[6, 24, 4]]
-    V = [Z3, [3, 1.0, 0.5], [0.5, 3, 0.2], [-2, 1, 0], Z3]
-    A = [Z3, [0.2, 0.5, 0.0], [-0.6, 0.3, 0.0], [0.1, 0.1, 0], Z3]
-    tr2 = traj(P2, V, [5.0, 4.0, 5.0, 4.0], A)
-    poi = np.array([20.0, 14.0, 1.0])
-    hd = [beh("tangent"), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=D(-90))]
-    el = [beh("constant", value=D(-10)), beh("smooth"), beh("poi", poi="s", poi_position=poi), beh("smooth", end=0.0)]
+    P2, tr2, hd, el, poi = _smooth_flight()
     ref = camera_reference(plan_of(P2, hd, el, pois={"s": poi}, smooth_order=5), tr2)
     cubic = camera_reference(plan_of(P2, hd, el, pois={"s": poi}, smooth_order=3), tr2)
     for axis in ("heading", "elevation"):
