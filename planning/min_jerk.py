@@ -139,14 +139,16 @@ def hermite_position_weights(tau: np.ndarray, durations: np.ndarray) -> np.ndarr
 
 
 # --------------------------------------------------------------------------- exact maxima
-def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False):
     """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
 
     Vectorised version of :func:`poly_max_on_interval`: in the scaled time ``sigma = tau / T``
     the candidates are both ends and the real parts of all roots of the derivative (eigenvalues
     of the companion matrices), clipped to [0, 1]. Every candidate is a point of the interval
     and is evaluated exactly, so the result is never above the true maximum and equals it up to
-    the (second-order) effect of the roots' rounding. Returns ``(values, argmax_tau)``.
+    the (second-order) effect of the roots' rounding. Returns ``(values, argmax_tau)``; with
+    ``interior``, also the largest value at the derivative's real roots strictly inside the
+    interval (the largest interior local maximum; -inf where there is none).
     """
     c = np.asarray(coeffs, dtype=float)
     T = np.asarray(durations, dtype=float).reshape(-1)
@@ -175,7 +177,15 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray) -> tuple[np.ndarra
         vals = vals * sig + cs[:, k : k + 1]
     i = np.argmax(vals, axis=1)
     r = np.arange(S)
-    return vals[r, i], sig[r, i] * T
+    if not interior:
+        return vals[r, i], sig[r, i] * T
+    inner = np.full(S, -np.inf)
+    if K > 2:
+        rv = roots.real
+        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(roots.imag) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
+        if np.any(ok):
+            inner = np.max(np.where(ok, vals[:, 2:], -np.inf), axis=1)
+    return vals[r, i], sig[r, i] * T, inner
 
 
 def squared_norm_coeffs(q: np.ndarray) -> np.ndarray:
@@ -254,6 +264,15 @@ class MinJerkProblem:
     ball_faces: face count of the inscribed ball polyhedron (6, 14, 26).
     corridor_faces: side count of the polygon inscribed in a corridor's circle (>= 4).
     waypoint_index: (K,) index in the flight plan of each knot's waypoint.
+    knot_speed_max: (K,) bound on the speed at each knot whose velocity is free (lock, autonext)
+    [m/s], nan for none; a knot joins two legs, so the smaller of their reference speeds. Beyond
+    the paper: QP (1) alone chooses the knot velocities with no regard for the legs' speeds, and
+    for a slow leg between fast ones it chose knot speeds far above the slow leg's bound, which
+    (2) could only answer by stretching the slow leg (up to 5 times its length / speed on long
+    random plans). Enforced by cutting planes ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
+    along the knot's velocity, added by :class:`MinJerkSolver` where the exact speed comes
+    within ``SPEED_CUT_TRIGGER`` of the bound (the exact knot speed stays a constraint of (2),
+    "junction_speed").
     """
 
     positions: np.ndarray
@@ -265,6 +284,7 @@ class MinJerkProblem:
     ball_faces: int = 14
     corridor_faces: int = 12
     waypoint_index: np.ndarray | None = None
+    knot_speed_max: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         P = np.array(self.positions, dtype=float)
@@ -295,8 +315,11 @@ class MinJerkProblem:
             raise MinJerkError(f"corridor_faces must be >= 4, got {self.corridor_faces}")
         ball_polyhedron(self.ball_faces)  # validates
         wi = np.arange(K) if self.waypoint_index is None else np.asarray(self.waypoint_index, dtype=int)
+        vk = np.full(K, np.nan) if self.knot_speed_max is None else np.array(self.knot_speed_max, dtype=float)
+        if vk.shape != (K,) or np.any(vk[np.isfinite(vk)] <= 0) or np.any(np.isinf(vk)):
+            raise MinJerkError(f"knot_speed_max must be {K} values > 0 [m/s] or nan, got {vk}")
         for name, v in (("positions", P), ("radii", radii), ("corridor_radii", cr), ("corridor_axes", ca),
-                        ("start_state", ss), ("waypoint_index", wi)):
+                        ("start_state", ss), ("waypoint_index", wi), ("knot_speed_max", vk)):
             if v is not None:
                 v.setflags(write=False)
                 object.__setattr__(self, name, v)
@@ -320,6 +343,7 @@ def problem_from_plan(
     force_final_stop: bool = True,
     ball_faces: int = 14,
     corridor_faces: int = 12,
+    speed_limits: np.ndarray | None = None,
 ) -> MinJerkProblem:
     """The QP inputs for waypoints ``first..last`` of ``plan`` (a receding-horizon window).
 
@@ -328,6 +352,8 @@ def problem_from_plan(
     the end of the whole plan, where the trajectory ends and the vehicle holds its position).
     The corridor of a leg keeps the axis through the leg's two waypoints, also when its first
     waypoint was replaced by a constrained state.
+    speed_limits: (last - first,) the clamped reference speeds of the window's legs [m/s]; each
+    interior knot's speed is then bounded by the smaller of its two legs' (``knot_speed_max``).
     """
     wps = plan.waypoints
     last = len(wps) - 1 if last is None else last
@@ -346,8 +372,15 @@ def problem_from_plan(
     cr = np.array([w.corridor if w.corridor is not None else np.nan for w in sel[1:]])
     pos = np.stack([w.position for w in sel])
     axes = np.stack([pos[:-1], pos[1:]], axis=1)
+    vk = None
+    if speed_limits is not None:
+        vl = np.asarray(speed_limits, dtype=float).reshape(-1)
+        if vl.size != last - first:
+            raise MinJerkError(f"need {last - first} speed limits for window {first}..{last}, got {vl.size}")
+        vk = np.full(len(sel), np.nan)
+        vk[1:-1] = np.minimum(vl[:-1], vl[1:])
     return MinJerkProblem(pos, tuple(kinds), radii, cr, axes, start_state, ball_faces, corridor_faces,
-                          np.arange(first, last + 1))
+                          np.arange(first, last + 1), vk)
 
 
 # --------------------------------------------------------------------------- assembly
@@ -375,6 +408,9 @@ class QPData:
 
 
 _CORRIDOR_KEY = 1 << 40
+_SPEED_KEY = 1 << 39  # row keys of the knot-speed cuts (a group per knot, apart from its ball)
+SPEED_CUT_MARGIN = 1e-2  # knot-speed cuts sit this fraction inside the bound: the exact speed stays below it
+SPEED_CUT_TRIGGER = 5e-3  # a knot faster than (1 - this) of its bound gets a cut along its velocity
 
 
 def _var(knot, deriv, axis):
@@ -456,6 +492,8 @@ class _Layout:
             keys.append(k * 64 + np.arange(F))
             r0 += F
         self.n_ball_rows = r0
+        self.speed_knots = [k for k, kind in enumerate(pr.kinds)
+                            if kind in (KnotKind.AUTONEXT, KnotKind.LOCK) and np.isfinite(pr.knot_speed_max[k])]
         cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
         self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
         self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
@@ -477,12 +515,32 @@ class _Layout:
         self._rows_key = None
         self._rows = None
 
-    def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None):
-        """Structure of the inequality rows for a checkpoint set (cached while it is unchanged)."""
+    def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
+             speed_cuts: dict[int, np.ndarray] | None = None):
+        """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged)."""
         cps = [] if checkpoints is None else [np.asarray(c, dtype=float).reshape(-1, 4) for c in checkpoints]
-        key = tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0] and np.isfinite(pr.corridor_radii[s_]))
+        cuts = {} if speed_cuts is None else speed_cuts
+        key = (tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0] and np.isfinite(pr.corridor_radii[s_])),
+               tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
         if key == self._rows_key:
             return self._rows
+        # knot-speed cuts n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k] (unit n): after the balls
+        srows, scols, svals, sub, skeys = [], [], [], [], []
+        r0 = self.n_ball_rows
+        for k, C in sorted(cuts.items()):
+            F = C.shape[0]
+            srows.append(np.repeat(np.arange(r0, r0 + F), 3))
+            scols.append(np.tile(_var(k, 1, np.arange(3)), F))
+            svals.append(C.reshape(-1))
+            sub.append(np.full(F, (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[k]))
+            skeys.append(_SPEED_KEY + k * 64 + np.arange(F))
+            r0 += F
+        cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
+        pre_rows = np.concatenate([self.ball_rows, cat(srows, int)])
+        pre_cols = np.concatenate([self.ball_cols, cat(scols, int)])
+        pre_vals = np.concatenate([self.ball_vals, cat(svals, float)])
+        pre_ub = np.concatenate([self.ball_ub, cat(sub, float)])
+        pre_keys = np.concatenate([self.ball_keys, cat(skeys, np.int64)])
         seg, frac, rn, roff, rcp, rkeys = [], [], [], [], [], []
         ncp = 0
         for s_, cp in enumerate(cps):
@@ -507,7 +565,7 @@ class _Layout:
                 rcp.append(np.full(F, ncp))
                 rkeys.append(_CORRIDOR_KEY + ((s_ * 4096 + c) * 64 + np.arange(F)))
                 ncp += 1
-        nb = self.n_ball_rows
+        nb = r0
         if ncp:
             seg = np.array(seg)
             frac = np.array(frac)
@@ -527,29 +585,32 @@ class _Layout:
             ccols = crows = np.zeros((0, 6, 3), dtype=int)
             cvals_n = np.zeros((0, 6, 3))
             roff = np.zeros(0)
-        rows_all = np.concatenate([self.ball_rows, crows.reshape(-1)])
-        cols_all = np.concatenate([self.ball_cols, ccols.reshape(-1)])
+        rows_all = np.concatenate([pre_rows, crows.reshape(-1)])
+        cols_all = np.concatenate([pre_cols, ccols.reshape(-1)])
         m = nb + R
         red = self.red[cols_all]
         isfree = red >= 0
         _, inv, indices, indptr = _csc_plan(rows_all[isfree], red[isfree], (m, self.nf))
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
-                  ub=np.concatenate([self.ball_ub, roff]), isfree=isfree, inv=inv, indices=indices,
-                  indptr=indptr, rows_all=rows_all, cols_all=cols_all,
-                  keys=np.concatenate([self.ball_keys] + (rkeys if ncp else [])).astype(np.int64),
+                  ub=np.concatenate([pre_ub, roff]), isfree=isfree, inv=inv, indices=indices,
+                  indptr=indptr, rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
+                  keys=np.concatenate([pre_keys] + (rkeys if ncp else [])).astype(np.int64),
                   pattern=(indptr.tobytes(), indices.tobytes()))
         self._rows_key, self._rows = key, st
         return st
 
 
 def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
-                *, _layout: _Layout | None = None) -> QPData:
+                *, speed_cuts: dict[int, np.ndarray] | None = None, _layout: _Layout | None = None) -> QPData:
     """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
 
     checkpoints[s]: (C, 4) rows ``[fraction, n_x, n_y, n_z]`` of segment s: at local time
-    ``fraction * T_s`` the position satisfies the cutting plane ``n . (p - A) <= r`` tangent to
-    the corridor's circle (n the unit radial direction, orthogonal to the axis), or, for n = 0,
-    lies in the polygon inscribed in the circle.
+    ``fraction * T_s`` the position satisfies the cutting plane ``n . (p - A) <= r`` (n along the
+    radial direction, orthogonal to the axis: tangent to the corridor's circle for a unit n,
+    to the circle of radius ``r / |n|`` for ``|n| > 1``), or, for n = 0, lies in the polygon
+    inscribed in the circle.
+    speed_cuts[k]: (C, 3) unit normals n of cuts ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
+    on the velocity of knot k.
     """
     pr = problem
     L = _layout or _Layout(pr)
@@ -566,15 +627,15 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     band = np.zeros((L.bw + 1) * nf)
     band[L.band_idx] = pu
     q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
-    st = L.rows(pr, checkpoints)
+    st = L.rows(pr, checkpoints, speed_cuts)
     m = st["m"]
     if st["R"]:
         seg = st["seg"]
         W = hermite_position_weights(st["frac"] * T[seg], T[seg])  # (C, 6)
         cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
-        vals = np.concatenate([L.ball_vals, cv])
+        vals = np.concatenate([st["pre_vals"], cv])
     else:
-        vals = L.ball_vals
+        vals = st["pre_vals"]
     isfree = st["isfree"]
     adata = np.zeros(st["indices"].size)
     adata[st["inv"]] = vals[isfree]
@@ -1033,23 +1094,30 @@ class MinJerkSolver:
 
     corridor_tol_m: an excursion above this is fixed by a new checkpoint.  max_rounds: limit on
     the checkpoint-insertion rounds per solve.  eps: OSQP's absolute/relative tolerance (its
-    solution is then polished, i.e. re-solved exactly on its active set).
+    solution is then polished, i.e. re-solved exactly on its active set).  corridor_margin: a new
+    checkpoint's cut is tangent to the corridor's circle shrunk by this fraction of its radius
+    (1 %: less conservative than the 12-gon inscribed in the circle, 3.4 %, used before; one row
+    instead of twelve, and the bulge between checkpoints stays inside, so excursions settle in
+    fewer rounds).
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
-                 eps: float = 1e-4, initial_checkpoints: int = 0) -> None:
+                 eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01) -> None:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
         self.osqp_max_iter = 400
         self.polish_iter = 6
-        self.warm_polish_iter = 6
+        self.warm_polish_iter = 12
         # above this many free variables OSQP's ADMM was measured to stall on QP (1) (a long
         # chain of quintics is ill-conditioned: at ~1300 variables 4000 iterations did not reach
         # the active set), so large problems go from the previous active set to the exact
         # dual active-set method directly
         self.osqp_max_vars = 600
         self.eps = float(eps)
+        if not 0.0 <= corridor_margin < 0.5:
+            raise MinJerkError(f"corridor_margin must be in [0, 0.5), got {corridor_margin}")
+        self.corridor_margin = float(corridor_margin)
         self._initial_checkpoints = int(initial_checkpoints)
         # an interior stop fixes the whole state of its knot, so QP (1) separates there into
         # independent blocks: each gets its own solver (small, well-conditioned QPs, warm starts
@@ -1059,13 +1127,13 @@ class MinJerkSolver:
         self._blocks: list[tuple[int, int, MinJerkSolver]] = []
         if cuts:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
-                        initial_checkpoints=initial_checkpoints)
+                        initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin)
             for a, b in zip([0] + cuts, cuts + [K - 1]):
                 sub = MinJerkProblem(problem.positions[a : b + 1], problem.kinds[a : b + 1],
                                      problem.radii[a : b + 1], problem.corridor_radii[a:b],
                                      problem.corridor_axes[a:b], problem.start_state if a == 0 else None,
                                      problem.ball_faces, problem.corridor_faces,
-                                     problem.waypoint_index[a : b + 1])
+                                     problem.waypoint_index[a : b + 1], problem.knot_speed_max[a : b + 1])
                 self._blocks.append((a, b, MinJerkSolver(sub, **opts)))
         else:
             self._layout = _Layout(problem)
@@ -1084,6 +1152,7 @@ class MinJerkSolver:
         self.checkpoints = [np.column_stack([base, np.zeros((base.size, 3))])
                             if np.isfinite(self.problem.corridor_radii[s]) else np.zeros((0, 4))
                             for s in range(S)]
+        self.speed_cuts: dict[int, np.ndarray] = {}
         self._osqp = None
         self._pattern = None
         self._warm = None
@@ -1244,7 +1313,7 @@ class MinJerkSolver:
         cut_retry = False
         last_ok = None  # (qp, x, traj, exc) of the last corridor-checked solve; set before any retry uses it
         for _ in range(self.max_rounds + 1):
-            qp = assemble_qp(pr, T, self.checkpoints, _layout=L)
+            qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, _layout=L)
             # the equality-constrained optimum is the solution when it satisfies every inequality
             x0 = self._direct(qp)
             solves += 1  # one QP (1) solve per round: the direct solve, finished by _qp_solve if needed
@@ -1258,9 +1327,9 @@ class MinJerkSolver:
                     if not new_cps:
                         raise
                     if not cut_retry:
-                        # a polygon checkpoint just added cannot hold (e.g. next to a fixed start
-                        # state inside the corridor's circle but outside its inscribed polygon):
-                        # make them tangent cutting planes, which never exclude such a state
+                        # a checkpoint just added cannot hold (e.g. next to a fixed start state
+                        # inside the corridor's circle but outside the shrunk one): make them
+                        # cuts tangent to the circle itself, which never exclude such a state
                         for s_, nrm_ in new_cps:
                             self.checkpoints[s_][-1, 1:] = nrm_
                         cut_retry = True
@@ -1291,12 +1360,26 @@ class MinJerkSolver:
                 rad = traj.evaluate(traj.knots[s_] + frac * T[s_]) - A0
                 rad = rad - (rad @ ax) * ax
                 nrm = rad / np.linalg.norm(rad)
-                # first the inscribed polygon (few rounds); a tangent cut where that is infeasible
-                entry = np.concatenate([[frac], np.zeros(3)])
-                if movable and not np.any(np.all(np.abs(cp - entry) < 1e-12, axis=1)):
+                # a cutting plane tangent to the circle shrunk by the margin, n . (p - A) <= r (1 - m),
+                # stored as the normal n / (1 - m) (one row; the margin keeps the bulge between
+                # checkpoints inside, so one cut usually settles an excursion); where that cannot
+                # hold (a fixed state nearby between the two circles), the cut at the radius itself
+                entry = np.concatenate([[frac], nrm / (1.0 - self.corridor_margin)])
+                if movable and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
                     self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
                     new_cps.append((s_, nrm))
                     added = True
+            # knot speeds: a cut along the velocity of every knot near or past its bound
+            knots_v = x.reshape(-1, 3, 3)[:, 1]
+            for k in L.speed_knots:
+                vk = knots_v[k]
+                sp_k = float(np.linalg.norm(vk))
+                if sp_k > (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[k]:
+                    C = self.speed_cuts.get(k, np.zeros((0, 3)))
+                    n_k = vk / sp_k
+                    if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
+                        self.speed_cuts[k] = np.vstack([C, n_k])
+                        added = True
             if not added:
                 break
         self.total_solves += solves

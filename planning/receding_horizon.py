@@ -68,7 +68,8 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
                 initial: np.ndarray | None = None, slp_max_legs: int = 0,
                 **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last)."""
-    pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True, **problem_options)
+    pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True,
+                           speed_limits=speed_limits[first:last], **problem_options)
     solver = MinJerkSolver(pr)
     sl = slice(first, last)
     tof = optimise_times_of_flight(
@@ -96,14 +97,15 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     whole = horizon is None or N + 1 < int(horizon) + 2
     nh = N if whole else int(horizon)
     # a stop waypoint separates the problem: nothing after it changes (1) or (2) before it (the
-    # state there is fixed, the costs and constraints are per leg). So a receding window ends at
-    # its first interior stop (less work per window). The whole plan stays one problem: the
-    # heuristic of (2) finds shorter flights on it than stop to stop.
+    # state there is fixed, the costs and constraints are per leg, and the total time is a sum).
+    # So a receding window ends at its first interior stop (less work per window), and the whole
+    # plan is solved stop to stop, each part its own problem (2): solved together, a violation in
+    # one part damped the shrinking of every other (N = 200: 2356 s of flight, most legs not
+    # tight; stop to stop every leg is tight).
     is_stop = [w.type is WaypointType.STOP for w in plan.waypoints]
     next_stop = np.full(N + 1, N)  # the first stop (or the end) after each waypoint
     for j in range(N - 1, 0, -1):
         next_stop[j - 1] = j if is_stop[j] else next_stop[j]
-    slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
     pieces: list[PiecewisePolynomial] = []
     durations, active, exc = [], [], []
     dist = np.full(N + 1, np.nan)
@@ -118,7 +120,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     fallbacks = 0
     i = 0
     while True:
-        last = N if whole else min(i + nh, int(next_stop[i]))
+        last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
+        slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
         lo = cam.copy()
         if online:
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
@@ -152,7 +155,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             # (2) is not convex: a second start from the legs' rest-to-rest times (each leg alone,
             # from rest to rest: what a horizon of 1 would fly) and keep the shorter flight
             rest = []
-            for k in range(N):
+            for k in range(i, last):
                 tk, sk = plan_window(plan, k, k + 1, vl, lo, camera_durations=cam, **problem_options)
                 rest.append(float(tk.durations[0]))
                 qp_solves += sk.total_solves
@@ -171,7 +174,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         qp_solves += solver.total_solves
         iterations += tof.iterations
         sol = tof.solution
-        keep = last - i if (whole or last == N) else 1
+        keep = last - i if (whole or last == N or is_stop[last]) else 1
         for j in range(keep):
             pieces.append(sol.trajectory.segment(j))
             durations.append(float(tof.durations[j]))

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import Limits, PlanError
-from .min_jerk import MinJerkProblem, MinJerkSolution, MinJerkSolver, batch_poly_max, squared_norm_coeffs
+from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver, batch_poly_max, squared_norm_coeffs
 from .polynomial import poly_derivative
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios", "CONSTRAINT_NAMES"]
@@ -71,12 +71,14 @@ class TimesOfFlight:
 
 
 def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limits: Limits,
-                      wind: np.ndarray | None = None, *, cache: dict | None = None) -> np.ndarray:
+                      wind: np.ndarray | None = None, *, cache: dict | None = None, interior: bool = False):
     """(S, 6) exact ratios value / limit per segment: speed, junction speed, drag-aware acc, jerk,
     climb (max v_z / climb_max) and descent (-min v_z / descent_max).
 
     cache: a dict kept by the caller across calls with the same limits and wind; the maxima of
     segments whose polynomial and duration are unchanged since the last call are reused.
+    interior: also return (S,) the largest interior local maximum of each segment's speed over
+    its limit (0 where the speed has none: its maximum is at a knot).
     """
     traj = solution.trajectory
     c_all = traj.coefficients
@@ -87,10 +89,10 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     if cache is not None and cache.get("c") is not None and cache["c"].shape == c_all.shape:
         changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
     prev = None if cache is None else cache.get("m")
-    if prev is not None and prev.shape == (5, S):
+    if prev is not None and prev.shape == (6, S):
         m = prev.copy()
     else:
-        m = np.zeros((5, S))
+        m = np.zeros((6, S))
         changed[:] = True
     if np.any(changed):
         c = c_all[changed]
@@ -108,20 +110,23 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
         stack = np.zeros((3 * n, K))
         for b, x in enumerate(sq):
             stack[b * n : (b + 1) * n, : x.shape[1]] = x
-        m[:3, changed] = np.sqrt(np.maximum(batch_poly_max(stack, np.tile(T, 3))[0], 0.0)).reshape(3, -1)
+        top, _, inner = batch_poly_max(stack, np.tile(T, 3), interior=True)
+        m[:3, changed] = np.sqrt(np.maximum(top, 0.0)).reshape(3, -1)
+        m[5, changed] = np.sqrt(np.maximum(inner[:n], 0.0))
         # the vertical speed's maximum and minimum (signed, exact; a second, low-degree batch)
         vz = vc[:, 2]
-        m[3:, changed] = np.maximum(batch_poly_max(np.concatenate([vz, -vz]), np.tile(T, 2))[0], 0.0).reshape(2, -1)
+        m[3:5, changed] = np.maximum(batch_poly_max(np.concatenate([vz, -vz]), np.tile(T, 2))[0], 0.0).reshape(2, -1)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
-    vmax, amax, jmax, upmax, downmax = m
+    vmax, amax, jmax, upmax, downmax, vin = m
     ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
     junction = np.zeros(S)
     if S > 1:
         junction[1:] = np.maximum(junction[1:], ks[1:-1] / vlim[:-1])  # start of s vs. leg s-1
         junction[:-1] = np.maximum(junction[:-1], ks[1:-1] / vlim[1:])  # end of s vs. leg s+1
-    return np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max,
-                     upmax / limits.climb_max, downmax / limits.descent_max], axis=1)
+    r = np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max,
+                  upmax / limits.climb_max, downmax / limits.descent_max], axis=1)
+    return (r, vin / vlim) if interior else r
 
 
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
@@ -196,8 +201,16 @@ def optimise_times_of_flight(
         start_use[4] = max(1.0, float(v0[2]) / limits.climb_max) * (1 + 1e-9)
         start_use[5] = max(1.0, -float(v0[2]) / limits.descent_max) * (1 + 1e-9)
 
+    # where QP (1) bounds the speed of every interior knot (knot_speed_max), a leg whose speed
+    # peaks at a knot is not held by it: shrinking the leg cannot raise that knot's speed past
+    # the bound, which the QP keeps. Whether a leg is tight (phases 1 and 3) is then judged by
+    # its interior speed maximum and the other constraints (phase 3); feasibility always by every ratio.
+    K = problem.n_knots
+    free_v = [k for k in range(1, K - 1) if problem.kinds[k] in (KnotKind.LOCK, KnotKind.AUTONEXT)]
+    capped = bool(free_v) and bool(np.all(np.isfinite(problem.knot_speed_max[free_v])))
     ratio_cache: dict = {}
     seen: dict = {}  # durations already evaluated (the searches revisit points): no second solve
+    tight_of: dict = {}  # durations -> the ratios that decide tightness
 
     def evaluate(d):
         nonlocal it
@@ -207,10 +220,19 @@ def optimise_times_of_flight(
             return so, rr.copy(), np.max(rr, axis=1)
         it += 1
         so = solver.solve(d)
-        rr = constraint_ratios(so, vlim, limits, w, cache=ratio_cache)
+        rr, inner = constraint_ratios(so, vlim, limits, w, cache=ratio_cache, interior=True)
         rr[0] = rr[0] / start_use
+        rt = rr.copy()
+        if capped:
+            rt[:, 0] = inner
+            rt[0, 0] /= start_use[0]
+            rt[:, 1] = 0.0
         seen[key] = (so, rr.copy())
+        tight_of[key] = rt
         return so, rr, np.max(rr, axis=1)
+
+    def tightness(d):
+        return tight_of[np.asarray(d, dtype=float).tobytes()]
 
     # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
     # steps from the first guess; the QP couples the legs, so this only brings them near.
@@ -254,8 +276,9 @@ def optimise_times_of_flight(
     converged = False
     for _ in range(max_iter):
         at_lo = dt <= lo * (1 + 1e-9)
-        tight = (rmax >= 1.0 - tol) | at_lo
-        f = np.clip(_leg_factor(r, target), 0.8, 1.0)
+        rt = tightness(dt)
+        tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
+        f = np.clip(_leg_factor(rt, target), 0.8, 1.0)
         step = np.where(~tight, f**alpha, 1.0)
         movable = step < 1.0 - tol / 2
         if not np.any(movable):
