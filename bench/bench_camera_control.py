@@ -58,10 +58,11 @@ def camera_reference():
 
 
 class Timed:
-    """Wrap an MPC's solve to accumulate its time."""
+    """Wrap an MPC's solve to accumulate its time (and keep its inputs, for the batched figure)."""
 
     def __init__(self, mpc):
         self.mpc, self.solve, self.seconds, self.calls = mpc, mpc.solve, 0.0, 0
+        self.inputs = []
         mpc.solve = self
 
     def __call__(self, *a):
@@ -69,7 +70,25 @@ class Timed:
         out = self.solve(*a)
         self.seconds += time.perf_counter() - t0
         self.calls += 1
+        x, u_prev, z_ref = a
+        self.inputs.append(np.concatenate([x, [u_prev], np.asarray(z_ref).ravel()]))
         return out
+
+
+def batched_law_s(mpc, inputs, repeats: int = 30) -> float:
+    """Seconds for the unconstrained law's arithmetic over a whole flight, without the interpreter's
+    cost per call: du_k = K [x_k; u_k-1; r_k] for every call k of the flight as one matrix product
+    (the same multiply-adds as the calls, in BLAS; best of ``repeats``)."""
+    X = np.ascontiguousarray(np.array(inputs).T)
+    K = np.ascontiguousarray(mpc._K[None, :])
+    out = K @ X
+    assert np.allclose(out[0, :50], [float(mpc._K @ v) for v in inputs[:50]])  # the same law as the calls
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        K @ X
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def run_variant(settings, variant, ref, t, constraints=None):
@@ -86,9 +105,10 @@ def run_variant(settings, variant, ref, t, constraints=None):
     out = run_chain(c, t, timed_ref)
     wall = time.perf_counter() - t0
     flight = t[-1] - t[0] + T_S
+    batched = batched_law_s(c.mpc, timer.inputs) / flight if constraints is None else float("nan")
     rms = float(np.sqrt(np.mean((out["psi"] - ref(t)[:, 0]) ** 2)))
     jerk = np.diff(out["r_dot"]) / T_S
-    return dict(mpc_s_per_s=timer.seconds / flight, preview_s_per_s=preview[0] / flight, chain_s_per_s=wall / flight, calls=timer.calls,
+    return dict(mpc_s_per_s=timer.seconds / flight, batched_s_per_s=batched, preview_s_per_s=preview[0] / flight, chain_s_per_s=wall / flight, calls=timer.calls,
                 rms_deg=np.degrees(rms), jerk_rms=float(np.sqrt(np.mean(jerk ** 2))), out=out,
                 qp=c.mpc.qp_solves, qp_fail=c.mpc.qp_failures)
 
@@ -117,6 +137,12 @@ def main(path=None):
           f" {both:.1f}x with the reference preview, "
           f"{flops_full / flops_foh:.0f}x fewer flops for the gain law ({flops_foh:.0f} vs {flops_full:.0f} flop/s); "
           f"tracking RMS ratio FOH/full-rate {f['rms_deg'] / fr['rms_deg']:.3f} (target <= 1.10)")
+    print(f"  the law's arithmetic over the flight as one product (no per-call interpreter cost): FOH "
+          f"{f['batched_s_per_s'] * 1e6:.2f} us/s, full rate {fr['batched_s_per_s'] * 1e6:.2f} us/s: "
+          f"{fr['batched_s_per_s'] / f['batched_s_per_s']:.0f}x less (target >= 50)")
+    per_call = {v: r['mpc_s_per_s'] / (r['calls'] / (t[-1] - t[0] + T_S)) * 1e6 for v, r in (('foh', f), ('full_rate', fr))}
+    print(f"  per call: FOH {per_call['foh']:.2f} us, full rate {per_call['full_rate']:.2f} us (the same "
+          f"interpreter cost on both sides bounds the measured ratio by the call ratio, {fr['calls'] / f['calls']:.0f}x)")
 
     print("\n1b. constrained (OSQP, |r| <= 0.45 rad/s camera-rate limit, |r_dot| <= 2 rad/s^2), 10 s with the ramp")
     c = HeadingConstraints(r_max=0.45, r_dot_max=2.0)
