@@ -288,3 +288,11 @@ def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
     assert np.allclose(A[idx] @ xb, u[idx], atol=1e-9 * (1 + np.max(np.abs(u))))
     # stationarity: P x + q + A_W^T lambda = 0
     assert np.max(np.abs(P @ xb + q + A[idx].T @ lb)) < 1e-8 * (1 + np.max(np.abs(q)))
+
+
+def test_batch_poly_max_interior_maximum():
+    # -(t - 0.3)^2 on [0, 1]: interior maximum 0 at 0.3; t on [0, 2]: none inside (max at the end)
+    c = np.array([[-0.09, 0.6, -1.0], [0.0, 1.0, 0.0]])
+    vals, arg, inner = batch_poly_max(c, np.array([1.0, 2.0]), interior=True)
+    assert vals == pytest.approx([0.0, 2.0]) and arg == pytest.approx([0.3, 2.0])
+    assert inner[0] == pytest.approx(0.0, abs=1e-12) and inner[1] == -np.inf

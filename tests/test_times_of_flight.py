@@ -227,3 +227,44 @@ def test_camera_rate_verified_on_every_scenario(planned_scenarios):
         assert np.max(rates) <= plan.limits.camera_rate_max * (1 + CAMERA_RATE_SLACK), name
         if res.camera_replans:
             assert any("camera_rate" in leg.active for leg in res.legs), name
+
+
+def test_knot_speed_cuts_hold_the_bound_exactly_and_a_slow_leg_between_fast_ones_is_not_stretched():
+    # a slow leg (1.5 m/s) between two fast ones (6 m/s), lock waypoints: QP (1) alone would pick
+    # knot speeds near the fast legs' and (2) could only answer by stretching the slow leg
+    lim = Limits(acc_max=3.0, jerk_max=4.0, drag=0.25, speed_max=8.0)
+    pts = [[0, 0, 5], [30, 0, 5], [42, 0, 5], [72, 0, 5]]
+    plan = _plan(pts, ["lock", "lock", "stop"], speeds=[6.0, 1.5, 6.0], limits=lim)
+    vl = clamp_leg_speeds(plan)
+    pr = problem_from_plan(plan, speed_limits=vl)
+    assert np.allclose(pr.knot_speed_max, [np.nan, 1.5, 1.5, np.nan], equal_nan=True)
+    tof = optimise_times_of_flight(pr, vl, lim)
+    ks = np.linalg.norm(tof.solution.knot_states[:, 1], axis=1)
+    assert np.all(ks[1:3] <= 1.5 * (1 + 1e-9))              # the cuts hold the knot speeds exactly
+    assert np.all(tof.ratios <= 1.0 + LIMIT_REL)            # every limit in continuous time
+    # the slow leg: 12 m at 1.5 m/s is 8 s at its bound; min jerk carries the fast legs' knot
+    # accelerations into it (a speed bulge), so it takes longer, but stays within 60 % of that
+    # (measured 12.5 s, its speed active)
+    assert 12 / 1.5 <= tof.durations[1] <= 1.6 * 12 / 1.5 and "speed" in tof.active[1]
+    # without the knot bounds (2) stretched every leg: 91 s in all against 29 s (measured)
+    tof0 = optimise_times_of_flight(problem_from_plan(plan), vl, lim)
+    assert tof0.total_s > 2.5 * tof.total_s and tof0.durations[1] > 2.5 * tof.durations[1]
+
+
+def test_whole_plan_parts_between_stops_are_independent():
+    # an interior stop separates (1) and (2): the whole plan equals its two parts planned alone
+    lim = Limits()
+    pts = [[0, 0, 3], [12, 2, 4], [20, 10, 5], [28, 4, 5], [40, 0, 4], [48, 8, 3]]
+    types = ["autonext", "lock", "stop", "autonext", "stop"]
+    plan = _plan(pts, types, speeds=[5.0, 3.0, 6.0, 4.0, 5.0], limits=lim)
+    whole = plan_trajectory(plan, horizon=None, camera_min_durations=np.zeros(5))
+    first = plan_trajectory(_plan(pts[:4], types[:3], speeds=[5.0, 3.0, 6.0], limits=lim), horizon=None,
+                            camera_min_durations=np.zeros(3))
+    second = plan_trajectory(_plan(pts[3:], types[3:], speeds=[4.0, 5.0], limits=lim), horizon=None,
+                             camera_min_durations=np.zeros(2))
+    d = np.array([leg.duration_s for leg in whole.legs])
+    assert np.allclose(d[:3], [leg.duration_s for leg in first.legs], rtol=1e-9)
+    assert np.allclose(d[3:], [leg.duration_s for leg in second.legs], rtol=1e-9)
+    for leg in whole.legs:   # no leg is held by a constraint of the other part
+        held = [int(a.split("@leg")[1]) for a in leg.active if "@leg" in a]
+        assert all((k <= 3) == (leg.index <= 3) for k in held), (leg.index, leg.active)
