@@ -724,6 +724,15 @@ class _BandedKKT:
         self.ok = info == 0
         self.P = P
 
+    @classmethod
+    def from_band(cls, band: np.ndarray, P) -> "_BandedKKT":
+        """From the upper band storage of P (``QPData.P_band``); P (dense or sparse) for refinement."""
+        self = cls.__new__(cls)
+        self.cf, info = _PBTRF(band, lower=0, overwrite_ab=0)
+        self.ok = info == 0
+        self.P = P
+        return self
+
     def _psolve(self, b: np.ndarray) -> np.ndarray:
         return _PBTRS(self.cf, b, lower=0)[0]
 
@@ -775,7 +784,7 @@ def _bandwidth(P) -> int:
 
 def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                       *, groups: np.ndarray | None = None, max_iter: int = 8,
-                      tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool]:
+                      tol: float = 1e-9, factor: "_BandedKKT | None" = None) -> tuple[np.ndarray, np.ndarray, bool]:
     """Exact solution from a guessed active set (OSQP's, or the previous solve's): KKT solves.
 
     Solves the equality-constrained KKT system on the working set W (:func:`kkt_on_active_set`);
@@ -785,9 +794,14 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     (``groups``: one ball or one corridor checkpoint; rows of a group are faces of one
     polyhedron) joins it, and the KKT system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
     the caller falls back to :func:`active_set_qp`.
+    factor: the banded factorisation of P (``_BandedKKT.from_band``) when the caller has it (the
+    solver keeps one per set of durations, for all its polishes and rounds).
     """
     banded = None
-    if P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
+    if factor is not None and factor.ok and P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
+        banded = factor
+        Acsr = A if isinstance(A, np.ndarray) else A.toarray()
+    elif P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
         if P.shape[0] >= BANDED_KKT_MIN:
             bw = _bandwidth(P)
             if 4 * bw <= P.shape[0]:
@@ -1166,10 +1180,12 @@ class MinJerkSolver:
         self.total_osqp_polish = 0
 
     # -- linear algebra
-    def _direct(self, qp: QPData) -> np.ndarray:
+    def _direct(self, qp: QPData, factor: "_BandedKKT | None" = None) -> np.ndarray:
         """The equality-constrained minimum: one banded Cholesky solve (block-tridiagonal P), O(N)."""
         if qp.free.size == 0:
             return np.zeros(0)
+        if factor is not None and factor.ok:
+            return factor._psolve(-qp.q[:, None])[:, 0]
         band = qp.P_band
         if band.shape[0] > 2:  # LAPACK pbsv, as solveh_banded calls it (ptsv for a tridiagonal band)
             _, x, info = _PBSV(band, -qp.q, lower=0, overwrite_ab=0, overwrite_b=1)
@@ -1214,7 +1230,7 @@ class MinJerkSolver:
         return None, None, status
 
     # -- main entry
-    def _qp_solve(self, qp: QPData, x0: np.ndarray) -> np.ndarray:
+    def _qp_solve(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None" = None) -> np.ndarray:
         """Exact QP solution when the equality-constrained minimum ``x0`` violates a row.
 
         1. The active set of the previous solve (the outer iterations of (2) change the
@@ -1232,7 +1248,7 @@ class MinJerkSolver:
         big = qp.free.size > self.osqp_max_vars
         if self._active_keys.size:
             W0 = np.isin(qp.row_keys, self._active_keys)
-            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups,
+            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups, factor=factor,
                                          max_iter=2 if big else self.warm_polish_iter)
             self.total_polish += 1
             if ok:
@@ -1245,7 +1261,8 @@ class MinJerkSolver:
         if xo is not None:
             ymax = float(np.max(yo)) if yo.size else 0.0
             guess = yo > 1e-6 * max(ymax, 1e-12)
-            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=self.polish_iter)
+            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=self.polish_iter,
+                                         factor=factor)
             self.total_polish += 1
             if ok:
                 self.total_osqp_polish += 1
@@ -1312,17 +1329,21 @@ class MinJerkSolver:
         new_cps: list = []
         cut_retry = False
         last_ok = None  # (qp, x, traj, exc) of the last corridor-checked solve; set before any retry uses it
+        factor = None
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, _layout=L)
+            if factor is None and L.nf >= BANDED_KKT_MIN and 4 * L.bw <= L.nf:
+                # P depends on the durations only: one banded Cholesky factor for every round and polish
+                factor = _BandedKKT.from_band(qp.P_band, qp.P_full)
             # the equality-constrained optimum is the solution when it satisfies every inequality
-            x0 = self._direct(qp)
+            x0 = self._direct(qp, factor)
             solves += 1  # one QP (1) solve per round: the direct solve, finished by _qp_solve if needed
             xf = x0
             if qp.A.shape[0] and np.any(qp.A @ x0 > qp.u + 1e-9 * (1 + np.abs(qp.u))):
                 xf = None
             if xf is None:
                 try:
-                    xf = self._qp_solve(qp, x0)
+                    xf = self._qp_solve(qp, x0, factor)
                 except MinJerkError:
                     if not new_cps:
                         raise
