@@ -139,6 +139,16 @@ def hermite_position_weights(tau: np.ndarray, durations: np.ndarray) -> np.ndarr
 
 
 # --------------------------------------------------------------------------- exact maxima
+@functools.lru_cache(maxsize=None)
+def _bernstein_matrix(K: int) -> np.ndarray:
+    """(K, K) B with ``b = B a``: the Bernstein coefficients on [0, 1] of the power coefficients a."""
+    B = np.zeros((K, K))
+    for j in range(K):
+        for k in range(j + 1):
+            B[j, k] = math.comb(j, k) / math.comb(K - 1, k)
+    return B
+
+
 def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False):
     """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
 
@@ -1075,12 +1085,27 @@ def trajectory_from_knots(x: np.ndarray, durations: np.ndarray) -> tuple[Piecewi
 
 
 def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np.ndarray):
-    """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius."""
+    """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius.
+
+    A segment whose Bernstein control points (in its scaled time) all lie inside the corridor's
+    cylinder lies inside it (the convex-hull property; the cylinder is convex): excursion 0,
+    without the root-finding.
+    """
     pr = problem
     S = pr.n_segments
     exc = np.zeros(S)
     taus = np.zeros(S)
     has = np.flatnonzero(np.isfinite(pr.corridor_radii))
+    if has.size == 0:
+        return exc, taus
+    T = np.asarray(durations, dtype=float)
+    K = coef.shape[2]
+    cs = coef[has] * T[has, None, None] ** np.arange(K)
+    ctrl = np.einsum("jk,sak->saj", _bernstein_matrix(K), cs) - pr.corridor_axes[has, 0][:, :, None]
+    ax = pr.corridor_axes[has, 1] - pr.corridor_axes[has, 0]
+    ax = ax / np.linalg.norm(ax, axis=1, keepdims=True)
+    d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax) ** 2
+    has = has[~np.all(d2 <= pr.corridor_radii[has, None] ** 2, axis=1)]
     if has.size == 0:
         return exc, taus
     A0 = pr.corridor_axes[has, 0]

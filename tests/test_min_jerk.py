@@ -6,7 +6,7 @@ import scipy.sparse as sp
 from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import (
     KnotKind, MinJerkProblem, MinJerkSolver, active_set_qp, assemble_qp, ball_polyhedron, batch_poly_max,
-    hermite_jerk_hessians, hermite_position_weights, problem_from_plan, solve_min_jerk,
+    hermite_jerk_hessians, hermite_position_weights, problem_from_plan, solve_min_jerk, squared_norm_coeffs,
 )
 from longtake.planning.polynomial import PiecewisePolynomial, poly_max_on_interval, quintic_hermite
 
@@ -296,3 +296,25 @@ def test_batch_poly_max_interior_maximum():
     vals, arg, inner = batch_poly_max(c, np.array([1.0, 2.0]), interior=True)
     assert vals == pytest.approx([0.0, 2.0]) and arg == pytest.approx([0.3, 2.0])
     assert inner[0] == pytest.approx(0.0, abs=1e-12) and inner[1] == -np.inf
+
+
+def test_corridor_screen_by_control_points_agrees_with_root_finding():
+    # random quintic segments around a corridor: the excursion with the convex-hull screen equals
+    # the one from root-finding on every segment (the screen only skips certified-inside ones)
+    from longtake.planning.min_jerk import MinJerkProblem, corridor_excursions
+    rng = np.random.default_rng(3)
+    S = 200
+    T = rng.uniform(0.5, 5.0, S)
+    coef = rng.normal(0.0, 0.4, (S, 3, 6)) / T[:, None, None] ** np.arange(6)
+    coef[:, 0, 0] += rng.uniform(0, 10, S)
+    axes = np.stack([np.zeros((S, 3)), np.tile([1.0, 0.0, 0.0], (S, 1))], axis=1)
+    radii = rng.uniform(0.3, 1.5, S)
+    pr = MinJerkProblem(np.zeros((S + 1, 3)) + np.arange(S + 1)[:, None] * [1.0, 0, 0], ("stop",) * (S + 1),
+                        [np.nan] * (S + 1), radii, axes)
+    exc, _ = corridor_excursions(pr, coef, T)
+    # reference: exact maxima of the squared distance without any screen
+    r = coef.copy()
+    d2 = squared_norm_coeffs(r[:, 1:, :])
+    ref = np.maximum(np.sqrt(np.maximum(batch_poly_max(d2, T)[0], 0.0)) - radii, 0.0)
+    assert np.allclose(exc, ref, atol=1e-12)
+    assert 0 < np.count_nonzero(ref) < S   # both kinds of segment are present
