@@ -747,7 +747,10 @@ class _BandedKKT:
         return _PBTRS(self.cf, b, lower=0)[0]
 
     def solve(self, q: np.ndarray, Ad: np.ndarray, u: np.ndarray, idx: np.ndarray, *, delta: float = 1e-10,
-              refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
+              refine: int = 3, keys: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+        """KKT solve on the rows ``idx`` of ``Ad``. keys: stable keys of those rows (the row's data
+        must not change while its key is the same, as for the rows of QP (1) at fixed durations):
+        the columns P^-1 a_i are then kept across calls, and only new rows cost a banded solve."""
         n = q.size
         w = idx.size
         r1, r2 = -q, u[idx]
@@ -755,7 +758,17 @@ class _BandedKKT:
             x = self._psolve(r1[:, None])[:, 0]
             return (x, np.zeros(0)) if np.all(np.isfinite(x)) else None
         Aw = Ad[idx]
-        Z = self._psolve(np.ascontiguousarray(Aw.T))
+        if keys is None:
+            Z = self._psolve(np.ascontiguousarray(Aw.T))
+        else:
+            cache = self.__dict__.setdefault("_zcache", {})
+            kl = keys.tolist()
+            new = [j for j, k in enumerate(kl) if k not in cache]
+            if new:
+                Zn = self._psolve(np.ascontiguousarray(Aw[new].T))
+                for c_, j in enumerate(new):
+                    cache[kl[j]] = Zn[:, c_]
+            Z = np.column_stack([cache[k] for k in kl])
         Sm = Aw @ Z
         Sm[np.arange(w), np.arange(w)] += delta
         lu, piv, info = _GETRF(Sm, overwrite_a=1)
@@ -794,7 +807,8 @@ def _bandwidth(P) -> int:
 
 def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
                       *, groups: np.ndarray | None = None, max_iter: int = 8,
-                      tol: float = 1e-9, factor: "_BandedKKT | None" = None) -> tuple[np.ndarray, np.ndarray, bool]:
+                      tol: float = 1e-9, factor: "_BandedKKT | None" = None,
+                      keys: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
     """Exact solution from a guessed active set (OSQP's, or the previous solve's): KKT solves.
 
     Solves the equality-constrained KKT system on the working set W (:func:`kkt_on_active_set`);
@@ -805,7 +819,8 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     polyhedron) joins it, and the KKT system is solved again, at most ``max_iter`` times. Returns ``(x, working, ok)``; not ok:
     the caller falls back to :func:`active_set_qp`.
     factor: the banded factorisation of P (``_BandedKKT.from_band``) when the caller has it (the
-    solver keeps one per set of durations, for all its polishes and rounds).
+    solver keeps one per set of durations, for all its polishes and rounds); keys: the rows'
+    stable keys, with which the factor keeps P^-1 a_i per row across its polishes.
     """
     banded = None
     if factor is not None and factor.ok and P.shape[0] + A.shape[0] <= 2 * DENSE_KKT_MAX:
@@ -829,7 +844,9 @@ def polish_active_set(P: sp.csc_matrix, q: np.ndarray, A, u: np.ndarray, working
     x = None
     for _ in range(max_iter):
         idx = np.flatnonzero(W)
-        res = banded.solve(q, Acsr, u, idx) if banded is not None else None
+        res = None
+        if banded is not None:
+            res = banded.solve(q, Acsr, u, idx, keys=None if keys is None or banded is not factor else keys[idx])
         if res is None:
             res = kkt_on_active_set(P, q, Acsr, u, idx)
         if res is None:
@@ -1273,7 +1290,7 @@ class MinJerkSolver:
         big = qp.free.size > self.osqp_max_vars
         if self._active_keys.size:
             W0 = np.isin(qp.row_keys, self._active_keys)
-            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups, factor=factor,
+            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups, factor=factor, keys=qp.row_keys,
                                          max_iter=2 if big else self.warm_polish_iter)
             self.total_polish += 1
             if ok:
@@ -1287,7 +1304,7 @@ class MinJerkSolver:
             ymax = float(np.max(yo)) if yo.size else 0.0
             guess = yo > 1e-6 * max(ymax, 1e-12)
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, guess, groups=groups, max_iter=self.polish_iter,
-                                         factor=factor)
+                                         factor=factor, keys=qp.row_keys)
             self.total_polish += 1
             if ok:
                 self.total_osqp_polish += 1
@@ -1378,11 +1395,15 @@ class MinJerkSolver:
                         # cuts tangent to the circle itself, which never exclude such a state
                         for s_, nrm_ in new_cps:
                             self.checkpoints[s_][-1, 1:] = nrm_
+                        if factor is not None:  # those rows keep their keys but not their data
+                            factor.__dict__.pop("_zcache", None)
                         cut_retry = True
                         continue
                     # still infeasible: drop them, keep the previous solution, report its excursion
                     for s_, _ in new_cps:
                         self.checkpoints[s_] = self.checkpoints[s_][:-1]
+                    if factor is not None:
+                        factor.__dict__.pop("_zcache", None)
                     self.refused_checkpoints += len(new_cps)
                     qp, x, traj, exc = last_ok
                     break
