@@ -761,14 +761,22 @@ class _BandedKKT:
         if keys is None:
             Z = self._psolve(np.ascontiguousarray(Aw.T))
         else:
-            cache = self.__dict__.setdefault("_zcache", {})
+            if "_zcache" not in self.__dict__:
+                self._zcache, self._zcols = {}, np.zeros((n, 64))
+            cache = self._zcache
             kl = keys.tolist()
             new = [j for j, k in enumerate(kl) if k not in cache]
             if new:
                 Zn = self._psolve(np.ascontiguousarray(Aw[new].T))
+                c0 = len(cache)
+                if c0 + len(new) > self._zcols.shape[1]:
+                    grown = np.zeros((n, 2 * (c0 + len(new))))
+                    grown[:, :c0] = self._zcols[:, :c0]
+                    self._zcols = grown
+                self._zcols[:, c0 : c0 + len(new)] = Zn
                 for c_, j in enumerate(new):
-                    cache[kl[j]] = Zn[:, c_]
-            Z = np.column_stack([cache[k] for k in kl])
+                    cache[kl[j]] = c0 + c_
+            Z = self._zcols[:, [cache[k] for k in kl]]
         Sm = Aw @ Z
         Sm[np.arange(w), np.arange(w)] += delta
         lu, piv, info = _GETRF(Sm, overwrite_a=1)
