@@ -189,7 +189,7 @@ def bench_wall_time(quick: bool) -> None:
     baseline = {}
     for N in Ns:
         fp = random_plan(N, seed=0)
-        reps = 5 if N <= 5 else 3 if N <= 50 else 1
+        reps = 5 if N <= 5 else 3 if N <= 200 else 1
         # baseline: dense closed form, O(N^3); predict before running it at large N
         pred = None if N <= 200 else baseline.get(200, 0.0) * (N / 200.0) ** 3
         if pred is None or pred <= TIME_LIMIT_S:
@@ -222,6 +222,33 @@ def bench_wall_time(quick: bool) -> None:
                   "minsnap closed form [s]", "longtake/minsnap"], rows))
     print("cpu/wall < 1 means the process waited for a core (a shared machine); the CPU time is the figure to")
     print("compare. cpu ms/leg flat under N_H = 5 means time linear in N. The ratio is wall over wall.")
+
+
+# ------------------------------------------------------------ 1b. linear growth
+def bench_linearity(quick: bool) -> None:
+    """CPU time under N_H = 5 against N on several seeds: the log-log slope (1 = linear)."""
+    Ns = (25, 50, 100, 200) if quick else (25, 50, 100, 200, 400)
+    seeds = (0, 1) if quick else (0, 1, 2)
+    print("\n== 1b. Growth with N under a receding horizon N_H = 5 (CPU time, seeds " + ", ".join(map(str, seeds)) + ") ==")
+    rows, xs, ys = [], [], []
+    for N in Ns:
+        cpus = []
+        for seed in seeds:
+            r = timed_plan(random_plan(N, seed=seed), 5, 1)
+            if r is None:
+                cpus.append(math.nan)
+                continue
+            cpus.append(r[1])
+        c = np.array(cpus)
+        ok = np.isfinite(c)
+        rows.append([str(N), " ".join(f"{x:.2f}" for x in c), f"{1e3 * np.mean(c[ok]) / N:.1f}",
+                     f"{1e3 * np.min(c[ok] / N):.1f}-{1e3 * np.max(c[ok] / N):.1f}"])
+        xs.append(N)
+        ys.append(float(np.sum(c[ok])))
+    print(_table(["N", "cpu per seed [s]", "mean cpu ms/leg", "range ms/leg"], rows))
+    slope = float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+    print(f"log-log slope of the total CPU time against N: {slope:.2f} (1: linear; a plan's cost per leg depends "
+          "on its content, hence several seeds)")
 
 
 # ------------------------------------------------------------------- 2. peers
@@ -359,18 +386,20 @@ def bench_fig5(quick: bool) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller N and fewer plans (about a minute)")
-    ap.add_argument("--only", default="time,peers,fig5", help="comma-separated parts: time, peers, fig5")
+    ap.add_argument("--only", default="time,lin,peers,fig5", help="comma-separated parts: time, lin, peers, fig5")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
-    unknown = parts - {"time", "peers", "fig5"}
+    unknown = parts - {"time", "lin", "peers", "fig5"}
     if unknown:
-        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, peers, fig5")
+        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, lin, peers, fig5")
     import platform
 
     print(f"longtake planning benchmark; python {platform.python_version()}, numpy {np.__version__}, "
           f"{os.cpu_count()} CPUs visible, BLAS threads 1")
     if "time" in parts:
         bench_wall_time(args.quick)
+    if "lin" in parts:
+        bench_linearity(args.quick)
     if "peers" in parts:
         bench_peers(args.quick)
     if "fig5" in parts:

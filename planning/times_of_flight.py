@@ -28,8 +28,12 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
    shrinking.
 
 The speed at a knot is shared by the two legs that meet there, so the bound of the
-neighbouring leg at a shared knot ("junction_speed") counts for both. Problem (2) is not
-convex: the result is a feasible, locally tight point, not a certified global optimum.
+neighbouring leg at a shared knot ("junction_speed") counts for both. Where QP (1) itself bounds
+every interior knot's speed (``MinJerkProblem.knot_speed_max``, set by the planner: beyond the
+paper), a leg whose speed peaks at a knot is not held there (shrinking it cannot raise the
+knot's speed past the QP's bound), so phase 3 judges a leg tight by its interior speed maximum
+and its other constraints; feasibility is always judged on every exact ratio. Problem (2) is
+not convex: the result is a feasible, locally tight point, not a certified global optimum.
 """
 from __future__ import annotations
 
