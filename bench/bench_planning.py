@@ -247,8 +247,11 @@ def bench_linearity(quick: bool) -> None:
         ys.append(float(np.sum(c[ok])))
     print(_table(["N", "cpu per seed [s]", "mean cpu ms/leg", "range ms/leg"], rows))
     slope = float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
-    print(f"log-log slope of the total CPU time against N: {slope:.2f} (1: linear; a plan's cost per leg depends "
-          "on its content, hence several seeds)")
+    big = np.array(xs) >= 50
+    slope50 = float(np.polyfit(np.log(np.array(xs)[big]), np.log(np.array(ys)[big]), 1)[0])
+    print(f"log-log slope of the total CPU time against N: {slope:.2f} over all N, {slope50:.2f} for N >= 50 "
+          "(1: linear). A plan's cost per leg depends on its content, hence several seeds; short plans are "
+          "cheaper per leg because their last window (kept whole, planned once) is a larger share of them.")
 
 
 # ------------------------------------------------------------------- 2. peers
