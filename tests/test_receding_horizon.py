@@ -137,3 +137,23 @@ def test_bad_camera_bounds_and_horizon_are_plan_errors():
         plan_trajectory(plan, camera_min_durations=np.array([1.0]))
     with pytest.raises(PlanError, match="horizon"):
         plan_trajectory(plan, horizon=0, camera_min_durations=_zeros(plan))
+
+
+def test_mixed_speeds_whole_plan_beats_stopping_everywhere():
+    # fast and slow legs alternating through lock waypoints: QP (1) alone chose knot speeds of
+    # the fast legs, (2) then stretched the slow ones (session 1: the whole plan flew longer than
+    # stopping at every waypoint). With the knot-speed bound in (1) the whole plan must be the
+    # shorter, and every slow leg close to its length / speed.
+    pts = [[0, 0, 5], [25, 0, 5], [35, 4, 5], [60, 4, 6], [70, 0, 6], [95, 0, 5], [104, 5, 5]]
+    speeds = [6.0, 1.5, 6.0, 1.5, 6.0, 1.5]
+    wps = [Waypoint("W0", pts[0])] + [Waypoint(f"W{i}", p, "lock" if i < 6 else "stop", speed=v)
+                                       for i, (p, v) in enumerate(zip(pts[1:], speeds), start=1)]
+    plan = FlightPlan(tuple(wps))
+    whole = plan_trajectory(plan, horizon=None, camera_min_durations=_zeros(plan))
+    stops = plan_trajectory(plan, horizon=1, camera_min_durations=_zeros(plan))
+    assert whole.duration_s < 0.95 * stops.duration_s
+    L = np.linalg.norm(np.diff(np.array(pts, float), axis=0), axis=1)
+    slow = [1, 3, 5]
+    d = np.array([leg.duration_s for leg in whole.legs])
+    assert np.all(d[slow] <= 1.6 * L[slow] / 1.5), d[slow] / (L[slow] / 1.5)
+    assert all(leg.max_speed <= leg.speed_limit * (1 + LIMIT_REL) for leg in whole.legs)
