@@ -120,7 +120,23 @@ def _run_plan(args: argparse.Namespace) -> int:
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png"))
+    _warn_camera_rate(args.scenario, m)
     return EXIT_OK
+
+
+def _warn_camera_rate(path: str, plan_metrics: dict) -> None:
+    """One line on stderr when the planned camera rate breaks camera_rate_max (the re-plans of
+    ``plan_trajectory`` could not lower it)."""
+    from longtake.planning.planner import CAMERA_RATE_SLACK
+
+    rate, lim = plan_metrics["camera_rate_max_deg_s"], plan_metrics["limits"]["camera_rate_max_deg"]
+    if rate > lim * (1.0 + CAMERA_RATE_SLACK):
+        legs = [leg["index"] for leg in plan_metrics["legs"]
+                if (leg.get("camera_rate_deg_s") or 0.0) > lim * (1.0 + CAMERA_RATE_SLACK)]
+        where = (f" on leg{'s' if len(legs) > 1 else ''} {', '.join(map(str, legs))}") if legs else ""
+        print(f"{path}: warning: the camera turns at up to {rate:.1f} deg/s{where}, above camera_rate_max "
+              f"{lim:g} deg/s: stretching those legs did not slow it (try another horizon or camera mode)",
+              file=sys.stderr)
 
 
 def _horizon_arg(text: str) -> int:
@@ -158,6 +174,7 @@ def _run_run(args: argparse.Namespace) -> int:
                       progress=not args.no_progress)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
+    _warn_camera_rate(args.scenario, res.metrics["plan"])
     bad = scn.expect.violations(res.metrics)
     if bad:
         for b in bad:

@@ -80,6 +80,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
                 "max_acc": leg.max_acc, "max_jerk": leg.max_jerk,
                 "corridor_excursion_m": leg.corridor_excursion_m,
                 "autonext_distance_m": leg.autonext_distance_m,
+                "camera_rate_deg_s": float(np.degrees(cam_rates[leg.index - 1])) if cam_rates.size == len(r.legs) else None,
             }
             for leg in r.legs
         ],

@@ -116,7 +116,9 @@ def plan_trajectory(
     the actual camera references (``camera_reference``) are built and every leg whose largest
     rate exceeds ``limits.camera_rate_max`` by more than ``CAMERA_RATE_SLACK`` gets its lower
     bound raised to ``duration * rate / limit * 1.02`` and the plan is re-planned, at most
-    this many rounds.  None: 4 when the bounds are computed here, 0 when they are given.
+    this many rounds.  None: 4 when the bounds are computed here, 0 when they are given. A
+    re-plan that does not lower the largest rate (or has no feasible times of flight) ends the
+    rounds, and the plan with the lowest rate is kept (its rate is in the report).
     """
     t0 = time.perf_counter()
     N = plan.n_legs
@@ -138,18 +140,30 @@ def plan_trajectory(
     rounds = (4 if camera_min_durations is None else 0) if camera_rounds is None else int(camera_rounds)
     replans = 0
     lim_rate = plan.limits.camera_rate_max
+    best = None  # (largest rate excess, plan, replans): the plan kept if the re-plans stop helping
     while rounds > 0:
         from .camera_reference import camera_reference, max_rates
 
         rates = np.asarray(max_rates(camera_reference(plan, hr.trajectory), rate_hz=100.0), dtype=float)
         over = rates > lim_rate * (1.0 + CAMERA_RATE_SLACK)
+        excess = float(np.max(rates)) / lim_rate
+        if best is not None and excess > best[0] * (1.0 - 1e-3):
+            # stretching did not lower the rate (a leg that starts or ends moving wanders, and its
+            # tangent heading turns, the longer it lasts): keep the best plan found
+            hr, replans = best[1], best[2]
+            break
+        best = (excess, hr, replans)
         if not np.any(over) or replans == rounds:
             break
         # the rate scales about as 1 / duration: stretch the offending legs, a little beyond
         cam = np.where(over, np.maximum(cam, hr.durations * rates / lim_rate * 1.02), cam)
         # re-planned from scratch: a warm start from the previous durations (found under
         # different bounds, their window ends passed through, not stopped) ends in worse points
-        hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+        try:
+            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+        except PlanError:
+            hr = best[1]  # the stretched bounds have no feasible times of flight: keep the best plan
+            break
         qp_solves += hr.qp_solves
         replans += 1
     whole = nh is None or N + 1 < int(nh) + 2

@@ -58,6 +58,24 @@ def test_plan_horizon_override_changes_the_plan(tmp_path):
     assert not (tmp_path / "a" / "plan.png").exists()
 
 
+def test_unreachable_camera_rate_is_planned_with_a_warning(tmp_path, capsys):
+    # example2 with N_H = 2: a tangent heading through a sharp lock corner turns at ~81 deg/s
+    # (limit 30), and stretching the leg turns it faster (~119 deg/s). Session 1 escalated the
+    # stretch (330 s of flight); now the plan with the lowest rate is kept, and a warning says so.
+    out = tmp_path / "ex2h2"
+    assert main(["plan", str(SCN / "example2.yaml"), "--out", str(out), "--horizon", "2", "--no-plot"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "warning" in err[0] and "camera_rate_max 30 deg/s" in err[0] and "leg 2" in err[0]
+    m = json.loads((out / "metrics.json").read_text())["plan"]
+    assert m["duration_s"] < 25.0
+    rates = [leg["camera_rate_deg_s"] for leg in m["legs"]]
+    assert max(rates) == pytest.approx(m["camera_rate_max_deg_s"])
+    assert m["margins"]["camera_rate_deg_s"] < 0
+    # the default horizon (3) meets the camera rate: no warning
+    assert main(["plan", str(SCN / "example2.yaml"), "--out", str(tmp_path / "ex2"), "--no-plot"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_run_headless_writes_flight_outputs(tmp_path, capsys):
     out = tmp_path / "orbit"
     assert main(["run", str(SCN / "orbit_short.yaml"), "--out", str(out), "--no-video", "--no-progress"]) == 0
