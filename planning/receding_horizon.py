@@ -5,7 +5,9 @@ window W_i..W_{i+N_H} (times of flight (2) on the minimum-jerk QP (1)), with the
 waypoint forced to stop and, from the second window on, its first waypoint replaced by the
 constrained state P_i (position, velocity and acceleration at the end of the piece kept so far).
 Only the window's first piece is kept; the window then moves by one waypoint, until it holds the
-plan's final waypoint, when the whole window is kept. Continuity at each junction holds by
+plan's final waypoint, when the whole window is kept. A window ends at the first interior stop
+of the plan, and one that ends there is also kept whole (the stop separates the problem: nothing
+beyond it could change these legs; a departure from the paper, which re-plans them). Continuity at each junction holds by
 construction (the constrained state is the previous piece's end state, exactly).
 
 Online option: the first piece of every window must last at least the measured planning time
@@ -106,6 +108,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     next_stop = np.full(N + 1, N)  # the first stop (or the end) after each waypoint
     for j in range(N - 1, 0, -1):
         next_stop[j - 1] = j if is_stop[j] else next_stop[j]
+    slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
     pieces: list[PiecewisePolynomial] = []
     durations, active, exc = [], [], []
     dist = np.full(N + 1, np.nan)
@@ -121,7 +124,6 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     i = 0
     while True:
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
-        slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
         lo = cam.copy()
         if online:
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
