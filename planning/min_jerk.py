@@ -733,6 +733,12 @@ class _BandedKKT:
         self.cf, info = _PBTRF(ab, lower=0, overwrite_ab=1)
         self.ok = info == 0
         self.P = P
+        self.forget_columns()
+
+    def forget_columns(self) -> None:
+        """Drop the kept columns P^-1 a_i (rows whose data changed under the same key)."""
+        self._zcache: dict[int, int] = {}
+        self._zcols = np.zeros((self.cf.shape[1], 64))
 
     @classmethod
     def from_band(cls, band: np.ndarray, P) -> "_BandedKKT":
@@ -741,6 +747,7 @@ class _BandedKKT:
         self.cf, info = _PBTRF(band, lower=0, overwrite_ab=0)
         self.ok = info == 0
         self.P = P
+        self.forget_columns()
         return self
 
     def _psolve(self, b: np.ndarray) -> np.ndarray:
@@ -761,8 +768,6 @@ class _BandedKKT:
         if keys is None:
             Z = self._psolve(np.ascontiguousarray(Aw.T))
         else:
-            if "_zcache" not in self.__dict__:
-                self._zcache, self._zcols = {}, np.zeros((n, 64))
             cache = self._zcache
             kl = keys.tolist()
             new = [j for j, k in enumerate(kl) if k not in cache]
@@ -1404,14 +1409,14 @@ class MinJerkSolver:
                         for s_, nrm_ in new_cps:
                             self.checkpoints[s_][-1, 1:] = nrm_
                         if factor is not None:  # those rows keep their keys but not their data
-                            factor.__dict__.pop("_zcache", None)
+                            factor.forget_columns()
                         cut_retry = True
                         continue
                     # still infeasible: drop them, keep the previous solution, report its excursion
                     for s_, _ in new_cps:
                         self.checkpoints[s_] = self.checkpoints[s_][:-1]
                     if factor is not None:
-                        factor.__dict__.pop("_zcache", None)
+                        factor.forget_columns()
                     self.refused_checkpoints += len(new_cps)
                     qp, x, traj, exc = last_ok
                     break
