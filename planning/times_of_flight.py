@@ -48,6 +48,7 @@ from .polynomial import poly_derivative
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios", "CONSTRAINT_NAMES"]
 
 CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
+LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
 NC = len(CONSTRAINT_NAMES)
 
 
@@ -56,8 +57,10 @@ class TimesOfFlight:
     """Result of (2).
 
     durations: (S,) times of flight [s].  active: per leg, the constraints active within the
-    tolerance ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or
-    "min_time" for the lower bound).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
+    tolerance in time of flight (shrinking the leg by ``tol`` would reach them by the scaling law:
+    ratio >= 1 - tol for speeds, (1 - tol)^2 for the acceleration, (1 - tol)^3 for the jerk):
+    "speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or "min_time"
+    for the lower bound.  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
     (one QP (1) solve each).  ratios: (S, 6) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     """
@@ -332,8 +335,14 @@ def optimise_times_of_flight(
                     if J[c, s_] < -1e-6:
                         blocked_by[s_].add(f"{CONSTRAINT_NAMES[c % NC]}@{c // NC}")
         converged = bool(np.all((rmax >= 1.0 - tol) | (dt <= lo * (1 + 1e-9))))
+    # active within the tolerance in time of flight, the quantity (2) minimises: by the scaling
+    # law, shrinking a leg by tol reaches a speed bound from r >= 1 - tol, an acceleration bound
+    # from r >= (1 - tol)^2 and a jerk bound from r >= (1 - tol)^3 (a leg at 0.986 of its jerk
+    # bound is 0.5 % of its duration from it, and phase 3 stops moving it)
+    close = r >= (1.0 - tol) ** LAW_EXPONENTS[None, :]
+    own = [[CONSTRAINT_NAMES[k] for k in range(NC) if close[s_, k]] for s_ in range(S)]
+    converged = bool(np.all(np.any(close, axis=1) | (dt <= lo * (1 + 1e-9)))) or converged
     active = []
-    own = [[CONSTRAINT_NAMES[k] for k in range(NC) if r[s_, k] >= 1.0 - tol] for s_ in range(S)]
     for s_ in range(S):
         names = list(own[s_])
         if dt[s_] <= lo[s_] * (1 + 1e-9) + 1e-12:

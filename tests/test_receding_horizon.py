@@ -157,3 +157,13 @@ def test_mixed_speeds_whole_plan_beats_stopping_everywhere():
     d = np.array([leg.duration_s for leg in whole.legs])
     assert np.all(d[slow] <= 1.6 * L[slow] / 1.5), d[slow] / (L[slow] / 1.5)
     assert all(leg.max_speed <= leg.speed_limit * (1 + LIMIT_REL) for leg in whole.legs)
+
+
+@pytest.mark.parametrize("horizon", [None, 1, 2, 3, 5])
+def test_every_leg_ends_with_an_active_constraint(horizon):
+    # issue 2: every leg ends with at least one constraint active within 1 % (of its time of
+    # flight, by the scaling law), or is named as held by another leg's constraint
+    for plan in (_plan(PTS8, TYPES8), _plan(PTS8, TYPES8, wind=(2.0, -1.0, 0.0))):
+        res = plan_trajectory(plan, horizon=horizon, camera_min_durations=_zeros(plan))
+        for leg in res.legs:
+            assert leg.active, (horizon, leg.index)
