@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from longtake.sim.vehicle import VehicleState
+if TYPE_CHECKING:  # the scenario loader imports SensorNoise: no MuJoCo for `longtake check`
+    from longtake.sim.vehicle import VehicleState
 
 __all__ = ["SensorNoise", "NoisySensor"]
 
@@ -94,4 +96,4 @@ class NoisySensor:
             quat = _matrix_to_quat_wxyz(R)
         else:
             quat = s.quat_wxyz
-        return VehicleState(s.t, s.position + e[0:3], s.velocity + e[3:6], quat, s.omega_body + e[9:12], R)
+        return type(s)(s.t, s.position + e[0:3], s.velocity + e[3:6], quat, s.omega_body + e[9:12], R)
