@@ -97,3 +97,12 @@ def test_real_process_prints_no_traceback(tmp_path):
         f"{p}: waypoints[1].type: unknown waypoint type 'autonxt' (a string) (did you mean 'autonext'?); "
         "expected one of stop, lock, autonext"
     )
+
+
+def test_the_scenario_loader_does_not_import_mujoco():
+    # `longtake check` validates files without the simulator (MuJoCo costs ~0.3 s to import)
+    import subprocess
+    import sys
+
+    code = "import sys, longtake.scenario; sys.exit(1 if 'mujoco' in sys.modules else 0)"
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
