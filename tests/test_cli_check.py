@@ -101,8 +101,5 @@ def test_real_process_prints_no_traceback(tmp_path):
 
 def test_the_scenario_loader_does_not_import_mujoco():
     # `longtake check` validates files without the simulator (MuJoCo costs ~0.3 s to import)
-    import subprocess
-    import sys
-
     code = "import sys, longtake.scenario; sys.exit(1 if 'mujoco' in sys.modules else 0)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
