@@ -230,7 +230,7 @@ def bench_linearity(quick: bool) -> None:
     Ns = (25, 50, 100, 200) if quick else (25, 50, 100, 200, 400)
     seeds = (0, 1) if quick else (0, 1, 2)
     print("\n== 1b. Growth with N under a receding horizon N_H = 5 (CPU time, seeds " + ", ".join(map(str, seeds)) + ") ==")
-    rows, xs, ys = [], [], []
+    rows, xs, ys, per_leg = [], [], [], []
     for N in Ns:
         cpus = []
         for seed in seeds:
@@ -245,6 +245,7 @@ def bench_linearity(quick: bool) -> None:
                      f"{1e3 * np.min(c[ok] / N):.1f}-{1e3 * np.max(c[ok] / N):.1f}"])
         xs.append(N)
         ys.append(float(np.sum(c[ok])))
+        per_leg.append(1e3 * c[ok] / N)
     print(_table(["N", "cpu per seed [s]", "mean cpu ms/leg", "range ms/leg"], rows))
     slope = float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
     big = np.array(xs) >= 50
@@ -252,6 +253,32 @@ def bench_linearity(quick: bool) -> None:
     print(f"log-log slope of the total CPU time against N: {slope:.2f} over all N, {slope50:.2f} for N >= 50 "
           "(1: linear). A plan's cost per leg depends on its content, hence several seeds; short plans are "
           "cheaper per leg because their last window (kept whole, planned once) is a larger share of them.")
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        return
+    RENDERS.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=120)
+    for N, v in zip(xs, per_leg):
+        ax.plot([N] * len(v), v, "o", color="0.6", ms=4)
+    ax.plot(xs, [float(np.mean(v)) for v in per_leg], "-o", color="C0", label="mean over the seeds")
+    ax.set_xscale("log")
+    ax.set_xticks(xs, [str(n) for n in xs])
+    ax.minorticks_off()
+    ax.set_xlabel("legs N")
+    ax.set_ylabel("CPU per leg [ms]")
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"receding horizon N_H = 5: cost per leg (log-log slope {slope50:.2f} for N >= 50)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = RENDERS / "planning_growth.png"
+    fig.savefig(out)
+    plt.close(fig)
+    print(f"saved {out.relative_to(ROOT)}")
 
 
 # ------------------------------------------------------------------- 2. peers
