@@ -504,6 +504,7 @@ class _Layout:
         self.n_ball_rows = r0
         self.speed_knots = [k for k, kind in enumerate(pr.kinds)
                             if kind in (KnotKind.AUTONEXT, KnotKind.LOCK) and np.isfinite(pr.knot_speed_max[k])]
+        self.speed_knots_arr = np.array(self.speed_knots, dtype=np.int64)
         cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
         self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
         self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
@@ -535,53 +536,50 @@ class _Layout:
         if key == self._rows_key:
             return self._rows
         # knot-speed cuts n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k] (unit n): after the balls
-        srows, scols, svals, sub, skeys = [], [], [], [], []
         r0 = self.n_ball_rows
-        for k, C in sorted(cuts.items()):
-            F = C.shape[0]
-            srows.append(np.repeat(np.arange(r0, r0 + F), 3))
-            scols.append(np.tile(_var(k, 1, np.arange(3)), F))
-            svals.append(C.reshape(-1))
-            sub.append(np.full(F, (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[k]))
-            skeys.append(_SPEED_KEY + k * 64 + np.arange(F))
-            r0 += F
-        cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
-        pre_rows = np.concatenate([self.ball_rows, cat(srows, int)])
-        pre_cols = np.concatenate([self.ball_cols, cat(scols, int)])
-        pre_vals = np.concatenate([self.ball_vals, cat(svals, float)])
-        pre_ub = np.concatenate([self.ball_ub, cat(sub, float)])
-        pre_keys = np.concatenate([self.ball_keys, cat(skeys, np.int64)])
-        seg, frac, rn, roff, rcp, rkeys = [], [], [], [], [], []
-        ncp = 0
-        for s_, cp in enumerate(cps):
-            if cp.shape[0] == 0 or not np.isfinite(pr.corridor_radii[s_]):
-                continue
-            A0 = pr.corridor_axes[s_, 0]
-            for c in range(cp.shape[0]):
-                nrm = cp[c, 1:]
-                if np.any(nrm):
-                    # a cutting plane tangent to the corridor's circle, orthogonal to the radial
-                    # direction n of the excursion found there: n . (p - A) <= r
-                    Nn = nrm[None, :]
-                    off = np.array([nrm @ A0 + pr.corridor_radii[s_]])
-                else:
-                    Nn = self.corr_normals[s_]  # the inscribed polygon
-                    off = self.corr_offsets[s_]
-                F = Nn.shape[0]
-                seg.append(s_)
-                frac.append(cp[c, 0])
-                rn.append(Nn)
-                roff.append(off)
-                rcp.append(np.full(F, ncp))
-                rkeys.append(_CORRIDOR_KEY + ((s_ * 4096 + c) * 64 + np.arange(F)))
-                ncp += 1
+        ks = sorted(cuts)
+        if ks:
+            Fk = np.array([cuts[k].shape[0] for k in ks], dtype=np.int64)
+            kr = np.repeat(np.array(ks, dtype=np.int64), Fk)  # the knot of each cut
+            loc = np.arange(kr.size) - np.repeat(np.cumsum(Fk) - Fk, Fk)  # its index at the knot
+            srows = np.repeat(r0 + np.arange(kr.size), 3)
+            scols = _var(np.repeat(kr, 3), 1, np.tile(np.arange(3), kr.size))
+            svals = np.concatenate([cuts[k] for k in ks]).reshape(-1)
+            sub = (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[kr]
+            skeys = _SPEED_KEY + kr * 64 + loc
+            r0 += int(kr.size)
+        else:
+            srows = scols = skeys = np.zeros(0, dtype=np.int64)
+            svals = sub = np.zeros(0)
+        pre_rows = np.concatenate([self.ball_rows, srows])
+        pre_cols = np.concatenate([self.ball_cols, scols])
+        pre_vals = np.concatenate([self.ball_vals, svals])
+        pre_ub = np.concatenate([self.ball_ub, sub])
+        pre_keys = np.concatenate([self.ball_keys, skeys.astype(np.int64)])
+        # corridor checkpoints, in segment order: a cutting plane tangent to the corridor's
+        # circle, orthogonal to the radial direction n of the excursion found there,
+        # n . (p - A) <= r (one row), or, for n = 0, the inscribed polygon (corridor_faces rows)
+        used = [s_ for s_, cp in enumerate(cps) if cp.shape[0] and np.isfinite(pr.corridor_radii[s_])]
+        ncp = int(sum(cps[s_].shape[0] for s_ in used))
         nb = r0
         if ncp:
-            seg = np.array(seg)
-            frac = np.array(frac)
-            rn = np.concatenate(rn)
-            roff = np.concatenate(roff)
-            rcp = np.concatenate(rcp)
+            allc = np.concatenate([cps[s_] for s_ in used])
+            seg = np.repeat(np.array(used, dtype=np.int64), [cps[s_].shape[0] for s_ in used])
+            cidx = np.concatenate([np.arange(cps[s_].shape[0]) for s_ in used])
+            frac = allc[:, 0]
+            nrm = allc[:, 1:]
+            poly = ~np.any(nrm != 0.0, axis=1)
+            F = np.where(poly, pr.corridor_faces, 1)
+            rcp = np.repeat(np.arange(ncp), F)
+            local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
+            rn = nrm[rcp].copy()
+            roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
+            roff = roff[rcp]
+            for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
+                sel = rcp == c
+                rn[sel] = self.corr_normals[seg[c]]
+                roff[sel] = self.corr_offsets[seg[c]]
+            rkeys = [_CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)]
             R = rn.shape[0]
             jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
             rseg = seg[rcp]
@@ -1155,6 +1153,28 @@ def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np
 
 
 # --------------------------------------------------------------------------- the solver
+@dataclass(frozen=True)
+class _SubQP:
+    """One block of a QP that separates at interior stops (the fields of :class:`QPData` a solve needs)."""
+
+    P_full: sp.csc_matrix
+    P: sp.csc_matrix
+    q: np.ndarray
+    A: sp.csc_matrix
+    l: np.ndarray
+    u: np.ndarray
+    row_keys: np.ndarray
+
+
+class _OsqpState:
+    """An OSQP set-up, its sparsity pattern and warm start (one per block solved alone)."""
+
+    def __init__(self) -> None:
+        self._osqp = None
+        self._pattern = None
+        self._warm = None
+
+
 class MinJerkSolver:
     """Stateful solver of QP (1) for one problem: OSQP set up once, updated and warm-started.
 
@@ -1171,7 +1191,8 @@ class MinJerkSolver:
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
-                 eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01) -> None:
+                 eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01,
+                 split_at_stops: bool = True) -> None:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
@@ -1192,7 +1213,7 @@ class MinJerkSolver:
         # independent blocks: each gets its own solver (small, well-conditioned QPs, warm starts
         # per block), and a block whose durations did not change is not solved again
         K = problem.n_knots
-        cuts = [k for k in range(1, K - 1) if problem.kinds[k] is KnotKind.STOP]
+        cuts = [k for k in range(1, K - 1) if problem.kinds[k] is KnotKind.STOP] if split_at_stops else []
         self._blocks: list[tuple[int, int, MinJerkSolver]] = []
         if cuts:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
@@ -1206,6 +1227,26 @@ class MinJerkSolver:
                 self._blocks.append((a, b, MinJerkSolver(sub, **opts)))
         else:
             self._layout = _Layout(problem)
+            # solved jointly (split_at_stops=False), the QP still separates at interior stops:
+            # the block of each segment and free variable, so that the polish corrects every
+            # block at once and a block it does not finish is solved alone
+            stops = np.zeros(K, dtype=np.int64)
+            stops[1:-1] = [kind is KnotKind.STOP for kind in problem.kinds[1:-1]]
+            self._seg_block = np.cumsum(stops)[:-1]  # segment s starts after the stops at knots 1..s
+            self.n_blocks = int(self._seg_block[-1]) + 1 if K > 1 else 1
+            knot_block = np.concatenate([[0], self._seg_block])  # knot k >= 1: the block of segment k - 1
+            vb = knot_block[self._layout.free // 9]  # non-decreasing: the variables are knot-major
+            self._var_block = vb
+            self._block_nf = np.bincount(vb, minlength=self.n_blocks).astype(np.int64)
+            self._block_v0 = np.concatenate([[0], np.cumsum(self._block_nf)[:-1]]).astype(np.int64)
+            # where each entry of P (CSC order, fixed by the problem) goes in its block's dense matrix
+            L = self._layout
+            pc = np.repeat(np.arange(L.nf), np.diff(L.p_indptr))
+            pb = vb[pc]
+            self._p_off = np.concatenate([[0], np.cumsum(self._block_nf**2)]).astype(np.int64)
+            self._p_flat = (self._p_off[pb] + (L.p_indices - self._block_v0[pb]) * self._block_nf[pb]
+                            + (pc - self._block_v0[pb]))
+            self._p_size = int(self._p_off[-1])
         self.reset()
 
     def reset(self) -> None:
@@ -1225,6 +1266,12 @@ class MinJerkSolver:
         self._osqp = None
         self._pattern = None
         self._warm = None
+        self._block_osqp: dict[int, _OsqpState] = {}
+        self._block_active: dict[int, np.ndarray] = {}
+        self._block_cache: dict[int, tuple] = {}
+        self._ex_key = None
+        self._ex = None
+        self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
         self._active_keys = np.zeros(0, dtype=np.int64)
         self.total_active_set = 0
         self.refused_checkpoints = 0
@@ -1252,40 +1299,44 @@ class MinJerkSolver:
         except np.linalg.LinAlgError:
             return spla.spsolve(qp.P_full, -qp.q)
 
-    def _osqp_solve(self, qp: QPData, x0: np.ndarray):
+    def _osqp_solve(self, qp: "QPData | _SubQP", x0: np.ndarray, state=None):
         """OSQP on the reduced QP, shifted to the equality-constrained minimum ``x0``.
 
         In ``d = x - x0`` the QP is ``min 1/2 d^T P d`` s.t. ``A d <= u - A x0`` (``P x0 + q = 0``):
         its data are of the size of the correction, not of the waypoints' coordinates, which
         OSQP's relative tolerances need. Set up once per sparsity pattern, then updated and
         warm-started (x and y of the last solve). Returns ``(x, y, status)``, x None on failure.
+        state: where the OSQP object, its pattern and warm start are kept (default: this solver;
+        a block solved alone keeps its own).
         """
+        st = self if state is None else state
         pattern = (qp.A.indptr.tobytes(), qp.A.indices.tobytes())
         ub = qp.u - qp.A @ x0
-        if self._osqp is None or pattern != self._pattern:
-            self._osqp = osqp.OSQP()
-            self._osqp.setup(qp.P, np.zeros(qp.q.size), qp.A, qp.l, ub, verbose=False, eps_abs=self.eps,
-                             eps_rel=self.eps, polishing=False, max_iter=self.osqp_max_iter, scaling=10,
-                             warm_starting=True)
-            self._pattern = pattern
-            if self._warm is not None and self._warm[0].size == qp.P.shape[0]:
-                self._osqp.warm_start(x=self._warm[0] - x0)
+        if st._osqp is None or pattern != st._pattern:
+            st._osqp = osqp.OSQP()
+            st._osqp.setup(qp.P, np.zeros(qp.q.size), qp.A, qp.l, ub, verbose=False, eps_abs=self.eps,
+                           eps_rel=self.eps, polishing=False, max_iter=self.osqp_max_iter, scaling=10,
+                           warm_starting=True)
+            st._pattern = pattern
+            if st._warm is not None and st._warm[0].size == qp.P.shape[0]:
+                st._osqp.warm_start(x=st._warm[0] - x0)
         else:
-            self._osqp.update(Px=qp.P.data, Ax=qp.A.data, u=ub)
-            if self._warm is not None:
-                self._osqp.warm_start(x=self._warm[0] - x0, y=self._warm[1])
-        res = self._osqp.solve(raise_error=False)
+            st._osqp.update(Px=qp.P.data, Ax=qp.A.data, u=ub)
+            if st._warm is not None and st._warm[0].size == qp.P.shape[0]:
+                st._osqp.warm_start(x=st._warm[0] - x0, y=st._warm[1])
+        res = st._osqp.solve(raise_error=False)
         self.total_osqp += 1
         status = str(res.info.status)
         if res.x is not None and np.all(np.isfinite(res.x)) and "infeasible" not in status:
             x = res.x + x0
-            self._warm = (x.copy(), res.y.copy())
+            st._warm = (x.copy(), res.y.copy())
             return x, res.y, status
-        self._warm = None
+        st._warm = None
         return None, None, status
 
     # -- main entry
-    def _qp_solve(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None" = None) -> np.ndarray:
+    def _qp_solve(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None" = None,
+                  T: np.ndarray | None = None) -> np.ndarray:
         """Exact QP solution when the equality-constrained minimum ``x0`` violates a row.
 
         1. The active set of the previous solve (the outer iterations of (2) change the
@@ -1299,20 +1350,121 @@ class MinJerkSolver:
            (:func:`active_set_qp`), warm-started from OSQP's set, finishes exactly (and
            certifies infeasibility).
         """
+        if self._blocks or self.n_blocks == 1:
+            return self._qp_solve_one(qp, x0, factor)
+        return self._qp_solve_joint(qp, x0, factor, T)
+
+    def _row_blocks(self, keys: np.ndarray) -> np.ndarray:
+        """The block of each inequality row, from its key (ball and speed rows: a knot; corridor rows: a segment)."""
+        keys = np.asarray(keys, dtype=np.int64)
+        corr = keys >= _CORRIDOR_KEY
+        spd = (keys >= _SPEED_KEY) & ~corr
+        knot = np.where(spd, keys - _SPEED_KEY, keys) // 64
+        seg = np.where(corr, (keys - _CORRIDOR_KEY) // (64 * 4096), np.maximum(knot - 1, 0))
+        return self._seg_block[seg]
+
+    def _qp_solve_joint(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None",
+                        T: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`_qp_solve` for a QP that separates at interior stops into several blocks.
+
+        The blocks share no variable (the stops fix every state between them), so each block
+        the equality-constrained minimum ``x0`` violates is finished alone, from its own
+        previous active set, as :meth:`_qp_solve_one` finishes a whole problem (the exact
+        polish on its dense KKT system, then OSQP warm-started per block, then the dual
+        active-set method); a block whose durations and rows are those of its last solve keeps
+        its last solution. Everything else of the solve (assembly, the banded factor and direct
+        solve, trajectory, corridors, maxima) is one set of array operations over all blocks.
+        """
+        ex = self._extraction(qp)
+        nf_b, v0 = self._block_nf, self._block_v0
+        viol = qp.A @ x0 > qp.u + 1e-9 * (1 + np.abs(qp.u))
+        todo = np.unique(ex["rb"][viol])
+        x = x0.copy()
+        Pbuf = Abuf = None
+        for b in todo.tolist():
+            rows = ex["rows"][b]
+            keys_b = qp.row_keys[rows]
+            a_, e_ = v0[b], v0[b] + nf_b[b]
+            sig = (None if T is None else T[self._seg_block == b].tobytes(), keys_b.tobytes(), self._rows_gen)
+            hit = self._block_cache.get(b)
+            if hit is not None and hit[0] == sig:
+                x[a_:e_] = hit[1]
+                continue
+            if Pbuf is None:
+                Pbuf = np.zeros(self._p_size)
+                Pbuf[self._p_flat] = qp.P_full.data
+                Abuf = np.zeros(ex["a_size"])
+                Abuf[ex["a_flat"]] = qp.A.data
+            n_b = int(nf_b[b])
+            Pb = Pbuf[self._p_off[b] : self._p_off[b] + n_b * n_b].reshape(n_b, n_b)
+            Ab = Abuf[ex["a_off"][b] : ex["a_off"][b] + rows.size * n_b].reshape(rows.size, n_b)
+            qb, ub = qp.q[a_:e_], qp.u[rows]
+            W0 = np.isin(keys_b, self._block_active.get(b, np.zeros(0, dtype=np.int64)))
+            xb, Wb, ok = polish_active_set(Pb, qb, Ab, ub, W0, groups=keys_b // 64, max_iter=self.warm_polish_iter)
+            self.total_polish += 1
+            if ok:
+                self.total_warm_polish += 1
+            else:
+                Pc = sp.csc_matrix(Pb)
+                sub = _SubQP(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), np.full(rows.size, -np.inf), ub,
+                             keys_b)
+                xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, _OsqpState()),
+                                             polish_first=False)
+            x[a_:e_] = xb
+            self._block_active[b] = keys_b[Wb]
+            self._block_cache[b] = (sig, xb.copy())
+        self._active_keys = np.concatenate([self._block_active.get(b, np.zeros(0, dtype=np.int64))
+                                            for b in range(self.n_blocks)])
+        return x
+
+    def _extraction(self, qp: QPData) -> dict:
+        """Where each entry of A goes in its block's dense matrix (per row structure, cached)."""
+        pat = (qp.A.indptr.tobytes(), qp.A.indices.tobytes(), qp.row_keys.tobytes())
+        if self._ex_key == pat:
+            return self._ex
+        rb = self._row_blocks(qp.row_keys)
+        m = rb.size
+        order = np.argsort(rb, kind="stable")
+        counts = np.bincount(rb, minlength=self.n_blocks)
+        starts = np.concatenate([[0], np.cumsum(counts)])
+        rows = [order[starts[b] : starts[b + 1]] for b in range(self.n_blocks)]
+        rpos = np.zeros(m, dtype=np.int64)
+        rpos[order] = np.arange(m) - starts[rb[order]]
+        A = qp.A
+        cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+        r = A.indices
+        cb = self._var_block[cols]
+        if np.any(cb != rb[r]):
+            raise MinJerkError("a row of QP (1) couples two stop-separated blocks")
+        a_off = np.concatenate([[0], np.cumsum(counts * self._block_nf)])
+        a_flat = a_off[cb] + rpos[r] * self._block_nf[cb] + (cols - self._block_v0[cb])
+        self._ex_key = pat
+        self._ex = dict(rb=rb, rows=rows, a_off=a_off, a_flat=a_flat, a_size=int(a_off[-1]))
+        return self._ex
+
+    def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None") -> np.ndarray:
+        x, W = self._solve_reduced(qp, x0, factor, np.isin(qp.row_keys, self._active_keys) if self._active_keys.size
+                                   else None, None)
+        self._active_keys = qp.row_keys[W]
+        return x
+
+    def _solve_reduced(self, qp: "QPData | _SubQP", x0: np.ndarray, factor: "_BandedKKT | None",
+                       W0: np.ndarray | None, state, *, polish_first: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Steps 1-3 of :meth:`_qp_solve` from the warm-start set ``W0`` (None: none): ``(x, W)``.
+
+        polish_first: False skips step 1 (a block the joint polish did not finish)."""
         groups = qp.row_keys // 64
-        big = qp.free.size > self.osqp_max_vars
-        if self._active_keys.size:
-            W0 = np.isin(qp.row_keys, self._active_keys)
+        big = qp.P.shape[0] > self.osqp_max_vars
+        if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.A, qp.u, W0, groups=groups, factor=factor, keys=qp.row_keys,
                                          max_iter=2 if big else self.warm_polish_iter)
             self.total_polish += 1
             if ok:
                 self.total_warm_polish += 1
-                self._active_keys = qp.row_keys[W]
-                return x
+                return x, W
         xo = None
         if not big:
-            xo, yo, status = self._osqp_solve(qp, x0)
+            xo, yo, status = self._osqp_solve(qp, x0, state)
         if xo is not None:
             ymax = float(np.max(yo)) if yo.size else 0.0
             guess = yo > 1e-6 * max(ymax, 1e-12)
@@ -1321,21 +1473,19 @@ class MinJerkSolver:
             self.total_polish += 1
             if ok:
                 self.total_osqp_polish += 1
-                self._active_keys = qp.row_keys[W]
-                return x
-        if self._active_keys.size:
-            guess = np.isin(qp.row_keys, self._active_keys)  # a dual-feasible start from it is cheaper
+                return x, W
+        if W0 is not None:
+            guess = W0  # a dual-feasible start from it is cheaper
         elif xo is None:
             guess = np.zeros(qp.row_keys.size, dtype=bool)
-        small = qp.free.size <= DENSE_KKT_MAX  # dense factorisations: less overhead
+        small = qp.P.shape[0] <= DENSE_KKT_MAX  # dense factorisations: less overhead
         x, W, ok, _ = active_set_qp(qp.P_full.toarray() if small else qp.P_full, qp.q,
                                     qp.A.toarray() if small else qp.A, qp.u, guess,
                                     max_iter=20 * qp.A.shape[0] + 100)
         self.total_active_set += 1
         if not ok:
             raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
-        self._active_keys = qp.row_keys[W]
-        return x
+        return x, W
 
     _COUNTERS = ("total_active_set", "refused_checkpoints", "total_solves", "total_osqp", "total_polish",
                  "total_warm_polish", "total_osqp_polish")
@@ -1398,7 +1548,7 @@ class MinJerkSolver:
                 xf = None
             if xf is None:
                 try:
-                    xf = self._qp_solve(qp, x0, factor)
+                    xf = self._qp_solve(qp, x0, factor, T)
                 except MinJerkError:
                     if not new_cps:
                         raise
@@ -1408,6 +1558,7 @@ class MinJerkSolver:
                         # cuts tangent to the circle itself, which never exclude such a state
                         for s_, nrm_ in new_cps:
                             self.checkpoints[s_][-1, 1:] = nrm_
+                        self._rows_gen += 1
                         if factor is not None:  # those rows keep their keys but not their data
                             factor.forget_columns()
                         cut_retry = True
@@ -1415,6 +1566,7 @@ class MinJerkSolver:
                     # still infeasible: drop them, keep the previous solution, report its excursion
                     for s_, _ in new_cps:
                         self.checkpoints[s_] = self.checkpoints[s_][:-1]
+                    self._rows_gen += 1
                     if factor is not None:
                         factor.forget_columns()
                     self.refused_checkpoints += len(new_cps)
@@ -1451,9 +1603,10 @@ class MinJerkSolver:
                     added = True
             # knot speeds: a cut along the velocity of every knot near or past its bound
             knots_v = x.reshape(-1, 3, 3)[:, 1]
-            for k in L.speed_knots:
+            skn = L.speed_knots_arr
+            sp_all = np.sqrt(np.sum(knots_v[skn] ** 2, axis=1))
+            for k, sp_k in zip(skn.tolist(), sp_all.tolist()):
                 vk = knots_v[k]
-                sp_k = float(np.linalg.norm(vk))
                 if sp_k > (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[k]:
                     C = self.speed_cuts.get(k, np.zeros((0, 3)))
                     n_k = vk / sp_k

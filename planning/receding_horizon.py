@@ -25,7 +25,7 @@ import numpy as np
 from .flight_plan import FlightPlan, PlanError, WaypointType
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import TimesOfFlight, optimise_times_of_flight
+from .times_of_flight import TimesOfFlight, optimise_times_of_flight, optimise_times_of_flight_parts
 
 __all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
 
@@ -83,7 +83,8 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
 
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                           camera_min_durations: np.ndarray, *, online: bool = False,
-                          margin_s: float = 0.5, slp_max_legs: int = 12, **problem_options) -> HorizonResult:
+                          margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
+                          **problem_options) -> HorizonResult:
     """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
@@ -122,6 +123,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     initial = None
     fallbacks = 0
     i = 0
+    if lockstep and whole and not slp and not online and int(next_stop[0]) < N:
+        return _plan_parts_lockstep(plan, vl, cam, next_stop, **problem_options)
     while True:
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
         lo = cam.copy()
@@ -200,3 +203,36 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     d = np.array(durations)
     return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,
                          bounds, tuple(times), fallbacks)
+
+
+def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next_stop: np.ndarray,
+                         **problem_options) -> HorizonResult:
+    """The whole plan, stop to stop, every part's problem (2) advanced in lockstep
+    (:func:`optimise_times_of_flight_parts`: one QP (1) of the whole plan per round)."""
+    N = plan.n_legs
+    t0 = time.perf_counter()
+    bounds = [0]
+    while bounds[-1] < N:
+        bounds.append(int(next_stop[bounds[-1]]))
+    parts = list(zip(bounds[:-1], bounds[1:]))
+    pr = problem_from_plan(plan, 0, N, force_final_stop=True, speed_limits=vl, **problem_options)
+    solver = MinJerkSolver(pr, split_at_stops=False)
+    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, min_durations=cam,
+                                          camera_durations=cam, solver=solver)
+    pieces, active = [], []
+    knots = np.zeros((N + 1, 3, 3))
+    knots[0, 0] = plan.positions[0]
+    dist = np.full(N + 1, np.nan)
+    exc = np.zeros(N)
+    for (a, b), tof in zip(parts, tofs):
+        sol = tof.solution
+        pieces.append(sol.trajectory)
+        active.extend(_relabel(n, a) for n in tof.active)
+        knots[a + 1 : b + 1] = sol.knot_states[1:]
+        dist[a + 1 : b + 1] = sol.autonext_distance_m[1:]
+        exc[a:b] = sol.corridor_excursion_m
+    traj = PiecewisePolynomial.concatenate(pieces)
+    elapsed = time.perf_counter() - t0
+    return HorizonResult(traj, np.asarray(traj.durations, dtype=float).copy(), tuple(active), exc, dist, knots,
+                         len(parts), solver.total_solves, int(sum(t.iterations for t in tofs)), cam.copy(),
+                         (elapsed,), 0)

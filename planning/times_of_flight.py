@@ -43,9 +43,10 @@ import numpy as np
 
 from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver, batch_poly_max, squared_norm_coeffs
-from .polynomial import poly_derivative
+from .polynomial import PiecewisePolynomial, poly_derivative
 
-__all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios", "CONSTRAINT_NAMES"]
+__all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
+           "CONSTRAINT_NAMES"]
 
 CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
 LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
@@ -172,6 +173,145 @@ def optimise_times_of_flight(
     slp_max_legs: problems of at most this many legs get a final SLP polish (phase 4; S + 1 QP
     solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
     """
+    solver = solver or MinJerkSolver(problem)
+    vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
+    w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
+    cache: dict = {}
+    search = _search(problem, vlim, limits, wind=wind, min_durations=min_durations,
+                     camera_durations=camera_durations, initial=initial, tol=tol, target=target,
+                     max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps, hi_factor=hi_factor,
+                     slp_max_legs=slp_max_legs)
+    try:
+        request = next(search)
+        while True:
+            out = []
+            for d in request:
+                so = solver.solve(d)
+                rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
+                out.append((so, rr, inner))
+            request = search.send(out)
+    except StopIteration as stop:
+        return stop.value
+
+
+def optimise_times_of_flight_parts(
+    problem: MinJerkProblem,
+    parts: list[tuple[int, int]],
+    speed_limits: np.ndarray,
+    limits: Limits,
+    *,
+    wind: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
+    camera_durations: np.ndarray | None = None,
+    solver: MinJerkSolver | None = None,
+    **options,
+) -> list[TimesOfFlight]:
+    """(2) on every stop-to-stop part of ``problem`` at once: one result per part.
+
+    parts: (first segment, end segment) of each part, covering the segments in order, every
+    boundary an interior stop of ``problem``. Each part runs the search of
+    :func:`optimise_times_of_flight` on its own legs (its own steps, acceptances and
+    rejections: the result is the one it gets alone), but the parts advance in lockstep: each
+    round evaluates the next point asked for by every part in one QP (1) solve of the whole
+    problem (``solver``: a :class:`MinJerkSolver` made with ``split_at_stops=False``, whose
+    polish corrects every part at once) and one batched computation of the exact maxima, so the
+    cost per round is one set of array operations over all legs instead of one per part. A part
+    with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
+    options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
+    """
+    S = problem.n_segments
+    if not parts or parts[0][0] != 0 or parts[-1][1] != S or any(b != c for (_, b), (c, _) in zip(parts, parts[1:])):
+        raise PlanError(f"parts must cover segments 0..{S} in order, got {parts}")
+    for a, _ in parts[1:]:
+        if problem.kinds[a] is not KnotKind.STOP:
+            raise PlanError(f"part boundary at knot {a} is not a stop")
+    solver = solver or MinJerkSolver(problem, split_at_stops=False)
+    vlim = np.asarray(speed_limits, dtype=float).reshape(S)
+    w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
+    lo = np.zeros(S) if min_durations is None else np.asarray(min_durations, dtype=float).reshape(S)
+    cam = None if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
+    searches, requests, results, done = [], [], [], [None] * len(parts)
+    current = []
+    for p, (a, b) in enumerate(parts):
+        sub = _part_problem(problem, a, b)
+        g = _search(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
+                    camera_durations=None if cam is None else cam[a:b], **options)
+        searches.append(g)
+        requests.append(list(next(g)))
+        results.append([])
+        current.append(np.asarray(requests[-1][0], dtype=float))
+    cache: dict = {}
+    while any(requests):
+        T = np.concatenate([np.asarray(req[0], dtype=float) if req else current[p] for p, req in enumerate(requests)])
+        so = solver.solve(T)
+        rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
+        for p, (a, b) in enumerate(parts):
+            if not requests[p]:
+                continue
+            current[p] = np.asarray(requests[p].pop(0), dtype=float)
+            results[p].append((_PartToken(so, a, b), rr[a:b].copy(), inner[a:b].copy()))
+            if requests[p]:
+                continue
+            try:
+                requests[p] = list(searches[p].send(results[p]))
+                results[p] = []
+            except StopIteration as stop:
+                done[p] = stop.value
+                requests[p] = []
+    out = []
+    for p, (a, b) in enumerate(parts):
+        tof = done[p]
+        out.append(TimesOfFlight(tof.durations, tof.active, tof.solution.materialise(solver), tof.iterations,
+                                 tof.ratios, tof.converged))
+    return out
+
+
+class _PartToken:
+    """A part's view of a whole-problem QP (1) solution (materialised only for the part's result)."""
+
+    __slots__ = ("so", "a", "b")
+
+    def __init__(self, so: MinJerkSolution, a: int, b: int) -> None:
+        self.so, self.a, self.b = so, a, b
+
+    def materialise(self, solver: MinJerkSolver) -> MinJerkSolution:
+        so, a, b = self.so, self.a, self.b
+        traj = so.trajectory
+        part = PiecewisePolynomial(traj.durations[a:b].copy(), traj.coefficients[a:b].copy())
+        ncp = int(sum(c.shape[0] for c in solver.checkpoints[a:b]))
+        return MinJerkSolution(part, so.knot_states[a : b + 1].copy(), so.corridor_excursion_m[a:b].copy(),
+                               so.autonext_distance_m[a : b + 1].copy(), ncp, so.solves, so.osqp_calls,
+                               part.jerk_cost())
+
+
+def _part_problem(pr: MinJerkProblem, a: int, b: int) -> MinJerkProblem:
+    """Segments a..b-1 of ``pr`` as a problem of their own (a and b stops, or the ends)."""
+    return MinJerkProblem(pr.positions[a : b + 1], pr.kinds[a : b + 1], pr.radii[a : b + 1], pr.corridor_radii[a:b],
+                          pr.corridor_axes[a:b], pr.start_state if a == 0 else None, pr.ball_faces, pr.corridor_faces,
+                          pr.waypoint_index[a : b + 1], pr.knot_speed_max[a : b + 1])
+
+
+def _search(
+    problem: MinJerkProblem,
+    speed_limits: np.ndarray,
+    limits: Limits,
+    *,
+    wind: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
+    camera_durations: np.ndarray | None = None,
+    initial: np.ndarray | None = None,
+    tol: float = 0.01,
+    target: float = 0.996,
+    max_iter: int = 60,
+    floor_s: float = 1e-2,
+    jacobi_steps: int = 3,
+    hi_factor: float = 6.0,
+    slp_max_legs: int = 0,
+):
+    """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
+    for each, ``(solution, ratios (S, 6), interior speed ratios (S,))`` of
+    :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
+    was sent for its durations). Deterministic: the same answers give the same search."""
     S = problem.n_segments
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     if vlim.size != S or np.any(~(vlim > 0)):
@@ -184,7 +324,6 @@ def optimise_times_of_flight(
         raise PlanError(f"min_durations must be finite and >= 0, got {lo}")
     cam = lo if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
     lo = np.maximum(lo, floor_s)
-    solver = solver or MinJerkSolver(problem)
     Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
     guess = np.maximum.reduce([Lg / vlim, np.sqrt(2.0 * Lg / limits.acc_max), np.cbrt(6.0 * Lg / limits.jerk_max)])
     # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
@@ -215,41 +354,53 @@ def optimise_times_of_flight(
     K = problem.n_knots
     free_v = [k for k in range(1, K - 1) if problem.kinds[k] in (KnotKind.LOCK, KnotKind.AUTONEXT)]
     capped = bool(free_v) and bool(np.all(np.isfinite(problem.knot_speed_max[free_v])))
-    ratio_cache: dict = {}
     seen: dict = {}  # durations already evaluated (the searches revisit points): no second solve
     tight_of: dict = {}  # durations -> the ratios that decide tightness
 
-    def evaluate(d):
+    def evaluate_many(ds):
+        """(solution, ratios, worst ratio per leg) for each of ``ds``; new points are yielded."""
         nonlocal it
-        key = np.asarray(d, dtype=float).tobytes()
-        if key in seen:
+        keys = [np.asarray(d, dtype=float).tobytes() for d in ds]
+        ask, asked = [], set()
+        for d, key in zip(ds, keys):
+            if key not in seen and key not in asked:
+                ask.append(np.asarray(d, dtype=float).copy())
+                asked.add(key)
+        if ask:
+            answers = yield ask
+            for d, (so, rr, inner) in zip(ask, answers):
+                it += 1
+                rr = np.array(rr, dtype=float)
+                rr[0] = rr[0] / start_use
+                rt = rr.copy()
+                if capped:
+                    rt[:, 0] = inner
+                    rt[0, 0] /= start_use[0]
+                    rt[:, 1] = 0.0
+                key = d.tobytes()
+                seen[key] = (so, rr)
+                tight_of[key] = rt
+        out = []
+        for key in keys:
             so, rr = seen[key]
-            return so, rr.copy(), np.max(rr, axis=1)
-        it += 1
-        so = solver.solve(d)
-        rr, inner = constraint_ratios(so, vlim, limits, w, cache=ratio_cache, interior=True)
-        rr[0] = rr[0] / start_use
-        rt = rr.copy()
-        if capped:
-            rt[:, 0] = inner
-            rt[0, 0] /= start_use[0]
-            rt[:, 1] = 0.0
-        seen[key] = (so, rr.copy())
-        tight_of[key] = rt
-        return so, rr, np.max(rr, axis=1)
+            out.append((so, rr.copy(), np.max(rr, axis=1)))
+        return out
+
+    def evaluate(d):
+        return (yield from evaluate_many([d]))[0]
 
     def tightness(d):
         return tight_of[np.asarray(d, dtype=float).tobytes()]
 
     # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
     # steps from the first guess; the QP couples the legs, so this only brings them near.
-    sol, r, rmax = evaluate(dt)
+    sol, r, rmax = yield from evaluate(dt)
     for _ in range(jacobi_steps):
         f = np.clip(_leg_factor(r, target), 0.7, 1.5)
         if np.all(np.abs(f - 1.0) < tol / 2):
             break
         dt = clip(dt * f)
-        sol, r, rmax = evaluate(dt)
+        sol, r, rmax = yield from evaluate(dt)
     # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
     searches = 0
     for _ in range(60):
@@ -262,7 +413,7 @@ def optimise_times_of_flight(
             # durations): search a common factor downwards for the least violation
             searches += 1
             cands = [clip(dt * f) for f in np.geomspace(0.2, 1.0, 9)]
-            evals = [evaluate(c) for c in cands]
+            evals = yield from evaluate_many(cands)
             best = min(range(len(cands)), key=lambda i: float(np.max(evals[i][2])))
             dt = cands[best]
             sol, r, rmax = evals[best]
@@ -270,7 +421,7 @@ def optimise_times_of_flight(
         if np.allclose(new, dt, rtol=1e-9):
             break
         dt = new
-        sol, r, rmax = evaluate(dt)
+        sol, r, rmax = yield from evaluate(dt)
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
         raise PlanError(f"times of flight: no feasible durations found (leg {worst} of the window keeps "
@@ -294,7 +445,7 @@ def optimise_times_of_flight(
         prop = clip(dt * np.where(movable, step, 1.0))
         accepted = False
         for attempt in range(3):
-            psol, pr_, prmax = evaluate(prop)
+            psol, pr_, prmax = yield from evaluate(prop)
             viol = prmax > 1.0
             moved = prop < dt
             if not np.any(viol):
@@ -324,7 +475,7 @@ def optimise_times_of_flight(
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
     if S <= slp_max_legs:
-        dt, sol, r, J = _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol)
+        dt, sol, r, J = yield from _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
         if J is not None:
@@ -356,8 +507,9 @@ def optimise_times_of_flight(
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged)
 
 
-def _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
-    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only."""
+def _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
+    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only
+    (a generator, as :func:`_search`: the Jacobian's S points are asked for at once)."""
     from scipy.optimize import linprog
 
     S = dt.size
@@ -366,10 +518,12 @@ def _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol, *, iterations: int = 
     for _ in range(iterations):
         # forward-difference Jacobian of the (S, NC) ratios w.r.t. log dt_s
         J = np.zeros((S * NC, S))
+        pts = []
         for s_ in range(S):
             d = dt.copy()
             d[s_] *= np.exp(h)
-            _, rs, _ = evaluate(d)
+            pts.append(d)
+        for s_, (_, rs, _) in enumerate((yield from evaluate_many(pts))):
             J[:, s_] = (rs - r).reshape(-1) / h
         rv = r.reshape(-1)
         rows = rv >= 0.2
@@ -386,7 +540,7 @@ def _slp_polish(dt, sol, r, evaluate, lo, hi, target, tol, *, iterations: int = 
         if float(dt @ step) > -1e-5 * dt.sum():
             break  # no first-order decrease left: a KKT point of the linearisation
         prop = np.minimum(np.maximum(dt * np.exp(step), lo), hi)
-        psol, pr_, prmax = evaluate(prop)
+        psol, pr_, prmax = yield from evaluate(prop)
         if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
             dt, sol, r = prop, psol, pr_
             rho = min(rho * 1.5, 0.3)

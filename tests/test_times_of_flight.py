@@ -158,11 +158,8 @@ def test_stop_separated_blocks_and_cached_ratios_equal_a_fresh_computation():
     np.testing.assert_array_equal(r_cached, constraint_ratios(b, vl, plan.limits))
     # the blocks' solution equals the one-piece solution of the same QP (no corridors, so no
     # checkpoint sets that depend on the history of the solver)
-    ref = MinJerkSolver(pr)
-    ref._blocks = []  # force the undivided path (same QP)
-    from longtake.planning.min_jerk import _Layout
-    ref._layout = _Layout(pr)
-    ref.reset()
+    ref = MinJerkSolver(pr, split_at_stops=False)  # the undivided path (same QP)
+    assert ref.n_blocks == 2
     c = ref.solve(T2)
     np.testing.assert_allclose(b.knot_states, c.knot_states, rtol=0, atol=1e-8)
     assert b.cost == pytest.approx(c.cost, rel=1e-9)
