@@ -54,8 +54,26 @@ from .polynomial import PiecewisePolynomial, quintic_hermite_matrix
 
 # LAPACK routines called directly (the same ones scipy.linalg's lu_factor / lu_solve /
 # solveh_banded call, without their per-call validation, which dominated small solves)
-_GETRF, _GETRS, _PBSV, _PBTRF, _PBTRS = sla.get_lapack_funcs(("getrf", "getrs", "pbsv", "pbtrf", "pbtrs"),
-                                                             (np.zeros((1, 1)),))
+_GETRF, _GETRS, _PBSV, _PBTRF, _PBTRS, _POTRF, _POTRS, _TRTRS = sla.get_lapack_funcs(
+    ("getrf", "getrs", "pbsv", "pbtrf", "pbtrs", "potrf", "potrs", "trtrs"), (np.zeros((1, 1)),))
+
+
+def _cho_factor(M: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor of a symmetric positive-definite M (LAPACK potrf; LinAlgError if not)."""
+    c, info = _POTRF(M, lower=1, clean=1, overwrite_a=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"potrf: info {info}")
+    return c
+
+
+def _cho_solve(c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """M^-1 b from the lower factor of :func:`_cho_factor` (LAPACK potrs)."""
+    return _POTRS(c, b, lower=1)[0]
+
+
+def _tri_lower_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """L^-1 b for a lower-triangular L (LAPACK trtrs)."""
+    return _TRTRS(L, b, lower=1)[0]
 
 __all__ = [
     "KnotKind",
@@ -917,7 +935,7 @@ class _WorkingSet:
     def _factor(self) -> None:
         w = self.w
         try:
-            self._L = np.linalg.cholesky(self._S[:w, :w]) if w else np.zeros((0, 0))
+            self._L = _cho_factor(self._S[:w, :w]) if w else np.zeros((0, 0))
         except np.linalg.LinAlgError:
             self._L = None  # dependent rows (warm start): least squares until the next change
 
@@ -933,8 +951,7 @@ class _WorkingSet:
     def solve(self, b: np.ndarray) -> np.ndarray:
         if self._L is None:
             return np.linalg.lstsq(self._S[: self.w, : self.w], b, rcond=None)[0]
-        y = sla.solve_triangular(self._L, b, lower=True, check_finite=False)
-        return sla.solve_triangular(self._L.T, y, lower=False, check_finite=False)
+        return _cho_solve(self._L, b) if self.w else np.zeros(0)
 
     def add(self, j: int, aj: np.ndarray, zj: np.ndarray) -> None:
         w = self.w
@@ -948,7 +965,7 @@ class _WorkingSet:
         self.w = w + 1
         self.active.append(int(j))
         if self._L is not None:
-            l = sla.solve_triangular(self._L, c, lower=True, check_finite=False) if w else np.zeros(0)
+            l = _tri_lower_solve(self._L, c) if w else np.zeros(0)
             d2 = d - float(l @ l)
             if d2 > 1e-14 * max(d, 1e-300):
                 L = np.zeros((w + 1, w + 1))
@@ -991,8 +1008,8 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
     n = P.shape[0]
     m = A.shape[0]
     if isinstance(P, np.ndarray):
-        cf = sla.cho_factor(P, check_finite=False)
-        psolve = lambda b: sla.cho_solve(cf, b, check_finite=False)
+        cf = _cho_factor(P)
+        psolve = lambda b: _cho_solve(cf, b)
         Ar = A if isinstance(A, np.ndarray) else A.toarray()
         row = lambda j: Ar[j]
         Amul = lambda x: Ar @ x
@@ -1369,10 +1386,12 @@ class MinJerkSolver:
 
         The blocks share no variable (the stops fix every state between them), so each block
         the equality-constrained minimum ``x0`` violates is finished alone, from its own
-        previous active set, as :meth:`_qp_solve_one` finishes a whole problem (the exact
-        polish on its dense KKT system, then OSQP warm-started per block, then the dual
-        active-set method); a block whose durations and rows are those of its last solve keeps
-        its last solution. Everything else of the solve (assembly, the banded factor and direct
+        previous active set, by the dual active-set method on its dense matrices (exact and
+        finite; warm-started, it is cheaper on these small blocks than the polish, which can
+        fail and fall back to OSQP: measured 0.79 against 1.23 s over the 744 block solves of
+        an N = 200 plan); should it fail, as :meth:`_qp_solve_one` finishes a whole problem
+        (OSQP warm-started per block, the polish, the active-set method from OSQP's set). A
+        block whose durations and rows are those of its last solve keeps its last solution. Everything else of the solve (assembly, the banded factor and direct
         solve, trajectory, corridors, maxima) is one set of array operations over all blocks.
         """
         ex = self._extraction(qp)
@@ -1399,12 +1418,15 @@ class MinJerkSolver:
             Pb = Pbuf[self._p_off[b] : self._p_off[b] + n_b * n_b].reshape(n_b, n_b)
             Ab = Abuf[ex["a_off"][b] : ex["a_off"][b] + rows.size * n_b].reshape(rows.size, n_b)
             qb, ub = qp.q[a_:e_], qp.u[rows]
-            W0 = np.isin(keys_b, self._block_active.get(b, np.zeros(0, dtype=np.int64)))
-            xb, Wb, ok = polish_active_set(Pb, qb, Ab, ub, W0, groups=keys_b // 64, max_iter=self.warm_polish_iter)
-            self.total_polish += 1
-            if ok:
-                self.total_warm_polish += 1
-            else:
+            act = self._block_active.get(b)
+            W0 = (np.any(keys_b[:, None] == act[None, :], axis=1) if act is not None and act.size
+                  else np.zeros(rows.size, dtype=bool))  # membership (small arrays: cheaper than np.isin)
+            try:
+                xb, Wb, ok, _ = active_set_qp(Pb, qb, Ab, ub, W0, max_iter=20 * rows.size + 100)
+            except (MinJerkError, np.linalg.LinAlgError):
+                ok = False
+            self.total_active_set += 1
+            if not ok:
                 Pc = sp.csc_matrix(Pb)
                 sub = _SubQP(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), np.full(rows.size, -np.inf), ub,
                              keys_b)
