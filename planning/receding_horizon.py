@@ -25,7 +25,7 @@ import numpy as np
 from .flight_plan import FlightPlan, PlanError, WaypointType
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import TimesOfFlight, optimise_times_of_flight, optimise_times_of_flight_parts
+from .times_of_flight import TimesOfFlight, first_guess, optimise_times_of_flight, optimise_times_of_flight_parts
 
 __all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
 
@@ -193,12 +193,17 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         i += keep
         # from a stop the next window starts at rest; else from the constrained state P_i
         start_state = None if is_stop[i] else sol.knot_states[keep].copy()
-        # warm start: the window's remaining durations, and speed-based guesses for new legs
+        # warm start: the window's remaining durations, and for new legs the first guess that
+        # (2) makes without one; a window from a stop has no warm start at all, as a part
+        # planned alone (the speed alone, L / v, used before for new legs, made the parts of a
+        # whole plan after its first stop 2-7 % longer on random plans of 50-1000 legs; under
+        # N_H = 3, 5 the change is neutral: 3338 -> 3346 s over four plans)
         nlast = min(i + nh, int(next_stop[i]))
         prev = np.asarray(tof.durations[keep:], dtype=float)[: nlast - i]
         Lnew = np.linalg.norm(plan.positions[i + prev.size + 1 : nlast + 1] - plan.positions[i + prev.size : nlast],
                               axis=1)
-        initial = np.concatenate([prev, Lnew / vl[i + prev.size : nlast]])
+        initial = None if prev.size == 0 and start_state is None else np.concatenate(
+            [prev, first_guess(Lnew, vl[i + prev.size : nlast], plan.limits)])
     traj = PiecewisePolynomial.concatenate(pieces)
     d = np.array(durations)
     return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,

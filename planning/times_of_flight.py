@@ -137,6 +137,15 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     return (r, vin / vlim) if interior else r
 
 
+def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -> np.ndarray:
+    """(S,) first guess of the times of flight [s]: the longest of a leg's length over its speed,
+    and of the times a rest-to-rest move of that length needs under the acceleration and jerk
+    bounds alone (sqrt(2 L / a_max), cbrt(6 L / j_max))."""
+    L = np.asarray(lengths, dtype=float)
+    return np.maximum.reduce([L / np.asarray(speed_limits, dtype=float), np.sqrt(2.0 * L / limits.acc_max),
+                              np.cbrt(6.0 * L / limits.jerk_max)])
+
+
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
@@ -325,7 +334,7 @@ def _search(
     cam = lo if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
     lo = np.maximum(lo, floor_s)
     Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
-    guess = np.maximum.reduce([Lg / vlim, np.sqrt(2.0 * Lg / limits.acc_max), np.cbrt(6.0 * Lg / limits.jerk_max)])
+    guess = first_guess(Lg, vlim, limits)
     # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
     # further the longer it lasts (its speed can grow with its duration), so no search may
     # run off to long durations; a few times the leg's rest-to-rest time is never binding

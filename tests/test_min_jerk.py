@@ -318,3 +318,29 @@ def test_corridor_screen_by_control_points_agrees_with_root_finding():
     ref = np.maximum(np.sqrt(np.maximum(batch_poly_max(d2, T)[0], 0.0)) - radii, 0.0)
     assert np.allclose(exc, ref, atol=1e-12)
     assert 0 < np.count_nonzero(ref) < S   # both kinds of segment are present
+
+
+def test_joint_solve_of_stop_separated_blocks_equals_the_split_solve():
+    # split_at_stops=False: one QP (1) of the whole problem, the blocks the direct solution
+    # violates finished alone by the warm dual active-set method, unchanged blocks cached. Over
+    # a sequence of durations (the rows and active sets change: balls, corridor checkpoints,
+    # knot-speed cuts), it gives the split solver's solution, block by block
+    pts = [[0, 0, 3], [9, 3, 4], [16, -2, 5], [24, 4, 5], [30, -3, 4], [38, 2, 4], [44, -4, 3], [52, 3, 3]]
+    types = ["autonext", "lock", "stop", "autonext", "autonext", "stop", "stop"]
+    plan = _plan(pts, types, radius=1.2, corridor=1.5, speed=5.0)
+    pr = problem_from_plan(plan, speed_limits=np.full(7, 5.0))
+    split, joint = MinJerkSolver(pr), MinJerkSolver(pr, split_at_stops=False)
+    assert joint.n_blocks == 3  # the last block, stop to stop, has no free variable
+    rng = np.random.default_rng(7)
+    T = np.array([2.5, 2.0, 2.2, 2.0, 1.8, 2.4, 2.6])
+    for i in range(8):
+        T = T * rng.uniform(0.8, 1.2, 7) if i % 3 else T.copy()
+        if i == 5:
+            T[:2] = [2.5, 2.0]  # a block back at earlier durations
+        a, b = split.solve(T), joint.solve(T)
+        np.testing.assert_allclose(b.knot_states, a.knot_states, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(b.corridor_excursion_m, a.corridor_excursion_m, atol=1e-7)
+        assert b.cost == pytest.approx(a.cost, rel=1e-8)
+        assert b.max_corridor_excursion_m <= 1e-6
+    assert joint.total_active_set > 0  # the blocks were finished, not only solved directly
+    assert sum(c.shape[0] for c in joint.checkpoints) > 0

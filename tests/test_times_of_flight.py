@@ -265,3 +265,63 @@ def test_whole_plan_parts_between_stops_are_independent():
     for leg in whole.legs:   # no leg is held by a constraint of the other part
         held = [int(a.split("@leg")[1]) for a in leg.active if "@leg" in a]
         assert all((k <= 3) == (leg.index <= 3) for k in held), (leg.index, leg.active)
+
+
+def _zigzag(n_legs, stops, *, seed=3, corridor=4.0):
+    """A seeded zig-zag of ``n_legs`` legs (5-20 m, speeds 2-7 m/s), stops at ``stops``, else
+    alternating autonext / lock, a corridor on every leg."""
+    rng = np.random.default_rng(seed)
+    p = [np.array([0.0, 0.0, 5.0])]
+    heading = 0.0
+    for _ in range(n_legs):
+        heading += rng.uniform(-1.8, 1.8)
+        L = rng.uniform(5.0, 20.0)
+        p.append(p[-1] + [L * math.cos(heading), L * math.sin(heading), rng.uniform(-1.5, 1.5)])
+    types = ["stop" if i in stops or i == n_legs else ("autonext" if i % 2 else "lock") for i in range(1, n_legs + 1)]
+    return _plan([list(q) for q in p], types, speeds=rng.uniform(2.0, 7.0, n_legs), radius=1.5, corridor=corridor)
+
+
+def test_lockstep_parts_equal_each_part_planned_alone():
+    # the whole plan's parts advance in lockstep, one QP (1) of the whole plan per round: each
+    # part's result is the one its own search gets alone (same steps, same answers), and the
+    # rounds number the longest part's evaluations, not their sum
+    from longtake.planning.min_jerk import MinJerkSolver
+    from longtake.planning.times_of_flight import optimise_times_of_flight_parts
+
+    plan = _zigzag(16, stops={5, 11})
+    vl = clamp_leg_speeds(plan)
+    pr = problem_from_plan(plan, speed_limits=vl)
+    parts = [(0, 5), (5, 11), (11, 16)]
+    solver = MinJerkSolver(pr, split_at_stops=False)
+    assert solver.n_blocks == 3
+    calls = []
+    solve = solver.solve
+    solver.solve = lambda T: calls.append(1) or solve(T)
+    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, solver=solver)
+    for (a, b), tof in zip(parts, tofs):
+        alone = optimise_times_of_flight(problem_from_plan(plan, a, b, speed_limits=vl[a:b]), vl[a:b], plan.limits)
+        np.testing.assert_allclose(tof.durations, alone.durations, rtol=1e-7)
+        assert tof.active == alone.active and tof.iterations == alone.iterations
+        np.testing.assert_allclose(tof.solution.knot_states, alone.solution.knot_states, rtol=0, atol=1e-6)
+        assert np.all(tof.ratios <= 1.0 + LIMIT_REL)
+        assert tof.solution.max_corridor_excursion_m <= 1e-6
+        assert tof.solution.cost == pytest.approx(tof.solution.trajectory.jerk_cost(), rel=1e-12)
+    its = [t.iterations for t in tofs]
+    assert len(calls) == max(its) < sum(its)
+    # plan_trajectory takes this path for a whole plan of more than 12 legs
+    res = plan_trajectory(plan, horizon=None, camera_min_durations=np.zeros(16))
+    np.testing.assert_allclose([leg.duration_s for leg in res.legs], np.concatenate([t.durations for t in tofs]),
+                               rtol=1e-7)
+
+
+def test_lockstep_parts_reject_bad_part_boundaries():
+    from longtake.planning.flight_plan import PlanError
+    from longtake.planning.times_of_flight import optimise_times_of_flight_parts
+
+    plan = _zigzag(8, stops={4})
+    vl = clamp_leg_speeds(plan)
+    pr = problem_from_plan(plan, speed_limits=vl)
+    with pytest.raises(PlanError, match="not a stop"):
+        optimise_times_of_flight_parts(pr, [(0, 3), (3, 8)], vl, plan.limits)
+    with pytest.raises(PlanError, match="cover"):
+        optimise_times_of_flight_parts(pr, [(0, 4), (5, 8)], vl, plan.limits)
