@@ -281,6 +281,37 @@ def bench_linearity(quick: bool) -> None:
     print(f"saved {out.relative_to(ROOT)}")
 
 
+# ------------------------------------------------------- 1c. lockstep against one by one
+def bench_lockstep(quick: bool) -> None:
+    """Whole plans: the stop-to-stop parts in lockstep (one QP (1) of the whole plan per round)
+    against the same parts solved one after another (the path before it), same process, interleaved."""
+    from longtake.planning.preprocess import clamp_leg_speeds
+    from longtake.planning.receding_horizon import plan_receding_horizon
+
+    cases = [(50, (0, 1)), (200, (0, 1))] if quick else [(50, (0, 1, 2)), (200, (0, 1, 2)), (1000, (0,))]
+    print("\n== 1c. Whole plans: parts in lockstep against parts one by one (CPU time, best of 3, interleaved) ==")
+    rows = []
+    for N, seeds in cases:
+        for seed in seeds:
+            fp = random_plan(N, seed=seed)
+            vl, cam = clamp_leg_speeds(fp), np.zeros(N)
+            reps = 3 if N <= 200 else 1
+            best = {True: math.inf, False: math.inf}
+            res = {}
+            for _ in range(reps):
+                for lockstep in (True, False):
+                    c0 = time.process_time()
+                    res[lockstep] = plan_receding_horizon(fp, None, vl, cam, lockstep=lockstep)
+                    best[lockstep] = min(best[lockstep], time.process_time() - c0)
+            a, b = res[True], res[False]
+            rows.append([str(N), str(seed), str(a.windows), f"{best[True]:.3f}", f"{best[False]:.3f}",
+                         f"{best[False] / best[True]:.2f}", f"{a.durations.sum():.1f}", f"{b.durations.sum():.1f}"])
+    print(_table(["N", "seed", "parts", "lockstep cpu [s]", "one by one cpu [s]", "speed-up", "flight lockstep [s]",
+                  "flight one by one [s]"], rows))
+    print("Both give each part the result it gets planned alone (tested), so the flights agree up to the last "
+          "digits (the two QP paths round differently); the speed-up is the lockstep's alone.")
+
+
 # ------------------------------------------------------------------- 2. peers
 def _peer_runs(P: np.ndarray, speeds: np.ndarray, b: peers.Bounds, acc: float):
     """Each peer in a few reasonable set-ups; the shortest admissible flight per peer is kept."""
@@ -416,12 +447,13 @@ def bench_fig5(quick: bool) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller N and fewer plans (about a minute)")
-    ap.add_argument("--only", default="time,lin,peers,fig5", help="comma-separated parts: time, lin, peers, fig5")
+    ap.add_argument("--only", default="time,lin,lockstep,peers,fig5",
+                    help="comma-separated parts: time, lin, lockstep, peers, fig5")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
-    unknown = parts - {"time", "lin", "peers", "fig5"}
+    unknown = parts - {"time", "lin", "lockstep", "peers", "fig5"}
     if unknown:
-        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, lin, peers, fig5")
+        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, lin, lockstep, peers, fig5")
     import platform
 
     print(f"longtake planning benchmark; python {platform.python_version()}, numpy {np.__version__}, "
@@ -430,6 +462,8 @@ def main(argv=None) -> int:
         bench_wall_time(args.quick)
     if "lin" in parts:
         bench_linearity(args.quick)
+    if "lockstep" in parts:
+        bench_lockstep(args.quick)
     if "peers" in parts:
         bench_peers(args.quick)
     if "fig5" in parts:

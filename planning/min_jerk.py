@@ -167,7 +167,7 @@ def _bernstein_matrix(K: int) -> np.ndarray:
     return B
 
 
-def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False):
+def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False, screen: bool = True):
     """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
 
     Vectorised version of :func:`poly_max_on_interval`: in the scaled time ``sigma = tau / T``
@@ -177,11 +177,42 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
     the (second-order) effect of the roots' rounding. Returns ``(values, argmax_tau)``; with
     ``interior``, also the largest value at the derivative's real roots strictly inside the
     interval (the largest interior local maximum; -inf where there is none).
+    screen: rows whose Bernstein coefficients certify the maximum at an end (or, with
+    ``interior``, a monotone polynomial) skip the root-finding (the same results; False: every
+    row by its roots).
     """
     c = np.asarray(coeffs, dtype=float)
     T = np.asarray(durations, dtype=float).reshape(-1)
     S, K = c.shape
     cs = c * T[:, None] ** np.arange(K)[None, :]
+    if screen and K > 2 and S:
+        # the convex-hull property of the Bernstein form on [0, 1]: where every Bernstein
+        # coefficient is at most the larger end value, the maximum is that end value; where
+        # they are monotone, so is the polynomial (no interior critical point). Such rows need
+        # no root-finding; the others are solved exactly below.
+        B = cs @ _bernstein_matrix(K).T
+        ends = np.maximum(B[:, 0], B[:, -1])
+        if interior:
+            D = np.diff(B, axis=1)
+            easy = np.all(D >= 0.0, axis=1) | np.all(D <= 0.0, axis=1)
+        else:
+            easy = np.max(B[:, 1:-1], axis=1) <= ends
+        if np.any(easy):
+            hard = np.flatnonzero(~easy)
+            e = np.flatnonzero(easy)
+            p1 = np.sum(cs[e], axis=1)  # p(1) in the scaled time
+            top = np.where(p1 > cs[e, 0], p1, cs[e, 0])
+            val = np.empty(S)
+            arg = np.empty(S)
+            val[e] = top
+            arg[e] = np.where(p1 > cs[e, 0], T[e], 0.0)
+            inn = np.full(S, -np.inf)
+            if hard.size:
+                res = batch_poly_max(c[hard], T[hard], interior=interior, screen=False)
+                val[hard], arg[hard] = res[0], res[1]
+                if interior:
+                    inn[hard] = res[2]
+            return (val, arg, inn) if interior else (val, arg)
     cands = [np.zeros((S, 1)), np.ones((S, 1))]
     if K > 2:
         d = cs[:, 1:] * np.arange(1, K)[None, :]  # derivative, degree K - 2
@@ -1163,7 +1194,7 @@ def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np
     sq = squared_norm_coeffs(r)
     for m in range(ru.shape[1]):
         sq[:, m : m + ru.shape[1]] -= ru[:, m : m + 1] * ru
-    vals, tau = batch_poly_max(sq, np.asarray(durations)[has])
+    vals, tau = batch_poly_max(sq, np.asarray(durations)[has], screen=False)  # screened above already
     exc[has] = np.maximum(np.sqrt(np.maximum(vals, 0.0)) - pr.corridor_radii[has], 0.0)
     taus[has] = tau
     return exc, taus

@@ -111,19 +111,18 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
             ac = ac.copy()
             ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
         jc = poly_derivative(c, 3)[:, :, :-3]
-        # one batched root-finding for the three squared norms (padded to the same degree)
-        sq = [squared_norm_coeffs(x) for x in (vc, ac, jc)]
-        K = max(x.shape[1] for x in sq)
-        n = T.size
-        stack = np.zeros((3 * n, K))
-        for b, x in enumerate(sq):
-            stack[b * n : (b + 1) * n, : x.shape[1]] = x
-        top, _, inner = batch_poly_max(stack, np.tile(T, 3), interior=True)
-        m[:3, changed] = np.sqrt(np.maximum(top, 0.0)).reshape(3, -1)
-        m[5, changed] = np.sqrt(np.maximum(inner[:n], 0.0))
-        # the vertical speed's maximum and minimum (signed, exact; a second, low-degree batch)
+        # batched root-finding by degree: the squared speed (degree 8, with its interior
+        # maximum), the squared acceleration, then the squared jerk and the signed vertical
+        # speed (degree 4: companion matrices of 3 x 3, not padded to 7 x 7); rows whose
+        # Bernstein coefficients certify the answer skip the roots (batch_poly_max)
+        top, _, inner = batch_poly_max(squared_norm_coeffs(vc), T, interior=True)
+        m[0, changed] = np.sqrt(np.maximum(top, 0.0))
+        m[5, changed] = np.sqrt(np.maximum(inner, 0.0))
+        m[1, changed] = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(ac), T)[0], 0.0))
         vz = vc[:, 2]
-        m[3:5, changed] = np.maximum(batch_poly_max(np.concatenate([vz, -vz]), np.tile(T, 2))[0], 0.0).reshape(2, -1)
+        low = batch_poly_max(np.concatenate([squared_norm_coeffs(jc), vz, -vz]), np.tile(T, 3))[0].reshape(3, -1)
+        m[2, changed] = np.sqrt(np.maximum(low[0], 0.0))
+        m[3:5, changed] = np.maximum(low[1:], 0.0)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
     vmax, amax, jmax, upmax, downmax, vin = m

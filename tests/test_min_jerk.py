@@ -344,3 +344,27 @@ def test_joint_solve_of_stop_separated_blocks_equals_the_split_solve():
         assert b.max_corridor_excursion_m <= 1e-6
     assert joint.total_active_set > 0  # the blocks were finished, not only solved directly
     assert sum(c.shape[0] for c in joint.checkpoints) > 0
+
+
+def test_batch_poly_max_bernstein_screen_gives_the_root_finding_answers():
+    # rows certified by their Bernstein coefficients (maximum at an end; with interior,
+    # monotone) skip the root-finding: the answers are those of the roots on every row
+    rng = np.random.default_rng(11)
+    c = rng.normal(size=(400, 9))
+    c[:150, 1:] *= 0.05          # near-linear rows: mostly certified
+    c[150:200, 2:] = 0.0          # straight lines: monotone
+    T = rng.uniform(0.2, 5.0, 400)
+    for interior in (False, True):
+        a = batch_poly_max(c, T, interior=interior)
+        b = batch_poly_max(c, T, interior=interior, screen=False)
+        np.testing.assert_allclose(a[0], b[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(a[1], b[1], rtol=1e-9, atol=1e-9)
+        if interior:
+            np.testing.assert_array_equal(np.isfinite(a[2]), np.isfinite(b[2]))
+            f = np.isfinite(a[2])
+            np.testing.assert_allclose(a[2][f], b[2][f], rtol=1e-12, atol=1e-12)
+    # the screen was used: the certified rows exist on both criteria
+    from longtake.planning.min_jerk import _bernstein_matrix
+    B = (c * T[:, None] ** np.arange(9)) @ _bernstein_matrix(9).T
+    assert np.sum(np.max(B[:, 1:-1], axis=1) <= np.maximum(B[:, 0], B[:, -1])) > 100
+    assert np.sum(np.all(np.diff(B, axis=1) >= 0, axis=1) | np.all(np.diff(B, axis=1) <= 0, axis=1)) >= 50
