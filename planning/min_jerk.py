@@ -388,6 +388,15 @@ class MinJerkProblem:
     def n_knots(self) -> int:
         return int(self.positions.shape[0])
 
+    def part(self, a: int, b: int) -> "MinJerkProblem":
+        """Knots a..b (segments a..b-1) as a problem of their own: a and b interior stops or the ends."""
+        if not 0 <= a < b < self.n_knots:
+            raise MinJerkError(f"part {a}..{b} is not inside knots 0..{self.n_knots - 1}")
+        return MinJerkProblem(self.positions[a : b + 1], self.kinds[a : b + 1], self.radii[a : b + 1],
+                              self.corridor_radii[a:b], self.corridor_axes[a:b], self.start_state if a == 0 else None,
+                              self.ball_faces, self.corridor_faces, self.waypoint_index[a : b + 1],
+                              self.knot_speed_max[a : b + 1])
+
     @property
     def n_segments(self) -> int:
         return self.n_knots - 1
@@ -1201,19 +1210,6 @@ def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np
 
 
 # --------------------------------------------------------------------------- the solver
-@dataclass(frozen=True)
-class _SubQP:
-    """One block of a QP that separates at interior stops (the fields of :class:`QPData` a solve needs)."""
-
-    P_full: sp.csc_matrix
-    P: sp.csc_matrix
-    q: np.ndarray
-    A: sp.csc_matrix
-    l: np.ndarray
-    u: np.ndarray
-    row_keys: np.ndarray
-
-
 class _OsqpState:
     """An OSQP set-up, its sparsity pattern and warm start (one per block solved alone)."""
 
@@ -1267,12 +1263,7 @@ class MinJerkSolver:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
                         initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin)
             for a, b in zip([0] + cuts, cuts + [K - 1]):
-                sub = MinJerkProblem(problem.positions[a : b + 1], problem.kinds[a : b + 1],
-                                     problem.radii[a : b + 1], problem.corridor_radii[a:b],
-                                     problem.corridor_axes[a:b], problem.start_state if a == 0 else None,
-                                     problem.ball_faces, problem.corridor_faces,
-                                     problem.waypoint_index[a : b + 1], problem.knot_speed_max[a : b + 1])
-                self._blocks.append((a, b, MinJerkSolver(sub, **opts)))
+                self._blocks.append((a, b, MinJerkSolver(problem.part(a, b), **opts)))
         else:
             self._layout = _Layout(problem)
             # solved jointly (split_at_stops=False), the QP still separates at interior stops:
@@ -1347,7 +1338,7 @@ class MinJerkSolver:
         except np.linalg.LinAlgError:
             return spla.spsolve(qp.P_full, -qp.q)
 
-    def _osqp_solve(self, qp: "QPData | _SubQP", x0: np.ndarray, state=None):
+    def _osqp_solve(self, qp: QPData, x0: np.ndarray, state=None):
         """OSQP on the reduced QP, shifted to the equality-constrained minimum ``x0``.
 
         In ``d = x - x0`` the QP is ``min 1/2 d^T P d`` s.t. ``A d <= u - A x0`` (``P x0 + q = 0``):
@@ -1459,8 +1450,8 @@ class MinJerkSolver:
             self.total_active_set += 1
             if not ok:
                 Pc = sp.csc_matrix(Pb)
-                sub = _SubQP(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), np.full(rows.size, -np.inf), ub,
-                             keys_b)
+                sub = QPData(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), np.full(rows.size, -np.inf), ub,
+                         qp.free[a_:e_], qp.x_fixed, keys_b)
                 xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, _OsqpState()),
                                              polish_first=False)
             x[a_:e_] = xb
@@ -1501,7 +1492,7 @@ class MinJerkSolver:
         self._active_keys = qp.row_keys[W]
         return x
 
-    def _solve_reduced(self, qp: "QPData | _SubQP", x0: np.ndarray, factor: "_BandedKKT | None",
+    def _solve_reduced(self, qp: QPData, x0: np.ndarray, factor: "_BandedKKT | None",
                        W0: np.ndarray | None, state, *, polish_first: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Steps 1-3 of :meth:`_qp_solve` from the warm-start set ``W0`` (None: none): ``(x, W)``.
 

@@ -89,6 +89,9 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
     (see :func:`optimise_times_of_flight`); receding windows do not (speed over the last percent).
+    lockstep: a whole plan with interior stops (and no SLP polish, not online) advances its
+    stop-to-stop parts together (:func:`optimise_times_of_flight_parts`); False solves them one
+    after another (the same results to rounding, about twice the time; for comparison).
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
@@ -104,7 +107,9 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     # So a receding window ends at its first interior stop (less work per window), and the whole
     # plan is solved stop to stop, each part its own problem (2): solved together, a violation in
     # one part damped the shrinking of every other (N = 200: 2356 s of flight, most legs not
-    # tight; stop to stop every leg is tight).
+    # tight; stop to stop every leg is tight). The parts of a whole plan advance in lockstep
+    # (_plan_parts_lockstep: one QP (1) of the whole plan per round), unless the plan is small
+    # enough for the SLP polish and second start, or online (whose bound is per window).
     is_stop = [w.type is WaypointType.STOP for w in plan.waypoints]
     next_stop = np.full(N + 1, N)  # the first stop (or the end) after each waypoint
     for j in range(N - 1, 0, -1):

@@ -34,6 +34,15 @@ paper), a leg whose speed peaks at a knot is not held there (shrinking it cannot
 knot's speed past the QP's bound), so phase 3 judges a leg tight by its interior speed maximum
 and its other constraints; feasibility is always judged on every exact ratio. Problem (2) is
 not convex: the result is a feasible, locally tight point, not a certified global optimum.
+
+The search is written as a generator (:func:`_search`) that asks for the points it needs and
+is sent their exact ratios, so that it does not care who evaluates them:
+:func:`optimise_times_of_flight` evaluates one problem's points one by one;
+:func:`optimise_times_of_flight_parts` runs one search per stop-to-stop part of a whole plan
+and evaluates the next point of every part in one QP (1) of the whole plan and one batched
+computation of the maxima per round (the parts in lockstep; each part's result is the one it
+gets alone). Beyond the paper's method, for speed only (N = 200: 1.0-1.8 s against 2.0-3.3 s
+part by part).
 """
 from __future__ import annotations
 
@@ -241,7 +250,7 @@ def optimise_times_of_flight_parts(
     searches, requests, results, done = [], [], [], [None] * len(parts)
     current = []
     for p, (a, b) in enumerate(parts):
-        sub = _part_problem(problem, a, b)
+        sub = problem.part(a, b)
         g = _search(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
                     camera_durations=None if cam is None else cam[a:b], **options)
         searches.append(g)
@@ -290,13 +299,6 @@ class _PartToken:
         return MinJerkSolution(part, so.knot_states[a : b + 1].copy(), so.corridor_excursion_m[a:b].copy(),
                                so.autonext_distance_m[a : b + 1].copy(), ncp, so.solves, so.osqp_calls,
                                part.jerk_cost())
-
-
-def _part_problem(pr: MinJerkProblem, a: int, b: int) -> MinJerkProblem:
-    """Segments a..b-1 of ``pr`` as a problem of their own (a and b stops, or the ends)."""
-    return MinJerkProblem(pr.positions[a : b + 1], pr.kinds[a : b + 1], pr.radii[a : b + 1], pr.corridor_radii[a:b],
-                          pr.corridor_axes[a:b], pr.start_state if a == 0 else None, pr.ball_faces, pr.corridor_faces,
-                          pr.waypoint_index[a : b + 1], pr.knot_speed_max[a : b + 1])
 
 
 def _search(
