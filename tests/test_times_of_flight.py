@@ -267,7 +267,7 @@ def test_whole_plan_parts_between_stops_are_independent():
         assert all((k <= 3) == (leg.index <= 3) for k in held), (leg.index, leg.active)
 
 
-def _zigzag(n_legs, stops, *, seed=3, corridor=4.0):
+def _zigzag(n_legs, stops, *, seed=3, corridor=4.0, wind=(0, 0, 0)):
     """A seeded zig-zag of ``n_legs`` legs (5-20 m, speeds 2-7 m/s), stops at ``stops``, else
     alternating autonext / lock, a corridor on every leg."""
     rng = np.random.default_rng(seed)
@@ -278,17 +278,19 @@ def _zigzag(n_legs, stops, *, seed=3, corridor=4.0):
         L = rng.uniform(5.0, 20.0)
         p.append(p[-1] + [L * math.cos(heading), L * math.sin(heading), rng.uniform(-1.5, 1.5)])
     types = ["stop" if i in stops or i == n_legs else ("autonext" if i % 2 else "lock") for i in range(1, n_legs + 1)]
-    return _plan([list(q) for q in p], types, speeds=rng.uniform(2.0, 7.0, n_legs), radius=1.5, corridor=corridor)
+    return _plan([list(q) for q in p], types, speeds=rng.uniform(2.0, 7.0, n_legs), radius=1.5, corridor=corridor,
+                 wind=wind)
 
 
-def test_lockstep_parts_equal_each_part_planned_alone():
+@pytest.mark.parametrize("wind", [(0, 0, 0), (3.0, -1.5, 0.0)])
+def test_lockstep_parts_equal_each_part_planned_alone(wind):
     # the whole plan's parts advance in lockstep, one QP (1) of the whole plan per round: each
     # part's result is the one its own search gets alone (same steps, same answers), and the
     # rounds number the longest part's evaluations, not their sum
     from longtake.planning.min_jerk import MinJerkSolver
     from longtake.planning.times_of_flight import optimise_times_of_flight_parts
 
-    plan = _zigzag(16, stops={5, 11})
+    plan = _zigzag(16, stops={5, 11}, wind=wind)
     vl = clamp_leg_speeds(plan)
     pr = problem_from_plan(plan, speed_limits=vl)
     parts = [(0, 5), (5, 11), (11, 16)]
@@ -297,9 +299,10 @@ def test_lockstep_parts_equal_each_part_planned_alone():
     calls = []
     solve = solver.solve
     solver.solve = lambda T: calls.append(1) or solve(T)
-    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, solver=solver)
+    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, solver=solver)
     for (a, b), tof in zip(parts, tofs):
-        alone = optimise_times_of_flight(problem_from_plan(plan, a, b, speed_limits=vl[a:b]), vl[a:b], plan.limits)
+        alone = optimise_times_of_flight(problem_from_plan(plan, a, b, speed_limits=vl[a:b]), vl[a:b], plan.limits,
+                                         wind=plan.wind)
         np.testing.assert_allclose(tof.durations, alone.durations, rtol=1e-7)
         assert tof.active == alone.active and tof.iterations == alone.iterations
         np.testing.assert_allclose(tof.solution.knot_states, alone.solution.knot_states, rtol=0, atol=1e-6)
