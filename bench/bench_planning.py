@@ -296,20 +296,24 @@ def bench_lockstep(quick: bool) -> None:
             fp = random_plan(N, seed=seed)
             vl, cam = clamp_leg_speeds(fp), np.zeros(N)
             reps = 3 if N <= 200 else 1
-            best = {True: math.inf, False: math.inf}
+            modes = {"lockstep": dict(lockstep=True), "one by one": dict(lockstep=False),
+                     "restarts": dict(lockstep=True, restarts=True)}
+            best = {k: math.inf for k in modes}
             res = {}
             for _ in range(reps):
-                for lockstep in (True, False):
+                for k, kw in modes.items():
                     c0 = time.process_time()
-                    res[lockstep] = plan_receding_horizon(fp, None, vl, cam, lockstep=lockstep)
-                    best[lockstep] = min(best[lockstep], time.process_time() - c0)
-            a, b = res[True], res[False]
-            rows.append([str(N), str(seed), str(a.windows), f"{best[True]:.3f}", f"{best[False]:.3f}",
-                         f"{best[False] / best[True]:.2f}", f"{a.durations.sum():.1f}", f"{b.durations.sum():.1f}"])
+                    res[k] = plan_receding_horizon(fp, None, vl, cam, **kw)
+                    best[k] = min(best[k], time.process_time() - c0)
+            a, b, c = res["lockstep"], res["one by one"], res["restarts"]
+            rows.append([str(N), str(seed), str(a.windows), f"{best['lockstep']:.3f}", f"{best['one by one']:.3f}",
+                         f"{best['one by one'] / best['lockstep']:.2f}", f"{a.durations.sum():.1f}",
+                         f"{b.durations.sum():.1f}", f"{best['restarts']:.3f}", f"{c.durations.sum():.1f}"])
     print(_table(["N", "seed", "parts", "lockstep cpu [s]", "one by one cpu [s]", "speed-up", "flight lockstep [s]",
-                  "flight one by one [s]"], rows))
+                  "flight one by one [s]", "restarts cpu [s]", "flight restarts [s]"], rows))
     print("Both give each part the result it gets planned alone (tested), so the flights agree up to the last "
-          "digits (the two QP paths round differently); the speed-up is the lockstep's alone.")
+          "digits (the two QP paths round differently); the speed-up is the lockstep's alone. restarts: lockstep "
+          "with plan_trajectory(restarts=True), a second search where a leg ends over twice its first guess.")
 
 
 # ------------------------------------------------------------------- 2. peers

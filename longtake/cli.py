@@ -111,7 +111,7 @@ def _run_plan(args: argparse.Namespace) -> int:
 
     scn = load_scenario(args.scenario)
     out = args.out or _default_out(args.scenario)
-    planned = plan_scenario(scn, args.horizon)
+    planned = plan_scenario(scn, args.horizon, restarts=args.restarts)
     m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
@@ -139,6 +139,11 @@ def _warn_camera_rate(path: str, plan_metrics: dict) -> None:
               file=sys.stderr)
 
 
+_RESTARTS_HELP = ("search the times of flight a second time where the first search leaves a leg far longer "
+                  "than its first guess, keeping the shorter (random 200-leg plans: 3.5-7 %% shorter "
+                  "flights, 55 %% more planning time)")
+
+
 def _horizon_arg(text: str) -> int:
     try:
         v = int(text)
@@ -158,6 +163,7 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="DIR", help="output folder (default: renders/<scenario>)")
     p.add_argument("--horizon", type=_horizon_arg, metavar="N",
                    help="receding waypoint horizon N_H, overriding the scenario's (0: the whole plan)")
+    p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
     p.add_argument("--no-plot", action="store_true", help="skip plan.png")
     p.set_defaults(func=_run_plan)
 
@@ -170,7 +176,7 @@ def _run_run(args: argparse.Namespace) -> int:
     scn = load_scenario(args.scenario)
     out = args.out or _default_out(args.scenario)
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
-                      width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
+                      restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
                       progress=not args.no_progress)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
@@ -224,6 +230,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=list(CONTROLLER_VARIANTS),
                    help="heading controller (default: the scenario's, else foh_mpc)")
     p.add_argument("--horizon", type=_horizon_arg, metavar="N", help="receding horizon override (0: whole plan)")
+    p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
     p.add_argument("--width", type=int, help="video width [px] (even)")
     p.add_argument("--height", type=int, help="video height [px] (even)")
     p.add_argument("--fps", type=int, help="video frame rate")

@@ -27,13 +27,15 @@ class PlannedScenario:
     camera: CameraReference
 
 
-def plan_scenario(scenario: Scenario, horizon: int | None = None) -> PlannedScenario:
+def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False) -> PlannedScenario:
     """Plan the trajectory (Sec. III) and its camera references (Sec. II).
 
     horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
+    restarts: a second start of the times of flight where the first leaves a leg far longer than
+    its first guess (``plan_trajectory``).
     """
     plan = scenario.plan
-    kw = {}
+    kw = {"restarts": bool(restarts)}
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     result = plan_trajectory(plan, **kw)

@@ -50,6 +50,7 @@ class RunOptions:
     video: render the onboard video (None: the scenario's ``render.enabled``).
     controller: heading controller name (None: the scenario's).
     horizon: receding horizon override (None: the scenario's; 0: whole plan).
+    restarts: a second start of the times of flight (``plan_trajectory``).
     width, height, fps, quality: render overrides (None: the scenario's).
     progress: show a progress bar; plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
@@ -58,6 +59,7 @@ class RunOptions:
     video: bool | None = None
     controller: str | None = None
     horizon: int | None = None
+    restarts: bool = False
     width: int | None = None
     height: int | None = None
     fps: int | None = None
@@ -199,7 +201,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     quality = render.quality if options.quality is None else options.quality
     ctrl_name = options.controller or scn.camera.controller
 
-    planned = plan_scenario(scn, options.horizon)
+    planned = plan_scenario(scn, options.horizon, restarts=options.restarts)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
     traj, cam = planned.result.trajectory, planned.camera
 

@@ -104,6 +104,7 @@ def plan_trajectory(
     online: bool = False,
     margin_s: float = 0.5,
     camera_rounds: int | None = None,
+    restarts: bool = False,
 ) -> PlanResult:
     """Plan ``plan`` (Sec. III).
 
@@ -111,6 +112,8 @@ def plan_trajectory(
     does a plan of fewer than N_H + 2 waypoints).  camera_min_durations: (N,) camera-rate lower
     bounds per leg [s]; None computes them with ``camera_reference.leg_min_durations(plan)``.
     online / margin_s: bound each window's first piece below by the planning time + margin [s].
+    restarts: a second start of (2) where the first leaves a leg far longer than its first
+    guess (``plan_receding_horizon``): shorter flights for more planning time.
 
     camera_rounds: the camera-rate bounds per leg are straight-line estimates; after planning,
     the actual camera references (``camera_reference``) are built and every leg whose largest
@@ -135,7 +138,7 @@ def plan_trajectory(
     if cam.shape != (N,) or not np.all(np.isfinite(cam)) or np.any(cam < 0):
         raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
     vl = clamp_leg_speeds(plan)
-    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts)
     qp_solves = hr.qp_solves
     rounds = (4 if camera_min_durations is None else 0) if camera_rounds is None else int(camera_rounds)
     replans = 0
@@ -160,7 +163,7 @@ def plan_trajectory(
         # re-planned from scratch: a warm start from the previous durations (found under
         # different bounds, their window ends passed through, not stopped) ends in worse points
         try:
-            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s)
+            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts)
         except PlanError:
             hr = best[1]  # the stretched bounds have no feasible times of flight: keep the best plan
             break

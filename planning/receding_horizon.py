@@ -25,7 +25,8 @@ import numpy as np
 from .flight_plan import FlightPlan, PlanError, WaypointType
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import TimesOfFlight, first_guess, optimise_times_of_flight, optimise_times_of_flight_parts
+from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, first_guess, optimise_times_of_flight,
+                              optimise_times_of_flight_parts)
 
 __all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
 
@@ -67,7 +68,7 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
-                initial: np.ndarray | None = None, slp_max_legs: int = 0,
+                initial: np.ndarray | None = None, slp_max_legs: int = 0, restart_factor: float = 0.0,
                 **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last)."""
     pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True,
@@ -77,14 +78,14 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
     tof = optimise_times_of_flight(
         pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
         camera_durations=None if camera_durations is None else camera_durations[sl],
-        initial=initial, solver=solver, slp_max_legs=slp_max_legs)
+        initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
     return tof, solver
 
 
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                           camera_min_durations: np.ndarray, *, online: bool = False,
                           margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
-                          **problem_options) -> HorizonResult:
+                          restarts: bool = False, **problem_options) -> HorizonResult:
     """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
@@ -92,6 +93,9 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     lockstep: a whole plan with interior stops (and no SLP polish, not online) advances its
     stop-to-stop parts together (:func:`optimise_times_of_flight_parts`); False solves them one
     after another (the same results to rounding, about twice the time; for comparison).
+    restarts: every problem (2) whose result has a leg longer than ``RESTART_FACTOR`` times its
+    first guess is searched again from that many times the guesses, the shorter kept (random
+    plans of N = 200 legs, whole: 3.5-7 % shorter flights for 55 % more planning time).
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
@@ -128,6 +132,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     initial = None
     fallbacks = 0
     i = 0
+    rf = RESTART_FACTOR if restarts else 0.0
+    problem_options = dict(problem_options, restart_factor=rf)
     if lockstep and whole and not slp and not online and int(next_stop[0]) < N:
         return _plan_parts_lockstep(plan, vl, cam, next_stop, **problem_options)
     while True:
@@ -216,7 +222,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
 
 
 def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next_stop: np.ndarray,
-                         **problem_options) -> HorizonResult:
+                         *, restart_factor: float = 0.0, **problem_options) -> HorizonResult:
     """The whole plan, stop to stop, every part's problem (2) advanced in lockstep
     (:func:`optimise_times_of_flight_parts`: one QP (1) of the whole plan per round)."""
     N = plan.n_legs
@@ -228,7 +234,7 @@ def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next
     pr = problem_from_plan(plan, 0, N, force_final_stop=True, speed_limits=vl, **problem_options)
     solver = MinJerkSolver(pr, split_at_stops=False)
     tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, min_durations=cam,
-                                          camera_durations=cam, solver=solver)
+                                          camera_durations=cam, solver=solver, restart_factor=restart_factor)
     pieces, active = [], []
     knots = np.zeros((N + 1, 3, 3))
     knots[0, 0] = plan.positions[0]

@@ -60,6 +60,9 @@ __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_fligh
 CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
 LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
 NC = len(CONSTRAINT_NAMES)
+#: the planner's second start (``restarts=True``): a part whose result has a leg longer than this
+#: many times its first guess is searched again from this many times the guesses
+RESTART_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -178,6 +181,7 @@ def optimise_times_of_flight(
     jacobi_steps: int = 3,
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
+    restart_factor: float = 0.0,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic.
 
@@ -189,15 +193,18 @@ def optimise_times_of_flight(
     solver: a MinJerkSolver for ``problem`` to reuse (its checkpoints and OSQP warm start).
     slp_max_legs: problems of at most this many legs get a final SLP polish (phase 4; S + 1 QP
     solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
+    restart_factor: a result with a leg longer than this many times its first guess gets a
+    second search from that many times the guesses, and the shorter is kept (0: none;
+    :data:`RESTART_FACTOR` is what ``restarts=True`` of the planner uses).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
     cache: dict = {}
-    search = _search(problem, vlim, limits, wind=wind, min_durations=min_durations,
+    search = _search_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
                      camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                      max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps, hi_factor=hi_factor,
-                     slp_max_legs=slp_max_legs)
+                     slp_max_legs=slp_max_legs, restart_factor=restart_factor)
     try:
         request = next(search)
         while True:
@@ -251,8 +258,8 @@ def optimise_times_of_flight_parts(
     current = []
     for p, (a, b) in enumerate(parts):
         sub = problem.part(a, b)
-        g = _search(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
-                    camera_durations=None if cam is None else cam[a:b], **options)
+        g = _search_restarts(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
+                             camera_durations=None if cam is None else cam[a:b], **options)
         searches.append(g)
         requests.append(list(next(g)))
         results.append([])
@@ -299,6 +306,40 @@ class _PartToken:
         return MinJerkSolution(part, so.knot_states[a : b + 1].copy(), so.corridor_excursion_m[a:b].copy(),
                                so.autonext_distance_m[a : b + 1].copy(), ncp, so.solves, so.osqp_calls,
                                part.jerk_cost())
+
+
+def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *,
+                     restart_factor: float = 0.0, **options):
+    """:func:`_search`, and where its result has a leg longer than ``restart_factor`` times its
+    first guess (not held by its lower bound), a second search from every leg at that factor
+    times its guess; the shorter result is kept (a generator, as :func:`_search`).
+
+    (2) is not convex, and a slow leg between fast ones is where it shows: QP (1) carries the
+    fast legs' knot accelerations into it, its interior speed bulges, and not monotonically in
+    its duration (measured on one 10-leg part: 1.11 of its bound at 30.6 s, 0.99 at 45 s,
+    1.03 at 60 s), so the search can stop at a long local point (that part: 109.5 s; from twice
+    the first guesses 87.4 s; the receding horizon N_H = 5 found 85.4 s).
+    """
+    first = yield from _search(problem, speed_limits, limits, **options)
+    if not restart_factor > 0:
+        return first
+    vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
+    Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
+    guess = first_guess(Lg, vlim, limits)
+    md = options.get("min_durations")
+    lo = np.maximum(np.zeros(vlim.size) if md is None else np.asarray(md, dtype=float).reshape(-1),
+                    options.get("floor_s", 1e-2))
+    d = first.durations
+    if not np.any((d > restart_factor * guess) & (d > lo * (1 + 1e-6))):
+        return first
+    opts = {k: v for k, v in options.items() if k != "initial"}
+    try:
+        second = yield from _search(problem, speed_limits, limits, initial=np.maximum(restart_factor * guess, lo), **opts)
+    except PlanError:
+        return first
+    best = second if second.total_s < first.total_s - 1e-9 else first
+    return TimesOfFlight(best.durations, best.active, best.solution, first.iterations + second.iterations,
+                         best.ratios, best.converged)
 
 
 def _search(

@@ -58,6 +58,17 @@ def test_plan_horizon_override_changes_the_plan(tmp_path):
     assert not (tmp_path / "a" / "plan.png").exists()
 
 
+def test_plan_restarts_flag_never_lengthens_the_flight(tmp_path):
+    # --restarts: a second search of (2) where the first leaves a leg far longer than its guess,
+    # the shorter kept per problem; on the 55-leg plan, whole, it is no longer (measured shorter)
+    d = {}
+    for flag in ([], ["--restarts"]):
+        out = tmp_path / ("r" if flag else "n")
+        assert main(["plan", str(SCN / "long_plan.yaml"), "--out", str(out), "--horizon", "0", "--no-plot"] + flag) == 0
+        d[bool(flag)] = json.loads((out / "metrics.json").read_text())["plan"]["duration_s"]
+    assert d[True] <= d[False] + 1e-9
+
+
 def test_unreachable_camera_rate_is_planned_with_a_warning(tmp_path, capsys):
     # example2 with N_H = 2: a tangent heading through a sharp lock corner turns at ~81 deg/s
     # (limit 30), and stretching the leg turns it faster (~119 deg/s). Session 1 escalated the

@@ -282,8 +282,8 @@ def _zigzag(n_legs, stops, *, seed=3, corridor=4.0, wind=(0, 0, 0)):
                  wind=wind)
 
 
-@pytest.mark.parametrize("wind", [(0, 0, 0), (3.0, -1.5, 0.0)])
-def test_lockstep_parts_equal_each_part_planned_alone(wind):
+@pytest.mark.parametrize("wind,restart", [((0, 0, 0), 0.0), ((3.0, -1.5, 0.0), 0.0), ((0, 0, 0), 2.0)])
+def test_lockstep_parts_equal_each_part_planned_alone(wind, restart):
     # the whole plan's parts advance in lockstep, one QP (1) of the whole plan per round: each
     # part's result is the one its own search gets alone (same steps, same answers), and the
     # rounds number the longest part's evaluations, not their sum
@@ -299,10 +299,11 @@ def test_lockstep_parts_equal_each_part_planned_alone(wind):
     calls = []
     solve = solver.solve
     solver.solve = lambda T: calls.append(1) or solve(T)
-    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, solver=solver)
+    tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, solver=solver,
+                                          restart_factor=restart)
     for (a, b), tof in zip(parts, tofs):
         alone = optimise_times_of_flight(problem_from_plan(plan, a, b, speed_limits=vl[a:b]), vl[a:b], plan.limits,
-                                         wind=plan.wind)
+                                         wind=plan.wind, restart_factor=restart)
         np.testing.assert_allclose(tof.durations, alone.durations, rtol=1e-7)
         assert tof.active == alone.active and tof.iterations == alone.iterations
         np.testing.assert_allclose(tof.solution.knot_states, alone.solution.knot_states, rtol=0, atol=1e-6)
@@ -312,7 +313,7 @@ def test_lockstep_parts_equal_each_part_planned_alone(wind):
     its = [t.iterations for t in tofs]
     assert len(calls) == max(its) < sum(its)
     # plan_trajectory takes this path for a whole plan of more than 12 legs
-    res = plan_trajectory(plan, horizon=None, camera_min_durations=np.zeros(16))
+    res = plan_trajectory(plan, horizon=None, camera_min_durations=np.zeros(16), restarts=restart > 0)
     np.testing.assert_allclose([leg.duration_s for leg in res.legs], np.concatenate([t.durations for t in tofs]),
                                rtol=1e-7)
 
@@ -328,3 +329,30 @@ def test_lockstep_parts_reject_bad_part_boundaries():
         optimise_times_of_flight_parts(pr, [(0, 3), (3, 8)], vl, plan.limits)
     with pytest.raises(PlanError, match="cover"):
         optimise_times_of_flight_parts(pr, [(0, 4), (5, 8)], vl, plan.limits)
+
+
+def test_restart_from_longer_guesses_shortens_a_slow_leg_between_fast_ones():
+    # (2) is not convex: where the first search leaves a leg over twice its first guess, a second
+    # search from twice the guesses is run and the shorter result kept (this plan: 61.7 s -> 52.5 s,
+    # measured); the result is as valid as the first (limits, labels)
+    from longtake.planning.times_of_flight import RESTART_FACTOR, first_guess
+
+    plan = _zigzag(10, stops=set(), seed=27, corridor=None)
+    vl = clamp_leg_speeds(plan)
+    pr = problem_from_plan(plan, speed_limits=vl)
+    first = optimise_times_of_flight(pr, vl, plan.limits)
+    g = first_guess(np.linalg.norm(np.diff(plan.positions, axis=0), axis=1), vl, plan.limits)
+    assert np.any(first.durations > RESTART_FACTOR * g)  # the case the restart is for
+    both = optimise_times_of_flight(pr, vl, plan.limits, restart_factor=RESTART_FACTOR)
+    assert both.total_s < 0.9 * first.total_s
+    assert both.iterations > first.iterations  # the second search's evaluations are counted too
+    assert np.all(both.ratios <= 1.0 + LIMIT_REL) and all(both.active)
+    # no restart where no leg is that long: the same result, the same evaluations
+    calm = _zigzag(6, stops=set(), seed=1, corridor=None)
+    vc = clamp_leg_speeds(calm)
+    pc = problem_from_plan(calm, speed_limits=vc)
+    a, b = optimise_times_of_flight(pc, vc, calm.limits), optimise_times_of_flight(pc, vc, calm.limits, restart_factor=2.0)
+    gc = first_guess(np.linalg.norm(np.diff(calm.positions, axis=0), axis=1), vc, calm.limits)
+    assert np.all(a.durations <= 2.0 * gc)
+    np.testing.assert_array_equal(a.durations, b.durations)
+    assert a.iterations == b.iterations
