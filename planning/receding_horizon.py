@@ -94,8 +94,9 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     stop-to-stop parts together (:func:`optimise_times_of_flight_parts`); False solves them one
     after another (the same results to rounding, about twice the time; for comparison).
     restarts: every problem (2) whose result has a leg longer than ``RESTART_FACTOR`` times its
-    first guess is searched again from that many times the guesses, the shorter kept (random
-    plans of N = 200 legs, whole: 3.5-7 % shorter flights for 55 % more planning time).
+    first guess is searched again from its first result with those legs back at their guess,
+    the shorter kept (random
+    plans of N = 200 legs, whole: 5-6 % shorter flights for 40-60 % more planning time).
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)

@@ -60,8 +60,8 @@ __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_fligh
 CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
 LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
 NC = len(CONSTRAINT_NAMES)
-#: the planner's second start (``restarts=True``): a part whose result has a leg longer than this
-#: many times its first guess is searched again from this many times the guesses
+#: the planner's second start (``restarts=True``): a problem whose result has a leg longer than
+#: this many times its first guess is searched again, those legs back at their guess
 RESTART_FACTOR = 2.0
 
 
@@ -194,7 +194,8 @@ def optimise_times_of_flight(
     slp_max_legs: problems of at most this many legs get a final SLP polish (phase 4; S + 1 QP
     solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
     restart_factor: a result with a leg longer than this many times its first guess gets a
-    second search from that many times the guesses, and the shorter is kept (0: none;
+    second search, from the result with those legs back at their guess, and the shorter is
+    kept (0: none;
     :data:`RESTART_FACTOR` is what ``restarts=True`` of the planner uses).
     """
     solver = solver or MinJerkSolver(problem)
@@ -311,14 +312,16 @@ class _PartToken:
 def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *,
                      restart_factor: float = 0.0, **options):
     """:func:`_search`, and where its result has a leg longer than ``restart_factor`` times its
-    first guess (not held by its lower bound), a second search from every leg at that factor
-    times its guess; the shorter result is kept (a generator, as :func:`_search`).
+    first guess (not held by its lower bound), a second search from the first result with those
+    legs back at their first guess; the shorter result is kept (a generator, as :func:`_search`).
+    Over the 27 such parts of five random plans (N = 50, 200): 2295.8 s of flight from the first
+    searches, 2048.6 s kept, with 552 more evaluations (639 for the first searches); a second
+    start from twice every guess kept 2078.6 s for 630.
 
     (2) is not convex, and a slow leg between fast ones is where it shows: QP (1) carries the
     fast legs' knot accelerations into it, its interior speed bulges, and not monotonically in
     its duration (measured on one 10-leg part: 1.11 of its bound at 30.6 s, 0.99 at 45 s,
-    1.03 at 60 s), so the search can stop at a long local point (that part: 109.5 s; from twice
-    the first guesses 87.4 s; the receding horizon N_H = 5 found 85.4 s).
+    1.03 at 60 s), so the search can stop at a long local point.
     """
     first = yield from _search(problem, speed_limits, limits, **options)
     if not restart_factor > 0:
@@ -330,11 +333,13 @@ def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: 
     lo = np.maximum(np.zeros(vlim.size) if md is None else np.asarray(md, dtype=float).reshape(-1),
                     options.get("floor_s", 1e-2))
     d = first.durations
-    if not np.any((d > restart_factor * guess) & (d > lo * (1 + 1e-6))):
+    long_ = (d > restart_factor * guess) & (d > lo * (1 + 1e-6))
+    if not np.any(long_):
         return first
     opts = {k: v for k, v in options.items() if k != "initial"}
     try:
-        second = yield from _search(problem, speed_limits, limits, initial=np.maximum(restart_factor * guess, lo), **opts)
+        second = yield from _search(problem, speed_limits, limits, initial=np.maximum(np.where(long_, guess, d), lo),
+                                    **opts)
     except PlanError:
         return first
     best = second if second.total_s < first.total_s - 1e-9 else first

@@ -331,10 +331,11 @@ def test_lockstep_parts_reject_bad_part_boundaries():
         optimise_times_of_flight_parts(pr, [(0, 4), (5, 8)], vl, plan.limits)
 
 
-def test_restart_from_longer_guesses_shortens_a_slow_leg_between_fast_ones():
+def test_restart_with_long_legs_back_at_their_guess_shortens_the_flight():
     # (2) is not convex: where the first search leaves a leg over twice its first guess, a second
-    # search from twice the guesses is run and the shorter result kept (this plan: 61.7 s -> 52.5 s,
-    # measured); the result is as valid as the first (limits, labels)
+    # search starts from the first result with those legs back at their guess, and the shorter
+    # result is kept (this plan: 61.7 s -> 55.9 s, measured); it is as valid as the first
+    # (limits, labels)
     from longtake.planning.times_of_flight import RESTART_FACTOR, first_guess
 
     plan = _zigzag(10, stops=set(), seed=27, corridor=None)
@@ -344,7 +345,7 @@ def test_restart_from_longer_guesses_shortens_a_slow_leg_between_fast_ones():
     g = first_guess(np.linalg.norm(np.diff(plan.positions, axis=0), axis=1), vl, plan.limits)
     assert np.any(first.durations > RESTART_FACTOR * g)  # the case the restart is for
     both = optimise_times_of_flight(pr, vl, plan.limits, restart_factor=RESTART_FACTOR)
-    assert both.total_s < 0.9 * first.total_s
+    assert both.total_s < 0.95 * first.total_s
     assert both.iterations > first.iterations  # the second search's evaluations are counted too
     assert np.all(both.ratios <= 1.0 + LIMIT_REL) and all(both.active)
     # no restart where no leg is that long: the same result, the same evaluations
