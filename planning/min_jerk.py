@@ -583,6 +583,8 @@ class _Layout:
             self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nfc) if np.isfinite(r) else np.inf))
         self._rows_key = None
         self._rows = None
+        self._p_key = None  # the durations of the last P assembled (kept for the next round)
+        self._p_val = None
 
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
              speed_cuts: dict[int, np.ndarray] | None = None):
@@ -683,16 +685,21 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     T = np.asarray(durations, dtype=float).reshape(-1)
     if T.size != pr.n_segments:
         raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
-    Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
-    hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
     nf = L.nf
-    pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
-    P_full = sp.csc_matrix((pdata, L.p_indices, L.p_indptr), shape=(nf, nf))
-    pu = pdata[L.p_up]
-    P = sp.csc_matrix((pu, L.pu_indices, L.pu_indptr), shape=(nf, nf))
-    band = np.zeros((L.bw + 1) * nf)
-    band[L.band_idx] = pu
-    q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
+    tkey = T.tobytes()
+    if L._p_key == tkey:  # the same durations as the last assembly (a later round of one solve)
+        P_full, P, q, band = L._p_val
+    else:
+        Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
+        hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
+        pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
+        P_full = sp.csc_matrix((pdata, L.p_indices, L.p_indptr), shape=(nf, nf))
+        pu = pdata[L.p_up]
+        P = sp.csc_matrix((pu, L.pu_indices, L.pu_indptr), shape=(nf, nf))
+        band = np.zeros((L.bw + 1) * nf)
+        band[L.band_idx] = pu
+        q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
+        L._p_key, L._p_val = tkey, (P_full, P, q, band)
     st = L.rows(pr, checkpoints, speed_cuts)
     m = st["m"]
     if st["R"]:
@@ -1169,8 +1176,11 @@ def trajectory_from_knots(x: np.ndarray, durations: np.ndarray) -> tuple[Piecewi
     return PiecewisePolynomial(T, coef), coef
 
 
-def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np.ndarray):
+def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np.ndarray,
+                        segments: np.ndarray | None = None):
     """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius.
+
+    segments: (S,) bool, only these segments are checked (the others get 0).
 
     A segment whose Bernstein control points (in its scaled time) all lie inside the corridor's
     cylinder lies inside it (the convex-hull property; the cylinder is convex): excursion 0,
@@ -1180,7 +1190,8 @@ def corridor_excursions(problem: MinJerkProblem, coef: np.ndarray, durations: np
     S = pr.n_segments
     exc = np.zeros(S)
     taus = np.zeros(S)
-    has = np.flatnonzero(np.isfinite(pr.corridor_radii))
+    fin = np.isfinite(pr.corridor_radii)
+    has = np.flatnonzero(fin if segments is None else fin & segments)
     if has.size == 0:
         return exc, taus
     T = np.asarray(durations, dtype=float)
@@ -1620,7 +1631,15 @@ class MinJerkSolver:
             x = qp.x_fixed.copy()
             x[qp.free] = xf
             traj, coef = trajectory_from_knots(x, T)
-            exc, taus = corridor_excursions(pr, coef, T)
+            if last_ok is None:
+                exc, taus = corridor_excursions(pr, coef, T)
+            else:
+                # a later round: only the segments whose knots moved can have moved in or out
+                moved = np.any(x.reshape(-1, 9) != last_ok[1].reshape(-1, 9), axis=1)
+                sel = moved[:-1] | moved[1:]
+                e1, t1 = corridor_excursions(pr, coef, T, segments=sel)
+                exc, taus = np.where(sel, e1, last_exc[0]), np.where(sel, t1, last_exc[1])
+            last_exc = (exc, taus)
             last_ok = (qp, x, traj, exc)
             bad = np.flatnonzero(exc > self.corridor_tol_m)
             added = False
@@ -1649,14 +1668,13 @@ class MinJerkSolver:
             knots_v = x.reshape(-1, 3, 3)[:, 1]
             skn = L.speed_knots_arr
             sp_all = np.sqrt(np.sum(knots_v[skn] ** 2, axis=1))
-            for k, sp_k in zip(skn.tolist(), sp_all.tolist()):
-                vk = knots_v[k]
-                if sp_k > (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[k]:
-                    C = self.speed_cuts.get(k, np.zeros((0, 3)))
-                    n_k = vk / sp_k
-                    if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
-                        self.speed_cuts[k] = np.vstack([C, n_k])
-                        added = True
+            near = sp_all > (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[skn]
+            for k, sp_k in zip(skn[near].tolist(), sp_all[near].tolist()):
+                C = self.speed_cuts.get(k, np.zeros((0, 3)))
+                n_k = knots_v[k] / sp_k
+                if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
+                    self.speed_cuts[k] = np.vstack([C, n_k])
+                    added = True
             if not added:
                 break
         self.total_solves += solves
