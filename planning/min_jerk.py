@@ -1589,6 +1589,7 @@ class MinJerkSolver:
         new_cps: list = []
         cut_retry = False
         last_ok = None  # (qp, x, traj, exc) of the last corridor-checked solve; set before any retry uses it
+        last_exc = (np.zeros(pr.n_segments), np.zeros(pr.n_segments))  # its excursions and their times
         factor = None
         for _ in range(self.max_rounds + 1):
             qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, _layout=L)
