@@ -1242,7 +1242,10 @@ class MinJerkSolver:
     checkpoint's cut is tangent to the corridor's circle shrunk by this fraction of its radius
     (1 %: less conservative than the 12-gon inscribed in the circle, 3.4 %, used before; one row
     instead of twelve, and the bulge between checkpoints stays inside, so excursions settle in
-    fewer rounds).
+    fewer rounds).  split_at_stops: a problem with interior stops is solved as one solver per
+    stop-to-stop block (True: a block whose durations did not change is not touched), or as one
+    QP whose array work spans every block and whose violated blocks are finished alone (False:
+    what the lockstep parts of (2) use, one solve per round for all parts; the same solutions).
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
@@ -1278,8 +1281,8 @@ class MinJerkSolver:
         else:
             self._layout = _Layout(problem)
             # solved jointly (split_at_stops=False), the QP still separates at interior stops:
-            # the block of each segment and free variable, so that the polish corrects every
-            # block at once and a block it does not finish is solved alone
+            # the block of each segment and free variable, so that only the blocks the direct
+            # solution violates are finished, each alone (_qp_solve_joint)
             stops = np.zeros(K, dtype=np.int64)
             stops[1:-1] = [kind is KnotKind.STOP for kind in problem.kinds[1:-1]]
             self._seg_block = np.cumsum(stops)[:-1]  # segment s starts after the stops at knots 1..s
@@ -1297,6 +1300,8 @@ class MinJerkSolver:
             self._p_flat = (self._p_off[pb] + (L.p_indices - self._block_v0[pb]) * self._block_nf[pb]
                             + (pc - self._block_v0[pb]))
             self._p_size = int(self._p_off[-1])
+            bounds = np.searchsorted(self._seg_block, np.arange(self.n_blocks + 1))
+            self._block_segs = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
         self.reset()
 
     def reset(self) -> None:
@@ -1399,6 +1404,9 @@ class MinJerkSolver:
         3. Should both fail, or OSQP stop without a solution, the dual active-set method
            (:func:`active_set_qp`), warm-started from OSQP's set, finishes exactly (and
            certifies infeasibility).
+
+        A joint QP of several stop-separated blocks (``split_at_stops=False``) is finished block
+        by block instead (:meth:`_qp_solve_joint`).
         """
         if self._blocks or self.n_blocks == 1:
             return self._qp_solve_one(qp, x0, factor)
@@ -1424,8 +1432,9 @@ class MinJerkSolver:
         fail and fall back to OSQP: measured 0.79 against 1.23 s over the 744 block solves of
         an N = 200 plan); should it fail, as :meth:`_qp_solve_one` finishes a whole problem
         (OSQP warm-started per block, the polish, the active-set method from OSQP's set). A
-        block whose durations and rows are those of its last solve keeps its last solution. Everything else of the solve (assembly, the banded factor and direct
-        solve, trajectory, corridors, maxima) is one set of array operations over all blocks.
+        block whose durations and rows are those of its last solve keeps its last solution.
+        Everything else of the solve (assembly, the banded factor and direct solve, trajectory,
+        corridors, maxima) is one set of array operations over all blocks.
         """
         ex = self._extraction(qp)
         nf_b, v0 = self._block_nf, self._block_v0
@@ -1437,7 +1446,7 @@ class MinJerkSolver:
             rows = ex["rows"][b]
             keys_b = qp.row_keys[rows]
             a_, e_ = v0[b], v0[b] + nf_b[b]
-            sig = (None if T is None else T[self._seg_block == b].tobytes(), keys_b.tobytes(), self._rows_gen)
+            sig = (None if T is None else T[self._block_segs[b]].tobytes(), keys_b.tobytes(), self._rows_gen)
             hit = self._block_cache.get(b)
             if hit is not None and hit[0] == sig:
                 x[a_:e_] = hit[1]
@@ -1507,7 +1516,7 @@ class MinJerkSolver:
                        W0: np.ndarray | None, state, *, polish_first: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Steps 1-3 of :meth:`_qp_solve` from the warm-start set ``W0`` (None: none): ``(x, W)``.
 
-        polish_first: False skips step 1 (a block the joint polish did not finish)."""
+        polish_first: False skips step 1 (a block the warm active-set method did not finish)."""
         groups = qp.row_keys // 64
         big = qp.P.shape[0] > self.osqp_max_vars
         if W0 is not None and polish_first:
