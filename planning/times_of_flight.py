@@ -41,8 +41,10 @@ is sent their exact ratios, so that it does not care who evaluates them:
 :func:`optimise_times_of_flight_parts` runs one search per stop-to-stop part of a whole plan
 and evaluates the next point of every part in one QP (1) of the whole plan and one batched
 computation of the maxima per round (the parts in lockstep; each part's result is the one it
-gets alone). Beyond the paper's method, for speed only (N = 200: 1.0-1.8 s against 2.0-3.3 s
-part by part).
+gets alone). Beyond the paper's method, for speed only (N = 200: 0.65-1.6 s against 1.5-3.3 s
+part by part). Optionally (``restart_factor``, the planner's ``restarts``), a problem whose
+result keeps a leg far longer than its first guess is searched a second time
+(:func:`_search_restarts`).
 """
 from __future__ import annotations
 
@@ -195,17 +197,16 @@ def optimise_times_of_flight(
     solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
     restart_factor: a result with a leg longer than this many times its first guess gets a
     second search, from the result with those legs back at their guess, and the shorter is
-    kept (0: none;
-    :data:`RESTART_FACTOR` is what ``restarts=True`` of the planner uses).
+    kept (0: none; :data:`RESTART_FACTOR` is what the planner's ``restarts=True`` uses).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
     cache: dict = {}
     search = _search_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
-                     camera_durations=camera_durations, initial=initial, tol=tol, target=target,
-                     max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps, hi_factor=hi_factor,
-                     slp_max_legs=slp_max_legs, restart_factor=restart_factor)
+                              camera_durations=camera_durations, initial=initial, tol=tol, target=target,
+                              max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
+                              hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
     try:
         request = next(search)
         while True:
@@ -238,8 +239,9 @@ def optimise_times_of_flight_parts(
     :func:`optimise_times_of_flight` on its own legs (its own steps, acceptances and
     rejections: the result is the one it gets alone), but the parts advance in lockstep: each
     round evaluates the next point asked for by every part in one QP (1) solve of the whole
-    problem (``solver``: a :class:`MinJerkSolver` made with ``split_at_stops=False``, whose
-    polish corrects every part at once) and one batched computation of the exact maxima, so the
+    problem (``solver``: a :class:`MinJerkSolver` made with ``split_at_stops=False``, which
+    finishes only the parts its direct solution violates) and one batched computation of the
+    exact maxima, so the
     cost per round is one set of array operations over all legs instead of one per part. A part
     with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
     options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
@@ -292,7 +294,8 @@ def optimise_times_of_flight_parts(
 
 
 class _PartToken:
-    """A part's view of a whole-problem QP (1) solution (materialised only for the part's result)."""
+    """A part's view of a whole-problem QP (1) solution (materialised only for the part's result;
+    its ``n_checkpoints`` counts the part's checkpoints when materialised)."""
 
     __slots__ = ("so", "a", "b")
 
