@@ -167,6 +167,9 @@ def _bernstein_matrix(K: int) -> np.ndarray:
     return B
 
 
+SCREEN_MIN_ROWS = 64  # batches smaller than this skip the Bernstein screen (its own calls cost more there)
+
+
 def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False, screen: bool = True):
     """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
 
@@ -178,14 +181,14 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
     ``interior``, also the largest value at the derivative's real roots strictly inside the
     interval (the largest interior local maximum; -inf where there is none).
     screen: rows whose Bernstein coefficients certify the maximum at an end (or, with
-    ``interior``, a monotone polynomial) skip the root-finding (the same results; False: every
-    row by its roots).
+    ``interior``, a monotone polynomial) skip the root-finding (the same results; False, or a
+    batch of fewer than ``SCREEN_MIN_ROWS`` rows: every row by its roots).
     """
     c = np.asarray(coeffs, dtype=float)
     T = np.asarray(durations, dtype=float).reshape(-1)
     S, K = c.shape
     cs = c * T[:, None] ** np.arange(K)[None, :]
-    if screen and K > 2 and S:
+    if screen and K > 2 and S >= SCREEN_MIN_ROWS:
         # the convex-hull property of the Bernstein form on [0, 1]: where every Bernstein
         # coefficient is at most the larger end value, the maximum is that end value; where
         # they are monotone, so is the polynomial (no interior critical point). Such rows need
