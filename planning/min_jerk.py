@@ -1026,7 +1026,9 @@ class _WorkingSet:
                 return
         self._factor()
 
-    def drop(self, k: int) -> None:
+    def drop(self, k: int, *, refactor: bool = True) -> None:
+        """Remove row k (the last row takes its place); refactor=False leaves the factor stale
+        (the caller refactors once after several drops)."""
         last = self.w - 1
         if k != last:
             self._Aw[k] = self._Aw[last]
@@ -1037,7 +1039,8 @@ class _WorkingSet:
             self.active[k] = self.active[last]
         self.active.pop()
         self.w = last
-        self._factor()
+        if refactor:
+            self._factor()
 
 
 def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
@@ -1089,7 +1092,8 @@ def active_set_qp(P, q: np.ndarray, A, u: np.ndarray, working: np.ndarray,
         if not ws.w or np.min(lam) >= 0.0:
             break
         for k in sorted(np.flatnonzero(lam < 0.0), reverse=True):  # any dual-feasible start will do
-            ws.drop(int(k))
+            ws.drop(int(k), refactor=False)
+        ws._factor()  # once for all the rows dropped
     active = ws.active
     lam = np.maximum(lam, 0.0)
     while steps < limit:
