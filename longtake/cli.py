@@ -141,7 +141,7 @@ def _warn_camera_rate(path: str, plan_metrics: dict) -> None:
 
 _RESTARTS_HELP = ("search the times of flight a second time where the first search leaves a leg far longer "
                   "than its first guess, keeping the shorter (random 200-leg plans: 5-6 %% shorter "
-                  "flights, 40-60 %% more planning time)")
+                  "flights, about 60 %% more planning time)")
 
 
 def _horizon_arg(text: str) -> int:

@@ -95,7 +95,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     after another (the same results to rounding, about twice the time; for comparison).
     restarts: every problem (2) whose result has a leg longer than ``RESTART_FACTOR`` times its
     first guess is searched again from its first result with those legs back at their guess,
-    the shorter kept (random plans of N = 200 legs, whole: 5-6 % shorter flights for 40-60 %
+    the shorter kept (random plans of N = 200 legs, whole: 5-6 % shorter flights for about 60 %
     more planning time).
     """
     N = plan.n_legs
