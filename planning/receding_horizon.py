@@ -39,10 +39,12 @@ class HorizonResult:
     durations: (N,) [s].  active: per leg, its active constraints ("name@legK" names a
     constraint of plan leg K, 1-based, that blocked this leg).  corridor_excursion_m: (N,).
     autonext_distance_m: (N+1,) exact distance of each autonext validation point (nan else).
-    knot_states: (N+1, 3, 3) p, v, a at each validation.  windows: number of windows solved.
-    qp_solves: QP (1) / linear solves in total.  iterations: outer iterations of (2) in total.
+    knot_states: (N+1, 3, 3) p, v, a at each validation.  windows: number of windows solved (a
+    whole plan in lockstep: its stop-to-stop parts).  qp_solves: QP (1) / linear solves in total
+    (in lockstep: rounds of the whole plan's QP).  iterations: outer iterations of (2) in total.
     first_piece_bounds: (N,) the lower bound imposed on each piece when it was a window's first
-    piece [s] (camera rate and, online, planning time + margin).  window_compute_s: per window [s].
+    piece [s] (camera rate and, online, planning time + margin).  window_compute_s: per window
+    [s] (in lockstep one entry: the parts are computed together).
     fallback_stops: windows where no times of flight were found from the constrained state, so
     that the piece kept before was re-planned to end at rest on its waypoint (0 normally).
     """
