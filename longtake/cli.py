@@ -111,7 +111,7 @@ def _run_plan(args: argparse.Namespace) -> int:
 
     scn = load_scenario(args.scenario)
     out = args.out or _default_out(args.scenario)
-    planned = plan_scenario(scn, args.horizon, restarts=args.restarts)
+    planned = plan_scenario(scn, args.horizon, restarts=args.restarts, progress=True)
     m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")

@@ -27,18 +27,43 @@ class PlannedScenario:
     camera: CameraReference
 
 
-def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False) -> PlannedScenario:
+def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
+                  progress: bool = False) -> PlannedScenario:
     """Plan the trajectory (Sec. III) and its camera references (Sec. II).
 
     horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
     restarts: a second start of the times of flight where the first leaves a leg far longer than
     its first guess (``plan_trajectory``).
+    progress: a progress bar of the legs planned on stderr (shown only on a terminal; a
+    camera-rate re-plan starts it again, and says so).
     """
     plan = scenario.plan
     kw = {"restarts": bool(restarts)}
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
-    result = plan_trajectory(plan, **kw)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=plan.n_legs, unit="leg", desc=f"{scenario.name}: planning", leave=False, disable=None)
+
+        state = {"pass": 0, "done": 0}
+
+        def report(done: int, n_legs: int, k: int) -> None:
+            if k != state["pass"]:  # a camera-rate re-plan starts over
+                state.update({"pass": k, "done": 0})
+                bar.set_description_str(f"{scenario.name}: camera re-plan {k}", refresh=False)
+                bar.reset(total=n_legs)
+            if done > state["done"]:
+                bar.update(done - state["done"])
+                state["done"] = done
+
+        kw["progress"] = report
+    try:
+        result = plan_trajectory(plan, **kw)
+    finally:
+        if bar is not None:
+            bar.close()
     cam = camera_reference(plan, result.trajectory)
     return PlannedScenario(scenario, result, cam)
 

@@ -201,7 +201,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     quality = render.quality if options.quality is None else options.quality
     ctrl_name = options.controller or scn.camera.controller
 
-    planned = plan_scenario(scn, options.horizon, restarts=options.restarts)
+    planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
     traj, cam = planned.result.trajectory, planned.camera
 

@@ -7,6 +7,7 @@ The plan's final waypoint is always planned as a stop: the trajectory ends there
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import EllipsisType
 
@@ -96,6 +97,13 @@ def _segment_maxima(traj: PiecewisePolynomial, drag: float, wind: np.ndarray):
     return m
 
 
+def _pass_progress(progress, n_legs: int, k: int):
+    """The planner's progress callback for pass k, as ``plan_receding_horizon`` calls it."""
+    if progress is None:
+        return None
+    return lambda done: progress(done, n_legs, k)
+
+
 def plan_trajectory(
     plan: FlightPlan,
     *,
@@ -105,6 +113,7 @@ def plan_trajectory(
     margin_s: float = 0.5,
     camera_rounds: int | None = None,
     restarts: bool = False,
+    progress: Callable[[int, int, int], None] | None = None,
 ) -> PlanResult:
     """Plan ``plan`` (Sec. III).
 
@@ -114,6 +123,8 @@ def plan_trajectory(
     online / margin_s: bound each window's first piece below by the planning time + margin [s].
     restarts: a second start of (2) where the first leaves a leg far longer than its first
     guess (``plan_receding_horizon``): shorter flights for more planning time.
+    progress: called with (legs planned, N, pass) as the planning goes; pass 0 is the first
+    plan, pass k the k-th camera-rate re-plan.
 
     camera_rounds: the camera-rate bounds per leg are straight-line estimates; after planning,
     the actual camera references (``camera_reference``) are built and every leg whose largest
@@ -138,7 +149,8 @@ def plan_trajectory(
     if cam.shape != (N,) or not np.all(np.isfinite(cam)) or np.any(cam < 0):
         raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
     vl = clamp_leg_speeds(plan)
-    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts)
+    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts,
+                               progress=_pass_progress(progress, N, 0))
     qp_solves = hr.qp_solves
     rounds = (4 if camera_min_durations is None else 0) if camera_rounds is None else int(camera_rounds)
     replans = 0
@@ -163,7 +175,8 @@ def plan_trajectory(
         # re-planned from scratch: a warm start from the previous durations (found under
         # different bounds, their window ends passed through, not stopped) ends in worse points
         try:
-            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts)
+            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts,
+                                       progress=_pass_progress(progress, N, replans + 1))
         except PlanError:
             hr = best[1]  # the stretched bounds have no feasible times of flight: keep the best plan
             break

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +88,8 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                           camera_min_durations: np.ndarray, *, online: bool = False,
                           margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
-                          restarts: bool = False, **problem_options) -> HorizonResult:
+                          restarts: bool = False, progress: Callable[[int], None] | None = None,
+                          **problem_options) -> HorizonResult:
     """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
@@ -99,6 +101,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     first guess is searched again from its first result with those legs back at their guess,
     the shorter kept (random plans of N = 200 legs, whole: 5-6 % shorter flights for about 60 %
     more planning time).
+    progress: called with the number of legs planned so far (their times of flight final), from
+    0 to N, as the windows (or, in lockstep, the parts) are finished.
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
@@ -137,8 +141,10 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     i = 0
     rf = RESTART_FACTOR if restarts else 0.0
     problem_options = dict(problem_options, restart_factor=rf)
+    report = progress or (lambda done: None)
+    report(0)
     if lockstep and whole and not slp and not online and int(next_stop[0]) < N:
-        return _plan_parts_lockstep(plan, vl, cam, next_stop, **problem_options)
+        return _plan_parts_lockstep(plan, vl, cam, next_stop, report, **problem_options)
     while True:
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
         lo = cam.copy()
@@ -201,6 +207,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             exc.append(float(sol.corridor_excursion_m[j]))
             knots[i + j + 1] = sol.knot_states[j + 1]
             dist[i + j + 1] = sol.autonext_distance_m[j + 1]
+        report(i + keep)
         if i + keep == N:
             break
         prev_start, prev_lo = start_state, lo
@@ -225,7 +232,8 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
 
 
 def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next_stop: np.ndarray,
-                         *, restart_factor: float = 0.0, **problem_options) -> HorizonResult:
+                         report: Callable[[int], None], *, restart_factor: float = 0.0,
+                         **problem_options) -> HorizonResult:
     """The whole plan, stop to stop, every part's problem (2) advanced in lockstep
     (:func:`optimise_times_of_flight_parts`: one QP (1) of the whole plan per round)."""
     N = plan.n_legs
@@ -236,8 +244,15 @@ def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next
     parts = list(zip(bounds[:-1], bounds[1:]))
     pr = problem_from_plan(plan, 0, N, force_final_stop=True, speed_limits=vl, **problem_options)
     solver = MinJerkSolver(pr, split_at_stops=False)
+    done = [0]
+
+    def part_done(p: int) -> None:
+        done[0] += parts[p][1] - parts[p][0]
+        report(done[0])
+
     tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, min_durations=cam,
-                                          camera_durations=cam, solver=solver, restart_factor=restart_factor)
+                                          camera_durations=cam, solver=solver, restart_factor=restart_factor,
+                                          on_part_done=part_done)
     pieces, active = [], []
     knots = np.zeros((N + 1, 3, 3))
     knots[0, 0] = plan.positions[0]

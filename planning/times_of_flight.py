@@ -48,6 +48,7 @@ result keeps a leg far longer than its first guess is searched a second time
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -230,6 +231,7 @@ def optimise_times_of_flight_parts(
     min_durations: np.ndarray | None = None,
     camera_durations: np.ndarray | None = None,
     solver: MinJerkSolver | None = None,
+    on_part_done: Callable[[int], None] | None = None,
     **options,
 ) -> list[TimesOfFlight]:
     """(2) on every stop-to-stop part of ``problem`` at once: one result per part.
@@ -244,6 +246,7 @@ def optimise_times_of_flight_parts(
     exact maxima, so the
     cost per round is one set of array operations over all legs instead of one per part. A part
     with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
+    on_part_done: called with a part's index when its search has ended (progress reports).
     options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
     """
     S = problem.n_segments
@@ -285,6 +288,8 @@ def optimise_times_of_flight_parts(
             except StopIteration as stop:
                 done[p] = stop.value
                 requests[p] = []
+                if on_part_done is not None:
+                    on_part_done(p)
     out = []
     for p, (a, b) in enumerate(parts):
         tof = done[p]

@@ -167,3 +167,26 @@ def test_every_leg_ends_with_an_active_constraint(horizon):
         res = plan_trajectory(plan, horizon=horizon, camera_min_durations=_zeros(plan))
         for leg in res.legs:
             assert leg.active, (horizon, leg.index)
+
+
+@pytest.mark.parametrize("horizon,legs", [(None, 6), (3, 6), (None, 16)])
+def test_progress_reports_the_legs_planned(horizon, legs):
+    # plan_receding_horizon reports the legs whose times of flight are final: from 0, never
+    # backwards, ending at N, for the whole plan (6 legs: one problem; 16 legs with interior
+    # stops: the lockstep parts, reported as each part's search ends) and a receding horizon
+    pts = [[12.0 * i, 8.0 * (i % 2), 3.0 + (i % 3)] for i in range(legs + 1)]
+    types = ["stop" if (i in (5, 11) and legs > 12) or i == legs else ("autonext" if i % 2 else "lock")
+             for i in range(1, legs + 1)]
+    plan = _plan(pts, types)
+    seen = []
+    hr = plan_receding_horizon(plan, horizon, clamp_leg_speeds(plan), _zeros(plan), progress=seen.append)
+    assert seen[0] == 0 and seen[-1] == plan.n_legs
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+    if horizon is not None:
+        assert len(seen) == hr.windows + 1  # one report per window kept
+    if legs == 16:
+        assert len(set(seen)) == 4  # 0 and one per stop-to-stop part (3 parts)
+    calls = []
+    plan_trajectory(plan, horizon=horizon, progress=lambda d, n, k: calls.append((d, n, k)))
+    assert calls[0] == (0, plan.n_legs, 0) and calls[-1][0] == plan.n_legs
+    assert all(n == plan.n_legs for _, n, _ in calls)
