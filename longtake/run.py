@@ -52,7 +52,7 @@ class RunOptions:
     horizon: receding horizon override (None: the scenario's; 0: whole plan).
     restarts: a second start of the times of flight (``plan_trajectory``).
     width, height, fps, quality: render overrides (None: the scenario's).
-    progress: show a progress bar; plots: write the PNG plots.
+    progress: show progress bars (planning, then the flight) on stderr when it is a terminal; plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
     """
 
@@ -268,7 +268,8 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
         from tqdm import tqdm
 
         bar = tqdm(total=round(duration, 2), unit="s", desc=f"{scn.name} ({ctrl_name}{', video' if video else ''})",
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s sim [{elapsed}<{remaining}]", leave=False)
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s sim [{elapsed}<{remaining}]", leave=False,
+                   disable=None)  # shown on a terminal only (no carriage-return lines in logs)
 
     t_mpc = 0.0
     t_render = 0.0
