@@ -52,7 +52,8 @@ class RunOptions:
     horizon: receding horizon override (None: the scenario's; 0: whole plan).
     restarts: a second start of the times of flight (``plan_trajectory``).
     width, height, fps, quality: render overrides (None: the scenario's).
-    progress: show progress bars (planning, then the flight) on stderr when it is a terminal; plots: write the PNG plots.
+    progress: show progress bars (planning, then the flight) on stderr when it is a terminal;
+    plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
     """
 
