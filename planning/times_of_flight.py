@@ -66,6 +66,7 @@ NC = len(CONSTRAINT_NAMES)
 #: the planner's second start (``restarts=True``): a problem whose result has a leg longer than
 #: this many times its first guess is searched again, those legs back at their guess
 RESTART_FACTOR = 2.0
+FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
 
 
 @dataclass(frozen=True)
@@ -160,6 +161,19 @@ def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -
                               np.cbrt(6.0 * L / limits.jerk_max)])
 
 
+def _problem_guess(problem: MinJerkProblem, vlim: np.ndarray, limits: Limits) -> np.ndarray:
+    """:func:`first_guess` for the legs of ``problem`` (their lengths along the corridor axes)."""
+    return first_guess(np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1), vlim, limits)
+
+
+def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(the given lower bounds (S,), validated; the bounds the search keeps, at least ``floor_s``)."""
+    lo = np.zeros(S) if min_durations is None else np.asarray(min_durations, dtype=float).reshape(S)
+    if np.any(~np.isfinite(lo)) or np.any(lo < 0):
+        raise PlanError(f"min_durations must be finite and >= 0, got {lo}")
+    return lo, np.maximum(lo, floor_s)
+
+
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
@@ -180,7 +194,7 @@ def optimise_times_of_flight(
     tol: float = 0.01,
     target: float = 0.996,
     max_iter: int = 60,
-    floor_s: float = 1e-2,
+    floor_s: float = FLOOR_S,
     jacobi_steps: int = 3,
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
@@ -243,8 +257,8 @@ def optimise_times_of_flight_parts(
     round evaluates the next point asked for by every part in one QP (1) solve of the whole
     problem (``solver``: a :class:`MinJerkSolver` made with ``split_at_stops=False``, which
     finishes only the parts its direct solution violates) and one batched computation of the
-    exact maxima, so the
-    cost per round is one set of array operations over all legs instead of one per part. A part
+    exact maxima, so the cost per round is one set of array operations over all legs instead of
+    one per part. A part
     with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
     on_part_done: called with a part's index when its search has ended (progress reports).
     options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
@@ -335,11 +349,8 @@ def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: 
     if not restart_factor > 0:
         return first
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
-    Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
-    guess = first_guess(Lg, vlim, limits)
-    md = options.get("min_durations")
-    lo = np.maximum(np.zeros(vlim.size) if md is None else np.asarray(md, dtype=float).reshape(-1),
-                    options.get("floor_s", 1e-2))
+    guess = _problem_guess(problem, vlim, limits)
+    _, lo = _lower_bounds(options.get("min_durations"), vlim.size, options.get("floor_s", FLOOR_S))
     d = first.durations
     long_ = (d > restart_factor * guess) & (d > lo * (1 + 1e-6))
     if not np.any(long_):
@@ -367,7 +378,7 @@ def _search(
     tol: float = 0.01,
     target: float = 0.996,
     max_iter: int = 60,
-    floor_s: float = 1e-2,
+    floor_s: float = FLOOR_S,
     jacobi_steps: int = 3,
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
@@ -383,13 +394,9 @@ def _search(
     w = np.zeros(3) if wind is None else np.asarray(wind, dtype=float).reshape(3)
     if limits.drag * np.linalg.norm(w) >= limits.acc_max:
         raise PlanError(f"wind {np.linalg.norm(w):.2f} m/s needs drag * wind < acc_max: no feasible times of flight")
-    lo = np.zeros(S) if min_durations is None else np.asarray(min_durations, dtype=float).reshape(S)
-    if np.any(~np.isfinite(lo)) or np.any(lo < 0):
-        raise PlanError(f"min_durations must be finite and >= 0, got {lo}")
-    cam = lo if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
-    lo = np.maximum(lo, floor_s)
-    Lg = np.linalg.norm(problem.corridor_axes[:, 1] - problem.corridor_axes[:, 0], axis=1)
-    guess = first_guess(Lg, vlim, limits)
+    given, lo = _lower_bounds(min_durations, S, floor_s)
+    cam = given if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
+    guess = _problem_guess(problem, vlim, limits)
     # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
     # further the longer it lasts (its speed can grow with its duration), so no search may
     # run off to long durations; a few times the leg's rest-to-rest time is never binding
