@@ -5,28 +5,48 @@ matplotlib (Agg) writes PNGs; every figure is saved atomically next to the other
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from longtake.outputs import atomic_path
+from longtake.planning.flight_plan import WaypointType
 
-from longtake.outputs import atomic_path  # noqa: E402
-from longtake.planning.flight_plan import WaypointType  # noqa: E402
-
-__all__ = ["plot_plan", "plot_flight", "format_leg_table", "save_figure"]
+__all__ = ["plot_plan", "plot_flight", "format_leg_table", "summarise_active", "save_figure"]
 
 _TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
+
+
+#: plan.png draws waypoint names, autonext balls and corridor cylinders up to this many legs
+#: (beyond, the path and the waypoints by type only: hundreds of 3-D surfaces cost seconds)
+DETAIL_MAX_LEGS = 40
+#: plan.png evaluates the trajectory and camera references at most at this many times
+PLOT_SAMPLES = 4000
+
+
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend, imported on first use (``longtake plan --no-plot``
+    and the leg table do not pay for it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
     """Save ``fig`` as a PNG at ``path`` atomically (temporary file, then moved) and close it."""
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
-    plt.close(fig)
+    _pyplot().close(fig)
     return Path(path)
+
+
+def _knot_lines(ax, knots) -> None:
+    """The leg boundaries as faint vertical lines, one collection."""
+    ax.vlines(knots, 0.0, 1.0, transform=ax.get_xaxis_transform(), color="0.85", lw=0.6, zorder=0)
 
 
 
@@ -67,37 +87,48 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
     ``flown`` (optional): {"t", "position", "cam_heading", "cam_elevation"} from a flight, drawn
     over the plan.
     """
+    plt = _pyplot()
     plan, traj = result.plan, result.trajectory
     lim = plan.limits
-    t = traj.sample(max(50.0, 2000.0 / max(traj.duration, 1e-3)))
+    dur = max(traj.duration, 1e-3)
+    t = np.linspace(0.0, traj.duration, int(min(PLOT_SAMPLES, max(2, math.ceil(dur * max(50.0, 2000.0 / dur))))) + 1)
     p, v, a, j = (traj.evaluate(t, k) for k in range(4))
     speed = np.linalg.norm(v, axis=1)
     acc = np.linalg.norm(a + lim.drag * (v - plan.wind), axis=1)
     jerk = np.linalg.norm(j, axis=1)
+    detail = plan.n_legs <= DETAIL_MAX_LEGS
 
     fig = plt.figure(figsize=(14, 9))
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned")
     if flown is not None:
         fp = flown["position"]
-        ax3.plot(fp[:, 0], fp[:, 1], fp[:, 2], "m--", lw=1.0, label="flown")
+        step = max(1, len(fp) // PLOT_SAMPLES)
+        ax3.plot(fp[::step, 0], fp[::step, 1], fp[::step, 2], "m--", lw=1.0, label="flown")
     wps = plan.waypoints
-    for i, w in enumerate(wps):
-        ax3.scatter(*w.position, color=_TYPE_COLOUR[w.type], s=30)
-        ax3.text(*w.position, f" {w.name}", fontsize=8)
-        if w.type is WaypointType.AUTONEXT:
-            _sphere(ax3, w.position, w.radius, color="tab:green", lw=0.3, alpha=0.5)
-        if i > 0 and w.corridor is not None:
-            _cylinder(ax3, wps[i - 1].position, w.position, w.corridor, color="tab:gray", alpha=0.08, linewidth=0)
+    P = plan.positions
+    for kind, colour in _TYPE_COLOUR.items():
+        m = np.array([w.type is kind for w in wps])
+        if np.any(m):
+            ax3.scatter(P[m, 0], P[m, 1], P[m, 2], color=colour, s=30 if detail else 8)
+    if detail:
+        for i, w in enumerate(wps):
+            ax3.text(*w.position, f" {w.name}", fontsize=8)
+            if w.type is WaypointType.AUTONEXT:
+                _sphere(ax3, w.position, w.radius, color="tab:green", lw=0.3, alpha=0.5)
+            if i > 0 and w.corridor is not None:
+                _cylinder(ax3, wps[i - 1].position, w.position, w.corridor, color="tab:gray", alpha=0.08,
+                          linewidth=0)
     for name, poi in plan.pois.items():
         ax3.scatter(*poi, color="magenta", marker="*", s=80)
         ax3.text(*poi, f" {name}", color="magenta", fontsize=8)
-    ax3.scatter(*result.validation_positions.T, color="k", marker="x", s=15, label="validation")
-    _set_equal_3d(ax3, np.vstack([p, plan.positions]))
+    ax3.scatter(*result.validation_positions.T, color="k", marker="x", s=15 if detail else 4, label="validation")
+    _set_equal_3d(ax3, np.vstack([p, P]))
     ax3.set_xlabel("x east [m]")
     ax3.set_ylabel("y north [m]")
     ax3.set_zlabel("z up [m]")
-    ax3.set_title(f"{plan.name}: {traj.duration:.1f} s, {plan.n_legs} legs")
+    ax3.set_title(f"{plan.name}: {traj.duration:.1f} s, {plan.n_legs} legs"
+                  + ("" if detail else f" (names, balls, corridors drawn up to {DETAIL_MAX_LEGS} legs)"))
     ax3.legend(loc="upper left", fontsize=7)
 
     knots = traj.knots
@@ -110,8 +141,7 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
     axk.axhline(lim.acc_max, color="C1", ls=":", lw=1)
     axk.plot(t, jerk, label="|j| [m/s³]")
     axk.axhline(lim.jerk_max, color="C2", ls=":", lw=1)
-    for k in knots:
-        axk.axvline(k, color="0.85", lw=0.6, zorder=0)
+    _knot_lines(axk, knots)
     axk.set_xlabel("t [s]")
     axk.set_title("speed, drag-aware acceleration, jerk against limits (dotted)")
     axk.legend(fontsize=7, loc="upper right")
@@ -120,9 +150,9 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
         ax = fig.add_subplot(2, 2, slot)
         ax.plot(t, np.degrees(getattr(camera, axis)(t)), label=f"{axis} ref")
         if flown is not None:
-            ax.plot(flown["t"], np.degrees(flown[f"cam_{axis}"]), "--", label=f"camera {axis}")
-        for k in knots:
-            ax.axvline(k, color="0.85", lw=0.6, zorder=0)
+            step = max(1, len(flown["t"]) // PLOT_SAMPLES)
+            ax.plot(flown["t"][::step], np.degrees(flown[f"cam_{axis}"][::step]), "--", label=f"camera {axis}")
+        _knot_lines(ax, knots)
         ax.set_ylabel(f"{axis} [deg]")
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
@@ -136,6 +166,7 @@ def plot_flight(path, log: dict) -> Path:
     ``log`` keys: t, position, ref_position, cam_heading, heading_ref, cam_elevation,
     elevation_ref, framing_error, and optionally jolt (per-frame angular jerk) and clamped.
     """
+    plt = _pyplot()
     t = log["t"]
     fig, axs = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
     err = np.linalg.norm(log["position"] - log["ref_position"], axis=1)
@@ -169,16 +200,42 @@ def plot_flight(path, log: dict) -> Path:
     return save_figure(fig, path)
 
 
+#: a leg's active labels naming other legs ("acc@leg12") are listed up to this many per
+#: constraint, and summarised beyond ("acc@82 legs")
+LABELS_LISTED = 2
+
+
+def summarise_active(names) -> str:
+    """The active constraints of a leg, readable: its own listed, and those of other legs
+    ("name@legK") grouped by constraint, listed up to ``LABELS_LISTED`` and counted beyond
+    (``acc@82 legs``)."""
+    own, others = [], {}
+    for n in names:
+        m = re.fullmatch(r"(.+)@leg(\d+)", n)
+        if m is None:
+            own.append(n)
+        else:
+            others.setdefault(m.group(1), []).append(int(m.group(2)))
+    out = list(own)
+    for name, legs in others.items():
+        legs = sorted(set(legs))
+        if len(legs) <= LABELS_LISTED:
+            out.extend(f"{name}@leg{k}" for k in legs)
+        else:
+            out.append(f"{name}@{len(legs)} legs")
+    return ",".join(out) or "-"
+
+
 def format_leg_table(result) -> str:
-    """One row per leg: type, time of flight, active constraints, maxima."""
+    """One row per leg: type, time of flight, active constraints (summarised), maxima."""
     rows = [("leg", "to", "type", "dt [s]", "active", "max |v|", "v~", "max acc", "max jerk", "corr exc [m]")]
     for leg in result.legs:
         rows.append((
-            str(leg.index), leg.name, leg.type, f"{leg.duration_s:.2f}", ",".join(leg.active) or "-",
+            str(leg.index), leg.name, leg.type, f"{leg.duration_s:.2f}", summarise_active(leg.active),
             f"{leg.max_speed:.2f}", f"{leg.speed_limit:.2f}", f"{leg.max_acc:.2f}", f"{leg.max_jerk:.2f}",
             f"{leg.corridor_excursion_m:.3f}",
         ))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
+    lines = ["  ".join(c.ljust(w) if k == 4 else c.rjust(w) for k, (c, w) in enumerate(zip(r, widths))) for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
