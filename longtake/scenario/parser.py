@@ -1,436 +1,32 @@
-"""Scenario files (YAML, DESIGN.md "Scenario file"): load and validate into typed, frozen objects.
+"""The scenario schema: which keys each section takes, and the parser that turns the YAML
+document into a validated :class:`~longtake.scenario.Scenario`.
 
-A scenario is a flight plan (waypoints, legs, camera behaviours, limits, POIs, mean wind, the
-receding horizon) plus what a run needs around it: gusts and their seed, render settings, the
-simulation rates, the camera controller, and the ``expect:`` bounds its regression test holds
-it to. Degrees appear only in the file (keys ending in ``_deg``); everything loaded is SI and
-radians, and the flight plan is a :class:`longtake.planning.FlightPlan`.
-
-Why our own validation rather than a schema library: the point of ``longtake check`` is a
-message a user can act on, naming the file, the field path (``waypoints[3].radius``), what was
-expected and what was found, with a suggestion for a misspelt key. Generic validators report
-their own internal paths and phrasing; this schema is small, so a few typed reader functions
-give exact messages at no dependency cost. The planning dataclasses validate again on
-construction; a :class:`~longtake.planning.PlanError` they raise is re-raised as a
-:class:`~longtake.errors.ScenarioError` with the field path.
+To add a field: add its key to the section's ``*_KEYS`` tuple below, read it in the section's
+method of :class:`ScenarioParser` with the typed reader (``self.r.number(v, "sim.key", ...)``
+names the field path in every error), and pass it to the section's dataclass (``specs.py``).
 """
 from __future__ import annotations
 
-import difflib
 import math
-import re
-from dataclasses import dataclass, field, fields
+from dataclasses import fields
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
-import yaml
 
-from .errors import ScenarioError
-from .sim.sensors import SensorNoise
-from .planning.flight_plan import (
-    AngleBehaviour,
-    AngleMode,
-    FlightPlan,
-    Limits,
-    PlanError,
-    Waypoint,
-    WaypointType,
-)
+from ..errors import ScenarioError
+from ..planning.flight_plan import AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint, WaypointType
+from ..sim.sensors import SensorNoise
+from .reader import Reader
+from .reader import join as _join
+from .reader import show as _show
+from .reader import suggest as _suggest
+from .specs import CONTROLLERS, CameraControlSpec, ExpectSpec, RenderSpec, Scenario, SimSpec, WindSpec
+from .yaml_loader import load_yaml
 
-__all__ = [
-    "Scenario",
-    "WindSpec",
-    "RenderSpec",
-    "SimSpec",
-    "CameraControlSpec",
-    "ExpectSpec",
-    "CONTROLLERS",
-    "EXPECT_METRICS",
-    "load_scenario",
-    "parse_scenario",
-]
+__all__ = ["ScenarioParser", "parse_scenario"]
 
-#: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
-#: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
-CONTROLLERS = ("foh_mpc", "zoh_mpc", "full_rate_mpc", "pd")
 
-
-# --------------------------------------------------------------------------- typed objects
-def _vec3_or_raise(x, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float).reshape(-1)
-    if a.size != 3 or not np.all(np.isfinite(a)):
-        raise ScenarioError(f"expected 3 finite numbers, got {x!r}", field=what)
-    a = a.copy()
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class WindSpec:
-    """Wind: a mean plus optional seeded gusts (issue 3), world frame ENU.
-
-    mean: (3,) mean wind [m/s].  gust_intensity: RMS of each gust component [m/s] (0: none).
-    gust_time_constant: correlation time of the first-order (Dryden-like) gust filter [s].
-    seed: seed of the gusts' ``numpy.random.Generator``.
-    """
-
-    mean: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    gust_intensity: float = 0.0
-    gust_time_constant: float = 2.0
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mean", _vec3_or_raise(self.mean, "wind.mean"))
-        if not (math.isfinite(self.gust_intensity) and self.gust_intensity >= 0):
-            raise ScenarioError(f"must be >= 0, got {self.gust_intensity}", field="wind.gusts.intensity")
-        if not (math.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
-            raise ScenarioError(f"must be > 0, got {self.gust_time_constant}", field="wind.gusts.time_constant_s")
-
-    @property
-    def has_gusts(self) -> bool:
-        return self.gust_intensity > 0.0
-
-
-@dataclass(frozen=True)
-class RenderSpec:
-    """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
-    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
-
-    width: int = 640
-    height: int = 360
-    fps: int = 30
-    quality: bool = False
-    enabled: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and 16 <= v <= 7680 and v % 2 == 0):
-                raise ScenarioError(f"must be an even whole number of pixels in [16, 7680], got {v!r}", field=f"render.{name}")
-        if not (isinstance(self.fps, int) and 1 <= self.fps <= 240):
-            raise ScenarioError(f"must be a whole number of frames per second in [1, 240], got {self.fps!r}", field="render.fps")
-
-
-def _is_multiple(a: float, b: float) -> bool:
-    n = round(a / b)
-    return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
-
-
-@dataclass(frozen=True)
-class SimSpec:
-    """Simulation rates and model error (issues 3, 4).
-
-    physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
-    physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative
-    error of the controller's mass (0.1: the vehicle is 10 % heavier than the controller
-    believes); duration_margin_s: flown time after the planned end [s]; sensor_noise: noise on
-    the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
-    rate_deg_s}``).
-    """
-
-    physics_dt: float = 0.001
-    control_dt: float = 0.005
-    mpc_dt: float = 0.1
-    mass_error: float = 0.0
-    duration_margin_s: float = 2.0
-    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
-
-    def __post_init__(self) -> None:
-        for name in ("physics_dt", "control_dt", "mpc_dt"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ScenarioError(f"must be > 0 s, got {v}", field=f"sim.{name}")
-        if self.physics_dt > 0.01:
-            raise ScenarioError(f"must be at most 0.01 s for a stable quadrotor, got {self.physics_dt}", field="sim.physics_dt")
-        if not _is_multiple(self.control_dt, self.physics_dt):
-            raise ScenarioError(
-                f"must be a whole multiple of sim.physics_dt ({self.physics_dt} s), got {self.control_dt} s",
-                field="sim.control_dt",
-            )
-        if not _is_multiple(self.mpc_dt, self.control_dt):
-            raise ScenarioError(
-                f"must be a whole multiple of sim.control_dt ({self.control_dt} s), got {self.mpc_dt} s",
-                field="sim.mpc_dt",
-            )
-        if not (math.isfinite(self.mass_error) and -0.5 < self.mass_error < 0.5):
-            raise ScenarioError(f"must be a relative error in (-0.5, 0.5), got {self.mass_error}", field="sim.mass_error")
-        if not (math.isfinite(self.duration_margin_s) and self.duration_margin_s >= 0):
-            raise ScenarioError(f"must be >= 0 s, got {self.duration_margin_s}", field="sim.duration_margin_s")
-
-    @property
-    def physics_steps_per_control(self) -> int:
-        return int(round(self.control_dt / self.physics_dt))
-
-    @property
-    def control_steps_per_mpc(self) -> int:
-        """N, the undersampling ratio T_MPC / T_S (Sec. IV-B)."""
-        return int(round(self.mpc_dt / self.control_dt))
-
-
-@dataclass(frozen=True)
-class CameraControlSpec:
-    """Camera controller by name (one of ``CONTROLLERS``) and its tuning file (None: the default).
-
-    reference_filter_hz: cutoff [Hz] of the zero-phase low-pass applied to the heading reference
-    the predictive controllers preview (the reference is known ahead, so it is filtered without
-    lag, as the elevation is); 0 feeds them the raw reference. The PD tracker, which previews
-    nothing, always gets the raw reference.
-    """
-
-    controller: str = "foh_mpc"
-    tuning: Path | None = None
-    reference_filter_hz: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.reference_filter_hz) and self.reference_filter_hz >= 0):
-            raise ScenarioError(f"must be >= 0 Hz (0: no filter), got {self.reference_filter_hz}",
-                                field="camera_control.reference_filter_hz")
-        if self.controller not in CONTROLLERS:
-            raise ScenarioError(
-                f"unknown controller {self.controller!r}; expected one of {', '.join(CONTROLLERS)}",
-                field="camera_control.controller",
-            )
-        if self.tuning is not None:
-            object.__setattr__(self, "tuning", Path(self.tuning))
-
-
-#: each ``expect:`` key -> (metrics.json path, "max" or "min"): the metric must stay below
-#: (``max``) or above (``min``) the bound.
-EXPECT_METRICS: dict[str, tuple[str, str]] = {
-    "framing_rms_deg": ("flight.framing_rms_deg", "max"),
-    "framing_max_deg": ("flight.framing_max_deg", "max"),
-    "framing_rms_px": ("flight.framing_rms_px", "max"),
-    "jolt_max": ("flight.jolt_score", "max"),
-    "tracking_rms_m": ("flight.tracking_rms_m", "max"),
-    "duration_max_s": ("plan.duration_s", "max"),
-    "corridor_excursion_max_m": ("plan.corridor_excursion_m", "max"),
-    "real_time_factor_min": ("flight.real_time_factor", "min"),
-}
-
-
-@dataclass(frozen=True)
-class ExpectSpec:
-    """Bounds the scenario's regression test holds it to (None: not checked); see ``EXPECT_METRICS``."""
-
-    framing_rms_deg: float | None = None
-    framing_max_deg: float | None = None
-    framing_rms_px: float | None = None
-    jolt_max: float | None = None
-    tracking_rms_m: float | None = None
-    duration_max_s: float | None = None
-    corridor_excursion_max_m: float | None = None
-    real_time_factor_min: float | None = None
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if v is not None and not (math.isfinite(v) and v >= 0):
-                raise ScenarioError(f"must be a finite number >= 0, got {v}", field=f"expect.{f.name}")
-
-    def bounds(self) -> dict[str, float]:
-        """The bounds that are set, by ``expect:`` key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
-
-    def violations(self, metrics: dict) -> list[str]:
-        """One message per bound that ``metrics`` (the nested metrics.json object) breaks or lacks."""
-        out = []
-        for key, bound in self.bounds().items():
-            path, kind = EXPECT_METRICS[key]
-            node: Any = metrics
-            for part in path.split("."):
-                node = node.get(part) if isinstance(node, dict) else None
-            if node is None:
-                out.append(f"{path}: missing from the metrics (expect.{key} = {bound})")
-                continue
-            value = float(node)
-            ok = value <= bound if kind == "max" else value >= bound
-            if not (ok and math.isfinite(value)):
-                rel = "<=" if kind == "max" else ">="
-                out.append(f"{path} = {value:.6g}, expected {rel} {bound} (expect.{key})")
-        return out
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians."""
-
-    name: str
-    description: str
-    path: Path | None
-    plan: FlightPlan
-    wind: WindSpec
-    seed: int
-    render: RenderSpec
-    sim: SimSpec
-    camera: CameraControlSpec
-    expect: ExpectSpec
-
-    @property
-    def pois(self) -> dict[str, np.ndarray]:
-        return dict(self.plan.pois)
-
-
-# --------------------------------------------------------------------------- YAML loading
-class _Loader(yaml.SafeLoader):
-    """Safe loader that rejects duplicate keys and reads ``1e-3`` as a float (YAML 1.2 style)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$""",
-        re.X,
-    ),
-    list("-+0123456789."),
-)
-
-
-def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False):
-    loader.flatten_mapping(node)
-    seen: set = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            dup = key in seen
-            seen.add(key)
-        except TypeError:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"a mapping key must be a plain value, got {type(key).__name__}", key_node.start_mark
-            )
-        if dup:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def _yaml_error(file: str, exc: yaml.YAMLError) -> ScenarioError:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    context = getattr(exc, "context", None)
-    what = f"{problem} ({context})" if context else problem
-    if mark is not None:
-        return ScenarioError(f"YAML syntax error at column {mark.column + 1}: {what}", file=file, field=f"line {mark.line + 1}")
-    return ScenarioError(f"YAML syntax error: {what}", file=file)
-
-
-# --------------------------------------------------------------------------- typed readers
-def _type_name(x: Any) -> str:
-    if x is None:
-        return "nothing (null)"
-    return {
-        bool: "a boolean",
-        int: "an integer",
-        float: "a number",
-        str: "a string",
-        list: "a list",
-        dict: "a mapping",
-    }.get(type(x), type(x).__name__)
-
-
-def _show(x: Any) -> str:
-    """A found value as the message shows it: numbers plainly, the rest with repr and type."""
-    if isinstance(x, bool) or x is None:
-        return f"{x!r} ({_type_name(x)})"
-    if isinstance(x, (int, float)):
-        return repr(x)
-    text = repr(x)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"{text} ({_type_name(x)})"
-
-
-def _join(path: str, key: str | int) -> str:
-    if isinstance(key, int):
-        return f"{path}[{key}]"
-    return f"{path}.{key}" if path else key
-
-
-def _suggest(key: str, known: Sequence[str]) -> str:
-    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-class _Reader:
-    """Typed reads of YAML nodes; every failure is a ScenarioError naming the file and field path."""
-
-    def __init__(self, file: str) -> None:
-        self.file = file
-
-    def error(self, path: str, message: str) -> ScenarioError:
-        return ScenarioError(message, file=self.file, field=path)
-
-    def mapping(self, node: Any, path: str, known: Sequence[str], required: Sequence[str] = ()) -> dict:
-        if not isinstance(node, dict):
-            raise self.error(path or "(top level)", f"expected a mapping of {', '.join(known)}, got {_show(node)}")
-        for key in node:
-            if not isinstance(key, str):
-                raise self.error(path or "(top level)", f"keys must be names, got {_show(key)}")
-            if key not in known:
-                raise self.error(
-                    _join(path, key), f"unknown key{_suggest(key, known)}; expected one of {', '.join(known)}"
-                )
-        for key in required:
-            if key not in node:
-                raise self.error(_join(path, key), "required, missing")
-        return node
-
-    def number(
-        self,
-        node: Any,
-        path: str,
-        *,
-        gt: float | None = None,
-        ge: float | None = None,
-        le: float | None = None,
-        unit: str = "",
-    ) -> float:
-        if isinstance(node, bool) or not isinstance(node, (int, float)):
-            raise self.error(path, f"expected a number{unit and ' [' + unit + ']'}, got {_show(node)}")
-        v = float(node)
-        if not math.isfinite(v):
-            raise self.error(path, f"expected a finite number, got {node!r}")
-        if gt is not None and not v > gt:
-            raise self.error(path, f"must be > {gt:g}, got {_show(node)}")
-        if ge is not None and not v >= ge:
-            raise self.error(path, f"must be >= {ge:g}, got {_show(node)}")
-        if le is not None and not v <= le:
-            raise self.error(path, f"must be <= {le:g}, got {_show(node)}")
-        return v
-
-    def integer(self, node: Any, path: str, *, ge: int | None = None, what: str = "an integer") -> int:
-        if isinstance(node, bool) or not isinstance(node, int):
-            if isinstance(node, float) and math.isfinite(node) and node.is_integer():
-                node = int(node)
-            else:
-                raise self.error(path, f"expected {what}, got {_show(node)}")
-        if ge is not None and node < ge:
-            raise self.error(path, f"must be {what} >= {ge}, got {node}")
-        return int(node)
-
-    def boolean(self, node: Any, path: str) -> bool:
-        if not isinstance(node, bool):
-            raise self.error(path, f"expected true or false, got {_show(node)}")
-        return node
-
-    def string(self, node: Any, path: str) -> str:
-        if not isinstance(node, str) or not node.strip():
-            raise self.error(path, f"expected a non-empty text, got {_show(node)}")
-        return node
-
-    def vec3(self, node: Any, path: str, unit: str = "m") -> np.ndarray:
-        if not isinstance(node, list) or len(node) != 3:
-            raise self.error(path, f"expected a list of 3 numbers [x, y, z] [{unit}], got {_show(node)}")
-        return np.array([self.number(x, _join(path, i)) for i, x in enumerate(node)])
-
-
-# --------------------------------------------------------------------------- the schema
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
     "seed", "render", "sim", "camera_control", "expect", "smooth_transition",
@@ -460,9 +56,9 @@ CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
 
 
-class _ScenarioParser:
+class ScenarioParser:
     def __init__(self, file: str, base_dir: Path) -> None:
-        self.r = _Reader(file)
+        self.r = Reader(file)
         self.file = file
         self.base_dir = base_dir
 
@@ -782,24 +378,7 @@ class _ScenarioParser:
 
 def parse_scenario(text: str, file: str = "<scenario>", base_dir: Path | str = ".") -> Scenario:
     """Validate a scenario given as YAML text; ``file`` names it in errors."""
-    try:
-        doc = yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
-    except yaml.YAMLError as e:
-        raise _yaml_error(file, e) from None
+    doc = load_yaml(text, file)
     stem = Path(file).stem if file and not file.startswith("<") else "scenario"
-    return _ScenarioParser(file, Path(base_dir)).scenario(doc, None if file.startswith("<") else Path(file), stem)
+    return ScenarioParser(file, Path(base_dir)).scenario(doc, None if file.startswith("<") else Path(file), stem)
 
-
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; raises :class:`ScenarioError` with file, field and message."""
-    file = str(path)
-    p = Path(path)
-    if not p.exists():
-        raise ScenarioError("file not found", file=file)
-    if not p.is_file():
-        raise ScenarioError("not a file", file=file)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(f"cannot read the file: {e}", file=file) from None
-    return parse_scenario(text, file=file, base_dir=p.parent)

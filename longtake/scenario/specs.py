@@ -1,0 +1,253 @@
+"""The validated scenario's typed, frozen parts (DESIGN.md "Scenario file").
+
+The flight plan itself is a :class:`longtake.planning.FlightPlan`; this module holds what a run
+needs around it: wind and gusts, render settings, simulation rates, the camera controller, the
+``expect:`` bounds, and :class:`Scenario`, which bundles them. Each dataclass validates itself on
+construction and raises :class:`~longtake.errors.ScenarioError` naming the field.
+
+To add a field: give the dataclass an attribute with its default and check it in
+``__post_init__``; then read it from the YAML in ``parser.py`` (add the key to the section's
+``*_KEYS`` tuple and a branch in the section's method).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..planning.flight_plan import FlightPlan
+from ..sim.sensors import SensorNoise
+
+__all__ = [
+    "Scenario",
+    "WindSpec",
+    "RenderSpec",
+    "SimSpec",
+    "CameraControlSpec",
+    "ExpectSpec",
+    "CONTROLLERS",
+    "EXPECT_METRICS",
+]
+
+#: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
+#: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
+CONTROLLERS = ("foh_mpc", "zoh_mpc", "full_rate_mpc", "pd")
+
+
+# --------------------------------------------------------------------------- typed objects
+def _vec3_or_raise(x, what: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.size != 3 or not np.all(np.isfinite(a)):
+        raise ScenarioError(f"expected 3 finite numbers, got {x!r}", field=what)
+    a = a.copy()
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class WindSpec:
+    """Wind: a mean plus optional seeded gusts (issue 3), world frame ENU.
+
+    mean: (3,) mean wind [m/s].  gust_intensity: RMS of each gust component [m/s] (0: none).
+    gust_time_constant: correlation time of the first-order (Dryden-like) gust filter [s].
+    seed: seed of the gusts' ``numpy.random.Generator``.
+    """
+
+    mean: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    gust_intensity: float = 0.0
+    gust_time_constant: float = 2.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mean", _vec3_or_raise(self.mean, "wind.mean"))
+        if not (math.isfinite(self.gust_intensity) and self.gust_intensity >= 0):
+            raise ScenarioError(f"must be >= 0, got {self.gust_intensity}", field="wind.gusts.intensity")
+        if not (math.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
+            raise ScenarioError(f"must be > 0, got {self.gust_time_constant}", field="wind.gusts.time_constant_s")
+
+    @property
+    def has_gusts(self) -> bool:
+        return self.gust_intensity > 0.0
+
+
+@dataclass(frozen=True)
+class RenderSpec:
+    """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
+    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
+
+    width: int = 640
+    height: int = 360
+    fps: int = 30
+    quality: bool = False
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and 16 <= v <= 7680 and v % 2 == 0):
+                raise ScenarioError(f"must be an even whole number of pixels in [16, 7680], got {v!r}", field=f"render.{name}")
+        if not (isinstance(self.fps, int) and 1 <= self.fps <= 240):
+            raise ScenarioError(f"must be a whole number of frames per second in [1, 240], got {self.fps!r}", field="render.fps")
+
+
+def _is_multiple(a: float, b: float) -> bool:
+    n = round(a / b)
+    return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """Simulation rates and model error (issues 3, 4).
+
+    physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
+    physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative
+    error of the controller's mass (0.1: the vehicle is 10 % heavier than the controller
+    believes); duration_margin_s: flown time after the planned end [s]; sensor_noise: noise on
+    the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
+    rate_deg_s}``).
+    """
+
+    physics_dt: float = 0.001
+    control_dt: float = 0.005
+    mpc_dt: float = 0.1
+    mass_error: float = 0.0
+    duration_margin_s: float = 2.0
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+
+    def __post_init__(self) -> None:
+        for name in ("physics_dt", "control_dt", "mpc_dt"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ScenarioError(f"must be > 0 s, got {v}", field=f"sim.{name}")
+        if self.physics_dt > 0.01:
+            raise ScenarioError(f"must be at most 0.01 s for a stable quadrotor, got {self.physics_dt}", field="sim.physics_dt")
+        if not _is_multiple(self.control_dt, self.physics_dt):
+            raise ScenarioError(
+                f"must be a whole multiple of sim.physics_dt ({self.physics_dt} s), got {self.control_dt} s",
+                field="sim.control_dt",
+            )
+        if not _is_multiple(self.mpc_dt, self.control_dt):
+            raise ScenarioError(
+                f"must be a whole multiple of sim.control_dt ({self.control_dt} s), got {self.mpc_dt} s",
+                field="sim.mpc_dt",
+            )
+        if not (math.isfinite(self.mass_error) and -0.5 < self.mass_error < 0.5):
+            raise ScenarioError(f"must be a relative error in (-0.5, 0.5), got {self.mass_error}", field="sim.mass_error")
+        if not (math.isfinite(self.duration_margin_s) and self.duration_margin_s >= 0):
+            raise ScenarioError(f"must be >= 0 s, got {self.duration_margin_s}", field="sim.duration_margin_s")
+
+    @property
+    def physics_steps_per_control(self) -> int:
+        return int(round(self.control_dt / self.physics_dt))
+
+    @property
+    def control_steps_per_mpc(self) -> int:
+        """N, the undersampling ratio T_MPC / T_S (Sec. IV-B)."""
+        return int(round(self.mpc_dt / self.control_dt))
+
+
+@dataclass(frozen=True)
+class CameraControlSpec:
+    """Camera controller by name (one of ``CONTROLLERS``) and its tuning file (None: the default).
+
+    reference_filter_hz: cutoff [Hz] of the zero-phase low-pass applied to the heading reference
+    the predictive controllers preview (the reference is known ahead, so it is filtered without
+    lag, as the elevation is); 0 feeds them the raw reference. The PD tracker, which previews
+    nothing, always gets the raw reference.
+    """
+
+    controller: str = "foh_mpc"
+    tuning: Path | None = None
+    reference_filter_hz: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.reference_filter_hz) and self.reference_filter_hz >= 0):
+            raise ScenarioError(f"must be >= 0 Hz (0: no filter), got {self.reference_filter_hz}",
+                                field="camera_control.reference_filter_hz")
+        if self.controller not in CONTROLLERS:
+            raise ScenarioError(
+                f"unknown controller {self.controller!r}; expected one of {', '.join(CONTROLLERS)}",
+                field="camera_control.controller",
+            )
+        if self.tuning is not None:
+            object.__setattr__(self, "tuning", Path(self.tuning))
+
+
+#: each ``expect:`` key -> (metrics.json path, "max" or "min"): the metric must stay below
+#: (``max``) or above (``min``) the bound.
+EXPECT_METRICS: dict[str, tuple[str, str]] = {
+    "framing_rms_deg": ("flight.framing_rms_deg", "max"),
+    "framing_max_deg": ("flight.framing_max_deg", "max"),
+    "framing_rms_px": ("flight.framing_rms_px", "max"),
+    "jolt_max": ("flight.jolt_score", "max"),
+    "tracking_rms_m": ("flight.tracking_rms_m", "max"),
+    "duration_max_s": ("plan.duration_s", "max"),
+    "corridor_excursion_max_m": ("plan.corridor_excursion_m", "max"),
+    "real_time_factor_min": ("flight.real_time_factor", "min"),
+}
+
+
+@dataclass(frozen=True)
+class ExpectSpec:
+    """Bounds the scenario's regression test holds it to (None: not checked); see ``EXPECT_METRICS``."""
+
+    framing_rms_deg: float | None = None
+    framing_max_deg: float | None = None
+    framing_rms_px: float | None = None
+    jolt_max: float | None = None
+    tracking_rms_m: float | None = None
+    duration_max_s: float | None = None
+    corridor_excursion_max_m: float | None = None
+    real_time_factor_min: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is not None and not (math.isfinite(v) and v >= 0):
+                raise ScenarioError(f"must be a finite number >= 0, got {v}", field=f"expect.{f.name}")
+
+    def bounds(self) -> dict[str, float]:
+        """The bounds that are set, by ``expect:`` key."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+    def violations(self, metrics: dict) -> list[str]:
+        """One message per bound that ``metrics`` (the nested metrics.json object) breaks or lacks."""
+        out = []
+        for key, bound in self.bounds().items():
+            path, kind = EXPECT_METRICS[key]
+            node: Any = metrics
+            for part in path.split("."):
+                node = node.get(part) if isinstance(node, dict) else None
+            if node is None:
+                out.append(f"{path}: missing from the metrics (expect.{key} = {bound})")
+                continue
+            value = float(node)
+            ok = value <= bound if kind == "max" else value >= bound
+            if not (ok and math.isfinite(value)):
+                rel = "<=" if kind == "max" else ">="
+                out.append(f"{path} = {value:.6g}, expected {rel} {bound} (expect.{key})")
+        return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians."""
+
+    name: str
+    description: str
+    path: Path | None
+    plan: FlightPlan
+    wind: WindSpec
+    seed: int
+    render: RenderSpec
+    sim: SimSpec
+    camera: CameraControlSpec
+    expect: ExpectSpec
+
+    @property
+    def pois(self) -> dict[str, np.ndarray]:
+        return dict(self.plan.pois)
