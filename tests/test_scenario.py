@@ -311,3 +311,32 @@ def test_scenario_error_survives_pickling_for_worker_processes():
     e = error_of(doc(waypoints__1__radius=-1))
     e2 = pickle.loads(pickle.dumps(e))
     assert type(e2) is ScenarioError and (e2.file, e2.field, e2.message) == (e.file, e.field, e.message)
+
+
+def test_registered_input_format_is_tried_before_yaml(tmp_path, monkeypatch):
+    """``load_scenario`` hands a file to the first registered format whose ``detect`` claims it;
+    a file no format claims is read as a YAML scenario."""
+    from longtake.scenario import formats
+
+    monkeypatch.setattr(formats, "_FORMATS", [])
+    seen = []
+
+    def detect(path, data):
+        seen.append(path.suffix)
+        return path.suffix == ".upper"
+
+    def load(path, data):  # the format: a YAML scenario written in upper case
+        return parse_scenario(data.decode().lower(), file=str(path), base_dir=path.parent)
+
+    formats.register_format("upper-case YAML", detect, load)
+    with pytest.raises(ValueError, match="already registered"):
+        formats.register_format("upper-case YAML", detect, load)
+    text = yaml.safe_dump(BASE)
+    (tmp_path / "a.upper").write_text(text.upper())
+    (tmp_path / "b.yaml").write_text(text)
+    a = load_scenario(tmp_path / "a.upper")
+    b = load_scenario(tmp_path / "b.yaml")
+    assert seen == [".upper", ".yaml"]
+    assert [w.name for w in a.plan.waypoints] == ["w0", "w1", "w2", "w3"]
+    assert [w.name for w in b.plan.waypoints] == ["W0", "W1", "W2", "W3"]
+    assert [f.name for f in formats.input_formats()] == ["upper-case YAML"]
