@@ -32,7 +32,7 @@ def _error_line(err: BaseException) -> str:
 # --------------------------------------------------------------------------- check
 def _summary(scn) -> list[str]:
     """A few lines describing a valid scenario."""
-    from .planning.camera_reference import leg_min_durations
+    from .planning.camera_rate import leg_min_durations
 
     plan = scn.plan
     P = plan.positions
@@ -79,8 +79,12 @@ def _run_check(args: argparse.Namespace) -> int:
             rc = EXIT_USER_ERROR
             continue
         if not args.quiet:
+            from .planning.camera_rate import format_steps, plan_camera_steps
+
             print(f"{f}: ok")
             for line in _summary(scn):
+                print(f"  {line}")
+            for line in format_steps(f, plan_camera_steps(scn.plan)):
                 print(f"  {line}")
     return rc
 
@@ -111,7 +115,8 @@ def _run_plan(args: argparse.Namespace) -> int:
 
     scn = load_scenario(args.scenario)
     out = args.out or _default_out(args.scenario)
-    planned = plan_scenario(scn, args.horizon, restarts=args.restarts, progress=True)
+    planned = plan_scenario(scn, args.horizon, restarts=args.restarts, progress=True,
+                            allow_violations=args.allow_violations)
     m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
@@ -121,22 +126,18 @@ def _run_plan(args: argparse.Namespace) -> int:
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png"))
     _warn_camera_rate(args.scenario, m)
+    from .planning.camera_rate import format_steps
+
+    for line in format_steps(args.scenario, list(planned.result.camera_steps)):
+        print(line, file=sys.stderr)
     return EXIT_OK
 
 
 def _warn_camera_rate(path: str, plan_metrics: dict) -> None:
-    """One line on stderr when the planned camera rate breaks camera_rate_max (the re-plans of
-    ``plan_trajectory`` could not lower it)."""
-    from longtake.planning.planner import CAMERA_RATE_SLACK
-
-    rate, lim = plan_metrics["camera_rate_max_deg_s"], plan_metrics["limits"]["camera_rate_max_deg"]
-    if rate > lim * (1.0 + CAMERA_RATE_SLACK):
-        legs = [leg["index"] for leg in plan_metrics["legs"]
-                if (leg.get("camera_rate_deg_s") or 0.0) > lim * (1.0 + CAMERA_RATE_SLACK)]
-        where = (f" on leg{'s' if len(legs) > 1 else ''} {', '.join(map(str, legs))}") if legs else ""
-        print(f"{path}: warning: the camera turns at up to {rate:.1f} deg/s{where}, above camera_rate_max "
-              f"{lim:g} deg/s: stretching those legs did not slow it (try another horizon or camera mode)",
-              file=sys.stderr)
+    """One line on stderr per limit the plan breaks (planned with ``--allow-violations``, where
+    no times of flight meet it); a plan without such a line meets every limit."""
+    for v in plan_metrics.get("violations") or ():
+        print(f"{path}: warning: {v}", file=sys.stderr)
 
 
 _RESTARTS_HELP = ("search the times of flight a second time where the first search leaves a leg far longer "
@@ -164,6 +165,9 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--horizon", type=_horizon_arg, metavar="N",
                    help="receding waypoint horizon N_H, overriding the scenario's (0: the whole plan)")
     p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
+    p.add_argument("--allow-violations", action="store_true",
+                   help="where no times of flight meet a limit, write the plan anyway with a warning "
+                   "(default: exit 2 naming the leg and the limit)")
     p.add_argument("--no-plot", action="store_true", help="skip plan.png")
     p.set_defaults(func=_run_plan)
 

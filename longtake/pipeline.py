@@ -12,7 +12,8 @@ import numpy as np
 
 from longtake.outputs import plan_samples, write_metrics_json, write_samples_csv, write_trajectory_json
 from longtake.planning import plan_trajectory
-from longtake.planning.camera_reference import CameraReference, camera_reference, max_rates
+from longtake.planning.camera_rate import max_rates
+from longtake.planning.camera_reference import CameraReference, camera_reference
 from longtake.scenario import Scenario
 
 __all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs"]
@@ -28,7 +29,7 @@ class PlannedScenario:
 
 
 def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-                  progress: bool = False) -> PlannedScenario:
+                  progress: bool = False, allow_violations: bool = False) -> PlannedScenario:
     """Plan the trajectory (Sec. III) and its camera references (Sec. II).
 
     horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
@@ -36,9 +37,11 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
     its first guess (``plan_trajectory``).
     progress: a progress bar of the legs planned on stderr (shown only on a terminal; a
     camera-rate re-plan starts it again, and says so).
+    allow_violations: where no times of flight meet a limit, plan anyway (``plan_trajectory``);
+    the result's ``violations`` say what breaks (else a PlanError names the leg and limit).
     """
     plan = scenario.plan
-    kw = {"restarts": bool(restarts)}
+    kw = {"restarts": bool(restarts), "allow_violations": bool(allow_violations)}
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None
@@ -85,6 +88,9 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
         "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "violations": list(getattr(r, "violations", ())),
+        "camera_steps": [{"waypoint": st.name, "axis": st.axis, "jump_deg": float(np.degrees(st.jump))}
+                         for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),
         "max_descent": float(-np.min(vz_min)),
         "limits": {

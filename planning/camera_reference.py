@@ -43,24 +43,25 @@ from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, Waypo
 from .polynomial import PiecewisePolynomial, poly_derivative, poly_max_on_interval, quintic_hermite_matrix
 
 __all__ = [
-    "HOLD_SPEED",
-    "HOLD_STEEP",
+    "BLEND_SPEED",
+    "BLEND_STEEP",
+    "BLEND_DISTANCE",
     "CameraReference",
     "camera_reference",
+    "window_reference",
+    "reference_state",
     "camera_rate",
-    "max_rates",
-    "leg_min_durations",
     "SMOOTH_PEAK_FACTOR",
     "SMOOTH_PEAK_FACTOR_QUINTIC",
 ]
 
-#: below this speed [m/s] (horizontal for the heading) the tangent direction is held
-HOLD_SPEED = 0.05
-#: the tangent heading is also held where the horizontal speed is below this fraction of the
-#: speed (a climb or descent steeper than about 84 deg), where the azimuth would spin
-HOLD_STEEP = 0.1
-#: below this distance [m] to the POI (horizontal for the heading) the POI direction is held
-HOLD_DISTANCE = 0.05
+#: below this speed [m/s] (horizontal for the heading) the tangent direction is blended
+BLEND_SPEED = 0.05
+#: the tangent heading is also blended where the horizontal speed is below this fraction of the
+#: speed (a climb or descent steeper than about 76 deg), where the azimuth of a small drift spins
+BLEND_STEEP = 0.25
+#: below this distance [m] to the POI (horizontal for the heading) the POI direction is blended
+BLEND_DISTANCE = 0.05
 #: a cubic from rest to rest peaks at 1.5 times its mean rate
 SMOOTH_PEAK_FACTOR = 1.5
 #: peak-to-mean rate ratio of a rest-to-rest quintic (the quintic smooth transition)
@@ -160,8 +161,64 @@ def _atan2_derivs(x, y):
     return f, f1, f2
 
 
+def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
+    """Local times in [0, T] where the rate of the direction angle of ``u0(tau)`` (3, K) can
+    have an extremum: the real parts of the roots of the rate's derivative numerator (and of
+    its nearly real roots: every candidate is a real point, evaluated exactly by the caller).
+
+    heading psi = atan2(u_y, u_x): psi' = N / D with N = u_x u_y' - u_y u_x', D = u_x^2 + u_y^2,
+    critical where N' D - N D' = 0. elevation theta = atan2(u_z, ||u_xy||): with H = ||u_xy||^2,
+    F = ||u||^2, G = u_xy . u_xy' and M = u_z' H - u_z G, theta' = M / (F sqrt(H)) and
+    (theta'^2)' is proportional to M (2 M' F H - M (2 F' H + F H')): the second factor's roots.
+    Computed in the scaled time sigma = tau / T, whose power basis stays well conditioned.
+    """
+    P = np.polynomial.polynomial
+    sc = T ** np.arange(u0.shape[1])
+    x0, y0, z0 = (np.asarray(u0[k], dtype=float) * sc for k in range(3))
+    x1, y1, z1 = (P.polyder(c) if c.size > 1 else np.zeros(1) for c in (x0, y0, z0))
+
+    def d(c):
+        return P.polyder(c) if c.size > 1 else np.zeros(1)
+
+    if axis == "heading":
+        N = P.polysub(P.polymul(x0, y1), P.polymul(y0, x1))
+        Dn = P.polyadd(P.polymul(x0, x0), P.polymul(y0, y0))
+        W = P.polysub(P.polymul(d(N), Dn), P.polymul(N, d(Dn)))
+    else:
+        H = P.polyadd(P.polymul(x0, x0), P.polymul(y0, y0))
+        F = P.polyadd(H, P.polymul(z0, z0))
+        G = P.polyadd(P.polymul(x0, x1), P.polymul(y0, y1))
+        M = P.polysub(P.polymul(z1, H), P.polymul(z0, G))
+        W = P.polysub(2.0 * P.polymul(P.polymul(d(M), F), H),
+                      P.polymul(M, P.polyadd(2.0 * P.polymul(d(F), H), P.polymul(F, d(H)))))
+    W = np.trim_zeros(np.asarray(W, dtype=float), "b")
+    if W.size < 2:
+        return np.zeros(0)
+    scale = np.max(np.abs(W))
+    if not scale > 0:
+        return np.zeros(0)
+    W = W / scale
+    # drop leading coefficients that vanish against the others (a degree drop)
+    while W.size > 2 and abs(W[-1]) < 1e-13:
+        W = W[:-1]
+    r = np.roots(W[::-1])
+    r = r[np.abs(r.imag) <= 0.05 * (1.0 + np.abs(r.real))].real
+    r = r[(r > 0.0) & (r < 1.0)]
+    return r * T
+
+
 class _Direction:
-    """Tangent or POI angle on one trajectory segment, with holds where it is undefined."""
+    """Tangent or POI angle on one trajectory segment, blended where the direction is undefined.
+
+    Where the speed (the horizontal speed for the heading, which is also blended on flights
+    steeper than ``BLEND_STEEP``) or the POI distance is below its threshold, the direction's
+    angle is replaced by a quintic in time (``_Poly``) that joins the angle, rate and
+    acceleration on both sides: the reference stays C2 and its rate there is the quintic's.
+    A slow stretch at the leg's start starts from the previous leg's end state ``prev`` (from
+    rest at an eased value when the previous leg is a smooth transition, which itself aims at
+    this leg's start); one at the leg's end eases to rest (``end = a + rate * tau / 2``);
+    a leg slow throughout eases from ``prev`` to rest.
+    """
 
     def __init__(
         self,
@@ -171,44 +228,63 @@ class _Direction:
         kind: AngleMode,
         axis: str,
         poi: np.ndarray | None,
-        prev_value: float,
+        prev: tuple[float, float, float],
         wrap: bool,
+        from_rest: bool = False,
     ) -> None:
         self.t0, self.T, self.kind, self.axis, self.wrap = float(t0), float(T), kind, axis, wrap
         # u(tau) and its derivatives, each (3, K) lowest first
         if kind is AngleMode.TANGENT:
             u = [poly_derivative(coeffs, k) for k in (1, 2, 3)]
-            thr = HOLD_SPEED
+            thr = BLEND_SPEED
         else:
             u0 = -np.asarray(coeffs, dtype=float).copy()
             u0[:, 0] += poi
             u = [u0, poly_derivative(u0, 1), poly_derivative(u0, 2)]
-            thr = HOLD_DISTANCE
+            thr = BLEND_DISTANCE
         self._u = u
         sq = [np.convolve(u[0][a], u[0][a]) for a in range(3)]
         if axis == "heading":
             q = sq[0] + sq[1]
-            if kind is AngleMode.TANGENT:  # also hold where the flight is steeper than HOLD_STEEP
-                q = (1.0 - HOLD_STEEP**2) * q - HOLD_STEEP**2 * sq[2]
+            if kind is AngleMode.TANGENT:  # also blend where the flight is steeper than BLEND_STEEP
+                q = (1.0 - BLEND_STEEP**2) * q - BLEND_STEEP**2 * sq[2]
         else:
             q = sq[0] + sq[1] + sq[2]
         self._low = self._low_intervals(q, thr * thr)
-        self._holds: list[tuple[float, float, float]] = []  # (a, b, value) in local time
+        pv, pr, pa = (float(x) for x in prev)
+        self._bridges: list[tuple[float, float, _Poly]] = []  # (a, b, quintic) in local time
         for a, b in self._low:
             if a <= 0.0 and b >= self.T:
-                value = prev_value
+                st = (pv, 0.0, 0.0) if from_rest else (pv, pr, pa)
+                en = (st[0] + 0.5 * st[1] * (b - a), 0.0, 0.0)
             elif a <= 0.0:
-                value = float(self._raw(np.array([b]))[0][0])
+                en = self._raw_state(b)
+                if wrap:
+                    en = (_near(en[0], pv), en[1], en[2])
+                st = (en[0] - 0.5 * en[1] * b, 0.0, 0.0) if from_rest else (pv, pr, pa)
+            elif b >= self.T:
+                st = self._raw_state(a)
+                en = (st[0] + 0.5 * st[1] * (b - a), 0.0, 0.0)
             else:
-                value = float(self._raw(np.array([a]))[0][0])
-            self._holds.append((a, b, value))
+                st, en = self._raw_state(a), self._raw_state(b)
+                if wrap:
+                    en = (st[0] + _wrap_pi(en[0] - st[0]), en[1], en[2])
+            self._bridges.append((a, b, _hermite_quintic(a, *st, *en, b - a)))
         self._shift = 0.0
-        if wrap:
-            n = int(min(20000, max(64, math.ceil(self.T / 0.01)))) + 1
-            self._grid = np.linspace(0.0, self.T, n)
-            g = np.unwrap(self._held(self._grid)[0])
-            self._shift = TWO_PI * round((prev_value - g[0]) / TWO_PI)
-            self._grid_values = g + self._shift
+        self._grid = None
+        self._prev_value = pv
+
+    def _unwrap_grid(self) -> None:
+        """The unwrapped angle on a fine grid (built on first evaluation: rates need none)."""
+        n = int(min(20000, max(64, math.ceil(self.T / 0.01)))) + 1
+        self._grid = np.linspace(0.0, self.T, n)
+        g = np.unwrap(self._held(self._grid)[0])
+        self._shift = TWO_PI * round((self._prev_value - g[0]) / TWO_PI)
+        self._grid_values = g + self._shift
+
+    def _raw_state(self, tau: float) -> tuple[float, float, float]:
+        f, f1, f2 = self._raw(np.array([tau]))
+        return float(f[0]), float(f1[0]), float(f2[0])
 
     def _low_intervals(self, q: np.ndarray, thr2: float) -> list[tuple[float, float]]:
         """Intervals of [0, T] where the polynomial ``q`` (lowest first) is below ``thr2``."""
@@ -219,10 +295,11 @@ class _Direction:
         c[0] -= thr2
         pts = [0.0, T]
         if c.size > 1:
-            scale = np.max(np.abs(c))
-            r = np.roots(c[::-1] / scale)
+            cs = c * T ** np.arange(c.size)  # scaled time: roots in (0, 1)
+            scale = np.max(np.abs(cs))
+            r = np.roots(cs[::-1] / scale)
             r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
-            pts.extend(float(x) for x in r if 0.0 < x < T)
+            pts.extend(float(x) * T for x in r if 0.0 < x < 1.0)
         pts = sorted(pts)
         out: list[tuple[float, float]] = []
         for a, b in zip(pts[:-1], pts[1:]):
@@ -250,21 +327,58 @@ class _Direction:
 
     def _held(self, tau: np.ndarray):
         f, f1, f2 = (np.array(x, dtype=float) for x in self._raw(tau))
-        for a, b, value in self._holds:
+        for a, b, bridge in self._bridges:
             m = (tau >= a) & (tau <= b)
-            f[m], f1[m], f2[m] = value, 0.0, 0.0
+            if np.any(m):
+                f[m], f1[m], f2[m] = bridge.eval_all(tau[m])
         return f, f1, f2
 
     def eval_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         tau = np.clip(np.asarray(t, dtype=float) - self.t0, 0.0, self.T)
         f, f1, f2 = self._held(tau)
         if self.wrap:
+            if self._grid is None:
+                self._unwrap_grid()
             guide = np.interp(tau, self._grid, self._grid_values)
             f = f + TWO_PI * np.round((guide - f) / TWO_PI)
         return f, f1, f2
 
     def eval(self, t: np.ndarray, derivative: int) -> np.ndarray:
         return self.eval_all(t)[derivative]
+
+    def max_abs_rate(self, t0: float, t1: float) -> float:
+        """Exact max of |angle'| on the leg (``t0``, ``t1``: its knots, the whole segment).
+
+        Blends: their quintics' exact maxima. Elsewhere: the rate at the interval ends and at
+        every critical point of the rate (:func:`_rate_critical_points`), plus 24 points per
+        interval as a guard against a root lost to rounding (every candidate a real point,
+        evaluated exactly: the result is never above the true maximum, and equals it up to the
+        roots' rounding).
+        """
+        best = 0.0
+        for a, b, bridge in self._bridges:
+            best = max(best, bridge.max_abs_rate(a, b))
+        free, x = [], 0.0
+        for a, b in self._low:
+            if a > x:
+                free.append((x, a))
+            x = max(x, b)
+        if x < self.T:
+            free.append((x, self.T))
+        if not free:
+            return best
+        crit = _rate_critical_points(self._u[0], self.axis, self.T)
+        cands = [crit]
+        for a, b in free:
+            cands.append(np.linspace(a, b, 24))
+        tau = np.concatenate(cands)
+        inside = np.zeros(tau.shape, dtype=bool)
+        for a, b in free:
+            inside |= (tau >= a) & (tau <= b)
+        tau = tau[inside]
+        if tau.size:
+            best = max(best, float(np.max(np.abs(self._raw(tau)[1]))))
+        return best
 
 
 # --------------------------------------------------------------------------- the reference
@@ -347,41 +461,51 @@ def _behaviours(plan: FlightPlan, axis: str) -> list[AngleBehaviour]:
     return [getattr(w, axis) or smooth for w in plan.waypoints[1:]]
 
 
-def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
+def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str, first: int = 0,
+                start: tuple[float, float, float] | None = None) -> list:
+    """The pieces of one axis on plan legs ``first .. first + S - 1`` (trajectory segment k is
+    leg first + k). start: (angle, rate, acceleration) at the first knot (None: the plan's
+    initial angle at rest). A smooth chain that would continue past the last segment ends
+    there as a plan's last leg does (eases to rest)."""
     wrap = axis == "heading"
     knots = traj.knots
-    n = plan.n_legs
-    bs = _behaviours(plan, axis)
+    n = traj.n_segments
+    bs = _behaviours(plan, axis)[first : first + n]
     pieces: list = [None] * n
-    prev_val = plan.initial_heading if wrap else plan.initial_elevation
-    prev_rate = 0.0
-    prev_acc = 0.0
+    if start is None:
+        prev_val, prev_rate, prev_acc = (plan.initial_heading if wrap else plan.initial_elevation), 0.0, 0.0
+    else:
+        prev_val, prev_rate, prev_acc = (float(x) for x in start)
     quintic = plan.smooth_order == 5
 
-    def piece(i: int, prev: float):
+    def piece(i: int, prev: tuple[float, float, float], from_rest: bool = False):
         b = bs[i]
         t0, T = float(knots[i]), float(traj.durations[i])
         if b.mode is AngleMode.CONSTANT:
-            v = _near(b.value, prev) if wrap else b.value
+            v = _near(b.value, prev[0]) if wrap else b.value
             return _Poly(t0, np.array([v, 0.0, 0.0, 0.0]))
         if b.mode is AngleMode.RAMP:
             if b.start is None:
-                a0 = prev
+                a0 = prev[0]
                 a1 = a0 + _wrap_pi(b.end - a0) if wrap else b.end
             else:
-                a0 = _near(b.start, prev) if wrap else b.start
+                a0 = _near(b.start, prev[0]) if wrap else b.start
                 a1 = a0 + (b.end - b.start)
             return _Poly(t0, np.array([a0, (a1 - a0) / T, 0.0, 0.0]))
         if b.mode in (AngleMode.TANGENT, AngleMode.POI):
-            return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap)
+            return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap, from_rest)
         raise AssertionError(b.mode)
+
+    def end_state(pc, t: float) -> tuple[float, float, float]:
+        f, f1, f2 = pc.eval_all(np.array([t]))
+        return float(f[0]), float(f1[0]), float(f2[0])
 
     i = 0
     while i < n:
         b = bs[i]
         if b.mode is not AngleMode.SMOOTH:
-            pieces[i] = piece(i, prev_val)
-            prev_val, prev_rate, prev_acc = (float(pieces[i].eval(np.array(knots[i + 1]), d)) for d in (0, 1, 2))
+            pieces[i] = piece(i, (prev_val, prev_rate, prev_acc))
+            prev_val, prev_rate, prev_acc = end_state(pieces[i], float(knots[i + 1]))
             i += 1
             continue
         j = i  # the chain of smooth legs i..j
@@ -394,8 +518,8 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
             a1 = prev_val + _wrap_pi(bs[j].end - prev_val) if wrap else bs[j].end
             r1 = 0.0
         elif j + 1 < n:
-            nxt = piece(j + 1, prev_val)
-            a1, r1, q1 = (float(nxt.eval(np.array(tb), d)) for d in (0, 1, 2))
+            nxt = piece(j + 1, (prev_val, 0.0, 0.0), from_rest=True)
+            a1, r1, q1 = end_state(nxt, tb)
         else:
             a1, r1 = prev_val + 0.5 * prev_rate * (tb - ta), 0.0
         if quintic:
@@ -409,7 +533,7 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str) -> list:
         i = j + 1
         if nxt is not None:
             pieces[i] = nxt
-            prev_val, prev_rate, prev_acc = (float(nxt.eval(np.array(knots[i + 1]), d)) for d in (0, 1, 2))
+            prev_val, prev_rate, prev_acc = end_state(nxt, float(knots[i + 1]))
             i += 1
     return pieces
 
@@ -423,117 +547,38 @@ def camera_reference(plan: FlightPlan, trajectory: PiecewisePolynomial) -> Camer
         raise PlanError(
             f"the trajectory has {trajectory.n_segments} segments but the plan has {plan.n_legs} legs"
         )
+    return window_reference(plan, trajectory, 0, None)
+
+
+def window_reference(plan: FlightPlan, trajectory: PiecewisePolynomial, first: int,
+                     start: dict | None) -> CameraReference:
+    """The references on a window of the plan (receding horizon): segment k is leg ``first + k``;
+    ``start`` = {"heading": (angle, rate, acc), "elevation": (...)} is their state at the window's
+    first knot (None: the plan's initial angles at rest, for ``first`` 0). Knots are the
+    trajectory's (from 0). A smooth chain running past the window's end eases to rest there.
+    """
+    n = trajectory.n_segments
+    if first < 0 or first + n > plan.n_legs or (first > 0 and start is None):
+        raise PlanError(f"a window of {n} segments from leg {first + 1} does not fit the plan's {plan.n_legs} legs"
+                        + (" (and needs a start state)" if first > 0 and start is None else ""))
     knots = np.array(trajectory.knots, dtype=float)
     knots.setflags(write=False)
+    st = start or {}
     return CameraReference(
         knots=knots,
-        heading_pieces=tuple(_build_axis(plan, trajectory, "heading")),
-        elevation_pieces=tuple(_build_axis(plan, trajectory, "elevation")),
-        heading_modes=tuple(b.mode for b in _behaviours(plan, "heading")),
-        elevation_modes=tuple(b.mode for b in _behaviours(plan, "elevation")),
+        heading_pieces=tuple(_build_axis(plan, trajectory, "heading", first, st.get("heading"))),
+        elevation_pieces=tuple(_build_axis(plan, trajectory, "elevation", first, st.get("elevation"))),
+        heading_modes=tuple(b.mode for b in _behaviours(plan, "heading")[first : first + n]),
+        elevation_modes=tuple(b.mode for b in _behaviours(plan, "elevation")[first : first + n]),
     )
 
 
-def max_rates(ref: CameraReference, rate_hz: float = 100.0, per_axis: bool = False) -> np.ndarray:
-    """Largest camera rate on each leg [rad/s]: (N,) ``max(|psi'|, |theta'|)``, or (N, 2) per axis.
-
-    Exact on constant, ramp and smooth legs (ends and the vertex of the cubic's rate); sampled
-    at ``rate_hz`` (at least 64 samples and both ends) on tangent and POI legs.
-    """
-    if not rate_hz > 0:
-        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
-    out = np.zeros((ref.n_legs, 2))
-    for i in range(ref.n_legs):
-        t0, t1 = float(ref.knots[i]), float(ref.knots[i + 1])
-        ts = np.linspace(t0, t1, max(64, int(math.ceil((t1 - t0) * rate_hz)) + 1))
-        for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
-            p = pieces[i]
-            if isinstance(p, _Poly):
-                out[i, a] = p.max_abs_rate(t0, t1)
-            else:
-                out[i, a] = float(np.max(np.abs(p.eval(ts, 1))))
-    return out if per_axis else out.max(axis=1)
-
-
-# --------------------------------------------------------------------------- straight-line bound
-def _angles(vec: np.ndarray) -> tuple[float, float]:
-    return math.atan2(vec[1], vec[0]), math.atan2(vec[2], math.hypot(vec[0], vec[1]))
-
-
-def leg_min_durations(plan: FlightPlan) -> np.ndarray:
-    """Camera-rate lower bound on each leg's time of flight [s], shape (N,) (Sec. III-B).
-
-    Computed on the straight-line geometry, before any trajectory exists: each axis'
-    excursion on the leg divided by ``limits.camera_rate_max`` (per-axis rate, module
-    docstring), the larger axis deciding. constant: 0; ramp: ``|end - start|``; smooth:
-    ``1.5 |end - start|`` (a cubic's peak rate is 1.5 times its mean), a chain of smooth legs
-    sharing its excursion in proportion to the legs' lengths; tangent and POI: the direction
-    change between the leg's end points, where the tangent at an intermediate waypoint that is
-    not a stop is the bisector of its two legs (the trajectory rounds the corner, half on each
-    leg) and at a stop or the ends the leg's own direction; POI directions from the waypoints.
-    The paper's panorama: 120 deg at 5 deg/s gives 24 s.
-    """
-    P = plan.positions
-    wps = plan.waypoints
-    n = plan.n_legs
-    u = P[1:] - P[:-1]
-    u = u / np.linalg.norm(u, axis=1)[:, None]
-    lengths = np.linalg.norm(P[1:] - P[:-1], axis=1)
-
-    def tangent_at(k: int, leg: int) -> np.ndarray:
-        """Tangent direction at waypoint k seen from leg ``leg`` (0-based)."""
-        if 0 < k < n and wps[k].type is not WaypointType.STOP:
-            b = u[k - 1] + u[k]
-            if np.linalg.norm(b) > 1e-9:
-                return b
-        return u[leg]
-
-    exc = np.zeros((n, 2))
-    for a, axis in enumerate(("heading", "elevation")):
-        wrap = axis == "heading"
-        bs = _behaviours(plan, axis)
-        prev = plan.initial_heading if wrap else plan.initial_elevation
-
-        def ends(i: int, prev: float) -> tuple[float, float]:
-            b = bs[i]
-            if b.mode is AngleMode.CONSTANT:
-                v = _near(b.value, prev) if wrap else b.value
-                return v, v
-            if b.mode is AngleMode.RAMP:
-                if b.start is None:
-                    return prev, (prev + _wrap_pi(b.end - prev) if wrap else b.end)
-                a0 = _near(b.start, prev) if wrap else b.start
-                return a0, a0 + (b.end - b.start)
-            if b.mode is AngleMode.TANGENT:
-                d0, d1 = tangent_at(i, i), tangent_at(i + 1, i)
-            else:
-                d0, d1 = b.poi_position - P[i], b.poi_position - P[i + 1]
-            s, e = _angles(d0)[a], _angles(d1)[a]
-            if wrap:
-                s = _near(s, prev)
-                e = s + _wrap_pi(e - s)
-            return s, e
-
-        i = 0
-        while i < n:
-            if bs[i].mode is not AngleMode.SMOOTH:
-                s, e = ends(i, prev)
-                exc[i, a] = abs(e - s)
-                prev = e
-                i += 1
-                continue
-            j = i
-            while bs[j].end is None and j + 1 < n and bs[j + 1].mode is AngleMode.SMOOTH:
-                j += 1
-            if bs[j].end is not None:
-                target = prev + _wrap_pi(bs[j].end - prev) if wrap else bs[j].end
-            elif j + 1 < n:
-                target = ends(j + 1, prev)[0]
-            else:
-                target = prev
-            share = lengths[i : j + 1] / lengths[i : j + 1].sum()
-            factor = SMOOTH_PEAK_FACTOR_QUINTIC if plan.smooth_order == 5 else SMOOTH_PEAK_FACTOR
-            exc[i : j + 1, a] = factor * abs(target - prev) * share
-            prev = target
-            i = j + 1
-    return exc.max(axis=1) / plan.limits.camera_rate_max
+def reference_state(ref: CameraReference, t: float) -> dict:
+    """{"heading": (angle, rate, acc), "elevation": (...)} at time ``t`` (one-sided at a knot: the
+    leg that ends there), the ``start`` of a window planned from ``t``."""
+    i = int(np.clip(np.searchsorted(ref.knots, t, side="left") - 1, 0, ref.n_legs - 1))
+    out = {}
+    for axis, pieces in (("heading", ref.heading_pieces), ("elevation", ref.elevation_pieces)):
+        f = pieces[i].eval_all(np.array([t]))
+        out[axis] = tuple(float(x[0]) for x in f)
+    return out

@@ -21,7 +21,7 @@ from .receding_horizon import plan_receding_horizon
 
 __all__ = ["LegReport", "PlanResult", "plan_trajectory", "CAMERA_RATE_SLACK"]
 
-CAMERA_RATE_SLACK = 0.005  # the verified camera rate may exceed camera_rate_max by this fraction
+CAMERA_RATE_SLACK = 1e-6  # the verified camera rate may exceed camera_rate_max by this fraction (rounding)
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,9 @@ class PlanResult:
     qp_solves: QP (1) / linear solves.  corridor_excursion_m: largest excursion over the legs.
     horizon: the N_H used (None: the whole plan at once).  camera_replans: re-plans after which
     the actual camera rate was verified within its bound (0: the first plan already was).
+    violations: the limits the plan breaks, one line each (only with ``allow_violations``;
+    empty: every limit is met).  camera_steps: ``camera_rate.CameraStep`` where the plan asks
+    for a jump of the camera reference between legs.
     """
 
     plan: FlightPlan
@@ -66,6 +69,8 @@ class PlanResult:
     corridor_excursion_m: float
     horizon: int | None
     camera_replans: int = 0
+    violations: tuple[str, ...] = ()
+    camera_steps: tuple = ()
 
     @property
     def duration_s(self) -> float:
@@ -114,74 +119,95 @@ def plan_trajectory(
     camera_rounds: int | None = None,
     restarts: bool = False,
     progress: Callable[[int, int, int], None] | None = None,
+    camera: bool = True,
+    allow_violations: bool = False,
 ) -> PlanResult:
     """Plan ``plan`` (Sec. III).
 
     horizon: N_H; ``...`` (default) takes ``plan.horizon``; None plans the whole plan at once (as
     does a plan of fewer than N_H + 2 waypoints).  camera_min_durations: (N,) camera-rate lower
-    bounds per leg [s]; None computes them with ``camera_reference.leg_min_durations(plan)``.
+    bounds per leg [s]; None computes them with ``camera_rate.leg_min_durations(plan)``.
     online / margin_s: bound each window's first piece below by the planning time + margin [s].
     restarts: a second start of (2) where the first leaves a leg far longer than its first
     guess (``plan_receding_horizon``): shorter flights for more planning time.
     progress: called with (legs planned, N, pass) as the planning goes; pass 0 is the first
     plan, pass k the k-th camera-rate re-plan.
+    camera: the camera-rate limit as a constraint of (2) in every mode, exact in continuous
+    time on the reference the camera will follow (False: the lower bounds only, the paper's).
 
-    camera_rounds: the camera-rate bounds per leg are straight-line estimates; after planning,
-    the actual camera references (``camera_reference``) are built and every leg whose largest
-    rate exceeds ``limits.camera_rate_max`` by more than ``CAMERA_RATE_SLACK`` gets its lower
-    bound raised to ``duration * rate / limit * 1.02`` and the plan is re-planned, at most
-    this many rounds.  None: 4 when the bounds are computed here, 0 when they are given. A
-    re-plan that does not lower the largest rate (or has no feasible times of flight) ends the
-    rounds, and the plan with the lowest rate is kept (its rate is in the report).
+    Afterwards the camera reference is built on the planned trajectory and every leg's largest
+    rate is computed exactly (``camera_rate.max_rates``). A receding window evaluates a smooth
+    transition running past its end as easing to rest there, so a leg may still exceed the
+    limit (by more than ``CAMERA_RATE_SLACK``): its lower bound is raised to
+    ``duration * rate / limit * 1.02`` and the plan re-planned, at most ``camera_rounds`` rounds
+    (None: 4), the plan with the lowest rate kept. Where no times of flight meet a limit (the
+    search finds no feasible point, or the rounds leave the camera rate above its bound), a
+    :class:`PlanError` names the leg and the limit; with ``allow_violations`` the plan is
+    returned anyway (planned without the camera constraint where that was the obstacle) and
+    ``PlanResult.violations`` says what it breaks.
     """
+    from .camera_rate import camera_steps, leg_min_durations, max_rates
+    from .camera_reference import camera_reference
+    from .receding_horizon import leg_label
+    from .times_of_flight import TimesOfFlightInfeasible
+
     t0 = time.perf_counter()
     N = plan.n_legs
     nh = plan.horizon if horizon is ... else horizon
     if camera_min_durations is None:
-        try:
-            from .camera_reference import leg_min_durations
-        except ImportError as e:  # pragma: no cover - depends on the camera module being present
-            raise PlanError("camera-rate bounds need planning/camera_reference.py (leg_min_durations); "
-                            "pass camera_min_durations explicitly") from e
         cam = np.asarray(leg_min_durations(plan), dtype=float)
     else:
         cam = np.asarray(camera_min_durations, dtype=float)
     if cam.shape != (N,) or not np.all(np.isfinite(cam)) or np.any(cam < 0):
         raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
     vl = clamp_leg_speeds(plan)
-    hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts,
-                               progress=_pass_progress(progress, N, 0))
+    violations: list[str] = []
+
+    def run(bounds, k, with_camera=camera):
+        return plan_receding_horizon(plan, nh, vl, bounds, online=online, margin_s=margin_s, restarts=restarts,
+                                     progress=_pass_progress(progress, N, k), camera=with_camera)
+
+    try:
+        hr = run(cam, 0)
+    except TimesOfFlightInfeasible as e:
+        if not (allow_violations and camera and e.constraint == "camera_rate"):
+            raise
+        violations.append(str(e).replace("times of flight: no feasible durations found: ", ""))
+        hr = run(cam, 0, with_camera=False)
     qp_solves = hr.qp_solves
-    rounds = (4 if camera_min_durations is None else 0) if camera_rounds is None else int(camera_rounds)
+    rounds = 4 if camera_rounds is None else int(camera_rounds)
     replans = 0
     lim_rate = plan.limits.camera_rate_max
     best = None  # (largest rate excess, plan, replans): the plan kept if the re-plans stop helping
-    while rounds > 0:
-        from .camera_reference import camera_reference, max_rates
-
-        rates = np.asarray(max_rates(camera_reference(plan, hr.trajectory), rate_hz=100.0), dtype=float)
+    while True:
+        rates = np.asarray(max_rates(camera_reference(plan, hr.trajectory)), dtype=float)
         over = rates > lim_rate * (1.0 + CAMERA_RATE_SLACK)
         excess = float(np.max(rates)) / lim_rate
         if best is not None and excess > best[0] * (1.0 - 1e-3):
-            # stretching did not lower the rate (a leg that starts or ends moving wanders, and its
-            # tangent heading turns, the longer it lasts): keep the best plan found
-            hr, replans = best[1], best[2]
+            # stretching did not lower the rate: keep the best plan found
+            hr, replans, rates = best[1], best[2], best[3]
             break
-        best = (excess, hr, replans)
-        if not np.any(over) or replans == rounds:
+        best = (excess, hr, replans, rates)
+        if not np.any(over) or replans >= rounds:
             break
         # the rate scales about as 1 / duration: stretch the offending legs, a little beyond
         cam = np.where(over, np.maximum(cam, hr.durations * rates / lim_rate * 1.02), cam)
-        # re-planned from scratch: a warm start from the previous durations (found under
-        # different bounds, their window ends passed through, not stopped) ends in worse points
         try:
-            hr = plan_receding_horizon(plan, nh, vl, cam, online=online, margin_s=margin_s, restarts=restarts,
-                                       progress=_pass_progress(progress, N, replans + 1))
+            hr = run(cam, replans + 1)
         except PlanError:
-            hr = best[1]  # the stretched bounds have no feasible times of flight: keep the best plan
+            hr, rates = best[1], best[3]  # the stretched bounds have no feasible times of flight
             break
         qp_solves += hr.qp_solves
         replans += 1
+    over = np.flatnonzero(rates > lim_rate * (1.0 + CAMERA_RATE_SLACK))
+    if over.size:
+        k = int(over[np.argmax(rates[over])])
+        msg = (f"{leg_label(plan, k)}: the camera turns at {np.degrees(rates[k]):.1f} deg/s, above camera_rate_max "
+               f"{np.degrees(lim_rate):g} deg/s" + (f" (and {over.size - 1} more legs)" if over.size > 1 else "")
+               + ", and no times of flight lower it")
+        if not allow_violations:
+            raise PlanError(msg + "; `smooth` camera modes turn more slowly (--allow-violations writes the plan anyway)")
+        violations.append(msg)
     whole = nh is None or N + 1 < int(nh) + 2
     traj = hr.trajectory
     vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
@@ -199,4 +225,6 @@ def plan_trajectory(
     return PlanResult(plan=plan, trajectory=traj, legs=tuple(legs), validation_positions=vp,
                       compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
-                      horizon=None if whole else int(nh), camera_replans=replans)
+                      horizon=None if whole else int(nh), camera_replans=replans,
+                      violations=tuple(violations),
+                      camera_steps=tuple(camera_steps(plan, camera_reference(plan, traj))))

@@ -23,11 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .flight_plan import FlightPlan, PlanError, WaypointType
+from .flight_plan import AngleMode, FlightPlan, PlanError, WaypointType
+from .camera_rate import camera_ratio_function
+from .camera_reference import reference_state, window_reference
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, first_guess, optimise_times_of_flight,
-                              optimise_times_of_flight_parts)
+from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
+                              optimise_times_of_flight, optimise_times_of_flight_parts)
 
 __all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
 
@@ -72,24 +74,54 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
                 initial: np.ndarray | None = None, slp_max_legs: int = 0, restart_factor: float = 0.0,
-                **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
-    """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last)."""
+                camera=None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+    """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last).
+
+    camera: the camera-rate constraint of (2) for these legs (``camera_rate.camera_ratio_function``).
+    A window with no feasible times of flight raises :class:`TimesOfFlightInfeasible` naming
+    the plan's leg as the user counts it (``leg 4 (W3 -> W4)``)."""
     pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True,
                            speed_limits=speed_limits[first:last], **problem_options)
     solver = MinJerkSolver(pr)
     sl = slice(first, last)
-    tof = optimise_times_of_flight(
-        pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
-        camera_durations=None if camera_durations is None else camera_durations[sl],
-        initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
+    try:
+        tof = optimise_times_of_flight(
+            pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
+            camera_durations=None if camera_durations is None else camera_durations[sl],
+            initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera)
+    except TimesOfFlightInfeasible as e:
+        raise TimesOfFlightInfeasible(first + e.leg, e.constraint, e.ratio, leg_label(plan, first + e.leg)) from None
     return tof, solver
+
+
+def leg_label(plan: FlightPlan, leg: int) -> str:
+    """``leg 4 (W3 -> W4)`` for the 0-based leg 3: legs as the user counts them."""
+    return f"leg {leg + 1} ({plan.waypoints[leg].name} -> {plan.waypoints[leg + 1].name})"
+
+
+def _chain_starts(plan: FlightPlan) -> np.ndarray:
+    """(N,) per leg the first leg whose camera reference it depends on through a smooth
+    transition (the transition's first leg, for its legs and for the leg right after it, which
+    the transition aims at), the lower over both axes; the leg itself otherwise."""
+    from .camera_reference import _behaviours
+
+    N = plan.n_legs
+    out = np.arange(N)
+    for axis in ("heading", "elevation"):
+        bs = _behaviours(plan, axis)
+        cs = np.arange(N)
+        for k in range(1, N):
+            if bs[k - 1].mode is AngleMode.SMOOTH and bs[k - 1].end is None:
+                cs[k] = cs[k - 1]
+        out = np.minimum(out, cs)
+    return out
 
 
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                           camera_min_durations: np.ndarray, *, online: bool = False,
                           margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
                           restarts: bool = False, progress: Callable[[int], None] | None = None,
-                          **problem_options) -> HorizonResult:
+                          camera: bool = True, **problem_options) -> HorizonResult:
     """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
@@ -103,6 +135,11 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     more planning time).
     progress: called with the number of legs planned so far (their times of flight final), from
     0 to N, as the windows (or, in lockstep, the parts) are finished.
+    camera: the camera-rate limit as a constraint of (2) in every mode, exact, on the reference
+    the camera will follow (``camera_rate.camera_ratio_function``): each window's reference
+    starts from the state of the reference kept so far, and a smooth transition that began on
+    legs already kept is evaluated whole (those legs fixed). False: only the lower bounds
+    ``camera_min_durations``.
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
@@ -144,7 +181,31 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
     report = progress or (lambda done: None)
     report(0)
     if lockstep and whole and not slp and not online and int(next_stop[0]) < N:
-        return _plan_parts_lockstep(plan, vl, cam, next_stop, report, **problem_options)
+        return _plan_parts_lockstep(plan, vl, cam, next_stop, report,
+                                    camera=camera_ratio_function(plan) if camera else None, **problem_options)
+    chain0 = _chain_starts(plan)
+    cam_states: dict = {0: None}  # the camera reference's state at each kept knot (W0: at rest)
+
+    def camera_for(first: int):
+        """(the camera constraint of a window from ``first``, its prefix start, the prefix)."""
+        if not camera:
+            return None, first, None
+        c0 = int(chain0[first])
+        prefix = PiecewisePolynomial.concatenate(pieces[c0:first]) if c0 < first else None
+        return camera_ratio_function(plan, first, cam_states.get(c0), prefix), c0, prefix
+
+    def keep_camera_states(first: int, traj: PiecewisePolynomial, keep: int) -> None:
+        """The reference's state at the knots just kept (the next windows start from them)."""
+        if not camera:
+            return
+        c0 = int(chain0[first])
+        prefix = PiecewisePolynomial.concatenate(pieces[c0:first]) if c0 < first else None
+        full = traj if prefix is None else PiecewisePolynomial.concatenate([prefix, traj])
+        ref = window_reference(plan, full, c0, cam_states.get(c0))
+        t_pre = 0.0 if prefix is None else prefix.duration
+        for j in range(keep):
+            cam_states[first + j + 1] = reference_state(ref, t_pre + float(traj.knots[j + 1]))
+
     while True:
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
         lo = cam.copy()
@@ -152,17 +213,21 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
         t0 = time.perf_counter()
+        cam_fn = camera_for(i)[0]
         try:
             tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                      initial=initial, slp_max_legs=slp, **problem_options)
+                                      initial=initial, slp_max_legs=slp, camera=cam_fn, **problem_options)
         except PlanError:
             if i == 0 or start_state is None:
                 raise
             # fallback: no times of flight found from the constrained state P_i. Re-plan the
             # piece kept last as a one-leg window ending at rest on W_i (always feasible), and
             # go on from there as from a stop (reported in ``fallback_stops``).
+            pieces.pop()
             tof1, solver1 = plan_window(plan, i - 1, i, vl, prev_lo, start_state=prev_start,
-                                        camera_durations=cam, **problem_options)
+                                        camera_durations=cam, camera=camera_for(i - 1)[0], **problem_options)
+            keep_camera_states(i - 1, tof1.solution.trajectory, 1)
+            pieces.append(None)
             qp_solves += solver1.total_solves
             iterations += tof1.iterations
             s1 = tof1.solution
@@ -187,7 +252,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
                 iterations += tk.iterations
             try:
                 tof2, solver2 = plan_window(plan, i, last, vl, lo, camera_durations=cam, initial=np.array(rest),
-                                            slp_max_legs=slp, **problem_options)
+                                            slp_max_legs=slp, camera=cam_fn, **problem_options)
             except PlanError:
                 tof2 = None
             if tof2 is not None:
@@ -200,6 +265,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         iterations += tof.iterations
         sol = tof.solution
         keep = last - i if (whole or last == N or is_stop[last]) else 1
+        keep_camera_states(i, sol.trajectory, keep)
         for j in range(keep):
             pieces.append(sol.trajectory.segment(j))
             durations.append(float(tof.durations[j]))
@@ -232,7 +298,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
 
 
 def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next_stop: np.ndarray,
-                         report: Callable[[int], None], *, restart_factor: float = 0.0,
+                         report: Callable[[int], None], *, restart_factor: float = 0.0, camera=None,
                          **problem_options) -> HorizonResult:
     """The whole plan, stop to stop, every part's problem (2) advanced in lockstep
     (:func:`optimise_times_of_flight_parts`: one QP (1) of the whole plan per round)."""
@@ -252,7 +318,7 @@ def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next
 
     tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, min_durations=cam,
                                           camera_durations=cam, solver=solver, restart_factor=restart_factor,
-                                          on_part_done=part_done)
+                                          on_part_done=part_done, camera=camera)
     pieces, active = [], []
     knots = np.zeros((N + 1, 3, 3))
     knots[0, 0] = plan.positions[0]

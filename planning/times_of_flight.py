@@ -58,15 +58,29 @@ from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver, 
 from .polynomial import PiecewisePolynomial, poly_derivative
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
-           "CONSTRAINT_NAMES"]
+           "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
 
-CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent")
-LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
+CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate")
+LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
 NC = len(CONSTRAINT_NAMES)
 #: the planner's second start (``restarts=True``): a problem whose result has a leg longer than
 #: this many times its first guess is searched again, those legs back at their guess
 RESTART_FACTOR = 2.0
 FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
+#: a leg held by the camera rate alone may last up to this many times its first guess (others:
+#: ``hi_factor``, 6)
+CAMERA_HI_FACTOR = 60.0
+
+
+class TimesOfFlightInfeasible(PlanError):
+    """No times of flight meet a limit: ``leg`` (0-based, of the problem), ``constraint`` (a
+    CONSTRAINT_NAMES entry) and ``ratio`` (its value over its bound at the least violation)."""
+
+    def __init__(self, leg: int, constraint: str, ratio: float, label: str | None = None) -> None:
+        self.leg, self.constraint, self.ratio = leg, constraint, ratio
+        where = label or f"leg {leg} of the window"
+        super().__init__(f"times of flight: no feasible durations found: {where} keeps {constraint} at "
+                         f"{ratio:.3f} of its bound")
 
 
 @dataclass(frozen=True)
@@ -78,7 +92,7 @@ class TimesOfFlight:
     ratio >= 1 - tol for speeds, (1 - tol)^2 for the acceleration, (1 - tol)^3 for the jerk):
     "speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or "min_time"
     for the lower bound.  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
-    (one QP (1) solve each).  ratios: (S, 6) value / limit per leg for CONSTRAINT_NAMES.
+    (one QP (1) solve each).  ratios: (S, 7) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     """
 
@@ -152,6 +166,13 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     return (r, vin / vlim) if interior else r
 
 
+def with_camera(ratios: np.ndarray, camera, solution: MinJerkSolution) -> np.ndarray:
+    """(S, 7): the (S, 6) ratios of :func:`constraint_ratios` and the camera-rate ratio of
+    ``camera(solution)`` (0 without one)."""
+    col = np.zeros(ratios.shape[0]) if camera is None else np.asarray(camera(solution), dtype=float).reshape(-1)
+    return np.concatenate([ratios, col[:, None]], axis=1)
+
+
 def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -> np.ndarray:
     """(S,) first guess of the times of flight [s]: the longest of a leg's length over its speed,
     and of the times a rest-to-rest move of that length needs under the acceleration and jerk
@@ -177,7 +198,7 @@ def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> t
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
-                  r[:, 4] / target, r[:, 5] / target], 1)
+                  r[:, 4] / target, r[:, 5] / target, r[:, 6] / target], 1)
     return np.max(f, axis=1)
 
 
@@ -199,6 +220,7 @@ def optimise_times_of_flight(
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
     restart_factor: float = 0.0,
+    camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic.
 
@@ -213,6 +235,10 @@ def optimise_times_of_flight(
     restart_factor: a result with a leg longer than this many times its first guess gets a
     second search, from the result with those legs back at their guess, and the shorter is
     kept (0: none; :data:`RESTART_FACTOR` is what the planner's ``restarts=True`` uses).
+    camera: the camera-rate constraint of (2) in every mode: a function of a QP (1) solution
+    returning (S,) the largest camera rate of each leg over its bound, exact in continuous
+    time on the reference the camera will follow (``planning.camera_rate``); None: no such
+    constraint beyond ``min_durations``.
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -229,7 +255,7 @@ def optimise_times_of_flight(
             for d in request:
                 so = solver.solve(d)
                 rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
-                out.append((so, rr, inner))
+                out.append((so, with_camera(rr, camera, so), inner))
             request = search.send(out)
     except StopIteration as stop:
         return stop.value
@@ -246,6 +272,7 @@ def optimise_times_of_flight_parts(
     camera_durations: np.ndarray | None = None,
     solver: MinJerkSolver | None = None,
     on_part_done: Callable[[int], None] | None = None,
+    camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
     **options,
 ) -> list[TimesOfFlight]:
     """(2) on every stop-to-stop part of ``problem`` at once: one result per part.
@@ -289,6 +316,7 @@ def optimise_times_of_flight_parts(
         T = np.concatenate([np.asarray(req[0], dtype=float) if req else current[p] for p, req in enumerate(requests)])
         so = solver.solve(T)
         rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
+        rr = with_camera(rr, camera, so)
         for p, (a, b) in enumerate(parts):
             if not requests[p]:
                 continue
@@ -384,7 +412,7 @@ def _search(
     slp_max_legs: int = 0,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
-    for each, ``(solution, ratios (S, 6), interior speed ratios (S,))`` of
+    for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
     :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
     was sent for its durations). Deterministic: the same answers give the same search."""
     S = problem.n_segments
@@ -474,9 +502,17 @@ def _search(
         sol, r, rmax = yield from evaluate(dt)
     # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
     searches = 0
+    hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
         if np.all(rmax <= 1.0):
             break
+        # a camera turn scales as 1 / duration (a rest-to-rest path keeps its shape): a leg held
+        # at its upper bound by the camera rate alone may grow up to CAMERA_HI_FACTOR guesses
+        # (a turn spans the knots, so every leg at its bound grows with it: the path keeps its shape)
+        at_hi = (dt >= hi * (1 - 1e-9)) & (hi < hi_camera)
+        if np.any(at_hi & (r[:, 6] > 1.0)):
+            grow = max(1.1, 1.05 * float(np.max(r[at_hi, 6])))
+            hi = np.where(at_hi, np.minimum(hi * grow, hi_camera), hi)
         k = float(np.max(_leg_factor(r, target)))
         new = clip(dt * min(max(k, 1.0 + 1e-6), 4.0))
         if np.allclose(new, dt, rtol=1e-9) and searches < 2:
@@ -495,8 +531,7 @@ def _search(
         sol, r, rmax = yield from evaluate(dt)
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
-        raise PlanError(f"times of flight: no feasible durations found (leg {worst} of the window keeps "
-                        f"{CONSTRAINT_NAMES[int(np.argmax(r[worst]))]} at {rmax[worst]:.3f} of its bound)")
+        raise TimesOfFlightInfeasible(worst, CONSTRAINT_NAMES[int(np.argmax(r[worst]))], float(rmax[worst]))
     # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
@@ -568,7 +603,9 @@ def _search(
     for s_ in range(S):
         names = list(own[s_])
         if dt[s_] <= lo[s_] * (1 + 1e-9) + 1e-12:
-            names.append("camera_rate" if cam[s_] >= lo[s_] * (1 - 1e-9) and cam[s_] > 0 else "min_time")
+            bound = "camera_rate" if cam[s_] >= lo[s_] * (1 - 1e-9) and cam[s_] > 0 else "min_time"
+            if bound not in names:
+                names.append(bound)
         if not names:
             # shrinking this leg by 1 % violated these constraints (name@segment) during phase 3
             names += sorted(n for n in blocked_by[s_] if not n.endswith(f"@{s_}")) or sorted(blocked_by[s_])

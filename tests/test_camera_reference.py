@@ -9,12 +9,11 @@ import pytest
 
 from longtake.planning import AngleBehaviour, AngleMode, FlightPlan, Limits, PiecewisePolynomial, PlanError, Waypoint, quintic_hermite
 from longtake.planning.camera_reference import (
-    HOLD_SPEED,
-    HOLD_STEEP,
+    BLEND_SPEED as HOLD_SPEED,
+    BLEND_STEEP as HOLD_STEEP,
     camera_reference,
-    leg_min_durations,
-    max_rates,
 )
+from longtake.planning.camera_rate import leg_min_durations, max_rates
 
 D = math.radians
 Z3 = np.zeros(3)
@@ -160,27 +159,42 @@ def test_tangent_equals_velocity_azimuth_and_climb_angle():
     assert np.max(np.abs(np.diff(ref.heading(ts)))) < 0.05
 
 
-def test_tangent_held_where_speed_vanishes():
+def _no_jumps(ref, i, n=200001):
+    """Inside leg i the heading and elevation move by at most their exact largest rate times the
+    sample step (no jump), and their rates are continuous (steps bounded by the acceleration)."""
+    t = np.linspace(ref.knots[i], ref.knots[i + 1], n)
+    dt = t[1] - t[0]
+    r = max_rates(ref, per_axis=True)[i]
+    for a, f in enumerate((ref.heading, ref.elevation)):
+        assert np.max(np.abs(np.diff(f(t)))) <= r[a] * dt * (1 + 1e-6) + 1e-12
+        assert np.max(np.abs(f(t, 1))) <= r[a] * (1 + 1e-9) + 1e-12
+        acc = np.abs(f(t, 2))
+        assert np.max(np.abs(np.diff(f(t, 1)))) <= np.max(acc) * dt * 1.01 + 1e-9
+
+
+def test_tangent_blended_where_speed_vanishes():
     P, tr = _curvy()
     ref = camera_reference(plan_of(P, [beh("tangent")] * 3, [beh("constant", value=0.0)] * 3), tr)
-    # leg 3 ends at a stop: once the horizontal speed drops below HOLD_SPEED, the heading holds
+    # leg 3 ends at a stop: once the horizontal speed drops below HOLD_SPEED, the heading eases
+    # out of the tangent's angle and rate to rest; C2, so no jump anywhere
     t = np.linspace(tr.knots[2], tr.knots[3], 200001)
     v = tr(t, 1)
     slow = np.hypot(v[:, 0], v[:, 1]) < HOLD_SPEED
     k = int(np.argmax(slow & (t > tr.knots[2] + 1.0)))  # first slow sample near the end
     assert 0 < k and slow[k:].all()
-    held = ref.heading(t[k:])
-    np.testing.assert_allclose(held, held[0], atol=0.0)
-    np.testing.assert_allclose(ref.heading(t[k:], 1), 0.0, atol=0.0)
-    # the held value is the last well-defined one: continuous with the value just before
-    assert abs(ref.heading(t[k - 1]) - held[0]) < 1e-3
-    # leg 1 starts from a stop: forward-filled with the first well-defined value
-    t0 = np.linspace(0.0, 0.5, 50001)
-    v0 = tr(t0, 1)
-    slow0 = np.hypot(v0[:, 0], v0[:, 1]) < HOLD_SPEED
-    j = int(np.argmin(slow0))
-    assert slow0[:j].all() and j > 0
-    np.testing.assert_allclose(ref.heading(t0[:j]), ref.heading(t0[j]), atol=1e-3)
+    np.testing.assert_allclose(ref.heading(t[-1], 1), 0.0, atol=1e-12)
+    np.testing.assert_allclose(ref.heading(t[-1], 2), 0.0, atol=1e-12)
+    assert abs(ref.heading(t[k - 1]) - ref.heading(t[k])) < 1e-4
+    assert abs(ref.heading(t[k - 1], 1) - ref.heading(t[k], 1)) < 1e-3
+    # where the horizontal speed is well above the threshold, the heading is the tangent's
+    fast = np.hypot(v[:, 0], v[:, 1]) > 1.01 * HOLD_SPEED
+    fast &= np.hypot(v[:, 0], v[:, 1]) ** 2 > 1.01 * (HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1))
+    np.testing.assert_allclose(np.angle(np.exp(1j * (ref.heading(t[fast]) - np.arctan2(v[fast, 1], v[fast, 0])))),
+                               0.0, atol=1e-9)
+    # leg 1 starts from a stop: the heading starts from W0's at rest and blends into the tangent
+    np.testing.assert_allclose(ref.heading(np.array([0.0, 1e-9]), 1), 0.0, atol=1e-6)
+    for i in range(3):
+        _no_jumps(ref, i)
 
 
 def test_tangent_heading_on_a_vertical_leg_holds_the_previous_value():
@@ -192,24 +206,30 @@ def test_tangent_heading_on_a_vertical_leg_holds_the_previous_value():
     np.testing.assert_allclose(ref.elevation(t)[v > HOLD_SPEED], math.pi / 2, atol=1e-12)
 
 
-def test_tangent_heading_held_on_a_nearly_vertical_climb():
+def test_tangent_heading_blended_on_a_nearly_vertical_climb():
     # a climb within 6 deg of the vertical: the azimuth of the small drift is not a direction
-    # to film along; the heading holds the first well-defined value (the leg starts steep),
-    # and once the climb flattens to 45 deg it follows the velocity as usual
+    # to film along; the heading starts from W0's (-60 deg) at rest and turns, C2 and within its
+    # exact largest rate, into the velocity's azimuth once the climb flattens to 45 deg
     P = [[0, 0, 2], [0.3, 0.2, 10], [8.3, 0.2, 18]]
-    V = [Z3, [0.5, 0, 0.5], Z3]
+    V = [Z3, [2.0, 0, 2.0], Z3]
     tr = traj(P, V, [5.0, 6.0])
     ref = camera_reference(plan_of(P, [beh("tangent")] * 2, [beh("tangent")] * 2, h0=D(-60)), tr)
     t = inside(ref, 0)
     v = tr(t, 1)
     steep = np.hypot(v[:, 0], v[:, 1]) ** 2 < HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1)
     k = int(np.argmin(steep))
-    assert k > 10 and steep[:k].all() and not steep[k:].any()
-    np.testing.assert_allclose(ref.heading(t[:k]), ref.heading(t[k:k + 1])[0], atol=2e-3)
-    np.testing.assert_allclose(ref.heading(t[:k], 1), 0.0, atol=0.0)
+    assert k > 10 and steep[:k].all()
+    assert ref.heading(0.0) == pytest.approx(D(-60), abs=1e-12)
+    clear = np.hypot(v[:, 0], v[:, 1]) ** 2 > 1.01 * (HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1))
+    assert clear.sum() > 10
+    dh = ref.heading(t[clear]) - np.arctan2(v[clear, 1], v[clear, 0])
+    np.testing.assert_allclose(np.angle(np.exp(1j * dh)), 0.0, atol=1e-9)
+    for i in range(2):
+        _no_jumps(ref, i)
     t1 = inside(ref, 1)[10:-10]
     v1 = tr(t1, 1)
-    np.testing.assert_allclose(ref.heading(t1), np.arctan2(v1[:, 1], v1[:, 0]), atol=1e-12)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (ref.heading(t1) - np.arctan2(v1[:, 1], v1[:, 0])))), 0.0,
+                               atol=1e-12)
 
 
 def test_poi_heading_unwrapped_around_a_full_orbit():

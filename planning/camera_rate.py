@@ -1,0 +1,252 @@
+"""The camera-rate limit of (2) on the reference the camera will follow (Secs. II, III-B).
+
+- :func:`max_rates`: each leg's largest camera rate, exact in continuous time in every mode
+  (constant, ramp, tangent, POI, smooth; heading and elevation), from
+  :mod:`.camera_reference`'s pieces.
+- :func:`camera_ratio_function`: that maximum over ``limits.camera_rate_max`` per leg of a QP (1)
+  solution, the camera-rate constraint of (2) in :mod:`.times_of_flight`. A smooth transition
+  spanning several legs is one polynomial: each of its legs gets the transition's largest rate,
+  so (2) stretches them jointly.
+- :func:`camera_steps`: where the plan itself asks for a step between legs (a constant at one
+  angle, then another; a ramp ending away from the next leg's tangent), on a planned reference;
+  :func:`plan_camera_steps` the same from the straight-line geometry, for ``longtake check``.
+- :func:`leg_min_durations`: the straight-line lower bound of each leg's time of flight.
+
+The limit applies per axis, ``max(|psi'|, |theta'|)`` (see :mod:`.camera_reference`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera_reference import (SMOOTH_PEAK_FACTOR, SMOOTH_PEAK_FACTOR_QUINTIC, CameraReference, _behaviours, _near,
+                               _wrap_pi, window_reference)
+from .flight_plan import AngleMode, FlightPlan, WaypointType
+from .polynomial import PiecewisePolynomial
+
+__all__ = ["max_rates", "joint_max_rates", "camera_ratio_function", "CameraStep", "camera_steps",
+           "plan_camera_steps", "format_steps", "leg_min_durations", "STEP_TOL"]
+
+#: a jump of the reference between legs larger than this [rad] is a step
+STEP_TOL = math.radians(0.05)
+
+
+def max_rates(ref: CameraReference, rate_hz: float | None = None, per_axis: bool = False) -> np.ndarray:
+    """Largest camera rate on each leg [rad/s]: (N,) ``max(|psi'|, |theta'|)``, or (N, 2) per axis.
+
+    Exact in continuous time on every mode: constant, ramp and smooth legs by their rate
+    polynomials' roots; tangent and POI legs by the roots of their rate's derivative (a
+    polynomial numerator) and their blends' quintics. ``rate_hz`` is accepted for
+    compatibility and ignored (nothing is sampled).
+    """
+    out = np.zeros((ref.n_legs, 2))
+    for i in range(ref.n_legs):
+        t0, t1 = float(ref.knots[i]), float(ref.knots[i + 1])
+        for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
+            out[i, a] = pieces[i].max_abs_rate(t0, t1)
+    return out if per_axis else out.max(axis=1)
+
+
+def joint_max_rates(ref: CameraReference) -> np.ndarray:
+    """(N,) as :func:`max_rates`, but every leg of a smooth transition spanning several legs gets
+    the transition's largest rate (what stretching any of them lowers)."""
+    r = max_rates(ref, per_axis=True)
+    for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
+        groups: dict[int, list[int]] = {}
+        for i, p in enumerate(pieces):
+            groups.setdefault(id(p), []).append(i)
+        for legs in groups.values():
+            if len(legs) > 1:
+                r[legs, a] = np.max(r[legs, a])
+    return r.max(axis=1)
+
+
+def camera_ratio_function(plan: FlightPlan, first: int = 0, start: dict | None = None,
+                          prefix: PiecewisePolynomial | None = None):
+    """The camera-rate constraint of (2) for a window of plan legs from ``first``: a function of
+    a QP (1) solution (its S segments are legs first..first+S-1) returning (S,) each leg's
+    largest camera rate over ``limits.camera_rate_max``, exact, on the reference the camera
+    will follow.
+
+    prefix: the legs already kept before ``first`` that share a smooth transition with it (their
+    trajectory, fixed); ``start`` is the reference's state at the prefix's first knot (at
+    ``first`` without a prefix; None at W0).
+    """
+    lim = plan.limits.camera_rate_max
+    n_pre = 0 if prefix is None else prefix.n_segments
+
+    def ratios(solution) -> np.ndarray:
+        traj = solution.trajectory
+        if n_pre:
+            traj = PiecewisePolynomial.concatenate([prefix, traj])
+        ref = window_reference(plan, traj, first - n_pre, start)
+        return joint_max_rates(ref)[n_pre:] / lim
+
+    return ratios
+
+
+@dataclass(frozen=True)
+class CameraStep:
+    """A jump of the camera reference at waypoint ``waypoint`` (index; the end of leg
+    ``waypoint``, the start of leg ``waypoint + 1``, 1-based legs): ``axis``, ``jump`` [rad]."""
+
+    waypoint: int
+    name: str
+    axis: str
+    jump: float
+    before: str
+    after: str
+
+    def line(self) -> str:
+        return (f"{self.name}: the {self.axis} reference steps by {math.degrees(self.jump):+.1f} deg between legs "
+                f"{self.waypoint} and {self.waypoint + 1} ({self.before}, then {self.after}): the plan asks for it; "
+                f"`{self.axis}: {{mode: smooth}}` on leg {self.waypoint + 1} turns there instead")
+
+
+def _mode_label(b) -> str:
+    return b.mode.value
+
+
+def camera_steps(plan: FlightPlan, ref: CameraReference) -> list[CameraStep]:
+    """Every jump of a planned reference between two legs (larger than ``STEP_TOL``)."""
+    out = []
+    for axis in ("heading", "elevation"):
+        ends = ref.leg_end_values(axis)
+        bs = _behaviours(plan, axis)
+        for k in range(1, ref.n_legs):
+            jump = float(ends[k, 0] - ends[k - 1, 1])
+            if abs(jump) > STEP_TOL:
+                out.append(CameraStep(k, plan.waypoints[k].name, axis, jump, _mode_label(bs[k - 1]),
+                                      _mode_label(bs[k])))
+    return sorted(out, key=lambda s: (s.waypoint, s.axis))
+
+
+def format_steps(path: str, steps: list[CameraStep], limit: int = 4) -> list[str]:
+    """The lines ``check`` and ``plan`` print for ``steps`` (at most ``limit``, then a count)."""
+    lines = [f"{path}: note: {s.line()}" for s in steps[:limit]]
+    if len(steps) > limit:
+        more = ", ".join(sorted({s.name for s in steps[limit:]}, key=lambda n: n))
+        lines.append(f"{path}: note: {len(steps) - limit} more camera steps (at {more}); `smooth` turns instead")
+    return lines
+
+
+def _angles(vec: np.ndarray) -> tuple[float, float]:
+    return math.atan2(vec[1], vec[0]), math.atan2(vec[2], math.hypot(vec[0], vec[1]))
+
+
+def leg_min_durations(plan: FlightPlan) -> np.ndarray:
+    """Camera-rate lower bound on each leg's time of flight [s], shape (N,) (Sec. III-B).
+
+    Computed on the straight-line geometry, before any trajectory exists: each axis'
+    excursion on the leg divided by ``limits.camera_rate_max`` (per-axis rate, module
+    docstring), the larger axis deciding. constant: 0; ramp: ``|end - start|``; smooth:
+    ``1.5 |end - start|`` (a cubic's peak rate is 1.5 times its mean), a chain of smooth legs
+    sharing its excursion in proportion to the legs' lengths; tangent and POI: the direction
+    change between the leg's end points, where the tangent at an intermediate waypoint that is
+    not a stop is the bisector of its two legs (the trajectory rounds the corner, half on each
+    leg) and at a stop or the ends the leg's own direction; POI directions from the waypoints.
+    The paper's panorama: 120 deg at 5 deg/s gives 24 s.
+    """
+    exc = np.stack([_straight_line(plan, axis)[1] for axis in ("heading", "elevation")], axis=1)
+    return exc.max(axis=1) / plan.limits.camera_rate_max
+
+
+def _straight_line(plan: FlightPlan, axis: str) -> tuple[list, np.ndarray]:
+    """One axis on the straight-line geometry (:func:`leg_min_durations`): per leg its (start,
+    end) angle (None on a smooth leg) and its excursion [rad] (a smooth leg: its share of its
+    transition's, times the peak factor)."""
+    P = plan.positions
+    wps = plan.waypoints
+    n = plan.n_legs
+    u = P[1:] - P[:-1]
+    u = u / np.linalg.norm(u, axis=1)[:, None]
+    lengths = np.linalg.norm(P[1:] - P[:-1], axis=1)
+    a = 0 if axis == "heading" else 1
+
+    def tangent_at(k: int, leg: int) -> np.ndarray:
+        """Tangent direction at waypoint k seen from leg ``leg`` (0-based)."""
+        if 0 < k < n and wps[k].type is not WaypointType.STOP:
+            b = u[k - 1] + u[k]
+            if np.linalg.norm(b) > 1e-9:
+                return b
+        return u[leg]
+
+    exc = np.zeros(n)
+    out: list = [None] * n
+    wrap = axis == "heading"
+    bs = _behaviours(plan, axis)
+    prev = plan.initial_heading if wrap else plan.initial_elevation
+
+    def ends(i: int, prev: float) -> tuple[float, float]:
+        b = bs[i]
+        if b.mode is AngleMode.CONSTANT:
+            v = _near(b.value, prev) if wrap else b.value
+            return v, v
+        if b.mode is AngleMode.RAMP:
+            if b.start is None:
+                return prev, (prev + _wrap_pi(b.end - prev) if wrap else b.end)
+            a0 = _near(b.start, prev) if wrap else b.start
+            return a0, a0 + (b.end - b.start)
+        if b.mode is AngleMode.TANGENT:
+            d0, d1 = tangent_at(i, i), tangent_at(i + 1, i)
+        else:
+            d0, d1 = b.poi_position - P[i], b.poi_position - P[i + 1]
+        s, e = _angles(d0)[a], _angles(d1)[a]
+        if wrap:
+            s = _near(s, prev)
+            e = s + _wrap_pi(e - s)
+        return s, e
+
+    i = 0
+    while i < n:
+        if bs[i].mode is not AngleMode.SMOOTH:
+            s, e = ends(i, prev)
+            out[i] = (s, e)
+            exc[i] = abs(e - s)
+            prev = e
+            i += 1
+            continue
+        j = i
+        while bs[j].end is None and j + 1 < n and bs[j + 1].mode is AngleMode.SMOOTH:
+            j += 1
+        if bs[j].end is not None:
+            target = prev + _wrap_pi(bs[j].end - prev) if wrap else bs[j].end
+        elif j + 1 < n:
+            target = ends(j + 1, prev)[0]
+        else:
+            target = prev
+        share = lengths[i : j + 1] / lengths[i : j + 1].sum()
+        factor = SMOOTH_PEAK_FACTOR_QUINTIC if plan.smooth_order == 5 else SMOOTH_PEAK_FACTOR
+        exc[i : j + 1] = factor * abs(target - prev) * share
+        prev = target
+        i = j + 1
+    return out, exc
+
+
+def plan_camera_steps(plan: FlightPlan) -> list[CameraStep]:
+    """The steps a plan asks for, from the straight-line geometry (before planning): between two
+    legs neither of which is a smooth transition, where the first leg's end angle differs from
+    the second's start angle. A tangent leg from a stop starts slow and is blended from the
+    previous leg's end (no step); a tangent after a lock or autonext starts along the bisector
+    of the corner, as :func:`leg_min_durations` assumes."""
+    out = []
+    for a, axis in enumerate(("heading", "elevation")):
+        bs = _behaviours(plan, axis)
+        ends = _straight_line(plan, axis)[0]
+        for k in range(1, plan.n_legs):
+            e0, s1 = ends[k - 1], ends[k]
+            if e0 is None or s1 is None:
+                continue
+            if bs[k].mode is AngleMode.TANGENT and plan.waypoints[k].type is WaypointType.STOP:
+                continue
+            if bs[k - 1].mode is AngleMode.TANGENT and plan.waypoints[k].type is WaypointType.STOP:
+                continue  # eases to rest at the stop: its end value is not the straight line's
+            jump = s1[0] - e0[1]
+            if axis == "heading":
+                jump = _wrap_pi(jump)
+            if abs(jump) > STEP_TOL:
+                out.append(CameraStep(k, plan.waypoints[k].name, axis, float(jump), bs[k - 1].mode.value,
+                                      bs[k].mode.value))
+    return sorted(out, key=lambda s: (s.waypoint, s.axis))
