@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from longtake.control.flight_controller import (FlightController, FlightControllerParams,  # noqa: E402
                                                 HeadingCommand, TrajectoryReference)
-from longtake.flight import FlightLoop, demo_trajectory, sampled_reference  # noqa: E402
+from longtake.flight import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402
@@ -49,22 +49,23 @@ def _full(model: mujoco.MjModel, exact_reference: bool, total_s: float):
     traj = demo_trajectory(4.0)
     wind = WindParams(mean=(3.0, 0.0, 0.0), intensity=1.0, time_constant=2.0, seed=0)
     vehicle = Vehicle(model, mujoco.MjData(model), VehicleParams(drag=0.25), Wind(wind))
-    loop = FlightLoop(vehicle, FlightController(FlightControllerParams()), control_dt=0.005,
-                      wind_estimate=wind.mean)
-    loop.reset(traj.evaluate(0.0))
     if exact_reference:
         def ref_fn(t):
             return TrajectoryReference.from_trajectory(traj, t)
     else:
-        ref_fn = sampled_reference(traj, 0.005, total_s + 1.0)
+        ref_fn = SampledReference(traj, 0.005, total_s + 1.0)
     heading = HeadingCommand(0.0)
+    loop = FlightLoop(vehicle, FlightController(FlightControllerParams()), control_dt=0.005,
+                      wind_estimate=wind.mean, reference=ref_fn, hooks=[HeadingSchedule(lambda t: heading)])
+    loop.reset(traj.evaluate(0.0))
     errors = []
 
     def run(seconds: float) -> float:
+        n0 = loop.recorder.n          # the loop goes on from where the last chunk stopped
         t0 = time.perf_counter()
-        log = loop.fly(ref_fn, lambda t: heading, seconds)
+        log = loop.fly(seconds)
         wall = time.perf_counter() - t0
-        errors.append(log.position_error[:-1])
+        errors.append(log.position_error[n0:-1])
         return wall
 
     def rms() -> float:

@@ -1,78 +1,127 @@
-"""The closed flight loop: controller at T_S, physics at its fixed step, a flight log.
+"""The one closed flight loop: flight controller at T_S, physics at its fixed step, hooks, a record.
 
-Loop shape (dm_control's before_step / physics.step / after_step): at each control step the
-controller reads the true state, its rotor thrusts are applied, and the vehicle advances
-``T_S / physics step`` physics steps (checked to divide exactly) with drag and wind; faults
-raise :class:`~longtake.sim.errors.FlightError` with the partial log attached.
+Every flight goes through :class:`FlightLoop`: ``longtake run`` (:mod:`longtake.run`), the dm_env
+environment (:mod:`longtake.env`), the tests and the benchmarks. One control step ``k`` at
+``t = k T_S`` has dm_control's shape (``control.Environment.step``: ``task.before_step(action)``,
+``physics.step(n_sub_steps)``, ``task.after_step()``):
+
+``before_step()``
+    a :class:`Step` is made: the grid time ``t``, the true state, ``measured`` (the true state
+    until a sensor hook replaces it) and the trajectory reference ``loop.reference(t)``. Each hook's
+    ``before_step(step)`` runs in order and fills what it owns: sensors the measured state, the
+    heading chain ``heading_ref`` (psi, r, r_dot), the yaw stage the heading command, the camera
+    the frame; the recorder (always last) writes the row. Then the flight controller computes the
+    rotor thrusts from the measured state and they are applied.
+``physics_step()``
+    the vehicle advances ``T_S / physics step`` physics steps (checked to divide exactly, as
+    dm_control's ``compute_n_steps`` does) with drag and wind.
+``after_step()``
+    the true state is read back and each hook's ``after_step(step)`` runs.
+
+:meth:`FlightLoop.finish` closes a flight: the hooks see one last row (``step.final``: no command
+follows it) and are closed. :meth:`FlightLoop.fly` is ``n`` such steps and ``finish``. A fault
+(:class:`~longtake.sim.errors.FlightError`) closes the hooks as failed and carries the record
+of the rows flown (row ``k`` is the last: the fault happened during its physics step).
+
+The reference is an object (``loop.reference``, any callable ``t -> TrajectoryReference``), so a
+hook may swap it mid-flight (online re-planning); the wind the controller believes is the loop's
+``wind_estimate`` (a wind observer belongs with the controller, not in the pipeline).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from longtake.control.flight_controller import FlightController, HeadingCommand, TrajectoryReference
+from longtake.flight_record import FlightRecord, FlightRecorder
 from longtake.sim.errors import FlightError, RateError
 from longtake.sim.rates import compute_n_steps
 from longtake.sim.vehicle import Vehicle, VehicleState
 
-__all__ = ["FlightLog", "FlightLoop", "sampled_reference", "demo_trajectory", "DEMO_WAYPOINTS"]
+__all__ = ["Step", "Hook", "HeadingSchedule", "FlightLoop", "FlightLoopError", "SampledReference", "demo_trajectory",
+           "DEMO_WAYPOINTS"]
 
 
-@dataclass
-class FlightLog:
-    """One row per control step, at its start (world ENU, SI units).
+@dataclass(eq=False)
+class Step:
+    """What the hooks of one control step share (the loop's typed blackboard).
 
-    t (N,) [s]; position, velocity (N, 3); quat (N, 4) w, x, y, z; omega (N, 3) body p, q, r
-    [rad/s]; ref_position, ref_velocity (N, 3); heading_ref (N,) [rad]; rotor_cmd (N, 4) [N]
-    (the command applied from that row's time on; the last row's is NaN); wind (N, 3) [m/s].
+    k: control step index; t: its grid time ``k T_S`` [s]; state: the true vehicle state at its
+    start; measured: the state as the controllers see it (the true state unless a sensor hook
+    replaces it); reference: the trajectory reference at ``t``; heading_ref: the camera heading
+    reference (psi [rad], r [rad/s], r_dot [rad/s^2]) a heading hook produced (the chain's
+    oversampled virtual output z_S, Eq. (7)); heading: the command the flight controller gets
+    (psi, r, r_dot and the NMFC yaw torque); yaw: the measured yaw the yaw stage used [rad]
+    (unwrapped near psi); final: the last row of a flight (no command, no physics step follows);
+    rotor_cmd: the thrusts commanded for this step [N] (4,), set before the physics step.
     """
 
-    t: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    quat: np.ndarray
-    omega: np.ndarray
-    ref_position: np.ndarray
-    ref_velocity: np.ndarray
-    heading_ref: np.ndarray
-    rotor_cmd: np.ndarray
-    wind: np.ndarray
+    k: int
+    t: float
+    state: VehicleState
+    measured: VehicleState
+    reference: TrajectoryReference
+    final: bool = False
+    heading_ref: tuple[float, float, float] | None = None
+    heading: HeadingCommand | None = None
+    yaw: float = math.nan
+    rotor_cmd: np.ndarray | None = field(default=None, repr=False)
 
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
 
-    @property
-    def position_error(self) -> np.ndarray:
-        """Position error norm ||p - p_ref|| per row [m]."""
-        return np.linalg.norm(self.position - self.ref_position, axis=1)
+class Hook:
+    """A part of the loop with the controller shape: ``reset(loop)``, ``before_step(step)``,
+    ``after_step(step)``, ``close(failed)``; every method defaults to doing nothing."""
 
-    def tracking_rms(self, t_from: float = -math.inf) -> float:
-        """RMS of the position error over rows with ``t >= t_from`` [m]."""
-        e = self.position_error[self.t >= t_from]
-        return float(np.sqrt(np.mean(e * e))) if e.size else float("nan")
+    def reset(self, loop: "FlightLoop") -> None:
+        """Start of a flight (after the vehicle was reset)."""
 
-    @property
-    def yaw(self) -> np.ndarray:
-        """Heading of the body x axis about +z [rad]."""
-        w, x, y, z = self.quat.T
-        return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    def before_step(self, step: Step) -> None:
+        """Row ``step.k``: read or fill the step before the flight controller runs."""
+
+    def after_step(self, step: Step) -> None:
+        """After the physics step of ``step`` (``loop.state`` is the new state)."""
+
+    def close(self, failed: bool) -> None:
+        """End of a flight (``failed``: it stopped on a fault or an exception)."""
+
+
+class HeadingSchedule(Hook):
+    """Heading command as a function of time: ``heading_fn(t) -> HeadingCommand`` (tests, benches)."""
+
+    def __init__(self, heading_fn: Callable[[float], HeadingCommand]) -> None:
+        self.heading_fn = heading_fn
+
+    def before_step(self, step: Step) -> None:
+        h = self.heading_fn(step.t)
+        step.heading = h
+        step.heading_ref = (h.psi, h.r, h.r_dot)
 
 
 class FlightLoop:
-    """``reset(...)``, then ``step(ref, heading) -> VehicleState`` (one control step) or ``fly``.
+    """``reset(...)``, then ``fly(duration_s)`` or, step by step, ``before_step()``,
+    ``physics_step()``, ``after_step()`` and, at the end, ``finish()``.
 
     Args:
         vehicle: the simulated vehicle.
         controller: the flight controller (its ``params.dt`` must equal ``control_dt``).
         control_dt: T_S [s], a whole multiple of the physics step.
         wind_estimate: the wind the controller believes (3,) [m/s] (default: none known).
+        reference: the trajectory reference, ``reference(t) -> TrajectoryReference`` (replaceable
+            between steps as ``loop.reference``); default: hover where the vehicle was reset.
+        hooks: run in this order at every step (sensors, heading, camera, ...).
+        recorder: the flight recorder, run after the hooks (default: a :class:`FlightRecorder`).
+
+    Raises:
+        RateError: T_S is not a whole multiple of the physics step, or differs from the
+            controller's period.
     """
 
     def __init__(self, vehicle: Vehicle, controller: FlightController, *, control_dt: float = 0.005,
-                 wind_estimate=(0.0, 0.0, 0.0)) -> None:
+                 wind_estimate=(0.0, 0.0, 0.0), reference: Callable[[float], TrajectoryReference] | None = None,
+                 hooks=(), recorder: FlightRecorder | None = None) -> None:
         self.vehicle = vehicle
         self.controller = controller
         self.control_dt = float(control_dt)
@@ -81,118 +130,160 @@ class FlightLoop:
             raise RateError(f"the controller's dt {controller.params.dt!r} s differs from the loop's "
                             f"control_dt {self.control_dt!r} s")
         self.wind_estimate = np.asarray(wind_estimate, dtype=float).reshape(3)
+        self.reference = reference
+        self.recorder = recorder if recorder is not None else FlightRecorder()
+        self.hooks: list[Hook] = [*hooks, self.recorder]
         self.state: VehicleState = vehicle.state()
         self.last_command = np.zeros(4)
+        self.k = 0
+        self.step_now: Step | None = None
+        self._open = False
 
+    # ------------------------------------------------------------------ flight
     def reset(self, position=(0.0, 0.0, 1.0), yaw: float = 0.0, velocity=(0.0, 0.0, 0.0)) -> VehicleState:
-        """Reset vehicle (level, motors at hover), wind and controller; return the state."""
+        """Reset vehicle (level, motors at hover), wind, controller and hooks; return the state."""
         self.state = self.vehicle.reset(position, yaw, velocity)
         self.controller.reset()
         self.last_command = np.full(4, self.vehicle.hover_thrust)
+        if self.reference is None:
+            self.reference = _Hold(self.state.position)
+        self.k = 0
+        self.step_now = None
+        for h in self.hooks:
+            h.reset(self)
+        self._open = True
         return self.state
 
-    def step(self, ref: TrajectoryReference, heading: HeadingCommand, v_wind_est=None,
-             measured: VehicleState | None = None) -> VehicleState:
-        """One control step: command from the current state (or ``measured``, the state as the
-        sensors see it, when given), then ``n_physics`` physics steps; returns the true state.
+    @property
+    def time(self) -> float:
+        """Grid time of the next row, ``k T_S`` [s]."""
+        return self.k * self.control_dt
+
+    def _row(self, final: bool) -> Step:
+        s = self.state
+        step = Step(self.k, self.k * self.control_dt, s, s, self.reference(self.k * self.control_dt), final)
+        self.step_now = step
+        for h in self.hooks:
+            h.before_step(step)
+        return step
+
+    def before_step(self) -> Step:
+        """Row ``k``: the hooks fill the step, the flight controller's thrusts are applied."""
+        step = self._row(False)
+        if step.heading is None:
+            raise FlightLoopError("no hook set a heading command (add a heading chain or a HeadingSchedule)")
+        measured = step.measured
+        u = self.controller.step(measured, step.reference, step.heading, self.wind_estimate)
+        self.last_command = u
+        step.rotor_cmd = u
+        self.vehicle.apply(u)
+        return step
+
+    def physics_step(self) -> None:
+        """``n_physics`` physics steps with drag and wind (raises FlightError on a fault)."""
+        self.vehicle.step(self.n_physics)
+
+    def after_step(self) -> VehicleState:
+        """Read the new true state back, advance ``k``, run the hooks' ``after_step``."""
+        step = self.step_now
+        self.state = self.vehicle.state()
+        self.k += 1
+        for h in self.hooks:
+            h.after_step(step)
+        return self.state
+
+    def step(self) -> VehicleState:
+        """One control step (before_step, physics_step, after_step); returns the true state."""
+        self.before_step()
+        self.physics_step()
+        return self.after_step()
+
+    def finish(self) -> FlightRecord:
+        """The last row (``step.final``: the hooks record it, no command follows), then close."""
+        self._row(True)
+        self.close(failed=False)
+        return self.record
+
+    def close(self, failed: bool) -> None:
+        """Close the hooks once (video finalised, or aborted when ``failed``)."""
+        if not self._open:
+            return
+        self._open = False
+        errors = []
+        for h in self.hooks:
+            try:
+                h.close(failed)
+            except Exception as exc:  # close every hook; report the first problem
+                errors.append(exc)
+        if errors and not failed:
+            raise errors[0]
+
+    @property
+    def record(self) -> FlightRecord:
+        """The rows recorded so far."""
+        return self.recorder.record()
+
+    def fly(self, duration_s: float | None = None, *, n_steps: int | None = None) -> FlightRecord:
+        """Fly from the current state for ``duration_s`` [s] (rounded up to whole control steps)
+        or ``n_steps`` steps; returns the record of the ``n + 1`` rows (the last one ``final``).
 
         Raises:
-            FlightError: the flight diverged or crashed during this step.
+            FlightError: a fault; ``.log`` holds the record of the rows flown (the fault happened
+                during the last row's physics step).
         """
-        u = self.controller.step(self.state if measured is None else measured, ref, heading,
-                                 self.wind_estimate if v_wind_est is None else v_wind_est)
-        self.last_command = u
-        self.vehicle.apply(u)
-        self.vehicle.step(self.n_physics)
-        self.state = self.vehicle.state()
-        return self.state
-
-    def fly(self, reference_fn: Callable[[float], TrajectoryReference],
-            heading_fn: Callable[[float], HeadingCommand], duration_s: float,
-            callback: Callable[[int, VehicleState, "FlightLoop"], None] | None = None) -> FlightLog:
-        """Fly from the current state for ``duration_s`` [s] (rounded up to whole control steps).
-
-        ``reference_fn(t)``, ``heading_fn(t)`` are called with the time at the start of each
-        control step; ``callback(k, state, loop)`` after step ``k``. On a fault the
-        :class:`FlightError` is raised with ``.log`` holding the rows logged so far (the last
-        one being the state at the fault).
-        """
-        n = int(math.ceil(duration_s / self.control_dt - 1e-9))
-        # Rows are gathered in lists (cheap appends) and stacked once at the end.
-        states: list[VehicleState] = []
-        refs: list[TrajectoryReference] = []
-        psis: list[float] = []
-        cmds: list = []
-        winds: list = []
-        vehicle = self.vehicle
-        s = self.state
+        if n_steps is None:
+            n_steps = int(math.ceil(float(duration_s) / self.control_dt - 1e-9))
         try:
-            for k in range(n):
-                ref = reference_fn(s.t)
-                heading = heading_fn(s.t)
-                states.append(s)
-                refs.append(ref)
-                psis.append(heading.psi)
-                winds.append(vehicle._v_wind.tolist())
-                s = self.step(ref, heading)
-                cmds.append(self.last_command)
-                if callback is not None:
-                    callback(k, s, self)
-            ref = reference_fn(s.t)
-            states.append(s)
-            refs.append(ref)
-            psis.append(heading_fn(s.t).psi)
-            winds.append(vehicle._v_wind.tolist())
-            cmds.append(np.full(4, np.nan))
+            for _ in range(n_steps):
+                self.before_step()
+                self.physics_step()
+                self.after_step()
+            return self.finish()
         except FlightError as err:
-            # The state at the fault (as the vehicle holds it) closes the partial log.
-            if len(cmds) < len(states):
-                cmds.append(self.last_command)
-            states.append(vehicle.state())
-            refs.append(refs[-1] if refs else TrajectoryReference.hold(np.full(3, np.nan)))
-            psis.append(psis[-1] if psis else np.nan)
-            winds.append(vehicle._v_wind.tolist())
-            cmds.append(np.full(4, np.nan))
-            err.log = _stack(states, refs, psis, cmds, winds)
+            self.close(failed=True)
+            err.log = self.record
             raise
-        return _stack(states, refs, psis, cmds, winds)
+        except BaseException:
+            self.close(failed=True)
+            raise
 
 
-def _stack(states, refs, psis, cmds, winds) -> FlightLog:
-    return FlightLog(
-        t=np.array([s.t for s in states]),
-        position=np.array([s.position for s in states]).reshape(-1, 3),
-        velocity=np.array([s.velocity for s in states]).reshape(-1, 3),
-        quat=np.array([s.quat_wxyz for s in states]).reshape(-1, 4),
-        omega=np.array([s.omega_body for s in states]).reshape(-1, 3),
-        ref_position=np.array([r.p for r in refs], dtype=float).reshape(-1, 3),
-        ref_velocity=np.array([r.v for r in refs], dtype=float).reshape(-1, 3),
-        heading_ref=np.array(psis, dtype=float),
-        rotor_cmd=np.array(cmds, dtype=float).reshape(-1, 4),
-        wind=np.array(winds, dtype=float).reshape(-1, 3),
-    )
+class FlightLoopError(RuntimeError):
+    """The loop was set up wrongly (a programming error, not a user's)."""
 
 
-def sampled_reference(trajectory, control_dt: float, duration_s: float | None = None
-                      ) -> Callable[[float], TrajectoryReference]:
-    """``reference_fn`` for :meth:`FlightLoop.fly` from a trajectory with ``evaluate(t, derivative)``
-    (e.g. :class:`~longtake.planning.PiecewisePolynomial`): p, v, a, j are evaluated once,
-    vectorised, on the grid ``k * control_dt``; a time on the grid (within 1e-6 of a step) is
-    looked up, any other time is evaluated exactly. Beyond the end the trajectory holds its end.
+class _Hold:
+    def __init__(self, position) -> None:
+        self._ref = TrajectoryReference.hold(np.array(position, dtype=float))
+
+    def __call__(self, t: float) -> TrajectoryReference:
+        return self._ref
+
+
+class SampledReference:
+    """A trajectory reference tabulated on the T_S grid: ``reference(t) -> TrajectoryReference``.
+
+    p, v, a, j of a trajectory with ``evaluate(t, derivative)`` (e.g.
+    :class:`~longtake.planning.PiecewisePolynomial`) are evaluated once, vectorised, on
+    ``k * control_dt`` for ``k = 0 .. ceil(duration_s / control_dt) + 1``; a time on the grid
+    (within 1e-6 s of a step) is looked up, any other time is evaluated exactly. Beyond the end
+    the trajectory holds its end.
     """
-    T = float(trajectory.duration if duration_s is None else duration_s)
-    n = int(math.ceil(T / control_dt - 1e-9)) + 2
-    grid = np.arange(n) * control_dt
-    tabs = [np.asarray(trajectory.evaluate(grid, k), dtype=float) for k in range(4)]
-    refs = [TrajectoryReference(tabs[0][i], tabs[1][i], tabs[2][i], tabs[3][i]) for i in range(n)]
 
-    def reference_fn(t: float) -> TrajectoryReference:
-        k = int(round(t / control_dt))
-        if 0 <= k < n and abs(t - k * control_dt) < 1e-6:
-            return refs[k]
-        return TrajectoryReference.from_trajectory(trajectory, t)
+    def __init__(self, trajectory, control_dt: float, duration_s: float | None = None) -> None:
+        T = float(trajectory.duration if duration_s is None else duration_s)
+        self.trajectory = trajectory
+        self.control_dt = float(control_dt)
+        n = int(math.ceil(T / control_dt - 1e-9)) + 2
+        grid = np.arange(n) * control_dt
+        tabs = [np.asarray(trajectory.evaluate(grid, k), dtype=float) for k in range(4)]
+        self._refs = [TrajectoryReference(tabs[0][i], tabs[1][i], tabs[2][i], tabs[3][i]) for i in range(n)]
 
-    return reference_fn
+    def __call__(self, t: float) -> TrajectoryReference:
+        k = int(round(t / self.control_dt))
+        if 0 <= k < len(self._refs) and abs(t - k * self.control_dt) < 1e-6:
+            return self._refs[k]
+        return TrajectoryReference.from_trajectory(self.trajectory, t)
 
 
 DEMO_WAYPOINTS = ((0.0, 0.0, 2.0), (15.0, 0.0, 4.0), (25.0, 5.0, 5.0), (30.0, 20.0, 5.0), (20.0, 30.0, 3.0))

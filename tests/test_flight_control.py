@@ -18,7 +18,7 @@ from longtake.control.flight_controller import (FlightController, FlightControll
 from longtake.control.mixer import MixerParams, allocation_matrix, mix, wrench  # noqa: E402
 from longtake.control.position import (PositionGains, body_rate_feedforward,  # noqa: E402
                                        desired_attitude)
-from longtake.flight import FlightLoop, demo_trajectory, sampled_reference  # noqa: E402
+from longtake.flight import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402
@@ -48,10 +48,12 @@ def world():
 def _fly(model, traj, *, wind=WindParams(), wind_estimate=(0, 0, 0), params=None, heading=None,
          extra_s=2.0):
     v = Vehicle(model, mujoco.MjData(model), VehicleParams(drag=0.25), Wind(wind))
-    loop = FlightLoop(v, FlightController(params or FlightControllerParams()), wind_estimate=wind_estimate)
-    loop.reset(traj.evaluate(0.0))
     heading = heading or (lambda t: HeadingCommand(0.0))
-    return loop.fly(sampled_reference(traj, 0.005, traj.duration + extra_s), heading, traj.duration + extra_s)
+    loop = FlightLoop(v, FlightController(params or FlightControllerParams()), wind_estimate=wind_estimate,
+                      reference=SampledReference(traj, 0.005, traj.duration + extra_s),
+                      hooks=[HeadingSchedule(heading)])
+    loop.reset(traj.evaluate(0.0))
+    return loop.fly(traj.duration + extra_s)
 
 
 # ---------------------------------------------------------------------------------- mixer

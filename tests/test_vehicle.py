@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 
 from longtake.control.flight_controller import (FlightController, HeadingCommand,  # noqa: E402
                                                 TrajectoryReference)
-from longtake.flight import FlightLoop, demo_trajectory, sampled_reference  # noqa: E402
+from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.errors import FlightError, RateError  # noqa: E402
 from longtake.sim.rates import compute_n_steps  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
@@ -133,9 +133,10 @@ def test_state_read_out_frames(world):
 def _seeded_run(model):
     traj = demo_trajectory(4.0)
     wind = WindParams(mean=(3.0, 0.0, 0.0), intensity=1.0, time_constant=1.5, seed=7)
-    loop = FlightLoop(_vehicle(model, wind), FlightController(), wind_estimate=wind.mean)
+    loop = FlightLoop(_vehicle(model, wind), FlightController(), wind_estimate=wind.mean,
+                      reference=SampledReference(traj, 0.005), hooks=[HeadingSchedule(lambda t: HeadingCommand(0.2))])
     loop.reset(traj.evaluate(0.0))
-    return loop.fly(sampled_reference(traj, 0.005), lambda t: HeadingCommand(0.2), 6.0)
+    return loop.fly(6.0)
 
 
 def test_two_seeded_runs_are_bit_identical(world):
@@ -146,8 +147,22 @@ def test_two_seeded_runs_are_bit_identical(world):
 
 
 # --------------------------------------------------------------------------------- faults
-def _loop(model, z=5.0):
-    loop = FlightLoop(_vehicle(model), FlightController())
+class _After(Hook):
+    """Calls ``fn(k, loop)`` after the physics step of row k (to disturb the flight)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def reset(self, loop):
+        self.loop = loop
+
+    def after_step(self, step):
+        self.fn(step.k, self.loop)
+
+
+def _loop(model, z=5.0, reference=None, disturb=None):
+    hooks = [HeadingSchedule(lambda t: HeadingCommand(0.0))] + ([_After(disturb)] if disturb else [])
+    loop = FlightLoop(_vehicle(model), FlightController(), reference=reference, hooks=hooks)
     loop.reset((0.0, 0.0, z))
     return loop
 
@@ -160,47 +175,49 @@ def _assert_fault(err, kind, t_min, t_max):
     assert f"t = {e.t:.3f} s" in msg and "position (" in msg
     log = e.log
     assert log is not None and 2 <= len(log) and np.all(np.diff(log.t) > 0)
-    assert log.t[-1] == pytest.approx(e.t)
+    # the record ends with the row whose physics step faulted, one control step before the fault
+    assert log.t[-1] + 0.005 == pytest.approx(e.t)
+    assert np.all(np.isfinite(log.position))
     if kind != "nan":
-        np.testing.assert_allclose(log.position[-1], e.position)
+        assert np.linalg.norm(log.position[-1] - e.position) < 0.05
     return e
 
 
 def test_nan_state_raises_with_when_and_where(world):
-    loop = _loop(world)
     hold = TrajectoryReference.hold([0.0, 0.0, 5.0])
 
-    def poison(k, s, lp):
+    def poison(k, lp):
         if k == 100:
             lp.vehicle.data.qvel[4] = np.nan
 
+    loop = _loop(world, reference=lambda t: hold, disturb=poison)
     with pytest.raises(FlightError) as err:
-        loop.fly(lambda t: hold, lambda t: HeadingCommand(0.0), 2.0, callback=poison)
+        loop.fly(2.0)
     e = _assert_fault(err, "nan", 0.5, 0.52)
     assert "not finite" in str(e)
-    assert len(e.log) == 103 and np.all(np.isfinite(e.log.position[:101]))
+    assert len(e.log) == 102          # rows 0..101: the physics step of row 101 met the NaN
 
 
 def test_ground_contact_raises_with_when_and_where(world):
-    loop = _loop(world, z=1.0)
     below = TrajectoryReference.hold([0.0, 0.0, -1.0])     # asked to fly into the ground
+    loop = _loop(world, z=1.0, reference=lambda t: below)
     with pytest.raises(FlightError) as err:
-        loop.fly(lambda t: below, lambda t: HeadingCommand(0.0), 5.0)
+        loop.fly(5.0)
     e = _assert_fault(err, "contact", 0.2, 3.0)
     assert "'hull'" in str(e) and "'ground'" in str(e)
     assert e.position[2] < 0.1
 
 
 def test_flip_beyond_90_deg_raises(world):
-    loop = _loop(world, z=20.0)
     hold = TrajectoryReference.hold([0.0, 0.0, 20.0])
 
-    def kick(k, s, lp):
+    def kick(k, lp):
         if k == 20:
             lp.vehicle.data.qvel[3] = 60.0                 # 60 rad/s roll: beyond recovery in time
 
+    loop = _loop(world, z=20.0, reference=lambda t: hold, disturb=kick)
     with pytest.raises(FlightError) as err:
-        loop.fly(lambda t: hold, lambda t: HeadingCommand(0.0), 2.0, callback=kick)
+        loop.fly(2.0)
     e = _assert_fault(err, "flip", 0.1, 0.2)
     assert "beyond the limit 90.0 deg" in str(e)
 
@@ -208,9 +225,9 @@ def test_flip_beyond_90_deg_raises(world):
 def test_contact_with_a_building_is_a_crash():
     m = build_world(n_buildings=1, seed=2)
     b = m.geom("building_0")
-    loop = FlightLoop(_vehicle(m), FlightController())
     start = b.pos + np.array([0.0, 0.0, b.size[2] + 1.0])   # 1 m above the roof
+    loop = _loop(m, reference=lambda t: TrajectoryReference.hold(b.pos))
     loop.reset(start)
     with pytest.raises(FlightError) as err:
-        loop.fly(lambda t: TrajectoryReference.hold(b.pos), lambda t: HeadingCommand(0.0), 5.0)
+        loop.fly(5.0)
     assert err.value.kind == "contact" and "'building_0'" in str(err.value)

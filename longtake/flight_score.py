@@ -1,0 +1,186 @@
+"""Score a flight record: camera orientation, framing error, jolts, tracking, compute times.
+
+After the flight the camera orientation of every recorded control step is rebuilt with the
+virtual gimbal's own function (``sim.gimbal.camera_orientation``, exactly as the gimbal set it
+on frame steps), the framing error is measured against the desired axis (Sec. V: the direction
+to the POI on POI legs, the reference angles elsewhere) and the jolts are scored at the video
+rate, so the numbers are the same with and without video. :func:`score_record` gives the
+``flight`` object of metrics.json; :func:`flight_csv` the columns of flight.csv (README,
+"Outputs").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from longtake.flight_record import FlightRecord
+from longtake.outputs import FLIGHT_HEADER
+
+__all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "flight_csv",
+           "row_framing_error",
+           "FLIGHT_CSV_HEADER"]
+
+FLIGHT_CSV_HEADER = FLIGHT_HEADER + ["heading_cmd_deg", "yaw_deg", "elevation_cmd_deg", "gimbal_clamped",
+                                     "x_ref", "y_ref", "z_ref", "wind_x", "wind_y", "wind_z"]
+
+
+@dataclass(frozen=True)
+class FlightTargets:
+    """What a flight is scored against, on the T_S grid (row k at k T_S).
+
+    controller: its name; video: whether it was rendered; heading, elevation (N,): the planned
+    camera references [rad]; elevation_cmd (N,): the elevation the gimbal is given [rad];
+    poi (N, 3): the framed POI, NaN rows where none (None: no POI leg); limits: the gimbal cone;
+    fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame.
+    """
+
+    controller: str
+    video: bool
+    heading: np.ndarray = field(repr=False)
+    elevation: np.ndarray = field(repr=False)
+    elevation_cmd: np.ndarray = field(repr=False)
+    poi: np.ndarray | None = field(repr=False)
+    limits: object
+    fovy: float
+    width: int
+    height: int
+    fps: float
+    steps_per_frame: float
+
+
+@dataclass(frozen=True)
+class CameraTrack:
+    """The camera over the recorded rows: R_world_cam (m, 3, 3), gimbal clamped (m,), the axis'
+    heading (unwrapped near the reference) and elevation [rad], framing error [rad] (m,)."""
+
+    R_world_cam: np.ndarray
+    clamped: np.ndarray
+    heading: np.ndarray
+    elevation: np.ndarray
+    framing_error: np.ndarray
+    desired_axis: np.ndarray
+
+
+@dataclass
+class ScoredFlight:
+    """metrics: the ``flight`` object of metrics.json; track: the camera over the rows;
+    jolt_series: (t, |jerk| [deg/s^3]) at the video rate, or None for a flight too short."""
+
+    metrics: dict
+    track: CameraTrack
+    jolt_series: tuple[np.ndarray, np.ndarray] | None
+
+
+def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
+    """Camera orientation at every row, as the gimbal sets it, and its framing error."""
+    from longtake.scoring import angles_from_axis, desired_axes, framing_error
+    from longtake.sim.gimbal import camera_orientation
+
+    m = len(record)
+    R_cam = np.empty((m, 3, 3))
+    clamped = np.zeros(m, dtype=bool)
+    for i in range(m):
+        g = camera_orientation(record.R_world_body[i], record.heading_cmd[i], float(targets.elevation_cmd[i]),
+                               targets.limits)
+        R_cam[i] = g.R_world_cam
+        clamped[i] = g.clamped
+    axis = -R_cam[:, :, 2]
+    heading, elevation = angles_from_axis(axis)
+    head_ref = targets.heading[:m]
+    heading = head_ref + (np.asarray(heading - head_ref) + math.pi) % (2 * math.pi) - math.pi
+    pois = None if targets.poi is None else targets.poi[:m]
+    desired = desired_axes(head_ref, targets.elevation[:m], record.cam_pos, pois)
+    return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired)
+
+
+def score_record(record: FlightRecord, targets: FlightTargets, *, heading_compute_s: float = 0.0,
+                 wall_s: float | None = None, camera=None, failure: BaseException | None = None) -> ScoredFlight:
+    """The ``flight`` object of metrics.json for a record.
+
+    Args:
+        record: the rows flown.
+        targets: the references and camera the flight is scored against.
+        heading_compute_s: time spent in the heading chain [s].
+        wall_s: wall time of the flight [s] (None: unknown, real_time_factor None).
+        camera: the flight's :class:`~longtake.flight_hooks.CameraHook` (video), or None.
+        failure: the fault that stopped the flight, or None.
+    """
+    from longtake.scoring import score_flight
+
+    track = camera_track(record, targets)
+    m = len(record)
+    flown_s = record.flown_s
+    out: dict = {"controller": targets.controller, "video": bool(targets.video), "flown_s": flown_s}
+    jolt_series = None
+    if m >= 5 * targets.steps_per_frame:
+        # Scored on every control step (jolts after resampling at the video rate): the frames are
+        # taken on the nearest control step, and scoring the dense log keeps that jitter (< T_S/2)
+        # out of the numbers, which are then the same with and without video.
+        pois = None if targets.poi is None else targets.poi[:m]
+        sc = score_flight(record.t, track.R_world_cam, track.desired_axis, cam_pos=record.cam_pos, poi_world=pois,
+                          fovy=targets.fovy, width=targets.width, height=targets.height, fps=targets.fps,
+                          clamped=track.clamped)
+        out.update(sc.summary())
+        jolt_series = (sc.motion.t_jerk, np.degrees(np.linalg.norm(sc.motion.jerk, axis=1)))
+    e = record.position_error
+    out["tracking_rms_m"] = float(np.sqrt(np.mean(e**2))) if e.size else None
+    out["tracking_max_m"] = float(np.max(e)) if e.size else None
+    yaw_err = record.yaw_measured - record.heading_cmd
+    out["yaw_tracking_rms_deg"] = float(np.degrees(np.sqrt(np.nanmean(yaw_err**2))))
+    out["heading_ref_lag_rms_deg"] = float(np.degrees(np.sqrt(np.mean((record.heading_cmd - targets.heading[:m]) ** 2))))
+    out["real_time_factor"] = flown_s / wall_s if wall_s else None
+    out["wall_s"] = wall_s
+    frames = [] if camera is None else camera.frames
+    out["compute"] = {
+        "heading_chain_s": heading_compute_s,
+        "heading_chain_s_per_flight_s": heading_compute_s / flown_s if flown_s > 0 else None,
+        "render_encode_s": 0.0 if camera is None else camera.compute_s,
+        "frames": len(frames),
+    }
+    meter = None if camera is None else camera.meter
+    if meter is not None and len(meter.shifts) > 3:
+        from longtake.jolts import image_jolt_score
+
+        ij, _ = image_jolt_score(meter.motion(), targets.fps, 0.5 * targets.height / math.tan(0.5 * targets.fovy))
+        out["image_jolt_score"] = ij
+    det = [(*f.marker_px, *f.projection_px) for f in frames if f.marker_px is not None]
+    if det:
+        d = np.array(det)
+        disc = np.hypot(d[:, 0] - d[:, 2], d[:, 1] - d[:, 3])
+        off = np.hypot(d[:, 0] - 0.5 * targets.width, d[:, 1] - 0.5 * targets.height)
+        n_poi = sum(1 for f in frames if targets.poi is not None and np.all(np.isfinite(targets.poi[f.step])))
+        out["image"] = {
+            "marker_frames": int(len(det)),
+            "poi_frames": int(n_poi),
+            "marker_vs_projection_rms_px": float(np.sqrt(np.mean(disc**2))),
+            "marker_vs_projection_max_px": float(np.max(disc)),
+            "framing_rms_px_measured": float(np.sqrt(np.mean(off**2))),
+        }
+    if failure is not None:
+        out["error"] = str(failure)
+    return ScoredFlight(out, track, jolt_series)
+
+
+def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack) -> tuple[list[str], list]:
+    """Header and columns of flight.csv (degrees at this edge; README "Outputs")."""
+    m = len(record)
+    cols = [record.t, *record.position.T, *record.velocity.T, *record.quat.T, *record.omega.T,
+            np.degrees(track.heading), np.degrees(track.elevation), np.degrees(targets.heading[:m]),
+            np.degrees(targets.elevation[:m]), np.degrees(track.framing_error), np.degrees(record.heading_cmd),
+            np.degrees(record.yaw_measured), np.degrees(targets.elevation_cmd[:m]), track.clamped.astype(int),
+            *record.ref_position.T, *record.wind.T]
+    return FLIGHT_CSV_HEADER, cols
+
+
+def row_framing_error(targets: FlightTargets, k: int, R_world_body: np.ndarray, heading_cmd: float,
+                      cam_pos: np.ndarray) -> float:
+    """Framing error [rad] of row ``k`` alone (as :func:`camera_track` scores it), for a reward."""
+    from longtake.scoring import desired_axes, framing_error
+    from longtake.sim.gimbal import camera_orientation
+
+    g = camera_orientation(R_world_body, heading_cmd, float(targets.elevation_cmd[k]), targets.limits)
+    poi = None if targets.poi is None else targets.poi[k:k + 1]
+    desired = desired_axes(targets.heading[k:k + 1], targets.elevation[k:k + 1], np.asarray(cam_pos)[None], poi)
+    return float(framing_error(-g.R_world_cam[:, 2], desired[0]))

@@ -1,0 +1,261 @@
+"""Build the flight of a planned scenario: world, vehicle, controllers, references, hooks.
+
+:func:`build_flight` assembles, from a :class:`~longtake.pipeline.PlannedScenario`, the one
+:class:`~longtake.flight.FlightLoop` that ``longtake run`` and the dm_env environment fly:
+
+- the world (``sim/world.py``, seeded buildings kept clear of the path) and the vehicle with
+  drag and wind; the flight controller believes the mass with the scenario's ``mass_error``
+  and the mean wind;
+- the references on the T_S grid: p, v, a, j of the trajectory (:class:`SampledReference`); the
+  camera heading state (psi, r, r_dot) the heading chain previews (:class:`HeadingStateTable`,
+  zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
+  chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
+- the hooks in their order: sensor noise (when enabled), the heading chain (or a
+  :class:`~longtake.flight_hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
+  virtual gimbal and onboard camera (with video), a progress bar.
+
+Rates are checked where they are built: T_S against the physics step (``FlightLoop``), the
+video rate against T_S (``FrameClock``), T_MPC against T_S (``HeadingMPC``).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from longtake.flight import FlightLoop, SampledReference
+from longtake.flight_hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
+from longtake.flight_score import FlightTargets
+from longtake.pipeline import PlannedScenario
+from longtake.planning.flight_plan import AngleMode
+
+__all__ = ["CONTROLLER_VARIANTS", "FlightOptions", "Flight", "HeadingStateTable", "build_flight", "heading_chain",
+           "heading_reference", "poi_rows"]
+
+#: scenario/CLI controller names -> heading reference generator variants (control/heading.py)
+CONTROLLER_VARIANTS = {"foh_mpc": "foh", "zoh_mpc": "zoh", "full_rate_mpc": "full_rate", "pd": "pd"}
+
+
+@dataclasses.dataclass(frozen=True)
+class FlightOptions:
+    """How to fly a planned scenario (the scenario's values already resolved).
+
+    controller: heading controller name (``CONTROLLER_VARIANTS``); video: render the onboard
+    camera; video_path: where the H.264 video goes (None: rendered, not written); width, height
+    [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
+    max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
+    external_heading: the heading reference comes from outside (``HeadingInput``) instead of
+    the built-in chain.
+    """
+
+    controller: str = "foh_mpc"
+    video: bool = False
+    video_path: Path | None = None
+    width: int = 640
+    height: int = 360
+    fps: float = 30.0
+    quality: bool = False
+    max_duration_s: float | None = None
+    progress: bool = False
+    external_heading: bool = False
+
+
+@dataclasses.dataclass
+class Flight:
+    """A flight ready to fly: ``loop.reset(**start)`` then ``loop.fly(n_steps=n_steps)``.
+
+    ``chain`` is the built-in heading reference generator (also built with an external heading,
+    for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
+    / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
+    camera hook (video only), ``targets`` what the flight is scored against.
+    """
+
+    options: FlightOptions
+    planned: PlannedScenario
+    model: object
+    data: object
+    vehicle: object
+    loop: FlightLoop
+    chain: object
+    heading_ref: object
+    chain_hook: HeadingChainHook | None
+    heading_input: HeadingInput | None
+    camera: CameraHook | None
+    targets: FlightTargets
+    n_steps: int
+    duration_s: float
+    psi0: float
+
+    def reset(self):
+        """Reset the loop at the trajectory's start, heading psi0."""
+        return self.loop.reset(position=self.loop.reference(0.0).p, yaw=self.psi0)
+
+    @property
+    def heading_compute_s(self) -> float:
+        return self.chain_hook.compute_s if self.chain_hook is not None else 0.0
+
+
+class HeadingStateTable:
+    """Camera heading state (psi, r, r_dot) tabulated on the T_S grid (the MPC's preview).
+
+    ``table(times) -> (n, 3)``: times on the grid are looked up, others evaluated exactly.
+    """
+
+    def __init__(self, camera, dt: float, t_end: float) -> None:
+        self.dt = dt
+        n = int(math.ceil(t_end / dt)) + 1
+        self.t = np.arange(n) * dt
+        self.z = np.asarray(camera.heading_state(self.t), dtype=float)
+        self.camera = camera
+
+    def __call__(self, times: np.ndarray) -> np.ndarray:
+        times = np.asarray(times, dtype=float)
+        k = np.rint(times / self.dt).astype(int)
+        if np.all((k >= 0) & (k < self.t.size)) and np.allclose(k * self.dt, times, atol=1e-7):
+            return self.z[k]
+        return np.asarray(self.camera.heading_state(times), dtype=float)
+
+
+def poi_rows(planned: PlannedScenario, t: np.ndarray) -> np.ndarray | None:
+    """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere."""
+    plan = planned.scenario.plan
+    legs = planned.result.trajectory.segment_index(t)
+    out = np.full((t.size, 3), np.nan)
+    any_poi = False
+    for i, w in enumerate(plan.waypoints[1:]):
+        h, e = w.heading, w.elevation
+        if h is not None and e is not None and h.mode is AngleMode.POI and e.mode is AngleMode.POI:
+            if np.allclose(h.poi_position, e.poi_position):
+                out[legs == i] = h.poi_position
+                any_poi = True
+    return out if any_poi else None
+
+
+def heading_chain(scenario, name: str):
+    """The built-in heading reference generator ``name`` with the scenario's tuning, at T_S."""
+    from longtake.control.heading import make_heading_controller
+    from longtake.control.tuning import load_tuned_settings
+
+    settings = load_tuned_settings(scenario.camera.tuning)
+    if abs(settings.t_s - scenario.sim.control_dt) > 1e-12:
+        settings = dataclasses.replace(settings, t_s=scenario.sim.control_dt)
+    return make_heading_controller(CONTROLLER_VARIANTS[name], settings)
+
+
+def heading_reference(planned: PlannedScenario, name: str, t_end: float):
+    """The camera references (psi, r, r_dot) controller ``name`` previews, on the T_S grid up to
+    ``t_end`` [s]: the planned ones, zero-phase low-passed for the predictive chains when the
+    scenario asks (``camera_control.reference_filter_hz`` > 0; the PD tracker previews nothing)."""
+    scn = planned.scenario
+    dt = scn.sim.control_dt
+    table = HeadingStateTable(planned.camera, dt, t_end)
+    if CONTROLLER_VARIANTS[name] != "pd" and scn.camera.reference_filter_hz > 0:
+        from longtake.control.heading import ZeroPhaseReference
+
+        # the planned reference is known ahead: low-pass it without lag for the predictive chain
+        return ZeroPhaseReference(table, 0.0, float(table.t[-1]), dt, scn.camera.reference_filter_hz)
+    return table
+
+
+def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
+    from longtake.control.flight_controller import FlightController, FlightControllerParams
+    from longtake.sim.vehicle import Vehicle, VehicleParams
+    from longtake.sim.wind import Wind, WindParams
+    from longtake.sim.world import build_world
+
+    path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))
+    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path])
+    model.opt.timestep = scn.sim.physics_dt
+    data = data_factory(model)
+    w = scn.wind
+    wind = Wind(WindParams(mean=tuple(w.mean), intensity=w.gust_intensity,
+                           time_constant=w.gust_time_constant, seed=w.seed))
+    vehicle = Vehicle(model, data, VehicleParams(drag=scn.plan.limits.drag), wind)
+    believed_mass = vehicle.mass * (1.0 + scn.sim.mass_error)
+    fc = FlightController(FlightControllerParams(mass=believed_mass, drag=scn.plan.limits.drag,
+                                                 dt=scn.sim.control_dt))
+    return model, data, vehicle, fc
+
+
+def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
+                 data_factory=None) -> Flight:
+    """The flight of ``planned`` (see the module docstring); nothing is flown yet.
+
+    Args:
+        planned: the planned scenario.
+        options: how to fly it.
+        data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
+            ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+    """
+    import mujoco
+
+    from longtake.control.elevation import zero_phase_lowpass
+    from longtake.control.nmfc import NMFCYaw
+    from longtake.sim.gimbal import GimbalLimits
+    from longtake.sim.renderer import FrameClock
+
+    scn = planned.scenario
+    traj, cam = planned.result.trajectory, planned.camera
+    name = options.controller
+    dt = scn.sim.control_dt
+    duration = traj.duration + scn.sim.duration_margin_s
+    if options.max_duration_s is not None:
+        duration = min(duration, options.max_duration_s)
+    n_steps = int(math.ceil(duration / dt - 1e-9))
+    clock = FrameClock(options.fps, dt)
+
+    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData)
+    chain = heading_chain(scn, name)
+    heading_ref = heading_reference(planned, name, duration + 5.0)
+    grid = np.arange(n_steps + 1) * dt
+    elev_raw = np.asarray(cam.elevation(grid), dtype=float)
+    elev_cmd = zero_phase_lowpass(grid, elev_raw) if grid.size > 20 else elev_raw
+    head_raw = np.asarray(cam.heading(grid), dtype=float)
+    pois = poi_rows(planned, grid)
+    limits = GimbalLimits()
+    cam_id = model.camera("onboard").id
+    targets = FlightTargets(controller=name, video=bool(options.video), heading=head_raw, elevation=elev_raw,
+                            elevation_cmd=elev_cmd, poi=pois, limits=limits,
+                            fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
+                            height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame)
+    psi0 = float(head_raw[0])
+
+    hooks: list = []
+    if scn.sim.sensor_noise.enabled:
+        from longtake.sim.sensors import NoisySensor
+
+        hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
+    chain_hook = heading_input = None
+    if options.external_heading:
+        heading_input = HeadingInput(psi0)
+        hooks.append(heading_input)
+    else:
+        chain_hook = HeadingChainHook(chain, heading_ref, psi0)
+        hooks.append(chain_hook)
+    hooks.append(YawStage(NMFCYaw(dt=dt)))
+    camera = None
+    if options.video:
+        from longtake.jolts import ImageMotionMeter
+        from longtake.sim.gimbal import VirtualGimbal
+        from longtake.sim.renderer import OnboardRenderer
+        from longtake.sim.video import VideoWriter
+
+        renderer = OnboardRenderer(model, "onboard", options.width, options.height, quality=options.quality)
+        try:
+            writer = None if options.video_path is None else VideoWriter(options.video_path, options.fps,
+                                                                         options.width, options.height)
+        except BaseException:
+            renderer.close()
+            raise
+        camera = CameraHook(clock, VirtualGimbal(model, "onboard", limits=limits), renderer, elev_cmd, pois,
+                            writer=writer, meter=ImageMotionMeter(factor=max(2, options.width // 160)))
+        hooks.append(camera)
+    if options.progress:
+        video = ", video" if options.video else ""
+        hooks.append(ProgressHook(duration, f"{scn.name} ({name}{video})"))
+    loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=tuple(scn.wind.mean),
+                      reference=SampledReference(traj, dt, duration), hooks=hooks)
+    return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
+                  camera, targets, n_steps, duration, psi0)
