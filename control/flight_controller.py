@@ -15,6 +15,7 @@ import numpy as np
 from .attitude import AttitudeGains, attitude_torque
 from .mixer import MixerParams, mix
 from .position import PositionController, PositionGains, body_rate_feedforward, desired_attitude
+from .wind_observer import WindObserver, WindObserverParams
 
 __all__ = ["TrajectoryReference", "HeadingCommand", "FlightControllerParams", "FlightController"]
 
@@ -58,7 +59,8 @@ class FlightControllerParams:
 
     mass [kg], inertia (Jxx, Jyy, Jzz) [kg m^2], drag lambda [1/s], gravity [m/s^2],
     dt: control period T_S [s]; mixer: rotor layout, yaw moment coefficient [m], thrust range [N];
-    position, attitude: gains.
+    position, attitude: gains; wind_observer_s: time constant [s] of the online wind estimate
+    (:class:`~longtake.control.wind_observer.WindObserver`), None: the wind is given to ``step``.
     """
 
     mass: float = 0.5
@@ -69,6 +71,7 @@ class FlightControllerParams:
     mixer: MixerParams = field(default_factory=MixerParams)
     position: PositionGains = field(default_factory=PositionGains)
     attitude: AttitudeGains = field(default_factory=AttitudeGains)
+    wind_observer_s: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.mass > 0 and math.isfinite(self.mass)):
@@ -85,6 +88,21 @@ class FlightControllerParams:
             raise ValueError(f"FlightControllerParams.dt must be > 0 [s], got {self.dt!r}")
         if 4 * self.mixer.thrust_max <= self.mass * self.gravity:
             raise ValueError("FlightControllerParams: 4 * thrust_max cannot lift the believed weight")
+        if self.wind_observer_s is not None:
+            try:
+                self.observer_params()  # validates tau against dt and needs drag > 0
+            except ValueError as e:
+                raise ValueError(f"FlightControllerParams.wind_observer_s = {self.wind_observer_s!r}: {e}") from None
+
+    def observer_params(self) -> WindObserverParams:
+        """The wind observer's parameters (the believed mass, drag and gravity, T_S, tau)."""
+        if self.wind_observer_s is None:
+            raise ValueError("FlightControllerParams.wind_observer_s is None: no wind observer")
+        if not self.drag > 0:
+            raise ValueError("FlightControllerParams: the wind observer needs drag > 0 (with no drag the "
+                             "wind does not act on the vehicle and cannot be observed)")
+        return WindObserverParams(mass=self.mass, drag=self.drag, gravity=self.gravity, dt=self.dt,
+                                  time_constant_s=self.wind_observer_s)
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -94,16 +112,22 @@ class FlightController:
     """``reset()``, then ``step(state, ref, heading, v_wind_est) -> rotor thrusts (4,) [N]``.
 
     After each step, ``thrust`` [N], ``torque`` [N m] (3,) and ``R_des`` (3x3, world from desired
-    body) give what was asked, for logging.
+    body) give what was asked, for logging, and ``wind_used`` the wind the drag feedforward used
+    [m/s] (the observer's estimate when there is one, else ``v_wind_est``).
     """
 
     def __init__(self, params: FlightControllerParams | None = None) -> None:
         self.params = p = params if params is not None else FlightControllerParams()
         self.position = PositionController(p.position, mass=p.mass, drag=p.drag, gravity=p.gravity, dt=p.dt)
+        self.observer = WindObserver(p.observer_params()) if p.wind_observer_s is not None else None
         self.reset()
 
     def reset(self) -> None:
         self.position.reset()
+        if self.observer is not None:
+            self.observer.reset()
+        self._applied = 0.0  # collective of the last rotor command [N]
+        self.wind_used = [0.0, 0.0, 0.0]
         self.thrust = self.params.mass * self.params.gravity
         self.torque = [0.0, 0.0, 0.0]
         self._b = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -116,21 +140,28 @@ class FlightController:
             state: a VehicleState-like object (position, velocity, omega_body, R_world_body).
             ref: the trajectory reference now.
             heading: the heading command now (``tau_z`` given: used as the yaw torque).
-            v_wind_est: the wind the controller believes, world [m/s] (3,).
+            v_wind_est: the wind the controller believes, world [m/s] (3,); ignored when the
+                controller has a wind observer (``params.wind_observer_s``).
         """
         P = self.params
-        vw = v_wind_est.tolist() if isinstance(v_wind_est, np.ndarray) else v_wind_est
+        R = state.R_world_body.tolist()
+        if self.observer is not None:
+            vw = self.observer.step(state.velocity.tolist(), (R[0][2], R[1][2], R[2][2]), self._applied)
+        else:
+            vw = v_wind_est.tolist() if isinstance(v_wind_est, np.ndarray) else v_wind_est
+        self.wind_used = vw
         F, jf = self.position.step(state.position.tolist(), state.velocity.tolist(),
                                    ref.p.tolist(), ref.v.tolist(), ref.a.tolist(), ref.j.tolist(), vw)
         b1, b2, b3, fn = desired_attitude(F, heading.psi)
         pd, qd, rd, rdd = body_rate_feedforward(b1, b2, b3, fn, P.mass, jf, heading.r, heading.r_dot)
-        R = state.R_world_body.tolist()
         tau = attitude_torque(R, state.omega_body.tolist(), b1, b2, b3, (pd, qd, rd), (0.0, 0.0, rdd),
                               P.attitude, P.inertia, heading.tau_z)
         # Collective: the desired force projected on the actual body z axis.
         f = F[0] * R[0][2] + F[1] * R[1][2] + F[2] * R[2][2]
         self.thrust, self.torque, self._b = f, tau, (b1, b2, b3)
-        return mix(f, tau, P.mixer)
+        u = mix(f, tau, P.mixer)
+        self._applied = float(u[0] + u[1] + u[2] + u[3])
+        return u
 
     @property
     def R_des(self) -> np.ndarray:
