@@ -23,6 +23,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 test-all: $(STAMP)
+	$(BIN)/pip install -q -e '.[test,cluster]'
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)

@@ -16,6 +16,7 @@ import numpy as np
 from . import __version__
 from .errors import LongtakeError
 from .planning.flight_plan import PlanError
+from .sweep.command import add_sweep_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
 
@@ -309,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_command(sub)
     add_run_command(sub)
     add_tune_command(sub)
+    add_sweep_command(sub)
     return parser
 
 

@@ -1,0 +1,217 @@
+"""Where the runs of a sweep (or the particles of a PSO swarm) are evaluated: a local process pool
+or a Ray cluster, behind one small interface.
+
+An engine maps a picklable function over items. ``unordered(fn, items)`` yields
+``(index, ok, value)`` as each item ends (``ok`` False: ``value`` is the error, one line), so a
+failure is a result, not an abort; ``map(fn, items)`` returns the values in order and raises the
+first error. The function must be deterministic in its item for the engines to agree: neither
+engine passes anything else to it.
+
+- :class:`LocalEngine`: ``workers`` processes started with ``spawn`` (no state forked from the
+  parent; MuJoCo and its GL context are set up afresh in each worker, which inherits
+  ``MUJOCO_GL``). A worker that dies (a crash in native code) breaks the pool: the pool is
+  started again and the items in flight are tried once more; an item that breaks it twice is
+  reported failed.
+- :class:`RayEngine`: ``ray.init(address=...)`` connects to a running cluster (``"auto"``, or
+  ``ray://host:10001``), or, with no address, starts a local Ray with ``workers`` CPUs. Each
+  item is one task of one CPU; the function is put in the object store once. Needs the
+  optional extra ``cluster`` (``pip install 'longtake[cluster]'``); on a cluster every node needs
+  longtake installed, and the sweep's output folder on a file system they all see.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Callable, Iterator, Sequence
+
+from longtake.errors import LongtakeError
+
+__all__ = ["Engine", "LocalEngine", "RayEngine", "make_engine", "ENGINES", "EngineError"]
+
+ENGINES = ("local", "ray")
+
+
+class EngineError(LongtakeError):
+    """An engine that cannot start (Ray missing, a cluster that cannot be reached, bad workers)."""
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split())
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+class Engine:
+    """The interface: ``unordered`` and ``map``; a context manager that releases its workers."""
+
+    name = "engine"
+    workers = 1
+
+    def unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, bool, Any]]:
+        raise NotImplementedError
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list:
+        """``[fn(x) for x in items]`` on the engine's workers, in order; the first error is raised
+        (as :class:`EngineError` carrying its one-line message)."""
+        out: list = [None] * len(items)
+        for i, ok, value in self.unordered(fn, items):
+            if not ok:
+                raise EngineError(f"item {i} failed on the {self.name} engine: {value}")
+            out[i] = value
+        return out
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class LocalEngine(Engine):
+    """A pool of ``workers`` spawned processes (default: every core), kept until ``close``.
+
+    Args:
+        workers: processes (None: ``os.cpu_count()``).
+    """
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None) -> None:
+        n = (os.cpu_count() or 1) if workers is None else workers
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise EngineError(f"expected a whole number of workers >= 1, got {workers!r}", field="--workers")
+        self.workers = n
+        os.environ.setdefault("MUJOCO_GL", "egl")  # the spawned workers inherit it
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _start(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return self._pool
+
+    def unordered(self, fn, items):
+        tries = dict.fromkeys(range(len(items)), 0)
+        todo = list(range(len(items)))
+        while todo:
+            pool = self._start()
+            futures = {pool.submit(fn, items[i]): i for i in todo}
+            todo = []
+            broken = False
+            pending = set(futures)
+            try:
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        i = futures[fut]
+                        try:
+                            value = fut.result()
+                        except BrokenProcessPool as e:
+                            broken = True
+                            tries[i] += 1
+                            if tries[i] >= 2:
+                                yield i, False, f"a worker process died running it ({_one_line(e)})"
+                            else:
+                                todo.append(i)
+                            continue
+                        except Exception as e:  # noqa: BLE001 - any failure of the item is its result
+                            yield i, False, _one_line(e)
+                            continue
+                        yield i, True, value
+            except BaseException:
+                for fut in pending:
+                    fut.cancel()
+                raise
+            if broken:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+                todo.sort()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+def _ray_call(fn, item):
+    return fn(item)
+
+
+class RayEngine(Engine):
+    """Tasks on a Ray cluster, or on a local Ray started for the engine.
+
+    Args:
+        address: a running cluster's address (``"auto"``, ``"ray://host:10001"``); None starts a
+            local Ray, stopped again by ``close``.
+        workers: CPUs of the local Ray (None: every core); ignored with an address.
+    """
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise EngineError("the ray engine needs Ray: pip install 'longtake[cluster]'", field="--engine") from None
+        self._ray = ray
+        self._started = False
+        env = {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}
+        if not ray.is_initialized():
+            kw: dict[str, Any] = {"runtime_env": env, "include_dashboard": False, "logging_level": "warning",
+                                  "log_to_driver": False}
+            if address:
+                kw["address"] = address
+            else:
+                n = (os.cpu_count() or 1) if workers is None else workers
+                if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                    raise EngineError(f"expected a whole number of workers >= 1, got {workers!r}", field="--workers")
+                kw["num_cpus"] = n
+            try:
+                ray.init(**kw)
+            except Exception as e:  # noqa: BLE001 - connection errors of every kind
+                raise EngineError(f"cannot start or reach Ray{f' at {address}' if address else ''}: {_one_line(e)}",
+                                  field="--address" if address else "--engine") from None
+            self._started = True
+        self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._remote = ray.remote(num_cpus=1, max_retries=1)(_ray_call)
+
+    def unordered(self, fn, items):
+        ray = self._ray
+        fn_ref = ray.put(fn)
+        refs = {self._remote.remote(fn_ref, item): i for i, item in enumerate(items)}
+        pending = list(refs)
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    i = refs[ref]
+                    try:
+                        value = ray.get(ref)
+                    except Exception as e:  # noqa: BLE001 - RayTaskError wraps the item's own error
+                        cause = getattr(e, "cause", None)
+                        yield i, False, _one_line(cause if isinstance(cause, BaseException) else e)
+                        continue
+                    yield i, True, value
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+
+    def close(self) -> None:
+        if self._started and self._ray.is_initialized():
+            self._ray.shutdown()
+            self._started = False
+
+
+def make_engine(name: str, workers: int | None = None, address: str | None = None) -> Engine:
+    """The engine called ``name`` (``local`` or ``ray``); ``address`` only for ``ray``."""
+    if name == "local":
+        if address:
+            raise EngineError("--address is for --engine ray", field="--address")
+        return LocalEngine(workers)
+    if name == "ray":
+        return RayEngine(address, workers)
+    raise EngineError(f"unknown engine {name!r}; expected one of {', '.join(ENGINES)}", field="--engine")

@@ -1,0 +1,218 @@
+"""``longtake sweep``: the sweep file and its errors, the expansion into runs, a small sweep on the
+local engine through the CLI (a failed run is a row, a re-run skips finished runs), and the same
+sweep on Ray giving the same metrics (slow: Ray is the optional extra ``cluster``)."""
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from longtake.sweep.spec import SweepError, expand_runs, parse_sweep, run_id, set_field
+
+ROOT = Path(__file__).resolve().parents[1]
+ORBIT = ROOT / "scenarios" / "orbit_short.yaml"
+
+
+def _sweep(tmp_path: Path, body: str, name: str = "s.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(body)
+    return p
+
+
+def _cli(*args, cwd=None):
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, args)], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=600)
+
+
+# ------------------------------------------------------------------------------ field paths
+def test_set_field_follows_paths_and_the_wind_shorthand():
+    doc = {"wind": [1, 2, 0], "waypoints": [{"speed": 1}, {"speed": 2}], "sim": None}
+    set_field(doc, "wind.gusts.intensity", 0.5)
+    assert doc["wind"] == {"mean": [1, 2, 0], "gusts": {"intensity": 0.5}}
+    set_field(doc, "wind.mean", [3, 1, 0])
+    assert doc["wind"]["mean"] == [3, 1, 0]
+    set_field(doc, "waypoints[1].speed", 4.0)
+    assert doc["waypoints"][1]["speed"] == 4.0 and doc["waypoints"][0]["speed"] == 1
+    set_field(doc, "sim.sensor_noise.position_m", 0.01)
+    assert doc["sim"] == {"sensor_noise": {"position_m": 0.01}}
+    with pytest.raises(KeyError, match=r"waypoints\[5\]: no such list element"):
+        set_field(doc, "waypoints[5].speed", 1.0)
+    with pytest.raises(KeyError, match="is not a mapping"):
+        set_field(doc, "waypoints[0].speed.x", 1.0)
+
+
+# ------------------------------------------------------------------------------ validation
+@pytest.mark.parametrize("body, field, message", [
+    ("scenarios: [nowhere.yaml]\n", "scenarios[0]", "no scenario file matches"),
+    ("scenarios: [ORBIT]\naxes: {wind.mean: []}\n", "axes.wind.mean", "non-empty list"),
+    ("scenarios: [ORBIT]\naxes: {'wind..mean': [1]}\n", "axes.wind..mean", "scenario field path"),
+    ("scenarios: [ORBIT]\naxes: {seed: [1, 2]}\n", "axes.seed", "set by repeats"),
+    ("scenarios: [ORBIT]\nrepeat: 3\n", "repeat", "did you mean 'repeats'"),
+    ("scenarios: [ORBIT]\nrepeats: 0\n", "repeats", "whole number >= 1"),
+    ("scenarios: [ORBIT]\nrandom: {sim.mass_error: {uniform: [0.1, -0.1]}}\n", "random.sim.mass_error.uniform",
+     "low <= high"),
+    ("scenarios: [ORBIT]\nrandom: {sim.mass_error: {beta: [1, 2]}}\n", "random.sim.mass_error", "uniform"),
+    ("scenarios: [ORBIT]\naxes: {sim.mass_error: [0]}\nrandom: {sim.mass_error: {normal: [0, 0.1]}}\n",
+     "random.sim.mass_error", "already an axis"),
+    ("scenarios: [ORBIT]\nvideo: maybe\n", "video", "true or false"),
+])
+def test_bad_sweep_files_name_the_field(tmp_path, body, field, message):
+    body = body.replace("ORBIT", str(ORBIT))
+    with pytest.raises(SweepError) as e:
+        parse_sweep(body, file="s.yaml", base_dir=tmp_path)
+    assert str(e.value).startswith(f"s.yaml: {field}: ")
+    assert message in str(e.value)
+
+
+def test_a_bad_axis_value_names_the_sweep_the_axis_and_the_scenario_field(tmp_path):
+    spec = parse_sweep(f"scenarios: [{ORBIT}]\naxes:\n  limits.speed_max: [5.0, -1]\n", file="s.yaml")
+    with pytest.raises(SweepError) as e:
+        expand_runs(spec)
+    assert str(e.value) == f"s.yaml: axes.limits.speed_max[1]: {ORBIT}: limits.speed_max: must be > 0, got -1"
+    spec = parse_sweep(f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controler: [pd]\n", file="s.yaml")
+    with pytest.raises(SweepError, match=r"^s.yaml: axes.camera_control.controler\[0\]: .*did you mean 'controller'"):
+        expand_runs(spec)
+    spec = parse_sweep(f"scenarios: [{ORBIT}]\nrandom:\n  sim.mass_error: {{normal: [0, 3]}}\nrepeats: 20\n",
+                       file="s.yaml")
+    with pytest.raises(SweepError, match=r"^s.yaml: random.sim.mass_error \(repeat \d+: .*\): .*sim.mass_error"):
+        expand_runs(spec)
+
+
+# ------------------------------------------------------------------------------ expansion
+def test_expansion_is_the_cartesian_product_with_seeded_repeats(tmp_path):
+    text = ORBIT.read_text()
+    (tmp_path / "a.yaml").write_text(text)
+    (tmp_path / "b.yaml").write_text(text.replace("name: orbit_short", "name: orbit_b"))
+    spec = parse_sweep(
+        "scenarios: ['*.yaml']\n"
+        "axes:\n  camera_control.controller: [foh_mpc, zoh_mpc, pd]\n  wind.gusts.intensity: [0.0, 1.0]\n"
+        "random:\n  sim.mass_error: {uniform: [-0.15, 0.15]}\nrepeats: 4\nbase_seed: 7\n",
+        file=str(tmp_path / "s.yaml"), base_dir=tmp_path)
+    assert [p.name for p in spec.scenarios] == ["a.yaml", "b.yaml"]
+    runs = expand_runs(spec)
+    assert len(runs) == 2 * 3 * 2 * 4
+    assert len({r.run_id for r in runs}) == len(runs)
+    import yaml
+
+    draws = {}
+    for r in runs:
+        doc = yaml.safe_load(r.text)
+        assert doc["seed"] == 7 + r.repeat == doc["wind"]["gusts"]["seed"]
+        assert doc["render"]["enabled"] is False
+        assert doc["camera_control"]["controller"] == dict(r.axis_values)["camera_control.controller"]
+        x = dict(r.random_values)["sim.mass_error"]
+        assert doc["sim"]["mass_error"] == x and -0.15 <= x <= 0.15
+        draws.setdefault(r.repeat, set()).add(x)
+        assert r.run_id == run_id(doc, False)
+    # the same draw in every combination of a repeat, different draws across repeats
+    assert all(len(v) == 1 for v in draws.values()) and len({next(iter(v)) for v in draws.values()}) == 4
+    # a run's id depends on its resolved scenario only: the same runs from a reordered sweep
+    spec2 = parse_sweep(
+        "scenarios: ['b.yaml', 'a.yaml']\n"
+        "axes:\n  wind.gusts.intensity: [1.0, 0.0]\n  camera_control.controller: [pd, zoh_mpc, foh_mpc]\n"
+        "random:\n  sim.mass_error: {uniform: [-0.15, 0.15]}\nrepeats: 4\nbase_seed: 7\n",
+        file=str(tmp_path / "s2.yaml"), base_dir=tmp_path)
+    assert {r.run_id for r in expand_runs(spec2)} == {r.run_id for r in runs}
+
+
+# ------------------------------------------------------------------------------ end to end
+def test_sweep_cli_local_engine(tmp_path):
+    """Two runs of orbit_short (mass error 0 and 10 %) and two of a plan through the ground
+    (they crash): 4 rows, 2 failed with their error, exit 0; a re-run skips all 4 and writes the
+    same results.csv; bad sweeps exit 2 with one line and write nothing."""
+    scn = tmp_path / "scn"
+    scn.mkdir()
+    text = ORBIT.read_text()
+    (scn / "orbit.yaml").write_text(text)
+    bad = text.replace("name: orbit_short", "name: underground").replace(
+        "position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, -1]\n    type: lock")
+    assert bad != text.replace("name: orbit_short", "name: underground")
+    (scn / "underground.yaml").write_text(bad)
+    study = tmp_path / "study"
+    study.mkdir()
+    sweep = _sweep(study, "name: tiny\nscenarios: ['../scn/*.yaml']\naxes:\n  sim.mass_error: [0.0, 0.1]\n")
+    out = tmp_path / "out"
+    r = _cli("sweep", sweep, "--out", out, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stdout.splitlines()[0] == "4 runs, 2 failed, 0 skipped"
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[:8] == ["run_id", "scenario", "sim.mass_error", "repeat", "status", "error", "wall_s",
+                          "plan.duration_s"]
+    assert "flight.framing_rms_deg" in header and "flight.jolt_score" in header
+    by = {(row["scenario"], row["sim.mass_error"]): row for row in rows}
+    assert set(by) == {("orbit_short", "0.0"), ("orbit_short", "0.1"), ("underground", "0.0"), ("underground", "0.1")}
+    for m in ("0.0", "0.1"):
+        ok, crash = by[("orbit_short", m)], by[("underground", m)]
+        assert ok["status"] == "ok" and ok["error"] == ""
+        assert 0 < float(ok["flight.framing_rms_deg"]) < 1.0
+        assert crash["status"] == "failed" and crash["error"].startswith("FlightFailed: ") and "ground" in crash["error"]
+        assert float(crash["plan.duration_s"]) > 0       # what was planned and flown is kept
+        assert (out / "runs" / crash["run_id"] / "flight.csv").is_file()
+        assert (out / "runs" / ok["run_id"] / "metrics.json").is_file()
+    # the heavier vehicle is tracked less well (the same seed otherwise)
+    assert float(by[("orbit_short", "0.1")]["flight.tracking_rms_m"]) != float(by[("orbit_short", "0.0")]["flight.tracking_rms_m"])
+    summary = list(csv.DictReader((out / "summary.csv").open()))
+    assert len(summary) == 4
+    s = next(g for g in summary if g["scenario"] == "underground" and g["sim.mass_error"] == "0.0")
+    assert s["runs"] == "1" and s["failures"] == "1" and s["flight.framing_rms_deg.median"] == ""
+    s = next(g for g in summary if g["scenario"] == "orbit_short" and g["sim.mass_error"] == "0.1")
+    assert float(s["flight.framing_rms_deg.median"]) == float(by[("orbit_short", "0.1")]["flight.framing_rms_deg"])
+    assert "| orbit_short | 0.1 | 1 | 0 |" in (out / "summary.md").read_text()
+    for name in ("framing_rms_deg_vs_sim.mass_error.png", "jolt_score_vs_sim.mass_error.png"):
+        assert (out / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    before = (out / "results.csv").read_bytes()
+    r = _cli("sweep", sweep, "--out", out, "--workers", "2")
+    assert r.returncode == 0 and r.stdout.splitlines()[0] == "4 runs, 2 failed, 4 skipped"
+    assert (out / "results.csv").read_bytes() == before
+
+    # bad input: one line, exit 2, nothing written
+    bad_sweep = _sweep(study, "scenarios: ['../scn/orbit.yaml']\naxes:\n  wind.mean: [[0, 0, 0], [1, 2]]\n", "bad.yaml")
+    r = _cli("sweep", bad_sweep, "--out", tmp_path / "never")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip().count("\n") == 0
+    assert r.stderr.startswith(f"{bad_sweep}: axes.wind.mean[1]: ") and "wind.mean" in r.stderr.split(": ", 2)[2]
+    assert not (tmp_path / "never").exists()
+    r = _cli("sweep", bad_sweep, "--out", tmp_path / "never", "--engine", "local", "--address", "auto")
+    assert r.returncode == 2 and not (tmp_path / "never").exists()
+
+
+@pytest.mark.slow
+def test_ray_engine_gives_the_local_engines_metrics(tmp_path):
+    """The same sweep (2 controllers x gusts, 4 runs) on the local pool and on a local Ray
+    (``ray.init(num_cpus=2)``): the same runs and, run for run, the same metrics to the last
+    digit (each run is a function of its resolved scenario only)."""
+    import ray
+
+    from longtake.sweep import LocalEngine, RayEngine, load_sweep, run_sweep
+
+    sweep = _sweep(tmp_path, f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controller: [foh_mpc, pd]\n"
+                             "  wind.gusts.intensity: [0.0, 0.8]\n")
+    spec = load_sweep(sweep)
+    with LocalEngine(2) as eng:
+        local = run_sweep(spec, tmp_path / "local", eng, progress=False)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        with RayEngine() as eng:
+            assert eng.workers == 2
+            remote = run_sweep(spec, tmp_path / "ray", eng, progress=False)
+    finally:
+        ray.shutdown()
+    assert local.failed == remote.failed == 0
+    a = {r["run_id"]: r for r in local.rows}
+    b = {r["run_id"]: r for r in remote.rows}
+    assert a.keys() == b.keys() and len(a) == 4
+    checked = 0
+    for rid, row in a.items():
+        for key, value in row.items():
+            if key.startswith(("plan.", "flight.")) and "compute" not in key and "wall" not in key \
+                    and "real_time" not in key and key != "plan.compute_s":
+                assert b[rid][key] == value, (rid, key)
+                checked += 1
+    assert checked > 4 * 30
