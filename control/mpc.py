@@ -36,9 +36,9 @@ import json
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
+from longtake.qp.osqp_backend import OSQP_SOLVED, OsqpWorkspace
 from longtake.control.virtual_model import (
     DiscreteModel,
     HeadingControlError,
@@ -364,11 +364,10 @@ class HeadingMPC:
         self._Ax = np.vstack(rows_x)[keep]
         self._Au = np.vstack(rows_u)[keep]
         self._bound = np.concatenate(bounds)[keep]
-        self._solver = osqp.OSQP()
-        self._solver.setup(P=sp.csc_matrix(np.triu(H)), q=np.zeros(H.shape[0]), A=sp.csc_matrix(self._Ad),
-                           l=-self._bound, u=self._bound, verbose=False, warm_starting=True,
-                           polishing=True, polish_refine_iter=10, alpha=1.0, eps_abs=1e-4, eps_rel=1e-4,
-                           max_iter=20000)
+        self._solver = OsqpWorkspace(polishing=True, polish_refine_iter=10, alpha=1.0, eps_abs=1e-4, eps_rel=1e-4,
+                                     max_iter=20000)
+        self._solver.setup(sp.csc_matrix(np.triu(H)), np.zeros(H.shape[0]), sp.csc_matrix(self._Ad),
+                           -self._bound, self._bound)
 
     def solve(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> tuple[float, np.ndarray]:
         """u_MPC[k] and dU from the oversampled state x ((psi, r) or (psi, r, r_dot)), u_MPC[k-1],
@@ -389,12 +388,12 @@ class HeadingMPC:
             return u_prev + float(du[0]), du
         free = self.pred.Sx @ x + self.pred.Su[:, 0] * u_prev - z_ref.ravel()
         self._solver.update(q=self._ThQ @ free, l=-self._bound - offset, u=self._bound - offset)
-        res = self._solver.solve(raise_error=False)
+        res = self._solver.solve()
         self.qp_solves += 1
-        if res.info.status_val not in (1, 2):   # not solved: count it
+        if res.status_val not in OSQP_SOLVED:   # not solved: count it
             self.qp_failures += 1
-        if res.x is not None and np.all(np.isfinite(res.x)):
-            du = np.asarray(res.x)               # also the iterate at the iteration limit
+        if res.x is not None:
+            du = res.x                           # also the iterate at the iteration limit
         return u_prev + float(du[0]), du
 
     def solve_gain(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> np.ndarray:

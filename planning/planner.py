@@ -14,8 +14,8 @@ from types import EllipsisType
 import numpy as np
 
 from .flight_plan import FlightPlan, PlanError, WaypointType
-from .min_jerk import batch_poly_max, squared_norm_coeffs
 from .polynomial import PiecewisePolynomial, poly_derivative
+from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
 from .preprocess import clamp_leg_speeds
 from .receding_horizon import plan_receding_horizon
 

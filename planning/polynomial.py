@@ -20,10 +20,12 @@ import numpy as np
 __all__ = [
     "PiecewisePolynomial",
     "SegmentMaxima",
+    "hermite_matrices",
     "quintic_hermite",
     "quintic_hermite_matrix",
     "poly_derivative",
     "poly_max_on_interval",
+    "polyval",
 ]
 
 BASIS = "power, local time from 0, lowest order first"
@@ -45,7 +47,7 @@ def poly_derivative(coeffs: np.ndarray, order: int = 1) -> np.ndarray:
     return out
 
 
-def _polyval(coeffs: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def polyval(coeffs: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Horner evaluation; ``coeffs`` (..., K) lowest first, ``tau`` broadcastable to (...)."""
     c = np.asarray(coeffs, dtype=float)
     out = np.zeros(np.broadcast(c[..., 0], tau).shape)
@@ -73,31 +75,46 @@ def poly_max_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, fl
                 r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
                 cands.extend(float(x) for x in r if 0.0 < x < duration)
     cands_a = np.asarray(cands)
-    vals = _polyval(c, cands_a) if c.size else np.zeros_like(cands_a)
+    vals = polyval(c, cands_a) if c.size else np.zeros_like(cands_a)
     i = int(np.argmax(vals))
     return float(vals[i]), float(cands_a[i])
 
 
-def quintic_hermite_matrix(duration: float) -> np.ndarray:
-    """6x6 matrix M with coefficients = M @ (p0, v0, a0, p1, v1, a1) for a quintic on [0, T].
+def hermite_matrices(durations) -> np.ndarray:
+    """(S, 6, 6) matrices M with coefficients = M @ (p0, v0, a0, p1, v1, a1) of a quintic on [0, T_s].
 
     The quintic Hermite parametrisation (DESIGN.md, after the paper's ref. [2]): fixing position,
     velocity and acceleration at both ends determines the quintic, so continuity up to the
-    acceleration at every knot holds by construction.
+    acceleration at every knot holds by construction. Vectorised over the durations; the one
+    home of the Hermite constants (:func:`quintic_hermite_matrix` is its single-segment form).
+
+    Raises:
+        ValueError: a duration that is not > 0.
     """
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    if np.any(~(T > 0)):
+        raise ValueError(f"segment durations must be > 0, got {T}")
+    out = np.zeros((T.size, 6, 6))
+    T2, T3, T4, T5 = T**2, T**3, T**4, T**5
+    out[:, 0, 0] = 1.0
+    out[:, 1, 1] = 1.0
+    out[:, 2, 2] = 0.5
+    # c3, c4, c5 from the end conditions
+    for row, vals in ((3, (-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T)),
+                      (4, (15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2)),
+                      (5, (-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3))):
+        for col, v in enumerate(vals):
+            out[:, row, col] = v
+    return out
+
+
+def quintic_hermite_matrix(duration: float) -> np.ndarray:
+    """6x6 matrix M with coefficients = M @ (p0, v0, a0, p1, v1, a1) for a quintic on [0, T]
+    (:func:`hermite_matrices` for one duration)."""
     T = float(duration)
     if not T > 0:
         raise ValueError(f"segment duration must be > 0, got {T}")
-    T2, T3, T4, T5 = T * T, T**3, T**4, T**5
-    M = np.zeros((6, 6))
-    M[0, 0] = 1.0
-    M[1, 1] = 1.0
-    M[2, 2] = 0.5
-    # c3, c4, c5 from the end conditions
-    M[3] = [-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T]
-    M[4] = [15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2]
-    M[5] = [-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3]
-    return M
+    return hermite_matrices(T)[0]
 
 
 def quintic_hermite(p0, v0, a0, p1, v1, a1, duration: float) -> np.ndarray:
@@ -190,7 +207,7 @@ class PiecewisePolynomial:
         i = self.segment_index(tc)
         tau = tc - self.knots[i]
         c = poly_derivative(self.coefficients, derivative)[i]  # (..., 3, K)
-        out = _polyval(c, tau[..., None])
+        out = polyval(c, tau[..., None])
         if derivative > 0:
             outside = (t < 0.0) | (t > self.duration)
             if np.any(outside):
@@ -200,7 +217,7 @@ class PiecewisePolynomial:
     def segment_end_state(self, i: int, derivative: int) -> np.ndarray:
         """Value of a derivative at the end of segment ``i`` (local time = its duration)."""
         c = poly_derivative(self.coefficients[i], derivative)
-        return _polyval(c, np.full(3, self.durations[i]))
+        return polyval(c, np.full(3, self.durations[i]))
 
     def segment(self, i: int) -> "PiecewisePolynomial":
         return PiecewisePolynomial(self.durations[i : i + 1], self.coefficients[i : i + 1])

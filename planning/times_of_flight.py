@@ -54,8 +54,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import Limits, PlanError
-from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver, batch_poly_max, squared_norm_coeffs
+from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial import PiecewisePolynomial, poly_derivative
+from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
            "CONSTRAINT_NAMES"]

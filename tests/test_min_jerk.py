@@ -4,10 +4,11 @@ import pytest
 import scipy.sparse as sp
 
 from longtake.planning.flight_plan import FlightPlan, Waypoint
-from longtake.planning.min_jerk import (
-    KnotKind, MinJerkProblem, MinJerkSolver, active_set_qp, assemble_qp, ball_polyhedron, batch_poly_max,
-    hermite_jerk_hessians, hermite_position_weights, problem_from_plan, solve_min_jerk, squared_norm_coeffs,
-)
+from longtake.planning.corridor import ball_polyhedron, corridor_excursions
+from longtake.planning.min_jerk import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolver, problem_from_plan, solve_min_jerk
+from longtake.planning.min_jerk_assembly import assemble_qp, hermite_jerk_hessians, hermite_position_weights
+from longtake.planning.polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
+from longtake.qp import BandedKKT, bandwidth, dual_active_set, kkt_on_active_set
 from longtake.planning.polynomial import PiecewisePolynomial, poly_max_on_interval, quintic_hermite
 
 REL = 1e-9  # continuity / boundary tolerance, relative to the magnitude (float64 linear solves)
@@ -175,16 +176,15 @@ def test_active_set_solution_satisfies_kkt_against_random_feasible_points():
     pr = problem_from_plan(plan)
     T = np.array([3.0, 2.5, 4.0, 3.5])
     qp = assemble_qp(pr, T, [np.zeros(0)] * 4)
-    x, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, np.zeros(qp.A.shape[0], bool),
-                                groups=qp.row_keys // 64)
+    x, W, ok, _ = dual_active_set(qp.P_full, qp.q, qp.G, qp.h, np.zeros(qp.G.shape[0], bool))
     assert ok
-    assert np.all(qp.A @ x <= qp.u + 1e-9)
+    assert np.all(qp.G @ x <= qp.h + 1e-9)
     f = lambda z: 0.5 * z @ (qp.P_full @ z) + qp.q @ z
     # convexity: every feasible point on a segment towards a random feasible point costs more
     rng = np.random.default_rng(3)
     for _ in range(20):
         y = x + rng.normal(size=x.size) * 0.05
-        if np.all(qp.A @ y <= qp.u):
+        if np.all(qp.G @ y <= qp.h):
             assert f(y) >= f(x) - 1e-9 * abs(f(x))
 
 
@@ -196,7 +196,6 @@ def test_corridor_checkpoints_remove_every_excursion():
     plan = _plan(pts, ["lock", "lock", "lock", "stop"], corridor=0.3)
     pr = problem_from_plan(plan)
     # the unconstrained solution leaves the 0.3 m corridor
-    from longtake.planning.min_jerk import corridor_excursions
     exc0, _ = corridor_excursions(pr, free.trajectory.coefficients, T)
     assert exc0.max() > 0.05
     sol = solve_min_jerk(pr, T)
@@ -226,7 +225,6 @@ def test_solver_reuse_with_new_durations_matches_a_fresh_solve():
 
 
 def test_bad_inputs_raise_typed_errors():
-    from longtake.planning.min_jerk import MinJerkError
     with pytest.raises(MinJerkError, match="knot 0"):
         MinJerkProblem(np.zeros((2, 3)) + [[0, 0, 0], [1, 0, 0]], ("lock", "stop"), [np.nan] * 2, [np.nan],
                        np.zeros((1, 2, 3)))
@@ -237,7 +235,6 @@ def test_bad_inputs_raise_typed_errors():
 
 def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
     # small autonext balls: the equality-constrained optimum leaves them, so the balls bind
-    from longtake.planning.min_jerk import kkt_on_active_set
     pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
     plan = _plan(pts, ["autonext", "autonext", "autonext", "stop"], radius=0.5)
     pr = problem_from_plan(plan)
@@ -248,22 +245,21 @@ def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
     assert sol.osqp_calls == 1 and solver.total_osqp_polish == 1 and solver.total_active_set == 0
     qp = assemble_qp(pr, T, solver.checkpoints)
     x = sol.knot_states.reshape(-1)[qp.free]
-    assert np.any(qp.A @ x > qp.u - 1e-9)  # some ball binds
+    assert np.any(qp.G @ x > qp.h - 1e-9)  # some ball binds
     # reference 1: the dual active-set method from a cold start (independent exact solver)
-    x_ref, W, ok, _ = active_set_qp(qp.P_full, qp.q, qp.A, qp.u, np.zeros(qp.A.shape[0], bool))
+    x_ref, W, ok, _ = dual_active_set(qp.P_full, qp.q, qp.G, qp.h, np.zeros(qp.G.shape[0], bool))
     assert ok
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-9 * (1 + np.abs(x_ref).max()))
     # reference 2: KKT conditions on the true active set, multipliers >= 0, all rows hold
-    xk, lam = kkt_on_active_set(qp.P_full, qp.q, sp.csr_matrix(qp.A), qp.u, np.flatnonzero(W))
+    xk, lam = kkt_on_active_set(qp.P_full, qp.q, sp.csr_matrix(qp.G), qp.h, np.flatnonzero(W))
     np.testing.assert_allclose(x, xk, rtol=0, atol=1e-9 * (1 + np.abs(xk).max()))
-    assert np.all(lam >= -1e-9) and np.all(qp.A @ x <= qp.u + 1e-9)
-    stat = qp.P_full @ x + qp.q + qp.A[np.flatnonzero(W)].T @ lam
+    assert np.all(lam >= -1e-9) and np.all(qp.G @ x <= qp.h + 1e-9)
+    stat = qp.P_full @ x + qp.q + qp.G[np.flatnonzero(W)].T @ lam
     assert np.abs(stat).max() <= 1e-8 * (1 + np.abs(qp.q).max())
 
 
 def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
     """The banded Schur-complement KKT solve (large polishes) gives the dense LU's solution."""
-    from longtake.planning.min_jerk import _BandedKKT, _bandwidth, kkt_on_active_set
 
     rng = np.random.default_rng(3)
     n, bw = 90, 8
@@ -273,14 +269,14 @@ def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
         B += np.diag(v, d)
     P = B @ B.T  # banded (bandwidth bw: B is upper banded), SPD
     P += n * np.eye(n)
-    assert _bandwidth(sp.csc_matrix(P)) == bw == _bandwidth(P)
+    assert bandwidth(sp.csc_matrix(P)) == bw == bandwidth(P)
     q = rng.normal(size=n)
     A = rng.normal(size=(6, n))
     A[5] = A[0] + A[1]  # a dependent row (as several faces at a polyhedron's vertex)
     u = A @ rng.normal(size=n)
     u[5] = u[0] + u[1]
     idx = np.array([0, 1, 3, 5])
-    kb = _BandedKKT(P, bw)
+    kb = BandedKKT(P, bw)
     assert kb.ok
     xb, lb = kb.solve(q, A, u, idx)
     xd, ld = kkt_on_active_set(P, q, A, u, idx)
@@ -301,7 +297,6 @@ def test_batch_poly_max_interior_maximum():
 def test_corridor_screen_by_control_points_agrees_with_root_finding():
     # random quintic segments around a corridor: the excursion with the convex-hull screen equals
     # the one from root-finding on every segment (the screen only skips certified-inside ones)
-    from longtake.planning.min_jerk import MinJerkProblem, corridor_excursions
     rng = np.random.default_rng(3)
     S = 200
     T = rng.uniform(0.5, 5.0, S)
@@ -364,7 +359,6 @@ def test_batch_poly_max_bernstein_screen_gives_the_root_finding_answers():
             f = np.isfinite(a[2])
             np.testing.assert_allclose(a[2][f], b[2][f], rtol=1e-12, atol=1e-12)
     # the screen was used: the certified rows exist on both criteria
-    from longtake.planning.min_jerk import _bernstein_matrix
-    B = (c * T[:, None] ** np.arange(9)) @ _bernstein_matrix(9).T
+    B = (c * T[:, None] ** np.arange(9)) @ bernstein_matrix(9).T
     assert np.sum(np.max(B[:, 1:-1], axis=1) <= np.maximum(B[:, 0], B[:, -1])) > 100
     assert np.sum(np.all(np.diff(B, axis=1) >= 0, axis=1) | np.all(np.diff(B, axis=1) <= 0, axis=1)) >= 50

@@ -1,0 +1,117 @@
+"""Corridor and ball geometry of the min-jerk QP (1): inscribed polyhedra and exact excursions.
+
+An autonext waypoint's ball is replaced by an inscribed polyhedron (``n . (p - W) <= f R`` for
+the face normals n), a leg's corridor (the cylinder of radius r about the line through its two
+waypoints) by cutting planes at checkpoints; the exact distance of a trajectory to a corridor's
+axis is a polynomial per segment, maximised exactly (:func:`corridor_excursions`).
+"""
+from __future__ import annotations
+
+import functools
+import itertools
+
+import numpy as np
+
+from .polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
+
+__all__ = ["ball_polyhedron", "corridor_excursions", "orthonormal_pair"]
+
+
+def ball_polyhedron(n_faces: int) -> tuple[np.ndarray, float]:
+    """Face normals (F, 3) and offset factor f: {x : n . x <= f R} lies inside the ball of radius R.
+
+    n_faces: 6 (cube), 14 (cube + octahedron: axis pairs and the 8 diagonals) or 26 (also the
+    12 edge directions). f = 1 / (largest vertex norm of {n . x <= 1}), so the polyhedron is
+    inscribed: its vertices lie on the sphere.
+    """
+    return _ball_normals(n_faces), _inscribed_factor(n_faces)
+
+
+def _ball_normals(n_faces: int) -> np.ndarray:
+    dirs = [np.array(v, dtype=float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
+    by_kind = {1: [], 2: [], 3: []}
+    for v in dirs:
+        by_kind[int(np.count_nonzero(v))].append(v / np.linalg.norm(v))
+    if n_faces == 6:
+        normals = by_kind[1]
+    elif n_faces == 14:
+        normals = by_kind[1] + by_kind[3]
+    elif n_faces == 26:
+        normals = by_kind[1] + by_kind[3] + by_kind[2]
+    else:
+        raise ValueError(f"ball_faces must be 6, 14 or 26, got {n_faces}")
+    return np.array(normals)
+
+
+@functools.lru_cache(maxsize=None)
+def _inscribed_factor(n_faces: int) -> float:
+    N = _ball_normals(n_faces)
+    return 1.0 / _circumradius(N)
+
+
+def _circumradius(N: np.ndarray) -> float:
+    """Largest vertex norm of the polytope {x : N x <= 1} (enumerating triples of faces)."""
+    best = 0.0
+    for i, j, k in itertools.combinations(range(len(N)), 3):
+        A = N[[i, j, k]]
+        if abs(np.linalg.det(A)) < 1e-9:
+            continue
+        x = np.linalg.solve(A, np.ones(3))
+        if np.all(N @ x <= 1.0 + 1e-9):
+            best = max(best, float(np.linalg.norm(x)))
+    return best
+
+
+def orthonormal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing the unit vector u to an orthonormal frame (u, e1, e2)."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(u, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
+                        segments: np.ndarray | None = None):
+    """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius.
+
+    problem: anything with ``n_segments``, ``corridor_radii`` (S,) [m] (nan: no corridor) and
+    ``corridor_axes`` (S, 2, 3) (two points on each axis), as :class:`.min_jerk_problem.MinJerkProblem`.
+    coef: (S, 3, K) the segments' power coefficients; durations: (S,) [s].
+    segments: (S,) bool, only these segments are checked (the others get 0).
+
+    A segment whose Bernstein control points (in its scaled time) all lie inside the corridor's
+    cylinder lies inside it (the convex-hull property; the cylinder is convex): excursion 0,
+    without the root-finding.
+    """
+    pr = problem
+    S = pr.n_segments
+    exc = np.zeros(S)
+    taus = np.zeros(S)
+    fin = np.isfinite(pr.corridor_radii)
+    has = np.flatnonzero(fin if segments is None else fin & segments)
+    if has.size == 0:
+        return exc, taus
+    T = np.asarray(durations, dtype=float)
+    K = coef.shape[2]
+    cs = coef[has] * T[has, None, None] ** np.arange(K)
+    ctrl = np.einsum("jk,sak->saj", bernstein_matrix(K), cs) - pr.corridor_axes[has, 0][:, :, None]
+    ax = pr.corridor_axes[has, 1] - pr.corridor_axes[has, 0]
+    ax = ax / np.linalg.norm(ax, axis=1, keepdims=True)
+    d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax) ** 2
+    has = has[~np.all(d2 <= pr.corridor_radii[has, None] ** 2, axis=1)]
+    if has.size == 0:
+        return exc, taus
+    A0 = pr.corridor_axes[has, 0]
+    u = pr.corridor_axes[has, 1] - A0
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    r = coef[has].copy()
+    r[:, :, 0] -= A0
+    # distance^2 = ||r||^2 - (r . u)^2
+    ru = np.einsum("sak,sa->sk", r, u)
+    sq = squared_norm_coeffs(r)
+    for m in range(ru.shape[1]):
+        sq[:, m : m + ru.shape[1]] -= ru[:, m : m + 1] * ru
+    vals, tau = batch_poly_max(sq, np.asarray(durations)[has], screen=False)  # screened above already
+    exc[has] = np.maximum(np.sqrt(np.maximum(vals, 0.0)) - pr.corridor_radii[has], 0.0)
+    taus[has] = tau
+    return exc, taus

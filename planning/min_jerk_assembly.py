@@ -1,0 +1,363 @@
+"""Assembly of the min-jerk QP (1) in the knot variables (pure functions of the problem and durations).
+
+Parametrisation (DESIGN.md, after the paper's ref. [2]): the unknowns are the position, velocity
+and acceleration ``(p, v, a)`` at every knot; segment ``s`` is the quintic Hermite joining knot
+``s`` to knot ``s + 1``. Continuity up to the acceleration holds by construction, and
+
+* stop (and W0): ``p = W``, ``v = 0``, ``a = 0`` are fixed variables;
+* lock: ``p = W`` is fixed;
+* constrained (the receding-horizon start P_i, Sec. III-C): ``p, v, a`` given, fixed;
+* autonext: ``p`` inside the ball of the waypoint's radius, through an inscribed polyhedron
+  (``n . (p - W) <= rho`` for the face normals ``n``, every vertex on or inside the ball);
+* corridor of a leg: at checkpoints (local times on the segment), the position satisfies a
+  cutting plane tangent to the corridor's cylinder at the radial direction where the exact check
+  found the excursion (or, for checkpoints given in advance, the regular polygon inscribed in
+  the circle). A checkpoint position is linear in the knot variables, so these rows are linear.
+
+The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
+matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
+eliminated: what is left is ``min 1/2 x_f^T P x_f + q^T x_f`` s.t. ``G x_f <= h`` (:class:`QPData`),
+each inequality row with a stable key (its ball face, knot-speed cut or corridor checkpoint).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from longtake.qp import QuadraticProgram
+
+from .corridor import ball_polyhedron, orthonormal_pair
+from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
+from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
+
+__all__ = [
+    "CORRIDOR_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "Layout", "QPData", "assemble_qp",
+    "hermite_jerk_hessians", "hermite_position_weights", "row_segments", "trajectory_from_knots", "var_index",
+]
+
+
+def _jerk_gram_unit() -> np.ndarray:
+    """6x6 Hessian of int_0^1 j^2 in the Hermite variables (p0, v0, a0, p1, v1, a1), T = 1."""
+    M = quintic_hermite_matrix(1.0)
+    # j(tau) = 6 c3 + 24 c4 tau + 60 c5 tau^2; Gram of (6, 24 tau, 60 tau^2) on [0, 1]
+    f = np.array([6.0, 24.0, 60.0])
+    G = np.zeros((6, 6))
+    for m in range(3):
+        for n in range(3):
+            G[3 + m, 3 + n] = f[m] * f[n] / (m + n + 1)
+    return M.T @ G @ M
+
+
+_H_UNIT = _jerk_gram_unit()
+
+
+def hermite_jerk_hessians(durations: np.ndarray) -> np.ndarray:
+    """(S, 6, 6) exact jerk-cost Hessians per segment and axis, Eq. (1): int_0^T j^2 = s^T H s.
+
+    By time scaling, ``H(T) = D H(1) D / T^5`` with ``D = diag(1, T, T^2, 1, T, T^2)``.
+    """
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    D = np.stack([np.ones_like(T), T, T**2, np.ones_like(T), T, T**2], axis=1)
+    return D[:, :, None] * _H_UNIT[None] * D[:, None, :] / T[:, None, None] ** 5
+
+
+def hermite_position_weights(tau: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    """(C, 6) weights w with p(tau) = w . (p0, v0, a0, p1, v1, a1) on a segment of given duration."""
+    tau = np.asarray(tau, dtype=float).reshape(-1)
+    M = hermite_matrices(durations)
+    powers = tau[:, None] ** np.arange(6)[None, :]
+    return np.einsum("ck,ckj->cj", powers, M)
+
+
+@dataclass(frozen=True)
+class QPData:
+    """Reduced QP (1): min 1/2 x_f^T P x_f + q^T x_f s.t. G x_f <= h, the fixed variables eliminated.
+
+    P_full: (n_f, n_f) symmetric, scipy CSC; P: its upper triangle (OSQP's form). G: (m, n_f) CSC.
+    h: (m,). P_band: the upper band of P_full in the storage of ``scipy.linalg.solveh_banded``
+    (knot-major ordering: the Hessian is block-tridiagonal, bandwidth <= 17). x_fixed: full-length
+    vector with the fixed values (zeros at free positions); free: indices of the free variables;
+    row_keys: a stable key per inequality row (ball face, knot-speed cut, corridor checkpoint face).
+    """
+
+    P_full: sp.csc_matrix
+    P: sp.csc_matrix
+    q: np.ndarray
+    G: sp.csc_matrix
+    h: np.ndarray
+    free: np.ndarray
+    x_fixed: np.ndarray
+    row_keys: np.ndarray
+    P_band: np.ndarray | None = None
+
+    def program(self) -> QuadraticProgram:
+        """The reduced QP as a :class:`longtake.qp.QuadraticProgram` (validated)."""
+        return QuadraticProgram(self.P_full, self.q, self.G, self.h)
+
+
+CORRIDOR_KEY = 1 << 40
+SPEED_KEY = 1 << 39  # row keys of the knot-speed cuts (a group per knot, apart from its ball)
+SPEED_CUT_MARGIN = 1e-2  # knot-speed cuts sit this fraction inside the bound: the exact speed stays below it
+SPEED_CUT_TRIGGER = 5e-3  # a knot faster than (1 - this) of its bound gets a cut along its velocity
+
+
+def var_index(knot, deriv, axis):
+    """Index of (knot, derivative 0..2, axis 0..2) in the full knot vector (knot-major)."""
+    return 9 * np.asarray(knot) + 3 * np.asarray(deriv) + np.asarray(axis)
+
+
+def csc_pattern(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]):
+    """CSC pattern of COO entries: (order of the unique entries, inverse map, indices, indptr)."""
+    m, n = shape
+    key = cols.astype(np.int64) * m + rows
+    uniq, inv = np.unique(key, return_inverse=True)
+    indices = (uniq % m).astype(np.int32)
+    indptr = np.searchsorted(uniq // m, np.arange(n + 1)).astype(np.int32)
+    return uniq, inv.ravel(), indices, indptr
+
+
+class Layout:
+    """Index bookkeeping that depends only on the problem (not on the durations).
+
+    The sparsity of P (and its upper triangle, and its banded storage) is fixed by the problem,
+    so each solve only scatters the new values; the inequality rows' structure is cached per
+    checkpoint set (it changes only when a checkpoint is added).
+    """
+
+    def __init__(self, pr: MinJerkProblem) -> None:
+        K = pr.n_knots
+        self.n = 9 * K
+        fixed = np.zeros(self.n, dtype=bool)
+        x_fixed = np.zeros(self.n)
+        for k, kind in enumerate(pr.kinds):
+            if kind is KnotKind.STOP:
+                fixed[9 * k : 9 * k + 9] = True
+                x_fixed[9 * k : 9 * k + 3] = pr.positions[k]
+            elif kind is KnotKind.LOCK:
+                fixed[9 * k : 9 * k + 3] = True
+                x_fixed[9 * k : 9 * k + 3] = pr.positions[k]
+            elif kind is KnotKind.CONSTRAINED:
+                fixed[9 * k : 9 * k + 9] = True
+                x_fixed[9 * k : 9 * k + 9] = pr.start_state.reshape(-1)
+        self.fixed = fixed
+        self.x_fixed = x_fixed
+        self.free = np.flatnonzero(~fixed)
+        self.red = -np.ones(self.n, dtype=int)
+        self.red[self.free] = np.arange(self.free.size)
+        # Hessian COO pattern: segment s, axis a, local j (row) and l (column)
+        S = pr.n_segments
+        s, a, j, l = np.meshgrid(np.arange(S), np.arange(3), np.arange(6), np.arange(6), indexing="ij")
+        self.h_rows = var_index(s + j // 3, j % 3, a).reshape(-1)
+        self.h_cols = var_index(s + l // 3, l % 3, a).reshape(-1)
+        rr, cc = self.red[self.h_rows], self.red[self.h_cols]
+        self.ff = (rr >= 0) & (cc >= 0)
+        self.fc = (rr >= 0) & (cc < 0)
+        self.cc_mask = (rr < 0) & (cc < 0)
+        self.ff_r, self.ff_c = rr[self.ff], cc[self.ff]
+        self.fc_r, self.fc_c = rr[self.fc], self.h_cols[self.fc]
+        nf = self.free.size
+        self.nf = nf
+        uniq, self.p_inv, self.p_indices, self.p_indptr = csc_pattern(self.ff_r, self.ff_c, (nf, nf))
+        pr_, pc_ = uniq % max(nf, 1), uniq // max(nf, 1)
+        self.p_nnz = uniq.size
+        up = pr_ <= pc_
+        self.p_up = np.flatnonzero(up)
+        _, _, self.pu_indices, self.pu_indptr = csc_pattern(pr_[up], pc_[up], (nf, nf))
+        self.bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
+        self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
+        self.fc_x = x_fixed[self.fc_c]
+        # autonext rows (independent of durations)
+        N, f = ball_polyhedron(pr.ball_faces)
+        rows, cols, vals, ub, keys = [], [], [], [], []
+        r0 = 0
+        for k, kind in enumerate(pr.kinds):
+            if kind is not KnotKind.AUTONEXT:
+                continue
+            F = N.shape[0]
+            rows.append(np.repeat(np.arange(r0, r0 + F), 3))
+            cols.append(np.tile(var_index(k, 0, np.arange(3)), F))
+            vals.append(N.reshape(-1))
+            ub.append(N @ pr.positions[k] + f * pr.radii[k])
+            keys.append(k * 64 + np.arange(F))
+            r0 += F
+        self.n_ball_rows = r0
+        self.speed_knots = [k for k, kind in enumerate(pr.kinds)
+                            if kind in (KnotKind.AUTONEXT, KnotKind.LOCK) and np.isfinite(pr.knot_speed_max[k])]
+        self.speed_knots_arr = np.array(self.speed_knots, dtype=np.int64)
+        cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
+        self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
+        self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
+        self.ball_keys = cat(keys, np.int64)
+        # corridor polygon normals per segment (F, 3) and offsets
+        self.corr_normals = []
+        self.corr_offsets = []
+        nfc = pr.corridor_faces
+        ang = 2 * np.pi * np.arange(nfc) / nfc
+        for s_ in range(S):
+            A0, B0 = pr.corridor_axes[s_]
+            u = B0 - A0
+            u = u / np.linalg.norm(u)
+            e1, e2 = orthonormal_pair(u)
+            Nn = np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2
+            self.corr_normals.append(Nn)
+            r = pr.corridor_radii[s_]
+            self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nfc) if np.isfinite(r) else np.inf))
+        self._rows_key = None
+        self._rows = None
+        self._p_key = None  # the durations of the last P assembled (kept for the next round)
+        self._p_val = None
+
+    def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
+             speed_cuts: dict[int, np.ndarray] | None = None):
+        """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged)."""
+        cps = [] if checkpoints is None else [np.asarray(c, dtype=float).reshape(-1, 4) for c in checkpoints]
+        cuts = {} if speed_cuts is None else speed_cuts
+        key = (tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0] and np.isfinite(pr.corridor_radii[s_])),
+               tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
+        if key == self._rows_key:
+            return self._rows
+        # knot-speed cuts n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k] (unit n): after the balls
+        r0 = self.n_ball_rows
+        ks = sorted(cuts)
+        if ks:
+            Fk = np.array([cuts[k].shape[0] for k in ks], dtype=np.int64)
+            kr = np.repeat(np.array(ks, dtype=np.int64), Fk)  # the knot of each cut
+            loc = np.arange(kr.size) - np.repeat(np.cumsum(Fk) - Fk, Fk)  # its index at the knot
+            srows = np.repeat(r0 + np.arange(kr.size), 3)
+            scols = var_index(np.repeat(kr, 3), 1, np.tile(np.arange(3), kr.size))
+            svals = np.concatenate([cuts[k] for k in ks]).reshape(-1)
+            sub = (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[kr]
+            skeys = SPEED_KEY + kr * 64 + loc
+            r0 += int(kr.size)
+        else:
+            srows = scols = skeys = np.zeros(0, dtype=np.int64)
+            svals = sub = np.zeros(0)
+        pre_rows = np.concatenate([self.ball_rows, srows])
+        pre_cols = np.concatenate([self.ball_cols, scols])
+        pre_vals = np.concatenate([self.ball_vals, svals])
+        pre_ub = np.concatenate([self.ball_ub, sub])
+        pre_keys = np.concatenate([self.ball_keys, skeys.astype(np.int64)])
+        # corridor checkpoints, in segment order: a cutting plane tangent to the corridor's
+        # circle, orthogonal to the radial direction n of the excursion found there,
+        # n . (p - A) <= r (one row), or, for n = 0, the inscribed polygon (corridor_faces rows)
+        used = [s_ for s_, cp in enumerate(cps) if cp.shape[0] and np.isfinite(pr.corridor_radii[s_])]
+        ncp = int(sum(cps[s_].shape[0] for s_ in used))
+        nb = r0
+        if ncp:
+            allc = np.concatenate([cps[s_] for s_ in used])
+            seg = np.repeat(np.array(used, dtype=np.int64), [cps[s_].shape[0] for s_ in used])
+            cidx = np.concatenate([np.arange(cps[s_].shape[0]) for s_ in used])
+            frac = allc[:, 0]
+            nrm = allc[:, 1:]
+            poly = ~np.any(nrm != 0.0, axis=1)
+            F = np.where(poly, pr.corridor_faces, 1)
+            rcp = np.repeat(np.arange(ncp), F)
+            local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
+            rn = nrm[rcp].copy()
+            roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
+            roff = roff[rcp]
+            for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
+                sel = rcp == c
+                rn[sel] = self.corr_normals[seg[c]]
+                roff[sel] = self.corr_offsets[seg[c]]
+            rkeys = [CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)]
+            R = rn.shape[0]
+            jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
+            rseg = seg[rcp]
+            ccols = var_index(rseg[:, None, None] + jj[None] // 3, jj[None] % 3, aa[None])  # (R, 6, 3)
+            crows = np.broadcast_to(nb + np.arange(R)[:, None, None], ccols.shape)
+            cvals_n = np.broadcast_to(rn[:, None, :], ccols.shape)  # normal component per entry
+        else:
+            R = 0
+            seg = frac = np.zeros(0)
+            rcp = np.zeros(0, dtype=int)
+            ccols = crows = np.zeros((0, 6, 3), dtype=int)
+            cvals_n = np.zeros((0, 6, 3))
+            roff = np.zeros(0)
+        rows_all = np.concatenate([pre_rows, crows.reshape(-1)])
+        cols_all = np.concatenate([pre_cols, ccols.reshape(-1)])
+        m = nb + R
+        red = self.red[cols_all]
+        isfree = red >= 0
+        _, inv, indices, indptr = csc_pattern(rows_all[isfree], red[isfree], (m, self.nf))
+        st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
+                  ub=np.concatenate([pre_ub, roff]), isfree=isfree, inv=inv, indices=indices,
+                  indptr=indptr, rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
+                  keys=np.concatenate([pre_keys] + (rkeys if ncp else [])).astype(np.int64),
+                  pattern=(indptr.tobytes(), indices.tobytes()))
+        self._rows_key, self._rows = key, st
+        return st
+
+
+def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
+                *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None) -> QPData:
+    """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
+
+    checkpoints[s]: (C, 4) rows ``[fraction, n_x, n_y, n_z]`` of segment s: at local time
+    ``fraction * T_s`` the position satisfies the cutting plane ``n . (p - A) <= r`` (n along the
+    radial direction, orthogonal to the axis: tangent to the corridor's circle for a unit n,
+    to the circle of radius ``r / |n|`` for ``|n| > 1``), or, for n = 0, lies in the polygon
+    inscribed in the circle.
+    speed_cuts[k]: (C, 3) unit normals n of cuts ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
+    on the velocity of knot k.
+    layout: the problem's :class:`Layout` (kept by the solver across assemblies).
+    """
+    pr = problem
+    L = layout or Layout(pr)
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    if T.size != pr.n_segments:
+        raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
+    nf = L.nf
+    tkey = T.tobytes()
+    if L._p_key == tkey:  # the same durations as the last assembly (a later round of one solve)
+        P_full, P, q, band = L._p_val
+    else:
+        Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
+        hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
+        pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
+        P_full = sp.csc_matrix((pdata, L.p_indices, L.p_indptr), shape=(nf, nf))
+        pu = pdata[L.p_up]
+        P = sp.csc_matrix((pu, L.pu_indices, L.pu_indptr), shape=(nf, nf))
+        band = np.zeros((L.bw + 1) * nf)
+        band[L.band_idx] = pu
+        q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
+        L._p_key, L._p_val = tkey, (P_full, P, q, band)
+    st = L.rows(pr, checkpoints, speed_cuts)
+    m = st["m"]
+    if st["R"]:
+        seg = st["seg"]
+        W = hermite_position_weights(st["frac"] * T[seg], T[seg])  # (C, 6)
+        cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
+        vals = np.concatenate([st["pre_vals"], cv])
+    else:
+        vals = st["pre_vals"]
+    isfree = st["isfree"]
+    adata = np.zeros(st["indices"].size)
+    adata[st["inv"]] = vals[isfree]
+    G = sp.csc_matrix((adata, st["indices"], st["indptr"]), shape=(m, nf))
+    h = st["ub"] - np.bincount(st["rows_all"][~isfree], weights=vals[~isfree] * L.x_fixed[st["cols_all"][~isfree]],
+                               minlength=m)
+    return QPData(P_full, P, q, G, h, L.free, L.x_fixed, st["keys"], band.reshape(L.bw + 1, nf))
+
+
+def row_segments(keys: np.ndarray) -> np.ndarray:
+    """The segment each inequality row belongs to, from its key (ball and speed rows: the segment
+    that ends at their knot, knot 0's the first; corridor rows: their segment)."""
+    keys = np.asarray(keys, dtype=np.int64)
+    corr = keys >= CORRIDOR_KEY
+    spd = (keys >= SPEED_KEY) & ~corr
+    knot = np.where(spd, keys - SPEED_KEY, keys) // 64
+    return np.where(corr, (keys - CORRIDOR_KEY) // (64 * 4096), np.maximum(knot - 1, 0))
+
+
+def trajectory_from_knots(x: np.ndarray, durations: np.ndarray) -> tuple[PiecewisePolynomial, np.ndarray]:
+    """Quintic-Hermite trajectory (and its (S, 3, 6) coefficients) from the full knot vector."""
+    T = np.asarray(durations, dtype=float)
+    K = T.size + 1
+    X = x.reshape(K, 3, 3)  # knot, deriv, axis
+    loc = np.concatenate([X[:-1], X[1:]], axis=1)  # (S, 6, 3)
+    coef = np.einsum("sij,sja->sai", hermite_matrices(T), loc)
+    return PiecewisePolynomial(T, coef), coef

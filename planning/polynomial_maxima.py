@@ -1,0 +1,118 @@
+"""Exact maxima of batches of polynomials on intervals (beside :mod:`.polynomial`, the trajectory type).
+
+Limits are checked in continuous time (DESIGN.md, "Key decisions"): ``||v(t)||^2``,
+``||a(t) + lambda (v(t) - v_wind)||^2``, ``||j(t)||^2`` and a corridor's squared distance are
+polynomials on each segment, so their maxima are at a segment end or at a real root of the
+derivative. :func:`batch_poly_max` finds them for many segments at once (companion-matrix
+eigenvalues), skipping the segments whose Bernstein coefficients already certify the answer.
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+__all__ = ["SCREEN_MIN_ROWS", "batch_poly_max", "bernstein_matrix", "squared_norm_coeffs"]
+
+
+@functools.lru_cache(maxsize=None)
+def bernstein_matrix(K: int) -> np.ndarray:
+    """(K, K) B with ``b = B a``: the Bernstein coefficients on [0, 1] of the power coefficients a."""
+    B = np.zeros((K, K))
+    for j in range(K):
+        for k in range(j + 1):
+            B[j, k] = math.comb(j, k) / math.comb(K - 1, k)
+    return B
+
+
+SCREEN_MIN_ROWS = 64  # batches smaller than this skip the Bernstein screen (its own calls cost more there)
+
+
+def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool = False, screen: bool = True):
+    """Exact maxima of S scalar polynomials (rows of ``coeffs``, lowest order first) on [0, T_s].
+
+    Vectorised version of :func:`.polynomial.poly_max_on_interval`: in the scaled time ``sigma = tau / T``
+    the candidates are both ends and the real parts of all roots of the derivative (eigenvalues
+    of the companion matrices), clipped to [0, 1]. Every candidate is a point of the interval
+    and is evaluated exactly, so the result is never above the true maximum and equals it up to
+    the (second-order) effect of the roots' rounding. Returns ``(values, argmax_tau)``; with
+    ``interior``, also the largest value at the derivative's real roots strictly inside the
+    interval (the largest interior local maximum; -inf where there is none).
+    screen: rows whose Bernstein coefficients certify the maximum at an end (or, with
+    ``interior``, a monotone polynomial) skip the root-finding (the same results; False, or a
+    batch of fewer than ``SCREEN_MIN_ROWS`` rows: every row by its roots).
+    """
+    c = np.asarray(coeffs, dtype=float)
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    S, K = c.shape
+    cs = c * T[:, None] ** np.arange(K)[None, :]
+    if screen and K > 2 and S >= SCREEN_MIN_ROWS:
+        # the convex-hull property of the Bernstein form on [0, 1]: where every Bernstein
+        # coefficient is at most the larger end value, the maximum is that end value; where
+        # they are monotone, so is the polynomial (no interior critical point). Such rows need
+        # no root-finding; the others are solved exactly below.
+        B = cs @ bernstein_matrix(K).T
+        ends = np.maximum(B[:, 0], B[:, -1])
+        if interior:
+            D = np.diff(B, axis=1)
+            easy = np.all(D >= 0.0, axis=1) | np.all(D <= 0.0, axis=1)
+        else:
+            easy = np.max(B[:, 1:-1], axis=1) <= ends
+        if np.any(easy):
+            hard = np.flatnonzero(~easy)
+            e = np.flatnonzero(easy)
+            p1 = np.sum(cs[e], axis=1)  # p(1) in the scaled time
+            top = np.where(p1 > cs[e, 0], p1, cs[e, 0])
+            val = np.empty(S)
+            arg = np.empty(S)
+            val[e] = top
+            arg[e] = np.where(p1 > cs[e, 0], T[e], 0.0)
+            inn = np.full(S, -np.inf)
+            if hard.size:
+                res = batch_poly_max(c[hard], T[hard], interior=interior, screen=False)
+                val[hard], arg[hard] = res[0], res[1]
+                if interior:
+                    inn[hard] = res[2]
+            return (val, arg, inn) if interior else (val, arg)
+    cands = [np.zeros((S, 1)), np.ones((S, 1))]
+    if K > 2:
+        d = cs[:, 1:] * np.arange(1, K)[None, :]  # derivative, degree K - 2
+        scale = np.max(np.abs(d), axis=1, keepdims=True)
+        scale[scale == 0] = 1.0
+        d = d / scale
+        n = d.shape[1] - 1
+        lead = d[:, -1].copy()
+        tiny = np.abs(lead) < 1e-12
+        lead[tiny] = 1e-12  # a (near) degree drop becomes a far-away spurious root
+        comp = np.zeros((S, n, n))
+        if n > 1:
+            idx = np.arange(n - 1)
+            comp[:, idx + 1, idx] = 1.0
+        comp[:, :, -1] = -d[:, :-1] / lead[:, None]
+        roots = np.linalg.eigvals(comp)
+        cands.append(np.clip(roots.real, 0.0, 1.0))
+    sig = np.concatenate(cands, axis=1)
+    vals = np.zeros_like(sig)
+    for k in range(K - 1, -1, -1):
+        vals = vals * sig + cs[:, k : k + 1]
+    i = np.argmax(vals, axis=1)
+    r = np.arange(S)
+    if not interior:
+        return vals[r, i], sig[r, i] * T
+    inner = np.full(S, -np.inf)
+    if K > 2:
+        rv = roots.real
+        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(roots.imag) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
+        if np.any(ok):
+            inner = np.max(np.where(ok, vals[:, 2:], -np.inf), axis=1)
+    return vals[r, i], sig[r, i] * T, inner
+
+
+def squared_norm_coeffs(q: np.ndarray) -> np.ndarray:
+    """(S, 2K-1) coefficients of ||q(t)||^2 for vector polynomials q (S, 3, K)."""
+    S, _, K = q.shape
+    out = np.zeros((S, 2 * K - 1))
+    for m in range(K):
+        out[:, m : m + K] += np.einsum("sa,sak->sk", q[:, :, m], q)
+    return out

@@ -1,0 +1,25 @@
+"""Quadratic programs apart from the problems that pose them (installed as ``longtake.qp``).
+
+:class:`QuadraticProgram` is the value type (``min 1/2 x^T P x + q^T x  s.t.  G x <= h, A x = b``,
+checked on construction); each backend is a module of its own:
+
+* :mod:`.kkt`: direct KKT solves on a working set (dense, sparse, or banded through the Cholesky
+  factor of a banded P) and the primal active-set polish built on them;
+* :mod:`.dual_active_set`: the Goldfarb-Idnani dual active-set method, warm-started from an
+  active set;
+* :mod:`.osqp_backend`: OSQP set up once, updated and warm-started;
+* :mod:`.lapack`: the LAPACK routines they call directly.
+
+The layer knows nothing of planning or control: ``longtake.qp <- planning <- control``.
+"""
+from .dual_active_set import dual_active_set, solve_dual_active_set
+from .errors import InfeasibleError, ProblemError, QPError, SolverError
+from .kkt import BandedKKT, bandwidth, kkt_on_active_set, polish_active_set, solve_kkt
+from .osqp_backend import OsqpResult, OsqpWorkspace, solve_osqp
+from .problem import QuadraticProgram, Solution
+
+__all__ = [
+    "BandedKKT", "InfeasibleError", "OsqpResult", "OsqpWorkspace", "ProblemError", "QPError", "QuadraticProgram",
+    "Solution", "SolverError", "bandwidth", "dual_active_set", "kkt_on_active_set", "polish_active_set",
+    "solve_dual_active_set", "solve_kkt", "solve_osqp",
+]
