@@ -174,13 +174,14 @@ def run_id(resolved: dict, video: bool) -> str:
 
 # --------------------------------------------------------------------------- reading
 def _yaml_load(text: str, file: str) -> Any:
-    from longtake.scenario import _Loader, _yaml_error  # the scenario files' own loader (same numbers)
+    """YAML through the scenario files' own loader (the same numbers, duplicate keys rejected)."""
+    from longtake.errors import ScenarioError
+    from longtake.scenario.yaml_loader import load_yaml
 
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader
-    except yaml.YAMLError as e:
-        err = _yaml_error(file, e)
-        raise SweepError(err.message, file=file, field=err.field) from None
+        return load_yaml(text, file)
+    except ScenarioError as e:
+        raise SweepError(e.message, file=file, field=e.field) from None
 
 
 def _show(x: Any) -> str:
