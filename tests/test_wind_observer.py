@@ -14,7 +14,7 @@ import pytest  # noqa: E402
 
 from longtake.control.flight_controller import FlightController, FlightControllerParams, HeadingCommand  # noqa: E402
 from longtake.control.wind_observer import WindObserver, WindObserverParams  # noqa: E402
-from longtake.flight import FlightLoop, demo_trajectory, sampled_reference  # noqa: E402
+from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402
@@ -133,11 +133,17 @@ def _fly(model, *, wind, observer_s, wind_estimate=(0.0, 0.0, 0.0), mass_error=0
     v = Vehicle(model, mujoco.MjData(model), VehicleParams(drag=0.25), Wind(wind))
     params = FlightControllerParams(mass=v.mass * (1 + mass_error), wind_observer_s=observer_s)
     fc = FlightController(params)
-    loop = FlightLoop(v, fc, wind_estimate=wind_estimate)
-    loop.reset(traj.evaluate(0.0))
     seen = []
-    log = loop.fly(sampled_reference(traj, 0.005, traj.duration + 2.0), lambda t: HeadingCommand(0.0),
-                   traj.duration + 2.0, callback=lambda k, s, lp: seen.append(list(lp.controller.wind_used)))
+
+    class WindSeen(Hook):   # the wind the controller used in each step
+        def after_step(self, step):
+            seen.append(list(fc.wind_used))
+
+    loop = FlightLoop(v, fc, wind_estimate=wind_estimate,
+                      reference=SampledReference(traj, 0.005, traj.duration + 2.0),
+                      hooks=[HeadingSchedule(lambda t: HeadingCommand(0.0)), WindSeen()])
+    loop.reset(traj.evaluate(0.0))
+    log = loop.fly(traj.duration + 2.0)
     return log, np.array(seen)
 
 
