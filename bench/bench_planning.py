@@ -448,16 +448,89 @@ def bench_fig5(quick: bool) -> None:
     print(f"\nsaved {out.relative_to(ROOT)}")
 
 
+# ------------------------------------------------- 4. issue 12: horizon and CLI
+def _write_scenario(fp: FlightPlan, path: Path, horizon: int | None) -> None:
+    """``fp`` as a scenario file (the CLI's input), positions and speeds to the millimetre."""
+    lines = [f"name: {fp.name}", "description: bench_planning random plan",
+             f"horizon: {horizon}" if horizon else "", "waypoints:"]
+    for k, w in enumerate(fp.waypoints):
+        pos = ", ".join(f"{x:.3f}" for x in w.position)
+        extra = "" if k == 0 else f", speed: {w.speed:.3f}"
+        if w.radius is not None:
+            extra += f", radius: {w.radius:.3f}"
+        if w.corridor is not None:
+            extra += f", corridor: {w.corridor:.3f}"
+        lines.append(f"  - {{name: {w.name}, position: [{pos}], type: {w.type.value}{extra}}}")
+    path.write_text("\n".join(ln for ln in lines if ln) + "\n")
+
+
+def bench_horizon(quick: bool) -> None:
+    """Issue 12's targets, one run side by side in this process: 200 all-lock waypoints (stop
+    ends) under N_H = 5 against the closed-form minsnap solve, the whole plan, N = 1000 whole,
+    per-window latency, and ``longtake plan`` wall time against its planning time."""
+    import subprocess
+
+    print("\n== 4. Receding horizon as fast as the whole plan; the CLI as fast as the planner (issue 12) ==")
+    fp = random_plan(200, seed=0, mixed=False, name="lock200")
+    reps = 1 if quick else 3
+    try:
+        base = minsnap_baseline_s(fp, reps)
+    except ImportError:
+        base = math.nan
+    rows, got = [], {}
+    for label, horizon in (("200 all-lock, N_H = 5", 5), ("200 all-lock, whole", None)):
+        wall, cpu, res = timed_plan(fp, horizon, reps)
+        got[label] = (wall, res)
+        w = np.asarray(res.window_compute_s) * 1e3
+        lat = f"{np.median(w):.1f} / {np.percentile(w, 99):.1f} ({w.size})" if w.size > 1 else "-"
+        rows.append([label, f"{wall:.3f}", f"{cpu:.3f}", f"{wall / base:.2f}" if math.isfinite(base) else "-",
+                     lat, f"{res.trajectory.duration:.1f}"])
+    if not quick:
+        big = random_plan(1000, seed=0)
+        wall, cpu, res = timed_plan(big, None, 1, limit_s=120.0) or (math.nan, math.nan, None)
+        got["1000 mixed, whole"] = (wall, res)
+        rows.append(["1000 mixed, whole", f"{wall:.3f}", f"{cpu:.3f}", "-", "-",
+                     "-" if res is None else f"{res.trajectory.duration:.1f}"])
+    print(f"minsnap-trajectories closed form (fixed times, no limits), same process: {base:.3f} s")
+    print(_table(["plan", "wall [s]", "cpu [s]", "/ minsnap", "window ms median / p99 (windows)", "flight [s]"],
+                 rows))
+    # the CLI on the N_H = 5 plan: wall time of the process against the planning time it prints
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        scn = Path(tmp) / "lock200.yaml"
+        _write_scenario(fp, scn, 5)
+        exe = [sys.executable, "-m", "longtake.cli", "plan", str(scn), "--out", str(Path(tmp) / "out")]
+        t0 = time.perf_counter()
+        r = subprocess.run(exe, capture_output=True, text=True)
+        cli_wall = time.perf_counter() - t0
+        import re
+
+        m = re.search(r"planned in (\d+) ms", r.stdout)
+        planned = float(m.group(1)) / 1e3 if m else math.nan
+        width = max((len(ln) for ln in r.stdout.splitlines()), default=0)
+    print(f"longtake plan (200 all-lock, N_H = 5, plan.png included): {cli_wall:.2f} s wall for {planned:.2f} s of "
+          f"planning: {cli_wall / planned:.2f}x; widest line of its leg table {width} characters")
+    h5 = got["200 all-lock, N_H = 5"][0]
+    whole = got["200 all-lock, whole"][0]
+    checks = [("N_H = 5 < 1.3 s", h5 < 1.3), ("N_H = 5 <= 1.3x minsnap", h5 <= 1.3 * base),
+              ("whole < 1 s", whole < 1.0), ("longtake plan <= 1.5x its planning time", cli_wall <= 1.5 * planned)]
+    if "1000 mixed, whole" in got:
+        checks.append(("N = 1000 whole < 5 s", got["1000 mixed, whole"][0] < 5.0))
+    print("targets: " + "; ".join(f"{n}: {'met' if ok else 'NOT met'}" for n, ok in checks))
+    print("(a loaded 2-core machine: the ratios, taken in this process, are the figures to compare)")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller N and fewer plans (about a minute)")
-    ap.add_argument("--only", default="time,lin,lockstep,peers,fig5",
-                    help="comma-separated parts: time, lin, lockstep, peers, fig5")
+    ap.add_argument("--only", default="time,lin,lockstep,peers,fig5,horizon",
+                    help="comma-separated parts: time, lin, lockstep, peers, fig5, horizon")
     args = ap.parse_args(argv)
     parts = set(args.only.split(","))
-    unknown = parts - {"time", "lin", "lockstep", "peers", "fig5"}
+    unknown = parts - {"time", "lin", "lockstep", "peers", "fig5", "horizon"}
     if unknown:
-        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, lin, lockstep, peers, fig5")
+        ap.error(f"unknown part(s) {sorted(unknown)}: expected time, lin, lockstep, peers, fig5, horizon")
     import platform
 
     print(f"longtake planning benchmark; python {platform.python_version()}, numpy {np.__version__}, "
@@ -472,6 +545,8 @@ def main(argv=None) -> int:
         bench_peers(args.quick)
     if "fig5" in parts:
         bench_fig5(args.quick)
+    if "horizon" in parts:
+        bench_horizon(args.quick)
     return 0
 
 

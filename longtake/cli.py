@@ -117,7 +117,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     scn = load_scenario(args.scenario)
     out = args.out or _default_out(args.scenario)
     planned = plan_scenario(scn, args.horizon, restarts=args.restarts, progress=True,
-                            allow_violations=args.allow_violations)
+                            allow_violations=args.allow_violations, camera_rounds=args.camera_rounds)
     m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
@@ -169,6 +169,8 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--allow-violations", action="store_true",
                    help="where no times of flight meet a limit, write the plan anyway with a warning "
                    "(default: exit 2 naming the leg and the limit)")
+    p.add_argument("--camera-rounds", type=_horizon_arg, metavar="K",
+                   help="re-plans with stretched legs after the exact camera-rate check (default 4)")
     p.add_argument("--no-plot", action="store_true", help="skip plan.png")
     p.set_defaults(func=_run_plan)
 

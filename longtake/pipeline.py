@@ -29,7 +29,8 @@ class PlannedScenario:
 
 
 def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-                  progress: bool = False, allow_violations: bool = False) -> PlannedScenario:
+                  progress: bool = False, allow_violations: bool = False,
+                  camera_rounds: int | None = None) -> PlannedScenario:
     """Plan the trajectory (Sec. III) and its camera references (Sec. II).
 
     horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
@@ -39,9 +40,10 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
     camera-rate re-plan starts it again, and says so).
     allow_violations: where no times of flight meet a limit, plan anyway (``plan_trajectory``);
     the result's ``violations`` say what breaks (else a PlanError names the leg and limit).
+    camera_rounds: re-plans after the exact camera-rate check (None: ``plan_trajectory``'s 4).
     """
     plan = scenario.plan
-    kw = {"restarts": bool(restarts), "allow_violations": bool(allow_violations)}
+    kw = {"restarts": bool(restarts), "allow_violations": bool(allow_violations), "camera_rounds": camera_rounds}
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera_reference import (SMOOTH_PEAK_FACTOR, SMOOTH_PEAK_FACTOR_QUINTIC, CameraReference, _behaviours, _near,
-                               _wrap_pi, window_reference)
+from .camera_reference import (SMOOTH_PEAK_FACTOR, SMOOTH_PEAK_FACTOR_QUINTIC, CameraReference, _behaviours,
+                               _build_axis, _near, _wrap_pi)
 from .flight_plan import AngleMode, FlightPlan, WaypointType
 from .polynomial import PiecewisePolynomial
 
@@ -49,40 +49,63 @@ def max_rates(ref: CameraReference, rate_hz: float | None = None, per_axis: bool
     return out if per_axis else out.max(axis=1)
 
 
+AXES = ("heading", "elevation")
+
+
+def _joint_rates(pieces, knots: np.ndarray, first: int = 0) -> np.ndarray:
+    """Largest |rate| of one axis on legs ``first..`` of ``pieces``: a piece shared by several legs
+    (a smooth transition) gives each of them its largest rate over all of them, computed once."""
+    n = len(pieces)
+    out = np.zeros(n - first)
+    span: dict[int, list[int]] = {}
+    for i, p in enumerate(pieces):
+        span.setdefault(id(p), [i, i])[1] = i
+    done: dict[int, float] = {}
+    for i in range(first, n):
+        key = id(pieces[i])
+        if key not in done:
+            a, b = span[key]
+            done[key] = pieces[i].max_abs_rate(float(knots[a]), float(knots[b + 1]))
+        out[i - first] = done[key]
+    return out
+
+
 def joint_max_rates(ref: CameraReference) -> np.ndarray:
     """(N,) as :func:`max_rates`, but every leg of a smooth transition spanning several legs gets
     the transition's largest rate (what stretching any of them lowers)."""
-    r = max_rates(ref, per_axis=True)
-    for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
-        groups: dict[int, list[int]] = {}
-        for i, p in enumerate(pieces):
-            groups.setdefault(id(p), []).append(i)
-        for legs in groups.values():
-            if len(legs) > 1:
-                r[legs, a] = np.max(r[legs, a])
-    return r.max(axis=1)
+    return np.maximum(_joint_rates(ref.heading_pieces, ref.knots), _joint_rates(ref.elevation_pieces, ref.knots))
 
 
-def camera_ratio_function(plan: FlightPlan, first: int = 0, start: dict | None = None,
-                          prefix: PiecewisePolynomial | None = None):
+def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None = None,
+                          prefixes: dict | None = None):
     """The camera-rate constraint of (2) for a window of plan legs from ``first``: a function of
     a QP (1) solution (its S segments are legs first..first+S-1) returning (S,) each leg's
     largest camera rate over ``limits.camera_rate_max``, exact, on the reference the camera
     will follow.
 
-    prefix: the legs already kept before ``first`` that share a smooth transition with it (their
-    trajectory, fixed); ``start`` is the reference's state at the prefix's first knot (at
-    ``first`` without a prefix; None at W0).
+    prefixes: per axis ("heading", "elevation"), the legs already kept before ``first`` that
+    share a smooth transition with it on that axis (their trajectory, fixed; absent: none);
+    starts: per axis the reference's state (angle, rate, acc) at that prefix's first knot (at
+    ``first`` without a prefix; absent at W0: the initial angle at rest). An axis whose legs are
+    all constant contributes nothing and is not built.
     """
     lim = plan.limits.camera_rate_max
-    n_pre = 0 if prefix is None else prefix.n_segments
+    starts, prefixes = starts or {}, prefixes or {}
+    modes = {axis: [b.mode for b in _behaviours(plan, axis)] for axis in AXES}
 
     def ratios(solution) -> np.ndarray:
         traj = solution.trajectory
-        if n_pre:
-            traj = PiecewisePolynomial.concatenate([prefix, traj])
-        ref = window_reference(plan, traj, first - n_pre, start)
-        return joint_max_rates(ref)[n_pre:] / lim
+        S = traj.n_segments
+        out = np.zeros(S)
+        for axis in AXES:
+            pre = prefixes.get(axis)
+            n_pre = 0 if pre is None else pre.n_segments
+            if all(m is AngleMode.CONSTANT for m in modes[axis][first - n_pre : first + S]):
+                continue
+            full = traj if not n_pre else PiecewisePolynomial.concatenate([pre, traj])
+            pieces = _build_axis(plan, full, axis, first - n_pre, starts.get(axis))
+            out = np.maximum(out, _joint_rates(pieces, full.knots, n_pre))
+        return out / lim
 
     return ratios
 

@@ -143,8 +143,10 @@ def plan_trajectory(
     (None: 4), the plan with the lowest rate kept. Where no times of flight meet a limit (the
     search finds no feasible point, or the rounds leave the camera rate above its bound), a
     :class:`PlanError` names the leg and the limit; with ``allow_violations`` the plan is
-    returned anyway (planned without the camera constraint where that was the obstacle) and
-    ``PlanResult.violations`` says what it breaks.
+    returned anyway and ``PlanResult.violations`` says what it breaks. Where the search with
+    the camera constraint finds no point (it caps each leg at ``CAMERA_HI_FACTOR`` first
+    guesses), the plan is made with the lower bounds and their rounds alone, and the exact check
+    decides.
     """
     from .camera_rate import camera_steps, leg_min_durations, max_rates
     from .camera_reference import camera_reference
@@ -167,12 +169,15 @@ def plan_trajectory(
         return plan_receding_horizon(plan, nh, vl, bounds, online=online, margin_s=margin_s, restarts=restarts,
                                      progress=_pass_progress(progress, N, k), camera=with_camera)
 
+    use_camera = camera
     try:
         hr = run(cam, 0)
     except TimesOfFlightInfeasible as e:
-        if not (allow_violations and camera and e.constraint == "camera_rate"):
+        if not (camera and e.constraint == "camera_rate"):
             raise
-        violations.append(str(e).replace("times of flight: no feasible durations found: ", ""))
+        # the search of (2) caps a leg's duration (CAMERA_HI_FACTOR first guesses): plan with the
+        # lower bounds alone, raised by the rounds below, and let the exact check decide
+        use_camera = False
         hr = run(cam, 0, with_camera=False)
     qp_solves = hr.qp_solves
     rounds = 4 if camera_rounds is None else int(camera_rounds)
@@ -193,7 +198,7 @@ def plan_trajectory(
         # the rate scales about as 1 / duration: stretch the offending legs, a little beyond
         cam = np.where(over, np.maximum(cam, hr.durations * rates / lim_rate * 1.02), cam)
         try:
-            hr = run(cam, replans + 1)
+            hr = run(cam, replans + 1, with_camera=use_camera)
         except PlanError:
             hr, rates = best[1], best[3]  # the stretched bounds have no feasible times of flight
             break

@@ -25,7 +25,7 @@ import numpy as np
 
 from .flight_plan import AngleMode, FlightPlan, PlanError, WaypointType
 from .camera_rate import camera_ratio_function
-from .camera_reference import reference_state, window_reference
+from .camera_reference import _build_axis
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
 from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
@@ -99,21 +99,21 @@ def leg_label(plan: FlightPlan, leg: int) -> str:
     return f"leg {leg + 1} ({plan.waypoints[leg].name} -> {plan.waypoints[leg + 1].name})"
 
 
-def _chain_starts(plan: FlightPlan) -> np.ndarray:
-    """(N,) per leg the first leg whose camera reference it depends on through a smooth
+def _chain_starts(plan: FlightPlan) -> dict:
+    """Per axis, (N,) per leg the first leg whose camera reference it depends on through a smooth
     transition (the transition's first leg, for its legs and for the leg right after it, which
-    the transition aims at), the lower over both axes; the leg itself otherwise."""
+    the transition aims at); the leg itself otherwise."""
     from .camera_reference import _behaviours
 
     N = plan.n_legs
-    out = np.arange(N)
+    out = {}
     for axis in ("heading", "elevation"):
         bs = _behaviours(plan, axis)
         cs = np.arange(N)
         for k in range(1, N):
             if bs[k - 1].mode is AngleMode.SMOOTH and bs[k - 1].end is None:
                 cs[k] = cs[k - 1]
-        out = np.minimum(out, cs)
+        out[axis] = cs
     return out
 
 
@@ -184,27 +184,44 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         return _plan_parts_lockstep(plan, vl, cam, next_stop, report,
                                     camera=camera_ratio_function(plan) if camera else None, **problem_options)
     chain0 = _chain_starts(plan)
-    cam_states: dict = {0: None}  # the camera reference's state at each kept knot (W0: at rest)
+    cam_states: dict = {0: {}}  # per kept knot, per axis the camera reference's state (W0: at rest)
+
+    def camera_window(first: int):
+        """Per axis (the kept prefix sharing a smooth transition with leg ``first``, the state at
+        its first knot)."""
+        prefixes, starts = {}, {}
+        for axis, cs in chain0.items():
+            c0 = int(cs[first])
+            if c0 < first:
+                prefixes[axis] = PiecewisePolynomial.concatenate(pieces[c0:first])
+            if axis in cam_states[c0]:
+                starts[axis] = cam_states[c0][axis]
+        return prefixes, starts
 
     def camera_for(first: int):
-        """(the camera constraint of a window from ``first``, its prefix start, the prefix)."""
+        """The camera constraint of (2) for a window from ``first`` (None without it)."""
         if not camera:
-            return None, first, None
-        c0 = int(chain0[first])
-        prefix = PiecewisePolynomial.concatenate(pieces[c0:first]) if c0 < first else None
-        return camera_ratio_function(plan, first, cam_states.get(c0), prefix), c0, prefix
+            return None
+        prefixes, starts = camera_window(first)
+        return camera_ratio_function(plan, first, starts, prefixes)
 
     def keep_camera_states(first: int, traj: PiecewisePolynomial, keep: int) -> None:
         """The reference's state at the knots just kept (the next windows start from them)."""
         if not camera:
             return
-        c0 = int(chain0[first])
-        prefix = PiecewisePolynomial.concatenate(pieces[c0:first]) if c0 < first else None
-        full = traj if prefix is None else PiecewisePolynomial.concatenate([prefix, traj])
-        ref = window_reference(plan, full, c0, cam_states.get(c0))
-        t_pre = 0.0 if prefix is None else prefix.duration
+        prefixes, starts = camera_window(first)
         for j in range(keep):
-            cam_states[first + j + 1] = reference_state(ref, t_pre + float(traj.knots[j + 1]))
+            cam_states.setdefault(first + j + 1, {})
+        for axis in chain0:
+            pre = prefixes.get(axis)
+            full = traj if pre is None else PiecewisePolynomial.concatenate([pre, traj])
+            n_pre = 0 if pre is None else pre.n_segments
+            ps = _build_axis(plan, full, axis, first - n_pre, starts.get(axis))
+            t_pre = 0.0 if pre is None else pre.duration
+            for j in range(keep):
+                t = t_pre + float(traj.knots[j + 1])
+                f = ps[n_pre + j].eval_all(np.array([t]))
+                cam_states[first + j + 1][axis] = tuple(float(x[0]) for x in f)
 
     while True:
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
@@ -213,7 +230,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
         t0 = time.perf_counter()
-        cam_fn = camera_for(i)[0]
+        cam_fn = camera_for(i)
         try:
             tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
                                       initial=initial, slp_max_legs=slp, camera=cam_fn, **problem_options)
@@ -225,7 +242,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             # go on from there as from a stop (reported in ``fallback_stops``).
             pieces.pop()
             tof1, solver1 = plan_window(plan, i - 1, i, vl, prev_lo, start_state=prev_start,
-                                        camera_durations=cam, camera=camera_for(i - 1)[0], **problem_options)
+                                        camera_durations=cam, camera=camera_for(i - 1), **problem_options)
             keep_camera_states(i - 1, tof1.solution.trajectory, 1)
             pieces.append(None)
             qp_solves += solver1.total_solves

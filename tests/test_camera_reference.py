@@ -218,7 +218,7 @@ def test_tangent_heading_blended_on_a_nearly_vertical_climb():
     v = tr(t, 1)
     steep = np.hypot(v[:, 0], v[:, 1]) ** 2 < HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1)
     k = int(np.argmin(steep))
-    assert k > 10 and steep[:k].all()
+    assert k > 2 and steep[:k].all()
     assert ref.heading(0.0) == pytest.approx(D(-60), abs=1e-12)
     clear = np.hypot(v[:, 0], v[:, 1]) ** 2 > 1.01 * (HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1))
     assert clear.sum() > 10

@@ -69,22 +69,73 @@ def test_plan_restarts_flag_never_lengthens_the_flight(tmp_path):
     assert d[True] <= d[False] + 1e-9
 
 
-def test_unreachable_camera_rate_is_planned_with_a_warning(tmp_path, capsys):
-    # example2 with N_H = 2: a tangent heading through a sharp lock corner turns at ~81 deg/s
-    # (limit 30), and stretching the leg turns it faster (~119 deg/s). Session 1 escalated the
-    # stretch (330 s of flight); now the plan with the lowest rate is kept, and a warning says so.
+def test_camera_rate_through_a_sharp_corner_is_met_by_the_times_of_flight(tmp_path, capsys):
+    # example2 with N_H = 2: a tangent heading through a sharp lock corner turned at ~81 deg/s
+    # (limit 30) in session 1, and stretching the leg by a lower bound turned it faster; the
+    # camera rate is now a constraint of (2), exact on the reference: the plan meets it, no warning
     out = tmp_path / "ex2h2"
     assert main(["plan", str(SCN / "example2.yaml"), "--out", str(out), "--horizon", "2", "--no-plot"]) == 0
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "warning" in err[0] and "camera_rate_max 30 deg/s" in err[0] and "leg 2" in err[0]
+    assert "warning" not in capsys.readouterr().err
     m = json.loads((out / "metrics.json").read_text())["plan"]
-    assert m["duration_s"] < 25.0
+    assert m["duration_s"] < 60.0  # session 1 stretched it to 330 s
     rates = [leg["camera_rate_deg_s"] for leg in m["legs"]]
     assert max(rates) == pytest.approx(m["camera_rate_max_deg_s"])
-    assert m["margins"]["camera_rate_deg_s"] < 0
-    # the default horizon (3) meets the camera rate: no warning
-    assert main(["plan", str(SCN / "example2.yaml"), "--out", str(tmp_path / "ex2"), "--no-plot"]) == 0
-    assert "warning" not in capsys.readouterr().err
+    assert m["camera_rate_max_deg_s"] <= 30.0 * (1 + 1e-6) and m["violations"] == []
+
+
+CORNER = """name: corner
+limits: {camera_rate_max_deg: 0.2}
+waypoints:
+  - {name: W0, position: [0, 0, 3], type: stop, heading_deg: 0}
+  - {name: W1, position: [100, 0, 3], type: lock, speed: 8, heading: {mode: tangent}}
+  - {name: W2, position: [100, 100, 3], type: stop, speed: 8, heading: {mode: tangent}}
+"""
+
+STEP = """name: step
+waypoints:
+  - {name: W0, position: [0, 0, 3], type: stop}
+  - {name: W1, position: [10, 0, 3], type: lock, speed: 3, heading: {mode: constant, deg: 0}}
+  - {name: W2, position: [20, 5, 3], type: stop, speed: 3, heading: {mode: constant, deg: 90}}
+"""
+
+
+def _cli(*argv):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, argv)], capture_output=True, text=True,
+                          timeout=600)
+
+
+def test_no_times_of_flight_exit_2_naming_the_leg_or_allow_violations(tmp_path):
+    f = tmp_path / "corner.yaml"
+    f.write_text(CORNER)
+    out = tmp_path / "o"
+    r = _cli("plan", f, "--out", out, "--no-plot", "--camera-rounds", "0")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and "leg 1 (W0 -> W1)" in err[0] and "camera_rate_max 0.2 deg/s" in err[0]
+    assert "--allow-violations" in err[0]
+    assert not out.exists()
+    r = _cli("plan", f, "--out", out, "--no-plot", "--camera-rounds", "0", "--allow-violations")
+    assert r.returncode == 0, r.stderr
+    warn = [ln for ln in r.stderr.splitlines() if "warning" in ln]
+    assert len(warn) == 1 and "leg 1 (W0 -> W1)" in warn[0]
+    m = json.loads((out / "metrics.json").read_text())["plan"]
+    assert len(m["violations"]) == 1 and m["camera_rate_max_deg_s"] > 0.2
+
+
+def test_check_and_plan_name_a_step_the_plan_asks_for(tmp_path):
+    f = tmp_path / "step.yaml"
+    f.write_text(STEP)
+    r = _cli("check", f)
+    assert r.returncode == 0
+    notes = [ln for ln in r.stdout.splitlines() if "note" in ln]
+    assert len(notes) == 1 and "W1" in notes[0] and "+90.0 deg" in notes[0] and "smooth" in notes[0]
+    r = _cli("plan", f, "--out", tmp_path / "o", "--no-plot")
+    assert r.returncode == 0
+    notes = [ln for ln in r.stderr.splitlines() if "note" in ln]
+    assert len(notes) == 1 and "W1" in notes[0] and "smooth" in notes[0]
 
 
 def test_run_headless_writes_flight_outputs(tmp_path, capsys):
