@@ -175,12 +175,28 @@ def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack)
 
 
 def row_framing_error(targets: FlightTargets, k: int, R_world_body: np.ndarray, heading_cmd: float,
-                      cam_pos: np.ndarray) -> float:
-    """Framing error [rad] of row ``k`` alone (as :func:`camera_track` scores it), for a reward."""
-    from longtake.scoring import desired_axes, framing_error
-    from longtake.sim.gimbal import camera_orientation
-
-    g = camera_orientation(R_world_body, heading_cmd, float(targets.elevation_cmd[k]), targets.limits)
-    poi = None if targets.poi is None else targets.poi[k:k + 1]
-    desired = desired_axes(targets.heading[k:k + 1], targets.elevation[k:k + 1], np.asarray(cam_pos)[None], poi)
-    return float(framing_error(-g.R_world_cam[:, 2], desired[0]))
+                      cam_pos) -> float:
+    """Framing error [rad] of row ``k`` alone, for a per-step reward: the same geometry as
+    :func:`camera_track` (the gimbal's clamped axis against the desired one; equal to rounding),
+    written with scalars (about 20 us instead of 0.5 ms of small-array numpy)."""
+    lim = targets.limits
+    R = R_world_body.tolist()
+    h, e = float(heading_cmd), float(targets.elevation_cmd[k])
+    ce = math.cos(e)
+    d = (ce * math.cos(h), ce * math.sin(h), math.sin(e))
+    db = [R[0][i] * d[0] + R[1][i] * d[1] + R[2][i] * d[2] for i in range(3)]      # R^T d
+    pan = min(max(math.atan2(db[1], db[0]), -lim.pan_max), lim.pan_max)
+    tilt = min(max(math.atan2(db[2], math.hypot(db[0], db[1])), lim.tilt_min), lim.tilt_max)
+    ct = math.cos(tilt)
+    b = (ct * math.cos(pan), ct * math.sin(pan), math.sin(tilt))
+    a = [R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2] for i in range(3)]        # R b
+    poi = None if targets.poi is None else targets.poi[k]
+    if poi is not None and all(math.isfinite(x) for x in poi):
+        w = [float(poi[i]) - float(cam_pos[i]) for i in range(3)]
+    else:
+        h0, e0 = float(targets.heading[k]), float(targets.elevation[k])
+        w = [math.cos(e0) * math.cos(h0), math.cos(e0) * math.sin(h0), math.sin(e0)]
+    cx = a[1] * w[2] - a[2] * w[1]
+    cy = a[2] * w[0] - a[0] * w[2]
+    cz = a[0] * w[1] - a[1] * w[0]
+    return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), a[0] * w[0] + a[1] * w[1] + a[2] * w[2])
