@@ -1,8 +1,14 @@
-"""The world around the vehicle: textured ground, sky, seeded buildings, POI markers.
+"""The world around the vehicle: textured ground, sky, seeded buildings, POI markers, drag.
 
-The scene is assembled as an MJCF string that includes ``models/bebop2.xml`` and compiled
-with MuJoCo. Rendering-speed defaults (DESIGN.md, measured: about 10x faster in software
-rendering): no shadows, no multisampling, no reflections; ``quality=True`` turns them on.
+Built with MuJoCo's model-editing API (``mujoco.MjSpec``): ``models/scene.xml`` (which includes
+the vehicle, ``models/bebop2.xml``, and holds the world's look: sky, ground and facade textures,
+materials, sun, haze) is loaded, its standalone landmarks are removed, the ground is sized, and
+the seeded buildings, the POI markers on their posts, the drag reference site and the three drag
+actuators are added as spec elements before compiling. Values are rounded to 6 significant
+digits, as the MJCF text that built the world before did, so a seed gives the very same world.
+
+Rendering-speed defaults (DESIGN.md, measured: about 10x faster in software rendering): no
+shadows, no multisampling, no reflections; ``quality=True`` turns them on.
 """
 from __future__ import annotations
 
@@ -11,17 +17,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-__all__ = ["MODELS_DIR", "VEHICLE_XML", "DRAG_ACTUATORS", "world_xml", "build_world", "poi_geom_name"]
+__all__ = ["MODELS_DIR", "VEHICLE_XML", "SCENE_XML", "SCENE_LANDMARKS", "DRAG_ACTUATORS", "world_spec",
+           "build_world", "poi_geom_name"]
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 VEHICLE_XML = MODELS_DIR / "bebop2.xml"
+SCENE_XML = MODELS_DIR / "scene.xml"
+#: the standalone scene's own geoms, not part of a scenario world
+SCENE_LANDMARKS = ("building_0", "building_1", "poi_marker")
 
-OFFSCREEN_WIDTH = 1920
-OFFSCREEN_HEIGHT = 1080
 EXTENT = 20.0            # model extent [m] (MuJoCo scales znear/zfar and the free camera by it)
 ZNEAR = 0.05             # near clipping distance [m]
 POI_RADIUS = 0.5         # POI marker sphere radius [m]
-POI_RGBA = "1 0 1 1"     # bright magenta
+POST_RADIUS = 0.05       # POI post radius [m]
+DRAG_ACTUATORS = ("drag_x", "drag_y", "drag_z")
 
 
 def poi_geom_name(name: str) -> str:
@@ -29,8 +38,9 @@ def poi_geom_name(name: str) -> str:
     return f"poi_{name}"
 
 
-def _f(x) -> str:
-    return " ".join(f"{float(v):.6g}" for v in np.atleast_1d(x))
+def _r(x) -> list[float]:
+    """Rounded to 6 significant digits (the precision the world always had)."""
+    return [float(f"{float(v):.6g}") for v in np.atleast_1d(x)]
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -54,31 +64,45 @@ def _keep_clear_distance(p: np.ndarray, keep_clear) -> float:
     return d
 
 
-DRAG_ACTUATORS = ("drag_x", "drag_y", "drag_z")
+def _buildings(rng: np.random.Generator, n_buildings: int, ground_size: float, clear: list, clearance: float):
+    """Seeded boxes (half sizes, centre, yaw [rad], material) kept clear of the flight region."""
+    out, tries = [], 0
+    while len(out) < n_buildings and tries < 50 * n_buildings:
+        tries += 1
+        c = rng.uniform(-0.8 * ground_size, 0.8 * ground_size, size=2)
+        half = rng.uniform([2.0, 2.0, 3.0], [6.0, 6.0, 15.0])
+        centre = np.array([c[0], c[1], half[2]])
+        if clear and _keep_clear_distance(centre, clear) < clearance + float(np.hypot(half[0], half[1])):
+            continue
+        yaw = rng.uniform(0, np.pi)
+        mat = "building" if rng.random() < 0.7 else "building_b"
+        out.append((half, centre, yaw, mat))
+    return out
 
 
-def _drag_actuators() -> list[str]:
+def _add_drag_actuators(spec: mujoco.MjSpec) -> None:
     """Three Cartesian actuators on the vehicle's IMU site (at the centre of mass) along the world
     axes (``refsite`` fixed in the world), with affine bias: force = c ctrl - c v_axis. With
     ``c = m lambda`` and ``ctrl = v_wind`` this is the first-order drag ``-m lambda (v - v_wind)``,
     evaluated by MuJoCo at every physics step. :class:`~longtake.sim.vehicle.Vehicle` sets ``c``
     from its parameters; here it is 0 (no drag until a Vehicle configures it)."""
-    out = ['  <actuator>']
-    for name, gear in zip(DRAG_ACTUATORS, ("1 0 0 0 0 0", "0 1 0 0 0 0", "0 0 1 0 0 0")):
-        out.append(f'    <general name="{name}" site="imu" refsite="drag_ref" gear="{gear}" '
-                   'gaintype="fixed" gainprm="0" biastype="affine" biasprm="0 0 0" ctrllimited="false"/>')
-    out.append('  </actuator>')
-    return out
+    for i, name in enumerate(DRAG_ACTUATORS):
+        gear = [0.0] * 6
+        gear[i] = 1.0
+        spec.add_actuator(name=name, trntype=mujoco.mjtTrn.mjTRN_SITE, target="imu", refsite="drag_ref",
+                          gear=gear, gaintype=mujoco.mjtGain.mjGAIN_FIXED, gainprm=[0.0] * 10,
+                          biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=[0.0] * 10,
+                          ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE)
 
 
-def world_xml(pois: dict[str, np.ndarray] | None = None, *, quality: bool = False,
-              ground_size: float = 150.0, seed: int = 0, n_buildings: int = 24,
-              keep_clear=None, clearance: float = 6.0, vehicle_xml: Path | str = VEHICLE_XML) -> str:
-    """MJCF text of the world with the vehicle included.
+def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = False,
+               ground_size: float = 150.0, seed: int = 0, n_buildings: int = 24,
+               keep_clear=None, clearance: float = 6.0, scene_xml: Path | str = SCENE_XML) -> mujoco.MjSpec:
+    """The world as an editable ``MjSpec`` (:func:`build_world` compiles it).
 
     Args:
         pois: points of interest, name -> world position (3,) [m]: each gets a magenta sphere
-            (geom ``poi_<name>``, radius 0.5 m) on a thin grey post down to the ground.
+            (geom ``poi_<name>``, radius 0.5 m, no contact) on a thin grey post down to the ground.
         quality: shadows (4096), 4x multisampling and ground reflectance when True.
         ground_size: half side of the square ground [m].
         seed: seed of the building placement (numpy Generator).
@@ -86,7 +110,10 @@ def world_xml(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fals
         keep_clear: points (3,) or polylines (K, 3) [m] that buildings keep ``clearance`` [m]
             away from horizontally (e.g. the planned path and the POIs); POIs are always kept clear.
         clearance: horizontal clearance of buildings from ``keep_clear`` and POIs [m].
-        vehicle_xml: the vehicle MJCF file to include.
+        scene_xml: the scene file the world starts from (it includes the vehicle).
+
+    Raises:
+        ValueError: a POI that is not a finite position (3,), or ground_size <= 0.
     """
     pois = {} if pois is None else {k: np.asarray(v, dtype=float) for k, v in pois.items()}
     for k, v in pois.items():
@@ -97,67 +124,43 @@ def world_xml(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fals
     clear = list(keep_clear or []) + list(pois.values())
     rng = np.random.default_rng(seed)
 
-    refl = 0.15 if quality else 0.0
-    shadow = 4096 if quality else 0
-    samples = 4 if quality else 0
-    lines = [
-        '<mujoco model="longtake_world">',
-        f'  <include file="{Path(vehicle_xml).resolve()}"/>',
-        f'  <statistic center="0 0 2" extent="{EXTENT:.6g}"/>',
-        '  <visual>',
-        f'    <global offwidth="{OFFSCREEN_WIDTH}" offheight="{OFFSCREEN_HEIGHT}" azimuth="-120" elevation="-20"/>',
-        f'    <quality shadowsize="{shadow}" offsamples="{samples}"/>',
-        f'    <map znear="{ZNEAR / EXTENT:.6g}" zfar="{4 * ground_size / EXTENT:.6g}" haze="0.2"/>',
-        '    <headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5" specular="0 0 0"/>',
-        '    <rgba haze="0.72 0.82 0.95 1"/>',
-        '  </visual>',
-        '  <asset>',
-        '    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.45 0.65 0.95" rgb2="0.95 0.97 1" width="512" height="512"/>',
-        '    <texture name="ground" type="2d" builtin="checker" rgb1="0.36 0.52 0.28" rgb2="0.28 0.42 0.22" mark="edge" markrgb="0.75 0.75 0.65" width="512" height="512"/>',
-        f'    <material name="ground" texture="ground" texrepeat="{ground_size / 2:.6g} {ground_size / 2:.6g}" reflectance="{refl}"/>',
-        '    <texture name="facade" type="2d" builtin="checker" rgb1="0.78 0.74 0.68" rgb2="0.45 0.5 0.58" width="256" height="256"/>',
-        '    <material name="building" texture="facade" texrepeat="2 4" texuniform="false" reflectance="0"/>',
-        '    <material name="building_b" rgba="0.62 0.36 0.3 1" reflectance="0"/>',
-        '    <material name="poi" rgba="' + POI_RGBA + '" emission="0.6" reflectance="0"/>',
-        '    <material name="post" rgba="0.55 0.55 0.55 1" reflectance="0"/>',
-        '  </asset>',
-        '  <worldbody>',
-        '    <light name="sun" directional="true" pos="0 0 50" dir="-0.3 -0.4 -1" diffuse="0.6 0.6 0.6" '
-        f'castshadow="{"true" if quality else "false"}"/>',
-        f'    <geom name="ground" type="plane" size="{ground_size:.6g} {ground_size:.6g} 0.1" material="ground"/>',
-    ]
-    # Seeded buildings kept away from the flight region and the POIs.
-    placed, tries = 0, 0
-    while placed < n_buildings and tries < 50 * n_buildings:
-        tries += 1
-        c = rng.uniform(-0.8 * ground_size, 0.8 * ground_size, size=2)
-        half = rng.uniform([2.0, 2.0, 3.0], [6.0, 6.0, 15.0])
-        centre = np.array([c[0], c[1], half[2]])
-        if clear and _keep_clear_distance(centre, clear) < clearance + float(np.hypot(half[0], half[1])):
-            continue
-        yaw = rng.uniform(0, np.pi)
-        mat = "building" if rng.random() < 0.7 else "building_b"
-        lines.append(f'    <geom name="building_{placed}" type="box" size="{_f(half)}" pos="{_f(centre)}" '
-                     f'euler="0 0 {yaw:.6g}" material="{mat}"/>')
-        placed += 1
+    spec = mujoco.MjSpec.from_file(str(scene_xml))
+    spec.modelname = "longtake_world"
+    for name in SCENE_LANDMARKS:
+        spec.delete(spec.geom(name))
+    spec.stat.center = [0.0, 0.0, 2.0]
+    spec.stat.extent = EXTENT
+    spec.visual.quality.shadowsize = 4096 if quality else 0
+    spec.visual.quality.offsamples = 4 if quality else 0
+    spec.visual.map.znear = _r(ZNEAR / EXTENT)[0]
+    spec.visual.map.zfar = _r(4 * ground_size / EXTENT)[0]
+    ground = spec.material("ground")
+    ground.texrepeat = _r([ground_size / 2, ground_size / 2])
+    ground.reflectance = 0.15 if quality else 0.0
+    spec.light("sun").castshadow = bool(quality)
+    spec.geom("ground").size = [*_r([ground_size, ground_size]), 0.1]
+
+    world = spec.worldbody
+    for i, (half, centre, yaw, mat) in enumerate(_buildings(rng, n_buildings, ground_size, clear, clearance)):
+        g = world.add_geom(name=f"building_{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=_r(half), pos=_r(centre),
+                           material=mat)
+        g.alt.type = mujoco.mjtOrientation.mjORIENTATION_EULER   # resolved at compile, as MJCF euler is
+        g.alt.euler = [0.0, 0.0, _r(yaw)[0]]
     for name, p in pois.items():
-        lines.append(f'    <geom name="{poi_geom_name(name)}" type="sphere" size="{POI_RADIUS}" pos="{_f(p)}" '
-                     f'material="poi" contype="0" conaffinity="0"/>')
+        world.add_geom(name=poi_geom_name(name), type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[POI_RADIUS, 0, 0],
+                       pos=_r(p), material="poi", contype=0, conaffinity=0)
         if p[2] > POI_RADIUS:
-            h = (p[2] - POI_RADIUS) / 2.0
-            lines.append(f'    <geom name="post_{name}" type="cylinder" size="0.05 {h:.6g}" '
-                         f'pos="{p[0]:.6g} {p[1]:.6g} {h:.6g}" material="post" contype="0" conaffinity="0"/>')
-    lines.append('    <site name="drag_ref" pos="0 0 0" group="5"/>')
-    lines.append('  </worldbody>')
-    lines += _drag_actuators()
-    lines.append('</mujoco>')
-    return "\n".join(lines)
+            h = _r((p[2] - POI_RADIUS) / 2.0)[0]
+            world.add_geom(name=f"post_{name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[POST_RADIUS, h, 0],
+                           pos=[*_r(p[:2]), h], material="post", contype=0, conaffinity=0)
+    world.add_site(name="drag_ref", pos=[0.0, 0.0, 0.0], group=5)
+    _add_drag_actuators(spec)
+    return spec
 
 
 def build_world(pois: dict[str, np.ndarray] | None = None, *, quality: bool = False,
                 ground_size: float = 150.0, seed: int = 0, n_buildings: int = 24,
                 keep_clear=None, clearance: float = 6.0) -> mujoco.MjModel:
-    """Compile the world (see :func:`world_xml` for the arguments) into an ``MjModel``."""
-    return mujoco.MjModel.from_xml_string(world_xml(pois, quality=quality, ground_size=ground_size,
-                                                    seed=seed, n_buildings=n_buildings,
-                                                    keep_clear=keep_clear, clearance=clearance))
+    """Compile the world (see :func:`world_spec` for the arguments) into an ``MjModel``."""
+    return world_spec(pois, quality=quality, ground_size=ground_size, seed=seed, n_buildings=n_buildings,
+                      keep_clear=keep_clear, clearance=clearance).compile()

@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from longtake.control.mixer import MixerParams, allocation_matrix  # noqa: E402
-from longtake.sim.world import MODELS_DIR, build_world, poi_geom_name, world_xml  # noqa: E402
+from longtake.sim.world import MODELS_DIR, SCENE_LANDMARKS, build_world, poi_geom_name, world_spec  # noqa: E402
 
 BEBOP2 = MODELS_DIR / "bebop2.xml"
 SCENE = MODELS_DIR / "scene.xml"
@@ -161,8 +161,45 @@ def test_world_pois_buildings_and_render_settings():
     assert mq.vis.quality.shadowsize == 4096 and mq.vis.quality.offsamples == 4
     assert mq.mat_reflectance[int(mq.geom("ground").matid[0])] > 0
     # Seeded placement: same seed same world, another seed another one.
-    assert world_xml(POIS, seed=5) == world_xml(POIS, seed=5)
-    assert world_xml(POIS, seed=5) != world_xml(POIS, seed=6)
+    assert world_spec(POIS, seed=5).to_xml() == world_spec(POIS, seed=5).to_xml()
+    assert world_spec(POIS, seed=5).to_xml() != world_spec(POIS, seed=6).to_xml()
+    b5, b6 = build_world(POIS, seed=5), build_world(POIS, seed=6)
+    assert np.array_equal(b5.geom_pos, build_world(POIS, seed=5).geom_pos)
+    assert not np.array_equal(b5.geom_pos, b6.geom_pos)
+
+
+def test_world_is_the_scene_file_edited_with_mjspec():
+    """The world starts from models/scene.xml (vehicle included): its look (textures, materials,
+    sun) is the scene's, its landmarks are gone, the ground is sized, and the added elements
+    (buildings, POI markers and posts, drag site and actuators) are there with their settings."""
+    scene = mujoco.MjModel.from_xml_path(str(SCENE))
+    m = build_world(POIS, ground_size=80.0, seed=2)
+    for name in SCENE_LANDMARKS:     # removed (the world's own building_0, building_1 are seeded)
+        assert scene.geom(name).id >= 0
+        assert name == "poi_marker" or not np.array_equal(m.geom(name).pos, scene.geom(name).pos)
+    with pytest.raises(KeyError):
+        m.geom("poi_marker")
+    assert [scene.tex(i).name for i in range(scene.ntex)] == [m.tex(i).name for i in range(m.ntex)]
+    for i in range(scene.nmat):
+        name = scene.mat(i).name
+        if name != "ground":
+            np.testing.assert_array_equal(m.mat(name).rgba, scene.mat(name).rgba)
+    np.testing.assert_allclose(m.geom("ground").size[:2], [80.0, 80.0])
+    np.testing.assert_allclose(m.mat("ground").texrepeat, [40.0, 40.0])
+    assert m.nbody == scene.nbody and m.body("bebop2").id == scene.body("bebop2").id
+    assert [m.actuator(i).name for i in range(m.nu)] == ["thrust_fl", "thrust_fr", "thrust_rl", "thrust_rr",
+                                                         "drag_x", "drag_y", "drag_z"]
+    for i, name in enumerate(("drag_x", "drag_y", "drag_z")):
+        a = m.actuator(name)
+        assert m.actuator_trntype[a.id] == mujoco.mjtTrn.mjTRN_SITE
+        assert m.actuator_trnid[a.id, 0] == m.site("imu").id and m.actuator_trnid[a.id, 1] == m.site("drag_ref").id
+        np.testing.assert_array_equal(a.gear, np.eye(6)[i])
+        assert m.actuator_biastype[a.id] == mujoco.mjtBias.mjBIAS_AFFINE and not m.actuator_ctrllimited[a.id]
+    for name, p in POIS.items():
+        post = m.geom(f"post_{name}")
+        assert post.size[1] == pytest.approx((p[2] - 0.5) / 2) and post.contype == 0 == post.conaffinity
+    yaws = [m.geom(f"building_{i}").quat for i in range(5)]
+    assert all(abs(q[1]) < 1e-12 and abs(q[2]) < 1e-12 and abs(q[3]) > 1e-3 for q in yaws)  # turned about z
 
 
 def test_world_rejects_bad_poi():
@@ -207,3 +244,54 @@ def test_vehicle_never_enters_the_onboard_view():
                 assert np.any(ids == m.geom("ground").id)   # the render is real: the ground is seen
     finally:
         r.close()
+
+
+def _scenario_worlds():
+    from longtake.scenario import load_scenario
+
+    out = {}
+    for path in sorted((MODELS_DIR.parent / "scenarios").glob("*.yaml")):
+        scn = load_scenario(path)
+        out[f"world:{path.stem}"] = (scn.plan.pois, scn.seed)
+    return out
+
+
+SCENARIO_WORLDS = _scenario_worlds()
+
+
+@pytest.mark.parametrize("name", ["bebop2.xml", "scene.xml", *SCENARIO_WORLDS])
+def test_every_scene_steps_under_random_control_noise_without_warning(name):
+    """The menagerie's model test: a few seconds under seeded random control noise (rotor thrusts
+    about hover, anywhere in their range; drag actuators configured, random wind in their
+    controls), no MuJoCo warning of any kind and a finite state at the end."""
+    if name == "bebop2.xml":
+        m = mujoco.MjModel.from_xml_path(str(BEBOP2))
+    elif name == "scene.xml":
+        m = mujoco.MjModel.from_xml_path(str(SCENE))
+    else:
+        pois, seed = SCENARIO_WORLDS[name]
+        m = build_world(pois, seed=seed)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("hover").id)
+    thrust = [m.actuator(f"thrust_{r}").id for r in ("fl", "fr", "rl", "rr")]
+    drag = [i for i in range(m.nu) if m.actuator(i).name.startswith("drag_")]
+    assert len(drag) == (0 if name in ("bebop2.xml", "scene.xml") else 3)
+    for i in drag:                                   # as Vehicle sets them: c = m lambda
+        m.actuator_gainprm[i, 0] = 0.5 * 0.25
+        m.actuator_biasprm[i, :3] = (0.0, 0.0, -0.5 * 0.25)
+    lo, hi = m.actuator_ctrlrange[thrust].T
+    hover = 0.5 * 9.81 / 4
+    rng = np.random.default_rng(11)
+    n_steps = int(round(3.0 / m.opt.timestep))
+    top_speed = 0.0
+    for k in range(n_steps):
+        if k % 5 == 0:                               # a new command every control period
+            d.ctrl[thrust] = np.clip(hover + 0.6 * rng.standard_normal(4), lo, hi)
+            d.ctrl[drag] = 3.0 * rng.standard_normal(len(drag))
+            top_speed = max(top_speed, float(np.linalg.norm(d.qvel[:3])))
+        mujoco.mj_step(m, d)
+    assert [w.number for w in d.warning] == [0] * len(d.warning), \
+        {mujoco.mjtWarning(i).name: w.number for i, w in enumerate(d.warning) if w.number}
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+    assert d.time == pytest.approx(3.0)
+    assert top_speed > 0.5                           # the noise really moved it (it may land: ground)
