@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import yaml
 
-from ..errors import LongtakeError
+from ..errors import ScenarioError
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
 from .geodesy import GeoHome
 
@@ -47,7 +47,7 @@ DEFAULT_SPEED_M_S = 5.0
 _log = logging.getLogger("longtake.missions")
 
 
-class MissionError(LongtakeError):
+class MissionError(ScenarioError):
     """A mission file that cannot be read: names the file and the JSON path, CSV line and
     column, or XML element."""
 
@@ -123,7 +123,7 @@ class MissionBuilder:
         self.warnings: list[str] = []
         self._skipped: dict[str, list[str]] = {}
         self.initial_heading: float | None = None
-        self.initial_elevation = 0.0
+        self.initial_elevation: float | None = None
         self.header: list[str] = []
 
     # -- collection ---------------------------------------------------------
@@ -197,14 +197,20 @@ class MissionBuilder:
             shown = ", ".join(clamped[:6]) + (f" and {len(clamped) - 6} more" if len(clamped) > 6 else "")
             self.warn(f"{len(clamped)} leg speed{'s' if len(clamped) > 1 else ''} above limits.speed_max {vmax:g} m/s "
                       f"clamped to it ({shown} m/s)")
-        h0 = self.initial_heading
-        if h0 is None:  # face along the first leg
-            d = wps[1].position - wps[0].position
+        h0, e0 = self.initial_heading, self.initial_elevation
+        hb, eb = wps[1].heading, wps[1].elevation
+        if h0 is None:  # face the first leg's POI, else along the first leg
+            d = (hb.poi_position if hb is not None and hb.mode is AngleMode.POI else wps[1].position) - wps[0].position
             h0 = math.atan2(d[1], d[0]) if np.hypot(d[0], d[1]) > 1e-6 else math.pi / 2
+        if e0 is None:
+            e0 = 0.0
+            if eb is not None and eb.mode is AngleMode.POI:
+                d = eb.poi_position - wps[0].position
+                e0 = math.atan2(d[2], math.hypot(d[0], d[1]))
         return Mission(
             name=name, file=self.file, format=self.format, home=self.home, waypoints=tuple(wps),
             pois=dict(self.pois), poi_sources=dict(self.poi_sources), initial_heading=float(h0),
-            initial_elevation=float(self.initial_elevation), limits=self.limits,
+            initial_elevation=float(e0), limits=self.limits,
             warnings=tuple(self.warnings), header=tuple(self.header),
         )
 

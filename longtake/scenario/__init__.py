@@ -29,6 +29,7 @@ construction; a :class:`~longtake.planning.PlanError` they raise is re-raised as
 from __future__ import annotations
 
 from .formats import InputFormat, input_formats, load_scenario, register_format
+from . import mission_files  # noqa: F401  (registers the mission formats of longtake.missions)
 from .parser import parse_scenario
 from .specs import (
     CONTROLLERS,

@@ -29,7 +29,7 @@ __all__ = ["ScenarioParser", "parse_scenario"]
 
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
-    "seed", "render", "sim", "camera_control", "expect", "smooth_transition",
+    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "geo",
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
@@ -54,6 +54,7 @@ SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
+GEO_KEYS = ("home",)
 
 
 class ScenarioParser:
@@ -335,6 +336,18 @@ class ScenarioParser:
         kw = {k: self.r.number(v, f"expect.{k}", ge=0.0) for k, v in m.items() if v is not None}
         return self._wrap("expect", ExpectSpec, **kw)
 
+    def geo(self, node: Any) -> tuple[float, float, float] | None:
+        """``geo: {home: [lat_deg, lon_deg, alt_m]}``, the WGS-84 origin of the ENU frame."""
+        if node is None:
+            return None
+        m = self.r.mapping(node, "geo", GEO_KEYS, required=GEO_KEYS)
+        h = m["home"]
+        if not isinstance(h, list) or len(h) != 3:
+            raise self.r.error("geo.home", f"expected [lat_deg, lon_deg, alt_m], got {_show(h)}")
+        lat = self.r.number(h[0], "geo.home[0]", ge=-90.0, le=90.0, unit="deg")
+        lon = self.r.number(h[1], "geo.home[1]", ge=-180.0, le=180.0, unit="deg")
+        return (lat, lon, self.r.number(h[2], "geo.home[2]", unit="m"))
+
     # -- the whole file -----------------------------------------------------
     def scenario(self, doc: Any, path: Path | None, default_name: str) -> Scenario:
         if doc is None:
@@ -373,6 +386,7 @@ class ScenarioParser:
             sim=self.sim(top.get("sim")),
             camera=self.camera(top.get("camera_control")),
             expect=self.expect(top.get("expect")),
+            geo_home=self.geo(top.get("geo")),
         )
 
 

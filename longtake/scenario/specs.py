@@ -235,7 +235,11 @@ class ExpectSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians."""
+    """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians.
+
+    geo_home: the WGS-84 origin of the ENU frame, (lat_deg, lon_deg, alt_m), from ``geo: {home:
+    [..]}`` (written by ``longtake import``; ``longtake export`` needs it); None: not given.
+    """
 
     name: str
     description: str
@@ -247,6 +251,7 @@ class Scenario:
     sim: SimSpec
     camera: CameraControlSpec
     expect: ExpectSpec
+    geo_home: tuple[float, float, float] | None = None
 
     @property
     def pois(self) -> dict[str, np.ndarray]:
