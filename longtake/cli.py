@@ -15,6 +15,7 @@ import numpy as np
 
 from . import __version__
 from .errors import LongtakeError
+from .missions.cli import add_export_command, add_import_command
 from .planning.flight_plan import PlanError
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
@@ -309,6 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_command(sub)
     add_run_command(sub)
     add_tune_command(sub)
+    add_import_command(sub)
+    add_export_command(sub)
     return parser
 
 

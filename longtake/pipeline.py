@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from longtake.missions.export import SCENARIO_FILE, record_scenario
 from longtake.outputs import plan_samples, write_metrics_json, write_samples_csv, write_trajectory_json
 from longtake.planning import plan_trajectory
 from longtake.planning.camera_reference import CameraReference, camera_reference, max_rates
@@ -115,11 +116,13 @@ def plan_metrics(planned: PlannedScenario) -> dict:
 
 
 def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True) -> dict:
-    """trajectory.json, samples.csv, plan.png and metrics.json (plan part); returns the metrics."""
+    """trajectory.json, samples.csv, scenario.yaml (the scenario planned), plan.png and metrics.json
+    (plan part); returns the metrics."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
     write_samples_csv(out_dir / "samples.csv", plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
+    record_scenario(out_dir / SCENARIO_FILE, planned.scenario)  # scenario.yaml, for `longtake export`
     metrics = {"scenario": planned.scenario.name, "plan": plan_metrics(planned)}
     if plot:
         from longtake.report import plot_plan
