@@ -69,7 +69,8 @@ class Flight:
     ``chain`` is the built-in heading reference generator (also built with an external heading,
     for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
-    camera hook (video only), ``targets`` what the flight is scored against.
+    camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
+    planned trajectory reference on the T_S grid.
     """
 
     options: FlightOptions
@@ -87,10 +88,13 @@ class Flight:
     n_steps: int
     duration_s: float
     psi0: float
+    reference: SampledReference
 
     def reset(self):
-        """Reset the loop at the trajectory's start, heading psi0."""
-        return self.loop.reset(position=self.loop.reference(0.0).p, yaw=self.psi0)
+        """Reset the loop at the trajectory's start, heading psi0 (the planned reference restored,
+        should a hook have swapped it during the last flight)."""
+        self.loop.reference = self.reference
+        return self.loop.reset(position=self.reference(0.0).p, yaw=self.psi0)
 
     @property
     def heading_compute_s(self) -> float:
@@ -112,8 +116,11 @@ class HeadingStateTable:
 
     def __call__(self, times: np.ndarray) -> np.ndarray:
         times = np.asarray(times, dtype=float)
-        k = np.rint(times / self.dt).astype(int)
-        if np.all((k >= 0) & (k < self.t.size)) and np.allclose(k * self.dt, times, atol=1e-7):
+        with np.errstate(invalid="ignore"):
+            k = np.rint(times / self.dt).astype(int)
+        # on the grid: np.allclose(k dt, times, atol=1e-7), written out (cheaper per call)
+        if k.size and k.min() >= 0 and k.max() < self.t.size and \
+                bool((np.abs(k * self.dt - times) <= 1e-7 + 1e-5 * np.abs(times)).all()):
             return self.z[k]
         return np.asarray(self.camera.heading_state(times), dtype=float)
 
@@ -255,7 +262,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     if options.progress:
         video = ", video" if options.video else ""
         hooks.append(ProgressHook(duration, f"{scn.name} ({name}{video})"))
-    loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=tuple(scn.wind.mean),
-                      reference=SampledReference(traj, dt, duration), hooks=hooks)
+    reference = SampledReference(traj, dt, duration)
+    loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=tuple(scn.wind.mean), reference=reference,
+                      hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0)
+                  camera, targets, n_steps, duration, psi0, reference)
