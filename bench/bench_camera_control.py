@@ -1,7 +1,7 @@
 """Benchmark of the predictive camera control (issue 4), all figures measured in this process.
 
 1. MPC compute per second of flight: undersampled FOH MPC against full-rate MPC with the same
-   1 s horizon (unconstrained gain and constrained OSQP), with the heading tracking RMS of both.
+   1 s horizon (unconstrained gain and constrained QP, DAQP), with the heading tracking RMS of both.
 2. Smoothness: RMS jerk of the heading reference (the oversampled virtual output) with FOH
    against ZOH undersampling on the same references.
 3. Wall time of one full PSO tuning run for one (H_p, H_u) with the default swarm.
@@ -144,12 +144,12 @@ def main(path=None):
     print(f"  per call: FOH {per_call['foh']:.2f} us, full rate {per_call['full_rate']:.2f} us (the same "
           f"interpreter cost on both sides bounds the measured ratio by the call ratio, {fr['calls'] / f['calls']:.0f}x)")
 
-    print("\n1b. constrained (OSQP, |r| <= 0.45 rad/s camera-rate limit, |r_dot| <= 2 rad/s^2), 10 s with the ramp")
+    print("\n1b. constrained (DAQP, |r| <= 0.45 rad/s camera-rate limit, |r_dot| <= 2 rad/s^2), 10 s with the ramp")
     c = HeadingConstraints(r_max=0.45, r_dot_max=2.0)
     tc = np.arange(0.0, 10.0, T_S)
     cres = {v: run_variant(s, v, ref, tc, c) for v in ("foh", "full_rate")}
     for v, r in cres.items():
-        print(f"  {v:9s}: MPC {r['mpc_s_per_s'] * 1e3:9.2f} ms/s, {r['qp']} OSQP solves ({r['qp_fail']} not converged), "
+        print(f"  {v:9s}: MPC {r['mpc_s_per_s'] * 1e3:9.2f} ms/s, {r['qp']} QP solves ({r['qp_fail']} not converged), "
               f"max|r| {np.max(np.abs(r['out']['r'])):.4f} rad/s, tracking RMS {r['rms_deg']:.3f} deg")
     print(f"  FOH vs full rate: {cres['full_rate']['mpc_s_per_s'] / cres['foh']['mpc_s_per_s']:.0f}x less MPC time")
 

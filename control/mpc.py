@@ -24,8 +24,9 @@ z[k+i] = C x[k+i] + D u[k+i] is the value just after the hold switches. The deci
 are the increments dU = (du[k], ..., du[k+H_u-1]).
 
 Build apart from solve: ``prediction_matrices`` and ``oversampled_matrices`` are pure
-functions; ``HeadingMPC`` holds the precomputed gain or the OSQP object (set up once, then only
-``update(q=, l=, u=)``-ed and warm-started). Constraints (``HeadingConstraints``) bound the yaw
+functions; ``HeadingMPC`` holds the precomputed gain or the QP solver (a DAQP workspace,
+:mod:`longtake.qp.daqp_backend`: set up once, then only ``update(f=, lower=, upper=)``-ed, its
+working set carried over from the last solve). Constraints (``HeadingConstraints``) bound the yaw
 rate (the vehicle's and the camera rate limit, the paper's future work) and the yaw acceleration
 on the *oversampled* output, i.e. at every T_S instant of the horizon, not only at the MPC
 instants.
@@ -36,9 +37,8 @@ import json
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
-import scipy.sparse as sp
 
-from longtake.qp.osqp_backend import OSQP_SOLVED, OsqpWorkspace
+from longtake.qp.daqp_backend import DaqpWorkspace
 from longtake.control.virtual_model import (
     DiscreteModel,
     HeadingControlError,
@@ -124,9 +124,9 @@ class HeadingConstraints:
 
     r_max: yaw-rate bound [rad/s] (the smaller of the vehicle's max yaw rate and the camera
     rotation-speed limit); r_dot_max: yaw-acceleration bound [rad/s^2]; None: unbounded.
-    stride: check every stride-th T_S instant of the horizon (1: all of them; the dense,
-    nearly parallel rows of stride 1 slow OSQP down about three-fold, for a bound held to ~2e-5
-    relative instead of ~3e-3 between the checked instants).
+    stride: check every stride-th T_S instant of the horizon (1: all of them, stride times the
+    rows per solve; between the checked instants the bound holds to about 3e-3 relative with
+    the default 4).
     """
 
     r_max: float | None = None
@@ -305,14 +305,16 @@ def unconstrained_gain(pred: Prediction, q: np.ndarray, mu_u: float) -> MPCGain:
 class HeadingMPC:
     """The heading MPC of one variant; ``solve`` returns u_MPC[k] and the increments dU.
 
-    Without constraints the precomputed gain is used. With constraints, an OSQP problem is set
-    up once in the constructor; at each solve the unconstrained minimiser is checked against
+    Without constraints the precomputed gain is used. With constraints, a DAQP problem (the
+    dual active-set solver; exact, where OSQP, used before, stopped at its 1e-4 tolerance) is
+    set up once in the constructor; at each solve the unconstrained minimiser is checked against
     the bounds first (a convex QP whose unconstrained minimiser is feasible has it as solution,
-    so this is exact and skips OSQP most of the time), otherwise OSQP is updated (q, l, u),
-    warm-started and polished. Rows of the oversampled bounds that no increment can act on
-    (the first T_S samples, set by the past) are left out. If OSQP reports the QP infeasible
-    (the state already beyond reach of the bounds), the unconstrained law is used and
-    ``qp_failures`` counts it; ``force_qp`` always calls OSQP (tests).
+    so this is exact and skips the solver most of the time), otherwise DAQP is updated (f, lower,
+    upper) and solved from the last working set. Rows of the oversampled bounds that no
+    increment can act on (the first T_S samples, set by the past) are left out. If DAQP finds
+    the QP infeasible (the state already beyond reach of the bounds) or fails otherwise, the
+    unconstrained law is used and ``qp_failures`` counts it; ``force_qp`` always calls the
+    solver (tests). bench/bench_qp.py compares DAQP with OSQP on the QPs of a flight.
     """
 
     def __init__(self, settings: MPCSettings, constraints: HeadingConstraints | None = None,
@@ -354,7 +356,7 @@ class HeadingMPC:
             rows_x.append(over.Ox[idx, comp, :])
             rows_u.append(over.Ou[idx, comp, :])
             bounds.append(np.full(len(idx), bound))
-        if not rows_d:   # force_qp without bounds: a trivial box far away keeps OSQP's shape valid
+        if not rows_d:   # force_qp without bounds: a trivial box far away keeps the QP's shape valid
             rows_d = [np.eye(self.shape.hu)]
             rows_x = [np.zeros((self.shape.hu, self.shape.fast.nx))]
             rows_u = [np.zeros((self.shape.hu, 1))]
@@ -364,10 +366,8 @@ class HeadingMPC:
         self._Ax = np.vstack(rows_x)[keep]
         self._Au = np.vstack(rows_u)[keep]
         self._bound = np.concatenate(bounds)[keep]
-        self._solver = OsqpWorkspace(polishing=True, polish_refine_iter=10, alpha=1.0, eps_abs=1e-4, eps_rel=1e-4,
-                                     max_iter=20000)
-        self._solver.setup(sp.csc_matrix(np.triu(H)), np.zeros(H.shape[0]), sp.csc_matrix(self._Ad),
-                           -self._bound, self._bound)
+        self._solver = DaqpWorkspace()
+        self._solver.setup(H, np.zeros(H.shape[0]), self._Ad, self._bound, -self._bound)
 
     def solve(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> tuple[float, np.ndarray]:
         """u_MPC[k] and dU from the oversampled state x ((psi, r) or (psi, r, r_dot)), u_MPC[k-1],
@@ -387,13 +387,13 @@ class HeadingMPC:
             # a convex QP whose unconstrained minimiser is feasible has it as its solution
             return u_prev + float(du[0]), du
         free = self.pred.Sx @ x + self.pred.Su[:, 0] * u_prev - z_ref.ravel()
-        self._solver.update(q=self._ThQ @ free, l=-self._bound - offset, u=self._bound - offset)
+        self._solver.update(f=self._ThQ @ free, lower=-self._bound - offset, upper=self._bound - offset)
         res = self._solver.solve()
         self.qp_solves += 1
-        if res.status_val not in OSQP_SOLVED:   # not solved: count it
+        if res.solved:
+            du = res.x
+        else:                                    # infeasible or failed: the unconstrained law, counted
             self.qp_failures += 1
-        if res.x is not None:
-            du = res.x                           # also the iterate at the iteration limit
         return u_prev + float(du[0]), du
 
     def solve_gain(self, x: np.ndarray, u_prev: float, z_ref: np.ndarray) -> np.ndarray:

@@ -7,11 +7,13 @@ checked on construction); each backend is a module of its own:
   factor of a banded P) and the primal active-set polish built on them;
 * :mod:`.dual_active_set`: the Goldfarb-Idnani dual active-set method, warm-started from an
   active set;
+* :mod:`.daqp_backend`: DAQP, a dual active-set solver in C, set up once and warm-started;
 * :mod:`.osqp_backend`: OSQP set up once, updated and warm-started;
 * :mod:`.lapack`: the LAPACK routines they call directly.
 
 The layer knows nothing of planning or control: ``longtake.qp <- planning <- control``.
 """
+from .daqp_backend import DaqpResult, DaqpWorkspace, solve_daqp
 from .dual_active_set import dual_active_set, solve_dual_active_set
 from .errors import InfeasibleError, ProblemError, QPError, SolverError
 from .kkt import BandedKKT, bandwidth, kkt_on_active_set, polish_active_set, solve_kkt
@@ -19,7 +21,7 @@ from .osqp_backend import OsqpResult, OsqpWorkspace, solve_osqp
 from .problem import QuadraticProgram, Solution
 
 __all__ = [
-    "BandedKKT", "InfeasibleError", "OsqpResult", "OsqpWorkspace", "ProblemError", "QPError", "QuadraticProgram",
+    "BandedKKT", "DaqpResult", "DaqpWorkspace", "InfeasibleError", "OsqpResult", "OsqpWorkspace", "ProblemError", "QPError", "QuadraticProgram",
     "Solution", "SolverError", "bandwidth", "dual_active_set", "kkt_on_active_set", "polish_active_set",
-    "solve_dual_active_set", "solve_kkt", "solve_osqp",
+    "solve_daqp", "solve_dual_active_set", "solve_kkt", "solve_osqp",
 ]

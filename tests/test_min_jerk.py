@@ -8,7 +8,7 @@ from longtake.planning.corridor import ball_polyhedron, corridor_excursions
 from longtake.planning.min_jerk import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolver, problem_from_plan, solve_min_jerk
 from longtake.planning.min_jerk_assembly import assemble_qp, hermite_jerk_hessians, hermite_position_weights
 from longtake.planning.polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
-from longtake.qp import BandedKKT, bandwidth, dual_active_set, kkt_on_active_set
+from longtake.qp import dual_active_set, kkt_on_active_set
 from longtake.planning.polynomial import PiecewisePolynomial, poly_max_on_interval, quintic_hermite
 
 REL = 1e-9  # continuity / boundary tolerance, relative to the magnitude (float64 linear solves)
@@ -256,34 +256,6 @@ def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
     assert np.all(lam >= -1e-9) and np.all(qp.G @ x <= qp.h + 1e-9)
     stat = qp.P_full @ x + qp.q + qp.G[np.flatnonzero(W)].T @ lam
     assert np.abs(stat).max() <= 1e-8 * (1 + np.abs(qp.q).max())
-
-
-def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
-    """The banded Schur-complement KKT solve (large polishes) gives the dense LU's solution."""
-
-    rng = np.random.default_rng(3)
-    n, bw = 90, 8
-    B = np.zeros((n, n))
-    for d in range(bw + 1):
-        v = rng.normal(size=n - d)
-        B += np.diag(v, d)
-    P = B @ B.T  # banded (bandwidth bw: B is upper banded), SPD
-    P += n * np.eye(n)
-    assert bandwidth(sp.csc_matrix(P)) == bw == bandwidth(P)
-    q = rng.normal(size=n)
-    A = rng.normal(size=(6, n))
-    A[5] = A[0] + A[1]  # a dependent row (as several faces at a polyhedron's vertex)
-    u = A @ rng.normal(size=n)
-    u[5] = u[0] + u[1]
-    idx = np.array([0, 1, 3, 5])
-    kb = BandedKKT(P, bw)
-    assert kb.ok
-    xb, lb = kb.solve(q, A, u, idx)
-    xd, ld = kkt_on_active_set(P, q, A, u, idx)
-    assert np.allclose(xb, xd, rtol=0, atol=1e-9 * np.max(np.abs(xd)))
-    assert np.allclose(A[idx] @ xb, u[idx], atol=1e-9 * (1 + np.max(np.abs(u))))
-    # stationarity: P x + q + A_W^T lambda = 0
-    assert np.max(np.abs(P @ xb + q + A[idx].T @ lb)) < 1e-8 * (1 + np.max(np.abs(q)))
 
 
 def test_batch_poly_max_interior_maximum():

@@ -58,7 +58,7 @@ def test_prediction_matrices_match_model_simulation(variant, order):
 
 @pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("variant", ["foh", "zoh", "full_rate"])
-def test_gain_equals_osqp_when_no_bound_active(variant, order):
+def test_gain_equals_the_qp_solution_when_no_bound_active(variant, order):
     s = MPCSettings(hp=6, hu=2, variant=variant, model=MODELS[order])
     gain = HeadingMPC(s)
     qp = HeadingMPC(s, HeadingConstraints(r_max=100.0, r_dot_max=1e4, stride=4))
@@ -68,8 +68,8 @@ def test_gain_equals_osqp_when_no_bound_active(variant, order):
         z_ref = rng.normal(size=(qp.shape.hp, 3)) * 0.2
         u_g, _ = gain.solve(x, u_prev, z_ref)
         u_q, dU = qp.solve(x, u_prev, z_ref)
-        np.testing.assert_allclose(dU, qp.solve_gain(x, u_prev, z_ref), atol=1e-6)
-        assert u_q == pytest.approx(u_g, abs=1e-6)
+        np.testing.assert_allclose(dU, qp.solve_gain(x, u_prev, z_ref), atol=1e-9)  # DAQP is exact
+        assert u_q == pytest.approx(u_g, abs=1e-9)
     assert qp.qp_failures == 0
 
 
@@ -79,11 +79,11 @@ def test_constraints_hold_when_active():
     t = np.arange(0.0, 6.0, T_S)
     out = run_chain(HeadingController(s, c), t, step_ref)
     free = run_chain(HeadingController(s), t, step_ref)
-    # unconstrained, the step exceeds the bounds; constrained, they hold at every T_S to OSQP's tolerance
+    # unconstrained, the step exceeds the bounds; constrained, they hold at every T_S to DAQP's tolerance
     assert np.max(np.abs(free["r"])) > 0.4 and np.max(np.abs(free["r_dot"])) > 1.5
-    # every T_S instant is checked (stride 1); OSQP (eps 1e-4, polished) holds them to 1e-4 relative
-    assert np.max(np.abs(out["r"])) <= 0.4 * (1 + 1e-4)
-    assert np.max(np.abs(out["r_dot"])) <= 1.5 * (1 + 1e-4)
+    # every T_S instant is checked (stride 1); DAQP (primal tolerance 1e-9) holds them to 1e-8 relative
+    assert np.max(np.abs(out["r"])) <= 0.4 * (1 + 1e-8)
+    assert np.max(np.abs(out["r_dot"])) <= 1.5 * (1 + 1e-8)
     assert np.max(np.abs(out["r"])) > 0.4 * 0.99   # the rate bound binds
     assert abs(out["psi"][-1] - 1.0) < 1e-2
 
