@@ -5,12 +5,13 @@ STAMP := $(VENV)/.installed
 SCENARIO ?= scenarios/outdoor_flight.yaml
 export MUJOCO_GL ?= egl
 
-.PHONY: run plan test test-all bench clean
+.PHONY: run plan test test-all bench lock clean
 
-$(STAMP): pyproject.toml
+# constraints.txt pins every package of the tested install (the lock); `make lock` regenerates it
+$(STAMP): pyproject.toml constraints.txt
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[test]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -23,12 +24,22 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 test-all: $(STAMP)
-	$(BIN)/pip install -q -e '.[test,cluster]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster]'
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)
-	$(BIN)/pip install -q -e '.[bench]' || true
+	$(BIN)/pip install -q -c constraints.txt -e '.[bench]' || true
 	for f in bench/bench_*.py; do $(BIN)/python $$f || exit 1; done
+
+# the newest versions pyproject.toml allows, installed into a fresh venv; after the suite passed
+# with them (make test), commit constraints.txt
+lock:
+	rm -rf .venv-lock
+	$(PY) -m venv .venv-lock
+	.venv-lock/bin/pip install -q --upgrade pip
+	.venv-lock/bin/pip install -q -e '.[test]'
+	.venv-lock/bin/pip freeze --exclude-editable | grep -v '^pip==' > constraints.txt
+	rm -rf .venv-lock
 
 clean:
 	rm -rf $(VENV) build *.egg-info

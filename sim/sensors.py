@@ -41,31 +41,18 @@ class SensorNoise:
         return any(v > 0 for v in (self.position, self.velocity, self.attitude, self.rate))
 
 
-def _rotvec_to_matrix(w: np.ndarray) -> np.ndarray:
-    """Rodrigues' formula, exact for any angle."""
-    th = math.sqrt(float(w @ w))
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if th < 1e-12:
-        return np.eye(3) + K
-    return np.eye(3) + (math.sin(th) / th) * K + ((1 - math.cos(th)) / th**2) * (K @ K)
+def perturb_attitude(quat_wxyz: np.ndarray, rotvec_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The attitude turned by the body-frame rotation vector ``rotvec_body`` [rad]:
+    ``q exp(rotvec / 2)`` (MuJoCo's mju_quatIntegrate), as (quat_wxyz with w >= 0, R_world_body)."""
+    import mujoco  # here, not at the top: the scenario loader imports SensorNoise without MuJoCo
 
-
-def _matrix_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
-    """Quaternion (w, x, y, z), w >= 0, of a rotation matrix (Shepperd's method)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s])
-    else:
-        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
-        q = np.empty(4)
-        q[0] = (R[k, j] - R[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (R[j, i] + R[i, j]) / s
-        q[1 + k] = (R[k, i] + R[i, k]) / s
-    return q if q[0] >= 0 else -q
+    q = np.array(quat_wxyz, dtype=float)
+    mujoco.mju_quatIntegrate(q, np.asarray(rotvec_body, dtype=float), 1.0)
+    if q[0] < 0.0:
+        q = -q
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, q)
+    return q, R.reshape(3, 3)
 
 
 class NoisySensor:
@@ -90,10 +77,7 @@ class NoisySensor:
             self._i = 0
         e = self._block[self._i]
         self._i += 1
-        R = s.R_world_body
+        R, quat = s.R_world_body, s.quat_wxyz
         if self.noise.attitude > 0:
-            R = R @ _rotvec_to_matrix(e[6:9])
-            quat = _matrix_to_quat_wxyz(R)
-        else:
-            quat = s.quat_wxyz
+            quat, R = perturb_attitude(quat, e[6:9])
         return type(s)(s.t, s.position + e[0:3], s.velocity + e[3:6], quat, s.omega_body + e[9:12], R)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from longtake.sim.sensors import NoisySensor, SensorNoise, _matrix_to_quat_wxyz, _rotvec_to_matrix
+from longtake.sim.sensors import NoisySensor, SensorNoise, perturb_attitude
 from longtake.sim.vehicle import VehicleState
 
 
@@ -15,13 +15,14 @@ def _state(rng):
     return VehicleState(1.0, rng.normal(size=3), rng.normal(size=3), np.r_[q[3], q[:3]], rng.normal(size=3), R)
 
 
-def test_rotation_helpers_match_scipy():
+def test_attitude_perturbation_matches_scipy():
+    """R exp([w]x) in the body frame, for any angle (up to 3 rad), against scipy's rotations."""
     rng = np.random.default_rng(0)
     for _ in range(50):
+        s = _state(rng)
         w = rng.normal(size=3) * rng.uniform(0, 3)
-        R = _rotvec_to_matrix(w)
-        np.testing.assert_allclose(R, Rotation.from_rotvec(w).as_matrix(), atol=1e-12)
-        q = _matrix_to_quat_wxyz(R)
+        q, R = perturb_attitude(s.quat_wxyz, w)
+        np.testing.assert_allclose(R, s.R_world_body @ Rotation.from_rotvec(w).as_matrix(), atol=1e-12)
         x = Rotation.from_matrix(R).as_quat()
         ref = np.r_[x[3], x[:3]]
         ref = ref if ref[0] >= 0 else -ref
