@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 SCENARIO ?= scenarios/outdoor_flight.yaml
 export MUJOCO_GL ?= egl
 
-.PHONY: run plan test test-all bench clean
+.PHONY: run plan test test-all bench clean browser
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -19,10 +19,21 @@ run: $(STAMP)
 plan: $(STAMP)
 	$(BIN)/longtake plan $(SCENARIO) --out renders/$(basename $(notdir $(SCENARIO)))
 
-test: $(STAMP)
+# Headless Chromium for the browser test of report.html (Debian's package; Playwright drives it,
+# it never downloads a browser of its own).
+CHROMIUM := /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+$(CHROMIUM):
+	$(SUDO) apt-get update -q
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends chromium
+
+browser: $(CHROMIUM)
+
+test: $(STAMP) $(CHROMIUM)
 	$(BIN)/python -m pytest -q
 
-test-all: $(STAMP)
+test-all: $(STAMP) $(CHROMIUM)
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)

@@ -16,6 +16,7 @@ import numpy as np
 from . import __version__
 from .errors import LongtakeError
 from .planning.flight_plan import PlanError
+from .report_command import add_report_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
 
@@ -119,7 +120,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     print(f"max |v| {m['max_speed']:.2f} m/s, max drag-aware acc {m['max_acc']:.2f} m/s^2 (limit "
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
-    print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png"))
+    print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     _warn_camera_rate(args.scenario, m)
     return EXIT_OK
 
@@ -212,7 +213,7 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     print(f"{scn.name} [{f['controller']}]")
     for r in rows:
         print("  " + "  ".join(c.ljust(w[i]) for i, c in enumerate(r)))
-    files = "trajectory.json, samples.csv, flight.csv, metrics.json, plan.png, flight.png"
+    files = "trajectory.json, samples.csv, flight.csv, metrics.json, plan.png, flight.png, report.html"
     print(f"wrote {out}/{{{files}{', onboard.mp4' if f.get('video') else ''}}}")
 
 
@@ -309,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_command(sub)
     add_run_command(sub)
     add_tune_command(sub)
+    add_report_command(sub)
     return parser
 
 

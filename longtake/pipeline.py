@@ -114,16 +114,24 @@ def plan_metrics(planned: PlannedScenario) -> dict:
     }
 
 
-def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True) -> dict:
-    """trajectory.json, samples.csv, plan.png and metrics.json (plan part); returns the metrics."""
+def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True, report: bool = True) -> dict:
+    """trajectory.json, samples.csv, plan.png, metrics.json (plan part) and, last, report.html
+    (``report=False``: not, as when a flight follows); returns the metrics."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
     write_samples_csv(out_dir / "samples.csv", plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
-    metrics = {"scenario": planned.scenario.name, "plan": plan_metrics(planned)}
+    scn = planned.scenario
+    # description and expect bounds travel with the numbers: report.html is rebuilt from the folder alone
+    metrics = {"scenario": scn.name, "description": scn.description, "expect": scn.expect.bounds(),
+               "plan": plan_metrics(planned)}
     if plot:
         from longtake.report import plot_plan
 
         plot_plan(out_dir / "plan.png", planned.result, planned.camera)
     write_metrics_json(out_dir / "metrics.json", metrics)
+    if report:
+        from longtake.run_report import write_run_report
+
+        write_run_report(out_dir)
     return metrics

@@ -203,7 +203,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     ctrl_name = options.controller or scn.camera.controller
 
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress)
-    metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
+    metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     traj, cam = planned.result.trajectory, planned.camera
 
     dt = scn.sim.control_dt
@@ -356,7 +356,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     ferr = framing_error(axis, desired)
 
     fovy = math.radians(float(model.cam_fovy[cam_id]))
-    metrics_flight: dict = {"controller": ctrl_name, "video": bool(video), "flown_s": flown_s}
+    metrics_flight: dict = {"controller": ctrl_name, "video": bool(video), "flown_s": flown_s, "fps": fps}
     jolt_series = None
     if m >= 5 * clock.steps_per_frame:
         # Scored on every control step (jolts after resampling at the video rate): the frames are
@@ -424,6 +424,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                   flown={"t": flown["t"], "position": flown["position"], "cam_heading": cam_heading,
                          "cam_elevation": cam_elev})
     write_metrics_json(out_dir / "metrics.json", metrics)
+    from longtake.run_report import write_run_report
+
+    write_run_report(out_dir)  # last: built from the files above
     if failure is not None:
         raise FlightFailed(f"flight failed: {failure} (flight.csv and metrics.json hold what was flown)",
                            file=str(scn.path) if scn.path else None) from failure
