@@ -34,6 +34,7 @@ test: $(STAMP) $(CHROMIUM)
 	$(BIN)/python -m pytest -q
 
 test-all: $(STAMP) $(CHROMIUM)
+	$(BIN)/pip install -q -e '.[test,cluster]'
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)

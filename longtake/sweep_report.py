@@ -103,11 +103,10 @@ def build_sweep_report(sweep_dir: str | os.PathLike) -> str:
     header, rows = read_results(sweep_dir)
     axes = _axis_columns(header)
     failed = failed_rows(rows)
-    skipped = sum(1 for r in rows if (r.get("status") or "").strip().lower() == "skipped")
     name = sweep_dir.resolve().name
     parts = [f"<header><h1>{esc(name)} "
              f'<span class="badge {"bad" if failed else "ok"}">{len(failed)} failed</span></h1>',
-             f'<div class="meta">sweep · {len(rows)} runs, {len(failed)} failed, {skipped} skipped'
+             f'<div class="meta">sweep · {len(rows)} runs, {len(failed)} failed'
              + (f" · axes: {esc(', '.join(axes))}" if axes else "") + "</div></header>"]
 
     if (sweep_dir / SUMMARY_NAME).is_file():

@@ -67,7 +67,7 @@ def test_sweep_report_content(tmp_path):
     header, rows = read_results(d)
     assert [r["run_id"] for r in failed_rows(rows)] == ["0badf1"]
     html = write_sweep_report(d).read_text()
-    assert "3 runs, 1 failed, 0 skipped" in html
+    assert "3 runs, 1 failed" in html
     summary = re.search(r'<table id="summary">.*?<tbody>(.*?)</tbody>', html, re.S).group(1)
     assert summary.count("<tr>") == 3
     assert re.findall(r'<img src="([^"]+)"', html) == ["plots/framing_rms_deg_vs_wind.png", "plots/jolt_score_vs_wind.png"]
