@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 SCENARIO ?= scenarios/outdoor_flight.yaml
 export MUJOCO_GL ?= egl
 
-.PHONY: run plan test test-all bench lock clean
+.PHONY: run plan test test-all bench lock clean browser
 
 # constraints.txt pins every package of the tested install (the lock); `make lock` regenerates it
 $(STAMP): pyproject.toml constraints.txt
@@ -20,10 +20,21 @@ run: $(STAMP)
 plan: $(STAMP)
 	$(BIN)/longtake plan $(SCENARIO) --out renders/$(basename $(notdir $(SCENARIO)))
 
-test: $(STAMP)
+# Headless Chromium for the browser test of report.html (Debian's package; Playwright drives it,
+# it never downloads a browser of its own).
+CHROMIUM := /usr/bin/chromium
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+$(CHROMIUM):
+	$(SUDO) apt-get update -q
+	DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends chromium
+
+browser: $(CHROMIUM)
+
+test: $(STAMP) $(CHROMIUM)
 	$(BIN)/python -m pytest -q
 
-test-all: $(STAMP)
+test-all: $(STAMP) $(CHROMIUM)
 	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster]'
 	$(BIN)/python -m pytest -q -m ''
 
