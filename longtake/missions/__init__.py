@@ -49,10 +49,11 @@ FORMATS = {
 
 
 def detect_format(path: str | Path, data: bytes) -> str | None:
-    """The mission format of a file by its suffix and its content (both must agree), or None."""
+    """The mission format of a file: by its suffix (``.plan`` / ``.mission``, ``.csv``, ``.kmz`` /
+    ``.wpml``), else by its content; None for anything else (a YAML scenario)."""
     suffix = Path(path).suffix.lower()
-    for name, (suffixes, looks) in FORMATS.items():
-        if suffix in suffixes and looks(data):
+    for name, (suffixes, _) in FORMATS.items():
+        if suffix in suffixes:
             return name
     if suffix in (".yaml", ".yml"):
         return None

@@ -37,8 +37,9 @@ class ExportWaypoint:
     """One waypoint of an exported mission and the leg reaching it.
 
     position: ENU [m].  stop: the plan stops here.  radius: acceptance radius [m].
-    speed: the largest speed on the leg reaching it [m/s], its reference speed (0 for the start).  heading: camera heading
-    at it [rad] (None: along the path).  pitch_deg: camera elevation at it [deg].
+    speed: the largest speed on the leg reaching it [m/s], its reference speed (0 for the start).
+    heading: camera heading at it [rad].  along_path: the leg's heading is the tangent (QGC: no
+    yaw, the autopilot's heading along the path).  pitch_deg: camera elevation at it [deg].
     poi_position: the POI the leg frames (None: none).  t: its time on the trajectory [s].
     """
 
@@ -46,7 +47,8 @@ class ExportWaypoint:
     stop: bool
     radius: float
     speed: float
-    heading: float | None
+    heading: float
+    along_path: bool
     pitch_deg: float
     poi_position: np.ndarray | None
     t: float
@@ -67,7 +69,22 @@ def record_scenario(path: str | Path, scenario) -> Path | None:
     data = read_limited(src)
     fmt = detect_format(src, data)
     text = scenario_yaml(read_mission(src, fmt, data=data)) if fmt else data.decode("utf-8")
-    return atomic_write_text(path, text)
+    return atomic_write_text(path, f"{_FROM}{Path(src).resolve()}\n{text}")
+
+
+#: the first line of a recorded scenario: where it was copied from (relative paths in it, such
+#: as camera_control.tuning, resolve there)
+_FROM = "# longtake: planned from "
+
+
+def _load_recorded(sf: Path):
+    from ..scenario import load_scenario, parse_scenario
+
+    text = sf.read_text(encoding="utf-8")
+    first = text.split("\n", 1)[0]
+    if first.startswith(_FROM):
+        return parse_scenario(text, file=str(sf), base_dir=Path(first[len(_FROM):]).parent)
+    return load_scenario(sf)
 
 
 def _chord_dist(P: np.ndarray, a: int, b: int) -> float:
@@ -109,7 +126,8 @@ def export_waypoints(scenario, trajectory: PiecewisePolynomial, t_samples: np.nd
         scenario: the scenario planned (its waypoint types and camera modes per leg).
         trajectory: the planned trajectory (segment i reaches waypoint i + 1).
         t_samples, heading_deg, elevation_deg: the camera references (samples.csv).
-        tolerance: chord tolerance and acceptance radius [m], > 0.
+        tolerance: chord tolerance and acceptance radius [m], > 0; at most half the narrowest
+            corridor radius of the scenario.
 
     Returns:
         The waypoints, the first the start; the last a stop.
@@ -117,6 +135,9 @@ def export_waypoints(scenario, trajectory: PiecewisePolynomial, t_samples: np.nd
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise MissionError(f"--tolerance: expected a distance > 0 m, got {tolerance!r}")
     wps = scenario.plan.waypoints
+    corridors = [w.corridor for w in wps[1:] if w.corridor is not None]
+    if corridors:  # the polyline and the balls about it stay inside the narrowest corridor
+        tolerance = min(tolerance, 0.5 * min(corridors))
     if trajectory.n_segments != len(wps) - 1:
         raise MissionError(f"the trajectory has {trajectory.n_segments} segments but the scenario {len(wps) - 1} legs: "
                            "they are not from the same plan")
@@ -165,7 +186,7 @@ def export_waypoints(scenario, trajectory: PiecewisePolynomial, t_samples: np.nd
     out: list[ExportWaypoint] = []
     for n, j in enumerate(chosen):
         if n == 0:
-            out.append(ExportWaypoint(P[0], True, tolerance, 0.0, float(hd[0]), float(el[0]), None, float(t[0])))
+            out.append(ExportWaypoint(P[0], True, tolerance, 0.0, float(hd[0]), False, float(el[0]), None, float(t[0])))
             continue
         i = chosen[n - 1]
         speed = max(float(np.max(np.linalg.norm(V[i:j + 1], axis=1))), 0.2)
@@ -173,7 +194,7 @@ def export_waypoints(scenario, trajectory: PiecewisePolynomial, t_samples: np.nd
         s = int(np.clip(s, 0, trajectory.n_segments - 1))
         hb = wps[s + 1].heading
         tangent = hb is not None and hb.mode is AngleMode.TANGENT
-        out.append(ExportWaypoint(P[j], j in stops, tolerance, speed, None if tangent else float(hd[j]),
+        out.append(ExportWaypoint(P[j], j in stops, tolerance, speed, float(hd[j]), tangent,
                                   float(el[j]), leg_poi(s), float(t[j])))
     return out
 
@@ -220,7 +241,6 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
         MissionError: a missing or unreadable file, no geodetic home.
     """
     from ..outputs import atomic_write_text
-    from ..scenario import load_scenario
     from .litchi import write_litchi
     from .qgc import write_qgc
 
@@ -233,7 +253,7 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
     if not sf.is_file():
         raise MissionError(f"no scenario recorded here: plan it again with this version of longtake, or pass "
                            f"--scenario FILE", file=str(sf))
-    scn = load_scenario(sf)
+    scn = _load_recorded(sf)
     tj = d / "trajectory.json"
     try:
         traj = PiecewisePolynomial.from_json(json.loads(read_limited(tj).decode("utf-8")))

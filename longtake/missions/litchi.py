@@ -257,12 +257,7 @@ def write_litchi(legs, home: GeoHome) -> str:
     w = csv.writer(out, lineterminator="\n")
     w.writerow(LITCHI_HEADER)
     legs = list(legs)
-    compass = []
-    for k, leg in enumerate(legs):
-        if leg.heading is not None:
-            compass.append(enu_to_compass_deg(leg.heading))
-        else:
-            compass.append(compass[-1] if compass else 0.0)
+    compass = [enu_to_compass_deg(leg.heading) for leg in legs]
     for k, leg in enumerate(legs):
         lat, lon, h = (float(x) for x in to_geodetic(home, leg.position))
         nxt = legs[k + 1] if k + 1 < len(legs) else None

@@ -385,7 +385,7 @@ def write_qgc(legs, home: GeoHome, *, cruise_speed: float) -> str:
             if w.poi_position is None and (pitch is None or abs(w.pitch_deg - pitch) > 0.5):
                 item(DO_GIMBAL_PITCHYAW, [round(w.pitch_deg, 2), math.nan, math.nan, math.nan, 0, 0, 0])
                 pitch = w.pitch_deg
-        yaw = math.nan if (w.poi_position is not None or w.heading is None) else round(enu_to_compass_deg(w.heading), 2)
+        yaw = math.nan if (w.poi_position is not None or w.along_path) else round(enu_to_compass_deg(w.heading), 2)
         pos = [round(lat, 9), round(lon, 9), round(h, 3)]
         if k == 0:
             item(NAV_TAKEOFF, [0, 0, 0, yaw] + pos, frame=3)
