@@ -180,9 +180,11 @@ def _run_run(args: argparse.Namespace) -> int:
     out = args.out or _default_out(args.scenario)
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
                       restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, rerun=args.rerun)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
+    if args.rerun:
+        print(f"wrote {out}/flight.rrd (open it with: rerun {out}/flight.rrd)")
     _warn_camera_rate(args.scenario, res.metrics["plan"])
     bad = scn.expect.violations(res.metrics)
     if bad:
@@ -240,6 +242,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quality", action="store_true", help="shadows, reflections and multisampling (slow on a CPU)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--strict", action="store_true", help="exit 1 when a bound of the scenario's expect: block fails")
+    p.add_argument("--rerun", action="store_true", help="also write flight.rrd, a Rerun recording (extra: longtake[rerun])")
     p.set_defaults(func=_run_run)
 
 

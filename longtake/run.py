@@ -48,6 +48,7 @@ class RunOptions:
     progress: show progress bars (planning, then the flight) on stderr when it is a terminal;
     plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
+    rerun: also write flight.rrd, the run as a Rerun recording (``longtake.rerun_log``).
     """
 
     video: bool | None = None
@@ -61,6 +62,7 @@ class RunOptions:
     progress: bool = True
     plots: bool = True
     max_duration_s: float | None = None
+    rerun: bool = False
 
     def __post_init__(self) -> None:
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
@@ -149,6 +151,11 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                   flown={"t": record.t, "position": record.position, "cam_heading": tr.heading,
                          "cam_elevation": tr.elevation})
     write_metrics_json(out_dir / "metrics.json", metrics)
+    if options.rerun:
+        from longtake.rerun_log import RRD_NAME, write_rerun_recording
+
+        video = out_dir / "onboard.mp4" if scored.metrics.get("video") and failure is None else None
+        write_rerun_recording(out_dir / RRD_NAME, planned, record, scored, flight.targets, video_path=video)
     from longtake.run_report import write_run_report
 
     write_run_report(out_dir)  # last: built from the files above

@@ -32,6 +32,8 @@ VIDEO_NAME = "onboard.mp4"
 #: points per curve in the page (min/max kept per bucket, so peaks survive decimation)
 MAX_POINTS = 1500
 DEFAULT_FPS = 30.0
+#: the folder's files the page links to, when present
+_FILES = ("onboard.mp4", "flight.csv", "samples.csv", "trajectory.json", "metrics.json", "scenario.yaml", "flight.rrd")
 
 _UNITS = {
     "duration_s": "s", "max_speed": "m/s", "max_acc": "m/s²", "max_jerk": "m/s³", "corridor_excursion_m": "m",
@@ -332,6 +334,12 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
     if fl:
         cols.insert(0, f"<div><h2>flight metrics</h2>{_metrics_table(fl)}</div>")
     parts.append(f'<div class="grid2">{"".join(cols)}</div>')
+    files = [f for f in _FILES if (out_dir / f).is_file()]
+    if files:
+        links = " · ".join(f'<a href="{f}">{f}</a>' for f in files)
+        rrd = ' <span class="meta">(flight.rrd: open it with <code>rerun flight.rrd</code>)</span>' \
+            if "flight.rrd" in files else ""
+        parts.append(f'<h2>files</h2><p class="meta">{links}{rrd}</p>')
     imgs = [f'<img src="{p}" alt="{p}">' for p in ("flight.png", "plan.png") if (out_dir / p).exists()]
     if imgs:
         parts.append(f'<h2>plots</h2><div class="plots">{"".join(imgs)}</div>')

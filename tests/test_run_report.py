@@ -94,7 +94,9 @@ def test_run_report_content(headless_run):
     fr = data["charts"][0]["series"][0]
     assert max(fr["y"]) == pytest.approx(metrics["flight"]["framing_max_deg"], abs=1e-5)
     # nothing fetched from a network: every src/href is relative (the SVG namespace is only a name)
-    assert re.findall(r'(?:src|href)="([^"]*)"', html) == []  # headless, plots=False: no image, no video
+    links = re.findall(r'(?:src|href)="([^"]*)"', html)  # headless, plots=False: no image, no video
+    assert links == ["flight.csv", "samples.csv", "trajectory.json", "metrics.json", "scenario.yaml"]
+    assert all((headless_run / link).is_file() for link in links)
     assert "://" not in html.replace("'http://www.w3.org/2000/svg'", "")
     # deterministic: rebuilt from the files it is the same page
     assert build_run_report(headless_run) == html
