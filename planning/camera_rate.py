@@ -26,11 +26,11 @@ from .camera_reference import (SMOOTH_PEAK_FACTOR, SMOOTH_PEAK_FACTOR_QUINTIC, C
 from .flight_plan import AngleMode, FlightPlan, WaypointType
 from .polynomial import PiecewisePolynomial
 
-__all__ = ["max_rates", "joint_max_rates", "camera_ratio_function", "CameraStep", "camera_steps",
+__all__ = ["max_rates", "joint_max_rates", "camera_ratio_function", "with_lead", "CameraStep", "camera_steps",
            "plan_camera_steps", "format_steps", "leg_min_durations", "STEP_TOL"]
 
 #: a jump of the reference between legs larger than this [rad] is a step
-STEP_TOL = math.radians(0.05)
+STEP_TOL = math.radians(0.5)
 
 
 def max_rates(ref: CameraReference, rate_hz: float | None = None, per_axis: bool = False) -> np.ndarray:
@@ -83,8 +83,8 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
     largest camera rate over ``limits.camera_rate_max``, exact, on the reference the camera
     will follow.
 
-    prefixes: per axis ("heading", "elevation"), the legs already kept before ``first`` that
-    share a smooth transition with it on that axis (their trajectory, fixed; absent: none);
+    prefixes: per axis ("heading", "elevation"), the total duration [s] of the legs already kept
+    before ``first`` that share a smooth transition with it on that axis (absent: none);
     starts: per axis the reference's state (angle, rate, acc) at that prefix's first knot (at
     ``first`` without a prefix; absent at W0: the initial angle at rest). An axis whose legs are
     all constant contributes nothing and is not built.
@@ -98,16 +98,23 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
         S = traj.n_segments
         out = np.zeros(S)
         for axis in AXES:
-            pre = prefixes.get(axis)
-            n_pre = 0 if pre is None else pre.n_segments
-            if all(m is AngleMode.CONSTANT for m in modes[axis][first - n_pre : first + S]):
+            lead = float(prefixes.get(axis) or 0.0)
+            if not lead and all(m is AngleMode.CONSTANT for m in modes[axis][first : first + S]):
                 continue
-            full = traj if not n_pre else PiecewisePolynomial.concatenate([pre, traj])
-            pieces = _build_axis(plan, full, axis, first - n_pre, starts.get(axis))
-            out = np.maximum(out, _joint_rates(pieces, full.knots, n_pre))
+            full = traj if not lead else with_lead(traj, lead)
+            pieces = _build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
+            out = np.maximum(out, _joint_rates(pieces, full.knots, 1 if lead else 0))
         return out / lim
 
     return ratios
+
+
+def with_lead(traj: PiecewisePolynomial, lead_s: float) -> PiecewisePolynomial:
+    """``traj`` after a leading segment of ``lead_s`` [s] at rest (the collapsed legs of
+    :func:`camera_ratio_function`'s prefixes)."""
+    c = traj.coefficients
+    return PiecewisePolynomial(np.concatenate([[lead_s], traj.durations]),
+                               np.concatenate([np.zeros((1,) + c.shape[1:]), c]))
 
 
 @dataclass(frozen=True)
@@ -123,8 +130,10 @@ class CameraStep:
     after: str
 
     def line(self) -> str:
-        return (f"{self.name}: the {self.axis} reference steps by {math.degrees(self.jump):+.1f} deg between legs "
-                f"{self.waypoint} and {self.waypoint + 1} ({self.before}, then {self.after}): the plan asks for it; "
+        where = (f"at the start of leg 1" if self.waypoint == 0 else
+                 f"between legs {self.waypoint} and {self.waypoint + 1}")
+        return (f"{self.name}: the {self.axis} reference steps by {math.degrees(self.jump):+.1f} deg {where} "
+                f"({self.before}, then {self.after}): the plan asks for it; "
                 f"`{self.axis}: {{mode: smooth}}` on leg {self.waypoint + 1} turns there instead")
 
 
@@ -138,6 +147,11 @@ def camera_steps(plan: FlightPlan, ref: CameraReference) -> list[CameraStep]:
     for axis in ("heading", "elevation"):
         ends = ref.leg_end_values(axis)
         bs = _behaviours(plan, axis)
+        w0 = plan.initial_heading if axis == "heading" else plan.initial_elevation
+        jump0 = float(ends[0, 0] - w0)
+        if abs(jump0) > STEP_TOL:  # from W0's angle
+            out.append(CameraStep(0, plan.waypoints[0].name, axis, jump0, f"{plan.waypoints[0].name}'s angle",
+                                  _mode_label(bs[0])))
         for k in range(1, ref.n_legs):
             jump = float(ends[k, 0] - ends[k - 1, 1])
             if abs(jump) > STEP_TOL:
@@ -251,21 +265,24 @@ def _straight_line(plan: FlightPlan, axis: str) -> tuple[list, np.ndarray]:
 def plan_camera_steps(plan: FlightPlan) -> list[CameraStep]:
     """The steps a plan asks for, from the straight-line geometry (before planning): between two
     legs neither of which is a smooth transition, where the first leg's end angle differs from
-    the second's start angle. A tangent leg from a stop starts slow and is blended from the
-    previous leg's end (no step); a tangent after a lock or autonext starts along the bisector
-    of the corner, as :func:`leg_min_durations` assumes."""
+    the second's start angle (a tangent after a lock or autonext starts along the bisector of
+    the corner, at a stop along its leg, as :func:`leg_min_durations` assumes); and at W0,
+    between its angles and the first leg's start."""
     out = []
     for a, axis in enumerate(("heading", "elevation")):
         bs = _behaviours(plan, axis)
         ends = _straight_line(plan, axis)[0]
+        w0 = plan.initial_heading if axis == "heading" else plan.initial_elevation
+        if ends[0] is not None:
+            jump0 = ends[0][0] - w0
+            if abs(_wrap_pi(jump0) if axis == "heading" else jump0) > STEP_TOL:
+                out.append(CameraStep(0, plan.waypoints[0].name, axis,
+                                      float(_wrap_pi(jump0) if axis == "heading" else jump0),
+                                      f"{plan.waypoints[0].name}'s angle", bs[0].mode.value))
         for k in range(1, plan.n_legs):
             e0, s1 = ends[k - 1], ends[k]
             if e0 is None or s1 is None:
                 continue
-            if bs[k].mode is AngleMode.TANGENT and plan.waypoints[k].type is WaypointType.STOP:
-                continue
-            if bs[k - 1].mode is AngleMode.TANGENT and plan.waypoints[k].type is WaypointType.STOP:
-                continue  # eases to rest at the stop: its end value is not the straight line's
             jump = s1[0] - e0[1]
             if axis == "heading":
                 jump = _wrap_pi(jump)

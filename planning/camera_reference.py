@@ -214,10 +214,11 @@ class _Direction:
     steeper than ``BLEND_STEEP``) or the POI distance is below its threshold, the direction's
     angle is replaced by a quintic in time (``_Poly``) that joins the angle, rate and
     acceleration on both sides: the reference stays C2 and its rate there is the quintic's.
-    A slow stretch at the leg's start starts from the previous leg's end state ``prev`` (from
-    rest at an eased value when the previous leg is a smooth transition, which itself aims at
-    this leg's start); one at the leg's end eases to rest (``end = a + rate * tau / 2``);
-    a leg slow throughout eases from ``prev`` to rest.
+    A slow stretch at the leg's start starts from the previous leg's end state ``prev``, or
+    (``from_rest``: the leg starts at a stop, where the drone departs in a definite direction,
+    or after a smooth transition, which itself aims at this leg's start) from rest at an eased
+    value ``start = b_angle - b_rate * b / 2``; one at the leg's end eases to rest
+    (``end = a + rate * tau / 2``); a leg slow throughout eases from ``prev`` to rest.
     """
 
     def __init__(
@@ -462,15 +463,24 @@ def _behaviours(plan: FlightPlan, axis: str) -> list[AngleBehaviour]:
 
 
 def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str, first: int = 0,
-                start: tuple[float, float, float] | None = None) -> list:
+                start: tuple[float, float, float] | None = None, lead_s: float = 0.0) -> list:
     """The pieces of one axis on plan legs ``first .. first + S - 1`` (trajectory segment k is
     leg first + k). start: (angle, rate, acceleration) at the first knot (None: the plan's
     initial angle at rest). A smooth chain that would continue past the last segment ends
-    there as a plan's last leg does (eases to rest)."""
+    there as a plan's last leg does (eases to rest).
+
+    lead_s: the legs before ``first`` that share a smooth transition with it, collapsed into one
+    leading segment of this duration (a smooth transition depends on its legs' durations only):
+    ``traj``'s first segment is that lead (its coefficients unused), ``start`` the state at its
+    start; the lead's piece comes first in the result.
+    """
     wrap = axis == "heading"
     knots = traj.knots
     n = traj.n_segments
-    bs = _behaviours(plan, axis)[first : first + n]
+    bs = _behaviours(plan, axis)[first : first + n - (1 if lead_s else 0)]
+    if lead_s:
+        bs = [AngleBehaviour(AngleMode.SMOOTH)] + bs
+        first -= 1  # the lead stands for leg first - 1 (a smooth leg: never a stop's tangent)
     pieces: list = [None] * n
     if start is None:
         prev_val, prev_rate, prev_acc = (plan.initial_heading if wrap else plan.initial_elevation), 0.0, 0.0
@@ -493,7 +503,11 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str, first: i
                 a1 = a0 + (b.end - b.start)
             return _Poly(t0, np.array([a0, (a1 - a0) / T, 0.0, 0.0]))
         if b.mode in (AngleMode.TANGENT, AngleMode.POI):
-            return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap, from_rest)
+            # a leg from a stop starts at rest: its direction starts where the drone departs (a
+            # step from the previous leg's end, if any, is the plan's: camera_rate.camera_steps)
+            at_stop = first + i == 0 or plan.waypoints[first + i].type is WaypointType.STOP
+            return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap,
+                              from_rest or at_stop)
         raise AssertionError(b.mode)
 
     def end_state(pc, t: float) -> tuple[float, float, float]:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import AngleMode, FlightPlan, PlanError, WaypointType
-from .camera_rate import camera_ratio_function
+from .camera_rate import camera_ratio_function, with_lead
 from .camera_reference import _build_axis
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
@@ -193,7 +193,7 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         for axis, cs in chain0.items():
             c0 = int(cs[first])
             if c0 < first:
-                prefixes[axis] = PiecewisePolynomial.concatenate(pieces[c0:first])
+                prefixes[axis] = float(np.sum(durations[c0:first]))
             if axis in cam_states[c0]:
                 starts[axis] = cam_states[c0][axis]
         return prefixes, starts
@@ -213,13 +213,12 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         for j in range(keep):
             cam_states.setdefault(first + j + 1, {})
         for axis in chain0:
-            pre = prefixes.get(axis)
-            full = traj if pre is None else PiecewisePolynomial.concatenate([pre, traj])
-            n_pre = 0 if pre is None else pre.n_segments
-            ps = _build_axis(plan, full, axis, first - n_pre, starts.get(axis))
-            t_pre = 0.0 if pre is None else pre.duration
+            lead = prefixes.get(axis, 0.0)
+            full = with_lead(traj, lead) if lead else traj
+            n_pre = 1 if lead else 0
+            ps = _build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
             for j in range(keep):
-                t = t_pre + float(traj.knots[j + 1])
+                t = lead + float(traj.knots[j + 1])
                 f = ps[n_pre + j].eval_all(np.array([t]))
                 cam_states[first + j + 1][axis] = tuple(float(x[0]) for x in f)
 

@@ -208,8 +208,8 @@ def test_tangent_heading_on_a_vertical_leg_holds_the_previous_value():
 
 def test_tangent_heading_blended_on_a_nearly_vertical_climb():
     # a climb within 6 deg of the vertical: the azimuth of the small drift is not a direction
-    # to film along; the heading starts from W0's (-60 deg) at rest and turns, C2 and within its
-    # exact largest rate, into the velocity's azimuth once the climb flattens to 45 deg
+    # to film along; the heading is blended, C2 and within its exact largest rate, into the
+    # velocity's azimuth once the climb flattens to 45 deg
     P = [[0, 0, 2], [0.3, 0.2, 10], [8.3, 0.2, 18]]
     V = [Z3, [2.0, 0, 2.0], Z3]
     tr = traj(P, V, [5.0, 6.0])
@@ -219,7 +219,13 @@ def test_tangent_heading_blended_on_a_nearly_vertical_climb():
     steep = np.hypot(v[:, 0], v[:, 1]) ** 2 < HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1)
     k = int(np.argmin(steep))
     assert k > 2 and steep[:k].all()
-    assert ref.heading(0.0) == pytest.approx(D(-60), abs=1e-12)
+    # from the stop at W0 it starts at rest (where the drone departs, not W0's -60 deg: that
+    # step is the plan's, reported by camera_steps)
+    assert ref.heading(0.0, 1) == 0.0 and ref.heading(0.0, 2) == 0.0
+    from longtake.planning.camera_rate import camera_steps
+
+    steps = camera_steps(plan_of(P, [beh("tangent")] * 2, [beh("tangent")] * 2, h0=D(-60)), ref)
+    assert [(st.name, st.axis) for st in steps if st.axis == "heading"] == [("W0", "heading")]
     clear = np.hypot(v[:, 0], v[:, 1]) ** 2 > 1.01 * (HOLD_SPEED**2 + HOLD_STEEP**2 * np.sum(v * v, axis=1))
     assert clear.sum() > 10
     dh = ref.heading(t[clear]) - np.arctan2(v[clear, 1], v[clear, 0])

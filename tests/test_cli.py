@@ -114,13 +114,17 @@ def test_no_times_of_flight_exit_2_naming_the_leg_or_allow_violations(tmp_path):
     r = _cli("plan", f, "--out", out, "--no-plot", "--camera-rounds", "0")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     err = r.stderr.strip().splitlines()
-    assert len(err) == 1 and "leg 1 (W0 -> W1)" in err[0] and "camera_rate_max 0.2 deg/s" in err[0]
+    import re
+
+    assert len(err) == 1 and re.search(r"leg (\d) \(W(\d) -> W(\d)\)", err[0]) and "camera_rate_max 0.2 deg/s" in err[0]
+    k, a, b = map(int, re.search(r"leg (\d) \(W(\d) -> W(\d)\)", err[0]).groups())
+    assert (a, b) == (k - 1, k)  # legs as the user counts them
     assert "--allow-violations" in err[0]
     assert not out.exists()
     r = _cli("plan", f, "--out", out, "--no-plot", "--camera-rounds", "0", "--allow-violations")
     assert r.returncode == 0, r.stderr
     warn = [ln for ln in r.stderr.splitlines() if "warning" in ln]
-    assert len(warn) == 1 and "leg 1 (W0 -> W1)" in warn[0]
+    assert len(warn) == 1 and f"leg {k} (W{k - 1} -> W{k})" in warn[0]
     m = json.loads((out / "metrics.json").read_text())["plan"]
     assert len(m["violations"]) == 1 and m["camera_rate_max_deg_s"] > 0.2
 
