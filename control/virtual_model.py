@@ -58,8 +58,10 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..errors import LongtakeError
 
-class HeadingControlError(ValueError):
+
+class HeadingControlError(LongtakeError, ValueError):
     """Invalid heading-control parameters or inputs (the message names the field and the fix)."""
 
 

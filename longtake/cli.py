@@ -1,32 +1,53 @@
-"""The ``longtake`` command line: one subcommand per task, user errors as one line, exit code 2.
+"""The ``longtake`` command line: one subcommand per task, user errors as one line.
 
 Subcommands register themselves in :func:`build_parser` through an ``add_*_command`` function
-that sets ``func`` (``args -> int``) on its subparser; ``main`` dispatches. A user's mistake
-(a :class:`~longtake.errors.LongtakeError` or a :class:`~longtake.planning.PlanError`) is
-printed as one line on stderr with exit code 2, never a traceback.
+that sets ``func`` (``args -> int``) on its subparser; ``main`` dispatches, and catches once:
+
+- a :class:`~longtake.errors.LongtakeError` (every error a user can cause, from any layer) is
+  printed as one line on stderr, naming the file, the field or leg, what is wrong and the fix;
+  the exit code is the error's (2: bad input or an infeasible plan, 3: the flight failed);
+- Ctrl-C, and SIGTERM (handled like Ctrl-C), exit 130 in one line; the outputs of the command
+  are written as a set that appears whole or not at all, so nothing is left under a final name;
+- any other exception is a bug: one line, exit 70.
+
+``--debug`` (before or after the command) prints the traceback as well.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import traceback
 from typing import Sequence
 
 import numpy as np
 
 from . import __version__
-from .errors import LongtakeError
-from .planning.flight_plan import PlanError
+from .errors import (
+    EXIT_EXPECT_FAILED,
+    EXIT_INTERNAL_ERROR,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_RUN_FAILED,
+    EXIT_USER_ERROR,
+    LongtakeError,
+)
 
-__all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
+__all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR", "EXIT_RUN_FAILED",
+           "EXIT_EXPECT_FAILED", "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED"]
 
-EXIT_OK = 0
-EXIT_USER_ERROR = 2
-EXIT_EXPECT_FAILED = 1
-EXIT_FLIGHT_FAILED = 3
+EXIT_FLIGHT_FAILED = EXIT_RUN_FAILED
 
 
 def _error_line(err: BaseException) -> str:
     return " ".join(str(err).split())  # one line, whatever the message held
+
+
+def _internal_line(err: BaseException, file: str | None = None) -> str:
+    where = f"{file}: " if file else ""
+    return (f"{where}internal error: {type(err).__name__}: {_error_line(err)[:300]} (a bug of longtake, not of the "
+            f"input: rerun with --debug for the traceback, and report it)")
 
 
 # --------------------------------------------------------------------------- check
@@ -63,20 +84,38 @@ def _summary(scn) -> list[str]:
     return lines
 
 
-def _run_check(args: argparse.Namespace) -> int:
+def _load(path: str, budget_overrides: list[str] | None = None):
+    """The scenario at ``path``, with the ``--budget`` overrides applied."""
+    import dataclasses
+
+    from .budget import parse_budget_overrides
     from .scenario import load_scenario
+
+    scn = load_scenario(path)
+    if budget_overrides:
+        scn = dataclasses.replace(scn, budget=parse_budget_overrides(budget_overrides, scn.budget))
+    return scn
+
+
+def _run_check(args: argparse.Namespace) -> int:
+    from .pipeline import check_scenario_budget
 
     rc = EXIT_OK
     for f in args.files:
         try:
-            scn = load_scenario(f)
+            scn = _load(f, args.budget)
+            check_scenario_budget(scn)
         except LongtakeError as e:
-            print(_error_line(e), file=sys.stderr)
-            rc = EXIT_USER_ERROR
+            print(_error_line(e.located(file=f)), file=sys.stderr)
+            rc = max(rc, e.exit_code)
             continue
-        except PlanError as e:  # not expected after the loader's checks; still one line
-            print(f"{f}: {_error_line(e)}", file=sys.stderr)
-            rc = EXIT_USER_ERROR
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # a bug; said per file, so the others are still checked
+            if args.debug:
+                traceback.print_exc()
+            print(_internal_line(e, f), file=sys.stderr)
+            rc = EXIT_INTERNAL_ERROR
             continue
         if not args.quiet:
             print(f"{f}: ok")
@@ -94,7 +133,16 @@ def add_check_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("files", nargs="+", metavar="FILE", help="scenario YAML file(s)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    _add_budget_arg(p)
     p.set_defaults(func=_run_check)
+
+
+_BUDGET_HELP = ("raise or lower a budget of the scenario's (samples_max, frames_max, physics_steps_max, "
+                "bytes_max), e.g. --budget samples_max=5000000; repeatable")
+
+
+def _add_budget_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--budget", action="append", metavar="KEY=N", help=_BUDGET_HELP)
 
 
 # --------------------------------------------------------------------------- plan
@@ -105,14 +153,13 @@ def _default_out(scenario_path: str) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
-    from .pipeline import plan_scenario, write_plan_outputs
+    from .pipeline import plan_to
     from .report import format_leg_table
-    from .scenario import load_scenario
 
-    scn = load_scenario(args.scenario)
+    scn = _load(args.scenario, args.budget)
     out = args.out or _default_out(args.scenario)
-    planned = plan_scenario(scn, args.horizon, restarts=args.restarts, progress=True)
-    m = write_plan_outputs(out, planned, plot=not args.no_plot)["plan"]
+    planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot, progress=True)
+    m = metrics["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
     print(format_leg_table(planned.result))
@@ -165,15 +212,15 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
                    help="receding waypoint horizon N_H, overriding the scenario's (0: the whole plan)")
     p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
     p.add_argument("--no-plot", action="store_true", help="skip plan.png")
+    _add_budget_arg(p)
     p.set_defaults(func=_run_plan)
 
 
 # --------------------------------------------------------------------------- run
 def _run_run(args: argparse.Namespace) -> int:
     from .run import RunOptions, run_scenario
-    from .scenario import load_scenario
 
-    scn = load_scenario(args.scenario)
+    scn = _load(args.scenario, args.budget)
     out = args.out or _default_out(args.scenario)
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
                       restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
@@ -237,6 +284,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quality", action="store_true", help="shadows, reflections and multisampling (slow on a CPU)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--strict", action="store_true", help="exit 1 when a bound of the scenario's expect: block fails")
+    _add_budget_arg(p)
     p.set_defaults(func=_run_run)
 
 
@@ -298,13 +346,32 @@ def add_tune_command(sub: argparse._SubParsersAction) -> None:
 
 
 # --------------------------------------------------------------------------- main
+def _debug_parent() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                   help="print the traceback of an error as well as its line")
+    return p
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="longtake",
         description="Autonomous aerial long takes: plan, fly and film cinematographic flight plans in MuJoCo.",
+        epilog="Exit codes: 0 ok, 1 an expect: bound failed (run --strict), 2 bad input or an infeasible plan, "
+        "3 the flight failed, 70 a bug, 130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"longtake {__version__}")
+    parser.add_argument("--debug", action="store_true", help="print the traceback of an error as well as its line")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    # every subcommand takes --debug too (after its name); a subparser made by add_parser gets
+    # the parent's arguments through ``parents=``, so patch add_parser once here
+    add = sub.add_parser
+
+    def add_parser(name, **kw):
+        kw.setdefault("parents", []).append(_debug_parent())
+        return add(name, **kw)
+
+    sub.add_parser = add_parser
     add_check_command(sub)
     add_plan_command(sub)
     add_run_command(sub)
@@ -312,29 +379,66 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C so that every cleanup runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    try:
+        old = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave SIGTERM as it is
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 2 a user error, 130 interrupted)."""
+    """Entry point; returns the exit code (see ``build_parser``'s epilog and ``longtake.errors``)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse: --help, --version, or a usage error (code 2)
         return int(e.code) if isinstance(e.code, int) else (0 if e.code is None else EXIT_USER_ERROR)
+    if not hasattr(args, "debug"):
+        args.debug = False
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return EXIT_USER_ERROR
-    try:
-        return int(args.func(args))
-    except LongtakeError as e:
-        print(_error_line(e), file=sys.stderr)
-        from .run import FlightFailed
+    file = getattr(args, "scenario", None)
+    with _sigterm_as_interrupt():
+        try:
+            return int(args.func(args))
+        except LongtakeError as e:
+            if args.debug:
+                traceback.print_exc()
+            print(_error_line(e.located(file=file)), file=sys.stderr)
+            return e.exit_code
+        except KeyboardInterrupt as e:
+            if args.debug:
+                traceback.print_exc()
+            what = "terminated (SIGTERM)" if isinstance(e, _Terminated) else "interrupted"
+            print(f"{file + ': ' if file else ''}{what}; nothing was written under a final name", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except BrokenPipeError:  # stdout closed early (longtake check ... | head)
+            import os
 
-        return EXIT_FLIGHT_FAILED if isinstance(e, FlightFailed) else EXIT_USER_ERROR
-    except PlanError as e:
-        print(_error_line(e), file=sys.stderr)
-        return EXIT_USER_ERROR
-    except KeyboardInterrupt:
-        print("longtake: interrupted", file=sys.stderr)
-        return 130
+            with contextlib.suppress(OSError, ValueError):
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())  # so that the exit's flush does not fail again
+            return EXIT_OK
+        except Exception as e:
+            if args.debug:
+                traceback.print_exc()
+            print(_internal_line(e, file), file=sys.stderr)
+            return EXIT_INTERNAL_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,40 +1,114 @@
-"""Typed errors of the longtake glue layer.
+"""The root of every error a user can cause, and its exit codes (imports nothing).
 
-Every error a user can cause (a bad scenario file, a missing file) is a :class:`LongtakeError`.
-The CLI turns it into one line on stderr and a non-zero exit code, never a traceback.
+Every layer raises a subclass of :class:`LongtakeError` for what a user can cause (a bad
+scenario file, an infeasible plan, a flight that crashes, a missing OpenGL backend): the
+planning, control and sim layers import this module alone, so none of them depends on the glue.
+The command line catches :class:`LongtakeError` once and prints ``str(err)``, one line naming
+the file, the field path (``waypoints[3].speed``) or the leg as the user counts it
+(``leg 4 (W3 -> W4)``), what is wrong and what would fix it, then exits with ``err.exit_code``.
+
+The typed subclasses live beside the code that raises them (``PlanError`` and ``MinJerkError``
+in planning, ``HeadingControlError`` in control, ``FlightError``, ``RateError``, ``GimbalError``,
+``RenderBackendError`` and ``VideoError`` in sim); the ones of the glue are here.
 """
 from __future__ import annotations
 
-__all__ = ["LongtakeError", "ScenarioError"]
+__all__ = [
+    "EXIT_OK",
+    "EXIT_EXPECT_FAILED",
+    "EXIT_USER_ERROR",
+    "EXIT_RUN_FAILED",
+    "EXIT_INTERNAL_ERROR",
+    "EXIT_INTERRUPTED",
+    "LongtakeError",
+    "ScenarioError",
+    "BudgetError",
+    "OutputError",
+    "leg_label",
+]
+
+EXIT_OK = 0
+#: ``run --strict``: a bound of the scenario's ``expect:`` block failed
+EXIT_EXPECT_FAILED = 1
+#: bad input or an infeasible plan: the user's to fix
+EXIT_USER_ERROR = 2
+#: the flight (or its video) failed while running
+EXIT_RUN_FAILED = 3
+#: a bug: an exception that is no LongtakeError (``--debug`` shows its traceback)
+EXIT_INTERNAL_ERROR = 70
+#: Ctrl-C or SIGTERM
+EXIT_INTERRUPTED = 130
 
 
 class LongtakeError(Exception):
     """Base of the user-facing errors.
 
-    file: the file the error is about (as the user named it), or None.
-    field: the field path inside it, e.g. ``waypoints[3].radius``, or None.
-    message: what is wrong and what was expected.
+    Attributes:
+        message: what is wrong and what was expected (or what would fix it).
+        file: the file the error is about (as the user named it), or None.
+        field: the locus inside it: a field path (``waypoints[3].radius``), ``line 7``, or a
+            leg as the user counts it (``leg 4 (W3 -> W4)``), or None.
+        leg: the 0-based index of the leg the error is about, when it is about one (the glue
+            turns it into ``field`` with the waypoints' names, see :func:`leg_label`), or None.
+        exit_code: the command line's exit code for this kind of error.
 
     ``str(err)`` is ``"file: field: message"`` with the missing parts left out.
     """
 
-    def __init__(self, message: str, *, file: str | None = None, field: str | None = None) -> None:
+    exit_code = EXIT_USER_ERROR
+
+    def __init__(self, message: str = "", *, file: str | None = None, field: str | None = None,
+                 leg: int | None = None) -> None:
         self.message = str(message)
         self.file = None if file is None else str(file)
         self.field = field or None
+        self.leg = None if leg is None else int(leg)
         super().__init__(self.message)
 
     def __str__(self) -> str:
         parts = [p for p in (self.file, self.field) if p]
         return ": ".join(parts + [self.message])
 
-    def __reduce__(self):  # picklable across worker processes
-        return (_rebuild, (type(self), self.message, self.file, self.field))
+    def located(self, *, file: str | None = None, field: str | None = None) -> "LongtakeError":
+        """Fill in the file and the field where they are missing; returns ``self``."""
+        if self.file is None and file is not None:
+            self.file = str(file)
+        if self.field is None and field:
+            self.field = field
+        return self
+
+    def __reduce__(self):  # picklable across worker processes, whatever the subclass's __init__
+        return (_rebuild, (type(self), self.args, dict(self.__dict__)))
 
 
-def _rebuild(cls, message, file, field):
-    return cls(message, file=file, field=field)
+def _rebuild(cls, args, state):
+    err = cls.__new__(cls, *args)
+    Exception.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
+
+
+def leg_label(index: int, names) -> str:
+    """The leg ``index`` (0-based) as the user counts it: ``leg 4 (W3 -> W4)`` for index 3.
+
+    Args:
+        index: 0-based leg index; leg ``index`` flies from waypoint ``index`` to ``index + 1``.
+        names: the waypoints' names, in order.
+    """
+    i = int(index)
+    names = list(names)
+    if 0 <= i < len(names) - 1:
+        return f"leg {i + 1} ({names[i]} -> {names[i + 1]})"
+    return f"leg {i + 1}"
 
 
 class ScenarioError(LongtakeError):
     """A scenario file that cannot be read or does not follow the schema (DESIGN.md)."""
+
+
+class BudgetError(LongtakeError):
+    """A plan that needs more samples, frames, bytes or simulated steps than the budget allows."""
+
+
+class OutputError(LongtakeError):
+    """An output folder that cannot be written (or holds files longtake did not write)."""

@@ -1,8 +1,13 @@
-"""Writers for the files other programs read (DESIGN.md, "Outputs other programs read").
+"""Writers for the files other programs read (DESIGN.md, "Outputs other programs read"), and the
+output set they go into.
 
-Every file is written to a temporary file in its destination folder and moved into place with
-``os.replace`` once complete, so a reader never sees a half-written file and a failed run leaves
-none behind.
+A command's outputs appear whole or not at all: :func:`output_set` gives the command a hidden
+temporary folder beside its output folder, and only when the command's block finishes is that
+folder swapped into place in one rename (the old set, if any, is removed after). On an error,
+Ctrl-C or SIGTERM (which the command line turns into Ctrl-C) the temporary folder is removed and
+the previous set, if any, is left as it was; after SIGKILL only the hidden temporary folder is
+left, and the next :func:`output_set` in that folder removes it. Each file is moreover written
+to a temporary name and moved into place with ``os.replace`` once complete.
 """
 from __future__ import annotations
 
@@ -12,14 +17,22 @@ import io
 import json
 import math
 import os
+import secrets
+import shutil
 import tempfile
 from pathlib import Path
+from typing import Iterable, Iterator
 
 import numpy as np
 
+from longtake.errors import OutputError
 from longtake.planning.polynomial import PiecewisePolynomial
 
 __all__ = [
+    "output_set",
+    "KNOWN_OUTPUTS",
+    "MANIFEST",
+    "remove_stale_temporaries",
     "SAMPLES_HEADER",
     "FLIGHT_HEADER",
     "atomic_write_text",
@@ -28,7 +41,10 @@ __all__ = [
     "write_samples_csv",
     "write_metrics_json",
     "write_csv",
+    "write_csv_chunks",
     "plan_samples",
+    "iter_plan_samples",
+    "sample_count",
 ]
 
 SAMPLES_HEADER = (
@@ -38,6 +54,18 @@ FLIGHT_HEADER = (
     "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,p,q,r,cam_heading_deg,cam_elevation_deg,heading_ref_deg,"
     "elevation_ref_deg,framing_error_deg".split(",")
 )
+
+
+#: names a command of longtake writes into an output folder: a folder holding only these (or the
+#: names its manifest lists) is longtake's, and ``output_set`` may replace it; anything else in
+#: it is the user's, and ``output_set`` refuses to touch the folder
+KNOWN_OUTPUTS = {
+    "trajectory.json", "samples.csv", "metrics.json", "plan.png", "flight.csv", "flight.png",
+    "onboard.mp4", "report.html",
+}
+#: written last into every committed output set: the files it holds
+MANIFEST = ".longtake-set.json"
+_TMP_TAG = ".longtake-tmp-"
 
 
 def _umask() -> int:
@@ -96,24 +124,48 @@ def write_metrics_json(path, metrics: dict) -> Path:
     return atomic_write_text(path, json.dumps(_jsonable(metrics), indent=2, allow_nan=False))
 
 
+#: rows formatted and written at a time by the CSV writers (bounds their memory)
+CSV_CHUNK_ROWS = 20_000
+
+
+def _format_rows(cols: list[np.ndarray], fmt: str) -> str:
+    """Rows of equal-length columns as CSV text (integer columns written as integers)."""
+    fmts = ["%d" if np.issubdtype(c.dtype, np.integer) else fmt for c in cols]
+    table = np.column_stack([c.astype(np.int64) if f == "%d" else c.astype(float) for c, f in zip(cols, fmts)]) \
+        if cols else np.zeros((0, 0))
+    buf = io.StringIO()
+    np.savetxt(buf, table, fmt=fmts, delimiter=",")
+    return buf.getvalue()
+
+
+def write_csv_chunks(path, header: list[str], chunks: Iterable[list[np.ndarray]], fmt: str = "%.6f") -> Path:
+    """Write the CSV ``header`` then the rows of each chunk (a list of equal-length columns),
+    streaming: only one chunk is held at a time. The file appears complete or not at all."""
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        fh.write(",".join(header) + "\n")
+        for cols in chunks:
+            cols = [np.asarray(c) for c in cols]
+            if len(cols) != len(header):
+                raise ValueError(f"a CSV chunk has {len(cols)} columns for {len(header)} names")
+            n = len(cols[0])
+            if any(len(c) != n for c in cols):
+                raise ValueError("all CSV columns must have the same length")
+            if n:
+                fh.write(_format_rows(cols, fmt))
+    return Path(path)
+
+
 def write_csv(path, header: list[str], columns: list[np.ndarray], fmt: str = "%.6f") -> Path:
     """Write equal-length columns under ``header`` (integers written as integers)."""
-    n = len(columns[0])
-    if any(len(c) != n for c in columns):
-        raise ValueError("all CSV columns must have the same length")
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
     cols = [np.asarray(c) for c in columns]
-    is_int = [np.issubdtype(c.dtype, np.integer) for c in cols]
-    for i in range(n):
-        w.writerow([str(int(c[i])) if isint else (fmt % c[i]) for c, isint in zip(cols, is_int)])
-    return atomic_write_text(path, buf.getvalue())
+    n = len(cols[0])
+    if any(len(c) != n for c in cols):
+        raise ValueError("all CSV columns must have the same length")
+    step = CSV_CHUNK_ROWS
+    return write_csv_chunks(path, header, ([c[i : i + step] for c in cols] for i in range(0, max(n, 1), step)), fmt)
 
 
-def plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0) -> dict[str, np.ndarray]:
-    """Fixed-rate samples of the trajectory and camera references (columns of samples.csv)."""
-    t = trajectory.sample(rate_hz)
+def _samples_at(trajectory: PiecewisePolynomial, camera, t: np.ndarray) -> dict[str, np.ndarray]:
     p, v, a, j = (trajectory.evaluate(t, k) for k in range(4))
     out = {"t": t}
     for name, arr in (("", p), ("v", v), ("a", a), ("j", j)):
@@ -125,5 +177,188 @@ def plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0)
     return out
 
 
-def write_samples_csv(path, samples: dict[str, np.ndarray]) -> Path:
-    return write_csv(path, SAMPLES_HEADER, [samples[k] for k in SAMPLES_HEADER])
+def sample_count(duration_s: float, rate_hz: float) -> int:
+    """Rows of a fixed-rate sampling of ``[0, duration_s]`` at ``rate_hz`` (both ends included)."""
+    n = int(math.floor(duration_s * rate_hz + 1e-9))
+    return n + 1 + (1 if n / rate_hz < duration_s - 1e-12 else 0)
+
+
+def iter_plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0,
+                      chunk_rows: int = CSV_CHUNK_ROWS) -> Iterator[dict[str, np.ndarray]]:
+    """The columns of samples.csv, ``chunk_rows`` rows at a time (the times of ``trajectory.sample``)."""
+    if not rate_hz > 0:
+        raise ValueError(f"rate must be > 0 Hz, got {rate_hz}")
+    T = trajectory.duration
+    n = int(math.floor(T * rate_hz + 1e-9))
+    for i0 in range(0, n + 1, chunk_rows):
+        t = np.arange(i0, min(i0 + chunk_rows, n + 1)) / rate_hz
+        if i0 + chunk_rows > n and t[-1] < T - 1e-12:
+            t = np.append(t, T)
+        yield _samples_at(trajectory, camera, t)
+
+
+def plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0) -> dict[str, np.ndarray]:
+    """Fixed-rate samples of the trajectory and camera references (columns of samples.csv)."""
+    return _samples_at(trajectory, camera, trajectory.sample(rate_hz))
+
+
+def write_samples_csv(path, samples) -> Path:
+    """samples.csv from a dict of columns (``plan_samples``) or an iterable of such dicts
+    (``iter_plan_samples``, streamed)."""
+    chunks = [samples] if isinstance(samples, dict) else samples
+    return write_csv_chunks(path, SAMPLES_HEADER, ([c[k] for k in SAMPLES_HEADER] for c in chunks))
+
+
+# --------------------------------------------------------------------------- output sets
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Remove the hidden temporary folders of output sets in ``folder`` whose process is gone
+    (a run killed by SIGKILL or a power cut); returns what was removed."""
+    folder = Path(folder)
+    removed = []
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        name = p.name
+        if not (name.startswith(".") and _TMP_TAG in name):
+            continue
+        try:
+            pid = int(name.rsplit(_TMP_TAG, 1)[1].split("-", 1)[0])
+        except ValueError:
+            continue
+        if pid != os.getpid() and _pid_alive(pid):
+            continue  # another run in progress
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        removed.append(p)
+    return removed
+
+
+def _set_names(target: Path) -> set[str]:
+    """The names the output set in ``target`` owns: its manifest's, else the known outputs."""
+    names = set(KNOWN_OUTPUTS) | {MANIFEST}
+    try:
+        doc = json.loads((target / MANIFEST).read_text())
+        names |= {str(n).split("/", 1)[0] for n in doc.get("files", [])}
+    except (OSError, ValueError, AttributeError, TypeError):
+        pass
+    return names
+
+
+def _check_target(target: Path) -> None:
+    if target.is_symlink() or (target.exists() and not target.is_dir()):
+        raise OutputError("exists and is not a folder; give --out a new folder or one longtake wrote",
+                          file=str(target))
+    if not target.exists():
+        return
+    owned = _set_names(target)
+    foreign = sorted(p.name for p in target.iterdir()
+                     if p.name not in owned
+                     and not (p.name.startswith(".") and (p.name.endswith(".tmp") or ".partial." in p.name
+                                                          or _TMP_TAG in p.name)))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise OutputError(f"the folder holds files longtake did not write ({shown}); its outputs replace the "
+                          f"whole folder, so give --out a new folder or one longtake wrote", file=str(target))
+
+
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths in one atomic step (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    at_fdcwd = -100
+    rc = fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE)
+    return rc == 0
+
+
+def _files_of(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file() and p.name != MANIFEST)
+
+
+def _commit(tmp: Path, target: Path) -> None:
+    mode = 0o777 & ~_umask()
+    atomic_write_text(tmp / MANIFEST, json.dumps({"files": _files_of(tmp)}, indent=1))
+    os.chmod(tmp, mode)  # mkdtemp makes 0700; give the folder the usual mode
+    try:
+        os.rename(tmp, target)  # no set there yet (or an empty folder): one rename
+        return
+    except OSError:
+        if not target.is_dir():
+            raise
+    if _exchange(tmp, target):  # tmp now holds the old set
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
+    old = target.parent / f".{target.name}{_TMP_TAG}{os.getpid()}-old-{secrets.token_hex(4)}"
+    os.rename(target, old)  # between these two renames the set is absent, never mixed
+    os.rename(tmp, target)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def output_set(target: str | os.PathLike) -> Iterator[Path]:
+    """Write a command's outputs into a hidden temporary folder; put it in place as a whole.
+
+    Use::
+
+        with output_set("renders/outdoor_flight") as tmp:
+            write_metrics_json(tmp / "metrics.json", ...)   # every output under tmp
+        # here renders/outdoor_flight holds the complete new set, and nothing else
+
+    If the block raises (an error, Ctrl-C, or SIGTERM turned into Ctrl-C by the command line),
+    the temporary folder is removed and ``target`` is left as it was. Before the block runs,
+    hidden temporaries left in the parent folder by killed runs are removed, and a ``target``
+    holding files longtake did not write is refused (the whole folder is replaced).
+
+    Args:
+        target: the output folder; created with its parents if missing.
+
+    Yields:
+        The temporary folder (beside ``target``, hidden) to write the outputs into.
+
+    Raises:
+        OutputError: ``target`` is a file, or holds files of the user's.
+    """
+    target = Path(target)
+    _check_target(target)
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create the output folder: {e.strerror or e}", file=str(parent)) from None
+    remove_stale_temporaries(parent)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_TMP_TAG}{os.getpid()}-", dir=parent))
+    except OSError as e:
+        raise OutputError(f"cannot write in the output folder: {e.strerror or e}", file=str(parent)) from None
+    try:
+        try:
+            yield tmp
+            _commit(tmp, target)
+        except OSError as e:  # a full disk, a folder that vanished: the user's to fix
+            raise OutputError(f"cannot write the outputs: {e.strerror or e}", file=str(target)) from e
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

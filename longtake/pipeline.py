@@ -1,7 +1,10 @@
 """The run pipeline: scenario -> plan -> (flight, render, score) -> files under the output folder.
 
-``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan``; ``run_scenario`` (see
-``longtake.run``) serves ``longtake run``.
+``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan`` (:func:`plan_to` does both
+into an output set that appears whole or not at all); ``run_scenario`` (see ``longtake.run``)
+serves ``longtake run``. ``plan_scenario`` checks the scenario's budget twice: on the
+straight-line lower bound of the duration before planning, and on the planned duration before
+anything is sampled.
 """
 from __future__ import annotations
 
@@ -10,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.outputs import plan_samples, write_metrics_json, write_samples_csv, write_trajectory_json
+from longtake.budget import SAMPLES_RATE_HZ, RunShape, check_budget, duration_lower_bound, scenario_needs
+from longtake.errors import LongtakeError, leg_label
+from longtake.outputs import iter_plan_samples, output_set, write_metrics_json, write_samples_csv, write_trajectory_json
 from longtake.planning import plan_trajectory
 from longtake.planning.camera_reference import CameraReference, camera_reference, max_rates
 from longtake.scenario import Scenario
 
-__all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs"]
-
-SAMPLES_RATE_HZ = 50.0
+__all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs", "plan_to", "check_scenario_budget"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,16 +30,50 @@ class PlannedScenario:
     camera: CameraReference
 
 
-def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-                  progress: bool = False) -> PlannedScenario:
-    """Plan the trajectory (Sec. III) and its camera references (Sec. II).
+def check_scenario_budget(scenario: Scenario, run: RunShape | None = None) -> None:
+    """Refuse (:class:`~longtake.errors.BudgetError`) a scenario whose straight-line lower bound
+    of the duration already breaks its budget: before planning, and at ``check`` time."""
+    legs = duration_lower_bound(scenario.plan)
+    check_budget(scenario, scenario_needs(scenario, float(legs.sum()), run), lower_bound=True, legs=legs)
 
-    horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
-    restarts: a second start of the times of flight where the first leaves a leg far longer than
-    its first guess (``plan_trajectory``).
-    progress: a progress bar of the legs planned on stderr (shown only on a terminal; a
-    camera-rate re-plan starts it again, and says so).
+
+def _locate(err: LongtakeError, scenario: Scenario) -> LongtakeError:
+    """Name the file, and a leg as the user counts it (``leg 4 (W3 -> W4)``), in ``err``."""
+    field = None
+    if err.leg is not None:
+        field = leg_label(err.leg, [w.name for w in scenario.plan.waypoints])
+    return err.located(file=str(scenario.path) if scenario.path else None, field=field)
+
+
+def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
+                  progress: bool = False, run: RunShape | None = None) -> PlannedScenario:
+    """Plan the trajectory (Sec. III) and its camera references (Sec. II), within the budget.
+
+    Args:
+        scenario: the validated scenario.
+        horizon: overrides the scenario's receding waypoint horizon N_H (0 means the whole plan).
+        restarts: a second start of the times of flight where the first leaves a leg far longer
+            than its first guess (``plan_trajectory``).
+        progress: a progress bar of the legs planned on stderr (shown only on a terminal; a
+            camera-rate re-plan starts it again, and says so).
+        run: the run this plan is for (its flight and video count in the budget), or None.
+
+    Returns:
+        The plan and its camera references.
+
+    Raises:
+        BudgetError: the plan needs more than ``scenario.budget`` allows.
+        PlanError: no feasible plan (the message names the leg as the user counts it).
     """
+    try:
+        return _plan_scenario(scenario, horizon, restarts=restarts, progress=progress, run=run)
+    except LongtakeError as e:
+        raise _locate(e, scenario)
+
+
+def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, progress: bool,
+                   run: RunShape | None) -> PlannedScenario:
+    check_scenario_budget(scenario, run)
     plan = scenario.plan
     kw = {"restarts": bool(restarts)}
     if horizon is not None:
@@ -64,6 +101,8 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
     finally:
         if bar is not None:
             bar.close()
+    durations = np.asarray(result.trajectory.durations, dtype=float)
+    check_budget(scenario, scenario_needs(scenario, float(result.trajectory.duration), run), legs=durations)
     cam = camera_reference(plan, result.trajectory)
     return PlannedScenario(scenario, result, cam)
 
@@ -119,7 +158,7 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
-    write_samples_csv(out_dir / "samples.csv", plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
+    write_samples_csv(out_dir / "samples.csv", iter_plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
     metrics = {"scenario": planned.scenario.name, "plan": plan_metrics(planned)}
     if plot:
         from longtake.report import plot_plan
@@ -127,3 +166,21 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
         plot_plan(out_dir / "plan.png", planned.result, planned.camera)
     write_metrics_json(out_dir / "metrics.json", metrics)
     return metrics
+
+
+def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
+            plot: bool = True, progress: bool = False) -> tuple[PlannedScenario, dict]:
+    """``longtake plan``: plan ``scenario`` and write its outputs into ``out_dir`` as one set.
+
+    The folder is checked first (an :class:`~longtake.errors.OutputError` before any planning
+    when it holds files of the user's); the outputs are written into a hidden temporary folder
+    beside it and put in place whole when all are written (``longtake.outputs.output_set``):
+    on an error or an interrupt nothing appears under ``out_dir``.
+
+    Returns:
+        The plan and its metrics (the metrics.json object).
+    """
+    with output_set(out_dir) as tmp:
+        planned = plan_scenario(scenario, horizon, restarts=restarts, progress=progress)
+        metrics = write_plan_outputs(tmp, planned, plot=plot)
+    return planned, metrics

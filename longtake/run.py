@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.errors import LongtakeError
+from longtake.errors import EXIT_RUN_FAILED, LongtakeError
 from longtake.outputs import FLIGHT_HEADER, write_csv, write_metrics_json
 from longtake.pipeline import PlannedScenario, plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import AngleMode
@@ -41,6 +41,8 @@ CONTROLLER_VARIANTS = {"foh_mpc": "foh", "zoh_mpc": "zoh", "full_rate_mpc": "ful
 
 class FlightFailed(LongtakeError):
     """The simulated flight diverged or crashed; what was logged before is kept on disk."""
+
+    exit_code = EXIT_RUN_FAILED
 
 
 @dataclasses.dataclass(frozen=True)

@@ -434,23 +434,30 @@ def camera_reference(plan: FlightPlan, trajectory: PiecewisePolynomial) -> Camer
     )
 
 
+#: most samples of a tangent or POI leg's rate in :func:`max_rates` (a leg of 200 s at 100 Hz)
+MAX_RATE_SAMPLES = 20_001
+
+
 def max_rates(ref: CameraReference, rate_hz: float = 100.0, per_axis: bool = False) -> np.ndarray:
     """Largest camera rate on each leg [rad/s]: (N,) ``max(|psi'|, |theta'|)``, or (N, 2) per axis.
 
     Exact on constant, ramp and smooth legs (ends and the vertex of the cubic's rate); sampled
-    at ``rate_hz`` (at least 64 samples and both ends) on tangent and POI legs.
+    at ``rate_hz`` (at least 64 samples and both ends, at most ``MAX_RATE_SAMPLES`` a leg, so
+    that nothing is allocated by the plan's duration) on tangent and POI legs.
     """
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
     out = np.zeros((ref.n_legs, 2))
     for i in range(ref.n_legs):
         t0, t1 = float(ref.knots[i]), float(ref.knots[i + 1])
-        ts = np.linspace(t0, t1, max(64, int(math.ceil((t1 - t0) * rate_hz)) + 1))
+        n = min(max(64.0, math.ceil((t1 - t0) * rate_hz) + 1.0), MAX_RATE_SAMPLES)
+        ts = None
         for a, pieces in enumerate((ref.heading_pieces, ref.elevation_pieces)):
             p = pieces[i]
             if isinstance(p, _Poly):
                 out[i, a] = p.max_abs_rate(t0, t1)
             else:
+                ts = np.linspace(t0, t1, int(n)) if ts is None else ts
                 out[i, a] = float(np.max(np.abs(p.eval(ts, 1))))
     return out if per_axis else out.max(axis=1)
 

@@ -12,6 +12,8 @@ from enum import Enum
 
 import numpy as np
 
+from ..errors import LongtakeError
+
 __all__ = [
     "WaypointType",
     "AngleMode",
@@ -23,7 +25,7 @@ __all__ = [
 ]
 
 
-class PlanError(ValueError):
+class PlanError(LongtakeError, ValueError):
     """A flight plan that cannot be planned as given (the message says which field and why)."""
 
 

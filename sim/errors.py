@@ -3,10 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import EXIT_RUN_FAILED, LongtakeError
+
 __all__ = ["FlightError", "RateError"]
 
 
-class FlightError(RuntimeError):
+class FlightError(LongtakeError, RuntimeError):
     """A flight diverged or crashed: NaN state, ground/obstacle contact, or attitude beyond 90 deg.
 
     Attributes:
@@ -16,6 +18,8 @@ class FlightError(RuntimeError):
         detail: what happened, in words.
         log: the partial flight log recorded up to the fault (set by the flight loop), or None.
     """
+
+    exit_code = EXIT_RUN_FAILED
 
     def __init__(self, kind: str, t: float, position, detail: str) -> None:
         self.kind = kind
@@ -28,5 +32,5 @@ class FlightError(RuntimeError):
                          f"({x:.3f}, {y:.3f}, {z:.3f}) m: {kind}: {detail}")
 
 
-class RateError(ValueError):
+class RateError(LongtakeError, ValueError):
     """A period is not a whole multiple of the step it is built on."""

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..errors import LongtakeError
+
 __all__ = [
     "GimbalError",
     "GimbalLimits",
@@ -40,7 +42,7 @@ __all__ = [
 ]
 
 
-class GimbalError(ValueError):
+class GimbalError(LongtakeError, ValueError):
     """A virtual gimbal that cannot be built: unknown camera or body, or a camera not in fixed mode."""
 
 

@@ -28,6 +28,8 @@ import math
 import os
 from fractions import Fraction
 
+from ..errors import LongtakeError
+
 __all__ = [
     "RenderBackendError",
     "ensure_gl_backend",
@@ -42,7 +44,7 @@ _BACKENDS = {
 }
 
 
-class RenderBackendError(RuntimeError):
+class RenderBackendError(LongtakeError, RuntimeError):
     """No usable off-screen OpenGL backend; the message names the system package to install."""
 
 

@@ -17,13 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import EXIT_RUN_FAILED, LongtakeError
+
 __all__ = ["VideoError", "VideoWriter", "read_video"]
 
 _STOP = object()
 
 
-class VideoError(RuntimeError):
+class VideoError(LongtakeError, RuntimeError):
     """The video cannot be written: bad size or frame, or ffmpeg failed (its message included)."""
+
+    exit_code = EXIT_RUN_FAILED
 
 
 class VideoWriter:

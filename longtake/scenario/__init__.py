@@ -33,6 +33,7 @@ from .parser import parse_scenario
 from .specs import (
     CONTROLLERS,
     EXPECT_METRICS,
+    BudgetSpec,
     CameraControlSpec,
     ExpectSpec,
     RenderSpec,
@@ -48,6 +49,7 @@ __all__ = [
     "SimSpec",
     "CameraControlSpec",
     "ExpectSpec",
+    "BudgetSpec",
     "CONTROLLERS",
     "EXPECT_METRICS",
     "load_scenario",

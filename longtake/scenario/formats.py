@@ -9,6 +9,7 @@ that module from ``__init__.py``.
 """
 from __future__ import annotations
 
+import codecs
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -16,8 +17,9 @@ from typing import Callable
 from ..errors import ScenarioError
 from .parser import parse_scenario
 from .specs import Scenario
+from .yaml_loader import MAX_BYTES
 
-__all__ = ["InputFormat", "register_format", "input_formats", "load_scenario", "load_yaml_scenario"]
+__all__ = ["InputFormat", "register_format", "input_formats", "load_scenario", "load_yaml_scenario", "decode_text"]
 
 
 @dataclass(frozen=True)
@@ -58,14 +60,34 @@ def input_formats() -> tuple[InputFormat, ...]:
     return tuple(_FORMATS)
 
 
+_BOMS = (
+    (codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),
+    (codecs.BOM_UTF16_LE, "UTF-16"), (codecs.BOM_UTF16_BE, "UTF-16"),
+)
+
+
+def decode_text(data: bytes, file: str) -> str:
+    """The text of a UTF-8 file (a UTF-8 byte-order mark is dropped); other encodings are refused
+    in one line naming the line of the first bad byte."""
+    for bom, name in _BOMS:
+        if data.startswith(bom):
+            raise ScenarioError(f"the file is {name} (it starts with a byte-order mark); save it as UTF-8",
+                                file=file, field="line 1")
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise ScenarioError(f"byte 0x{data[e.start]:02x} at column {column} is not UTF-8; save the file as UTF-8",
+                            file=file, field=f"line {line}") from None
+
+
 def load_yaml_scenario(path: Path, data: bytes) -> Scenario:
     """The scenario format (DESIGN.md "Scenario file"): UTF-8 YAML."""
     file = str(path)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise ScenarioError(f"cannot read the file: {e}", file=file) from None
-    return parse_scenario(text, file=file, base_dir=Path(path).parent)
+    return parse_scenario(decode_text(data, file), file=file, base_dir=Path(path).parent)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -87,9 +109,12 @@ def load_scenario(path: str | Path) -> Scenario:
     if not p.is_file():
         raise ScenarioError("not a file", file=file)
     try:
+        size = p.stat().st_size
+        if size > MAX_BYTES:
+            raise ScenarioError(f"the file holds {size:,} bytes; a scenario file is at most {MAX_BYTES:,}", file=file)
         data = p.read_bytes()
     except OSError as e:
-        raise ScenarioError(f"cannot read the file: {e}", file=file) from None
+        raise ScenarioError(f"cannot read the file: {e.strerror or e}", file=file) from None
     for fmt in _FORMATS:
         if fmt.detect(Path(file), data):
             return fmt.load(Path(file), data)

@@ -21,7 +21,7 @@ from .reader import Reader
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
-from .specs import CONTROLLERS, CameraControlSpec, ExpectSpec, RenderSpec, Scenario, SimSpec, WindSpec
+from .specs import CONTROLLERS, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario, SimSpec, WindSpec
 from .yaml_loader import load_yaml
 
 __all__ = ["ScenarioParser", "parse_scenario"]
@@ -29,7 +29,7 @@ __all__ = ["ScenarioParser", "parse_scenario"]
 
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
-    "seed", "render", "sim", "camera_control", "expect", "smooth_transition",
+    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "budget",
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
@@ -54,6 +54,34 @@ SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
+BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
+
+# Physical ranges of the numeric fields, in the file's units: what a quadcopter and its camera
+# can do, wide enough for any real plan, narrow enough that the planner's arithmetic stays finite
+# and a plan's size stays bounded (the budget, ``budget:``, bounds the rest after planning).
+#: every waypoint and POI lies within this distance of the first waypoint, and the first within
+#: it of the origin [m]
+WORLD_RADIUS_M = 100_000.0
+#: speeds (reference speeds, speed/climb/descent limits) [m/s]
+SPEED_RANGE = (0.01, 100.0)
+#: acc_max [m/s^2]
+ACC_RANGE = (0.01, 100.0)
+#: jerk_max [m/s^3]
+JERK_RANGE = (0.01, 10_000.0)
+#: drag lambda [1/s]
+DRAG_MAX = 10.0
+#: camera_rate_max_deg [deg/s]
+CAMERA_RATE_RANGE_DEG = (1e-3, 3600.0)
+#: camera angles (heading, ramps' ends, the start's heading) [deg]: ten turns either way
+ANGLE_MAX_DEG = 3600.0
+#: autonext radius and corridor radius [m]
+RADIUS_RANGE_M = (0.01, WORLD_RADIUS_M)
+#: mean wind and gust intensity [m/s]
+WIND_MAX = 50.0
+#: most waypoints in one plan
+WAYPOINTS_MAX = 10_000
+#: seeds: what a numpy Generator takes without a second thought
+SEED_MAX = 2**63 - 1
 
 
 class ScenarioParser:
@@ -72,7 +100,25 @@ class ScenarioParser:
         except ScenarioError as e:
             raise ScenarioError(e.message, file=self.file, field=e.field or path) from None
 
+    def _position(self, node: Any, path: str, origin: np.ndarray | None) -> np.ndarray:
+        """A position [m] within ``WORLD_RADIUS_M`` of ``origin`` (the first waypoint; None: of (0, 0, 0))."""
+        p = self.r.vec3(node, path)
+        ref = np.zeros(3) if origin is None else origin
+        d = math.hypot(*(float(a) - float(b) for a, b in zip(p, ref)))  # Python floats: no overflow warning
+        if not d <= WORLD_RADIUS_M:
+            whom = "the origin (0, 0, 0)" if origin is None else "the first waypoint"
+            raise self.r.error(path, f"lies {d:.4g} m from {whom}; the world is {WORLD_RADIUS_M / 1000:g} km in "
+                                     f"radius around the first waypoint (a typo in a coordinate?)")
+        return p
+
     # -- sections -----------------------------------------------------------
+    def budget(self, node: Any) -> BudgetSpec:
+        if node is None:
+            return BudgetSpec()
+        m = self.r.mapping(node, "budget", BUDGET_KEYS)
+        kw = {k: self.r.integer(v, f"budget.{k}", ge=1, le=2**53, what="a whole number") for k, v in m.items()}
+        return self._wrap("budget", BudgetSpec, **kw)
+
     def limits(self, node: Any) -> Limits:
         if node is None:
             return Limits()
@@ -81,32 +127,37 @@ class ScenarioParser:
         for key, v in m.items():
             path = f"limits.{key}"
             if key == "drag":
-                kw["drag"] = self.r.number(v, path, ge=0.0, unit="1/s")
+                kw["drag"] = self.r.number(v, path, ge=0.0, le=DRAG_MAX, unit="1/s")
             elif key == "camera_rate_max_deg":
-                kw["camera_rate_max"] = math.radians(self.r.number(v, path, gt=0.0, unit="deg/s"))
+                lo, hi = CAMERA_RATE_RANGE_DEG
+                kw["camera_rate_max"] = math.radians(self.r.number(v, path, ge=lo, le=hi, unit="deg/s"))
+            elif key == "acc_max":
+                kw[key] = self.r.number(v, path, ge=ACC_RANGE[0], le=ACC_RANGE[1], unit="m/s^2")
+            elif key == "jerk_max":
+                kw[key] = self.r.number(v, path, ge=JERK_RANGE[0], le=JERK_RANGE[1], unit="m/s^3")
             else:
-                kw[key] = self.r.number(v, path, gt=0.0)
+                kw[key] = self.r.number(v, path, ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
         return self._wrap("limits", Limits, **kw)
 
     def wind(self, node: Any, seed: int) -> WindSpec:
         if node is None:
             return WindSpec(seed=seed)
         if isinstance(node, list):
-            return self._wrap("wind", WindSpec, mean=self.r.vec3(node, "wind", unit="m/s"), seed=seed)
+            return self._wrap("wind", WindSpec, mean=self.r.vec3(node, "wind", unit="m/s", bound=WIND_MAX), seed=seed)
         if not isinstance(node, dict):
             raise self.r.error(
                 "wind", f"expected a mean wind [x, y, z] [m/s] or a mapping {{mean: [..], gusts: {{..}}}}, got {_show(node)}"
             )
         m = self.r.mapping(node, "wind", WIND_KEYS)
-        mean = self.r.vec3(m["mean"], "wind.mean", unit="m/s") if "mean" in m else np.zeros(3)
+        mean = self.r.vec3(m["mean"], "wind.mean", unit="m/s", bound=WIND_MAX) if "mean" in m else np.zeros(3)
         kw: dict[str, Any] = {"mean": mean, "seed": seed}
         if m.get("gusts") is not None:
             g = self.r.mapping(m["gusts"], "wind.gusts", GUST_KEYS, required=("intensity",))
-            kw["gust_intensity"] = self.r.number(g["intensity"], "wind.gusts.intensity", ge=0.0, unit="m/s")
+            kw["gust_intensity"] = self.r.number(g["intensity"], "wind.gusts.intensity", ge=0.0, le=WIND_MAX, unit="m/s")
             if "time_constant_s" in g:
-                kw["gust_time_constant"] = self.r.number(g["time_constant_s"], "wind.gusts.time_constant_s", gt=0.0, unit="s")
+                kw["gust_time_constant"] = self.r.number(g["time_constant_s"], "wind.gusts.time_constant_s", ge=0.01, le=3600.0, unit="s")
             if "seed" in g:
-                kw["seed"] = self.r.integer(g["seed"], "wind.gusts.seed", ge=0)
+                kw["seed"] = self.r.integer(g["seed"], "wind.gusts.seed", ge=0, le=SEED_MAX)
         return self._wrap("wind", WindSpec, **kw)
 
     def pois(self, node: Any) -> dict[str, np.ndarray]:
@@ -118,6 +169,8 @@ class ScenarioParser:
         for name, pos in node.items():
             if not isinstance(name, str) or not name.strip():
                 raise self.r.error("pois", f"a POI name must be a text, got {_show(name)}")
+            if len(name) > 200 or "\n" in name:
+                raise self.r.error("pois", f"a POI name must be one line of at most 200 characters, got {_show(name)}")
             v = self.r.vec3(pos, f"pois.{name}")
             v.setflags(write=False)
             out[name] = v
@@ -157,7 +210,7 @@ class ScenarioParser:
             p = _join(path, key)
             if axis == "elevation":
                 return math.radians(self.r.number(node[key], p, ge=-90.0, le=90.0, unit="deg"))
-            return math.radians(self.r.number(node[key], p, unit="deg"))
+            return math.radians(self.r.number(node[key], p, ge=-ANGLE_MAX_DEG, le=ANGLE_MAX_DEG, unit="deg"))
 
         if mode == "constant":
             return AngleBehaviour(AngleMode.CONSTANT, value=deg("deg"))
@@ -190,6 +243,9 @@ class ScenarioParser:
             raise self.r.error(
                 "waypoints", f"a flight plan needs at least 2 waypoints (the start W0 and one to reach), got {len(node)}"
             )
+        if len(node) > WAYPOINTS_MAX:
+            raise self.r.error("waypoints", f"at most {WAYPOINTS_MAX:,} waypoints in one plan, got {len(node):,}; "
+                                            f"split the flight into several scenarios")
         out: list[Waypoint] = []
         names: dict[str, int] = {}
         heading0 = elevation0 = 0.0
@@ -200,7 +256,7 @@ class ScenarioParser:
             if name in names:
                 raise self.r.error(f"{path}.name", f"{name!r} is already the name of waypoints[{names[name]}]")
             names[name] = i
-            pos = self.r.vec3(m["position"], f"{path}.position")
+            pos = self._position(m["position"], f"{path}.position", out[0].position if out else None)
             tnode = m.get("type", "stop")
             types = [t.value for t in WaypointType]
             if not isinstance(tnode, str) or tnode not in types:
@@ -218,7 +274,8 @@ class ScenarioParser:
                             "waypoint at the end of each leg (W0 takes heading_deg and elevation_deg)",
                         )
                 if "heading_deg" in m:
-                    heading0 = math.radians(self.r.number(m["heading_deg"], f"{path}.heading_deg", unit="deg"))
+                    heading0 = math.radians(self.r.number(m["heading_deg"], f"{path}.heading_deg",
+                                                          ge=-ANGLE_MAX_DEG, le=ANGLE_MAX_DEG, unit="deg"))
                 if "elevation_deg" in m:
                     elevation0 = math.radians(
                         self.r.number(m["elevation_deg"], f"{path}.elevation_deg", ge=-90.0, le=90.0, unit="deg")
@@ -247,15 +304,18 @@ class ScenarioParser:
                 self.r.number(r, f"{path}.radius", unit="m")
                 if not r > 0:
                     raise self.r.error(f"{path}.radius", f"an autonext waypoint needs a radius > 0, got {_show(r)}")
-                radius = float(r)
+                radius = self.r.number(r, f"{path}.radius", ge=RADIUS_RANGE_M[0], le=RADIUS_RANGE_M[1], unit="m")
             elif "radius" in m:
                 raise self.r.error(
                     f"{path}.radius", f"only autonext waypoints take a radius (this one is {wtype.value}); set type: autonext or remove it"
                 )
             if "speed" not in m:
                 raise self.r.error(f"{path}.speed", "required, missing: the reference speed [m/s] on the leg reaching this waypoint")
-            speed = self.r.number(m["speed"], f"{path}.speed", gt=0.0, unit="m/s")
-            corridor = self.r.number(m["corridor"], f"{path}.corridor", gt=0.0, unit="m") if m.get("corridor") is not None else None
+            speed = self.r.number(m["speed"], f"{path}.speed", ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
+            corridor = None
+            if m.get("corridor") is not None:
+                corridor = self.r.number(m["corridor"], f"{path}.corridor", ge=RADIUS_RANGE_M[0], le=RADIUS_RANGE_M[1],
+                                         unit="m")
             heading = self.angle(m["heading"], f"{path}.heading", "heading", pois) if "heading" in m else AngleBehaviour(AngleMode.SMOOTH)
             elevation = (
                 self.angle(m["elevation"], f"{path}.elevation", "elevation", pois) if "elevation" in m else AngleBehaviour(AngleMode.SMOOTH)
@@ -275,9 +335,9 @@ class ScenarioParser:
         kw: dict[str, Any] = {}
         for key in ("width", "height"):
             if key in m:
-                kw[key] = self.r.integer(m[key], f"render.{key}", ge=16, what="a whole number of pixels")
+                kw[key] = self.r.integer(m[key], f"render.{key}", ge=16, le=7680, what="a whole number of pixels")
         if "fps" in m:
-            kw["fps"] = self.r.integer(m["fps"], "render.fps", ge=1, what="a whole number of frames per second")
+            kw["fps"] = self.r.integer(m["fps"], "render.fps", ge=1, le=240, what="a whole number of frames per second")
         for key in ("quality", "enabled"):
             if key in m:
                 kw[key] = self.r.boolean(m[key], f"render.{key}")
@@ -290,18 +350,20 @@ class ScenarioParser:
         kw = {}
         for key, v in m.items():
             if key == "mass_error":
-                kw[key] = self.r.number(v, f"sim.{key}")
+                kw[key] = self.r.number(v, f"sim.{key}", gt=-0.5, le=0.49)
             elif key == "sensor_noise":
                 n = self.r.mapping(v, "sim.sensor_noise", NOISE_KEYS)
                 units = {"position_m": ("position", "m", 1.0), "velocity_m_s": ("velocity", "m/s", 1.0),
                          "attitude_deg": ("attitude", "deg", math.pi / 180), "rate_deg_s": ("rate", "deg/s", math.pi / 180)}
-                nk = {units[k][0]: self.r.number(x, f"sim.sensor_noise.{k}", ge=0.0, unit=units[k][1]) * units[k][2]
-                      for k, x in n.items()}
+                caps = {"position_m": 100.0, "velocity_m_s": 100.0, "attitude_deg": 90.0, "rate_deg_s": 3600.0}
+                nk = {units[k][0]: self.r.number(x, f"sim.sensor_noise.{k}", ge=0.0, le=caps[k], unit=units[k][1])
+                      * units[k][2] for k, x in n.items()}
                 kw[key] = SensorNoise(**nk)  # each value checked >= 0 just above
             elif key == "duration_margin_s":
-                kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, unit="s")
+                kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, le=3600.0, unit="s")
             else:
-                kw[key] = self.r.number(v, f"sim.{key}", gt=0.0, unit="s")
+                lo = 1e-5 if key == "physics_dt" else 1e-4
+                kw[key] = self.r.number(v, f"sim.{key}", ge=lo, le=10.0, unit="s")
         return self._wrap("sim", SimSpec, **kw)
 
     def camera(self, node: Any) -> CameraControlSpec:
@@ -325,7 +387,7 @@ class ScenarioParser:
             kw["tuning"] = p
         if "reference_filter_hz" in m:
             kw["reference_filter_hz"] = self.r.number(m["reference_filter_hz"], "camera_control.reference_filter_hz",
-                                                      ge=0.0, unit="Hz")
+                                                      ge=0.0, le=1000.0, unit="Hz")
         return self._wrap("camera_control", CameraControlSpec, **kw)
 
     def expect(self, node: Any) -> ExpectSpec:
@@ -344,12 +406,14 @@ class ScenarioParser:
         description = "" if top.get("description") is None else str(top["description"])
         if "description" in top and not isinstance(top["description"], str):
             raise self.r.error("description", f"expected a text, got {_show(top['description'])}")
-        seed = self.r.integer(top["seed"], "seed", ge=0) if "seed" in top else 0
+        if len(description) > 10_000:
+            raise self.r.error("description", f"expected a text of at most 10,000 characters, got {len(description):,}")
+        seed = self.r.integer(top["seed"], "seed", ge=0, le=SEED_MAX) if "seed" in top else 0
         limits = self.limits(top.get("limits"))
         wind = self.wind(top.get("wind"), seed)
         horizon = None
         if top.get("horizon") is not None:
-            horizon = self.r.integer(top["horizon"], "horizon", ge=1, what="an integer number of waypoints")
+            horizon = self.r.integer(top["horizon"], "horizon", ge=1, le=WAYPOINTS_MAX, what="an integer number of waypoints")
         smooth_order = 5
         if "smooth_transition" in top:
             st = top["smooth_transition"]
@@ -358,6 +422,8 @@ class ScenarioParser:
             smooth_order = SMOOTH_TRANSITIONS[st]
         pois = self.pois(top.get("pois"))
         wps, h0, e0 = self.waypoints(top.get("waypoints"), pois)
+        for pname, ppos in pois.items():
+            self._position(ppos.tolist(), f"pois.{pname}", wps[0].position)
         plan = self._wrap(
             "waypoints", FlightPlan, waypoints=tuple(wps), limits=limits, wind=wind.mean, horizon=horizon,
             pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
@@ -373,6 +439,7 @@ class ScenarioParser:
             sim=self.sim(top.get("sim")),
             camera=self.camera(top.get("camera_control")),
             expect=self.expect(top.get("expect")),
+            budget=self.budget(top.get("budget")),
         )
 
 

@@ -29,6 +29,7 @@ __all__ = [
     "SimSpec",
     "CameraControlSpec",
     "ExpectSpec",
+    "BudgetSpec",
     "CONTROLLERS",
     "EXPECT_METRICS",
 ]
@@ -234,6 +235,31 @@ class ExpectSpec:
 
 
 @dataclass(frozen=True)
+class BudgetSpec:
+    """What one plan or run may cost (YAML ``budget:``; ``--budget KEY=N`` on the command line).
+
+    Checked before anything is sampled, simulated or written (``longtake.budget``); the defaults
+    are what a laptop survives: about an hour of flight, a few hundred MB of files.
+
+    samples_max: rows of any one CSV (samples.csv at 50 Hz, flight.csv at 1 / T_S).
+    frames_max: frames of the onboard video.
+    physics_steps_max: MuJoCo steps of the flight.
+    bytes_max: bytes the outputs take on disk, and the flight log in memory, together (estimated).
+    """
+
+    samples_max: int = 1_000_000
+    frames_max: int = 120_000
+    physics_steps_max: int = 5_000_000
+    bytes_max: int = 2 * 1024**3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ScenarioError(f"must be a whole number >= 1, got {v!r}", field=f"budget.{f.name}")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians."""
 
@@ -247,6 +273,7 @@ class Scenario:
     sim: SimSpec
     camera: CameraControlSpec
     expect: ExpectSpec
+    budget: BudgetSpec = field(default_factory=BudgetSpec)
 
     @property
     def pois(self) -> dict[str, np.ndarray]:

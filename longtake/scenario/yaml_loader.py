@@ -1,4 +1,12 @@
-"""The YAML loader of scenario files: safe, strict about duplicate keys, YAML 1.2 floats."""
+"""The YAML loader of scenario files: safe, bounded, strict about duplicate keys, YAML 1.2 floats.
+
+Bounded: before a document is built, its event stream (libyaml's parser, no recursion) is
+scanned once and refused, in one line naming the line, when it nests deeper than
+``MAX_DEPTH``, would expand through aliases to more than ``MAX_NODES`` values (an alias bomb),
+or holds more than one document; an integer too long to fit a float is kept as a
+:class:`HugeInteger` for the typed reader to refuse with its field path. The C loader of
+libyaml (``yaml.CSafeLoader``) is used where PyYAML has it, the pure-Python one elsewhere.
+"""
 from __future__ import annotations
 
 import re
@@ -8,10 +16,31 @@ import yaml
 
 from ..errors import ScenarioError
 
-__all__ = ["load_yaml"]
+__all__ = ["load_yaml", "HugeInteger", "MAX_DEPTH", "MAX_NODES", "MAX_BYTES"]
+
+#: deepest nesting of lists and mappings a scenario may use (a scenario needs 4)
+MAX_DEPTH = 64
+#: most values a document may expand to, aliases expanded (a 10,000-waypoint plan: ~200,000)
+MAX_NODES = 2_000_000
+#: largest scenario file read [bytes]
+MAX_BYTES = 64 * 1024 * 1024
+#: integers with more digits than this cannot fit a float (1.8e308): kept as HugeInteger
+_MAX_INT_CHARS = 330
+
+_BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
-class _Loader(yaml.SafeLoader):
+class HugeInteger:
+    """An integer of the file too long to fit a float; the reader refuses it naming the field."""
+
+    def __init__(self, text: str) -> None:
+        self.digits = sum(c.isdigit() for c in text)
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
+
+
+class _Loader(_BaseLoader):
     """Safe loader that rejects duplicate keys and reads ``1e-3`` as a float (YAML 1.2 style)."""
 
 
@@ -49,6 +78,63 @@ def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = Fal
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+def _construct_int(loader: _Loader, node: yaml.ScalarNode):
+    if len(node.value) > _MAX_INT_CHARS:
+        return HugeInteger(node.value)
+    try:
+        return yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
+    except ValueError as e:  # int()'s own digit limit, or a malformed sexagesimal number
+        raise yaml.constructor.ConstructorError(None, None, f"cannot read the integer: {e}", node.start_mark)
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _mark_locus(mark) -> str | None:
+    return None if mark is None else f"line {mark.line + 1}"
+
+
+def _scan(text: str, file: str) -> None:
+    """Refuse, before building anything, a stream nested too deep, expanding too far, or of
+    several documents (see the module docstring)."""
+    depth = 0
+    docs = 0
+    stack: list[list] = [[0, None]]  # per open collection: [expanded size, anchor]
+    sizes: dict[str, int] = {}
+    for ev in yaml.parse(text, Loader=_Loader):
+        if isinstance(ev, yaml.DocumentStartEvent):
+            docs += 1
+            if docs > 1:
+                raise ScenarioError("holds more than one YAML document (a '---' starts another here); "
+                                    "a scenario file is one document", file=file, field=_mark_locus(ev.start_mark))
+        elif isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise ScenarioError(f"lists and mappings nested more than {MAX_DEPTH} deep; a scenario needs "
+                                    f"4 levels", file=file, field=_mark_locus(ev.start_mark))
+            stack.append([1, ev.anchor])
+        elif isinstance(ev, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            depth -= 1
+            size, anchor = stack.pop()
+            if anchor is not None:
+                sizes[anchor] = size
+            stack[-1][0] += size
+        elif isinstance(ev, (yaml.ScalarEvent, yaml.AliasEvent)):
+            if isinstance(ev, yaml.AliasEvent):
+                size = sizes.get(ev.anchor, 1)
+            else:
+                size = 1
+                if ev.anchor is not None:
+                    sizes[ev.anchor] = 1
+            stack[-1][0] += size
+        else:
+            continue
+        if sum(s for s, _ in stack) > MAX_NODES:
+            raise ScenarioError(f"expands to more than {MAX_NODES:,} values (aliases repeat what their "
+                                f"anchor holds); write the scenario without nested aliases",
+                                file=file, field=_mark_locus(ev.start_mark))
+
+
 def _yaml_error(file: str, exc: yaml.YAMLError) -> ScenarioError:
     mark = getattr(exc, "problem_mark", None)
     problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
@@ -62,6 +148,7 @@ def _yaml_error(file: str, exc: yaml.YAMLError) -> ScenarioError:
 def load_yaml(text: str, file: str) -> Any:
     """Parse ``text`` into plain Python values; a syntax error is a ScenarioError naming ``file``."""
     try:
+        _scan(text, file)
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
     except yaml.YAMLError as e:
         raise _yaml_error(file, e) from None
