@@ -33,6 +33,7 @@ from .errors import (
     EXIT_USER_ERROR,
     LongtakeError,
 )
+from .sweep.command import add_sweep_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR", "EXIT_RUN_FAILED",
            "EXIT_EXPECT_FAILED", "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED"]
@@ -376,6 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_command(sub)
     add_run_command(sub)
     add_tune_command(sub)
+    add_sweep_command(sub)
     return parser
 
 
