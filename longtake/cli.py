@@ -354,8 +354,15 @@ def _debug_parent() -> argparse.ArgumentParser:
     return p
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a usage error on one line (``longtake plan: --horizon: ... (see --help)``)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USER_ERROR, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="longtake",
         description="Autonomous aerial long takes: plan, fly and film cinematographic flight plans in MuJoCo.",
         epilog="Exit codes: 0 ok, 1 an expect: bound failed (run --strict), 2 bad input or an infeasible plan, "

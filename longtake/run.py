@@ -130,21 +130,21 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
             flown are still written, as a whole set).
         BudgetError: the run needs more samples, steps, frames or bytes than the budget allows.
     """
-    from longtake.flight_score import flight_csv
-
     out_dir = Path(out_dir)
     fo = flight_options(scn, options)
     shape = RunShape(video=fo.video, fps=fo.fps, width=fo.width, height=fo.height)
     with output_set(out_dir) as tmp:
-        metrics, planned, plot_log, failure = _run_into(tmp, scn, options, shape, flight_csv)
+        metrics, planned, plot_log, failure = _run_into(tmp, scn, options, shape)
     if failure is not None:
         raise FlightFailed(f"flight failed: {failure} (flight.csv and metrics.json hold what was flown)",
                            file=str(scn.path) if scn.path else None) from failure
     return RunResult(metrics, out_dir, planned, plot_log)
 
 
-def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape, flight_csv):
+def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape):
     """build -> fly -> score -> write into ``out_dir`` (the output set's temporary folder)."""
+    from longtake.flight_score import flight_csv
+
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))

@@ -12,6 +12,7 @@ import itertools
 
 import numpy as np
 
+from .flight_plan import PlanError
 from .polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
 
 __all__ = ["ball_polyhedron", "corridor_excursions", "orthonormal_pair"]
@@ -39,7 +40,7 @@ def _ball_normals(n_faces: int) -> np.ndarray:
     elif n_faces == 26:
         normals = by_kind[1] + by_kind[3] + by_kind[2]
     else:
-        raise ValueError(f"ball_faces must be 6, 14 or 26, got {n_faces}")
+        raise PlanError(f"ball_faces must be 6, 14 or 26, got {n_faces}")
     return np.array(normals)
 
 

@@ -78,10 +78,15 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
                            speed_limits=speed_limits[first:last], **problem_options)
     solver = MinJerkSolver(pr)
     sl = slice(first, last)
-    tof = optimise_times_of_flight(
-        pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
-        camera_durations=None if camera_durations is None else camera_durations[sl],
-        initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
+    try:
+        tof = optimise_times_of_flight(
+            pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
+            camera_durations=None if camera_durations is None else camera_durations[sl],
+            initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
+    except PlanError as e:  # the window's leg index -> the plan's
+        if e.leg is not None:
+            e.leg += first
+        raise
     return tof, solver
 
 

@@ -300,6 +300,10 @@ def optimise_times_of_flight_parts(
             try:
                 requests[p] = list(searches[p].send(results[p]))
                 results[p] = []
+            except PlanError as e:  # the part's leg index -> the problem's
+                if e.leg is not None:
+                    e.leg += a
+                raise
             except StopIteration as stop:
                 done[p] = stop.value
                 requests[p] = []
@@ -496,8 +500,11 @@ def _search(
         sol, r, rmax = yield from evaluate(dt)
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
-        raise PlanError(f"times of flight: no feasible durations found (leg {worst} of the window keeps "
-                        f"{CONSTRAINT_NAMES[int(np.argmax(r[worst]))]} at {rmax[worst]:.3f} of its bound)")
+        # ``leg`` is the problem's own index: plan_window and the lockstep parts add their first
+        # leg, and the glue names it as the user counts it (``leg 4 (W3 -> W4)``)
+        raise PlanError(f"no feasible times of flight: the {CONSTRAINT_NAMES[int(np.argmax(r[worst]))]} stays at "
+                        f"{rmax[worst]:.4g} times its bound however the legs are timed; loosen that limit, lower "
+                        f"the reference speeds or widen the corridor and autonext radii", leg=worst)
     # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.

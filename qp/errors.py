@@ -1,10 +1,14 @@
-"""Typed errors of the QP layer (one root, :class:`QPError`)."""
+"""Typed errors of the QP layer (one root, :class:`QPError`, itself a
+:class:`~longtake.errors.LongtakeError`: a QP that a user's plan makes infeasible is the user's
+to fix, and reaches them as one line)."""
 from __future__ import annotations
+
+from ..errors import LongtakeError
 
 __all__ = ["InfeasibleError", "ProblemError", "QPError", "SolverError"]
 
 
-class QPError(ValueError):
+class QPError(LongtakeError, ValueError):
     """Base of the errors of :mod:`longtake.qp`."""
 
 

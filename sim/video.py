@@ -9,6 +9,7 @@ removes the temporary file.
 """
 from __future__ import annotations
 
+import logging
 import os
 import queue
 import tempfile
@@ -22,6 +23,18 @@ from ..errors import EXIT_RUN_FAILED, LongtakeError
 __all__ = ["VideoError", "VideoWriter", "read_video"]
 
 _STOP = object()
+
+
+class _QuietAbort(logging.Filter):
+    """Drops imageio-ffmpeg's "No frames have been written" warning: a writer closed with no
+    frame raises its own VideoError, and an aborted one (Ctrl-C early in a run) is meant to
+    leave nothing, not a line on stderr."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "No frames have been written" not in record.getMessage()
+
+
+logging.getLogger("imageio_ffmpeg").addFilter(_QuietAbort())
 
 
 class VideoError(LongtakeError, RuntimeError):

@@ -69,6 +69,16 @@ def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
+def _scaled(x, f: float):
+    """``x * f`` for a number that fits a float, else ``x`` unchanged."""
+    if not _is_number(x):
+        return x
+    try:
+        return float(x) * f
+    except OverflowError:
+        return x
+
+
 def _typo(key: str, rng: np.random.Generator) -> str:
     if not key:
         return "x"
@@ -127,7 +137,7 @@ def _doc_mutation(doc, rng: np.random.Generator) -> tuple[Any, str]:
         elif kind == "huge_int":
             val = int(rng.choice([1, -1])) * 2 ** int(rng.choice([53, 63, 64, 100, 1023, 1024, 1030, 4000]))
         else:
-            val = float(old) * float(rng.choice([1e-3, 1e-2, 0.1, 10.0, 100.0, 1e3])) if old else 1e-3
+            val = _scaled(old, float(rng.choice([1e-3, 1e-2, 0.1, 10.0, 100.0, 1e3]))) if old else 1e-3
         parent[p[-1]] = val
         return doc, f"{kind} {p}: {old!r} -> {val if not isinstance(val, int) or abs(val) < 1e20 else 'int'}"
     wps = doc.get("waypoints") if isinstance(doc, dict) else None
@@ -143,7 +153,7 @@ def _doc_mutation(doc, rng: np.random.Generator) -> tuple[Any, str]:
         f = float(rng.choice([1e-4, 1e-2, 10.0, 100.0, 1e3, 1e4]))
         for w in wps:
             if isinstance(w, dict) and isinstance(w.get("position"), list):
-                w["position"] = [x * f if _is_number(x) else x for x in w["position"]]
+                w["position"] = [_scaled(x, f) for x in w["position"]]
         return doc, f"{kind} positions x {f:g}"
     # nothing applicable: a wrong type at the top
     doc["waypoints" if isinstance(doc, dict) else 0] = "none"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -109,10 +111,14 @@ def test_run_headless_writes_flight_outputs(tmp_path, capsys):
     (["run", str(SCN / "example1.yaml"), "--controller", "lqr"], "--controller"),
     (["tune", "--hp", "x"], "--hp"),
 ])
-def test_user_errors_are_one_line_exit_2(argv, expect, capsys, tmp_path):
-    assert main(argv + (["--out", str(tmp_path / "o")] if argv[0] != "tune" else [])) == 2
-    err = capsys.readouterr().err.strip()
+def test_user_errors_are_one_line_exit_2(argv, expect, tmp_path):
+    """Through a subprocess: an exception escaping ``main`` would show as a traceback there."""
+    argv = argv + (["--out", str(tmp_path / "o")] if argv[0] != "tune" else [])
+    r = subprocess.run([sys.executable, "-m", "longtake.cli", *argv], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    err = r.stderr.strip()
     assert expect in err
+    assert len(err.splitlines()) == 1, err
     assert "Traceback" not in err
     assert not (tmp_path / "o").exists()  # nothing half-written
 

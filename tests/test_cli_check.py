@@ -50,17 +50,18 @@ def test_check_valid_file_prints_a_summary(good, capsys):
         (GOOD.replace("- {position: [0, 0, 2],", "- {position: [0, 0, 2]"), "line "),
     ],
 )
-def test_check_bad_file_one_stderr_line_exit_2(tmp_path, capsys, text, expected):
+def test_check_bad_file_one_stderr_line_exit_2(tmp_path, text, expected):
+    """Through a subprocess: an exception escaping ``main`` would show as a traceback there."""
     p = tmp_path / "bad.yaml"
     p.write_text(text)
-    assert main(["check", str(p)]) == 2
-    out, err = capsys.readouterr()
-    assert out == ""
-    lines = err.splitlines()
-    assert len(lines) == 1, err
+    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(p)], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr
     assert lines[0].startswith(f"{p}: ")
     assert expected in lines[0]
-    assert "Traceback" not in err
+    assert "Traceback" not in r.stderr
 
 
 def test_check_missing_file_and_mixed_files(tmp_path, good, capsys):

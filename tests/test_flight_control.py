@@ -240,13 +240,11 @@ def test_heading_ramp_and_yaw_torque_override(world):
 
 
 def test_planned_scenario_trajectory_is_tracked(world):
-    """The planner's minimum-jerk trajectory of a scenario (when the planner and loader exist):
+    """The planner's minimum-jerk trajectory of a scenario:
     RMS <= 5 cm in still air, <= 20 cm in a 3 m/s wind with 1 m/s gusts."""
-    try:
-        from longtake.planning import plan_trajectory
-        from longtake.scenario import load_scenario
-    except ImportError as exc:  # the planner is another issue's work
-        pytest.skip(f"planner not available: {exc}")
+    from longtake.planning import plan_trajectory
+    from longtake.scenario import load_scenario
+
     root = os.path.join(os.path.dirname(__file__), "..", "scenarios", "example2.yaml")
     plan = load_scenario(root).plan
     traj = plan_trajectory(plan).trajectory

@@ -112,10 +112,8 @@ def test_panorama_lower_bound_from_camera_rate():
     assert res.legs[0].duration_s == pytest.approx(24.0, rel=1e-9)
     assert res.legs[0].active == ("camera_rate",)
     # and through the camera-reference module's own bound
-    try:
-        from longtake.planning.camera_reference import leg_min_durations
-    except ImportError:
-        pytest.skip("camera_reference not available")
+    from longtake.planning.camera_reference import leg_min_durations
+
     assert leg_min_durations(plan)[0] == pytest.approx(24.0, rel=1e-9)
     res2 = plan_trajectory(plan)
     assert res2.legs[0].duration_s >= 24.0 * (1 - 1e-12)

@@ -400,7 +400,8 @@ class ScenarioParser:
     # -- the whole file -----------------------------------------------------
     def scenario(self, doc: Any, path: Path | None, default_name: str) -> Scenario:
         if doc is None:
-            raise ScenarioError("the file is empty; expected a mapping with at least waypoints", file=self.file)
+            raise ScenarioError("the file is empty; expected a mapping with at least waypoints", file=self.file,
+                                field="line 1")
         top = self.r.mapping(doc, "", TOP_KEYS, required=())
         name = self.r.string(top["name"], "name") if "name" in top else default_name
         description = "" if top.get("description") is None else str(top["description"])
@@ -411,6 +412,11 @@ class ScenarioParser:
         seed = self.r.integer(top["seed"], "seed", ge=0, le=SEED_MAX) if "seed" in top else 0
         limits = self.limits(top.get("limits"))
         wind = self.wind(top.get("wind"), seed)
+        w = math.hypot(*(float(x) for x in wind.mean))
+        if limits.drag * w >= limits.acc_max:
+            raise self.r.error("wind", f"a mean wind of {w:.4g} m/s with drag {limits.drag:g} 1/s takes "
+                                       f"{limits.drag * w:.4g} m/s^2 to hold against, all of acc_max "
+                                       f"{limits.acc_max:g} m/s^2; weaken the wind or raise limits.acc_max")
         horizon = None
         if top.get("horizon") is not None:
             horizon = self.r.integer(top["horizon"], "horizon", ge=1, le=WAYPOINTS_MAX, what="an integer number of waypoints")

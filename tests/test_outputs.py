@@ -1,0 +1,124 @@
+"""Output sets (longtake.outputs.output_set): a command's outputs appear whole or not at all; an
+error or an interrupt leaves the previous set as it was; SIGKILL leaves only a hidden temporary,
+which the next set in that folder removes; a folder of the user's is never replaced."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from longtake.errors import OutputError
+from longtake.outputs import MANIFEST, output_set, remove_stale_temporaries, write_csv, write_csv_chunks
+
+
+def _listing(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_set_appears_whole_with_its_manifest(tmp_path):
+    target = tmp_path / "renders" / "x"
+    with output_set(target) as tmp:
+        assert tmp.parent == target.parent and tmp.name.startswith(".x.")
+        (tmp / "a.json").write_text("{}")
+        (tmp / "sub").mkdir()
+        (tmp / "sub" / "b.csv").write_text("t\n")
+        assert not target.exists()  # nothing under the final name until the block ends
+    assert _listing(target) == sorted([MANIFEST, "a.json", "sub"])
+    assert json.loads((target / MANIFEST).read_text())["files"] == ["a.json", "sub/b.csv"]
+    assert _listing(target.parent) == ["x"]  # no temporary left beside it
+
+
+def test_new_set_replaces_the_old_one_entirely(tmp_path):
+    target = tmp_path / "x"
+    with output_set(target) as tmp:
+        (tmp / "onboard.mp4").write_bytes(b"old")
+        (tmp / "metrics.json").write_text("old")
+    with output_set(target) as tmp:
+        (tmp / "metrics.json").write_text("new")
+    assert _listing(target) == sorted([MANIFEST, "metrics.json"])  # the old video went with its set
+    assert (target / "metrics.json").read_text() == "new"
+    assert _listing(tmp_path) == ["x"]
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()])
+def test_error_or_interrupt_leaves_the_previous_set(tmp_path, exc):
+    target = tmp_path / "x"
+    with output_set(target) as tmp:
+        (tmp / "metrics.json").write_text("first")
+    with pytest.raises(type(exc)):
+        with output_set(target) as tmp:
+            (tmp / "metrics.json").write_text("second")
+            (tmp / "trajectory.json").write_text("second")
+            raise exc
+    assert _listing(target) == sorted([MANIFEST, "metrics.json"])
+    assert (target / "metrics.json").read_text() == "first"
+    assert _listing(tmp_path) == ["x"]
+
+
+def test_error_with_no_previous_set_leaves_nothing(tmp_path):
+    with pytest.raises(ValueError):
+        with output_set(tmp_path / "x") as tmp:
+            (tmp / "samples.csv").write_text("half")
+            raise ValueError("stop")
+    assert _listing(tmp_path) == []
+
+
+def test_a_folder_of_the_users_is_refused_before_any_work(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    (tmp_path / "metrics.json").write_text("{}")
+    ran = []
+    with pytest.raises(OutputError, match=r"holds files longtake did not write \(notes.txt\)"):
+        with output_set(tmp_path):
+            ran.append(1)
+    assert ran == [] and (tmp_path / "notes.txt").read_text() == "mine"
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(OutputError, match="is not a folder"):
+        with output_set(f):
+            pass
+
+
+def test_sigkill_leaves_only_a_hidden_temporary_that_the_next_set_removes(tmp_path):
+    target = tmp_path / "x"
+    code = textwrap.dedent(f"""
+        import sys, time
+        from longtake.outputs import output_set
+        with output_set({str(target)!r}) as tmp:
+            (tmp / "samples.csv").write_text("half")
+            print("ready", flush=True)
+            time.sleep(60)
+    """)
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    left = _listing(tmp_path)
+    assert len(left) == 1 and left[0].startswith(".x.") and not target.exists()
+    # a live process's temporary is kept; a dead one's is removed by the next set
+    assert remove_stale_temporaries(tmp_path) == [tmp_path / left[0]]
+    with output_set(target) as tmp:
+        (tmp / "metrics.json").write_text("{}")
+    assert _listing(tmp_path) == ["x"]
+
+
+def test_streamed_csv_equals_the_whole_one(tmp_path):
+    rng = np.random.default_rng(3)
+    cols = [rng.normal(size=1001), np.arange(1001), rng.normal(size=1001) * 1e6]
+    write_csv(tmp_path / "a.csv", ["x", "i", "y"], cols)
+    write_csv_chunks(tmp_path / "b.csv", ["x", "i", "y"], ([c[k:k + 77] for c in cols] for k in range(0, 1001, 77)))
+    a = (tmp_path / "a.csv").read_text()
+    assert a == (tmp_path / "b.csv").read_text()
+    lines = a.splitlines()
+    assert len(lines) == 1002 and lines[0] == "x,i,y" and lines[5].split(",")[1] == "4"
+    assert float(lines[1].split(",")[0]) == pytest.approx(cols[0][0], abs=1e-6)
