@@ -112,7 +112,8 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     track = camera_track(record, targets)
     m = len(record)
     flown_s = record.flown_s
-    out: dict = {"controller": targets.controller, "video": bool(targets.video), "flown_s": flown_s}
+    out: dict = {"controller": targets.controller, "video": bool(targets.video), "flown_s": flown_s,
+                 "fps": targets.fps}  # the rate jolts are measured at (the video's)
     jolt_series = None
     if m >= 5 * targets.steps_per_frame:
         # Scored on every control step (jolts after resampling at the video rate): the frames are

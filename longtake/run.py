@@ -146,7 +146,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     from longtake.flight_score import flight_csv
 
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
-    metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
+    metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))
     record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
@@ -169,4 +169,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
                   flown={"t": record.t, "position": record.position, "cam_heading": tr.heading,
                          "cam_elevation": tr.elevation})
     write_metrics_json(out_dir / "metrics.json", metrics)
+    from longtake.run_report import write_run_report
+
+    write_run_report(out_dir)  # last: built from the files above
     return metrics, planned, plot_log, failure
