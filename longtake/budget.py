@@ -120,6 +120,13 @@ def duration_lower_bound(plan) -> np.ndarray:
         return np.maximum(out, np.asarray(leg_min_durations(plan), dtype=float))
 
 
+def _secs(x: float) -> str:
+    x = float(x)
+    if not math.isfinite(x) or x >= 1e9:
+        return f"{x:.3g} s"
+    return f"{x:,.0f} s" if x >= 100 else f"{x:.3g} s"
+
+
 def _fmt(n: float) -> str:
     if n >= 1e15:
         return f"{float(n):.3g}"
@@ -155,9 +162,9 @@ def check_budget(scenario, needs: Needs, *, lower_bound: bool = False, legs: np.
         if legs is not None and len(legs):
             k = int(np.argmax(legs))
             names = [w.name for w in scenario.plan.waypoints]
-            where = f"; the longest, {leg_label(k, names)}, {least}{legs[k]:.4g} s"
+            where = f"; the longest, {leg_label(k, names)}, {least}{_secs(legs[k])}"
         raise BudgetError(
-            f"the flight lasts {least}{needs.duration_s:.6g} s{where}: {what} would take {least}{_fmt(value)} {unit}, "
+            f"the flight lasts {least}{_secs(needs.duration_s)}{where}: {what} would take {least}{_fmt(value)} {unit}, "
             f"above the budget of {_fmt(limit)}; fly faster or shorter legs (reference speed, camera rate), or raise "
             f"budget.{key} in the scenario or with --budget {key}=N",
             file=str(scenario.path) if scenario.path else None, field=f"budget.{key}")

@@ -65,12 +65,19 @@ class OsqpWorkspace:
     def setup(self, P_upper: sp.csc_matrix, q: np.ndarray, A: sp.csc_matrix, l: np.ndarray, u: np.ndarray) -> None:
         """A new OSQP problem (P_upper: the upper triangle of P, CSC)."""
         self._solver = osqp.OSQP()
-        self._solver.setup(P_upper, q, A, l, u, **self.settings)
+        try:
+            self._solver.setup(P_upper, q, A, l, u, **self.settings)
+        except Exception as e:  # OSQP's data validation (non-finite or inconsistent data)
+            self._solver = None
+            raise SolverError(f"OSQP could not set up the problem: {' '.join(str(e).split())}") from e
         self._pattern = self.pattern(P_upper, A)
 
     def update(self, **data) -> None:
         """Change the data of the set-up problem (``q=``, ``l=``, ``u=``, ``Px=``, ``Ax=``)."""
-        self._solver.update(**data)
+        try:
+            self._solver.update(**data)
+        except Exception as e:  # OSQP's data validation
+            raise SolverError(f"OSQP could not update the problem: {' '.join(str(e).split())}") from e
 
     def warm_start(self, x: np.ndarray | None = None, y: np.ndarray | None = None) -> None:
         """Start the next solve from x (and y)."""

@@ -16,7 +16,6 @@ from __future__ import annotations
 import codecs
 import copy
 import dataclasses
-import math
 import os
 import re
 import subprocess
@@ -364,5 +363,63 @@ def has_traceback(text: str) -> bool:
     return "Traceback (most recent call last)" in text
 
 
-def finite_or_none(x) -> float | None:
-    return x if isinstance(x, float) and math.isfinite(x) else None
+# --------------------------------------------------------------------------- interrupting a run
+@dataclasses.dataclass
+class InterruptOutcome:
+    signal: str
+    rc: int
+    stderr: str
+    leftovers: list[str]      # what is in the output folder's parent afterwards (should be nothing)
+    signalled_after_s: float  # from the start of the process
+
+
+def _video_started(out: Path, since: dict) -> bool:
+    """The temporary mp4 exists and has data (or has existed for 3 s: x264 buffers frames)."""
+    tmp = list(out.parent.glob(f".{out.name}.*/.onboard.*"))
+    if not tmp:
+        return False
+    since.setdefault(out, time.monotonic())
+    try:
+        size = tmp[0].stat().st_size
+    except FileNotFoundError:
+        return False
+    return size > 0 or time.monotonic() - since[out] > 3.0
+
+
+def interrupt_video_runs(folder: Path, signals=("SIGINT", "SIGTERM"), scenario: str = "orbit_short.yaml",
+                         timeout_s: float = 300.0) -> list[InterruptOutcome]:
+    """Start ``longtake run`` (with a small video) once per signal, all together; send each its
+    signal once its video is being encoded (mid-flight); return what each left behind."""
+    import signal as _signal
+
+    runs = {name: folder / name.lower() / "out" for name in signals}
+    t0 = time.monotonic()
+    procs = {name: subprocess.Popen(longtake_cmd() + ["run", str(ROOT / "scenarios" / scenario), "--out", str(out),
+                                                      "--width", "160", "--height", "96", "--no-progress"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT)
+             for name, out in runs.items()}
+    sent, since = {}, {}
+    try:
+        deadline = time.monotonic() + timeout_s
+        while len(sent) < len(procs) and time.monotonic() < deadline:
+            for name, p in procs.items():
+                if name in sent:
+                    continue
+                if p.poll() is not None:
+                    raise AssertionError(f"the run ended before its video started: {p.communicate()}")
+                if _video_started(runs[name], since):
+                    p.send_signal(getattr(_signal, name))
+                    sent[name] = time.monotonic() - t0
+            time.sleep(0.05)
+        if len(sent) < len(procs):
+            raise AssertionError("the video never started")
+        out = []
+        for name, p in procs.items():
+            _, err = p.communicate(timeout=120)
+            parent = runs[name].parent
+            out.append(InterruptOutcome(name, p.returncode, err, sorted(x.name for x in parent.iterdir()), sent[name]))
+        return out
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()

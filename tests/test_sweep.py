@@ -73,7 +73,7 @@ def test_a_bad_axis_value_names_the_sweep_the_axis_and_the_scenario_field(tmp_pa
     spec = parse_sweep(f"scenarios: [{ORBIT}]\naxes:\n  limits.speed_max: [5.0, -1]\n", file="s.yaml")
     with pytest.raises(SweepError) as e:
         expand_runs(spec)
-    assert str(e.value) == f"s.yaml: axes.limits.speed_max[1]: {ORBIT}: limits.speed_max: must be > 0, got -1"
+    assert str(e.value) == f"s.yaml: axes.limits.speed_max[1]: {ORBIT}: limits.speed_max: must be in [0.01, 100] m/s, got -1"
     spec = parse_sweep(f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controler: [pd]\n", file="s.yaml")
     with pytest.raises(SweepError, match=r"^s.yaml: axes.camera_control.controler\[0\]: .*did you mean 'controller'"):
         expand_runs(spec)
