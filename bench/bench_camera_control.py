@@ -80,9 +80,9 @@ def batched_law_s(mpc, inputs, repeats: int = 30) -> float:
     cost per call: du_k = K [x_k; u_k-1; r_k] for every call k of the flight as one matrix product
     (the same multiply-adds as the calls, in BLAS; best of ``repeats``)."""
     X = np.ascontiguousarray(np.array(inputs).T)
-    K = np.ascontiguousarray(mpc._K[None, :])
+    K = np.ascontiguousarray(mpc.gain_row[None, :])
     out = K @ X
-    assert np.allclose(out[0, :50], [float(mpc._K @ v) for v in inputs[:50]])  # the same law as the calls
+    assert np.allclose(out[0, :50], [float(mpc.gain_row @ v) for v in inputs[:50]])  # the same law as the calls
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()

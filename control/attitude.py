@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .position import _triple
+from .position import gain_triple
 
 __all__ = ["AttitudeGains", "attitude_torque", "attitude_error"]
 
@@ -32,8 +32,8 @@ class AttitudeGains:
     k_omega: float | tuple = (30.0, 30.0, 10.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "k_R", _triple(self.k_R, "AttitudeGains.k_R [1/s^2]"))
-        object.__setattr__(self, "k_omega", _triple(self.k_omega, "AttitudeGains.k_omega [1/s]"))
+        object.__setattr__(self, "k_R", gain_triple(self.k_R, "AttitudeGains.k_R [1/s^2]"))
+        object.__setattr__(self, "k_omega", gain_triple(self.k_omega, "AttitudeGains.k_omega [1/s]"))
 
 
 def attitude_error(R, b1, b2, b3):

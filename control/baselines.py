@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from longtake.control.heading import HeadingReference, RefFn, _check_ref
+from longtake.control.heading import HeadingReference, RefFn, check_reference
 from longtake.control.virtual_model import (
     HeadingControlError,
     VirtualModelParams,
@@ -46,7 +46,7 @@ class PDHeadingTracker:
         expected = self._t0 + self._l * self.t_s
         if abs(t - expected) > 1e-6 * max(1.0, abs(expected)) + 1e-9:
             raise HeadingControlError(f"PDHeadingTracker.step called at t={t:.6f} s, expected {expected:.6f} s")
-        u = float(_check_ref(ref_fn(np.array([expected])), 1)[0, 0])
+        u = float(check_reference(ref_fn(np.array([expected])), 1)[0, 0])
         z = self.fast.C @ self._x + self.fast.D[:, 0] * u
         self._x = self.fast.F @ self._x + self.fast.G[:, 0] * u
         self._l += 1

@@ -23,6 +23,7 @@ the nominal model is not reset to the measurement, the feedback stage absorbs th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Callable
 
 import numpy as np
@@ -51,7 +52,9 @@ class HeadingReference:
     mpc_updated: bool
 
 
-def _check_ref(z: np.ndarray, n: int) -> np.ndarray:
+def check_reference(z: np.ndarray, n: int) -> np.ndarray:
+    """A reference function's output as (n, 3) rows (psi, r, r_dot), checked finite
+    (HeadingControlError otherwise)."""
     z = np.asarray(z, dtype=float)
     if z.ndim == 1 and n == 1 and z.shape[0] == 3:
         z = z[None, :]
@@ -101,7 +104,7 @@ class HeadingController:
         updated = i == 0
         if updated:
             times = self.mpc.preview_times(expected)
-            z_ref = _check_ref(ref_fn(times), len(times))
+            z_ref = check_reference(ref_fn(times), len(times))
             self._u_prev = self._u_curr
             self._u_curr, _ = self.mpc.solve(self._x, self._u_prev, z_ref)
         if self.hold == "foh":
@@ -128,6 +131,12 @@ def camera_ref_fn(camera_reference, angle: str = "heading") -> RefFn:
     return ref
 
 
+CONTROLLERS = MappingProxyType({"foh_mpc": "foh", "zoh_mpc": "zoh", "full_rate_mpc": "full_rate", "pd": "pd"})
+"""The heading controllers a user names (scenario ``camera_control.controller``, ``--controller``),
+each to the variant :func:`make_heading_controller` builds: the paper's FOH MPC, the ZOH and
+full-rate MPC baselines, and the PD tracker. The one table of their names."""
+
+
 def make_heading_controller(name: str, settings: MPCSettings | None = None,
                             constraints: HeadingConstraints | None = None):
     """Heading reference generator by name: 'foh' (the paper), 'zoh', 'full_rate', or 'pd'.
@@ -141,8 +150,9 @@ def make_heading_controller(name: str, settings: MPCSettings | None = None,
     if name == "pd":
         from longtake.control.baselines import PDHeadingTracker
         return PDHeadingTracker(settings.model, settings.t_s)
-    if name not in ("foh", "zoh", "full_rate"):
-        raise HeadingControlError(f"unknown heading controller {name!r}: choose 'foh', 'zoh', 'full_rate' or 'pd'")
+    if name not in CONTROLLERS.values():
+        raise HeadingControlError(f"unknown heading controller {name!r}: choose one of "
+                                  f"{', '.join(repr(v) for v in CONTROLLERS.values())}")
     return HeadingController(settings.with_variant(name), constraints)
 
 
@@ -177,7 +187,7 @@ class ZeroPhaseReference:
             raise HeadingControlError(f"ZeroPhaseReference needs dt > 0 and t_end > t0 + 2 dt, got {t0}, {t_end}, {dt}")
         self.ref_fn = ref_fn
         self.t = t0 + np.arange(int(np.floor((t_end - t0) / dt + 1e-9)) + 1) * dt
-        raw = _check_ref(ref_fn(self.t), len(self.t))
+        raw = check_reference(ref_fn(self.t), len(self.t))
         params = ElevationFilterParams(cutoff_hz, order)
         self.z = np.stack([zero_phase_lowpass(self.t, raw[:, j], params) for j in range(3)], axis=1)
 
@@ -188,5 +198,5 @@ class ZeroPhaseReference:
         if np.any(inside):
             out[inside] = np.stack([np.interp(times[inside], self.t, self.z[:, j]) for j in range(3)], axis=1)
         if not np.all(inside):
-            out[~inside] = _check_ref(self.ref_fn(times[~inside]), int(np.count_nonzero(~inside)))
+            out[~inside] = check_reference(self.ref_fn(times[~inside]), int(np.count_nonzero(~inside)))
         return out

@@ -324,7 +324,8 @@ class HeadingMPC:
         self.shape = problem_shape(settings)
         self.pred = prediction_matrices(self.shape.model, self.shape.hp, self.shape.hu)
         self.gain = unconstrained_gain(self.pred, self.shape.q, self.shape.mu_u)
-        self._K = np.hstack([self.gain.Kx[0], self.gain.Ku[0], self.gain.Kr[0]])
+        # the first increment of the unconstrained law: du[k] = gain_row @ [x; u_prev; z_ref.ravel()]
+        self.gain_row = np.hstack([self.gain.Kx[0], self.gain.Ku[0], self.gain.Kr[0]])
         self.use_qp = self.constraints.active or force_qp
         self.qp_failures = 0
         self.force_qp = force_qp
@@ -379,7 +380,7 @@ class HeadingMPC:
         if x.shape != (self.shape.fast.nx,):
             raise HeadingControlError(f"x must be the virtual model's state of shape ({self.shape.fast.nx},), got {x.shape}")
         if not self.use_qp:
-            du0 = float(self._K @ np.concatenate([x, [u_prev], z_ref.ravel()]))
+            du0 = float(self.gain_row @ np.concatenate([x, [u_prev], z_ref.ravel()]))
             return u_prev + du0, np.array([du0])
         du = self.gain.Kx @ x + self.gain.Ku[:, 0] * u_prev + self.gain.Kr @ z_ref.ravel()
         offset = self._Ax @ x + self._Au[:, 0] * u_prev

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from longtake.angles import wrap_angle
 from longtake.control.virtual_model import HeadingControlError
 
 I_ZZ_BEBOP2 = 3.34e-3
@@ -82,11 +83,6 @@ class NMFCGains:
         den[1] = 1.0
         num = np.concatenate([[0.0, 0.0], base[1:]])
         return den + num
-
-
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to [-pi, pi) [rad]."""
-    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
 
 
 class NMFCYaw:

@@ -21,10 +21,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["PositionGains", "PositionController", "desired_attitude", "body_rate_feedforward"]
+__all__ = ["PositionGains", "PositionController", "desired_attitude", "body_rate_feedforward", "gain_triple"]
 
 
-def _triple(x, name: str, positive: bool = True) -> tuple[float, float, float]:
+def gain_triple(x, name: str, positive: bool = True) -> tuple[float, float, float]:
+    """A per-axis gain (x, y, z) from a scalar or three values, checked finite and > 0 (>= 0 when
+    not ``positive``); ValueError naming ``name`` otherwise."""
     t = (float(x),) * 3 if isinstance(x, (int, float)) else tuple(float(v) for v in x)
     if len(t) != 3 or not all(math.isfinite(v) for v in t) or any(v < 0 for v in t) \
             or (positive and any(v <= 0 for v in t)):
@@ -50,11 +52,11 @@ class PositionGains:
     thrust_min_ratio: float = 0.2
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", _triple(self.kp, "PositionGains.kp [1/s^2]"))
-        object.__setattr__(self, "kd", _triple(self.kd, "PositionGains.kd [1/s]"))
-        object.__setattr__(self, "ki", _triple(self.ki, "PositionGains.ki [1/s^3]", positive=False))
+        object.__setattr__(self, "kp", gain_triple(self.kp, "PositionGains.kp [1/s^2]"))
+        object.__setattr__(self, "kd", gain_triple(self.kd, "PositionGains.kd [1/s]"))
+        object.__setattr__(self, "ki", gain_triple(self.ki, "PositionGains.ki [1/s^3]", positive=False))
         object.__setattr__(self, "integral_limit",
-                           _triple(self.integral_limit, "PositionGains.integral_limit [m s]", positive=False))
+                           gain_triple(self.integral_limit, "PositionGains.integral_limit [m s]", positive=False))
         if not (0.0 < self.tilt_max_rad < math.pi / 2):
             raise ValueError(f"PositionGains.tilt_max_rad must be in (0, pi/2), got {self.tilt_max_rad!r}")
         if not (0.0 < self.thrust_min_ratio < 1.0):

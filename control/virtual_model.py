@@ -241,19 +241,6 @@ def simulate_discrete(model: DiscreteModel, x0: np.ndarray, u: np.ndarray) -> tu
     return x, z
 
 
-def second_order_step(params: VirtualModelParams, t: np.ndarray) -> np.ndarray:
-    """Unit-step heading response of the virtual model from rest (closed form via expm)."""
-    model = heading_model(params)
-    t = np.asarray(t, dtype=float)
-    out = np.empty_like(t)
-    for j, tj in enumerate(t):
-        if tj <= 0.0:
-            out[j] = 0.0
-        else:
-            out[j] = zoh_discretise(model, tj).G[0, 0]
-    return out
-
-
 def identify_second_order(t: np.ndarray, u: np.ndarray, psi: np.ndarray,
                           guess: VirtualModelParams = VirtualModelParams()) -> VirtualModelParams:
     """Fit (omega_n, zeta) of (3) to a logged yaw response psi(t) [rad] to a set-point u(t) [rad].

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from longtake.angles import wrap_angle
+
 __all__ = [
     "GimbalError",
     "GimbalLimits",
@@ -180,7 +182,7 @@ def camera_orientation(R_world_body: np.ndarray, heading_des: float, elevation_d
     a = -R_wc[:, 2]
     # Heading on the reference's winding (an unwrapped reference stays unwrapped).
     dh = math.atan2(a[1], a[0]) - heading_des
-    heading = heading_des + (dh + math.pi) % (2.0 * math.pi) - math.pi
+    heading = heading_des + wrap_angle(dh)
     elevation = math.asin(min(1.0, max(-1.0, a[2])))
     R_wp = R_wb if R_world_parent is None else np.asarray(R_world_parent, float).reshape(3, 3)
     quat = mat_to_quat_wxyz(R_wp.T @ R_wc)
