@@ -126,7 +126,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
 
     out_dir = Path(out_dir)
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress)
-    metrics = write_plan_outputs(out_dir, planned, plot=options.plots)
+    metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))
     record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
@@ -149,6 +149,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
                   flown={"t": record.t, "position": record.position, "cam_heading": tr.heading,
                          "cam_elevation": tr.elevation})
     write_metrics_json(out_dir / "metrics.json", metrics)
+    from longtake.run_report import write_run_report
+
+    write_run_report(out_dir)  # last: built from the files above
     if failure is not None:
         raise FlightFailed(f"flight failed: {failure} (flight.csv and metrics.json hold what was flown)",
                            file=str(scn.path) if scn.path else None) from failure
