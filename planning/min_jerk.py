@@ -229,8 +229,7 @@ class MinJerkSolver:
         the equality-constrained minimum ``x0`` violates is finished alone, from its own
         previous active set, by the dual active-set method on its dense matrices (exact and
         finite; warm-started, it is cheaper on these small blocks than the polish, which can
-        fail and fall back to OSQP: measured 0.79 against 1.23 s over the 744 block solves of
-        an N = 200 plan); should it fail, as :meth:`_qp_solve_one` finishes a whole problem
+        fail and fall back to OSQP: bench/README.md); should it fail, as :meth:`_qp_solve_one` finishes a whole problem
         (OSQP warm-started per block, the polish, the active-set method from OSQP's set). A
         block whose durations and rows are those of its last solve keeps its last solution.
         Everything else of the solve (assembly, the banded factor and direct solve, trajectory,
@@ -385,18 +384,74 @@ class MinJerkSolver:
         return MinJerkSolution(traj, knots, exc, dist, int(sum(so.n_checkpoints for so in sols)), solves,
                                osqp_calls, float(sum(so.cost for so in sols)))
 
+    def _durations(self, durations) -> np.ndarray:
+        T = np.asarray(durations, dtype=float).reshape(-1)
+        if T.size != self.problem.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
+            raise MinJerkError(f"need {self.problem.n_segments} finite durations > 0, got {T}")
+        return T
+
+    def _round(self, qp: QPData, factor: "BandedKKT | None", T: np.ndarray) -> np.ndarray:
+        """The free variables of one round: the equality-constrained optimum, the solution when it
+        satisfies every inequality, else finished by :meth:`_qp_solve` (MinJerkError: infeasible)."""
+        x0 = self._direct(qp, factor)
+        if qp.G.shape[0] and np.any(qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))):
+            return self._qp_solve(qp, x0, factor, T)
+        return x0
+
+    def _rows_changed(self, factor: "BandedKKT | None") -> None:
+        """Rows kept their keys but not their data: forget what was cached by key."""
+        self._rows_gen += 1
+        if factor is not None:
+            factor.forget_columns()
+
+    def _add_corridor_cuts(self, traj: PiecewisePolynomial, T: np.ndarray, exc: np.ndarray,
+                           taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """A checkpoint at the argmax of every excursion above the tolerance: [(segment, normal)]."""
+        pr, L = self.problem, self._layout
+        new_cps = []
+        for s_ in np.flatnonzero(exc > self.corridor_tol_m):
+            frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
+            # a point fixed by the knots cannot move: no checkpoint there
+            w = hermite_position_weights(np.array([frac * T[s_]]), np.array([T[s_]]))[0]
+            movable = any(L.red[var_index(s_ + j // 3, j % 3, 0)] >= 0 and abs(w[j]) > 1e-9 for j in range(6))
+            cp = self.checkpoints[s_]
+            A0, B0 = pr.corridor_axes[s_]
+            ax = (B0 - A0) / np.linalg.norm(B0 - A0)
+            rad = traj.evaluate(traj.knots[s_] + frac * T[s_]) - A0
+            rad = rad - (rad @ ax) * ax
+            nrm = rad / np.linalg.norm(rad)
+            # a cutting plane tangent to the circle shrunk by the margin, n . (p - A) <= r (1 - m),
+            # stored as the normal n / (1 - m) (one row; the margin keeps the bulge between
+            # checkpoints inside, so one cut usually settles an excursion); where that cannot
+            # hold (a fixed state nearby between the two circles), the cut at the radius itself
+            entry = np.concatenate([[frac], nrm / (1.0 - self.corridor_margin)])
+            if movable and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
+                self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
+                new_cps.append((s_, nrm))
+        return new_cps
+
+    def _add_speed_cuts(self, x: np.ndarray) -> bool:
+        """A cut along the velocity of every knot near or past its speed bound; whether any was added."""
+        knots_v = x.reshape(-1, 3, 3)[:, 1]
+        skn = self._layout.speed_knots_arr
+        sp_all = np.sqrt(np.sum(knots_v[skn] ** 2, axis=1))
+        near = sp_all > (1.0 - SPEED_CUT_TRIGGER) * self.problem.knot_speed_max[skn]
+        added = False
+        for k, sp_k in zip(skn[near].tolist(), sp_all[near].tolist()):
+            C = self.speed_cuts.get(k, np.zeros((0, 3)))
+            n_k = knots_v[k] / sp_k
+            if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
+                self.speed_cuts[k] = np.vstack([C, n_k])
+                added = True
+        return added
+
     def solve(self, durations: np.ndarray) -> MinJerkSolution:
         """Solve QP (1) for the given durations, adding corridor checkpoints until no excursion."""
         pr = self.problem
+        T = self._durations(durations)
         if self._blocks:
-            T = np.asarray(durations, dtype=float).reshape(-1)
-            if T.size != pr.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
-                raise MinJerkError(f"need {pr.n_segments} finite durations > 0, got {T}")
             return self._solve_blocks(T)
         L = self._layout
-        T = np.asarray(durations, dtype=float).reshape(-1)
-        if T.size != pr.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
-            raise MinJerkError(f"need {pr.n_segments} finite durations > 0, got {T}")
         solves = 0
         osqp_calls0 = self.total_osqp
         new_cps: list = []
@@ -409,39 +464,29 @@ class MinJerkSolver:
             if factor is None and L.nf >= BANDED_KKT_MIN and 4 * L.bw <= L.nf:
                 # P depends on the durations only: one banded Cholesky factor for every round and polish
                 factor = BandedKKT.from_band(qp.P_band, qp.P_full)
-            # the equality-constrained optimum is the solution when it satisfies every inequality
-            x0 = self._direct(qp, factor)
             solves += 1  # one QP (1) solve per round: the direct solve, finished by _qp_solve if needed
-            xf = x0
-            if qp.G.shape[0] and np.any(qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))):
-                xf = None
-            if xf is None:
-                try:
-                    xf = self._qp_solve(qp, x0, factor, T)
-                except MinJerkError:
-                    if not new_cps:
-                        raise
-                    if not cut_retry:
-                        # a checkpoint just added cannot hold (e.g. next to a fixed start state
-                        # inside the corridor's circle but outside the shrunk one): make them
-                        # cuts tangent to the circle itself, which never exclude such a state
-                        for s_, nrm_ in new_cps:
-                            self.checkpoints[s_][-1, 1:] = nrm_
-                        self._rows_gen += 1
-                        if factor is not None:  # those rows keep their keys but not their data
-                            factor.forget_columns()
-                        cut_retry = True
-                        continue
-                    # still infeasible: drop them, keep the previous solution, report its excursion
-                    for s_, _ in new_cps:
-                        self.checkpoints[s_] = self.checkpoints[s_][:-1]
-                    self._rows_gen += 1
-                    if factor is not None:
-                        factor.forget_columns()
-                    self.refused_checkpoints += len(new_cps)
-                    qp, x, traj, exc = last_ok
-                    break
-                cut_retry = False
+            try:
+                xf = self._round(qp, factor, T)
+            except MinJerkError:
+                if not new_cps:
+                    raise
+                if not cut_retry:
+                    # a checkpoint just added cannot hold (e.g. next to a fixed start state
+                    # inside the corridor's circle but outside the shrunk one): make them
+                    # cuts tangent to the circle itself, which never exclude such a state
+                    for s_, nrm_ in new_cps:
+                        self.checkpoints[s_][-1, 1:] = nrm_
+                    self._rows_changed(factor)
+                    cut_retry = True
+                    continue
+                # still infeasible: drop them, keep the previous solution, report its excursion
+                for s_, _ in new_cps:
+                    self.checkpoints[s_] = self.checkpoints[s_][:-1]
+                self._rows_changed(factor)
+                self.refused_checkpoints += len(new_cps)
+                qp, x, traj, exc = last_ok
+                break
+            cut_retry = False
             x = qp.x_fixed.copy()
             x[qp.free] = xf
             traj, coef = trajectory_from_knots(x, T)
@@ -455,54 +500,25 @@ class MinJerkSolver:
                 exc, taus = np.where(sel, e1, last_exc[0]), np.where(sel, t1, last_exc[1])
             last_exc = (exc, taus)
             last_ok = (qp, x, traj, exc)
-            bad = np.flatnonzero(exc > self.corridor_tol_m)
-            added = False
-            new_cps = []
-            for s_ in bad:
-                frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
-                # a point fixed by the knots cannot move: no checkpoint there
-                w = hermite_position_weights(np.array([frac * T[s_]]), np.array([T[s_]]))[0]
-                movable = any(L.red[var_index(s_ + j // 3, j % 3, 0)] >= 0 and abs(w[j]) > 1e-9 for j in range(6))
-                cp = self.checkpoints[s_]
-                A0, B0 = pr.corridor_axes[s_]
-                ax = (B0 - A0) / np.linalg.norm(B0 - A0)
-                rad = traj.evaluate(traj.knots[s_] + frac * T[s_]) - A0
-                rad = rad - (rad @ ax) * ax
-                nrm = rad / np.linalg.norm(rad)
-                # a cutting plane tangent to the circle shrunk by the margin, n . (p - A) <= r (1 - m),
-                # stored as the normal n / (1 - m) (one row; the margin keeps the bulge between
-                # checkpoints inside, so one cut usually settles an excursion); where that cannot
-                # hold (a fixed state nearby between the two circles), the cut at the radius itself
-                entry = np.concatenate([[frac], nrm / (1.0 - self.corridor_margin)])
-                if movable and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
-                    self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
-                    new_cps.append((s_, nrm))
-                    added = True
-            # knot speeds: a cut along the velocity of every knot near or past its bound
-            knots_v = x.reshape(-1, 3, 3)[:, 1]
-            skn = L.speed_knots_arr
-            sp_all = np.sqrt(np.sum(knots_v[skn] ** 2, axis=1))
-            near = sp_all > (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[skn]
-            for k, sp_k in zip(skn[near].tolist(), sp_all[near].tolist()):
-                C = self.speed_cuts.get(k, np.zeros((0, 3)))
-                n_k = knots_v[k] / sp_k
-                if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
-                    self.speed_cuts[k] = np.vstack([C, n_k])
-                    added = True
-            if not added:
+            new_cps = self._add_corridor_cuts(traj, T, exc, taus)
+            if not self._add_speed_cuts(x) and not new_cps:
                 break
         self.total_solves += solves
+        return self._solution(qp, x, traj, exc, T, solves, self.total_osqp - osqp_calls0)
+
+    def _solution(self, qp: QPData, x: np.ndarray, traj: PiecewisePolynomial, exc: np.ndarray, T: np.ndarray,
+                  solves: int, osqp_calls: int) -> MinJerkSolution:
+        pr = self.problem
         K = pr.n_knots
         knots = x.reshape(K, 3, 3)
         dist = np.full(K, np.nan)
         for k, kind in enumerate(pr.kinds):
             if kind is KnotKind.AUTONEXT:
                 dist[k] = float(np.linalg.norm(knots[k, 0] - pr.positions[k]))
-        H = qp.P_full
         xf = x[qp.free]
-        cost = float(0.5 * xf @ (H @ xf) + qp.q @ xf + self._fixed_cost(x, T))
+        cost = float(0.5 * xf @ (qp.P_full @ xf) + qp.q @ xf + self._fixed_cost(x, T))
         ncp = int(sum(c.shape[0] for c in self.checkpoints))
-        return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, self.total_osqp - osqp_calls0, cost)
+        return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, osqp_calls, cost)
 
     def _fixed_cost(self, x: np.ndarray, T: np.ndarray) -> float:
         """Part of x^T H x from fixed-fixed pairs (so that ``cost`` is the full jerk integral)."""
