@@ -119,6 +119,23 @@ def csc_pattern(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]):
     return uniq, inv.ravel(), indices, indptr
 
 
+def _speed_rows(pr: MinJerkProblem, cuts: dict[int, np.ndarray], r0: int):
+    """Knot-speed cut rows ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]`` (unit n), from
+    row r0 on: (rows, cols, values, bounds, keys)."""
+    ks = sorted(cuts)
+    if not ks:
+        z = np.zeros(0, dtype=np.int64)
+        return z, z, np.zeros(0), np.zeros(0), z
+    Fk = np.array([cuts[k].shape[0] for k in ks], dtype=np.int64)
+    kr = np.repeat(np.array(ks, dtype=np.int64), Fk)  # the knot of each cut
+    loc = np.arange(kr.size) - np.repeat(np.cumsum(Fk) - Fk, Fk)  # its index at the knot
+    srows = np.repeat(r0 + np.arange(kr.size), 3)
+    scols = var_index(np.repeat(kr, 3), 1, np.tile(np.arange(3), kr.size))
+    svals = np.concatenate([cuts[k] for k in ks]).reshape(-1)
+    sub = (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[kr]
+    return srows, scols, svals, sub, SPEED_KEY + kr * 64 + loc
+
+
 class Layout:
     """Index bookkeeping that depends only on the problem (not on the durations).
 
@@ -210,6 +227,45 @@ class Layout:
         self._p_key = None  # the durations of the last P assembled (kept for the next round)
         self._p_val = None
 
+    def _corridor_rows(self, pr: MinJerkProblem, cps: list[np.ndarray], nb: int):
+        """Corridor checkpoint rows, in segment order, from row ``nb`` on: a cutting plane tangent to
+        the corridor's circle, orthogonal to the radial direction n of the excursion found there,
+        ``n . (p - A) <= r`` (one row), or, for n = 0, the inscribed polygon (corridor_faces rows).
+
+        Returns (R, seg, frac, rcp, cols (R, 6, 3), rows (R, 6, 3), normal entries (R, 6, 3),
+        offsets (R,), keys (R,)): the checkpoint of each row ``rcp``, its segment and fraction.
+        """
+        used = [s_ for s_, cp in enumerate(cps) if cp.shape[0] and np.isfinite(pr.corridor_radii[s_])]
+        ncp = int(sum(cps[s_].shape[0] for s_ in used))
+        if not ncp:
+            z3 = np.zeros((0, 6, 3), dtype=int)
+            return 0, np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), z3, z3, np.zeros((0, 6, 3)), np.zeros(0), \
+                np.zeros(0, dtype=np.int64)
+        allc = np.concatenate([cps[s_] for s_ in used])
+        seg = np.repeat(np.array(used, dtype=np.int64), [cps[s_].shape[0] for s_ in used])
+        cidx = np.concatenate([np.arange(cps[s_].shape[0]) for s_ in used])
+        frac = allc[:, 0]
+        nrm = allc[:, 1:]
+        poly = ~np.any(nrm != 0.0, axis=1)
+        F = np.where(poly, pr.corridor_faces, 1)
+        rcp = np.repeat(np.arange(ncp), F)
+        local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
+        rn = nrm[rcp].copy()
+        roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
+        roff = roff[rcp]
+        for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
+            sel = rcp == c
+            rn[sel] = self.corr_normals[seg[c]]
+            roff[sel] = self.corr_offsets[seg[c]]
+        rkeys = CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)
+        R = rn.shape[0]
+        jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
+        rseg = seg[rcp]
+        ccols = var_index(rseg[:, None, None] + jj[None] // 3, jj[None] % 3, aa[None])  # (R, 6, 3)
+        crows = np.broadcast_to(nb + np.arange(R)[:, None, None], ccols.shape)
+        cvals_n = np.broadcast_to(rn[:, None, :], ccols.shape)  # normal component per entry
+        return R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys
+
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
              speed_cuts: dict[int, np.ndarray] | None = None):
         """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged)."""
@@ -219,64 +275,14 @@ class Layout:
                tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
         if key == self._rows_key:
             return self._rows
-        # knot-speed cuts n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k] (unit n): after the balls
-        r0 = self.n_ball_rows
-        ks = sorted(cuts)
-        if ks:
-            Fk = np.array([cuts[k].shape[0] for k in ks], dtype=np.int64)
-            kr = np.repeat(np.array(ks, dtype=np.int64), Fk)  # the knot of each cut
-            loc = np.arange(kr.size) - np.repeat(np.cumsum(Fk) - Fk, Fk)  # its index at the knot
-            srows = np.repeat(r0 + np.arange(kr.size), 3)
-            scols = var_index(np.repeat(kr, 3), 1, np.tile(np.arange(3), kr.size))
-            svals = np.concatenate([cuts[k] for k in ks]).reshape(-1)
-            sub = (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[kr]
-            skeys = SPEED_KEY + kr * 64 + loc
-            r0 += int(kr.size)
-        else:
-            srows = scols = skeys = np.zeros(0, dtype=np.int64)
-            svals = sub = np.zeros(0)
+        srows, scols, svals, sub, skeys = _speed_rows(pr, cuts, self.n_ball_rows)
         pre_rows = np.concatenate([self.ball_rows, srows])
         pre_cols = np.concatenate([self.ball_cols, scols])
         pre_vals = np.concatenate([self.ball_vals, svals])
         pre_ub = np.concatenate([self.ball_ub, sub])
         pre_keys = np.concatenate([self.ball_keys, skeys.astype(np.int64)])
-        # corridor checkpoints, in segment order: a cutting plane tangent to the corridor's
-        # circle, orthogonal to the radial direction n of the excursion found there,
-        # n . (p - A) <= r (one row), or, for n = 0, the inscribed polygon (corridor_faces rows)
-        used = [s_ for s_, cp in enumerate(cps) if cp.shape[0] and np.isfinite(pr.corridor_radii[s_])]
-        ncp = int(sum(cps[s_].shape[0] for s_ in used))
-        nb = r0
-        if ncp:
-            allc = np.concatenate([cps[s_] for s_ in used])
-            seg = np.repeat(np.array(used, dtype=np.int64), [cps[s_].shape[0] for s_ in used])
-            cidx = np.concatenate([np.arange(cps[s_].shape[0]) for s_ in used])
-            frac = allc[:, 0]
-            nrm = allc[:, 1:]
-            poly = ~np.any(nrm != 0.0, axis=1)
-            F = np.where(poly, pr.corridor_faces, 1)
-            rcp = np.repeat(np.arange(ncp), F)
-            local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
-            rn = nrm[rcp].copy()
-            roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
-            roff = roff[rcp]
-            for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
-                sel = rcp == c
-                rn[sel] = self.corr_normals[seg[c]]
-                roff[sel] = self.corr_offsets[seg[c]]
-            rkeys = [CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)]
-            R = rn.shape[0]
-            jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
-            rseg = seg[rcp]
-            ccols = var_index(rseg[:, None, None] + jj[None] // 3, jj[None] % 3, aa[None])  # (R, 6, 3)
-            crows = np.broadcast_to(nb + np.arange(R)[:, None, None], ccols.shape)
-            cvals_n = np.broadcast_to(rn[:, None, :], ccols.shape)  # normal component per entry
-        else:
-            R = 0
-            seg = frac = np.zeros(0)
-            rcp = np.zeros(0, dtype=int)
-            ccols = crows = np.zeros((0, 6, 3), dtype=int)
-            cvals_n = np.zeros((0, 6, 3))
-            roff = np.zeros(0)
+        nb = self.n_ball_rows + sub.size
+        R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys = self._corridor_rows(pr, cps, nb)
         rows_all = np.concatenate([pre_rows, crows.reshape(-1)])
         cols_all = np.concatenate([pre_cols, ccols.reshape(-1)])
         m = nb + R
@@ -286,7 +292,7 @@ class Layout:
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
                   ub=np.concatenate([pre_ub, roff]), isfree=isfree, inv=inv, indices=indices,
                   indptr=indptr, rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
-                  keys=np.concatenate([pre_keys] + (rkeys if ncp else [])).astype(np.int64),
+                  keys=np.concatenate([pre_keys, rkeys]).astype(np.int64),
                   pattern=(indptr.tobytes(), indices.tobytes()))
         self._rows_key, self._rows = key, st
         return st

@@ -334,3 +334,23 @@ def test_batch_poly_max_bernstein_screen_gives_the_root_finding_answers():
     B = (c * T[:, None] ** np.arange(9)) @ bernstein_matrix(9).T
     assert np.sum(np.max(B[:, 1:-1], axis=1) <= np.maximum(B[:, 0], B[:, -1])) > 100
     assert np.sum(np.all(np.diff(B, axis=1) >= 0, axis=1) | np.all(np.diff(B, axis=1) <= 0, axis=1)) >= 50
+
+
+def test_the_assembled_qp_as_a_quadratic_program_matches_quadprog():
+    """QPData.program() is a valid QuadraticProgram; quadprog (an outside Goldfarb-Idnani) and the
+    cutting-plane solver's result agree on it when balls and corridor checkpoints bind."""
+    import quadprog
+
+    pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
+    plan = _plan(pts, ["autonext", "lock", "autonext", "stop"], radius=0.5, corridor=0.8)
+    pr = problem_from_plan(plan)
+    T = np.array([3.0, 2.5, 4.0, 3.5])
+    solver = MinJerkSolver(pr)
+    sol = solver.solve(T)
+    qp = assemble_qp(pr, T, solver.checkpoints, speed_cuts=solver.speed_cuts)
+    prog = qp.program().dense()
+    assert prog.n_ineq > 0 and prog.n == qp.free.size
+    ref = quadprog.solve_qp(np.array(prog.P), -np.array(prog.q), -np.array(prog.G).T, -np.array(prog.h), 0)[0]
+    x = sol.knot_states.reshape(-1)[qp.free]
+    assert np.any(prog.G @ x > prog.h - 1e-9)  # some row binds
+    np.testing.assert_allclose(x, ref, rtol=0, atol=1e-8 * (1 + np.abs(ref).max()))
