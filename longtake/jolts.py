@@ -111,7 +111,7 @@ def jolt_score(t: np.ndarray, R_world_cam: np.ndarray, fps: float = 30.0) -> tup
 
 def to_gray(frame: np.ndarray, factor: int = 4) -> np.ndarray:
     """Grayscale float32 image (mean of R, G, B) downscaled by averaging ``factor`` x ``factor``
-    blocks (integer sums: ~5 ms for a 640 x 360 frame, five times faster than float means)."""
+    blocks (integer sums, cheaper than float means; timings in bench/README.md)."""
     f = np.asarray(frame)
     if f.ndim == 3:
         g = f[..., 0].astype(np.uint32) + f[..., 1] + f[..., 2]
