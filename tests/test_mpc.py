@@ -15,6 +15,7 @@ from longtake.control.mpc import (
     oversampled_matrices,
     prediction_matrices,
     problem_shape,
+    qp_matrices,
 )
 from longtake.control.tuning import load_tuned_settings
 from longtake.control.virtual_model import HeadingControlError, VirtualModelParams
@@ -86,6 +87,32 @@ def test_constraints_hold_when_active():
     assert np.max(np.abs(out["r_dot"])) <= 1.5 * (1 + 1e-8)
     assert np.max(np.abs(out["r"])) > 0.4 * 0.99   # the rate bound binds
     assert abs(out["psi"][-1] - 1.0) < 1e-2
+
+
+def test_constrained_solve_is_the_exact_qp_solution():
+    """With bounds active, HeadingMPC's dU (DAQP) is the minimiser of (5) under the oversampled
+    bounds, as quadprog (an outside Goldfarb-Idnani) finds it, to 1e-8 rad; the bounds bind."""
+    import quadprog
+
+    s = MPCSettings(hp=10, hu=3, mu_psi=1.0, mu_r=0.0, mu_rdot=0.0, mu_u=1e-3)
+    mpc = HeadingMPC(s, HeadingConstraints(r_max=0.4, r_dot_max=1.5, stride=2))
+    H, ThQ = qp_matrices(mpc.pred, mpc.shape.q, mpc.shape.mu_u)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(6):
+        x = np.zeros(mpc.shape.fast.nx)  # at rest (dU = 0 is feasible), at a random heading
+        x[0] = u_prev = rng.uniform(-1.0, 1.0)
+        z_ref = np.column_stack([np.full(s.hp, x[0] + rng.uniform(0.5, 2.0)), np.zeros((s.hp, 2))])
+        _, dU = mpc.solve(x, u_prev, z_ref)
+        free = mpc.pred.Sx @ x + mpc.pred.Su[:, 0] * u_prev - z_ref.ravel()
+        offset = mpc._Ax @ x + mpc._Au[:, 0] * u_prev
+        G = np.vstack([mpc._Ad, -mpc._Ad])
+        h = np.concatenate([mpc._bound - offset, mpc._bound + offset])
+        ref = quadprog.solve_qp(H, -(ThQ @ free), -G.T, -h, 0)[0]
+        assert np.max(G @ ref - h) > -1e-9  # a bound binds: the unconstrained law would not do
+        np.testing.assert_allclose(dU, ref, rtol=0, atol=1e-8)
+        checked += 1
+    assert checked == 6 and mpc.qp_solves == 6 and mpc.qp_failures == 0
 
 
 # weights of a PSO run (`run_tune` on order 3, H_p = 10, H_u = 5, seed 0), rounded
