@@ -30,7 +30,6 @@ import csv
 import io
 import math
 
-import numpy as np
 
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
 from .geodesy import GeoHome, to_enu

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import LongtakeError
 from ..planning.flight_plan import Limits, WaypointType
 from .geodesy import GeoHome, to_enu
 from .mission import (
@@ -118,10 +119,8 @@ def _home(node: Any, r: _Items, path: str) -> GeoHome:
     lat, lon, alt = (r.number(x, f"{path}[{k}]") for k, x in enumerate(node))
     try:
         return GeoHome(lat, lon, alt)
-    except MissionError:
-        raise
-    except Exception as e:  # GeoHome's range check
-        raise r.b.error(path, getattr(e, "message", str(e))) from None
+    except LongtakeError as e:  # GeoHome's range check
+        raise r.b.error(path, e.message) from None
 
 
 def read_qgc(data: bytes, file: str, *, home: GeoHome | None = None, limits: Limits = Limits(),
@@ -236,9 +235,9 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
         else:
             h_int = ("tangent",)
         e_int = ("poi", roi) if roi is not None else ("const", pitch)
-        if len(b.waypoints) == 0 or np.linalg.norm(b.waypoints[-1].position - pos) >= 1e-3:
+        if np.linalg.norm(b.waypoints[-1].position - pos) >= 1e-3:
             hb, eb = heading.leg(h_int, b.pois), elevation.leg(e_int, b.pois)
-        else:
+        else:  # merges into the previous waypoint (MissionBuilder.add): no leg, no camera change
             hb = eb = None
         b.add(MissionWaypoint(name, pos, wtype, src, radius=radius if wtype is WaypointType.AUTONEXT else None,
                               speed=speed, heading=hb, elevation=eb))

@@ -37,6 +37,7 @@ import zipfile
 
 import numpy as np
 
+from ..errors import LongtakeError
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
 from .geodesy import GeoHome, to_enu
 from .mission import (
@@ -217,7 +218,10 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
             break
     if home is None:
         if ref is not None:
-            home = GeoHome(ref[0], ref[1], ref[2] if len(ref) > 2 else 0.0)
+            try:
+                home = GeoHome(ref[0], ref[1], ref[2] if len(ref) > 2 else 0.0)
+            except LongtakeError as e:
+                raise probe.error("missionConfig/wpml:takeOffRefPoint", f"expected lat,lon,height: {e.message}") from None
         elif hmode != "relativeToStartPoint":
             raise probe.error(f"{WAYLINES}: missionConfig/wpml:takeOffRefPoint", f"executeHeightMode {hmode} needs the "
                               "take-off point's height: pass --home LAT,LON,ALT (or give the KMZ a takeOffRefPoint)")
@@ -263,7 +267,7 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
                     "turn": x.text(turn, "waypointTurnMode", where, default=g_turn) if turn is not None else g_turn,
                     "damp": x.number(turn, "waypointTurnDampingDist", where, default=0.0) if turn is not None else 0.0,
                     "actions": actions})
-    if home is None:
+    if home is None:  # the coordinates were range-checked above
         home = GeoHome(wps[0]["lat"], wps[0]["lon"], 0.0)
         b.home = home
 
