@@ -1,8 +1,8 @@
 """A planned flight out again, as a mission QGroundControl or Litchi flies (``longtake export``).
 
 The output folder of ``longtake plan`` / ``run`` holds ``trajectory.json`` (the minimum-jerk
-trajectory), ``samples.csv`` (its camera references at 50 Hz) and ``scenario.yaml`` (the scenario
-it was planned from, recorded by :func:`record_scenario`). The export places waypoints along the
+trajectory), ``samples.csv`` (its camera references at 50 Hz) and ``scenario.yaml`` (the flight
+plan as planned, recorded by :func:`record_scenario`). The export places waypoints along the
 trajectory, greedily as far apart as the chord between two of them stays within ``tolerance``
 of the trajectory (so within its corridors when the tolerance is below them), with a stop
 wherever the plan stops and a waypoint wherever the leg's POI changes; each exported leg gets
@@ -54,37 +54,53 @@ class ExportWaypoint:
     t: float
 
 
-def record_scenario(path: str | Path, scenario) -> Path | None:
-    """Write the scenario a plan came from beside its outputs (``scenario.yaml``): a YAML
-    scenario copied, a mission file as the scenario it was read as. None when the scenario has
-    no file."""
+def record_scenario(path: str | Path, scenario) -> Path:
+    """Write the flight plan of ``scenario`` beside its outputs (``scenario.yaml``), as it was
+    planned (a sweep's variant, a mission file's conversion): name, ``geo``, limits, mean wind,
+    horizon, POIs and waypoints; what a run adds around the plan (render, sim, camera control,
+    expect) stays in the source file, named in the first line."""
     from ..outputs import atomic_write_text
-    from . import detect_format, read_mission, scenario_yaml
+    from .mission import _angle, _flow
 
+    plan = scenario.plan
     src = getattr(scenario, "path", None)
-    if src is None or not Path(src).is_file():
-        return None
-    if Path(src).resolve() == Path(path).resolve():
-        return Path(path)
-    data = read_limited(src)
-    fmt = detect_format(src, data)
-    text = scenario_yaml(read_mission(src, fmt, data=data)) if fmt else data.decode("utf-8")
-    return atomic_write_text(path, f"{_FROM}{Path(src).resolve()}\n{text}")
+    lines = [f"{_FROM}{Path(src).resolve() if src is not None else '(not a file)'}",
+             "# the flight plan as planned (longtake export reads it)",
+             _flow({"name": scenario.name}).strip("{}")]
+    if scenario.description:
+        lines.append(_flow({"description": scenario.description}).strip("{}"))
+    if scenario.geo_home is not None:
+        lines += ["geo:", f"  home: {_flow([float(x) for x in scenario.geo_home])}"]
+    lim = plan.limits
+    lines.append("limits: " + _flow({"speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
+                                     "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
+                                     "camera_rate_max_deg": round(math.degrees(lim.camera_rate_max), 9)}))
+    lines.append("wind: " + _flow([float(x) for x in plan.wind]))
+    if plan.horizon is not None:
+        lines.append(f"horizon: {int(plan.horizon)}")
+    lines.append(f"smooth_transition: {'cubic' if plan.smooth_order == 3 else 'quintic'}")
+    if plan.pois:
+        lines.append("pois:")
+        lines += [f"  {_flow({k: [float(x) for x in v]}).strip('{}')}" for k, v in plan.pois.items()]
+    lines.append("waypoints:")
+    for i, w in enumerate(plan.waypoints):
+        d: dict = {"name": w.name, "position": [float(x) for x in w.position], "type": w.type.value}
+        if i == 0:
+            d.update(heading_deg=round(math.degrees(plan.initial_heading), 9),
+                         elevation_deg=round(math.degrees(plan.initial_elevation), 9))
+        else:
+            if w.radius is not None:
+                d["radius"] = float(w.radius)
+            d["speed"] = float(w.speed)
+            if w.corridor is not None:
+                d["corridor"] = float(w.corridor)
+            d["heading"], d["elevation"] = _angle(w.heading), _angle(w.elevation)
+        lines.append(f"  - {_flow(d)}")
+    return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-#: the first line of a recorded scenario: where it was copied from (relative paths in it, such
-#: as camera_control.tuning, resolve there)
+#: the first line of a recorded scenario: the file it was planned from
 _FROM = "# longtake: planned from "
-
-
-def _load_recorded(sf: Path):
-    from ..scenario import load_scenario, parse_scenario
-
-    text = sf.read_text(encoding="utf-8")
-    first = text.split("\n", 1)[0]
-    if first.startswith(_FROM):
-        return parse_scenario(text, file=str(sf), base_dir=Path(first[len(_FROM):]).parent)
-    return load_scenario(sf)
 
 
 def _chord_dist(P: np.ndarray, a: int, b: int) -> float:
@@ -253,7 +269,9 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
     if not sf.is_file():
         raise MissionError(f"no scenario recorded here: plan it again with this version of longtake, or pass "
                            f"--scenario FILE", file=str(sf))
-    scn = _load_recorded(sf)
+    from ..scenario import load_scenario
+
+    scn = load_scenario(sf)
     tj = d / "trajectory.json"
     try:
         traj = PiecewisePolynomial.from_json(json.loads(read_limited(tj).decode("utf-8")))
