@@ -45,7 +45,7 @@ __all__ = ["Step", "Hook", "HeadingSchedule", "FlightLoop", "FlightLoopError", "
            "DEMO_WAYPOINTS"]
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Step:
     """What the hooks of one control step share (the loop's typed blackboard).
 

@@ -1,8 +1,8 @@
 """The typed record of a flight: one row per control step, at its start (world ENU, SI units).
 
-:class:`FlightRecorder` is the loop's logger hook (:mod:`longtake.flight`): it writes row ``k``
+:class:`FlightRecorder` is the loop's logger hook (:mod:`longtake.flight`): it keeps row ``k``
 in ``before_step`` (after the other hooks filled the step) and the command applied during the
-step in ``after_step``; arrays grow by doubling, so the flight length need not be known ahead.
+step in ``after_step``; the flight length need not be known ahead.
 """
 from __future__ import annotations
 
@@ -78,79 +78,84 @@ class FlightRecord:
         return FlightRecord(**{f.name: getattr(self, f.name)[:n] for f in fields(self)})
 
 
-_SHAPES = {"t": (), "position": (3,), "velocity": (3,), "quat": (4,), "omega": (3,), "R_world_body": (3, 3),
-           "ref_position": (3,), "ref_velocity": (3,), "heading_cmd": (), "heading_rate_cmd": (),
-           "yaw_measured": (), "tau_z": (), "rotor_cmd": (4,), "cam_pos": (3,), "wind": (3,)}
-
-
 class FlightRecorder:
-    """The logger hook: ``reset(loop)``, ``before_step(step)`` writes the row, ``after_step`` its
-    command; ``record()`` returns the rows so far.
+    """The logger hook: ``reset(loop)``, ``before_step(step)`` keeps the row, ``after_step`` its
+    command; ``record()`` stacks the rows so far into a :class:`FlightRecord`.
+
+    Rows are kept as the loop made them (the immutable state, the reference, a few floats) in
+    lists, cheap to append at 200 Hz, and stacked only when a record is asked for.
 
     Args:
         camera: the camera whose position is logged (absent from the model: NaN).
-        capacity: rows allocated at first (grown by doubling).
     """
 
-    def __init__(self, camera: str = "onboard", capacity: int = 1024) -> None:
+    def __init__(self, camera: str = "onboard") -> None:
         self.camera = camera
-        self._capacity0 = max(16, int(capacity))
-        self._alloc(self._capacity0)
-        self.n = 0
         self._loop = None
         self._cam_id = -1
+        self._clear()
 
-    def _alloc(self, n: int) -> None:
-        self._a = {k: np.full((n, *s), np.nan) for k, s in _SHAPES.items()}
+    def _clear(self) -> None:
+        self._states: list = []
+        self._refs: list = []
+        self._heading: list = []
+        self._tau: list = []
+        self._cam: list = []
+        self._wind: list = []
+        self._cmd: list = []
 
-    def _grow(self) -> None:
-        old = self._a
-        self._alloc(2 * old["t"].shape[0])
-        for k, v in old.items():
-            self._a[k][: v.shape[0]] = v
+    @property
+    def n(self) -> int:
+        """Rows recorded so far."""
+        return len(self._states)
 
     def reset(self, loop: "FlightLoop") -> None:
         self._loop = loop
-        m = loop.vehicle.model
-        self._cam_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, self.camera)
-        if self._a["t"].shape[0] != self._capacity0:
-            self._alloc(self._capacity0)
-        else:
-            for v in self._a.values():
-                v.fill(np.nan)
-        self.n = 0
+        self._cam_id = mujoco.mj_name2id(loop.vehicle.model, mujoco.mjtObj.mjOBJ_CAMERA, self.camera)
+        self._clear()
 
     def before_step(self, step: "Step") -> None:
-        if self.n == self._a["t"].shape[0]:
-            self._grow()
-        a, i, s = self._a, self.n, step.state
-        a["t"][i] = s.t
-        a["position"][i] = s.position
-        a["velocity"][i] = s.velocity
-        a["quat"][i] = s.quat_wxyz
-        a["omega"][i] = s.omega_body
-        a["R_world_body"][i] = s.R_world_body
-        a["ref_position"][i] = step.reference.p
-        a["ref_velocity"][i] = step.reference.v
         vehicle = self._loop.vehicle
-        if self._cam_id >= 0:
-            a["cam_pos"][i] = vehicle.data.cam_xpos[self._cam_id]
-        a["wind"][i] = vehicle.wind_velocity
+        self._states.append(step.state)
+        self._refs.append(step.reference)
+        hr = step.heading_ref
+        self._heading.append(_NAN3 if hr is None else (hr[0], hr[1], step.yaw))
         h = step.heading
-        if step.heading_ref is not None:
-            a["heading_cmd"][i] = step.heading_ref[0]
-            a["heading_rate_cmd"][i] = step.heading_ref[1]
-        a["yaw_measured"][i] = step.yaw
-        if h is not None and h.tau_z is not None:
-            a["tau_z"][i] = h.tau_z
-        self.n += 1
+        self._tau.append(math.nan if h is None or h.tau_z is None else h.tau_z)
+        self._cam.append(vehicle.data.cam_xpos[self._cam_id].tolist() if self._cam_id >= 0 else _NAN3)
+        self._wind.append(vehicle.wind_velocity.tolist())
 
     def after_step(self, step: "Step") -> None:
-        self._a["rotor_cmd"][step.k] = step.rotor_cmd
+        self._cmd.append(step.rotor_cmd.tolist())
 
     def close(self, failed: bool) -> None:
         pass
 
     def record(self) -> FlightRecord:
-        """The rows recorded so far (copies)."""
-        return FlightRecord(**{k: v[: self.n].copy() for k, v in self._a.items()})
+        """The rows recorded so far (new arrays)."""
+        n = self.n
+        st, refs = self._states, self._refs
+        heading = np.array(self._heading, dtype=float).reshape(n, 3)
+        cmd = np.full((n, 4), np.nan)
+        if self._cmd:
+            cmd[: len(self._cmd)] = self._cmd
+        return FlightRecord(
+            t=np.array([s.t for s in st], dtype=float),
+            position=np.array([s.position for s in st], dtype=float).reshape(n, 3),
+            velocity=np.array([s.velocity for s in st], dtype=float).reshape(n, 3),
+            quat=np.array([s.quat_wxyz for s in st], dtype=float).reshape(n, 4),
+            omega=np.array([s.omega_body for s in st], dtype=float).reshape(n, 3),
+            R_world_body=np.array([s.R_world_body for s in st], dtype=float).reshape(n, 3, 3),
+            ref_position=np.array([r.p for r in refs], dtype=float).reshape(n, 3),
+            ref_velocity=np.array([r.v for r in refs], dtype=float).reshape(n, 3),
+            heading_cmd=heading[:, 0].copy(),
+            heading_rate_cmd=heading[:, 1].copy(),
+            yaw_measured=heading[:, 2].copy(),
+            tau_z=np.array(self._tau, dtype=float),
+            rotor_cmd=cmd,
+            cam_pos=np.array(self._cam, dtype=float).reshape(n, 3),
+            wind=np.array(self._wind, dtype=float).reshape(n, 3),
+        )
+
+
+_NAN3 = (math.nan, math.nan, math.nan)
