@@ -40,7 +40,7 @@ tr:hover td { background: #eef3fb; }
 .shot { display: grid; grid-template-columns: minmax(320px, 44%) minmax(0, 1fr); gap: 16px; align-items: start; }
 .shot video { width: 100%; background: #000; border-radius: 4px; }
 .readout { font: 12px/1.5 ui-monospace, SFMono-Regular, Menlo, monospace; color: var(--muted); margin-top: 6px; }
-.chart { width: 100%; height: 160px; display: block; cursor: crosshair; user-select: none; }
+.chart { width: 100%; height: 168px; display: block; cursor: crosshair; user-select: none; }
 .chart text { font: 11px system-ui, sans-serif; fill: var(--muted); }
 .chart .title { fill: var(--fg); font-weight: 600; }
 .chart .axis { stroke: #9aa3b2; stroke-width: 1; }

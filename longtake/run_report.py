@@ -316,6 +316,8 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
         parts.append(f'<p class="desc" style="color:var(--bad)"><b>flight failed:</b> {esc(fl["error"])}</p>')
 
     charts = _charts(out_dir, metrics, flight, samples, fps)
+    expect_html = ("<h2>expect: bounds</h2>" + table(["bound", "metric", "value", "expected", "verdict"], exp_rows,
+                                                     left=(0, 1), classes=exp_cls, table_id="expect")) if exp_rows else ""
     if charts:
         video = (f'<video id="onboard" src="{VIDEO_NAME}" controls muted preload="auto" playsinline></video>'
                  if has_video else "")
@@ -323,11 +325,10 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
         title = "the shot" if has_video else ("the flight" if flight is not None else "the plan")
         hint = "click a curve to seek the video there" if has_video else "click a curve to move the cursor"
         parts.append(f'<h2>{title} <span class="meta">({hint})</span></h2>'
-                     f'<div class="{"shot" if has_video else ""}"><div>{video}<div class="readout" id="readout"></div></div>'
-                     f'<div>{chart_divs}</div></div>')
-    if exp_rows:
-        parts.append("<h2>expect: bounds</h2>" + table(["bound", "metric", "value", "expected", "verdict"], exp_rows,
-                                                      left=(0, 1), classes=exp_cls, table_id="expect"))
+                     f'<div class="{"shot" if has_video else ""}"><div>{video}<div class="readout" id="readout"></div>'
+                     f'{expect_html if has_video else ""}</div><div>{chart_divs}</div></div>')
+    if expect_html and not (charts and has_video):  # beside the video when there is one
+        parts.append(expect_html)
     parts.append("<h2>legs <span class=\"meta\">(shaded: within 1 % of a limit)</span></h2>"
                  f'<div class="scroll">{_leg_table(plan)}</div>')
     cols = [f"<div><h2>plan metrics</h2>{_metrics_table(plan)}</div>"]
@@ -363,7 +364,7 @@ _SCRIPT = r"""
   const video = document.getElementById('onboard');
   const readout = document.getElementById('readout');
   const NS = 'http://www.w3.org/2000/svg';
-  const M = {l: 58, r: 12, t: 30, b: 22};
+  const M = {l: 58, r: 12, t: 36, b: 22};  // title row at y 13, leg names at y 29
   // the time axis is the flight's (the video's clock), or the plan's when nothing was flown
   const tEnd = D.duration > 0 ? D.duration : 1;
   let cursorT = 0;
@@ -407,8 +408,8 @@ _SCRIPT = r"""
       el('text', {x: x(t), y: H - 6, 'text-anchor': 'middle'}, svg).textContent = t + (t === 0 ? ' s' : '');
     });
     (c.knots || []).filter(k => k.t0 < tEnd).map(k => ({t0: k.t0, t1: Math.min(k.t1, tEnd), name: k.name})).forEach((k, i) => {
-      if (i > 0) el('line', {x1: x(k.t0), x2: x(k.t0), y1: M.t, y2: H - M.b, class: 'knot'}, svg);
-      if (x(k.t1) - x(k.t0) > 28) el('text', {x: (x(k.t0) + x(k.t1)) / 2, y: M.t + 11, 'text-anchor': 'middle'}, svg).textContent = k.name;
+      if (i > 0) el('line', {x1: x(k.t0), x2: x(k.t0), y1: M.t - 18, y2: H - M.b, class: 'knot'}, svg);
+      if (x(k.t1) - x(k.t0) > 28) el('text', {x: (x(k.t0) + x(k.t1)) / 2, y: M.t - 7, 'text-anchor': 'middle'}, svg).textContent = k.name;
     });
     el('line', {x1: M.l, x2: M.l, y1: M.t, y2: H - M.b, class: 'axis'}, svg);
     el('line', {x1: M.l, x2: W - M.r, y1: H - M.b, y2: H - M.b, class: 'axis'}, svg);

@@ -10,7 +10,6 @@ import json
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright
 
@@ -68,8 +67,16 @@ def test_run_report_in_chromium(browser, copied_run, tmp_path):
     """No console error; every image decoded; the video as long as the flight within a frame;
     a click on a curve seeks the video to the clicked time; playback moves the cursor; the
     screenshot is not blank; every request stayed inside the folder."""
+    check_run_report(browser, copied_run, tmp_path / "report.png")
+
+
+def check_run_report(browser, folder: Path, shot: Path) -> None:
+    """The checks of :func:`test_run_report_in_chromium` on the report of a rendered run ``folder``
+    (also run by hand on `make run`'s: ``python tests/test_report_browser.py renders/outdoor_flight``)."""
+    copied_run = folder.resolve()
     metrics = json.loads((copied_run / "metrics.json").read_text())
     flown_s = metrics["flight"]["flown_s"]
+    fps = metrics["flight"]["fps"]
     page, watch = _open(browser, copied_run / "report.html")
     page.wait_for_function("() => document.getElementById('onboard').readyState >= 1", timeout=20000)
 
@@ -78,7 +85,7 @@ def test_run_report_in_chromium(browser, copied_run, tmp_path):
     assert all(ok and w > 0 and h > 0 for _, ok, w, h in images), images
 
     duration = page.evaluate("() => document.getElementById('onboard').duration")
-    assert abs(duration - flown_s) <= 1.0 / FPS + 1e-6, (duration, flown_s)
+    assert abs(duration - flown_s) <= 1.0 / fps + 1e-6, (duration, flown_s)
 
     # the curves are drawn: three charts, each with its series paths
     n_paths = page.evaluate("() => [...document.querySelectorAll('svg.chart')].map(s => s.querySelectorAll('path.series').length)")
@@ -107,7 +114,6 @@ def test_run_report_in_chromium(browser, copied_run, tmp_path):
         "() => { const v = document.getElementById('onboard'); v.pause(); return [v.currentTime, window.longtakeReport.cursor()]; }")
     assert 0.6 < video_t and cursor_t == pytest.approx(video_t, abs=0.3)
 
-    shot = tmp_path / "report.png"
     page.screenshot(path=str(shot), full_page=True)
     import imageio.v3 as iio
 
@@ -145,4 +151,14 @@ def test_sweep_report_in_chromium(browser, copied_run, tmp_path):
     assert page.locator("h1").inner_text().startswith("orbit_short")
     assert watch.errors == []
     page.close()
-    assert np.isfinite(len(images))
+
+
+if __name__ == "__main__":  # python tests/test_report_browser.py RUN_FOLDER [SCREENSHOT.png]
+    import sys
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        out = Path(sys.argv[2]) if len(sys.argv) > 2 else Path(sys.argv[1]) / ".report_check.png"
+        check_run_report(b, Path(sys.argv[1]), out)
+        b.close()
+    print(f"{sys.argv[1]}/report.html: every browser check passed (screenshot {out})")

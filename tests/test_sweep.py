@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -167,6 +168,12 @@ def test_sweep_cli_local_engine(tmp_path):
     assert "| orbit_short | 0.1 | 1 | 0 |" in (out / "summary.md").read_text()
     for name in ("framing_rms_deg_vs_sim.mass_error.png", "jolt_score_vs_sim.mass_error.png"):
         assert (out / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # report.html: the 4 runs, the 2 failures with their errors, a link to each run's report
+    page = (out / "report.html").read_text()
+    assert "4 runs, 2 failed" in page and page.count(">FlightFailed: ") == 2
+    links = re.findall(r'<a href="(runs/[^"]+)">', page)
+    assert sorted(set(links)) == sorted(f"runs/{row['run_id']}/report.html" for row in rows)
+    assert all((out / link).is_file() for link in links)
     before = (out / "results.csv").read_bytes()
     r = _cli("sweep", sweep, "--out", out, "--workers", "2")
     assert r.returncode == 0 and r.stdout.splitlines()[0] == "4 runs, 2 failed, 4 skipped"

@@ -183,7 +183,8 @@ def _plots(out: Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
 
 
 def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
-    """Write results.csv, summary.csv, summary.md and plots/*.png under ``out_dir``; return the paths."""
+    """Write results.csv, summary.csv, summary.md, plots/*.png and, last, report.html (built from
+    them: ``longtake.sweep_report``) under ``out_dir``; return the paths."""
     out = Path(out_dir)
     paths = [atomic_write_text(out / "results.csv", _csv(results_columns(spec, rows), rows))]
     summary = summarise(spec, rows)
@@ -192,4 +193,7 @@ def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) ->
     paths.append(atomic_write_text(out / "summary.csv", _csv(cols, summary)))
     paths.append(atomic_write_text(out / "summary.md", _md(spec, summary)))
     paths += _plots(out, spec, rows)
+    from longtake.sweep_report import write_sweep_report
+
+    paths.append(write_sweep_report(out))
     return paths
