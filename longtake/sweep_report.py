@@ -103,11 +103,12 @@ def build_sweep_report(sweep_dir: str | os.PathLike) -> str:
     header, rows = read_results(sweep_dir)
     axes = _axis_columns(header)
     failed = failed_rows(rows)
-    name = sweep_dir.resolve().name
+    name, note = _title(sweep_dir)
     parts = [f"<header><h1>{esc(name)} "
              f'<span class="badge {"bad" if failed else "ok"}">{len(failed)} failed</span></h1>',
              f'<div class="meta">sweep · {len(rows)} runs, {len(failed)} failed'
-             + (f" · axes: {esc(', '.join(axes))}" if axes else "") + "</div></header>"]
+             + (f" · axes: {esc(', '.join(axes))}" if axes else "") + (f" · {esc(note)}" if note else "")
+             + "</div></header>"]
 
     if (sweep_dir / SUMMARY_NAME).is_file():
         s_header, s_rows = _read_csv(sweep_dir / SUMMARY_NAME)
@@ -138,12 +139,22 @@ def build_sweep_report(sweep_dir: str | os.PathLike) -> str:
         all_rows.append((_run_link(sweep_dir, r["run_id"]), r.get("scenario", ""), *[r.get(a, "") for a in axes],
                          _number(r.get("repeat")), r.get("status", ""), _number(r.get("wall_s")),
                          *[_number(r.get(m)) for m in metrics]))
-        all_cls.append([""] * (4 + len(axes)) + ["bad" if bad else "ok"] + [""] * (1 + len(metrics)))
+        all_cls.append([""] * (3 + len(axes)) + ["bad" if bad else "ok"] + [""] * (1 + len(metrics)))
     parts.append('<h2>every run <span class="meta">(click a column title to sort)</span></h2><div class="scroll">'
                  + table(all_header, [[c if c is not None else "-" for c in r] for r in all_rows],
                          left=range(3 + len(axes)), classes=all_cls, table_id="runs") + "</div>")
     parts.append(json_script("report-data", {"runs": len(rows), "failed": len(failed)}))
     return page(f"{name} · longtake sweep report", "\n".join(parts), _SCRIPT)
+
+
+def _title(sweep_dir: Path) -> tuple[str, str]:
+    """The sweep's name and a one-line note: summary.md's heading and first paragraph, else the folder's name."""
+    md = sweep_dir / "summary.md"
+    lines = md.read_text(errors="replace").splitlines() if md.is_file() else []
+    if lines and lines[0].startswith("# "):
+        note = next((ln.strip() for ln in lines[1:] if ln.strip() and not ln.startswith("|")), "")
+        return lines[0][2:].strip(), note.rstrip("; ")
+    return sweep_dir.resolve().name, ""
 
 
 def _is_numeric_column(name: str, rows: list[dict[str, str]]) -> bool:

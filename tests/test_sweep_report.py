@@ -42,7 +42,8 @@ def make_sweep_dir(root: Path, run_dirs: dict[str, Path] | None = None) -> Path:
         w.writerow(["orbit_short", "foh_mpc", "1", "0", "0.25", "0.25", "0.25"])
         w.writerow(["orbit_short", "pd", "1", "0", "1.91", "1.91", "1.91"])
         w.writerow(["orbit_short", "zoh_mpc", "1", "1", "", "", ""])
-    (d / "summary.md").write_text("| scenario | controller |\n|---|---|\n")
+    (d / "summary.md").write_text("# wind_study\n\n1 repeats (seed base_seed + k, base_seed 0); \n\n"
+                                  "| scenario | controller |\n|---|---|\n")
     for name in ("framing_rms_deg_vs_wind", "jolt_score_vs_wind"):
         fig, ax = plt.subplots(figsize=(3, 2))
         ax.plot([0, 1, 2], [0.2, 0.5, 1.1])
@@ -67,7 +68,7 @@ def test_sweep_report_content(tmp_path):
     header, rows = read_results(d)
     assert [r["run_id"] for r in failed_rows(rows)] == ["0badf1"]
     html = write_sweep_report(d).read_text()
-    assert "3 runs, 1 failed" in html
+    assert "<h1>wind_study " in html and "3 runs, 1 failed" in html and "1 repeats (seed base_seed + k" in html
     summary = re.search(r'<table id="summary">.*?<tbody>(.*?)</tbody>', html, re.S).group(1)
     assert summary.count("<tr>") == 3
     assert re.findall(r'<img src="([^"]+)"', html) == ["plots/framing_rms_deg_vs_wind.png", "plots/jolt_score_vs_wind.png"]
@@ -76,6 +77,7 @@ def test_sweep_report_content(tmp_path):
     assert "flight failed: diverged &lt;at&gt; t = 2 s &amp; more" in failed and "<at>" not in html
     runs = re.search(r'<table id="runs">.*?<tbody>(.*?)</tbody>', html, re.S).group(1)
     assert runs.count("<tr>") == 3
+    assert re.findall(r'<td class="(ok|bad)">(\w+)</td>', runs) == [("ok", "ok"), ("ok", "ok"), ("bad", "failed")]
     links = re.findall(r'<a href="([^"]+)">', runs)
     assert links == ["runs/a1b2c3/report.html", "runs/d4e5f6/", "runs/0badf1/"]
     for link in links:

@@ -42,7 +42,7 @@ def _run_sweep_command(args: argparse.Namespace) -> int:
     if res.ran:
         rate = f", {res.flown_s / res.wall_s:.1f} flown s per wall s" if res.wall_s > 0 else ""
         print(f"  ran {res.ran} on {engine.name} ({engine.workers} workers) in {res.wall_s:.1f} s{rate}")
-    print(f"wrote {args.out}/results.csv, summary.csv, summary.md, plots/, runs/<id>/")
+    print(f"wrote {args.out}/results.csv, summary.csv, summary.md, plots/, report.html, runs/<id>/")
     return 0
 
 
