@@ -58,8 +58,10 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..errors import LongtakeError
 
-class HeadingControlError(ValueError):
+
+class HeadingControlError(LongtakeError, ValueError):
     """Invalid heading-control parameters or inputs (the message names the field and the fix)."""
 
 
@@ -239,19 +241,6 @@ def simulate_discrete(model: DiscreteModel, x0: np.ndarray, u: np.ndarray) -> tu
         x[k + 1] = model.F @ x[k] + model.G @ u[k]
     z = x[:-1] @ model.C.T + u @ model.D.T
     return x, z
-
-
-def second_order_step(params: VirtualModelParams, t: np.ndarray) -> np.ndarray:
-    """Unit-step heading response of the virtual model from rest (closed form via expm)."""
-    model = heading_model(params)
-    t = np.asarray(t, dtype=float)
-    out = np.empty_like(t)
-    for j, tj in enumerate(t):
-        if tj <= 0.0:
-            out[j] = 0.0
-        else:
-            out[j] = zoh_discretise(model, tj).G[0, 0]
-    return out
 
 
 def identify_second_order(t: np.ndarray, u: np.ndarray, psi: np.ndarray,

@@ -22,9 +22,10 @@ import os
 import time
 from pathlib import Path
 
-from longtake.errors import LongtakeError
+from longtake.budget import RunShape
+from longtake.errors import EXIT_RUN_FAILED, LongtakeError
 from longtake.flight_setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
-from longtake.outputs import write_csv, write_metrics_json
+from longtake.outputs import output_set, write_csv, write_metrics_json
 from longtake.pipeline import PlannedScenario, plan_scenario, write_plan_outputs
 from longtake.scenario import Scenario
 
@@ -34,6 +35,8 @@ __all__ = ["FlightFailed", "RunOptions", "RunResult", "run_scenario", "flight_op
 
 class FlightFailed(LongtakeError):
     """The simulated flight diverged or crashed; what was logged before is kept on disk."""
+
+    exit_code = EXIT_RUN_FAILED
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,14 +123,31 @@ def fly_and_score(flight: Flight):
 def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions = RunOptions()) -> RunResult:
     """Plan, simulate, (render,) score and write every output of ``longtake run`` under ``out_dir``.
 
+    The outputs are written as one set (``longtake.outputs.output_set``): they appear under
+    ``out_dir`` together when all are written, and on an error or an interrupt nothing does.
+    The budget (``scn.budget``) is checked before planning and again before flying.
+
     Raises:
         FlightFailed: the flight crashed or diverged (flight.csv and metrics.json of what was
-            flown are still written).
+            flown are still written, as a whole set).
+        BudgetError: the run needs more samples, steps, frames or bytes than the budget allows.
     """
+    out_dir = Path(out_dir)
+    fo = flight_options(scn, options)
+    shape = RunShape(video=fo.video, fps=fo.fps, width=fo.width, height=fo.height)
+    with output_set(out_dir) as tmp:
+        metrics, planned, plot_log, failure = _run_into(tmp, scn, options, shape)
+    if failure is not None:
+        raise FlightFailed(f"flight failed: {failure} (flight.csv and metrics.json hold what was flown)",
+                           file=str(scn.path) if scn.path else None) from failure
+    return RunResult(metrics, out_dir, planned, plot_log)
+
+
+def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape):
+    """build -> fly -> score -> write into ``out_dir`` (the output set's temporary folder)."""
     from longtake.flight_score import flight_csv
 
-    out_dir = Path(out_dir)
-    planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress)
+    planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))
     record, scored, failure = fly_and_score(flight)
@@ -159,7 +179,4 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
     from longtake.run_report import write_run_report
 
     write_run_report(out_dir)  # last: built from the files above
-    if failure is not None:
-        raise FlightFailed(f"flight failed: {failure} (flight.csv and metrics.json hold what was flown)",
-                           file=str(scn.path) if scn.path else None) from failure
-    return RunResult(metrics, out_dir, planned, plot_log)
+    return metrics, planned, plot_log, failure

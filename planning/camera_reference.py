@@ -596,3 +596,12 @@ def reference_state(ref: CameraReference, t: float) -> dict:
         f = pieces[i].eval_all(np.array([t]))
         out[axis] = tuple(float(x[0]) for x in f)
     return out
+
+
+def __getattr__(name: str):
+    """``max_rates`` and ``leg_min_durations`` moved to :mod:`.camera_rate` (still found here)."""
+    if name in ("max_rates", "leg_min_durations"):
+        from . import camera_rate
+
+        return getattr(camera_rate, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

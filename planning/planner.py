@@ -207,12 +207,13 @@ def plan_trajectory(
     over = np.flatnonzero(rates > lim_rate * (1.0 + CAMERA_RATE_SLACK))
     if over.size:
         k = int(over[np.argmax(rates[over])])
-        msg = (f"{leg_label(plan, k)}: the camera turns at {np.degrees(rates[k]):.1f} deg/s, above camera_rate_max "
+        msg = (f"the camera turns at {np.degrees(rates[k]):.1f} deg/s, above camera_rate_max "
                f"{np.degrees(lim_rate):g} deg/s" + (f" (and {over.size - 1} more legs)" if over.size > 1 else "")
                + ", and no times of flight lower it")
         if not allow_violations:
-            raise PlanError(msg + "; `smooth` camera modes turn more slowly (--allow-violations writes the plan anyway)")
-        violations.append(msg)
+            raise PlanError(msg + "; `smooth` camera modes turn more slowly (--allow-violations writes the plan "
+                            "anyway)", leg=k)
+        violations.append(f"{leg_label(plan, k)}: {msg}")
     whole = nh is None or N + 1 < int(nh) + 2
     traj = hr.trajectory
     vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)

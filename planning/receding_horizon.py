@@ -89,8 +89,10 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
             pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
             camera_durations=None if camera_durations is None else camera_durations[sl],
             initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera)
-    except TimesOfFlightInfeasible as e:
-        raise TimesOfFlightInfeasible(first + e.leg, e.constraint, e.ratio, leg_label(plan, first + e.leg)) from None
+    except PlanError as e:  # the window's leg index -> the plan's
+        if e.leg is not None:
+            e.leg += first
+        raise
     return tof, solver
 
 

@@ -74,14 +74,16 @@ CAMERA_HI_FACTOR = 60.0
 
 
 class TimesOfFlightInfeasible(PlanError):
-    """No times of flight meet a limit: ``leg`` (0-based, of the problem), ``constraint`` (a
-    CONSTRAINT_NAMES entry) and ``ratio`` (its value over its bound at the least violation)."""
+    """No times of flight meet a limit: ``leg`` (0-based, of the problem; the callers add their
+    offsets), ``constraint`` (a CONSTRAINT_NAMES entry) and ``ratio`` (its value over its bound
+    at the least violation found)."""
 
-    def __init__(self, leg: int, constraint: str, ratio: float, label: str | None = None) -> None:
-        self.leg, self.constraint, self.ratio = leg, constraint, ratio
-        where = label or f"leg {leg} of the window"
-        super().__init__(f"times of flight: no feasible durations found: {where} keeps {constraint} at "
-                         f"{ratio:.3f} of its bound")
+    def __init__(self, leg: int, constraint: str, ratio: float) -> None:
+        self.constraint, self.ratio = constraint, float(ratio)
+        super().__init__(f"no feasible times of flight: the {constraint} stays at {ratio:.4g} times its bound "
+                         f"however the legs are timed; loosen that limit, lower the reference speeds or widen "
+                         f"the corridor and autonext radii", leg=leg)
+
 
 
 @dataclass(frozen=True)
@@ -328,6 +330,10 @@ def optimise_times_of_flight_parts(
             try:
                 requests[p] = list(searches[p].send(results[p]))
                 results[p] = []
+            except PlanError as e:  # the part's leg index -> the problem's
+                if e.leg is not None:
+                    e.leg += a
+                raise
             except StopIteration as stop:
                 done[p] = stop.value
                 requests[p] = []
@@ -532,6 +538,8 @@ def _search(
         sol, r, rmax = yield from evaluate(dt)
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
+        # ``leg`` is the problem's own index: plan_window and the lockstep parts add their first
+        # leg, and the glue names it as the user counts it (``leg 4 (W3 -> W4)``)
         raise TimesOfFlightInfeasible(worst, CONSTRAINT_NAMES[int(np.argmax(r[worst]))], float(rmax[worst]))
     # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
