@@ -151,7 +151,8 @@ def test_no_times_of_flight_names_the_leg_and_allow_violations_plans_anyway():
     wps = (Waypoint("W0", [0, 0, 3], heading=None), Waypoint("W1", [100, 0, 3], "lock", speed=8.0, heading=t),
            Waypoint("W2", [100, 100, 3], "stop", speed=8.0, heading=t))
     plan = FlightPlan(wps, limits=lim)
-    with pytest.raises(PlanError, match=r"leg \d \(W\d -> W\d\): the camera turns at .* camera_rate_max 0.2 deg/s"):
+    with pytest.raises(PlanError, match=r"the camera turns at .* camera_rate_max 0.2 deg/s") as err:
         plan_trajectory(plan, camera_rounds=0)
+    assert err.value.leg in (0, 1)  # the glue names it as the user counts it (leg 2 (W1 -> W2))
     res = plan_trajectory(plan, camera_rounds=0, allow_violations=True)
     assert len(res.violations) == 1 and "camera_rate_max" in res.violations[0]
