@@ -158,7 +158,10 @@ if __name__ == "__main__":  # python tests/test_report_browser.py RUN_FOLDER [SC
 
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        out = Path(sys.argv[2]) if len(sys.argv) > 2 else Path(sys.argv[1]) / ".report_check.png"
+        import tempfile
+
+        # not into the run folder: the next run would refuse a folder holding files it did not write
+        out = Path(sys.argv[2]) if len(sys.argv) > 2 else Path(tempfile.mkdtemp()) / "report_check.png"
         check_run_report(b, Path(sys.argv[1]), out)
         b.close()
     print(f"{sys.argv[1]}/report.html: every browser check passed (screenshot {out})")
