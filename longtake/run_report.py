@@ -305,7 +305,7 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
     desc = str(metrics.get("description") or "")
     exp_rows, exp_cls, verdict = _expect_rows(metrics)
     badge = {True: '<span class="badge ok">expect: pass</span>', False: '<span class="badge bad">expect: FAIL</span>',
-             None: '<span class="badge none">no expect bounds</span>'}[verdict]
+             None: f'<span class="badge none">{"expect: not flown" if exp_rows else "no expect bounds"}</span>'}[verdict]
     kind = f"run, controller {fl.get('controller', '?')}" if fl else "plan only"
     parts = [f"<header><h1>{esc(name)} {badge}</h1>",
              f'<p class="desc">{esc(desc)}</p>' if desc else "",

@@ -126,7 +126,7 @@ def test_plan_folder_report(tmp_path):
     assert r.returncode == 0, r.stderr
     html = (out / "report.html").read_text()
     assert "<video" not in html and "<img" not in html  # --no-plot: no plan.png to show
-    assert html.count(">not flown</td>") == 4 and "FAIL" not in html
+    assert html.count(">not flown</td>") == 4 and "FAIL" not in html and "expect: not flown</span>" in html
     assert [c["id"] for c in _data(html)["charts"]] == ["speed", "jerk"]
 
 
