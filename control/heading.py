@@ -23,11 +23,11 @@ the nominal model is not reset to the measurement, the feedback stage absorbs th
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Callable
 
 import numpy as np
 
+from longtake.control.controllers import CONTROLLERS
 from longtake.control.mpc import HeadingConstraints, HeadingMPC, MPCSettings
 from longtake.control.virtual_model import HeadingControlError, initial_state
 
@@ -129,12 +129,6 @@ def camera_ref_fn(camera_reference, angle: str = "heading") -> RefFn:
         t = np.asarray(t, dtype=float)
         return np.stack([np.asarray(fn(t, derivative=d), dtype=float) * np.ones_like(t) for d in range(3)], axis=1)
     return ref
-
-
-CONTROLLERS = MappingProxyType({"foh_mpc": "foh", "zoh_mpc": "zoh", "full_rate_mpc": "full_rate", "pd": "pd"})
-"""The heading controllers a user names (scenario ``camera_control.controller``, ``--controller``),
-each to the variant :func:`make_heading_controller` builds: the paper's FOH MPC, the ZOH and
-full-rate MPC baselines, and the PD tracker. The one table of their names."""
 
 
 def make_heading_controller(name: str, settings: MPCSettings | None = None,
