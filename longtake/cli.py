@@ -16,7 +16,7 @@ import numpy as np
 from . import __version__
 from .errors import LongtakeError
 from .planning.flight_plan import PlanError
-from .sweep.command import add_sweep_command
+from .sweep.command import add_engine_arguments, add_sweep_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
 
@@ -259,9 +259,16 @@ def _run_tune(args: argparse.Namespace) -> int:
     from .control.virtual_model import VirtualModelParams
 
     model = VirtualModelParams.third_order() if args.order == 3 else VirtualModelParams()
-    res = run_tune(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
-                   seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress,
-                   spec=TuningSpec(model=model))
+    kw = dict(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
+              seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress,
+              spec=TuningSpec(model=model))
+    if args.engine == "local" and not args.address:
+        res = run_tune(**kw)
+    else:
+        from .sweep.engines import make_engine
+
+        with make_engine(args.engine, args.workers, args.address) as engine:
+            res = run_tune(**kw, engine=engine)
     print(f"{'H_p':>4} {'H_u':>4} {'cost':>10} {'time [s]':>9}")
     for g in res.grid:
         print(f"{g.hp:>4} {g.hu:>4} {g.cost:>10.4g} {g.elapsed_s:>9.1f}")
@@ -292,6 +299,7 @@ def add_tune_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--order", type=int, choices=(2, 3), default=2,
                    help="virtual heading model: 2 (psi, r; D != 0, the default) or 3 (psi, r, r_dot; D = 0)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    add_engine_arguments(p, workers=False)
     p.add_argument("--out", default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
     p.add_argument("--figures", metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")
     p.add_argument("--no-progress", action="store_true")

@@ -120,9 +120,13 @@ def _build_sim(scn: Scenario, planned: PlannedScenario, quality: bool):
                            time_constant=w.gust_time_constant, seed=w.seed))
     vehicle = Vehicle(model, data, VehicleParams(drag=scn.plan.limits.drag), wind)
     believed_mass = vehicle.mass * (1.0 + scn.sim.mass_error)
+    # what the drag feedforward knows of the wind (sim.wind_estimate): estimated online (observer),
+    # the scenario's true mean (the paper's idealisation) or nothing
+    observer = scn.sim.wind_observer_s if scn.sim.wind_estimate == "observer" else None
     fc = FlightController(FlightControllerParams(mass=believed_mass, drag=scn.plan.limits.drag,
-                                                 dt=scn.sim.control_dt))
-    loop = FlightLoop(vehicle, fc, control_dt=scn.sim.control_dt, wind_estimate=tuple(w.mean))
+                                                 dt=scn.sim.control_dt, wind_observer_s=observer))
+    told = tuple(w.mean) if scn.sim.wind_estimate == "true_mean" else (0.0, 0.0, 0.0)
+    loop = FlightLoop(vehicle, fc, control_dt=scn.sim.control_dt, wind_estimate=told)
     return model, data, vehicle, loop
 
 

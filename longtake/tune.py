@@ -2,7 +2,9 @@
 
 For every (H_p, H_u) of the grid a seeded PSO (``control/pso.py``) searches the four log10
 weights minimising the template cost of ``control/tuning.py``; the swarm is evaluated in
-parallel on ``workers`` processes. The best settings over the grid are written to
+parallel on ``workers`` processes, or on an engine of :mod:`longtake.sweep.engines` (a local
+process pool or Ray: ``longtake tune --engine ray``); the swarm is split into the same chunks in
+the same order either way, so a seed gives the same result on every engine. The best settings over the grid are written to
 ``out_path`` (default ``control/tuned_heading.json``, which the runner reads by default), with
 the whole table of results.
 """
@@ -54,14 +56,37 @@ class TuneResult:
     elapsed_s: float
 
 
+class EngineEvaluator:
+    """Evaluate a picklable cost function on an engine: the particles split into
+    ``min(engine.workers, P)`` chunks (``np.array_split``), mapped in order, concatenated."""
+
+    def __init__(self, fn, engine) -> None:
+        self.fn, self.engine = fn, engine
+
+    def __enter__(self) -> "EngineEvaluator":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass  # the engine belongs to the caller
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        chunks = np.array_split(X, max(1, min(self.engine.workers, len(X))))
+        return np.concatenate([np.asarray(c, dtype=float) for c in self.engine.map(self.fn, chunks)])
+
+
 def tune_one(hp: int, hu: int, pso: PSOParams, seed: int, spec: TuningSpec = TuningSpec(),
-             workers: int | None = None, progress: tqdm | None = None) -> GridResult:
-    """PSO over the four log10 weights for one (H_p, H_u); deterministic for a seed."""
+             workers: int | None = None, progress: tqdm | None = None, engine=None) -> GridResult:
+    """PSO over the four log10 weights for one (H_p, H_u); deterministic for a seed.
+
+    engine: a :class:`longtake.sweep.engines.Engine` evaluating the swarm (None: a process pool
+    of ``workers`` made for this grid point).
+    """
     t0 = time.perf_counter()
     problem = ResponseProblem(hp, hu, spec)
     lo, hi = spec.log10_bounds
     rng = np.random.default_rng([int(seed), int(hp), int(hu)])
-    with ParallelEvaluator(problem, workers) as evaluate:
+    evaluator = ParallelEvaluator(problem, workers) if engine is None else EngineEvaluator(problem, engine)
+    with evaluator as evaluate:
         res = pso_minimise(evaluate, np.full(4, lo), np.full(4, hi), pso, rng, progress)
     terms = {k: float(v[0]) for k, v in problem.cost_terms(10.0 ** res.x_best[None, :]).items()}
     return GridResult(hp, hu, problem.settings(res.x_best), float(res.f_best), terms,
@@ -70,9 +95,11 @@ def tune_one(hp: int, hu: int, pso: PSOParams, seed: int, spec: TuningSpec = Tun
 
 def run_tune(hp_values=(6, 8, 10, 12, 15), hu_values=(1, 2, 3, 4, 5), particles: int = 32, iterations: int = 60,
              seed: int = 0, out_path: Path | str | None = DEFAULT_TUNED_PATH, workers: int | None = None,
-             spec: TuningSpec = TuningSpec(), show_progress: bool = True) -> TuneResult:
+             spec: TuningSpec = TuningSpec(), show_progress: bool = True, engine=None) -> TuneResult:
     """Tune the heading MPC on the grid hp_values x hu_values (pairs with hu > hp are skipped).
 
+    engine: where the swarm is evaluated (a :class:`longtake.sweep.engines.Engine`, owned by
+    the caller); None: a process pool of ``workers`` per grid point.
     Writes the best settings to out_path (None: write nothing) and returns a TuneResult.
     """
     pairs = [(int(hp), int(hu)) for hp in hp_values for hu in hu_values if hu <= hp]
@@ -84,7 +111,7 @@ def run_tune(hp_values=(6, 8, 10, 12, 15), hu_values=(1, 2, 3, 4, 5), particles:
     with tqdm(total=len(pairs) * iterations, desc="PSO tuning", unit="it", disable=not show_progress) as bar:
         for hp, hu in pairs:
             bar.set_postfix(hp=hp, hu=hu)
-            results.append(tune_one(hp, hu, pso, seed, spec, workers, bar))
+            results.append(tune_one(hp, hu, pso, seed, spec, workers, bar, engine))
     best = min(results, key=lambda r: (r.cost, r.hp, r.hu))
     elapsed = time.perf_counter() - t0
     path = None

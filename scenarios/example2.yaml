@@ -26,6 +26,9 @@ waypoints:
 seed: 12
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
 # each bound; see tests/test_scenarios.py, which holds every scenario to them).
+# Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
+# 2026-12-15): framing RMS 0.123 deg, max 0.299 deg, jolt 10.7 deg/s^3, tracking RMS 0.57 mm
+# (told the true mean wind instead, sim.wind_estimate: true_mean: 0.63 mm).
 expect:
   framing_rms_deg: 0.25
   framing_max_deg: 0.65

@@ -136,8 +136,11 @@ seed: 5
 render: {width: 640, height: 360, fps: 30}
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
 # each bound; see tests/test_scenarios.py, which holds every scenario to them).
+# Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
+# 2026-12-15): framing RMS 0.113 deg, max 0.452 deg, jolt 7.8 deg/s^3, tracking RMS 3.5 mm
+# (told the true mean wind instead, sim.wind_estimate: true_mean: 9.0 mm).
 expect:
   framing_rms_deg: 0.25
   framing_max_deg: 1.2
   jolt_max: 25
-  tracking_rms_m: 0.03
+  tracking_rms_m: 0.012

@@ -29,6 +29,9 @@ seed: 3
 render: {width: 640, height: 360, fps: 30}
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
 # each bound; see tests/test_scenarios.py, which holds every scenario to them).
+# Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
+# 2026-12-15): framing RMS 0.252 deg, max 0.321 deg, jolt 2.9 deg/s^3, tracking RMS 0.33 mm
+# (told the true mean wind instead, sim.wind_estimate: true_mean: 0.35 mm).
 expect:
   framing_rms_deg: 0.5
   framing_max_deg: 0.65

@@ -56,8 +56,11 @@ render: {width: 640, height: 360, fps: 30}
 camera_control: {controller: foh_mpc}
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
 # each bound; see tests/test_scenarios.py, which holds every scenario to them).
+# Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
+# 2026-12-15): framing RMS 0.090 deg, max 0.196 deg, jolt 3.4 deg/s^3, tracking RMS 5.6 mm
+# (told the true mean wind instead, sim.wind_estimate: true_mean: 13.2 mm).
 expect:
   framing_rms_deg: 0.2
   framing_max_deg: 0.5
   jolt_max: 5
-  tracking_rms_m: 0.03
+  tracking_rms_m: 0.015

@@ -17,6 +17,9 @@ waypoints:
 seed: 3
 # Bounds calibrated on headless flights with the FOH-MPC (measured values about half of
 # each bound; see tests/test_scenarios.py, which holds every scenario to them).
+# Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
+# 2026-12-15): framing RMS 0.087 deg, max 0.677 deg, jolt 15.1 deg/s^3, tracking RMS 0.003 mm
+# (told the true mean wind instead, sim.wind_estimate: true_mean: 0.003 mm).
 expect:
   framing_rms_deg: 0.2
   framing_max_deg: 1.4

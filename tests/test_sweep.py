@@ -216,3 +216,30 @@ def test_ray_engine_gives_the_local_engines_metrics(tmp_path):
                 assert b[rid][key] == value, (rid, key)
                 checked += 1
     assert checked > 4 * 30
+
+
+def test_tune_on_the_local_engine_matches_the_in_process_swarm():
+    """PSO tuning evaluated on a LocalEngine of 2 spawned workers gives, bit for bit, the result
+    of the same seed evaluated in this process (the swarm is split and joined in order)."""
+    from longtake.sweep import LocalEngine
+    from longtake.tune import run_tune
+
+    kw = dict(hp_values=(6,), hu_values=(2,), particles=6, iterations=2, seed=3, out_path=None, show_progress=False)
+    alone = run_tune(workers=1, **kw)
+    with LocalEngine(2) as engine:
+        pooled = run_tune(engine=engine, **kw)
+    assert pooled.best_cost == alone.best_cost and pooled.best.to_dict() == alone.best.to_dict()
+    assert [g.cost for g in pooled.grid] == [g.cost for g in alone.grid]
+
+
+@pytest.mark.slow
+def test_tune_cli_on_ray_writes_the_local_result(tmp_path):
+    import json
+
+    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--seed", "3",
+            "--no-progress", "--workers", "2"]
+    a = _cli(*args, "--out", tmp_path / "local.json")
+    b = _cli(*args, "--engine", "ray", "--out", tmp_path / "ray.json")
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    ja, jb = (json.loads((tmp_path / f).read_text()) for f in ("local.json", "ray.json"))
+    assert ja["cost"] == jb["cost"] and ja["settings"] == jb["settings"]

@@ -157,3 +157,51 @@ def test_closed_loop_finds_the_wind_the_controller_is_not_told(world):
     assert abs(np.mean(seen[late, 2])) < 0.1
     assert obs.tracking_rms() < told.tracking_rms() + 0.01
     assert blind.tracking_rms() > 2 * obs.tracking_rms()
+
+
+# ------------------------------------------------------------------------------ in the scenario
+def test_scenario_field_wind_estimate_is_validated():
+    from longtake.errors import ScenarioError
+    from longtake.scenario import parse_scenario
+
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml").read_text()
+    assert parse_scenario(text).sim.wind_estimate == "observer"    # the default: no true wind is given
+    assert parse_scenario(text + "sim: {wind_estimate: true_mean}\n").sim.wind_estimate == "true_mean"
+    with pytest.raises(ScenarioError, match=r"^x.yaml: sim.wind_estimate: expected one of observer, true_mean, none "
+                                            r"\(did you mean 'none'\?\)"):
+        parse_scenario(text + "sim: {wind_estimate: nne}\n", file="x.yaml")
+    with pytest.raises(ScenarioError, match=r"^x.yaml: sim.wind_observer_s: must be at least 2 sim.control_dt"):
+        parse_scenario(text + "sim: {wind_observer_s: 0.004}\n", file="x.yaml")
+    with pytest.raises(ScenarioError, match=r"^x.yaml: sim.wind_estimate: the wind observer needs limits.drag > 0"):
+        parse_scenario(text.replace("limits:\n", "limits:\n  drag: 0.0\n", 1) if "limits:\n" in text
+                       else text + "limits: {drag: 0.0}\n", file="x.yaml")
+
+
+def test_run_scenario_uses_the_wind_estimate_it_is_given(tmp_path):
+    """orbit_short in a steady 4 m/s wind, 6 s. Told nothing (``none``) the integral term alone
+    fights the drag; the observer starts from zero too, so the vehicle drifts while the estimate
+    converges (the first second), then tracks within a few millimetres: after t = 3 s its RMS is
+    under a third of ``none``'s and within 5 mm of being told the true mean (``true_mean``)."""
+    from pathlib import Path
+
+    from longtake.run import RunOptions, run_scenario
+    from longtake.scenario import parse_scenario
+
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml").read_text()
+    text = text.replace("wind: [0.0, 0.0, 0.0]", "wind: [4.0, 0.0, 0.0]")
+    assert "wind: [4.0, 0.0, 0.0]" in text
+    opts = RunOptions(video=False, plots=False, progress=False, max_duration_s=6.0)
+    rms, late = {}, {}
+    for mode in ("observer", "true_mean", "none"):
+        scn = parse_scenario(text + f"sim: {{wind_estimate: {mode}}}\n")
+        res = run_scenario(scn, tmp_path / mode, opts)
+        rms[mode] = res.metrics["flight"]["tracking_rms_m"]
+        e = np.linalg.norm(res.log["position"] - res.log["ref_position"], axis=1)
+        late[mode] = float(np.sqrt(np.mean(e[res.log["t"] > 3.0] ** 2)))
+        assert np.allclose(np.genfromtxt(tmp_path / mode / "flight.csv", delimiter=",", names=True)["wind_x"], 4.0)
+    assert rms["observer"] < 0.5 * rms["none"]
+    assert late["observer"] < late["none"] / 3
+    assert late["observer"] < late["true_mean"] + 0.005
+    assert rms["true_mean"] < rms["observer"]          # knowing the truth from t = 0 is the ideal

@@ -21,7 +21,7 @@ from .reader import Reader
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
-from .specs import CONTROLLERS, CameraControlSpec, ExpectSpec, RenderSpec, Scenario, SimSpec, WindSpec
+from .specs import CONTROLLERS, WIND_ESTIMATES, CameraControlSpec, ExpectSpec, RenderSpec, Scenario, SimSpec, WindSpec
 from .yaml_loader import load_yaml
 
 __all__ = ["ScenarioParser", "parse_scenario"]
@@ -50,7 +50,8 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
 RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
-SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise")
+SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
+            "wind_observer_s")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
@@ -300,6 +301,12 @@ class ScenarioParser:
                 kw[key] = SensorNoise(**nk)  # each value checked >= 0 just above
             elif key == "duration_margin_s":
                 kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, unit="s")
+            elif key == "wind_estimate":
+                if not isinstance(v, str) or v not in WIND_ESTIMATES:
+                    sug = _suggest(v, WIND_ESTIMATES) if isinstance(v, str) else ""
+                    raise self.r.error("sim.wind_estimate", f"expected one of {', '.join(WIND_ESTIMATES)}{sug}, "
+                                                            f"got {_show(v)}")
+                kw[key] = v
             else:
                 kw[key] = self.r.number(v, f"sim.{key}", gt=0.0, unit="s")
         return self._wrap("sim", SimSpec, **kw)
@@ -362,6 +369,10 @@ class ScenarioParser:
             "waypoints", FlightPlan, waypoints=tuple(wps), limits=limits, wind=wind.mean, horizon=horizon,
             pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
         )
+        sim = self.sim(top.get("sim"))
+        if sim.wind_estimate == "observer" and not limits.drag > 0:
+            raise self.r.error("sim.wind_estimate", "the wind observer needs limits.drag > 0 (with no drag the wind "
+                                                    "cannot be observed); set sim.wind_estimate: true_mean or none")
         return Scenario(
             name=name,
             description=description,
@@ -370,7 +381,7 @@ class ScenarioParser:
             wind=wind,
             seed=seed,
             render=self.render(top.get("render")),
-            sim=self.sim(top.get("sim")),
+            sim=sim,
             camera=self.camera(top.get("camera_control")),
             expect=self.expect(top.get("expect")),
         )

@@ -99,6 +99,10 @@ def _is_multiple(a: float, b: float) -> bool:
     return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
 
 
+#: what the position loop knows of the wind (``sim.wind_estimate``)
+WIND_ESTIMATES = ("observer", "true_mean", "none")
+
+
 @dataclass(frozen=True)
 class SimSpec:
     """Simulation rates and model error (issues 3, 4).
@@ -108,7 +112,11 @@ class SimSpec:
     error of the controller's mass (0.1: the vehicle is 10 % heavier than the controller
     believes); duration_margin_s: flown time after the planned end [s]; sensor_noise: noise on
     the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
-    rate_deg_s}``).
+    rate_deg_s}``); wind_estimate: the wind the position loop's drag feedforward uses, one of
+    ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
+    control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
+    the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
+    observer's time constant [s].
     """
 
     physics_dt: float = 0.001
@@ -117,8 +125,16 @@ class SimSpec:
     mass_error: float = 0.0
     duration_margin_s: float = 2.0
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    wind_estimate: str = "observer"
+    wind_observer_s: float = 0.3
 
     def __post_init__(self) -> None:
+        if self.wind_estimate not in WIND_ESTIMATES:
+            raise ScenarioError(f"expected one of {', '.join(WIND_ESTIMATES)}, got {self.wind_estimate!r}",
+                                field="sim.wind_estimate")
+        if not (math.isfinite(self.wind_observer_s) and self.wind_observer_s >= 2 * self.control_dt):
+            raise ScenarioError(f"must be at least 2 sim.control_dt ({2 * self.control_dt:g} s), got "
+                                f"{self.wind_observer_s}", field="sim.wind_observer_s")
         for name in ("physics_dt", "control_dt", "mpc_dt"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):

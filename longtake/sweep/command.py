@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from .engines import ENGINES
 
@@ -18,12 +19,14 @@ def _workers(text: str) -> int:
     return n
 
 
-def add_engine_arguments(p: argparse.ArgumentParser, default_workers: str = "every core") -> None:
-    """``--engine``, ``--workers``, ``--address`` (shared by ``sweep`` and ``tune``)."""
+def add_engine_arguments(p: argparse.ArgumentParser, workers: bool = True) -> None:
+    """``--engine``, ``--workers`` (unless the command has its own), ``--address`` (shared by
+    ``sweep`` and ``tune``)."""
     p.add_argument("--engine", choices=ENGINES, default="local",
                    help="local: a process pool on this machine (default); ray: a Ray cluster (extra 'cluster')")
-    p.add_argument("--workers", type=_workers, default=None, metavar="N",
-                   help=f"worker processes of the local pool, or CPUs of a local Ray (default: {default_workers})")
+    if workers:
+        p.add_argument("--workers", type=_workers, default=None, metavar="N",
+                       help="worker processes of the local pool, or CPUs of a local Ray (default: every core)")
     p.add_argument("--address", metavar="ADDR", default=None,
                    help="a running Ray cluster to connect to (ray.init(address=ADDR), e.g. auto or ray://host:10001); "
                         "without it --engine ray starts a local Ray")
@@ -35,6 +38,8 @@ def _run_sweep_command(args: argparse.Namespace) -> int:
     from .spec import expand_runs, load_sweep
 
     spec = load_sweep(args.file)
+    if args.repeats is not None:
+        spec = dataclasses.replace(spec, repeats=args.repeats)
     expand_runs(spec)  # every resolved scenario valid before any worker starts
     with make_engine(args.engine, args.workers, args.address) as engine:
         res = run_sweep(spec, args.out, engine, progress=not args.no_progress)
@@ -56,5 +61,7 @@ def add_sweep_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("file", metavar="FILE", help="sweep YAML file")
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     add_engine_arguments(p)
+    p.add_argument("--repeats", type=_workers, default=None, metavar="K",
+                   help="override the file's repeats (a reduced study: the first K repeats, the same runs and ids)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_sweep_command)
