@@ -15,6 +15,7 @@ import numpy as np
 
 from . import __version__
 from .errors import LongtakeError
+from .missions.cli import add_export_command, add_import_command
 from .planning.flight_plan import PlanError
 from .sweep.command import add_engine_arguments, add_sweep_command
 
@@ -319,6 +320,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_run_command(sub)
     add_tune_command(sub)
     add_sweep_command(sub)
+    add_import_command(sub)
+    add_export_command(sub)
     return parser
 
 
