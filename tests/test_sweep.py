@@ -243,3 +243,27 @@ def test_tune_cli_on_ray_writes_the_local_result(tmp_path):
     assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
     ja, jb = (json.loads((tmp_path / f).read_text()) for f in ("local.json", "ray.json"))
     assert ja["cost"] == jb["cost"] and ja["settings"] == jb["settings"]
+
+
+def _square_or_die(x):
+    if x == 3:
+        os._exit(7)          # a crash in native code: the worker process is gone
+    if x == 5:
+        raise ValueError("five is not allowed")
+    return x * x
+
+
+def test_local_engine_survives_a_dying_worker_and_reports_errors_as_results():
+    from longtake.sweep import EngineError, LocalEngine
+
+    with LocalEngine(2) as engine:
+        got = {i: (ok, v) for i, ok, v in engine.unordered(_square_or_die, list(range(8)))}
+        assert sorted(got) == list(range(8))
+        assert got[3][0] is False and "worker process died" in got[3][1]
+        assert got[5] == (False, "ValueError: five is not allowed")
+        assert {i: v for i, (ok, v) in got.items() if ok} == {i: i * i for i in (0, 1, 2, 4, 6, 7)}
+        assert engine.map(_square_or_die, [2, 4]) == [4, 16]       # the pool works again afterwards
+        with pytest.raises(EngineError, match="item 1 failed on the local engine: ValueError: five"):
+            engine.map(_square_or_die, [1, 5])
+    with pytest.raises(EngineError, match="workers >= 1"):
+        LocalEngine(0)

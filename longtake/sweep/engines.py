@@ -9,9 +9,9 @@ engine passes anything else to it.
 
 - :class:`LocalEngine`: ``workers`` processes started with ``spawn`` (no state forked from the
   parent; MuJoCo and its GL context are set up afresh in each worker, which inherits
-  ``MUJOCO_GL``). A worker that dies (a crash in native code) breaks the pool: the pool is
-  started again and the items in flight are tried once more; an item that breaks it twice is
-  reported failed.
+  ``MUJOCO_GL``); at most ``workers`` items are in flight. A worker that dies (a crash in native
+  code) breaks the pool: it is started again and each item that was in flight is tried again
+  alone; the one that kills its worker then is reported failed, the others run.
 - :class:`RayEngine`: ``ray.init(address=...)`` connects to a running cluster (``"auto"``, or
   ``ray://host:10001``), or, with no address, starts a local Ray with ``workers`` CPUs. Each
   item is one task of one CPU; the function is put in the object store once. Needs the
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Sequence
@@ -93,42 +94,65 @@ class LocalEngine(Engine):
             self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
         return self._pool
 
+    def _reset(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
     def unordered(self, fn, items):
-        tries = dict.fromkeys(range(len(items)), 0)
-        todo = list(range(len(items)))
-        while todo:
+        # At most `workers` items are in flight, so when a worker dies the items it may have been
+        # running are known: each is then tried again alone, which finds the one that kills it.
+        queue = deque(range(len(items)))
+        suspects: deque[int] = deque()
+        while queue or suspects:
             pool = self._start()
-            futures = {pool.submit(fn, items[i]): i for i in todo}
-            todo = []
+            if suspects:
+                i = suspects.popleft()
+                try:
+                    value = pool.submit(fn, items[i]).result()
+                except BrokenProcessPool as e:
+                    self._reset()
+                    yield i, False, f"a worker process died running it ({_one_line(e)})"
+                    continue
+                except Exception as e:  # noqa: BLE001 - any failure of the item is its result
+                    yield i, False, _one_line(e)
+                    continue
+                yield i, True, value
+                continue
+            inflight: dict = {}
             broken = False
-            pending = set(futures)
             try:
-                while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                while (queue or inflight) and not broken:
+                    while queue and len(inflight) < self.workers:
+                        i = queue.popleft()
+                        try:
+                            inflight[pool.submit(fn, items[i])] = i
+                        except BrokenProcessPool:
+                            queue.appendleft(i)
+                            broken = True
+                            break
+                    if broken:
+                        break
+                    done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                     for fut in done:
-                        i = futures[fut]
+                        i = inflight.pop(fut)
                         try:
                             value = fut.result()
-                        except BrokenProcessPool as e:
+                        except BrokenProcessPool:
                             broken = True
-                            tries[i] += 1
-                            if tries[i] >= 2:
-                                yield i, False, f"a worker process died running it ({_one_line(e)})"
-                            else:
-                                todo.append(i)
+                            suspects.append(i)
                             continue
                         except Exception as e:  # noqa: BLE001 - any failure of the item is its result
                             yield i, False, _one_line(e)
                             continue
                         yield i, True, value
             except BaseException:
-                for fut in pending:
+                for fut in inflight:
                     fut.cancel()
                 raise
             if broken:
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
-                todo.sort()
+                suspects.extend(sorted(inflight.values()))   # in flight when the pool broke
+                self._reset()
 
     def close(self) -> None:
         if self._pool is not None:

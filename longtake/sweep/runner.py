@@ -170,6 +170,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
             write_results(out, spec, rows)
     wall = time.perf_counter() - t0
     failed = sum(1 for r in rows if r["status"] != "ok")
-    flown = sum(float(r.get("flight.flown_s") or 0.0) for r in rows if r["run_id"] in {t.run_id for t in todo})
+    now = {t.run_id for t in todo}
+    flown = sum(float(r.get("flight.flown_s") or 0.0) for r in rows if r["run_id"] in now)
     return SweepResult(rows=rows, out_dir=out, ran=len(todo), failed=failed, skipped=skipped, wall_s=wall,
                        flown_s=flown)
