@@ -17,6 +17,7 @@ from . import __version__
 from .errors import LongtakeError
 from .missions.cli import add_export_command, add_import_command
 from .planning.flight_plan import PlanError
+from .report_command import add_report_command
 from .sweep.command import add_engine_arguments, add_sweep_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR"]
@@ -121,7 +122,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     print(f"max |v| {m['max_speed']:.2f} m/s, max drag-aware acc {m['max_acc']:.2f} m/s^2 (limit "
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
-    print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png"))
+    print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     _warn_camera_rate(args.scenario, m)
     return EXIT_OK
 
@@ -179,9 +180,11 @@ def _run_run(args: argparse.Namespace) -> int:
     out = args.out or _default_out(args.scenario)
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
                       restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, rerun=args.rerun)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
+    if args.rerun:
+        print(f"wrote {out}/flight.rrd (open it with: rerun {out}/flight.rrd)")
     _warn_camera_rate(args.scenario, res.metrics["plan"])
     bad = scn.expect.violations(res.metrics)
     if bad:
@@ -214,7 +217,7 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     print(f"{scn.name} [{f['controller']}]")
     for r in rows:
         print("  " + "  ".join(c.ljust(w[i]) for i, c in enumerate(r)))
-    files = "trajectory.json, samples.csv, flight.csv, metrics.json, plan.png, flight.png"
+    files = "trajectory.json, samples.csv, flight.csv, metrics.json, plan.png, flight.png, report.html"
     print(f"wrote {out}/{{{files}{', onboard.mp4' if f.get('video') else ''}}}")
 
 
@@ -239,6 +242,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quality", action="store_true", help="shadows, reflections and multisampling (slow on a CPU)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--strict", action="store_true", help="exit 1 when a bound of the scenario's expect: block fails")
+    p.add_argument("--rerun", action="store_true", help="also write flight.rrd, a Rerun recording (extra: longtake[rerun])")
     p.set_defaults(func=_run_run)
 
 
@@ -322,6 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep_command(sub)
     add_import_command(sub)
     add_export_command(sub)
+    add_report_command(sub)
     return parser
 
 
