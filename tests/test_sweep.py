@@ -167,6 +167,8 @@ def test_sweep_cli_local_engine(tmp_path):
     assert "| orbit_short | 0.1 | 1 | 0 |" in (out / "summary.md").read_text()
     for name in ("framing_rms_deg_vs_sim.mass_error.png", "jolt_score_vs_sim.mass_error.png"):
         assert (out / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "underground" in (out / "report.html").read_text()
+    assert (out / "runs" / by[("orbit_short", "0.1")]["run_id"] / "report.html").is_file()
     before = (out / "results.csv").read_bytes()
     r = _cli("sweep", sweep, "--out", out, "--workers", "2")
     assert r.returncode == 0 and r.stdout.splitlines()[0] == "4 runs, 2 failed, 4 skipped"

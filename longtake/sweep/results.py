@@ -6,6 +6,8 @@ per random field, ``repeat``, ``status`` (``ok`` / ``failed``), ``error``, ``wal
 scalar plan and flight metric of ``metrics.json`` flattened (``plan.duration_s``,
 ``flight.framing_rms_deg``, ...). A list value (``wind.mean``) is written as ``[3, 1, 0]``.
 
+``report.html`` (:mod:`longtake.sweep_report`) shows them, with links to the runs' reports.
+
 ``summary.csv``: one row per scenario and combination of the axes (over the repeats): ``runs``,
 ``failures``, then ``<metric>.median``, ``<metric>.p90``, ``<metric>.max`` for each of
 :data:`SUMMARY_METRICS` over the runs that ended ``ok``. ``summary.md``: the same as a table.
@@ -183,7 +185,8 @@ def _plots(out: Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
 
 
 def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
-    """Write results.csv, summary.csv, summary.md and plots/*.png under ``out_dir``; return the paths."""
+    """Write results.csv, summary.csv, summary.md, plots/*.png and report.html under ``out_dir``;
+    return the paths."""
     out = Path(out_dir)
     paths = [atomic_write_text(out / "results.csv", _csv(results_columns(spec, rows), rows))]
     summary = summarise(spec, rows)
@@ -192,4 +195,7 @@ def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) ->
     paths.append(atomic_write_text(out / "summary.csv", _csv(cols, summary)))
     paths.append(atomic_write_text(out / "summary.md", _md(spec, summary)))
     paths += _plots(out, spec, rows)
+    from longtake.sweep_report import write_sweep_report
+
+    paths.append(write_sweep_report(out))  # report.html, last: built from the files above
     return paths
