@@ -46,8 +46,10 @@ def test_loop_driven_directly_writes_the_cli_flight_csv(tmp_path):
     built = build_flight(planned, FlightOptions(controller="foh_mpc"))   # world, targets, references
     dt = scn.sim.control_dt
     vehicle = Vehicle(built.model, built.data, VehicleParams(drag=scn.plan.limits.drag), Wind())
+    assert scn.sim.wind_estimate == "observer"   # the default: the controller estimates the wind
     fc = FlightController(FlightControllerParams(mass=vehicle.mass * (1 + scn.sim.mass_error),
-                                                 drag=scn.plan.limits.drag, dt=dt))
+                                                 drag=scn.plan.limits.drag, dt=dt,
+                                                 wind_observer_s=scn.sim.wind_observer_s))
     hooks = [HeadingChainHook(heading_chain(scn, "foh_mpc"), built.heading_ref, built.psi0), YawStage(NMFCYaw(dt=dt))]
     reference = SampledReference(planned.result.trajectory, dt, built.duration_s)
     loop = FlightLoop(vehicle, fc, control_dt=dt, reference=reference, hooks=hooks)
