@@ -30,6 +30,8 @@ import numpy as np
 
 from longtake.angles import wrap_angle
 
+from ..errors import LongtakeError
+
 __all__ = [
     "GimbalError",
     "GimbalLimits",
@@ -42,7 +44,7 @@ __all__ = [
 ]
 
 
-class GimbalError(ValueError):
+class GimbalError(LongtakeError, ValueError):
     """A virtual gimbal that cannot be built: unknown camera or body, or a camera not in fixed mode."""
 
 
