@@ -5,7 +5,10 @@ The sweep: orbit_short (15.3 s flown each) x the four camera controllers x ``--r
 seeds, with 0.8 m/s gusts, headless. Each configuration runs into a fresh folder (nothing is
 skipped) on an engine started beforehand (the engine's start is printed apart); the
 configurations are interleaved over ``--rounds`` rounds and the median of each is kept, so a
-change in the machine's load hits them alike. The load average is printed before and after.
+change in the machine's load hits them alike. The load average is printed before and after, and
+so is what the machine gives two processes at that moment: a pure-Python loop run once in one
+process and twice in two (the ratio is 2 on two idle cores; on a shared machine it shows how much
+of the sweep's scaling the machine allowed).
 
     .venv/bin/python bench/bench_sweep.py [--rounds 2] [--repeats 2] [--no-ray]
 
@@ -31,6 +34,28 @@ def sweep_text(repeats: int) -> str:
             f"repeats: {repeats}\n")
 
 
+def _burn(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def machine_parallelism(n: int = 4_000_000) -> float:
+    """Throughput of two processes against one on a CPU-bound pure-Python loop (2.0: two free cores)."""
+    import multiprocessing
+
+    t0 = time.perf_counter()
+    _burn(n)
+    one = time.perf_counter() - t0
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        pool.map(_burn, [1000, 1000])          # started and warm
+        t0 = time.perf_counter()
+        pool.map(_burn, [n, n])
+        two = time.perf_counter() - t0
+    return 2 * one / two
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=2)
@@ -46,7 +71,8 @@ def main() -> None:
         from longtake.sweep import RayEngine
 
         configs.append(("ray, 2 CPUs", lambda: RayEngine(workers=2)))
-    print(f"{os.cpu_count()} cores; load average before: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"{os.cpu_count()} cores; load average before: {', '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+          f"two processes get {machine_parallelism():.2f}x the throughput of one (a pure-Python loop)")
     rates: dict[str, list[float]] = {name: [] for name, _ in configs}
     starts: dict[str, list[float]] = {name: [] for name, _ in configs}
     n_runs = 0
@@ -66,7 +92,8 @@ def main() -> None:
                 rates[name].append(res.flown_s / res.wall_s)
                 print(f"  round {k + 1} {name:<17} {res.flown_s:6.1f} s flown in {res.wall_s:6.1f} s wall: "
                       f"{res.flown_s / res.wall_s:5.1f} flown s per wall s (engine start {starts[name][-1]:.1f} s)")
-    print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"load average after: {', '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+          f"two processes get {machine_parallelism():.2f}x the throughput of one")
     med = {name: statistics.median(v) for name, v in rates.items()}
     one, two = med["local, 1 worker"], med["local, 2 workers"]
     print(f"\n{n_runs} runs per sweep, median of {args.rounds} rounds:")

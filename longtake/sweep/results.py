@@ -1,10 +1,14 @@
 """A sweep's results: ``results.csv`` (one row per run), ``summary.csv`` and ``summary.md`` (grouped
-by the axes) and ``plots/`` (framing RMS and jolt score against each numeric axis).
+by the axes) and ``plots/`` (framing RMS, jolt score and tracking RMS against each numeric axis).
 
 ``results.csv``: ``run_id``, ``scenario``, one column per axis named by its field path, then one
 per random field, ``repeat``, ``status`` (``ok`` / ``failed``), ``error``, ``wall_s``, then every
 scalar plan and flight metric of ``metrics.json`` flattened (``plan.duration_s``,
 ``flight.framing_rms_deg``, ...). A list value (``wind.mean``) is written as ``[3, 1, 0]``.
+
+``plots/``: framing RMS, jolt score and tracking RMS against each numeric axis, one line
+(median, 10-90 % band) per controller, one panel per scenario, a log scale where values span
+more than a factor 20.
 
 ``report.html`` (:mod:`longtake.sweep_report`) shows them, with links to the runs' reports.
 
@@ -33,7 +37,8 @@ __all__ = ["write_results", "results_columns", "summarise", "SUMMARY_METRICS", "
 SUMMARY_METRICS = ("flight.framing_rms_deg", "flight.framing_max_deg", "flight.jolt_score", "flight.tracking_rms_m",
                    "plan.duration_s")
 #: metrics plotted against each numeric axis
-PLOT_METRICS = (("flight.framing_rms_deg", "framing RMS [deg]"), ("flight.jolt_score", "jolt score [deg/s^3]"))
+PLOT_METRICS = (("flight.framing_rms_deg", "framing RMS [deg]"), ("flight.jolt_score", "jolt score [deg/s^3]"),
+                ("flight.tracking_rms_m", "tracking RMS [m]"))
 FIXED = ("run_id", "scenario")
 AFTER = ("repeat", "status", "error", "wall_s")
 
@@ -170,6 +175,9 @@ def _plots(out: Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
                     line, = ax.plot(x, med, marker="o", label=ctrl)
                     ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.15, linewidth=0)
                 ax.set_title(scn)
+                vals = [float(r[metric]) for r in mine]
+                if vals and min(vals) > 0 and max(vals) > 20 * min(vals):
+                    ax.set_yscale("log")          # controllers an order of magnitude apart
                 ax.set_xlabel(xlabel)
                 ax.grid(True, alpha=0.3)
             axs[0][0].set_ylabel(f"{label}\nmedian, 10-90 % band")
