@@ -3,9 +3,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SCENARIO ?= scenarios/outdoor_flight.yaml
+STUDY ?= scenarios/studies/wind_robustness.yaml
 export MUJOCO_GL ?= egl
 
-.PHONY: run plan test test-all bench lock clean browser
+.PHONY: run plan test test-all bench study lock clean browser
 
 # constraints.txt pins every package of the tested install (the lock); `make lock` regenerates it
 $(STAMP): pyproject.toml constraints.txt
@@ -19,6 +20,11 @@ run: $(STAMP)
 
 plan: $(STAMP)
 	$(BIN)/longtake plan $(SCENARIO) --out renders/$(basename $(notdir $(SCENARIO)))
+
+# A study: every run of the sweep file on every core, into renders/studies/<name>/ (finished runs
+# are kept: run it again to resume). REPEATS=3 runs the first 3 repeats only.
+study: $(STAMP)
+	$(BIN)/longtake sweep $(STUDY) --out renders/studies/$(basename $(notdir $(STUDY))) $(if $(REPEATS),--repeats $(REPEATS))
 
 # Headless Chromium for the browser test of report.html (Debian's package; Playwright drives it,
 # it never downloads a browser of its own).

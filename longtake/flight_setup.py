@@ -181,9 +181,19 @@ def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
                            time_constant=w.gust_time_constant, seed=w.seed))
     vehicle = Vehicle(model, data, VehicleParams(drag=scn.plan.limits.drag), wind)
     believed_mass = vehicle.mass * (1.0 + scn.sim.mass_error)
+    # what the drag feedforward knows of the wind (sim.wind_estimate): estimated online by the
+    # controller's observer (the default), the scenario's true mean (the paper's idealisation; see
+    # wind_told) or nothing
+    observer = scn.sim.wind_observer_s if scn.sim.wind_estimate == "observer" else None
     fc = FlightController(FlightControllerParams(mass=believed_mass, drag=scn.plan.limits.drag,
-                                                 dt=scn.sim.control_dt))
+                                                 dt=scn.sim.control_dt, wind_observer_s=observer))
     return model, data, vehicle, fc
+
+
+def wind_told(scn) -> tuple[float, float, float]:
+    """The wind the loop hands the controller: the true mean with ``sim.wind_estimate: true_mean``,
+    else zero (the observer, when there is one, replaces it)."""
+    return tuple(float(x) for x in scn.wind.mean) if scn.sim.wind_estimate == "true_mean" else (0.0, 0.0, 0.0)
 
 
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
@@ -263,7 +273,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         video = ", video" if options.video else ""
         hooks.append(ProgressHook(duration, f"{scn.name} ({name}{video})"))
     reference = SampledReference(traj, dt, duration)
-    loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=tuple(scn.wind.mean), reference=reference,
+    loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
                   camera, targets, n_steps, duration, psi0, reference)

@@ -34,6 +34,7 @@ from .parser import parse_scenario
 from .specs import (
     CONTROLLERS,
     EXPECT_METRICS,
+    BudgetSpec,
     CameraControlSpec,
     ExpectSpec,
     RenderSpec,
@@ -49,6 +50,7 @@ __all__ = [
     "SimSpec",
     "CameraControlSpec",
     "ExpectSpec",
+    "BudgetSpec",
     "CONTROLLERS",
     "EXPECT_METRICS",
     "load_scenario",

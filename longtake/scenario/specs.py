@@ -29,6 +29,7 @@ __all__ = [
     "SimSpec",
     "CameraControlSpec",
     "ExpectSpec",
+    "BudgetSpec",
     "CONTROLLERS",
     "EXPECT_METRICS",
 ]
@@ -99,6 +100,10 @@ def _is_multiple(a: float, b: float) -> bool:
     return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
 
 
+#: what the position loop knows of the wind (``sim.wind_estimate``)
+WIND_ESTIMATES = ("observer", "true_mean", "none")
+
+
 @dataclass(frozen=True)
 class SimSpec:
     """Simulation rates and model error (issues 3, 4).
@@ -108,7 +113,11 @@ class SimSpec:
     error of the controller's mass (0.1: the vehicle is 10 % heavier than the controller
     believes); duration_margin_s: flown time after the planned end [s]; sensor_noise: noise on
     the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
-    rate_deg_s}``).
+    rate_deg_s}``); wind_estimate: the wind the position loop's drag feedforward uses, one of
+    ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
+    control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
+    the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
+    observer's time constant [s].
     """
 
     physics_dt: float = 0.001
@@ -117,8 +126,16 @@ class SimSpec:
     mass_error: float = 0.0
     duration_margin_s: float = 2.0
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+    wind_estimate: str = "observer"
+    wind_observer_s: float = 0.3
 
     def __post_init__(self) -> None:
+        if self.wind_estimate not in WIND_ESTIMATES:
+            raise ScenarioError(f"expected one of {', '.join(WIND_ESTIMATES)}, got {self.wind_estimate!r}",
+                                field="sim.wind_estimate")
+        if not (math.isfinite(self.wind_observer_s) and self.wind_observer_s >= 2 * self.control_dt):
+            raise ScenarioError(f"must be at least 2 sim.control_dt ({2 * self.control_dt:g} s), got "
+                                f"{self.wind_observer_s}", field="sim.wind_observer_s")
         for name in ("physics_dt", "control_dt", "mpc_dt"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -234,6 +251,31 @@ class ExpectSpec:
 
 
 @dataclass(frozen=True)
+class BudgetSpec:
+    """What one plan or run may cost (YAML ``budget:``; ``--budget KEY=N`` on the command line).
+
+    Checked before anything is sampled, simulated or written (``longtake.budget``); the defaults
+    are what a laptop survives: about an hour of flight, a few hundred MB of files.
+
+    samples_max: rows of any one CSV (samples.csv at 50 Hz, flight.csv at 1 / T_S).
+    frames_max: frames of the onboard video.
+    physics_steps_max: MuJoCo steps of the flight.
+    bytes_max: bytes the outputs take on disk, and the flight log in memory, together (estimated).
+    """
+
+    samples_max: int = 1_000_000
+    frames_max: int = 120_000
+    physics_steps_max: int = 5_000_000
+    bytes_max: int = 2 * 1024**3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ScenarioError(f"must be a whole number >= 1, got {v!r}", field=f"budget.{f.name}")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario file. ``path`` is the file as given; ``plan`` is in SI units and radians.
 
@@ -251,6 +293,7 @@ class Scenario:
     sim: SimSpec
     camera: CameraControlSpec
     expect: ExpectSpec
+    budget: BudgetSpec = field(default_factory=BudgetSpec)
     geo_home: tuple[float, float, float] | None = None
 
     @property
