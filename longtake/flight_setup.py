@@ -35,7 +35,7 @@ __all__ = ["CONTROLLER_VARIANTS", "FlightOptions", "Flight", "HeadingStateTable"
            "heading_reference", "poi_rows"]
 
 #: scenario/CLI controller names -> heading reference generator variants (control/heading.py)
-CONTROLLER_VARIANTS = {"foh_mpc": "foh", "zoh_mpc": "zoh", "full_rate_mpc": "full_rate", "pd": "pd"}
+from longtake.control.controllers import CONTROLLERS as CONTROLLER_VARIANTS  # noqa: E402  (the one table)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -39,8 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from longtake.angles import wrap_angle as _wrap_pi  # the one angle wrapping
+
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
 from .polynomial import PiecewisePolynomial, poly_derivative, poly_max_on_interval, quintic_hermite_matrix
+from .polynomial import polyval as _polyval  # the one Horner evaluation
 
 __all__ = [
     "HOLD_SPEED",
@@ -72,19 +75,6 @@ TWO_PI = 2.0 * math.pi
 def _near(angle: float, ref: float) -> float:
     """The 2 pi-equivalent of ``angle`` nearest ``ref``."""
     return angle + TWO_PI * round((ref - angle) / TWO_PI)
-
-
-def _wrap_pi(a: float) -> float:
-    """``a`` wrapped to [-pi, pi)."""
-    return (a + math.pi) % TWO_PI - math.pi
-
-
-def _polyval(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """Horner; ``c`` (..., K) lowest first, broadcast against ``tau``."""
-    out = np.zeros(np.broadcast(c[..., 0], tau).shape)
-    for n in range(c.shape[-1] - 1, -1, -1):
-        out = out * tau + c[..., n]
-    return out
 
 
 def camera_rate(heading_rate, elevation_rate) -> np.ndarray:

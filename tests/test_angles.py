@@ -1,4 +1,4 @@
-"""longtake.angles.wrap_angle: the one angle wrapping, for scalars and arrays."""
+"""longtake.angles.wrap_angle, the one angle wrapping; the one table of controller names."""
 import math
 
 import numpy as np
@@ -18,3 +18,15 @@ def test_wrap_angle_maps_onto_minus_pi_to_pi_and_keeps_the_angle():
     # the same function everywhere it is needed
     from longtake.control import nmfc
     assert nmfc.wrap_angle is wrap_angle
+
+
+def test_one_table_of_controller_names():
+    """The scenario loader, the flight set-up and the controller factory read the same table."""
+    from longtake import flight_setup, scenario
+    from longtake.control.controllers import CONTROLLERS
+    from longtake.control.heading import make_heading_controller
+
+    assert scenario.CONTROLLERS is CONTROLLERS and flight_setup.CONTROLLER_VARIANTS is CONTROLLERS
+    assert list(CONTROLLERS) == ["foh_mpc", "zoh_mpc", "full_rate_mpc", "pd"]
+    for name, variant in CONTROLLERS.items():
+        assert make_heading_controller(variant) is not None, name

@@ -36,7 +36,7 @@ __all__ = [
 
 #: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
 #: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
-CONTROLLERS = ("foh_mpc", "zoh_mpc", "full_rate_mpc", "pd")
+from ..control.controllers import CONTROLLERS  # noqa: E402  (the one table of the names)
 
 
 # --------------------------------------------------------------------------- typed objects
