@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from longtake.control.flight_controller import HeadingCommand
-from longtake.control.nmfc import NMFCYaw, wrap_angle
+from longtake.angles import wrap_angle
+from longtake.control.nmfc import NMFCYaw
 from longtake.flight import FlightLoop, Hook, Step
 
 __all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "FrameRecord", "CameraHook",

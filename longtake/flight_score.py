@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from longtake.angles import wrap_angle
 from longtake.flight_record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
@@ -89,7 +90,7 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     axis = -R_cam[:, :, 2]
     heading, elevation = angles_from_axis(axis)
     head_ref = targets.heading[:m]
-    heading = head_ref + (np.asarray(heading - head_ref) + math.pi) % (2 * math.pi) - math.pi
+    heading = head_ref + wrap_angle(heading - head_ref)
     pois = None if targets.poi is None else targets.poi[:m]
     desired = desired_axes(head_ref, targets.elevation[:m], record.cam_pos, pois)
     return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired)
