@@ -238,6 +238,12 @@ class FlightEnvironment(control.Environment):
                             wall_s=wall, camera=self.flight.camera, failure=self.physics.fault).metrics
 
 
+    def close(self) -> None:
+        """Free the onboard renderer (``frames=True``); the environment is unusable afterwards."""
+        if self.flight.camera is not None:
+            self.flight.camera.renderer.close()
+        super().close()
+
     def write_flight_csv(self, path: str | os.PathLike) -> Path:
         """Write the episode's flight.csv (the columns of ``longtake run``'s, README "Outputs")."""
         from longtake.flight_score import camera_track, flight_csv
@@ -289,6 +295,8 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
         return holder["physics"].data.ptr
 
     flight = build_flight(planned, opts, data_factory=make_data)
+    if flight.camera is not None:
+        flight.camera.keep_renderer = True       # episodes are flown again; env.close() closes it
     physics: FlightPhysics = holder["physics"]
     physics.bind(flight)
     preview = _preview_offsets(scn)

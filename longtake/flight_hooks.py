@@ -153,7 +153,9 @@ class CameraHook(Hook):
         writer: a ``VideoWriter`` (or None); meter: an ``ImageMotionMeter`` (or None).
 
     ``frames`` holds a :class:`FrameRecord` per frame; ``last_frame`` the last image;
-    ``compute_s`` the time spent rendering and encoding [s].
+    ``compute_s`` the time spent rendering and encoding [s]. ``close`` finalises the video (or
+    aborts it on a failure) and closes the renderer unless ``keep_renderer`` (set for flights
+    flown again, the environment's episodes; then ``renderer.close()`` is the owner's).
     """
 
     def __init__(self, clock, gimbal, renderer, elevation_cmd, poi_rows=None, writer=None, meter=None) -> None:
@@ -164,6 +166,7 @@ class CameraHook(Hook):
         self.frames: list[FrameRecord] = []
         self.last_frame: np.ndarray | None = None
         self.compute_s = 0.0
+        self.keep_renderer = False
         self._data = None
 
     def reset(self, loop: FlightLoop) -> None:
@@ -210,7 +213,8 @@ class CameraHook(Hook):
                 else:
                     self.writer.close()
         finally:
-            self.renderer.close()
+            if not self.keep_renderer:
+                self.renderer.close()
 
 
 class ProgressHook(Hook):

@@ -135,3 +135,7 @@ def test_frames_override_adds_the_onboard_frame():
     assert f.shape == (36, 64, 3) and f.std() > 5.0   # a real image (sky, ground), not a blank
     run_episode(env, policy)
     assert env.metrics()["compute"]["frames"] == 5 + 1
+    first = env.metrics()["framing_rms_deg"]
+    run_episode(env, policy)                      # a second episode renders again, the same flight
+    assert env.metrics()["compute"]["frames"] == 6 and env.metrics()["framing_rms_deg"] == first
+    env.close()
