@@ -118,6 +118,8 @@ def test_crash_keeps_the_log_and_says_when(tmp_path):
     assert len(rows) > 2
     assert not (tmp_path / "out" / "onboard.mp4").exists()
     assert not list((tmp_path / "out").glob(".*partial*"))
+    page = (tmp_path / "out" / "report.html").read_text()  # the report says what failed, and shows no video
+    assert "<b>flight failed:</b>" in page and "ground" in page and "<video" not in page
 
 
 def test_reference_filter_option_is_validated():
