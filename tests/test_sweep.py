@@ -223,3 +223,54 @@ def test_ray_engine_gives_the_local_engines_metrics(tmp_path):
                 assert b[rid][key] == value, (rid, key)
                 checked += 1
     assert checked > 4 * 30
+
+
+def test_tune_on_the_local_engine_matches_the_in_process_swarm():
+    """PSO tuning evaluated on a LocalEngine of 2 spawned workers gives, bit for bit, the result
+    of the same seed evaluated in this process (the swarm is split and joined in order)."""
+    from longtake.sweep import LocalEngine
+    from longtake.tune import run_tune
+
+    kw = dict(hp_values=(6,), hu_values=(2,), particles=6, iterations=2, seed=3, out_path=None, show_progress=False)
+    alone = run_tune(workers=1, **kw)
+    with LocalEngine(2) as engine:
+        pooled = run_tune(engine=engine, **kw)
+    assert pooled.best_cost == alone.best_cost and pooled.best.to_dict() == alone.best.to_dict()
+    assert [g.cost for g in pooled.grid] == [g.cost for g in alone.grid]
+
+
+@pytest.mark.slow
+def test_tune_cli_on_ray_writes_the_local_result(tmp_path):
+    import json
+
+    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--seed", "3",
+            "--no-progress", "--workers", "2"]
+    a = _cli(*args, "--out", tmp_path / "local.json")
+    b = _cli(*args, "--engine", "ray", "--out", tmp_path / "ray.json")
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    ja, jb = (json.loads((tmp_path / f).read_text()) for f in ("local.json", "ray.json"))
+    assert ja["cost"] == jb["cost"] and ja["settings"] == jb["settings"]
+
+
+def _square_or_die(x):
+    if x == 3:
+        os._exit(7)          # a crash in native code: the worker process is gone
+    if x == 5:
+        raise ValueError("five is not allowed")
+    return x * x
+
+
+def test_local_engine_survives_a_dying_worker_and_reports_errors_as_results():
+    from longtake.sweep import EngineError, LocalEngine
+
+    with LocalEngine(2) as engine:
+        got = {i: (ok, v) for i, ok, v in engine.unordered(_square_or_die, list(range(8)))}
+        assert sorted(got) == list(range(8))
+        assert got[3][0] is False and "worker process died" in got[3][1]
+        assert got[5] == (False, "ValueError: five is not allowed")
+        assert {i: v for i, (ok, v) in got.items() if ok} == {i: i * i for i in (0, 1, 2, 4, 6, 7)}
+        assert engine.map(_square_or_die, [2, 4]) == [4, 16]       # the pool works again afterwards
+        with pytest.raises(EngineError, match="item 1 failed on the local engine: ValueError: five"):
+            engine.map(_square_or_die, [1, 5])
+    with pytest.raises(EngineError, match="workers >= 1"):
+        LocalEngine(0)
