@@ -145,6 +145,17 @@ class Layout:
     """
 
     def __init__(self, pr: MinJerkProblem) -> None:
+        self._fixed_variables(pr)
+        self._hessian_pattern(pr)
+        self._ball_rows(pr)
+        self._corridor_polygons(pr)
+        self._rows_key = None
+        self._rows = None
+        self._p_key = None  # the durations of the last P assembled (kept for the next round)
+        self._p_val = None
+
+    def _fixed_variables(self, pr: MinJerkProblem) -> None:
+        """Which of the 9 K knot variables are fixed (stop, lock, constrained) and to what."""
         K = pr.n_knots
         self.n = 9 * K
         fixed = np.zeros(self.n, dtype=bool)
@@ -164,7 +175,10 @@ class Layout:
         self.free = np.flatnonzero(~fixed)
         self.red = -np.ones(self.n, dtype=int)
         self.red[self.free] = np.arange(self.free.size)
-        # Hessian COO pattern: segment s, axis a, local j (row) and l (column)
+
+    def _hessian_pattern(self, pr: MinJerkProblem) -> None:
+        """COO pattern of the jerk Hessian (segment, axis, local row and column); the reduced
+        CSC pattern of P, its upper triangle and its band."""
         S = pr.n_segments
         s, a, j, l = np.meshgrid(np.arange(S), np.arange(3), np.arange(6), np.arange(6), indexing="ij")
         self.h_rows = var_index(s + j // 3, j % 3, a).reshape(-1)
@@ -185,8 +199,11 @@ class Layout:
         _, _, self.pu_indices, self.pu_indptr = csc_pattern(pr_[up], pc_[up], (nf, nf))
         self.bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
         self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
-        self.fc_x = x_fixed[self.fc_c]
-        # autonext rows (independent of durations)
+        self.fc_x = self.x_fixed[self.fc_c]
+
+    def _ball_rows(self, pr: MinJerkProblem) -> None:
+        """The autonext balls' polyhedron rows (independent of the durations); the knots with a
+        speed bound."""
         N, f = ball_polyhedron(pr.ball_faces)
         rows, cols, vals, ub, keys = [], [], [], [], []
         r0 = 0
@@ -208,12 +225,14 @@ class Layout:
         self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
         self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
         self.ball_keys = cat(keys, np.int64)
-        # corridor polygon normals per segment (F, 3) and offsets
+
+    def _corridor_polygons(self, pr: MinJerkProblem) -> None:
+        """The polygon inscribed in each corridor's circle: normals (F, 3) and offsets."""
         self.corr_normals = []
         self.corr_offsets = []
         nfc = pr.corridor_faces
         ang = 2 * np.pi * np.arange(nfc) / nfc
-        for s_ in range(S):
+        for s_ in range(pr.n_segments):
             A0, B0 = pr.corridor_axes[s_]
             u = B0 - A0
             u = u / np.linalg.norm(u)
@@ -222,10 +241,6 @@ class Layout:
             self.corr_normals.append(Nn)
             r = pr.corridor_radii[s_]
             self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nfc) if np.isfinite(r) else np.inf))
-        self._rows_key = None
-        self._rows = None
-        self._p_key = None  # the durations of the last P assembled (kept for the next round)
-        self._p_val = None
 
     def _corridor_rows(self, pr: MinJerkProblem, cps: list[np.ndarray], nb: int):
         """Corridor checkpoint rows, in segment order, from row ``nb`` on: a cutting plane tangent to
