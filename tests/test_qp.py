@@ -153,3 +153,31 @@ def test_banded_kkt_matches_dense_kkt_with_dependent_rows():
     assert np.allclose(xb, xd, rtol=0, atol=1e-9 * np.max(np.abs(xd)))
     assert np.allclose(G[idx] @ xb, h[idx], atol=1e-9 * (1 + np.max(np.abs(h))))
     assert np.max(np.abs(P @ xb + q + G[idx].T @ lb)) < 1e-8 * (1 + np.max(np.abs(q)))
+
+
+def test_workspaces_are_set_up_once_then_updated():
+    """OSQP: a second QP of the same pattern updates the set-up problem (the same solver object),
+    a new pattern sets up anew; DAQP: updated f and bounds give the new exact solution."""
+    from longtake.qp import DaqpWorkspace, OsqpWorkspace
+
+    pr = PROBLEMS["inequality_active"]
+    d = pr.dense()
+    P = sp.triu(sp.csc_matrix(d.P), format="csc")
+    G = sp.csc_matrix(d.G)
+    lo = np.full(d.n_ineq, -np.inf)
+    ws = OsqpWorkspace(eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=20000)
+    daqp_ws = DaqpWorkspace()
+    daqp_ws.setup(d.P, d.q, d.G, d.h, lo)
+    rng = np.random.default_rng(4)
+    solvers = []
+    for i in range(4):
+        q = d.q + (0.0 if i == 0 else rng.normal(size=d.n))
+        ref = _quadprog(QuadraticProgram(d.P, q, d.G, d.h))
+        res = ws.solve_data(P, q, G, lo, d.h)
+        solvers.append(ws._solver)
+        np.testing.assert_allclose(res.x, ref, atol=1e-6 * (1 + np.abs(ref).max()))
+        daqp_ws.update(f=q, upper=d.h, lower=lo)
+        np.testing.assert_allclose(daqp_ws.solve().x, ref, atol=1e-8 * (1 + np.abs(ref).max()))
+    assert all(o is solvers[0] for o in solvers) and ws.calls == 4 and daqp_ws.calls == 4
+    ws.solve_data(P, d.q, G[:5], lo[:5], d.h[:5])  # fewer rows: another pattern
+    assert ws._solver is not solvers[0]
