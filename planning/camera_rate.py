@@ -86,12 +86,23 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
     prefixes: per axis ("heading", "elevation"), the total duration [s] of the legs already kept
     before ``first`` that share a smooth transition with it on that axis (absent: none);
     starts: per axis the reference's state (angle, rate, acc) at that prefix's first knot (at
-    ``first`` without a prefix; absent at W0: the initial angle at rest). An axis whose legs are
-    all constant contributes nothing and is not built.
+    ``first`` without a prefix; absent at W0: the initial angle at rest). An axis that does not
+    move on the window (all constant, or one smooth transition from rest that the window's end
+    eases to rest) contributes nothing and is not built.
     """
     lim = plan.limits.camera_rate_max
     starts, prefixes = starts or {}, prefixes or {}
-    modes = {axis: [b.mode for b in _behaviours(plan, axis)] for axis in AXES}
+    behaviours = {axis: _behaviours(plan, axis) for axis in AXES}
+
+    def still(axis: str, S: int, lead: float) -> bool:
+        """The axis does not move on the window: all constant, or one smooth transition without a
+        target starting at rest, which the window's end eases to rest at the same angle."""
+        bs = behaviours[axis][first : first + S]
+        if not lead and all(b.mode is AngleMode.CONSTANT for b in bs):
+            return True
+        st = starts.get(axis)
+        return (all(b.mode is AngleMode.SMOOTH and b.end is None for b in bs)
+                and (st is None or (st[1] == 0.0 and st[2] == 0.0)))
 
     def ratios(solution) -> np.ndarray:
         traj = solution.trajectory
@@ -99,7 +110,7 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
         out = np.zeros(S)
         for axis in AXES:
             lead = float(prefixes.get(axis) or 0.0)
-            if not lead and all(m is AngleMode.CONSTANT for m in modes[axis][first : first + S]):
+            if still(axis, S, lead):
                 continue
             full = traj if not lead else with_lead(traj, lead)
             pieces = _build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)

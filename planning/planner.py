@@ -57,7 +57,8 @@ class PlanResult:
     the actual camera rate was verified within its bound (0: the first plan already was).
     violations: the limits the plan breaks, one line each (only with ``allow_violations``;
     empty: every limit is met).  camera_steps: ``camera_rate.CameraStep`` where the plan asks
-    for a jump of the camera reference between legs.
+    for a jump of the camera reference between legs.  window_compute_s: the planning time of
+    each receding window (of the kept pass) [s] (a whole plan in lockstep: one entry).
     """
 
     plan: FlightPlan
@@ -71,6 +72,7 @@ class PlanResult:
     camera_replans: int = 0
     violations: tuple[str, ...] = ()
     camera_steps: tuple = ()
+    window_compute_s: tuple[float, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -232,5 +234,5 @@ def plan_trajectory(
                       compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
                       horizon=None if whole else int(nh), camera_replans=replans,
-                      violations=tuple(violations),
+                      violations=tuple(violations), window_compute_s=tuple(hr.window_compute_s),
                       camera_steps=tuple(camera_steps(plan, camera_reference(plan, traj))))

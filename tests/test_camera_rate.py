@@ -156,3 +156,24 @@ def test_no_times_of_flight_names_the_leg_and_allow_violations_plans_anyway():
     assert err.value.leg in (0, 1)  # the glue names it as the user counts it (leg 2 (W1 -> W2))
     res = plan_trajectory(plan, camera_rounds=0, allow_violations=True)
     assert len(res.violations) == 1 and "camera_rate_max" in res.violations[0]
+
+
+def test_window_ratios_skip_only_axes_that_do_not_move():
+    # a window of smooth legs without targets from rest eases to rest at the same angle: rate 0,
+    # not built; with a start rate it moves, and the ratio is the window reference's exact one
+    from types import SimpleNamespace
+
+    from longtake.planning.camera_rate import camera_ratio_function, joint_max_rates
+    from longtake.planning.camera_reference import window_reference
+
+    plan = random_camera_plan(3)
+    plan = FlightPlan(tuple(w if i == 0 else Waypoint(w.name, w.position, w.type, radius=w.radius, speed=w.speed)
+                            for i, w in enumerate(plan.waypoints)), limits=plan.limits)
+    res = plan_trajectory(plan, horizon=None)
+    sol = SimpleNamespace(trajectory=res.trajectory)
+    assert np.all(camera_ratio_function(plan)(sol) == 0.0)
+    start = {"heading": (0.3, 0.2, 0.0), "elevation": (0.0, 0.0, 0.0)}
+    moving = camera_ratio_function(plan, 0, start)(sol)
+    assert np.all(moving > 0.0)
+    want = joint_max_rates(window_reference(plan, res.trajectory, 0, start)) / plan.limits.camera_rate_max
+    np.testing.assert_allclose(moving, want, rtol=1e-12)
