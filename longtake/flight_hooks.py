@@ -117,8 +117,8 @@ class FrameRecord:
 def marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
     """(u, v) of the POI marker found within ``radius_px`` of its projection, or None.
 
-    Only a window around the projection is searched (a full-frame labelling costs ~20 ms at
-    640 x 360); a blob cut by the window's or the image's edge is partly hidden, and its
+    Only a window around the projection is searched (a full-frame labelling is costly: bench/README.md);
+    a blob cut by the window's or the image's edge is partly hidden, and its
     centroid would be biased, so it does not count.
     """
     from longtake.scoring import find_marker

@@ -180,7 +180,7 @@ def row_framing_error(targets: FlightTargets, k: int, R_world_body: np.ndarray, 
                       cam_pos) -> float:
     """Framing error [rad] of row ``k`` alone, for a per-step reward: the same geometry as
     :func:`camera_track` (the gimbal's clamped axis against the desired one; equal to rounding),
-    written with scalars (about 20 us instead of 0.5 ms of small-array numpy)."""
+    written with scalars (cheaper than small-array numpy; bench/README.md)."""
     lim = targets.limits
     R = R_world_body.tolist()
     h, e = float(heading_cmd), float(targets.elevation_cmd[k])

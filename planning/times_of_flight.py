@@ -41,8 +41,8 @@ is sent their exact ratios, so that it does not care who evaluates them:
 :func:`optimise_times_of_flight_parts` runs one search per stop-to-stop part of a whole plan
 and evaluates the next point of every part in one QP (1) of the whole plan and one batched
 computation of the maxima per round (the parts in lockstep; each part's result is the one it
-gets alone). Beyond the paper's method, for speed only (N = 200: 0.65-1.6 s against 1.5-3.3 s
-part by part). Optionally (``restart_factor``, the planner's ``restarts``), a problem whose
+gets alone). Beyond the paper's method, for speed only (bench/README.md, 1c, has the figures).
+Optionally (``restart_factor``, the planner's ``restarts``), a problem whose
 result keeps a leg far longer than its first guess is searched a second time
 (:func:`_search_restarts`).
 """

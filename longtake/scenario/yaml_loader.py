@@ -27,7 +27,7 @@ MAX_BYTES = 64 * 1024 * 1024
 #: integers with more digits than this cannot fit a float (1.8e308): kept as HugeInteger
 _MAX_INT_CHARS = 330
 
-#: libyaml's C parser where PyYAML was built with it (10 against 80 ms on a 200-waypoint plan),
+#: libyaml's C parser where PyYAML was built with it (8x faster, bench/README.md),
 #: else the pure-Python one; the resolver and constructors below are the same Python code
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
