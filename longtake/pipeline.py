@@ -18,7 +18,8 @@ from longtake.errors import LongtakeError, leg_label
 from longtake.outputs import iter_plan_samples, output_set, write_metrics_json, write_samples_csv, write_trajectory_json
 from longtake.missions.export import SCENARIO_FILE, record_scenario
 from longtake.planning import plan_trajectory
-from longtake.planning.camera_reference import CameraReference, camera_reference, max_rates
+from longtake.planning.camera_rate import max_rates
+from longtake.planning.camera_reference import CameraReference, camera_reference
 from longtake.scenario import Scenario
 
 __all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs", "plan_to", "check_scenario_budget"]
@@ -47,7 +48,8 @@ def _locate(err: LongtakeError, scenario: Scenario) -> LongtakeError:
 
 
 def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-                  progress: bool = False, run: RunShape | None = None) -> PlannedScenario:
+                  progress: bool = False, run: RunShape | None = None, allow_violations: bool = False,
+                  camera_rounds: int | None = None) -> PlannedScenario:
     """Plan the trajectory (Sec. III) and its camera references (Sec. II), within the budget.
 
     Args:
@@ -58,6 +60,9 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
         progress: a progress bar of the legs planned on stderr (shown only on a terminal; a
             camera-rate re-plan starts it again, and says so).
         run: the run this plan is for (its flight and video count in the budget), or None.
+        allow_violations: where no times of flight meet a limit, plan anyway (the result's
+            ``violations`` say what breaks); else a PlanError names the leg and the limit.
+        camera_rounds: re-plans after the exact camera-rate check (None: ``plan_trajectory``'s).
 
     Returns:
         The plan and its camera references.
@@ -67,16 +72,18 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
         PlanError: no feasible plan (the message names the leg as the user counts it).
     """
     try:
-        return _plan_scenario(scenario, horizon, restarts=restarts, progress=progress, run=run)
+        return _plan_scenario(scenario, horizon, restarts=restarts, progress=progress, run=run,
+                              allow_violations=allow_violations, camera_rounds=camera_rounds)
     except LongtakeError as e:
         raise _locate(e, scenario)
 
 
 def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, progress: bool,
-                   run: RunShape | None) -> PlannedScenario:
+                   run: RunShape | None, allow_violations: bool = False,
+                   camera_rounds: int | None = None) -> PlannedScenario:
     check_scenario_budget(scenario, run)
     plan = scenario.plan
-    kw = {"restarts": bool(restarts)}
+    kw = {"restarts": bool(restarts), "allow_violations": bool(allow_violations), "camera_rounds": camera_rounds}
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None
@@ -125,6 +132,9 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
         "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "violations": list(getattr(r, "violations", ())),
+        "camera_steps": [{"waypoint": st.name, "axis": st.axis, "jump_deg": float(np.degrees(st.jump))}
+                         for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),
         "max_descent": float(-np.min(vz_min)),
         "limits": {
@@ -180,7 +190,7 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
 
 
 def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-            plot: bool = True, progress: bool = False) -> tuple[PlannedScenario, dict]:
+            plot: bool = True, progress: bool = False, **plan_options) -> tuple[PlannedScenario, dict]:
     """``longtake plan``: plan ``scenario`` and write its outputs into ``out_dir`` as one set.
 
     The folder is checked first (an :class:`~longtake.errors.OutputError` before any planning
@@ -188,10 +198,12 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     beside it and put in place whole when all are written (``longtake.outputs.output_set``):
     on an error or an interrupt nothing appears under ``out_dir``.
 
+    plan_options: ``allow_violations``, ``camera_rounds`` (:func:`plan_scenario`).
+
     Returns:
         The plan and its metrics (the metrics.json object).
     """
     with output_set(out_dir) as tmp:
-        planned = plan_scenario(scenario, horizon, restarts=restarts, progress=progress)
+        planned = plan_scenario(scenario, horizon, restarts=restarts, progress=progress, **plan_options)
         metrics = write_plan_outputs(tmp, planned, plot=plot)
     return planned, metrics
