@@ -88,9 +88,11 @@ def main() -> int:
         tb = [o for o in outs if has_traceback(o.stderr)]
         long_err = [o for o in outs if len(o.stderr.strip().splitlines()) > 3]
         walls = sorted(o.wall_s for o in outs)
+        over_wall = sum(w > args.limit_s for w in walls)
         print(f"plan: {len(outs)} accepted files in {plan_s:.0f} s ({args.workers} side by side, {args.limit_s} s CPU "
               f"limit each): exit codes {dict(prc)}; tracebacks {len(tb)}; over the limit {len(over)}; half-written "
-              f"sets {len(half)}; stderr over 3 lines {len(long_err)}; wall median "
+              f"sets {len(half)}; stderr over 3 lines {len(long_err)}; over {args.limit_s} s of wall time (a loaded "
+              f"machine) {over_wall}; wall median "
               f"{walls[len(walls) // 2] if walls else 0:.1f} s, max {walls[-1] if walls else 0:.1f} s")
         refusals = collections.Counter(o.stderr.strip().split(": ")[1] if ": " in o.stderr else "?"
                                        for o in outs if o.rc == 2)

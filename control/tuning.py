@@ -220,7 +220,7 @@ def load_tuned_settings(path: Path | str | None = None) -> MPCSettings:
     try:
         doc = json.loads(path.read_text())
         return MPCSettings.from_dict(doc["settings"])
-    except (KeyError, TypeError, json.JSONDecodeError) as exc:
+    except (KeyError, TypeError, ValueError) as exc:  # ValueError: bad JSON, bad UTF-8, bad values
         raise HeadingControlError(f"tuned settings file {path} is malformed ({exc}): rerun `longtake tune`") from exc
 
 

@@ -386,6 +386,15 @@ def _video_started(out: Path, since: dict) -> bool:
     return size > 0 or time.monotonic() - since[out] > 3.0
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT back to its default. A shell starts background jobs (``make test &``)
+    with SIGINT ignored, the children inherit that, and Python then leaves it ignored: the run
+    would not see the Ctrl-C this test sends, whatever longtake does with it."""
+    import signal as _signal
+
+    _signal.signal(_signal.SIGINT, _signal.SIG_DFL)
+
+
 def interrupt_video_runs(folder: Path, signals=("SIGINT", "SIGTERM"), scenario: str = "orbit_short.yaml",
                          timeout_s: float = 300.0) -> list[InterruptOutcome]:
     """Start ``longtake run`` (with a small video) once per signal, all together; send each its
@@ -396,7 +405,8 @@ def interrupt_video_runs(folder: Path, signals=("SIGINT", "SIGTERM"), scenario: 
     t0 = time.monotonic()
     procs = {name: subprocess.Popen(longtake_cmd() + ["run", str(ROOT / "scenarios" / scenario), "--out", str(out),
                                                       "--width", "160", "--height", "96", "--no-progress"],
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT)
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT,
+                                    preexec_fn=_default_sigint)
              for name, out in runs.items()}
     sent, since = {}, {}
     try:

@@ -141,3 +141,14 @@ def test_debug_shows_the_traceback(tmp_path):
     r = _cli("plan", bad, "--out", tmp_path / "o", "--debug")
     assert r.returncode == 2 and "Traceback (most recent call last)" in r.stderr
     assert r.stderr.strip().splitlines()[-1].startswith(f"{bad}: waypoints: expected a list of waypoints")
+
+
+def test_a_malformed_tuning_file_is_refused_by_check(tmp_path):
+    (tmp_path / "tuned.json").write_bytes(b"\xff\xfe not json")
+    p = tmp_path / "s.yaml"
+    p.write_text("camera_control: {tuning: tuned.json}\nwaypoints:\n- position: [0, 0, 5]\n"
+                 "- {position: [10, 0, 5], speed: 1.0}\n")
+    r = _cli("check", "-q", p)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    [line] = r.stderr.splitlines()
+    assert line.startswith(f"{p}: camera_control.tuning: tuned settings file ") and "malformed" in line

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import LongtakeError, ScenarioError
 from ..planning.flight_plan import AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint, WaypointType
 from ..sim.sensors import SensorNoise
 from .reader import Reader
@@ -385,6 +385,12 @@ class ScenarioParser:
             p = p if p.is_absolute() else self.base_dir / p
             if not p.is_file():
                 raise self.r.error("camera_control.tuning", f"tuning file not found: {p}")
+            from ..control.tuning import load_tuned_settings
+
+            try:  # read now, so that a bad file is refused by check, not in the middle of a run
+                load_tuned_settings(p)
+            except LongtakeError as e:
+                raise self.r.error("camera_control.tuning", e.message) from None
             kw["tuning"] = p
         if "reference_filter_hz" in m:
             kw["reference_filter_hz"] = self.r.number(m["reference_filter_hz"], "camera_control.reference_filter_hz",
