@@ -195,6 +195,19 @@ _RESTARTS_HELP = ("search the times of flight a second time where the first sear
                   "flights, about 60 %% more planning time)")
 
 
+def _slowdown_arg(text: str) -> float:
+    """--planner-slowdown: a finite number > 0."""
+    import math
+
+    try:
+        k = float(text)
+    except ValueError:
+        k = math.nan
+    if not (math.isfinite(k) and k > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return k
+
+
 def _horizon_arg(text: str) -> int:
     try:
         v = int(text)
@@ -233,7 +246,8 @@ def _run_run(args: argparse.Namespace) -> int:
     out = args.out or _default_out(args.scenario)
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
                       restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
-                      progress=not args.no_progress, rerun=args.rerun)
+                      progress=not args.no_progress, rerun=args.rerun, online=args.online,
+                      planner_slowdown=args.planner_slowdown)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
     if args.rerun:
@@ -296,6 +310,11 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--strict", action="store_true", help="exit 1 when a bound of the scenario's expect: block fails")
     p.add_argument("--rerun", action="store_true", help="also write flight.rrd, a Rerun recording (extra: longtake[rerun])")
+    p.add_argument("--online", action="store_true",
+                   help="plan the receding windows in flight, each when a waypoint is validated (Sec. III-C; "
+                        "N_H: --horizon, else the scenario's, else 3)")
+    p.add_argument("--planner-slowdown", type=_slowdown_arg, default=1.0, metavar="K",
+                   help="online: a window costs its wall planning time times K in simulated time (default 1)")
     _add_budget_arg(p)
     p.set_defaults(func=_run_run)
 

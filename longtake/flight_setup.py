@@ -125,10 +125,11 @@ class HeadingStateTable:
         return np.asarray(self.camera.heading_state(times), dtype=float)
 
 
-def poi_rows(planned: PlannedScenario, t: np.ndarray) -> np.ndarray | None:
-    """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere."""
+def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
+    """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere
+    (legs timed by ``trajectory``, default the planned one; the online planner's flown one)."""
     plan = planned.scenario.plan
-    legs = planned.result.trajectory.segment_index(t)
+    legs = (trajectory or planned.result.trajectory).segment_index(t)
     out = np.full((t.size, 3), np.nan)
     any_poi = False
     for i, w in enumerate(plan.waypoints[1:]):
@@ -151,13 +152,14 @@ def heading_chain(scenario, name: str):
     return make_heading_controller(CONTROLLER_VARIANTS[name], settings)
 
 
-def heading_reference(planned: PlannedScenario, name: str, t_end: float):
+def heading_reference(planned: PlannedScenario, name: str, t_end: float, camera=None):
     """The camera references (psi, r, r_dot) controller ``name`` previews, on the T_S grid up to
-    ``t_end`` [s]: the planned ones, zero-phase low-passed for the predictive chains when the
-    scenario asks (``camera_control.reference_filter_hz`` > 0; the PD tracker previews nothing)."""
+    ``t_end`` [s]: the planned ones (or ``camera``'s: the online planner's), zero-phase
+    low-passed for the predictive chains when the scenario asks
+    (``camera_control.reference_filter_hz`` > 0; the PD tracker previews nothing)."""
     scn = planned.scenario
     dt = scn.sim.control_dt
-    table = HeadingStateTable(planned.camera, dt, t_end)
+    table = HeadingStateTable(camera or planned.camera, dt, t_end)
     if CONTROLLER_VARIANTS[name] != "pd" and scn.camera.reference_filter_hz > 0:
         from longtake.control.heading import ZeroPhaseReference
 

@@ -52,6 +52,9 @@ class RunOptions:
     plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
     rerun: also write flight.rrd, the run as a Rerun recording (``longtake.rerun_log``).
+    online: plan the receding windows in the loop as the flight goes (Sec. III-C,
+    ``longtake.online``); planner_slowdown: K, a window's simulated cost is its wall planning
+    time times K (an onboard CPU K times slower than this machine).
     """
 
     video: bool | None = None
@@ -66,8 +69,15 @@ class RunOptions:
     plots: bool = True
     max_duration_s: float | None = None
     rerun: bool = False
+    online: bool = False
+    planner_slowdown: float = 1.0
 
     def __post_init__(self) -> None:
+        import math
+
+        if not (math.isfinite(self.planner_slowdown) and self.planner_slowdown > 0):
+            raise LongtakeError(f"the planner slowdown must be a number > 0, got {self.planner_slowdown}",
+                                field="--planner-slowdown")
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
             raise LongtakeError(f"unknown controller {self.controller!r}: choose one of "
                                 f"{', '.join(CONTROLLER_VARIANTS)}", field="--controller")
@@ -150,7 +160,13 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))
-    record, scored, failure = fly_and_score(flight)
+    if options.online:
+        from longtake.online import fly_and_score_online
+
+        record, scored, failure, report = fly_and_score_online(flight, options)
+        metrics["plan"]["online"] = report
+    else:
+        record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
 
     header, cols = flight_csv(record, flight.targets, scored.track)

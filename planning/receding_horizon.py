@@ -31,7 +31,8 @@ from .polynomial import PiecewisePolynomial
 from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
                               optimise_times_of_flight, optimise_times_of_flight_parts)
 
-__all__ = ["HorizonResult", "plan_window", "plan_receding_horizon"]
+__all__ = ["HorizonResult", "WindowControl", "WindowPlanned", "plan_window", "plan_receding_horizon",
+           "receding_windows"]
 
 
 @dataclass(frozen=True)
@@ -74,10 +75,11 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
                 initial: np.ndarray | None = None, slp_max_legs: int = 0, restart_factor: float = 0.0,
-                camera=None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+                camera=None, stop=None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last).
 
     camera: the camera-rate constraint of (2) for these legs (``camera_rate.camera_ratio_function``).
+    stop: interrupts the search of (2) at its best feasible point (``optimise_times_of_flight``).
     A window with no feasible times of flight raises :class:`TimesOfFlightInfeasible` naming
     the plan's leg as the user counts it (``leg 4 (W3 -> W4)``)."""
     pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True,
@@ -88,7 +90,8 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
         tof = optimise_times_of_flight(
             pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
             camera_durations=None if camera_durations is None else camera_durations[sl],
-            initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera)
+            initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera,
+            stop=stop)
     except PlanError as e:  # the window's leg index -> the plan's
         if e.leg is not None:
             e.leg += first
@@ -119,12 +122,66 @@ def _chain_starts(plan: FlightPlan) -> dict:
     return out
 
 
+@dataclass(frozen=True)
+class WindowControl:
+    """What the online planner (Sec. III-C) sends :func:`receding_windows` for its next window.
+
+    min_first_s: lower bound on the window's first piece [s] (the planning time of the window
+    that will be planned while it is flown, plus a margin).  stop: asked by the search of (2)
+    once it holds a feasible point; True returns that point (the compute budget ran out).
+    """
+
+    min_first_s: float = 0.0
+    stop: Callable[[], bool] | None = None
+
+
+@dataclass(frozen=True)
+class WindowPlanned:
+    """One window of :func:`receding_windows`, as it is planned.
+
+    first: its first leg (0-based); keep: the pieces it kept (legs first..first+keep-1);
+    pieces: those pieces (one-segment PiecewisePolynomials, from the kept state at W_first);
+    window: the whole window's trajectory (its legs after the kept ones are a preview);
+    compute_s: wall planning time [s]; interrupted: the search was stopped by its budget;
+    first_piece_bound_s: the lower bound its first piece had [s].
+    """
+
+    first: int
+    keep: int
+    pieces: tuple
+    window: PiecewisePolynomial
+    compute_s: float
+    interrupted: bool
+    first_piece_bound_s: float
+
+
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
-                          camera_min_durations: np.ndarray, *, online: bool = False,
-                          margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
-                          restarts: bool = False, progress: Callable[[int], None] | None = None,
-                          camera: bool = True, **problem_options) -> HorizonResult:
-    """Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
+                          camera_min_durations: np.ndarray, **options) -> HorizonResult:
+    """Sec. III-C, every window at once (:func:`receding_windows` driven to its end); the options
+    are those of :func:`receding_windows`."""
+    gen = receding_windows(plan, horizon, speed_limits, camera_min_durations, **options)
+    try:
+        next(gen)
+        while True:
+            gen.send(None)
+    except StopIteration as done:
+        return done.value
+
+
+def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
+                     camera_min_durations: np.ndarray, *, online: bool = False,
+                     margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
+                     restarts: bool = False, progress: Callable[[int], None] | None = None,
+                     camera: bool = True, **problem_options):
+    """Sec. III-C as a generator: it yields before each window (None before the first, then the
+    :class:`WindowPlanned` of the last one, and once more after the last window) and is sent a
+    :class:`WindowControl` for the next window, or None (offline: with ``online``, the first piece is bounded by the mean planning
+    time so far plus ``margin_s``); it returns the :class:`HorizonResult`. The online planner in
+    the loop (``longtake.online``) drives it window by window as the flight validates the
+    waypoints; a window that finds no times of flight from the constrained state then raises
+    (the fallback re-plans the piece being flown) when a WindowControl was sent.
+
+    Sec. III-C; ``horizon`` None, or a plan of fewer than N_H + 2 waypoints: the whole plan at once.
 
     slp_max_legs: a whole-plan problem of at most this many legs gets the SLP polish of (2)
     (see :func:`optimise_times_of_flight`); receding windows do not (speed over the last percent).
@@ -224,19 +281,24 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
                 f = ps[n_pre + j].eval_all(np.array([t]))
                 cam_states[first + j + 1][axis] = tuple(float(x[0]) for x in f)
 
+    event = None
     while True:
+        ctl = yield event
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
         lo = cam.copy()
-        if online:
+        if ctl is not None:
+            lo[i] = max(lo[i], float(ctl.min_first_s))
+        elif online:
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
         t0 = time.perf_counter()
         cam_fn = camera_for(i)
         try:
             tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                      initial=initial, slp_max_legs=slp, camera=cam_fn, **problem_options)
+                                      initial=initial, slp_max_legs=slp, camera=cam_fn,
+                                      stop=None if ctl is None else ctl.stop, **problem_options)
         except PlanError:
-            if i == 0 or start_state is None:
+            if i == 0 or start_state is None or ctl is not None:
                 raise
             # fallback: no times of flight found from the constrained state P_i. Re-plan the
             # piece kept last as a one-leg window ending at rest on W_i (always feasible), and
@@ -291,8 +353,10 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
             exc.append(float(sol.corridor_excursion_m[j]))
             knots[i + j + 1] = sol.knot_states[j + 1]
             dist[i + j + 1] = sol.autonext_distance_m[j + 1]
+        event = WindowPlanned(i, keep, tuple(pieces[-keep:]), sol.trajectory, times[-1], tof.interrupted, float(lo[i]))
         report(i + keep)
         if i + keep == N:
+            yield event  # the last window (what is sent back is not used)
             break
         prev_start, prev_lo = start_state, lo
         i += keep

@@ -97,6 +97,8 @@ class TimesOfFlight:
     for the lower bound.  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
     (one QP (1) solve each).  ratios: (S, 7) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
+    interrupted: the search was stopped (its ``stop`` said so) at this feasible point, the best
+    so far (online planning, Sec. III-C).
     """
 
     durations: np.ndarray
@@ -105,6 +107,7 @@ class TimesOfFlight:
     iterations: int
     ratios: np.ndarray
     converged: bool
+    interrupted: bool = False
 
     @property
     def total_s(self) -> float:
@@ -224,8 +227,9 @@ def optimise_times_of_flight(
     slp_max_legs: int = 0,
     restart_factor: float = 0.0,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> TimesOfFlight:
-    """Solve (2) for ``problem``; deterministic.
+    """Solve (2) for ``problem``; deterministic (unless ``stop`` depends on the clock).
 
     speed_limits: (S,) clamped v~_i [m/s].  min_durations: (S,) lower bounds dt_i,min [s] (the
     camera-rate bound, possibly raised by the online margin); ``floor_s`` is an absolute floor.
@@ -242,6 +246,9 @@ def optimise_times_of_flight(
     returning (S,) the largest camera rate of each leg over its bound, exact in continuous
     time on the reference the camera will follow (``planning.camera_rate``); None: no such
     constraint beyond ``min_durations``.
+    stop: asked before each further step once a feasible point is found; True interrupts the
+    search, which returns its best feasible point so far (``interrupted``; the online planner's
+    compute budget, Sec. III-C). The first feasible point is always reached (phases 1-2).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -250,7 +257,8 @@ def optimise_times_of_flight(
     search = _search_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
                               camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                               max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
-                              hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor)
+                              hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor,
+                              stop=stop)
     try:
         request = next(search)
         while True:
@@ -381,7 +389,7 @@ def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: 
     1.03 at 60 s), so the search can stop at a long local point.
     """
     first = yield from _search(problem, speed_limits, limits, **options)
-    if not restart_factor > 0:
+    if not restart_factor > 0 or first.interrupted:
         return first
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     guess = _problem_guess(problem, vlim, limits)
@@ -417,11 +425,14 @@ def _search(
     jacobi_steps: int = 3,
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
+    stop: Callable[[], bool] | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
     for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
     :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
-    was sent for its durations). Deterministic: the same answers give the same search."""
+    was sent for its durations). Deterministic: the same answers give the same search.
+    ``stop()`` is asked at each step once the current point is feasible: True ends the search
+    there (``TimesOfFlight.interrupted``; every accepted point of phases 3-4 is feasible)."""
     S = problem.n_segments
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     if vlim.size != S or np.any(~(vlim > 0)):
@@ -500,8 +511,18 @@ def _search(
 
     # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
     # steps from the first guess; the QP couples the legs, so this only brings them near.
+    interrupted = False
+
+    def stopped(rmax_now) -> bool:
+        nonlocal interrupted
+        if not interrupted and stop is not None and bool(np.all(rmax_now <= 1.0)) and stop():
+            interrupted = True
+        return interrupted
+
     sol, r, rmax = yield from evaluate(dt)
     for _ in range(jacobi_steps):
+        if stopped(rmax):
+            break
         f = np.clip(_leg_factor(r, target), 0.7, 1.5)
         if np.all(np.abs(f - 1.0) < tol / 2):
             break
@@ -547,7 +568,9 @@ def _search(
     alpha = np.ones(S)
     blocked_by = [set() for _ in range(S)]
     converged = False
-    for _ in range(max_iter):
+    for _ in range(0 if interrupted else max_iter):
+        if stopped(rmax):
+            break
         at_lo = dt <= lo * (1 + 1e-9)
         rt = tightness(dt)
         tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
@@ -589,7 +612,7 @@ def _search(
     # finite-difference Jacobian of every ratio, a trust region, and only feasible steps
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
-    if S <= slp_max_legs:
+    if S <= slp_max_legs and not stopped(rmax):
         dt, sol, r, J = yield from _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
@@ -621,7 +644,7 @@ def _search(
         active.append(tuple(names))
     dt = dt.copy()
     dt.setflags(write=False)
-    return TimesOfFlight(dt, tuple(active), sol, it, r, converged)
+    return TimesOfFlight(dt, tuple(active), sol, it, r, converged and not interrupted, interrupted)
 
 
 def _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):

@@ -1,0 +1,127 @@
+"""Online planning in the loop (Sec. III-C, ``longtake.online``): the windows planned in flight."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from longtake.planning.camera_rate import leg_min_durations
+from longtake.planning.planner import _segment_maxima
+from longtake.planning.preprocess import clamp_leg_speeds
+from longtake.planning.receding_horizon import plan_receding_horizon
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE1 = ROOT / "scenarios" / "example1.yaml"
+
+
+class TickClock:
+    """A wall clock that advances ``tick`` [s] at every reading: the planner's budget is then
+    spent after a known number of steps of the search, whatever the machine's load."""
+
+    def __init__(self, tick: float) -> None:
+        self.tick, self.now = tick, 0.0
+
+    def __call__(self) -> float:
+        self.now += self.tick
+        return self.now
+
+
+def _fly_online(slowdown: float, clock):
+    from longtake import online
+    from longtake.flight_setup import FlightOptions, build_flight
+    from longtake.pipeline import plan_scenario
+    from longtake.run import RunOptions
+    from longtake.scenario import load_scenario
+
+    scn = load_scenario(EXAMPLE1)
+    planned = plan_scenario(scn)
+    flight = build_flight(planned, FlightOptions(controller=scn.camera.controller))
+    made = []
+    real = online.OnlinePlanner
+
+    def planner(*a, **kw):  # the run's own planner, on the test's clock
+        made.append(real(*a, clock=clock, **kw))
+        return made[-1]
+
+    online.OnlinePlanner = planner
+    try:
+        record, scored, failure, report = online.fly_and_score_online(
+            flight, RunOptions(online=True, planner_slowdown=slowdown, video=False, progress=False))
+    finally:
+        online.OnlinePlanner = real
+    assert failure is None
+    return scn, made[0], record, report
+
+
+def test_interrupted_windows_give_a_c2_reference_within_every_limit():
+    """K = 1000 on a clock of 2 ms per reading: every window after the first runs out of budget
+    and returns its first feasible point; the flown trajectory (every kept piece) is C2 at the
+    joins (p, v, a of one piece's end equal the next one's start to 1e-9) and within the speed,
+    the drag-aware acceleration and the jerk bounds, by the exact maxima."""
+    scn, planner, record, report = _fly_online(1000.0, TickClock(2e-3))
+    plan = scn.plan
+    inflight = report["windows"][1:]
+    assert len(inflight) >= 2 and all(w["interrupted"] for w in inflight)
+    assert report["interrupted"] == len(inflight)
+    traj = planner.trajectory()
+    assert traj.n_segments == plan.n_legs
+    knots = traj.knots
+    for k in range(1, traj.n_segments):
+        for d in range(3):
+            left = np.asarray(traj.segment(k - 1).evaluate(float(traj.durations[k - 1]), d))
+            right = np.asarray(traj.segment(k).evaluate(0.0, d))
+            assert np.allclose(left, right, rtol=0, atol=1e-9 * max(1.0, float(np.abs(left).max()))), (k, d)
+    vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
+    vl = clamp_leg_speeds(plan)
+    assert np.all(vmax <= vl * (1 + 1e-6))
+    assert np.all(amax <= plan.limits.acc_max * (1 + 1e-6))
+    assert np.all(jmax <= plan.limits.jerk_max * (1 + 1e-6))
+    for w in inflight:  # the paper's bound: the first piece lasts at least the cost so far + margin
+        assert w["first_piece_s"] >= w["first_piece_bound_s"] * (1 - 1e-9)
+    # the flight followed it to its end (hold after the last piece)
+    assert record.t[-1] >= knots[-1]
+    assert report["deadline_misses"] == sum(w["cost_s"] > w["budget_s"] for w in inflight)
+
+
+def test_without_slowdown_the_online_legs_are_the_offline_receding_plan():
+    """K = 1 on this machine: no window is interrupted, no deadline is missed, and the legs are
+    those of the offline receding horizon for the same N_H (3, the default: example1 names
+    none), the online first-piece bounds (planning time + 0.5 s) being inactive."""
+    scn, planner, record, report = _fly_online(1.0, __import__("time").perf_counter)
+    plan = scn.plan
+    assert report["horizon"] == 3 and report["offline_horizon"] is None
+    assert not any(w["interrupted"] for w in report["windows"]) and report["deadline_misses"] == 0
+    off = plan_receding_horizon(plan, 3, clamp_leg_speeds(plan), leg_min_durations(plan))
+    assert off.windows == len(report["windows"])
+    assert np.allclose(report["leg_durations_s"], off.durations, rtol=1e-9, atol=0)
+    assert report["duration_ratio"] == pytest.approx(float(np.sum(off.durations)) / report["offline_duration_s"])
+
+
+def test_run_online_writes_plan_online(tmp_path):
+    """``longtake run --online --no-video`` through a subprocess: exit 0, no traceback, and
+    metrics.json's plan.online with one record per window."""
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online", "--no-video",
+                        "--no-progress", "--planner-slowdown", "2", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr
+    o = json.loads((out / "metrics.json").read_text())["plan"]["online"]
+    assert o["slowdown"] == 2.0 and o["horizon"] == 3
+    assert len(o["windows"]) >= 3
+    for w in o["windows"]:
+        assert set(w) >= {"compute_s", "budget_s", "interrupted", "first_piece_s", "deadline_miss"}
+        assert w["compute_s"] > 0 and w["first_piece_s"] > 0
+    assert o["windows"][0]["budget_s"] is None and all(w["budget_s"] >= 0 for w in o["windows"][1:])
+    assert o["deadline_misses"] == sum(w["deadline_miss"] for w in o["windows"])
+    assert o["duration_ratio"] == pytest.approx(o["duration_s"] / o["offline_duration_s"])
+
+
+def test_run_online_refuses_a_bad_slowdown():
+    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online",
+                        "--planner-slowdown", "0"], capture_output=True, text=True, timeout=120)
+    assert p.returncode != 0 and "--planner-slowdown" in p.stderr and "Traceback" not in p.stderr
