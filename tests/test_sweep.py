@@ -274,3 +274,27 @@ def test_local_engine_survives_a_dying_worker_and_reports_errors_as_results():
             engine.map(_square_or_die, [1, 5])
     with pytest.raises(EngineError, match="workers >= 1"):
         LocalEngine(0)
+
+
+def test_summary_statistics_and_flattening_known_answers():
+    """summarise: per scenario and axis combination, over the ok runs only: the median, the 90th
+    percentile (linear interpolation) and the max; failures counted. flatten_metrics: nested
+    scalars by dotted path, lists left out, non-finite numbers as None."""
+    from longtake.sweep.results import numeric_axis_value, summarise
+    from longtake.sweep.runner import flatten_metrics
+
+    spec = parse_sweep(f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controller: [foh_mpc, pd]\n", file="s.yaml")
+    rows = [{"scenario": "o", "camera_control.controller": "pd", "status": "ok", "flight.framing_rms_deg": float(v)}
+            for v in range(1, 11)]
+    rows.append({"scenario": "o", "camera_control.controller": "pd", "status": "failed", "flight.framing_rms_deg": 99.0})
+    rows.append({"scenario": "o", "camera_control.controller": "foh_mpc", "status": "ok", "flight.framing_rms_deg": 0.5})
+    g = {x["camera_control.controller"]: x for x in summarise(spec, rows)}
+    assert g["pd"]["runs"] == 11 and g["pd"]["failures"] == 1
+    assert g["pd"]["flight.framing_rms_deg.median"] == 5.5
+    assert g["pd"]["flight.framing_rms_deg.p90"] == pytest.approx(9.1)
+    assert g["pd"]["flight.framing_rms_deg.max"] == 10.0
+    assert g["foh_mpc"]["flight.framing_rms_deg.p90"] == 0.5 and g["foh_mpc"]["flight.jolt_score.median"] is None
+    assert flatten_metrics({"plan": {"duration_s": 3.0, "legs": [{"a": 1}], "limits": {"acc_max": 3}},
+                            "flight": {"x": float("nan"), "controller": "pd"}, "other": 1}) == \
+        {"plan.duration_s": 3.0, "plan.limits.acc_max": 3, "flight.x": None, "flight.controller": "pd"}
+    assert numeric_axis_value([3, 4, 0]) == 5.0 and numeric_axis_value("pd") is None and numeric_axis_value(True) is None
