@@ -298,3 +298,12 @@ def test_summary_statistics_and_flattening_known_answers():
                             "flight": {"x": float("nan"), "controller": "pd"}, "other": 1}) == \
         {"plan.duration_s": 3.0, "plan.limits.acc_max": 3, "flight.x": None, "flight.controller": "pd"}
     assert numeric_axis_value([3, 4, 0]) == 5.0 and numeric_axis_value("pd") is None and numeric_axis_value(True) is None
+
+
+@pytest.mark.slow
+def test_an_unreachable_ray_address_is_one_line(tmp_path):
+    sweep = _sweep(tmp_path, f"scenarios: [{ORBIT}]\n")
+    r = _cli("sweep", sweep, "--out", tmp_path / "out", "--engine", "ray", "--address", "127.0.0.1:1")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == "--address: cannot reach a Ray cluster at 127.0.0.1:1: Connection refused"
+    assert not (tmp_path / "out").exists()

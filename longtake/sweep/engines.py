@@ -160,6 +160,23 @@ class LocalEngine(Engine):
             self._pool = None
 
 
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast (one line) when a ``host:port`` or ``ray://host:port`` address refuses or does not
+    answer a TCP connection within ``timeout_s``; Ray itself would retry for minutes. Other forms
+    (``auto``, ``local``) are left to Ray."""
+    import re
+    import socket
+
+    m = re.fullmatch(r"(?:ray://)?\[?([^\]\s/]+?)\]?:(\d+)/?", address.strip())
+    if m is None:
+        return
+    host, port = m.group(1), int(m.group(2))
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as e:
+        raise EngineError(f"cannot reach a Ray cluster at {address}: {e.strerror or e}", field="--address") from None
+
+
 def _ray_call(fn, item):
     return fn(item)
 
@@ -187,6 +204,7 @@ class RayEngine(Engine):
             kw: dict[str, Any] = {"runtime_env": env, "include_dashboard": False, "logging_level": "warning",
                                   "log_to_driver": False}
             if address:
+                _check_reachable(address)
                 kw["address"] = address
             else:
                 n = (os.cpu_count() or 1) if workers is None else workers
