@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from longtake.angles import wrap_angle
 from longtake.flight_record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
@@ -89,7 +90,7 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     axis = -R_cam[:, :, 2]
     heading, elevation = angles_from_axis(axis)
     head_ref = targets.heading[:m]
-    heading = head_ref + (np.asarray(heading - head_ref) + math.pi) % (2 * math.pi) - math.pi
+    heading = head_ref + wrap_angle(heading - head_ref)
     pois = None if targets.poi is None else targets.poi[:m]
     desired = desired_axes(head_ref, targets.elevation[:m], record.cam_pos, pois)
     return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired)
@@ -179,7 +180,7 @@ def row_framing_error(targets: FlightTargets, k: int, R_world_body: np.ndarray, 
                       cam_pos) -> float:
     """Framing error [rad] of row ``k`` alone, for a per-step reward: the same geometry as
     :func:`camera_track` (the gimbal's clamped axis against the desired one; equal to rounding),
-    written with scalars (about 20 us instead of 0.5 ms of small-array numpy)."""
+    written with scalars (cheaper than small-array numpy; bench/README.md)."""
     lim = targets.limits
     R = R_world_body.tolist()
     h, e = float(heading_cmd), float(targets.elevation_cmd[k])
