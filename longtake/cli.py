@@ -280,6 +280,11 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     if "image_jolt_score" in f:
         rows.append(("image jolt score", f"{f['image_jolt_score']:.1f} deg/s^2", "gimbal clamped",
                      f"{100 * (f.get('clamped_fraction') or 0):.1f} %"))
+    on = p.get("online")
+    if on:
+        rows.append(("online duration", f"{on['duration_s']:.2f} s ({on['duration_ratio']:.3f} x)",
+                     "windows", f"{len(on['windows'])}, {on['interrupted']} interrupted, "
+                     f"{on['deadline_misses']} late"))
     w = [max(len(r[i]) for r in rows) for i in range(4)]
     print(f"{scn.name} [{f['controller']}]")
     for r in rows:

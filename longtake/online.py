@@ -196,8 +196,8 @@ class OnlinePlanner(Hook):
             grid = np.arange(int(math.ceil(t_end / self.dt)) + 1) * self.dt
             elev = np.asarray(cam.elevation(grid), dtype=float)
             self.camera_hook.elevation_cmd = zero_phase_lowpass(grid, elev) if grid.size > 20 else elev
-            if self.plan.n_legs == preview.n_segments:
-                self.camera_hook.poi_rows = poi_rows(self.planned, grid, trajectory=preview)
+            # legs past the preview count as its last one (its POI, if any)
+            self.camera_hook.poi_rows = poi_rows(self.planned, grid, trajectory=preview)
 
     def before_step(self, step: Step) -> None:
         t = step.t

@@ -12,7 +12,10 @@ construction (the constrained state is the previous piece's end state, exactly).
 
 Online option: the first piece of every window must last at least the measured planning time
 (the running mean of the window computation times so far; nothing is measured before the first
-window) plus ``margin_s``, so that the next window is ready before the piece is flown.
+window) plus ``margin_s``, so that the next window is ready before the piece is flown. The
+windows are a generator (:func:`receding_windows`): the planner in the flight loop
+(``longtake.online``, ``longtake run --online``) drives it one window per validated waypoint,
+sending each window its first-piece bound and the budget (``stop``) of its search of (2).
 """
 from __future__ import annotations
 
@@ -294,9 +297,20 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         t0 = time.perf_counter()
         cam_fn = camera_for(i)
         try:
-            tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                      initial=initial, slp_max_legs=slp, camera=cam_fn,
-                                      stop=None if ctl is None else ctl.stop, **problem_options)
+            try:
+                tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
+                                          initial=initial, slp_max_legs=slp, camera=cam_fn,
+                                          stop=None if ctl is None else ctl.stop, **problem_options)
+            except PlanError:
+                if ctl is None or not lo[i] > cam[i]:
+                    raise
+                # online: a first piece held long from a moving state can wander out of its
+                # corridor; plan without the online bound rather than not at all (the window
+                # record shows the bound it had: its first piece may then be shorter)
+                lo[i] = bounds[i] = cam[i]
+                tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
+                                          initial=initial, slp_max_legs=slp, camera=cam_fn, stop=ctl.stop,
+                                          **problem_options)
         except PlanError:
             if i == 0 or start_state is None or ctl is not None:
                 raise

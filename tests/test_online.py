@@ -110,6 +110,7 @@ def test_run_online_writes_plan_online(tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "Traceback" not in p.stderr
+    assert "online duration" in p.stdout
     o = json.loads((out / "metrics.json").read_text())["plan"]["online"]
     assert o["slowdown"] == 2.0 and o["horizon"] == 3
     assert len(o["windows"]) >= 3
