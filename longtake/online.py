@@ -25,8 +25,9 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
   the budget; a window whose cost still exceeds it (its first feasible point of (2) came too
   late) is a deadline miss: its pieces are published when the kept ones end all the same (the
   flight cannot wait, and the reference stays C2) and ``deadline_misses`` counts it: on the
-  modelled CPU that window would have been late. The next window then starts when the planner
-  is free (with no budget left it returns its first feasible point).
+  modelled CPU that window would have been late. The next window starts when the planner is
+  free, and never after the kept pieces end (with no budget left it returns its first feasible
+  point).
 
 Without interruption the windows are those of the offline receding horizon
 (``planning.receding_horizon.receding_windows``, the same generator) with the first-piece bounds
@@ -159,10 +160,13 @@ class OnlinePlanner(Hook):
         cost = compute * K
         self._costs.append(cost)
         self.pieces.extend(ev.pieces)
-        self.busy_until = t + cost
         # published when its cost has elapsed, and at the latest when the kept pieces end (a
-        # deadline miss: the flight cannot wait; the reference stays C2, the miss is counted)
-        self.pending.append((min(t + cost, float(knots[-1])), ev))
+        # deadline miss: the flight cannot wait; the reference stays C2, the miss is counted);
+        # the planner is free from then on (a late window never delays the next one past the
+        # end of the pieces kept, which would leave the flight without a reference)
+        ready = min(t + cost, float(knots[-1]))
+        self.busy_until = ready
+        self.pending.append((ready, ev))
         self._finish_if_done()
 
     def _next_start(self) -> float:

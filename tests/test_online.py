@@ -82,8 +82,11 @@ def test_interrupted_windows_give_a_c2_reference_within_every_limit():
     assert np.all(jmax <= plan.limits.jerk_max * (1 + 1e-6))
     for w in inflight:  # the paper's bound: the first piece lasts at least the cost so far + margin
         assert w["first_piece_s"] >= w["first_piece_bound_s"] * (1 - 1e-9)
-    # the flight followed it to its end (hold after the last piece)
+    # the loop flew exactly that reference, row by row, to its end (no hold, no jump)
     assert record.t[-1] >= knots[-1]
+    rows = np.asarray(record.t) <= knots[-1]
+    assert np.allclose(np.asarray(record.ref_position)[rows], traj.evaluate(np.asarray(record.t)[rows]),
+                       rtol=0, atol=1e-9)
     assert report["deadline_misses"] == sum(w["cost_s"] > w["budget_s"] for w in inflight)
 
 
