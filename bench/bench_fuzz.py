@@ -86,12 +86,13 @@ def main() -> int:
         over = [o for o in outs if o.timed_out]
         half = [o for o in outs if o.out_state != ("complete" if o.rc == 0 else "absent")]
         tb = [o for o in outs if has_traceback(o.stderr)]
-        long_err = [o for o in outs if len(o.stderr.strip().splitlines()) > 3]
+        long_err = [o for o in outs if o.rc != 0 and len(o.stderr.strip().splitlines()) > 3]
+        noted = sum(1 for o in outs if o.rc == 0 and o.stderr.strip())
         walls = sorted(o.wall_s for o in outs)
         over_wall = sum(w > args.limit_s for w in walls)
         print(f"plan: {len(outs)} accepted files in {plan_s:.0f} s ({args.workers} side by side, {args.limit_s} s CPU "
               f"limit each): exit codes {dict(prc)}; tracebacks {len(tb)}; over the limit {len(over)}; half-written "
-              f"sets {len(half)}; stderr over 3 lines {len(long_err)}; over {args.limit_s} s of wall time (a loaded "
+              f"sets {len(half)}; refusals over 3 lines {len(long_err)}; plans with notes or warnings {noted}; over {args.limit_s} s of wall time (a loaded "
               f"machine) {over_wall}; wall median "
               f"{walls[len(walls) // 2] if walls else 0:.1f} s, max {walls[-1] if walls else 0:.1f} s")
         refusals = collections.Counter(o.stderr.strip().split(": ")[1] if ": " in o.stderr else "?"

@@ -58,7 +58,8 @@ def _plan_sample(accepted, n: int, tmp_path, seed: int, cpu_s: int):
         assert not has_traceback(o.stderr), o.stderr[-3000:]
         assert not o.timed_out, (f, o.wall_s)
         assert o.rc in (0, 2), (f, o.rc, o.stderr[-2000:])
-        assert len(o.stderr.strip().splitlines()) <= 3, o.stderr
+        if o.rc != 0:  # a refusal is one line (a plan that succeeds may print the planner's notes)
+            assert len(o.stderr.strip().splitlines()) <= 3, o.stderr
         assert o.out_state == ("complete" if o.rc == 0 else "absent"), (f, o.out_state)
         outcomes.append(o)
     assert len(outcomes) == len(sample) == min(n, len(accepted))
