@@ -129,3 +129,24 @@ def test_run_online_refuses_a_bad_slowdown():
     p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online",
                         "--planner-slowdown", "0"], capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and "--planner-slowdown" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_an_interrupted_search_returns_a_feasible_point_no_shorter_than_the_full_search():
+    """(2) stopped at its first feasible point (``stop`` always True): interrupted, every exact
+    ratio <= 1, and no shorter than the search run to its end (which is not interrupted)."""
+    from longtake.planning.receding_horizon import plan_window
+    from longtake.scenario import load_scenario
+
+    plan = load_scenario(EXAMPLE1).plan
+    vl, cam = clamp_leg_speeds(plan), leg_min_durations(plan)
+    calls = []
+
+    def stop():
+        calls.append(1)
+        return True
+
+    cut, _ = plan_window(plan, 0, 3, vl, cam, stop=stop)
+    full, _ = plan_window(plan, 0, 3, vl, cam)
+    assert cut.interrupted and not full.interrupted and len(calls) == 1
+    assert np.all(cut.ratios <= 1.0) and np.all(cut.durations >= cam[:3] * (1 - 1e-12))
+    assert cut.total_s >= full.total_s * (1 - 1e-9) and cut.iterations < full.iterations
