@@ -64,9 +64,12 @@ def main() -> None:
     args = ap.parse_args()
 
     from longtake.sweep import LocalEngine, parse_sweep, run_sweep
+    from longtake.sweep.runner import RUN_MODULES
 
     spec = parse_sweep(sweep_text(args.repeats), file="bench_sweep.yaml")
-    configs = [("local, 1 worker", lambda: LocalEngine(1)), ("local, 2 workers", lambda: LocalEngine(2))]
+    # every engine is started (workers spawned, the run pipeline imported) before the clock runs
+    configs = [("local, 1 worker", lambda: LocalEngine(1, RUN_MODULES).start()),
+               ("local, 2 workers", lambda: LocalEngine(2, RUN_MODULES).start())]
     if not args.no_ray:
         from longtake.sweep import RayEngine
 

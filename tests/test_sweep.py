@@ -276,6 +276,25 @@ def test_local_engine_survives_a_dying_worker_and_reports_errors_as_results():
         LocalEngine(0)
 
 
+def _imported(name):
+    import sys
+
+    return name in sys.modules
+
+
+def test_local_engine_start_preloads_every_worker():
+    """``start()`` spawns the workers before any item, each importing ``preload`` first (the sweep
+    preloads the run pipeline, so a worker's first run does not pay for its imports); without
+    ``preload`` a worker has not imported the module (the control case)."""
+    from longtake.sweep import LocalEngine
+
+    with LocalEngine(2, preload=("xml.dom.minidom",)) as engine:
+        assert engine.start() is engine
+        assert engine.map(_imported, ["xml.dom.minidom"] * 6) == [True] * 6
+    with LocalEngine(1) as engine:
+        assert engine.map(_imported, ["xml.dom.minidom"]) == [False]
+
+
 def test_summary_statistics_and_flattening_known_answers():
     """summarise: per scenario and axis combination, over the ok runs only: the median, the 90th
     percentile (linear interpolation) and the max; failures counted. flatten_metrics: nested

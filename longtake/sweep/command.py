@@ -34,14 +34,14 @@ def add_engine_arguments(p: argparse.ArgumentParser, workers: bool = True) -> No
 
 def _run_sweep_command(args: argparse.Namespace) -> int:
     from .engines import make_engine
-    from .runner import run_sweep
+    from .runner import RUN_MODULES, run_sweep
     from .spec import expand_runs, load_sweep
 
     spec = load_sweep(args.file)
     if args.repeats is not None:
         spec = dataclasses.replace(spec, repeats=args.repeats)
     expand_runs(spec)  # every resolved scenario valid before any worker starts
-    with make_engine(args.engine, args.workers, args.address) as engine:
+    with make_engine(args.engine, args.workers, args.address, RUN_MODULES) as engine:
         res = run_sweep(spec, args.out, engine, progress=not args.no_progress)
     print(res.summary_line)
     if res.ran:

@@ -72,27 +72,52 @@ class Engine:
         self.close()
 
 
+def _preload(modules: tuple[str, ...]) -> None:
+    """A worker's initializer: import what its items will need once, before the first item."""
+    import importlib
+
+    for name in modules:
+        importlib.import_module(name)
+
+
+def _noop() -> None:
+    return None
+
+
 class LocalEngine(Engine):
     """A pool of ``workers`` spawned processes (default: every core), kept until ``close``.
 
     Args:
         workers: processes (None: ``os.cpu_count()``).
+        preload: modules every worker imports as it starts (e.g. ``("longtake.run",)`` for a
+            sweep), so that the first item of each worker does not pay for them.
     """
 
     name = "local"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = ()) -> None:
         n = (os.cpu_count() or 1) if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise EngineError(f"expected a whole number of workers >= 1, got {workers!r}", field="--workers")
         self.workers = n
+        self.preload = tuple(preload)
         os.environ.setdefault("MUJOCO_GL", "egl")  # the spawned workers inherit it
         self._pool: ProcessPoolExecutor | None = None
 
     def _start(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_preload, initargs=(self.preload,))
         return self._pool
+
+    def start(self) -> "LocalEngine":
+        """Start every worker now (each runs ``preload``) rather than on the first items; returns
+        the engine. ``unordered`` starts the pool itself when this was not called."""
+        pool = self._start()
+        # `workers` items submitted at once make the pool spawn `workers` processes
+        for fut in [pool.submit(_noop) for _ in range(self.workers)]:
+            fut.result()
+        return self
 
     def _reset(self) -> None:
         if self._pool is not None:
@@ -248,12 +273,14 @@ class RayEngine(Engine):
             self._started = False
 
 
-def make_engine(name: str, workers: int | None = None, address: str | None = None) -> Engine:
-    """The engine called ``name`` (``local`` or ``ray``); ``address`` only for ``ray``."""
+def make_engine(name: str, workers: int | None = None, address: str | None = None,
+                preload: tuple[str, ...] = ()) -> Engine:
+    """The engine called ``name`` (``local`` or ``ray``); ``address`` only for ``ray``; ``preload``
+    only for ``local`` (see :class:`LocalEngine`)."""
     if name == "local":
         if address:
             raise EngineError("--address is for --engine ray", field="--address")
-        return LocalEngine(workers)
+        return LocalEngine(workers, preload)
     if name == "ray":
         return RayEngine(address, workers)
     raise EngineError(f"unknown engine {name!r}; expected one of {', '.join(ENGINES)}", field="--engine")

@@ -62,6 +62,10 @@ def flatten_metrics(metrics: dict) -> dict[str, Any]:
     return out
 
 
+#: what a worker imports before its first run (LocalEngine's ``preload``)
+RUN_MODULES = ("longtake.run", "longtake.scenario")
+
+
 def execute_run(task: tuple[RunSpec, str]) -> dict:
     """Fly one run (in a worker): parse its resolved scenario, ``run_scenario`` into
     ``out/<id>/``, and return its row: ``run_id``, ``status`` (``ok`` or ``failed``), ``error``,
@@ -140,7 +144,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
     skipped = len(results)
     todo = [r for r in runs if r.run_id not in results]
     own = engine is None
-    engine = engine if engine is not None else LocalEngine()
+    engine = engine if engine is not None else LocalEngine(preload=RUN_MODULES)
     bar = None
     if progress and todo:
         from tqdm import tqdm
