@@ -296,7 +296,7 @@ def line_names_a_locus(line: str, file: str) -> bool:
     locus, sep, message = rest.partition(": ")
     if not sep or not message.strip() or locus.startswith("internal error"):
         return False
-    return bool(re.match(r"^(line \d+|leg \d+.*|--budget|\(top level\)|[A-Za-z_][\w]*(\[\d+\])?([.\[].*)?)$", locus))
+    return bool(re.match(r"^(line \d+|leg \d+.*|--budget|\(top level\)|[A-Za-z_][\w-]*(\[\d+\])?([.\[].*)?)$", locus))
 
 
 def _limits(cpu_s: int, mem_bytes: int):
