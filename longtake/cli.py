@@ -345,9 +345,9 @@ def _run_tune(args: argparse.Namespace) -> int:
     kw = dict(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
               seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress,
               spec=TuningSpec(model=model))
-    if args.engine == "local" and not args.address:
-        res = run_tune(**kw)
-    else:
+    if args.engine == "local" and not args.address and args.workers == 1:
+        res = run_tune(**kw)  # in this process
+    else:  # the sweep's engines: the local pool kept over the whole grid, or Ray
         from .sweep.engines import make_engine
 
         with make_engine(args.engine, args.workers, args.address) as engine:

@@ -239,6 +239,20 @@ def test_tune_on_the_local_engine_matches_the_in_process_swarm():
     assert [g.cost for g in pooled.grid] == [g.cost for g in alone.grid]
 
 
+def test_tune_cli_on_the_local_engine_writes_the_in_process_result(tmp_path):
+    """``longtake tune --workers 2`` evaluates the swarm on the sweep's LocalEngine (2 spawned
+    workers kept over the grid) and writes, bit for bit, what ``--workers 1`` computes in its
+    own process."""
+    import json
+
+    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--seed", "3", "--no-progress"]
+    a = _cli(*args, "--workers", "1", "--out", tmp_path / "alone.json")
+    b = _cli(*args, "--workers", "2", "--out", tmp_path / "pool.json")
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    ja, jb = (json.loads((tmp_path / f).read_text()) for f in ("alone.json", "pool.json"))
+    assert ja["cost"] == jb["cost"] and ja["settings"] == jb["settings"]
+
+
 @pytest.mark.slow
 def test_tune_cli_on_ray_writes_the_local_result(tmp_path):
     import json
