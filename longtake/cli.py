@@ -33,6 +33,7 @@ from .errors import (
     EXIT_USER_ERROR,
     LongtakeError,
 )
+from .cli_args import positive_float
 from .missions.cli import add_export_command, add_import_command
 from .report_command import add_report_command
 from .sweep.command import add_engine_arguments, add_sweep_command
@@ -195,19 +196,6 @@ _RESTARTS_HELP = ("search the times of flight a second time where the first sear
                   "flights, about 60 %% more planning time)")
 
 
-def _slowdown_arg(text: str) -> float:
-    """--planner-slowdown: a finite number > 0."""
-    import math
-
-    try:
-        k = float(text)
-    except ValueError:
-        k = math.nan
-    if not (math.isfinite(k) and k > 0):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return k
-
-
 def _horizon_arg(text: str) -> int:
     try:
         v = int(text)
@@ -318,7 +306,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--online", action="store_true",
                    help="plan the receding windows in flight, each when a waypoint is validated (Sec. III-C; "
                         "N_H: --horizon, else the scenario's, else 3)")
-    p.add_argument("--planner-slowdown", type=_slowdown_arg, default=1.0, metavar="K",
+    p.add_argument("--planner-slowdown", type=positive_float, default=1.0, metavar="K",
                    help="online: a window costs its wall planning time times K in simulated time (default 1)")
     _add_budget_arg(p)
     p.set_defaults(func=_run_run)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..cli_args import positive_float
+
 __all__ = ["add_import_command", "add_export_command"]
 
 
@@ -16,16 +18,6 @@ def _home_arg(text: str):
         return parse_home(text)
     except LongtakeError as e:
         raise argparse.ArgumentTypeError(e.message) from None
-
-
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not (v > 0 and v < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return v
 
 
 def _run_import(args: argparse.Namespace) -> int:
@@ -64,7 +56,7 @@ def add_import_command(sub: argparse._SubParsersAction) -> None:
                    help="ENU origin (default: the plan's home; Litchi, WPML: the first waypoint on the ground)")
     p.add_argument("--heading", choices=("interpolate", "tangent"), default="interpolate",
                    help="Litchi: each row's heading interpolated along the leg (default), or along the path")
-    p.add_argument("--cruise-speed", type=_positive, default=5.0, metavar="M/S",
+    p.add_argument("--cruise-speed", type=positive_float, default=5.0, metavar="M/S",
                    help="Litchi: the speed of rows with speed 0 (default 5 m/s)")
     p.set_defaults(func=_run_import)
 
@@ -92,6 +84,6 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="FILE", help="mission file to write (.plan or .csv)")
     p.add_argument("--home", type=_home_arg, metavar="LAT,LON,ALT", help="geodetic home (default: the scenario's geo.home)")
     p.add_argument("--scenario", metavar="FILE", help="the scenario planned (default: OUTDIR/scenario.yaml)")
-    p.add_argument("--tolerance", type=_positive, default=0.3, metavar="M",
+    p.add_argument("--tolerance", type=positive_float, default=0.3, metavar="M",
                    help="largest distance of the waypoint polyline from the trajectory, and the acceptance radius (0.3 m)")
     p.set_defaults(func=_run_export)
