@@ -193,6 +193,18 @@ def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
         W = W[:-1]
     r = np.roots(W[::-1])
     r = r[np.abs(r.imag) <= 0.05 * (1.0 + np.abs(r.real))].real
+    r = r[(r > -0.01) & (r < 1.01)]
+    # the eigenvalues of a degree-14 (heading) or -26 (elevation) companion matrix can be off by
+    # 1e-4 in sigma (measured: a rate maximum missed by 6.7e-6 of itself on an AMD EPYC's LAPACK),
+    # so each root is polished by Newton steps on W; both points stay candidates (each is a
+    # real point, evaluated exactly by the caller: a bad step can only add a lower candidate)
+    dW = P.polyder(W)
+    x = r.copy()
+    for _ in range(4):
+        den = P.polyval(x, dW)
+        ok = np.abs(den) > 1e-300
+        x = np.where(ok, x - P.polyval(x, W) / np.where(ok, den, 1.0), x)
+    r = np.concatenate([r, x[np.isfinite(x)]])
     r = r[(r > 0.0) & (r < 1.0)]
     return r * T
 

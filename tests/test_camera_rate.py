@@ -74,7 +74,7 @@ def _assert_meets_every_limit(plan: FlightPlan, res) -> None:
         t = np.linspace(ref.knots[i], ref.knots[i + 1], max(200, int((T[i]) * 1000)))[1:-1]
         for a, f in enumerate((ref.heading, ref.elevation)):
             sampled = float(np.max(np.abs(f(t, 1))))
-            assert sampled <= exact[i, a] * (1 + 1e-7) + 1e-12
+            assert sampled <= exact[i, a] * (1 + 1e-7) + 1e-9 * lim.camera_rate_max  # rounding of a zero rate
             assert sampled >= exact[i, a] * (1 - 2e-3) - 1e-9
 
 

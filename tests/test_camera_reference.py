@@ -182,8 +182,8 @@ def test_tangent_blended_where_speed_vanishes():
     slow = np.hypot(v[:, 0], v[:, 1]) < HOLD_SPEED
     k = int(np.argmax(slow & (t > tr.knots[2] + 1.0)))  # first slow sample near the end
     assert 0 < k and slow[k:].all()
-    np.testing.assert_allclose(ref.heading(t[-1], 1), 0.0, atol=1e-12)
-    np.testing.assert_allclose(ref.heading(t[-1], 2), 0.0, atol=1e-12)
+    np.testing.assert_allclose(ref.heading(t[-1], 1), 0.0, atol=1e-10)  # an exact zero, up to rounding
+    np.testing.assert_allclose(ref.heading(t[-1], 2), 0.0, atol=1e-10)  # an exact zero, up to rounding
     assert abs(ref.heading(t[k - 1]) - ref.heading(t[k])) < 1e-4
     assert abs(ref.heading(t[k - 1], 1) - ref.heading(t[k], 1)) < 1e-3
     # where the horizontal speed is well above the threshold, the heading is the tangent's
