@@ -31,15 +31,23 @@ from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
-from .min_jerk_assembly import (SPEED_CUT_TRIGGER, Layout, QPData, assemble_qp, hermite_jerk_hessians,
-                                hermite_position_weights, row_segments, trajectory_from_knots, var_index)
+from .min_jerk_assembly import (SPEED_CUT_TRIGGER, DenseQP, Layout, QPData, _hessian_values, assemble_qp,
+                                assemble_qp_dense, hermite_position_weights, row_segments, trajectory_from_knots,
+                                var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 from .polynomial import PiecewisePolynomial
 
 __all__ = [
-    "KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "MinJerkSolver", "QPData", "assemble_qp",
-    "problem_from_plan", "solve_min_jerk",
+    "DENSE_MAX_VARS", "KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "MinJerkSolver", "QPData",
+    "assemble_qp", "problem_from_plan", "solve_min_jerk",
 ]
+
+# A problem (or stop-separated block) with at most this many free variables is assembled into
+# dense arrays (:func:`~.min_jerk_assembly.assemble_qp_dense`) and solved on them: a receding
+# window of 5 legs has 24-45; below a few hundred, numpy and LAPACK on dense arrays cost less
+# than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). The default of
+# ``MinJerkSolver(dense_max_vars=None)``; 0 keeps every problem sparse (the path before).
+DENSE_MAX_VARS = 150
 
 
 class _OsqpState:
@@ -66,11 +74,13 @@ class MinJerkSolver:
     stop-to-stop block (True: a block whose durations did not change is not touched), or as one
     QP whose array work spans every block and whose violated blocks are finished alone (False:
     what the lockstep parts of (2) use, one solve per round for all parts; the same solutions).
+    dense_max_vars: a problem of at most this many free variables is assembled and solved on
+    dense arrays (the same numbers, the same steps; None: :data:`DENSE_MAX_VARS`, 0: never).
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
                  eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01,
-                 split_at_stops: bool = True) -> None:
+                 split_at_stops: bool = True, dense_max_vars: int | None = None) -> None:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
@@ -95,11 +105,14 @@ class MinJerkSolver:
         self._blocks: list[tuple[int, int, MinJerkSolver]] = []
         if cuts:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
-                        initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin)
+                        initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin,
+                        dense_max_vars=dense_max_vars)
             for a, b in zip([0] + cuts, cuts + [K - 1]):
                 self._blocks.append((a, b, MinJerkSolver(problem.part(a, b), **opts)))
         else:
             self._layout = Layout(problem)
+            dmax = DENSE_MAX_VARS if dense_max_vars is None else int(dense_max_vars)
+            self.dense = self._layout.nf <= dmax
             # solved jointly (split_at_stops=False), the QP still separates at interior stops:
             # the block of each segment and free variable, so that only the blocks the direct
             # solution violates are finished, each alone (_qp_solve_joint)
@@ -138,6 +151,8 @@ class MinJerkSolver:
                             if np.isfinite(self.problem.corridor_radii[s]) else np.zeros((0, 4))
                             for s in range(S)]
         self.speed_cuts: dict[int, np.ndarray] = {}
+        # bumped whenever the checkpoints or speed cuts change (the rows' key; never back to a used value)
+        self._cuts_gen = getattr(self, "_cuts_gen", -1) + 1
         self._osqp = _OsqpState()
         self._block_osqp: dict[int, _OsqpState] = {}
         self._block_active: dict[int, np.ndarray] = {}
@@ -166,11 +181,17 @@ class MinJerkSolver:
             _, x, info = PBSV(band, -qp.q, lower=0, overwrite_ab=0, overwrite_b=1)
             if info == 0:
                 return x
-            return spla.spsolve(qp.P_full, -qp.q)
+            return self._general_solve(qp)
         try:
             return sla.solveh_banded(band, -qp.q, lower=False, check_finite=False)
         except np.linalg.LinAlgError:
-            return spla.spsolve(qp.P_full, -qp.q)
+            return self._general_solve(qp)
+
+    @staticmethod
+    def _general_solve(qp: "QPData | DenseQP") -> np.ndarray:
+        if isinstance(qp, DenseQP):
+            return np.linalg.solve(qp.P_full, -qp.q)
+        return spla.spsolve(qp.P_full, -qp.q)
 
     def _osqp_solve(self, qp: QPData, x0: np.ndarray, state=None):
         """OSQP on the reduced QP, shifted to the equality-constrained minimum ``x0``.
@@ -183,10 +204,12 @@ class MinJerkSolver:
         a block solved alone keeps its own).
         """
         st = self._osqp if state is None else state
+        if isinstance(qp, DenseQP):
+            qp = qp.sparse()
         if st.workspace is None:
             st.workspace = OsqpWorkspace(eps_abs=self.eps, eps_rel=self.eps, polishing=False,
                                          max_iter=self.osqp_max_iter, scaling=10)
-        warm = st.warm if st.warm is not None and st.warm[0].size == qp.P.shape[0] else None
+        warm = st.warm if st.warm is not None and st.warm[0].size == qp.free.size else None
         res = st.workspace.solve_data(qp.P, np.zeros(qp.q.size), qp.G, np.full(qp.h.size, -np.inf), qp.h - qp.G @ x0,
                                       warm_x=None if warm is None else warm[0] - x0,
                                       warm_y=None if warm is None else warm[1])
@@ -235,6 +258,8 @@ class MinJerkSolver:
         Everything else of the solve (assembly, the banded factor and direct solve, trajectory,
         corridors, maxima) is one set of array operations over all blocks.
         """
+        if isinstance(qp, DenseQP):
+            qp = qp.sparse()
         ex = self._extraction(qp)
         nf_b, v0 = self._block_nf, self._block_v0
         viol = qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))
@@ -306,8 +331,14 @@ class MinJerkSolver:
         return self._ex
 
     def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None") -> np.ndarray:
-        x, W = self._solve_reduced(qp, x0, factor, np.isin(qp.row_keys, self._active_keys) if self._active_keys.size
-                                   else None, None)
+        ak = self._active_keys
+        if not ak.size:
+            W0 = None
+        elif qp.row_keys.size * ak.size <= 4096:  # membership; small arrays: cheaper than np.isin
+            W0 = np.any(qp.row_keys[:, None] == ak[None, :], axis=1)
+        else:
+            W0 = np.isin(qp.row_keys, ak)
+        x, W = self._solve_reduced(qp, x0, factor, W0, None)
         self._active_keys = qp.row_keys[W]
         return x
 
@@ -317,7 +348,8 @@ class MinJerkSolver:
 
         polish_first: False skips step 1 (a block the warm active-set method did not finish)."""
         groups = qp.row_keys // 64
-        big = qp.P.shape[0] > self.osqp_max_vars
+        dense = isinstance(qp, DenseQP)
+        big = qp.free.size > self.osqp_max_vars
         if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
                                          max_iter=2 if big else self.warm_polish_iter)
@@ -341,10 +373,10 @@ class MinJerkSolver:
             guess = W0  # a dual-feasible start from it is cheaper
         elif xo is None:
             guess = np.zeros(qp.row_keys.size, dtype=bool)
-        small = qp.P.shape[0] <= DENSE_KKT_MAX  # dense factorisations: less overhead
+        small = qp.free.size <= DENSE_KKT_MAX  # dense factorisations: less overhead
         try:
-            x, W, ok, _ = dual_active_set(qp.P_full.toarray() if small else qp.P_full, qp.q,
-                                          qp.G.toarray() if small else qp.G, qp.h, guess,
+            x, W, ok, _ = dual_active_set(qp.P_full.toarray() if small and not dense else qp.P_full, qp.q,
+                                          qp.G.toarray() if small and not dense else qp.G, qp.h, guess,
                                           max_iter=20 * qp.G.shape[0] + 100)
         except InfeasibleError as err:
             raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
@@ -408,11 +440,12 @@ class MinJerkSolver:
                            taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """A checkpoint at the argmax of every excursion above the tolerance: [(segment, normal)]."""
         pr, L = self.problem, self._layout
+        M = _hessian_values(pr, L, T)["M"]
         new_cps = []
         for s_ in np.flatnonzero(exc > self.corridor_tol_m):
             frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
             # a point fixed by the knots cannot move: no checkpoint there
-            w = hermite_position_weights(np.array([frac * T[s_]]), np.array([T[s_]]))[0]
+            w = hermite_position_weights(np.array([frac * T[s_]]), T[s_ : s_ + 1], M[s_ : s_ + 1])[0]
             movable = any(L.red[var_index(s_ + j // 3, j % 3, 0)] >= 0 and abs(w[j]) > 1e-9 for j in range(6))
             cp = self.checkpoints[s_]
             A0, B0 = pr.corridor_axes[s_]
@@ -427,6 +460,7 @@ class MinJerkSolver:
             entry = np.concatenate([[frac], nrm / (1.0 - self.corridor_margin)])
             if movable and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
                 self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
+                self._cuts_gen += 1
                 new_cps.append((s_, nrm))
         return new_cps
 
@@ -442,6 +476,7 @@ class MinJerkSolver:
             n_k = knots_v[k] / sp_k
             if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
                 self.speed_cuts[k] = np.vstack([C, n_k])
+                self._cuts_gen += 1
                 added = True
         return added
 
@@ -460,7 +495,11 @@ class MinJerkSolver:
         last_exc = (np.zeros(pr.n_segments), np.zeros(pr.n_segments))  # its excursions and their times
         factor = None
         for _ in range(self.max_rounds + 1):
-            qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L)
+            if self.dense:
+                qp = assemble_qp_dense(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L,
+                                       rows_key=self._cuts_gen)
+            else:
+                qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L)
             if factor is None and L.nf >= BANDED_KKT_MIN and 4 * L.bw <= L.nf:
                 # P depends on the durations only: one banded Cholesky factor for every round and polish
                 factor = BandedKKT.from_band(qp.P_band, qp.P_full)
@@ -476,12 +515,14 @@ class MinJerkSolver:
                     # cuts tangent to the circle itself, which never exclude such a state
                     for s_, nrm_ in new_cps:
                         self.checkpoints[s_][-1, 1:] = nrm_
+                    self._cuts_gen += 1
                     self._rows_changed(factor)
                     cut_retry = True
                     continue
                 # still infeasible: drop them, keep the previous solution, report its excursion
                 for s_, _ in new_cps:
                     self.checkpoints[s_] = self.checkpoints[s_][:-1]
+                self._cuts_gen += 1
                 self._rows_changed(factor)
                 self.refused_checkpoints += len(new_cps)
                 qp, x, traj, exc = last_ok
@@ -489,7 +530,7 @@ class MinJerkSolver:
             cut_retry = False
             x = qp.x_fixed.copy()
             x[qp.free] = xf
-            traj, coef = trajectory_from_knots(x, T)
+            traj, coef = trajectory_from_knots(x, T, _hessian_values(pr, L, T)["M"])
             if last_ok is None:
                 exc, taus = corridor_excursions(pr, coef, T)
             else:
@@ -516,17 +557,13 @@ class MinJerkSolver:
             if kind is KnotKind.AUTONEXT:
                 dist[k] = float(np.linalg.norm(knots[k, 0] - pr.positions[k]))
         xf = x[qp.free]
-        cost = float(0.5 * xf @ (qp.P_full @ xf) + qp.q @ xf + self._fixed_cost(x, T))
+        cost = float(0.5 * xf @ (qp.P_full @ xf) + qp.q @ xf + self._fixed_cost(T))
         ncp = int(sum(c.shape[0] for c in self.checkpoints))
         return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, osqp_calls, cost)
 
-    def _fixed_cost(self, x: np.ndarray, T: np.ndarray) -> float:
+    def _fixed_cost(self, T: np.ndarray) -> float:
         """Part of x^T H x from fixed-fixed pairs (so that ``cost`` is the full jerk integral)."""
-        L = self._layout
-        Hs = hermite_jerk_hessians(T)
-        hv = np.broadcast_to(Hs[:, None], (self.problem.n_segments, 3, 6, 6)).reshape(-1)
-        cc = (L.red[L.h_rows] < 0) & (L.red[L.h_cols] < 0)
-        return float(np.sum(hv[cc] * x[L.h_rows[cc]] * x[L.h_cols[cc]]))
+        return _hessian_values(self.problem, self._layout, T)["fixed_cost"]
 
 
 def solve_min_jerk(problem: MinJerkProblem, durations: np.ndarray, **solver_options) -> MinJerkSolution:

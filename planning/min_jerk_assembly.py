@@ -22,7 +22,7 @@ each inequality row with a stable key (its ball face, knot-speed cut or corridor
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -34,7 +34,8 @@ from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
 from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
 
 __all__ = [
-    "CORRIDOR_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "Layout", "QPData", "assemble_qp",
+    "CORRIDOR_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData", "assemble_qp",
+    "assemble_qp_dense",
     "hermite_jerk_hessians", "hermite_position_weights", "row_segments", "trajectory_from_knots", "var_index",
 ]
 
@@ -64,10 +65,12 @@ def hermite_jerk_hessians(durations: np.ndarray) -> np.ndarray:
     return D[:, :, None] * _H_UNIT[None] * D[:, None, :] / T[:, None, None] ** 5
 
 
-def hermite_position_weights(tau: np.ndarray, durations: np.ndarray) -> np.ndarray:
-    """(C, 6) weights w with p(tau) = w . (p0, v0, a0, p1, v1, a1) on a segment of given duration."""
+def hermite_position_weights(tau: np.ndarray, durations: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:
+    """(C, 6) weights w with p(tau) = w . (p0, v0, a0, p1, v1, a1) on a segment of given duration.
+
+    M: the (C, 6, 6) ``hermite_matrices(durations)`` when the caller has them."""
     tau = np.asarray(tau, dtype=float).reshape(-1)
-    M = hermite_matrices(durations)
+    M = hermite_matrices(durations) if M is None else M
     powers = tau[:, None] ** np.arange(6)[None, :]
     return np.einsum("ck,ckj->cj", powers, M)
 
@@ -199,6 +202,7 @@ class Layout:
         _, _, self.pu_indices, self.pu_indptr = csc_pattern(pr_[up], pc_[up], (nf, nf))
         self.bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
         self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
+        self.p_dense_idx = pr_ * nf + pc_  # flat index in the dense (nf, nf)
         self.fc_x = self.x_fixed[self.fc_c]
 
     def _ball_rows(self, pr: MinJerkProblem) -> None:
@@ -282,12 +286,20 @@ class Layout:
         return R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys
 
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
-             speed_cuts: dict[int, np.ndarray] | None = None):
-        """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged)."""
+             speed_cuts: dict[int, np.ndarray] | None = None, *, key=None):
+        """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged).
+
+        key: a caller's key of the set, changed whenever the set changes (None: the set's bytes)."""
+        if key is not None and ("given", key) == self._rows_key:
+            return self._rows
         cps = [] if checkpoints is None else [np.asarray(c, dtype=float).reshape(-1, 4) for c in checkpoints]
         cuts = {} if speed_cuts is None else speed_cuts
-        key = (tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0] and np.isfinite(pr.corridor_radii[s_])),
-               tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
+        if key is not None:
+            key = ("given", key)
+        else:
+            key = (tuple((s_, c.tobytes()) for s_, c in enumerate(cps)
+                         if c.shape[0] and np.isfinite(pr.corridor_radii[s_])),
+                   tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
         if key == self._rows_key:
             return self._rows
         srows, scols, svals, sub, skeys = _speed_rows(pr, cuts, self.n_ball_rows)
@@ -303,14 +315,72 @@ class Layout:
         m = nb + R
         red = self.red[cols_all]
         isfree = red >= 0
-        _, inv, indices, indptr = csc_pattern(rows_all[isfree], red[isfree], (m, self.nf))
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
-                  ub=np.concatenate([pre_ub, roff]), isfree=isfree, inv=inv, indices=indices,
-                  indptr=indptr, rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
-                  keys=np.concatenate([pre_keys, rkeys]).astype(np.int64),
-                  pattern=(indptr.tobytes(), indices.tobytes()))
+                  ub=np.concatenate([pre_ub, roff]), isfree=isfree, free_rows=rows_all[isfree],
+                  free_cols=red[isfree], rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
+                  keys=np.concatenate([pre_keys, rkeys]).astype(np.int64))
         self._rows_key, self._rows = key, st
         return st
+
+
+def _hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
+    """P's CSC data, its upper triangle's, the band, q and the fixed-fixed part of the cost for
+    durations T (kept on the layout for the next rounds of a solve with the same durations)."""
+    tkey = T.tobytes()
+    if L._p_key == tkey:
+        return L._p_val
+    Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
+    hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
+    pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
+    pu = pdata[L.p_up]
+    band = np.zeros((L.bw + 1) * L.nf)
+    band[L.band_idx] = pu
+    q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=L.nf)
+    cc = L.cc_mask
+    fixed_cost = float(np.sum(hv[cc] * L.x_fixed[L.h_rows[cc]] * L.x_fixed[L.h_cols[cc]]))
+    L._p_key, L._p_val = tkey, dict(pdata=pdata, pu=pu, band=band.reshape(L.bw + 1, L.nf), q=q,
+                                    fixed_cost=fixed_cost, M=hermite_matrices(T))
+    return L._p_val
+
+
+def _row_values(pr: MinJerkProblem, L: Layout, T: np.ndarray, M: np.ndarray, checkpoints, speed_cuts,
+                rows_key=None):
+    """(row structure, G's CSC data, h) for durations T (M: their Hermite matrices) and a
+    checkpoint / speed-cut set."""
+    st = L.rows(pr, checkpoints, speed_cuts, key=rows_key)
+    if st["R"]:
+        seg = st["seg"]
+        W = hermite_position_weights(st["frac"] * T[seg], T[seg], M[seg])  # (C, 6)
+        cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
+        vals = np.concatenate([st["pre_vals"], cv])
+    else:
+        vals = st["pre_vals"]
+    isfree = st["isfree"]
+    h = st["ub"] - np.bincount(st["rows_all"][~isfree], weights=vals[~isfree] * L.x_fixed[st["cols_all"][~isfree]],
+                               minlength=st["m"])
+    return st, vals[isfree], h
+
+
+def _check_durations(pr: MinJerkProblem, durations) -> np.ndarray:
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    if T.size != pr.n_segments:
+        raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
+    return T
+
+
+def _sparse_qp(L: Layout, pv: dict, st: dict, gvals: np.ndarray, h: np.ndarray) -> QPData:
+    """QPData from the Hessian values, the row structure, the rows' free entries (COO order) and h."""
+    nf, m = L.nf, st["m"]
+    if "inv" not in st:  # the rows' CSC pattern (kept with the structure)
+        _, st["inv"], st["indices"], st["indptr"] = csc_pattern(st["free_rows"], st["free_cols"], (m, nf))
+    adata = np.zeros(st["indices"].size)
+    adata[st["inv"]] = gvals
+    if "csc" not in pv:  # the same durations: the same matrices
+        pv["csc"] = (sp.csc_matrix((pv["pdata"], L.p_indices, L.p_indptr), shape=(nf, nf)),
+                     sp.csc_matrix((pv["pu"], L.pu_indices, L.pu_indptr), shape=(nf, nf)))
+    P_full, P = pv["csc"]
+    G = sp.csc_matrix((adata, st["indices"], st["indptr"]), shape=(m, nf))
+    return QPData(P_full, P, pv["q"], G, h, L.free, L.x_fixed, st["keys"], pv["band"])
 
 
 def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
@@ -328,40 +398,66 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     """
     pr = problem
     L = layout or Layout(pr)
-    T = np.asarray(durations, dtype=float).reshape(-1)
-    if T.size != pr.n_segments:
-        raise MinJerkError(f"need {pr.n_segments} durations, got {T.size}")
+    T = _check_durations(pr, durations)
+    pv = _hessian_values(pr, L, T)
+    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts)
+    return _sparse_qp(L, pv, st, gvals, h)
+
+
+@dataclass(frozen=True, eq=False)
+class DenseQP:
+    """The numbers of :class:`QPData` in dense arrays, for problems of a few dozen free variables
+    (a receding window), where building scipy.sparse matrices cost more than the solve.
+
+    P_full: (n_f, n_f) ndarray, the same entries as QPData's (summed in the same order);
+    G: (m, n_f) ndarray; q, h, free, x_fixed, row_keys, P_band as in :class:`QPData`;
+    fixed_cost: the part of ``x^T H x`` from fixed-fixed pairs. :meth:`sparse` gives the
+    :class:`QPData` of the same numbers (built on first use, for OSQP).
+    """
+
+    P_full: np.ndarray
+    q: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
+    free: np.ndarray
+    x_fixed: np.ndarray
+    row_keys: np.ndarray
+    P_band: np.ndarray
+    fixed_cost: float
+    _parts: tuple = field(repr=False, default=())
+    _sparse: list = field(repr=False, default_factory=list)
+
+    def sparse(self) -> QPData:
+        """The same QP as scipy.sparse matrices (:class:`QPData`), built once."""
+        if not self._sparse:
+            self._sparse.append(_sparse_qp(*self._parts))
+        return self._sparse[0]
+
+
+def assemble_qp_dense(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
+                      *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None,
+                      rows_key=None) -> DenseQP:
+    """:func:`assemble_qp` into dense arrays (:class:`DenseQP`): the same entries, no sparse matrix.
+
+    rows_key: a key for the checkpoint and speed-cut set that changes whenever they change
+    (the solver's count of changes), instead of comparing their bytes (None: compared).
+    """
+    pr = problem
+    L = layout or Layout(pr)
+    T = _check_durations(pr, durations)
+    pv = _hessian_values(pr, L, T)
     nf = L.nf
-    tkey = T.tobytes()
-    if L._p_key == tkey:  # the same durations as the last assembly (a later round of one solve)
-        P_full, P, q, band = L._p_val
-    else:
-        Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
-        hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
-        pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
-        P_full = sp.csc_matrix((pdata, L.p_indices, L.p_indptr), shape=(nf, nf))
-        pu = pdata[L.p_up]
-        P = sp.csc_matrix((pu, L.pu_indices, L.pu_indptr), shape=(nf, nf))
-        band = np.zeros((L.bw + 1) * nf)
-        band[L.band_idx] = pu
-        q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=nf)
-        L._p_key, L._p_val = tkey, (P_full, P, q, band)
-    st = L.rows(pr, checkpoints, speed_cuts)
-    m = st["m"]
-    if st["R"]:
-        seg = st["seg"]
-        W = hermite_position_weights(st["frac"] * T[seg], T[seg])  # (C, 6)
-        cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
-        vals = np.concatenate([st["pre_vals"], cv])
-    else:
-        vals = st["pre_vals"]
-    isfree = st["isfree"]
-    adata = np.zeros(st["indices"].size)
-    adata[st["inv"]] = vals[isfree]
-    G = sp.csc_matrix((adata, st["indices"], st["indptr"]), shape=(m, nf))
-    h = st["ub"] - np.bincount(st["rows_all"][~isfree], weights=vals[~isfree] * L.x_fixed[st["cols_all"][~isfree]],
-                               minlength=m)
-    return QPData(P_full, P, q, G, h, L.free, L.x_fixed, st["keys"], band.reshape(L.bw + 1, nf))
+    if "dense" not in pv:
+        Pd = np.zeros(nf * nf)
+        Pd[L.p_dense_idx] = pv["pdata"]
+        pv["dense"] = Pd.reshape(nf, nf)
+    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, rows_key)
+    if "g_flat" not in st:
+        st["g_flat"] = st["free_rows"].astype(np.int64) * nf + st["free_cols"]
+    Gd = np.zeros(st["m"] * nf)
+    Gd[st["g_flat"]] = gvals
+    return DenseQP(pv["dense"], pv["q"], Gd.reshape(st["m"], nf), h, L.free, L.x_fixed, st["keys"], pv["band"],
+                   pv["fixed_cost"], (L, pv, st, gvals, h))
 
 
 def row_segments(keys: np.ndarray) -> np.ndarray:
@@ -374,11 +470,13 @@ def row_segments(keys: np.ndarray) -> np.ndarray:
     return np.where(corr, (keys - CORRIDOR_KEY) // (64 * 4096), np.maximum(knot - 1, 0))
 
 
-def trajectory_from_knots(x: np.ndarray, durations: np.ndarray) -> tuple[PiecewisePolynomial, np.ndarray]:
-    """Quintic-Hermite trajectory (and its (S, 3, 6) coefficients) from the full knot vector."""
+def trajectory_from_knots(x: np.ndarray, durations: np.ndarray,
+                          M: np.ndarray | None = None) -> tuple[PiecewisePolynomial, np.ndarray]:
+    """Quintic-Hermite trajectory (and its (S, 3, 6) coefficients) from the full knot vector
+    (M: ``hermite_matrices(durations)`` when the caller has them)."""
     T = np.asarray(durations, dtype=float)
     K = T.size + 1
     X = x.reshape(K, 3, 3)  # knot, deriv, axis
     loc = np.concatenate([X[:-1], X[1:]], axis=1)  # (S, 6, 3)
-    coef = np.einsum("sij,sja->sai", hermite_matrices(T), loc)
+    coef = np.einsum("sij,sja->sai", hermite_matrices(T) if M is None else M, loc)
     return PiecewisePolynomial(T, coef), coef
