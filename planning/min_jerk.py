@@ -31,7 +31,7 @@ from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
-from .min_jerk_assembly import (SPEED_CUT_TRIGGER, DenseQP, Layout, QPData, _hessian_values, assemble_qp,
+from .min_jerk_assembly import (CORRIDOR_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData, _hessian_values, assemble_qp,
                                 assemble_qp_dense, hermite_position_weights, row_segments, trajectory_from_knots,
                                 var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
@@ -168,6 +168,67 @@ class MinJerkSolver:
         self.total_polish = 0
         self.total_warm_polish = 0
         self.total_osqp_polish = 0
+
+    def inherit_from(self, prev: "MinJerkSolver") -> int:
+        """Start from what ``prev``, a solver of an overlapping problem of the same plan (the
+        previous receding window, Sec. III-C), found on the legs and knots the two share: its
+        corridor checkpoints, knot-speed cuts and active rows (the warm start of the first QP).
+
+        Legs and knots are matched by their plan waypoints (``waypoint_index``); a leg takes the
+        checkpoints only where both problems give it the same corridor, a knot its speed cuts
+        only where it is of the same kind with the same speed bound in both. Call it before the
+        first solve. This changes the QP this solver solves (the inherited rows hold from its
+        first solve on, where a new solver would add a checkpoint only where an excursion
+        appears), so its solutions can differ from a fresh solver's, by what those rows exclude.
+        Returns the number of checkpoints taken. A problem split at interior stops, or a ``prev``
+        of one, takes nothing (0).
+        """
+        if self._blocks or prev._blocks or self.total_solves:
+            return 0
+        pr, pp = self.problem, prev.problem
+        off = int(pr.waypoint_index[0]) - int(pp.waypoint_index[0])  # prev's knot k is this one's k - off
+        taken = 0
+        seg_map = {}
+        for s_ in range(pr.n_segments):
+            sp_ = s_ + off
+            if not 0 <= sp_ < pp.n_segments or pp.waypoint_index[sp_] != pr.waypoint_index[s_] \
+                    or pp.waypoint_index[sp_ + 1] != pr.waypoint_index[s_ + 1]:
+                continue
+            if not (np.isfinite(pr.corridor_radii[s_]) and pr.corridor_radii[s_] == pp.corridor_radii[sp_]
+                    and np.array_equal(pr.corridor_axes[s_], pp.corridor_axes[sp_])):
+                continue
+            cp = prev.checkpoints[sp_]
+            if cp.shape[0] and not self.checkpoints[s_].shape[0]:
+                self.checkpoints[s_] = cp.copy()
+                seg_map[sp_] = s_
+                taken += cp.shape[0]
+        knot_map = {}
+        for k in self._layout.speed_knots:
+            kp = k + off
+            if 0 <= kp < pp.n_knots and pp.waypoint_index[kp] == pr.waypoint_index[k] \
+                    and pp.kinds[kp] is pr.kinds[k] and pp.knot_speed_max[kp] == pr.knot_speed_max[k]:
+                knot_map[kp] = k
+                if kp in prev.speed_cuts:
+                    self.speed_cuts[k] = prev.speed_cuts[kp].copy()
+        keys = []
+        for key in prev._active_keys.tolist():
+            if key >= CORRIDOR_KEY:
+                ok = (key - CORRIDOR_KEY) // (64 * 4096) in seg_map
+                shift = off * 64 * 4096
+            elif key >= SPEED_KEY:
+                kp = (key - SPEED_KEY) // 64
+                ok = kp in knot_map and kp in prev.speed_cuts
+                shift = off * 64
+            else:
+                kp = key // 64
+                ok = 0 <= kp - off < pr.n_knots and pp.kinds[kp] is KnotKind.AUTONEXT \
+                    and pr.kinds[kp - off] is KnotKind.AUTONEXT and pp.waypoint_index[kp] == pr.waypoint_index[kp - off]
+                shift = off * 64
+            if ok:
+                keys.append(key - shift)
+        self._active_keys = np.array(keys, dtype=np.int64)
+        self._cuts_gen += 1
+        return taken
 
     # -- linear algebra
     def _direct(self, qp: QPData, factor: "BandedKKT | None" = None) -> np.ndarray:
@@ -358,6 +419,25 @@ class MinJerkSolver:
                 self.total_warm_polish += 1
                 return x, W
         xo = None
+        if dense:
+            # a small dense problem: the dual active-set method (exact, finite, no set-up) finds
+            # the active set where OSQP would guess it (an OSQP set-up per new window cost more
+            # than the whole solve), and the same polish finishes on it
+            try:
+                xd, Wd, okd, _ = dual_active_set(qp.P_full, qp.q, qp.G, qp.h,
+                                                 W0 if W0 is not None else np.zeros(qp.h.size, dtype=bool),
+                                                 max_iter=20 * qp.h.size + 100)
+            except InfeasibleError as err:
+                raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
+                                   "cannot all hold with the fixed waypoints") from err
+            except (QPError, np.linalg.LinAlgError):
+                okd = False
+            self.total_active_set += 1
+            if okd:
+                x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, Wd, groups=groups, max_iter=self.polish_iter,
+                                             factor=factor, keys=qp.row_keys)
+                self.total_polish += 1
+                return (x, W) if ok else (xd, Wd)
         if not big:
             xo, yo, status = self._osqp_solve(qp, x0, state)
         if xo is not None:

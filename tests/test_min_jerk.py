@@ -239,7 +239,7 @@ def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
     plan = _plan(pts, ["autonext", "autonext", "autonext", "stop"], radius=0.5)
     pr = problem_from_plan(plan)
     T = np.array([3.0, 2.5, 4.0, 3.5])
-    solver = MinJerkSolver(pr)
+    solver = MinJerkSolver(pr, dense_max_vars=0)  # the sparse path (a dense one has no OSQP step)
     sol = solver.solve(T)
     # a fresh solver has no previous active set: OSQP found it, the polish finished, no fallback
     assert sol.osqp_calls == 1 and solver.total_osqp_polish == 1 and solver.total_active_set == 0
