@@ -38,6 +38,9 @@ from longtake.planning import min_jerk, plan_trajectory  # noqa: E402
 from longtake.planning.min_jerk import MinJerkError, MinJerkSolver  # noqa: E402
 
 
+OLD = {"dense_max_vars": 0, "banded_qp": False}  # the path before (issue 12 part 4's starting point)
+
+
 def record(fp, horizon):
     """Run ``plan_trajectory`` once, recording every top-level solver and its solves.
 
@@ -83,7 +86,7 @@ def replay(solvers, calls, **override):
     for i, (problem, opts) in enumerate(solvers):
         order = ("old", "new") if i % 2 == 0 else ("new", "old")
         for name in order:
-            o = dict(opts) | override | ({"dense_max_vars": 0} if name == "old" else {})
+            o = dict(opts) | override | (OLD if name == "old" else {})
             s = MinJerkSolver(problem, **o)
             times, knots = out[name]
             for c in by_solver.get(i, []):
@@ -118,16 +121,16 @@ def end_to_end(fp, horizon, repeats: int) -> None:
     label = "whole" if horizon is None else f"N_H={horizon}"
     times = {"old": [], "new": []}
     flights = {}
-    default = min_jerk.DENSE_MAX_VARS
+    default = min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP
     for r in range(repeats):
         for name in (("old", "new") if r % 2 == 0 else ("new", "old")):
-            min_jerk.DENSE_MAX_VARS = 0 if name == "old" else default
+            min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = (0, False) if name == "old" else default
             try:
                 t0 = time.perf_counter()
                 res = plan_trajectory(fp, horizon=horizon, camera_min_durations=np.zeros(fp.n_legs))
                 times[name].append(time.perf_counter() - t0)
             finally:
-                min_jerk.DENSE_MAX_VARS = default
+                min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = default
             flights[name] = float(np.sum(res.trajectory.durations))
     to, tn = min(times["old"]), min(times["new"])
     print(f"plan_trajectory {label} (best of {repeats}): old {to:.2f} s, new {tn:.2f} s, ratio new / old "

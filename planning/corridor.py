@@ -15,7 +15,7 @@ import numpy as np
 from .flight_plan import PlanError
 from .polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
 
-__all__ = ["ball_polyhedron", "corridor_excursions", "orthonormal_pair"]
+__all__ = ["ball_polyhedron", "corridor_excursions", "corridor_geometry", "orthonormal_pair"]
 
 
 def ball_polyhedron(n_faces: int) -> tuple[np.ndarray, float]:
@@ -71,14 +71,27 @@ def orthonormal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(u, e1)
 
 
+def corridor_geometry(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`corridor_excursions` needs of a problem's corridors, computed once:
+    (indices of the segments with a corridor, (S, 3) first axis points, (S, 3) unit axes)."""
+    has = np.flatnonzero(np.isfinite(problem.corridor_radii))
+    A0 = problem.corridor_axes[:, 0]
+    ax = np.zeros((problem.n_segments, 3))
+    if has.size:
+        u = problem.corridor_axes[has, 1] - problem.corridor_axes[has, 0]
+        ax[has] = u / np.linalg.norm(u, axis=1, keepdims=True)
+    return has, A0, ax
+
+
 def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
-                        segments: np.ndarray | None = None):
+                        segments: np.ndarray | None = None, geometry=None):
     """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius.
 
     problem: anything with ``n_segments``, ``corridor_radii`` (S,) [m] (nan: no corridor) and
     ``corridor_axes`` (S, 2, 3) (two points on each axis), as :class:`.min_jerk_problem.MinJerkProblem`.
     coef: (S, 3, K) the segments' power coefficients; durations: (S,) [s].
     segments: (S,) bool, only these segments are checked (the others get 0).
+    geometry: ``corridor_geometry(problem)`` when the caller keeps it (the same numbers).
 
     A segment whose Bernstein control points (in its scaled time) all lie inside the corridor's
     cylinder lies inside it (the convex-hull property; the cylinder is convex): excursion 0,
@@ -88,23 +101,22 @@ def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
     S = pr.n_segments
     exc = np.zeros(S)
     taus = np.zeros(S)
-    fin = np.isfinite(pr.corridor_radii)
-    has = np.flatnonzero(fin if segments is None else fin & segments)
+    has, A0_all, ax_all = corridor_geometry(pr) if geometry is None else geometry
+    if segments is not None:
+        has = has[segments[has]]
     if has.size == 0:
         return exc, taus
     T = np.asarray(durations, dtype=float)
     K = coef.shape[2]
     cs = coef[has] * T[has, None, None] ** np.arange(K)
-    ctrl = np.einsum("jk,sak->saj", bernstein_matrix(K), cs) - pr.corridor_axes[has, 0][:, :, None]
-    ax = pr.corridor_axes[has, 1] - pr.corridor_axes[has, 0]
-    ax = ax / np.linalg.norm(ax, axis=1, keepdims=True)
-    d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax) ** 2
-    has = has[~np.all(d2 <= pr.corridor_radii[has, None] ** 2, axis=1)]
-    if has.size == 0:
+    ctrl = np.einsum("jk,sak->saj", bernstein_matrix(K), cs) - A0_all[has][:, :, None]
+    d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax_all[has]) ** 2
+    out = ~np.all(d2 <= pr.corridor_radii[has, None] ** 2, axis=1)
+    if not out.any():
         return exc, taus
-    A0 = pr.corridor_axes[has, 0]
-    u = pr.corridor_axes[has, 1] - A0
-    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    has = has[out]
+    A0 = A0_all[has]
+    u = ax_all[has]
     r = coef[has].copy()
     r[:, :, 0] -= A0
     # distance^2 = ||r||^2 - (r . u)^2

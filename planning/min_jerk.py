@@ -48,6 +48,10 @@ __all__ = [
 # than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). The default of
 # ``MinJerkSolver(dense_max_vars=None)``; 0 keeps every problem sparse (the path before).
 DENSE_MAX_VARS = 150
+# A problem above osqp_max_vars solves its active-set steps (the polish's KKT systems, the dual
+# active-set method's P^-1 g) through the banded Cholesky factor of P it already has, instead of
+# a sparse LU per KKT system and per call (the default of ``MinJerkSolver(banded_qp=None)``).
+BANDED_QP = True
 
 
 class _OsqpState:
@@ -76,11 +80,14 @@ class MinJerkSolver:
     what the lockstep parts of (2) use, one solve per round for all parts; the same solutions).
     dense_max_vars: a problem of at most this many free variables is assembled and solved on
     dense arrays (the same numbers, the same steps; None: :data:`DENSE_MAX_VARS`, 0: never).
+    banded_qp: a large problem's active-set steps through the banded factor of P (None:
+    :data:`BANDED_QP`; False: sparse LU factorisations, the path before).
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
                  eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01,
-                 split_at_stops: bool = True, dense_max_vars: int | None = None) -> None:
+                 split_at_stops: bool = True, dense_max_vars: int | None = None,
+                 banded_qp: bool | None = None) -> None:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
@@ -106,13 +113,14 @@ class MinJerkSolver:
         if cuts:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
                         initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin,
-                        dense_max_vars=dense_max_vars)
+                        dense_max_vars=dense_max_vars, banded_qp=banded_qp)
             for a, b in zip([0] + cuts, cuts + [K - 1]):
                 self._blocks.append((a, b, MinJerkSolver(problem.part(a, b), **opts)))
         else:
             self._layout = Layout(problem)
             dmax = DENSE_MAX_VARS if dense_max_vars is None else int(dense_max_vars)
             self.dense = self._layout.nf <= dmax
+            self.banded_qp = BANDED_QP if banded_qp is None else bool(banded_qp)
             # solved jointly (split_at_stops=False), the QP still separates at interior stops:
             # the block of each segment and free variable, so that only the blocks the direct
             # solution violates are finished, each alone (_qp_solve_joint)
@@ -413,7 +421,7 @@ class MinJerkSolver:
         big = qp.free.size > self.osqp_max_vars
         if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
-                                         max_iter=2 if big else self.warm_polish_iter)
+                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp)
             self.total_polish += 1
             if ok:
                 self.total_warm_polish += 1
@@ -457,6 +465,8 @@ class MinJerkSolver:
         try:
             x, W, ok, _ = dual_active_set(qp.P_full.toarray() if small and not dense else qp.P_full, qp.q,
                                           qp.G.toarray() if small and not dense else qp.G, qp.h, guess,
+                                          psolve=factor.psolve if big and self.banded_qp and factor is not None
+                                          and factor.ok else None,
                                           max_iter=20 * qp.G.shape[0] + 100)
         except InfeasibleError as err:
             raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
@@ -612,12 +622,12 @@ class MinJerkSolver:
             x[qp.free] = xf
             traj, coef = trajectory_from_knots(x, T, _hessian_values(pr, L, T)["M"])
             if last_ok is None:
-                exc, taus = corridor_excursions(pr, coef, T)
+                exc, taus = corridor_excursions(pr, coef, T, geometry=L.corridor_geometry)
             else:
                 # a later round: only the segments whose knots moved can have moved in or out
                 moved = np.any(x.reshape(-1, 9) != last_ok[1].reshape(-1, 9), axis=1)
                 sel = moved[:-1] | moved[1:]
-                e1, t1 = corridor_excursions(pr, coef, T, segments=sel)
+                e1, t1 = corridor_excursions(pr, coef, T, segments=sel, geometry=L.corridor_geometry)
                 exc, taus = np.where(sel, e1, last_exc[0]), np.where(sel, t1, last_exc[1])
             last_exc = (exc, taus)
             last_ok = (qp, x, traj, exc)

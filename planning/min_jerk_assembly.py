@@ -29,7 +29,7 @@ import scipy.sparse as sp
 
 from longtake.qp import QuadraticProgram
 
-from .corridor import ball_polyhedron, orthonormal_pair
+from .corridor import ball_polyhedron, corridor_geometry, orthonormal_pair
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
 from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
 
@@ -151,7 +151,9 @@ class Layout:
         self._fixed_variables(pr)
         self._hessian_pattern(pr)
         self._ball_rows(pr)
-        self._corridor_polygons(pr)
+        self._pr = pr
+        self._polygons = None  # the corridors' inscribed polygons (initial checkpoints only), made on first use
+        self.corridor_geometry = corridor_geometry(pr)
         self._rows_key = None
         self._rows = None
         self._p_key = None  # the durations of the last P assembled (kept for the next round)
@@ -230,8 +232,10 @@ class Layout:
         self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
         self.ball_keys = cat(keys, np.int64)
 
-    def _corridor_polygons(self, pr: MinJerkProblem) -> None:
+    def _corridor_polygons(self, pr: MinJerkProblem) -> tuple[list, list]:
         """The polygon inscribed in each corridor's circle: normals (F, 3) and offsets."""
+        if self._polygons is not None:
+            return self._polygons
         self.corr_normals = []
         self.corr_offsets = []
         nfc = pr.corridor_faces
@@ -245,6 +249,8 @@ class Layout:
             self.corr_normals.append(Nn)
             r = pr.corridor_radii[s_]
             self.corr_offsets.append(Nn @ A0 + (r * math.cos(math.pi / nfc) if np.isfinite(r) else np.inf))
+        self._polygons = (self.corr_normals, self.corr_offsets)
+        return self._polygons
 
     def _corridor_rows(self, pr: MinJerkProblem, cps: list[np.ndarray], nb: int):
         """Corridor checkpoint rows, in segment order, from row ``nb`` on: a cutting plane tangent to
@@ -273,9 +279,10 @@ class Layout:
         roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
         roff = roff[rcp]
         for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
+            normals, offsets = self._corridor_polygons(pr)
             sel = rcp == c
-            rn[sel] = self.corr_normals[seg[c]]
-            roff[sel] = self.corr_offsets[seg[c]]
+            rn[sel] = normals[seg[c]]
+            roff[sel] = offsets[seg[c]]
         rkeys = CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)
         R = rn.shape[0]
         jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
@@ -315,7 +322,9 @@ class Layout:
         m = nb + R
         red = self.red[cols_all]
         isfree = red >= 0
+        fx = ~isfree
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
+                  fixed_rows=rows_all[fx], fixed_x=self.x_fixed[cols_all[fx]],
                   ub=np.concatenate([pre_ub, roff]), isfree=isfree, free_rows=rows_all[isfree],
                   free_cols=red[isfree], rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
                   keys=np.concatenate([pre_keys, rkeys]).astype(np.int64))
@@ -356,8 +365,7 @@ def _row_values(pr: MinJerkProblem, L: Layout, T: np.ndarray, M: np.ndarray, che
     else:
         vals = st["pre_vals"]
     isfree = st["isfree"]
-    h = st["ub"] - np.bincount(st["rows_all"][~isfree], weights=vals[~isfree] * L.x_fixed[st["cols_all"][~isfree]],
-                               minlength=st["m"])
+    h = st["ub"] - np.bincount(st["fixed_rows"], weights=vals[~isfree] * st["fixed_x"], minlength=st["m"])
     return st, vals[isfree], h
 
 

@@ -117,8 +117,13 @@ class _WorkingSet:
             self.factor()
 
 
-def _operators(P, G):
-    """(P^-1 b, row j of G, G x, rows of G) for a dense or sparse P and G."""
+def _operators(P, G, psolve=None):
+    """(P^-1 b, row j of G, G x, rows of G) for a dense or sparse P and G (psolve: P^-1 b given)."""
+    if psolve is not None:
+        if isinstance(G, np.ndarray):
+            return psolve, (lambda j: G[j]), (lambda x: G @ x), (lambda idx: G[idx])
+        Gc = sp.csr_matrix(G)
+        return psolve, (lambda j: Gc[j].toarray().ravel()), (lambda x: Gc @ x), (lambda idx: Gc[idx].toarray())
     if isinstance(P, np.ndarray):
         cf = cho_factor(P)
         Gr = G if isinstance(G, np.ndarray) else G.toarray()
@@ -146,7 +151,7 @@ def _dual_feasible_start(ws: _WorkingSet, x0: np.ndarray, h: np.ndarray) -> tupl
 
 
 def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, max_iter: int = 0,
-                    tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool, int]:
+                    tol: float = 1e-9, psolve=None) -> tuple[np.ndarray, np.ndarray, bool, int]:
     """Exact solution of ``min 1/2 x^T P x + q^T x s.t. G x <= h`` (P positive definite).
 
     Args:
@@ -157,6 +162,8 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
         working: (m,) bool, a warm-start working set (the previous solve's active rows).
         max_iter: step limit (0: ``10 m + 50``).
         tol: a row holds within ``tol (1 + |h|)``.
+        psolve: ``b -> P^-1 b`` for (n,) and (n, k) b from a factor of P the caller keeps (a
+            banded Cholesky factor, :class:`~longtake.qp.kkt.BandedKKT`), instead of factorising P.
 
     Returns:
         ``(x, working, converged, steps)``; converged means every row holds with non-negative
@@ -167,7 +174,7 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
     """
     n = P.shape[0]
     m = G.shape[0]
-    psolve, row, Gmul, rows = _operators(P, G)
+    psolve, row, Gmul, rows = _operators(P, G, psolve)
     limit = max_iter if max_iter > 0 else 10 * m + 50
     x0 = psolve(-q)
     active = [int(j) for j in np.flatnonzero(np.asarray(working, dtype=bool))]

@@ -154,7 +154,7 @@ class BandedKKT:
 
     def solve(self, q: np.ndarray, G: np.ndarray, h: np.ndarray, idx: np.ndarray, *, delta: float = 1e-10,
               refine: int = 3, keys: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
-        """KKT solve on the rows ``idx`` of the dense ``G``: ``(x, multipliers)`` or None.
+        """KKT solve on the rows ``idx`` of ``G`` (dense, or sparse CSR): ``(x, multipliers)`` or None.
 
         keys: stable keys of those rows (a row's data must not change while its key is the same):
         the columns P^-1 g_i are then kept across calls, and only new rows cost a banded solve.
@@ -166,6 +166,8 @@ class BandedKKT:
             x = self.psolve(r1)
             return (x, np.zeros(0)) if np.all(np.isfinite(x)) else None
         Gw = G[idx]
+        if not isinstance(Gw, np.ndarray):  # the working rows of a sparse G
+            Gw = Gw.toarray()
         Z = self._columns(Gw, keys)
         Sm = Gw @ Z
         Sm[np.arange(w), np.arange(w)] += delta
@@ -203,13 +205,13 @@ def bandwidth(P) -> int:
     return int(np.max(np.abs(c - r))) if r.size else 0
 
 
-def _polish_factor(P, G, factor: BandedKKT | None):
+def _polish_factor(P, G, factor: BandedKKT | None, factor_large: bool = False):
     """(P, G, banded factor or None) in the forms the polish solves with."""
     small = P.shape[0] + G.shape[0] <= 2 * DENSE_KKT_MAX
     if factor is not None and factor.ok and small:
         return P, (G if isinstance(G, np.ndarray) else G.toarray()), factor
     if not small:
-        return P, sp.csr_matrix(G), None
+        return P, sp.csr_matrix(G), (factor if factor_large and factor is not None and factor.ok else None)
     banded = None
     if P.shape[0] >= BANDED_KKT_MIN:
         bw = bandwidth(P)
@@ -227,7 +229,7 @@ def _polish_factor(P, G, factor: BandedKKT | None):
 def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
                       *, groups: np.ndarray | None = None, max_iter: int = 8,
                       tol: float = 1e-9, factor: BandedKKT | None = None,
-                      keys: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
+                      keys: np.ndarray | None = None, factor_large: bool = False) -> tuple[np.ndarray, np.ndarray, bool]:
     """Exact solution of ``min 1/2 x^T P x + q^T x s.t. G x <= h`` from a guessed working set.
 
     Solves the KKT system on the working set W (:func:`kkt_on_active_set`); the result is
@@ -245,12 +247,14 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
         tol: feasibility and multiplier-sign tolerance.
         factor: a banded factorisation of P (:meth:`BandedKKT.from_band`) the caller keeps.
         keys: stable keys of the rows, with which ``factor`` keeps P^-1 g_i across polishes.
+        factor_large: use ``factor`` also for a large problem (G kept sparse; only the working
+            rows made dense), instead of a sparse LU of each KKT system.
 
     Returns:
         ``(x, working, ok)``; not ok: the caller falls back to an exact method
         (:func:`longtake.qp.dual_active_set.dual_active_set`).
     """
-    P, Gd, banded = _polish_factor(P, G, factor)
+    P, Gd, banded = _polish_factor(P, G, factor, factor_large)
     W = np.asarray(working, dtype=bool).copy()
     g = np.arange(h.size) if groups is None else np.asarray(groups)
     x = None
