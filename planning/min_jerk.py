@@ -12,6 +12,10 @@ Goldfarb and Idnani is the exact fallback (the backends are :mod:`longtake.qp`'s
 stop fixes its knot's whole state, so the QP separates there into independent blocks, each
 solved alone.
 
+Small problems (a receding window: a few dozen free variables, ``DENSE_MAX_VARS``) are assembled
+into dense arrays and solved on them (the same entries and steps; no scipy.sparse object is built
+unless OSQP needs one); large ones do their active-set steps through the banded factor of P.
+
 Beyond the paper: after each solve the corridors are checked exactly (the squared distance to
 the axis is a polynomial per segment, maximised from its derivative's roots,
 :func:`~.corridor.corridor_excursions`) and a checkpoint (cutting plane) is added at every
@@ -301,7 +305,9 @@ class MinJerkSolver:
            a few set corrections).
         2. Otherwise OSQP (moderate accuracy, warm-started) identifies the active set (rows with
            a positive multiplier) and the same exact polish finishes (problems of at most
-           ``osqp_max_vars`` free variables).
+           ``osqp_max_vars`` free variables). A dense problem (``dense_max_vars``) gets its
+           active set from the dual active-set method instead (exact, no set-up: an OSQP set-up
+           per receding window cost more than the solve), and the same polish finishes on it.
         3. Should both fail, or OSQP stop without a solution, the dual active-set method
            (:func:`~longtake.qp.dual_active_set`), warm-started from OSQP's set, finishes exactly (and
            certifies infeasibility).

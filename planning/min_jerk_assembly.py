@@ -206,6 +206,11 @@ class Layout:
         self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
         self.p_dense_idx = pr_ * nf + pc_  # flat index in the dense (nf, nf)
         self.fc_x = self.x_fixed[self.fc_c]
+        # each entry's place in the (S, 6, 6) per-segment Hessians (the same for the 3 axes)
+        hflat = (s * 36 + j * 6 + l).reshape(-1)
+        self.ff_h, self.fc_h, self.cc_h = hflat[self.ff], hflat[self.fc], hflat[self.cc_mask]
+        self.cc_xr = self.x_fixed[self.h_rows[self.cc_mask]]
+        self.cc_xc = self.x_fixed[self.h_cols[self.cc_mask]]
 
     def _ball_rows(self, pr: MinJerkProblem) -> None:
         """The autonext balls' polyhedron rows (independent of the durations); the knots with a
@@ -338,15 +343,13 @@ def _hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
     tkey = T.tobytes()
     if L._p_key == tkey:
         return L._p_val
-    Hs = hermite_jerk_hessians(T)  # (S, 6, 6)
-    hv = np.broadcast_to(Hs[:, None], (pr.n_segments, 3, 6, 6)).reshape(-1)
-    pdata = np.bincount(L.p_inv, weights=2.0 * hv[L.ff], minlength=L.p_nnz)
+    hs = hermite_jerk_hessians(T).reshape(-1)  # (S, 6, 6), the same for each axis
+    pdata = np.bincount(L.p_inv, weights=2.0 * hs[L.ff_h], minlength=L.p_nnz)
     pu = pdata[L.p_up]
     band = np.zeros((L.bw + 1) * L.nf)
     band[L.band_idx] = pu
-    q = np.bincount(L.fc_r, weights=2.0 * hv[L.fc] * L.fc_x, minlength=L.nf)
-    cc = L.cc_mask
-    fixed_cost = float(np.sum(hv[cc] * L.x_fixed[L.h_rows[cc]] * L.x_fixed[L.h_cols[cc]]))
+    q = np.bincount(L.fc_r, weights=2.0 * hs[L.fc_h] * L.fc_x, minlength=L.nf)
+    fixed_cost = float(np.sum(hs[L.cc_h] * L.cc_xr * L.cc_xc))
     L._p_key, L._p_val = tkey, dict(pdata=pdata, pu=pu, band=band.reshape(L.bw + 1, L.nf), q=q,
                                     fixed_cost=fixed_cost, M=hermite_matrices(T))
     return L._p_val

@@ -80,6 +80,12 @@ def poly_max_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, fl
     return float(vals[i]), float(cands_a[i])
 
 
+_HERMITE_NUM = np.array([[-10.0, -6.0, -1.5, 10.0, -4.0, 0.5],
+                         [15.0, 8.0, 1.5, -15.0, 7.0, -1.0],
+                         [-6.0, -3.0, -0.5, 6.0, -3.0, 0.5]])
+_HERMITE_POW = np.array([[3, 2, 1, 3, 2, 1], [4, 3, 2, 4, 3, 2], [5, 4, 3, 5, 4, 3]]) - 1  # columns of Tp
+
+
 def hermite_matrices(durations) -> np.ndarray:
     """(S, 6, 6) matrices M with coefficients = M @ (p0, v0, a0, p1, v1, a1) of a quintic on [0, T_s].
 
@@ -95,16 +101,12 @@ def hermite_matrices(durations) -> np.ndarray:
     if np.any(~(T > 0)):
         raise ValueError(f"segment durations must be > 0, got {T}")
     out = np.zeros((T.size, 6, 6))
-    T2, T3, T4, T5 = T**2, T**3, T**4, T**5
+    Tp = np.stack([T, T**2, T**3, T**4, T**5], axis=1)  # T^1..T^5
     out[:, 0, 0] = 1.0
     out[:, 1, 1] = 1.0
     out[:, 2, 2] = 0.5
-    # c3, c4, c5 from the end conditions
-    for row, vals in ((3, (-10 / T3, -6 / T2, -1.5 / T, 10 / T3, -4 / T2, 0.5 / T)),
-                      (4, (15 / T4, 8 / T3, 1.5 / T2, -15 / T4, 7 / T3, -1.0 / T2)),
-                      (5, (-6 / T5, -3 / T4, -0.5 / T3, 6 / T5, -3 / T4, 0.5 / T3))):
-        for col, v in enumerate(vals):
-            out[:, row, col] = v
+    # c3, c4, c5 from the end conditions: each entry a constant over a power of T
+    out[:, 3:, :] = _HERMITE_NUM[None] / Tp[:, _HERMITE_POW]
     return out
 
 

@@ -1,0 +1,138 @@
+"""The dense fast path of QP (1) (small problems), the banded path of large ones and inherit_from:
+the same QP and the same solutions as the sparse path, solve after solve."""
+import numpy as np
+import pytest
+
+from longtake.planning.corridor import corridor_excursions
+from longtake.planning.flight_plan import FlightPlan, Waypoint
+from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+from longtake.planning.min_jerk_assembly import DenseQP, Layout, assemble_qp, assemble_qp_dense
+
+SPARSE = dict(dense_max_vars=0, banded_qp=False)  # the path before the dense one
+
+
+def _random_plan(rng, n_legs, *, corridor_every=2, autonext=0.5):
+    """A seeded random walk: legs 6-14 m, autonext or lock waypoints, tight corridors on some legs."""
+    p = np.array([0.0, 0.0, 5.0])
+    wps = [Waypoint("W0", p.copy())]
+    heading = 0.0
+    for i in range(1, n_legs + 1):
+        heading += rng.uniform(-2.0, 2.0)
+        p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
+        last = i == n_legs
+        kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
+        wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
+                            speed=rng.uniform(3.0, 7.0), corridor=0.6 if i % corridor_every == 0 else None))
+    return FlightPlan(tuple(wps))
+
+
+def _durations(pr, rng):
+    L = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1)
+    return L / 4.0 * rng.uniform(0.8, 1.3, L.size)
+
+
+def test_dense_assembly_has_the_entries_of_the_sparse_one():
+    # the same P, q, G, h, keys and band, bit for bit (the same sums in the same order), with
+    # ball rows, corridor checkpoints (cuts and an inscribed polygon) and knot-speed cuts
+    rng = np.random.default_rng(0)
+    plan = _random_plan(rng, 5, corridor_every=1)
+    start = np.array([[0.2, -0.1, 5.1], [1.0, 0.4, 0.1], [0.3, 0.0, -0.2]])
+    pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0))
+    T = _durations(pr, rng)
+    cps = [np.array([[0.3, 0.0, 0.0, 0.0], [0.6, 0.5, -0.5, 0.0]]), np.zeros((0, 4)),
+           np.array([[0.5, 0.0, 0.6, 0.8]]), np.zeros((0, 4)), np.array([[0.2, 1.0, 0.0, 0.0]])]
+    cuts = {2: np.array([[0.6, 0.8, 0.0]]), 3: np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])}
+    L = Layout(pr)
+    a = assemble_qp(pr, T, cps, speed_cuts=cuts, layout=L)
+    b = assemble_qp_dense(pr, T, cps, speed_cuts=cuts, layout=Layout(pr))
+    assert isinstance(b, DenseQP) and a.G.shape[0] > 20
+    np.testing.assert_array_equal(b.P_full, a.P_full.toarray())
+    np.testing.assert_array_equal(b.G, a.G.toarray())
+    for name in ("q", "h", "row_keys", "P_band", "free", "x_fixed"):
+        np.testing.assert_array_equal(getattr(b, name), getattr(a, name))
+    s = b.sparse()  # what OSQP gets: the sparse QPData of the same numbers, the same patterns
+    for name in ("P_full", "P", "G"):
+        np.testing.assert_array_equal(getattr(s, name).indptr, getattr(a, name).indptr)
+        np.testing.assert_array_equal(getattr(s, name).indices, getattr(a, name).indices)
+        np.testing.assert_array_equal(getattr(s, name).data, getattr(a, name).data)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dense_path_gives_the_sparse_solutions(seed):
+    # random windows of 5 legs (autonext balls, tight corridors the direct solution leaves,
+    # a constrained start in half of them), each solved over a sequence of durations as the
+    # search of (2) asks: the rows, checkpoints and active sets evolve in both solvers; the
+    # knot states agree to 1e-9 of their size, the checkpoints are the same
+    rng = np.random.default_rng(100 + seed)
+    plan = _random_plan(rng, 5)
+    start = None
+    if seed % 2:
+        start = np.array([[0.1, 0.2, 5.0], rng.normal(size=3), 0.3 * rng.normal(size=3)])
+    pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 4.0))
+    dense, sparse = MinJerkSolver(pr), MinJerkSolver(pr, **SPARSE)
+    assert dense.dense and not sparse.dense
+    T = _durations(pr, rng)
+    # the equality-constrained optimum (no rows) leaves a corridor: checkpoints are needed
+    free = MinJerkSolver(pr, max_rounds=0).solve(T)
+    exc0, _ = corridor_excursions(pr, free.trajectory.coefficients, T)
+    n_active = 0
+    for i in range(8):
+        Ti = T * rng.uniform(0.85, 1.15, T.size) if i else T
+        a, b = sparse.solve(Ti), dense.solve(Ti)
+        scale = 1.0 + np.abs(a.knot_states).max()
+        np.testing.assert_allclose(b.knot_states, a.knot_states, rtol=0, atol=1e-9 * scale)
+        assert b.cost == pytest.approx(a.cost, rel=1e-9)
+        assert b.n_checkpoints == a.n_checkpoints and b.solves == a.solves
+        assert b.max_corridor_excursion_m <= 1e-6
+        n_active += dense._active_keys.size
+    assert np.max(exc0) > 1e-3 and dense.total_solves > 8 and n_active > 0
+    # cold starts: OSQP in the sparse path, the dual active-set method in the dense one
+    assert sparse.total_osqp > 0 and dense.total_osqp == 0 and dense.total_active_set > 0
+    for ca, cb in zip(sparse.checkpoints, dense.checkpoints):
+        np.testing.assert_allclose(cb, ca, rtol=0, atol=1e-9)
+
+
+def test_banded_active_set_of_a_large_problem_gives_the_sparse_solutions():
+    # a problem treated as large (no OSQP: the warm polish, then the dual active-set method):
+    # through the banded factor of P instead of sparse LU factorisations, the same solutions
+    rng = np.random.default_rng(7)
+    plan = _random_plan(rng, 16)
+    pr = problem_from_plan(plan, speed_limits=np.full(16, 4.0))
+    a_s, b_s = MinJerkSolver(pr, **SPARSE), MinJerkSolver(pr, dense_max_vars=0)
+    for s in (a_s, b_s):
+        s.osqp_max_vars = 10
+    assert b_s._layout.nf > 60 and b_s.banded_qp and not a_s.banded_qp
+    T = _durations(pr, rng)
+    for i in range(5):
+        Ti = T * rng.uniform(0.85, 1.15, T.size) if i else T
+        a, b = a_s.solve(Ti), b_s.solve(Ti)
+        np.testing.assert_allclose(b.knot_states, a.knot_states, rtol=0, atol=1e-9 * (1 + np.abs(a.knot_states).max()))
+        assert b.max_corridor_excursion_m <= 1e-6
+    assert b_s.total_active_set > 0 and a_s.total_active_set == b_s.total_active_set
+
+
+def test_inherit_from_takes_the_shared_legs_rows():
+    # the next receding window (one waypoint on) takes the previous window's checkpoints on the
+    # legs both hold, at their new segment index; its first QP holds them, and its solution
+    # stays inside the corridors
+    rng = np.random.default_rng(3)
+    plan = _random_plan(rng, 7, corridor_every=1, autonext=0.0)
+    vl = np.full(7, 4.0)
+    prev_pr = problem_from_plan(plan, 0, 5, speed_limits=vl[0:5])
+    prev = MinJerkSolver(prev_pr)
+    T = _durations(prev_pr, rng)
+    so = prev.solve(T)
+    start = np.stack([so.trajectory.segment_end_state(0, d) for d in range(3)])
+    pr = problem_from_plan(plan, 1, 6, start_state=start, speed_limits=vl[1:6])
+    nxt = MinJerkSolver(pr)
+    taken = nxt.inherit_from(prev)
+    shared = sum(prev.checkpoints[s].shape[0] for s in range(1, 5))
+    assert taken == shared > 0
+    for s in range(4):
+        np.testing.assert_array_equal(nxt.checkpoints[s], prev.checkpoints[s + 1])
+    assert nxt.checkpoints[4].shape[0] == 0  # leg 6 was in no earlier window
+    T2 = np.concatenate([T[1:], [T[-1]]])
+    sol = nxt.solve(T2)
+    qp = assemble_qp(pr, T2, nxt.checkpoints, speed_cuts=nxt.speed_cuts)
+    assert np.all(qp.G @ sol.knot_states.reshape(-1)[qp.free] <= qp.h + 1e-9 * (1 + np.abs(qp.h)))
+    assert sol.max_corridor_excursion_m <= 1e-6
