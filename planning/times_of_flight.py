@@ -57,6 +57,7 @@ from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial import PiecewisePolynomial, poly_derivative
 from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
+from .slp_polish import slp_polish
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
            "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
@@ -613,7 +614,7 @@ def _search(
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
     if S <= slp_max_legs and not stopped(rmax):
-        dt, sol, r, J = yield from _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
+        dt, sol, r, J = yield from slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
         if J is not None:
@@ -645,47 +646,3 @@ def _search(
     dt = dt.copy()
     dt.setflags(write=False)
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged and not interrupted, interrupted)
-
-
-def _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
-    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only
-    (a generator, as :func:`_search`: the Jacobian's S points are asked for at once)."""
-    from scipy.optimize import linprog
-
-    S = dt.size
-    rho = 0.2
-    J = None
-    for _ in range(iterations):
-        # forward-difference Jacobian of the (S, NC) ratios w.r.t. log dt_s
-        J = np.zeros((S * NC, S))
-        pts = []
-        for s_ in range(S):
-            d = dt.copy()
-            d[s_] *= np.exp(h)
-            pts.append(d)
-        for s_, (_, rs, _) in enumerate((yield from evaluate_many(pts))):
-            J[:, s_] = (rs - r).reshape(-1) / h
-        rv = r.reshape(-1)
-        rows = rv >= 0.2
-        lb = np.maximum(np.log(lo / dt), -rho)
-        ub = np.minimum(np.log(hi / dt), rho)
-        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.maximum(ub, lb))),
-                      method="highs")
-        if res.status != 0:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-            continue
-        step = res.x
-        if float(dt @ step) > -1e-5 * dt.sum():
-            break  # no first-order decrease left: a KKT point of the linearisation
-        prop = np.minimum(np.maximum(dt * np.exp(step), lo), hi)
-        psol, pr_, prmax = yield from evaluate(prop)
-        if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
-            dt, sol, r = prop, psol, pr_
-            rho = min(rho * 1.5, 0.3)
-        else:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-    return dt, sol, r, J
