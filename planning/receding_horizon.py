@@ -34,6 +34,9 @@ from .polynomial import PiecewisePolynomial
 from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
                               optimise_times_of_flight, optimise_times_of_flight_parts)
 
+#: a window that keeps one piece shrinks its first WINDOW_FOCUS legs (receding_windows' focus)
+WINDOW_FOCUS = 3
+
 __all__ = ["HorizonResult", "WindowControl", "WindowPlanned", "plan_window", "plan_receding_horizon",
            "receding_windows"]
 
@@ -78,7 +81,7 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
                 initial: np.ndarray | None = None, slp_max_legs: int = 0, restart_factor: float = 0.0,
-                camera=None, stop=None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+                camera=None, stop=None, focus: int | None = None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last).
 
     camera: the camera-rate constraint of (2) for these legs (``camera_rate.camera_ratio_function``).
@@ -94,7 +97,7 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
             pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
             camera_durations=None if camera_durations is None else camera_durations[sl],
             initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera,
-            stop=stop)
+            stop=stop, focus=focus)
     except PlanError as e:  # the window's leg index -> the plan's
         if e.leg is not None:
             e.leg += first
@@ -175,7 +178,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
                      camera_min_durations: np.ndarray, *, online: bool = False,
                      margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
                      restarts: bool = False, progress: Callable[[int], None] | None = None,
-                     camera: bool = True, **problem_options):
+                     camera: bool = True, focus: int | None = WINDOW_FOCUS, **problem_options):
     """Sec. III-C as a generator: it yields before each window (None before the first, then the
     :class:`WindowPlanned` of the last one, and once more after the last window) and is sent a
     :class:`WindowControl` for the next window, or None (offline: with ``online``, the first piece is bounded by the mean planning
@@ -202,6 +205,10 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     starts from the state of the reference kept so far, and a smooth transition that began on
     legs already kept is evaluated whole (those legs fixed). False: only the lower bounds
     ``camera_min_durations``.
+    focus: a window that keeps only its first piece shrinks (phase 3 of (2)) only its first
+    ``focus`` legs; its later legs keep the feasible durations of phases 1-2, and each is
+    searched in full by the windows that reach it (``optimise_times_of_flight``'s ``focus``;
+    None: every leg of every window, the paper's).
     """
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
@@ -294,13 +301,15 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         elif online:
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
+        keep = last - i if (whole or last == N or is_stop[last]) else 1
+        wfocus = None if (focus is None or keep > 1) else max(int(focus), keep)
         t0 = time.perf_counter()
         cam_fn = camera_for(i)
         try:
             try:
                 tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
                                           initial=initial, slp_max_legs=slp, camera=cam_fn,
-                                          stop=None if ctl is None else ctl.stop, **problem_options)
+                                          stop=None if ctl is None else ctl.stop, focus=wfocus, **problem_options)
             except PlanError:
                 if ctl is None or not lo[i] > cam[i]:
                     raise
@@ -310,7 +319,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
                 lo[i] = bounds[i] = cam[i]
                 tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
                                           initial=initial, slp_max_legs=slp, camera=cam_fn, stop=ctl.stop,
-                                          **problem_options)
+                                          focus=wfocus, **problem_options)
         except PlanError:
             if i == 0 or start_state is None or ctl is not None:
                 raise
@@ -358,7 +367,6 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         qp_solves += solver.total_solves
         iterations += tof.iterations
         sol = tof.solution
-        keep = last - i if (whole or last == N or is_stop[last]) else 1
         keep_camera_states(i, sol.trajectory, keep)
         for j in range(keep):
             pieces.append(sol.trajectory.segment(j))
@@ -385,8 +393,15 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         prev = np.asarray(tof.durations[keep:], dtype=float)[: nlast - i]
         Lnew = np.linalg.norm(plan.positions[i + prev.size + 1 : nlast + 1] - plan.positions[i + prev.size : nlast],
                               axis=1)
-        initial = None if prev.size == 0 and start_state is None else np.concatenate(
-            [prev, first_guess(Lnew, vl[i + prev.size : nlast], plan.limits)])
+        guess_new = first_guess(Lnew, vl[i + prev.size : nlast], plan.limits)
+        if prev.size and start_state is not None and last < N and not is_stop[last]:
+            # a new leg ends the window at a forced stop, as the last leg of this window did:
+            # it starts with the stretch that leg needed over its rest-to-rest guess (from a
+            # moving state a leg needs more time to stop; the guess alone was 1.5 times too short)
+            Lp = float(np.linalg.norm(plan.positions[last] - plan.positions[last - 1]))
+            stretch = float(tof.durations[-1]) / float(first_guess(np.array([Lp]), vl[last - 1 : last], plan.limits)[0])
+            guess_new = guess_new * min(max(stretch, 1.0), 3.0)
+        initial = None if prev.size == 0 and start_state is None else np.concatenate([prev, guess_new])
     traj = PiecewisePolynomial.concatenate(pieces)
     d = np.array(durations)
     return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,

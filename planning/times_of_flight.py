@@ -229,6 +229,7 @@ def optimise_times_of_flight(
     restart_factor: float = 0.0,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic (unless ``stop`` depends on the clock).
 
@@ -250,6 +251,10 @@ def optimise_times_of_flight(
     stop: asked before each further step once a feasible point is found; True interrupts the
     search, which returns its best feasible point so far (``interrupted``; the online planner's
     compute budget, Sec. III-C). The first feasible point is always reached (phases 1-2).
+    focus: phase 3 shrinks only the first ``focus`` legs (None: all). A receding window keeps
+    its first piece only, and its later legs are searched again by the windows that keep them
+    (from this window's durations, the warm start): shrinking them here as well repeats work,
+    which dominated the cost of a window (about 11 of 17 evaluations, bench/README.md).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -259,7 +264,7 @@ def optimise_times_of_flight(
                               camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                               max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
                               hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor,
-                              stop=stop)
+                              stop=stop, focus=focus)
     try:
         request = next(search)
         while True:
@@ -427,6 +432,7 @@ def _search(
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
     for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
@@ -567,6 +573,7 @@ def _search(
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
     alpha = np.ones(S)
+    in_focus = np.arange(S) < (S if focus is None else int(focus))
     blocked_by = [set() for _ in range(S)]
     converged = False
     for _ in range(0 if interrupted else max_iter):
@@ -577,7 +584,7 @@ def _search(
         tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
         f = np.clip(_leg_factor(rt, target), 0.8, 1.0)
         step = np.where(~tight, f**alpha, 1.0)
-        movable = step < 1.0 - tol / 2
+        movable = (step < 1.0 - tol / 2) & in_focus
         if not np.any(movable):
             converged = bool(np.all(tight))
             break
