@@ -72,6 +72,9 @@ FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
 #: a leg held by the camera rate alone may last up to this many times its first guess (others:
 #: ``hi_factor``, 6)
 CAMERA_HI_FACTOR = 60.0
+#: problems of more legs than this look for a feasible point leg by leg first (phase 2a)
+LOCAL_MIN_LEGS = 12
+LOCAL_ROUNDS = 10
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -207,6 +210,31 @@ def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
                   r[:, 4] / target, r[:, 5] / target, r[:, 6] / target], 1)
     return np.max(f, axis=1)
+
+
+def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
+    """Phase 2a of the search (a generator, as :func:`_search`): each violated leg moves by the
+    factor its worst ratio asks for under the scaling law, its neighbours growing with it (a
+    short leg whose own growth only widens its loop needs slower neighbours); a leg whose ratio
+    rose as it grew shrinks instead (a slow leg between fast ones: its interior speed bulges more
+    the longer it lasts). At most ``LOCAL_ROUNDS`` evaluations; returns the last point."""
+    direction = np.ones(dt.size)
+    for _ in range(LOCAL_ROUNDS):
+        viol = rmax > 1.0
+        if not np.any(viol):
+            break
+        fv = np.where(viol, np.clip(_leg_factor(r, target), 1.0 + 1e-3, 2.0) ** direction, 1.0)
+        g = np.where(viol & (direction > 0), fv, 1.0)
+        f = fv.copy()
+        f[1:] = np.where(viol[1:], f[1:], np.maximum(f[1:], g[:-1]))
+        f[:-1] = np.where(viol[:-1], f[:-1], np.maximum(f[:-1], g[1:]))
+        new = clip(dt * f)
+        if np.allclose(new, dt, rtol=1e-9):
+            break
+        nsol, nr, nrmax = yield from evaluate(new)
+        direction = np.where(viol & (nrmax > rmax), -direction, direction)
+        dt, sol, r, rmax = new, nsol, nr, nrmax
+    return dt, sol, r, rmax
 
 
 def optimise_times_of_flight(
@@ -535,7 +563,11 @@ def _search(
             break
         dt = clip(dt * f)
         sol, r, rmax = yield from evaluate(dt)
-    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
+    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag).
+    # A long problem first moves its violated legs alone (phase 2a): a common factor stretches
+    # every leg for the worst one (200 legs: 2.4 times, which phase 3 only partly undid)
+    if S > LOCAL_MIN_LEGS:
+        dt, sol, r, rmax = yield from _local_feasibility(dt, sol, r, rmax, evaluate, clip, target)
     searches = 0
     hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
@@ -590,7 +622,7 @@ def _search(
             break
         prop = clip(dt * np.where(movable, step, 1.0))
         accepted = False
-        for attempt in range(3):
+        for attempt in range(3 if S <= LOCAL_MIN_LEGS else 5):
             psol, pr_, prmax = yield from evaluate(prop)
             viol = prmax > 1.0
             moved = prop < dt
@@ -609,6 +641,8 @@ def _search(
             if not np.any(prop < dt):
                 break
         if not accepted:
+            if S > LOCAL_MIN_LEGS:
+                continue  # a long problem: the legs near the violations are damped, the others try again
             # the coupling reaches further than the neighbours: damp every leg that moved
             for j in np.flatnonzero(moved):
                 blocked_by[j] |= names
