@@ -1,10 +1,11 @@
 """Particle Swarm Optimisation (Sec. V-A): a seeded, deterministic, parallel global-best PSO.
 
 The swarm's costs are evaluated in parallel on every core: the particles are split into a fixed
-sequence of chunks (``np.array_split``), mapped in order over a process pool whose workers hold
-the cost function (installed once by the pool initialiser), and the results concatenated in the
-same order. All randomness is drawn in the parent from one ``numpy.random.Generator``, so a seed
-gives the same swarm, whatever the number of workers.
+sequence of chunks of at most ``SWARM_CHUNK`` particles (:func:`swarm_chunks`, whatever the
+number of workers), mapped in order over a process pool whose workers hold the cost function
+(installed once by the pool initialiser), and the results concatenated in the same order. All
+randomness is drawn in the parent from one ``numpy.random.Generator``, so a seed gives the same
+swarm, bit for bit, whatever the number of workers.
 """
 from __future__ import annotations
 
@@ -61,6 +62,18 @@ def _install(fn: CostFn) -> None:
     _WORKER_FN = fn
 
 
+#: particles per chunk of the swarm. A cost function vectorised over its chunk's rows can round a
+#: row differently with the number of rows (BLAS kernels block rows: on an AMD EPYC's OpenBLAS a
+#: 6-particle chunk and two of 3 differed in the last bit), so the chunks do not depend on the
+#: number of workers
+SWARM_CHUNK = 8
+
+
+def swarm_chunks(X: np.ndarray) -> list[np.ndarray]:
+    """The swarm ``X`` (P, D) in consecutive chunks of at most :data:`SWARM_CHUNK` rows."""
+    return np.array_split(X, max(1, -(-len(X) // SWARM_CHUNK)))
+
+
 def _run_chunk(X: np.ndarray) -> np.ndarray:
     assert _WORKER_FN is not None
     return np.asarray(_WORKER_FN(X), dtype=float)
@@ -90,9 +103,9 @@ class ParallelEvaluator:
             self._pool = None
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
+        chunks = swarm_chunks(X)
         if self._pool is None:
-            return np.asarray(self.fn(X), dtype=float)
-        chunks = np.array_split(X, self.workers)
+            return np.concatenate([np.asarray(self.fn(c), dtype=float) for c in chunks])
         return np.concatenate(list(self._pool.map(_run_chunk, chunks)))
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from longtake.control.mpc import MPCSettings
-from longtake.control.pso import ParallelEvaluator, PSOParams, pso_minimise
+from longtake.control.pso import ParallelEvaluator, PSOParams, pso_minimise, swarm_chunks
 from longtake.control.tuning import (
     DEFAULT_TUNED_PATH,
     ResponseProblem,
@@ -57,8 +57,9 @@ class TuneResult:
 
 
 class EngineEvaluator:
-    """Evaluate a picklable cost function on an engine: the particles split into
-    ``min(engine.workers, P)`` chunks (``np.array_split``), mapped in order, concatenated."""
+    """Evaluate a picklable cost function on an engine: the particles split into the chunks of
+    :func:`longtake.control.pso.swarm_chunks` (the same on every engine), mapped in order,
+    concatenated."""
 
     def __init__(self, fn, engine) -> None:
         self.fn, self.engine = fn, engine
@@ -70,7 +71,7 @@ class EngineEvaluator:
         pass  # the engine belongs to the caller
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        chunks = np.array_split(X, max(1, min(self.engine.workers, len(X))))
+        chunks = swarm_chunks(X)
         return np.concatenate([np.asarray(c, dtype=float) for c in self.engine.map(self.fn, chunks)])
 
 

@@ -231,7 +231,7 @@ def test_tune_on_the_local_engine_matches_the_in_process_swarm():
     from longtake.sweep import LocalEngine
     from longtake.tune import run_tune
 
-    kw = dict(hp_values=(6,), hu_values=(2,), particles=6, iterations=2, seed=3, out_path=None, show_progress=False)
+    kw = dict(hp_values=(6,), hu_values=(2,), particles=12, iterations=2, seed=3, out_path=None, show_progress=False)
     alone = run_tune(workers=1, **kw)
     with LocalEngine(2) as engine:
         pooled = run_tune(engine=engine, **kw)
@@ -245,7 +245,7 @@ def test_tune_cli_on_the_local_engine_writes_the_in_process_result(tmp_path):
     own process."""
     import json
 
-    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--seed", "3", "--no-progress"]
+    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "12", "--iterations", "2", "--seed", "3", "--no-progress"]
     a = _cli(*args, "--workers", "1", "--out", tmp_path / "alone.json")
     b = _cli(*args, "--workers", "2", "--out", tmp_path / "pool.json")
     assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
@@ -257,7 +257,7 @@ def test_tune_cli_on_the_local_engine_writes_the_in_process_result(tmp_path):
 def test_tune_cli_on_ray_writes_the_local_result(tmp_path):
     import json
 
-    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--seed", "3",
+    args = ["tune", "--hp", "6", "--hu", "2", "--particles", "12", "--iterations", "2", "--seed", "3",
             "--no-progress", "--workers", "2"]
     a = _cli(*args, "--out", tmp_path / "local.json")
     b = _cli(*args, "--engine", "ray", "--out", tmp_path / "ray.json")
