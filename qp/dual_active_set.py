@@ -63,13 +63,15 @@ class _WorkingSet:
         except np.linalg.LinAlgError:
             self._L = None  # dependent rows (warm start): least squares until the next change
 
-    def reset(self, active, Aw, Zw) -> None:
+    def reset(self, active, Aw, Zw, S=None) -> None:
+        """Start from the rows ``active`` (Aw dense, Zw = P^-1 Aw^T; S = Aw Zw when the caller
+        has it cheaper, from sparse rows)."""
         self.w = 0
         self._grow(len(active))
         self.w = len(active)
         self.active = [int(j) for j in active]
         self._Aw[: self.w], self._Zw[:, : self.w] = Aw, Zw
-        self._S[: self.w, : self.w] = Aw @ Zw
+        self._S[: self.w, : self.w] = Aw @ Zw if S is None else S
         self.factor()
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -181,7 +183,9 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
     ws = _WorkingSet(n)
     if active:
         Gw0 = rows(active)
-        ws.reset(active, Gw0, psolve(np.ascontiguousarray(Gw0.T)).reshape(n, len(active)))
+        Z0 = psolve(np.ascontiguousarray(Gw0.T)).reshape(n, len(active))
+        # G_W P^-1 G_W^T from the sparse rows of a sparse G: O(nnz w) instead of O(n w^2)
+        ws.reset(active, Gw0, Z0, None if isinstance(G, np.ndarray) else np.asarray(sp.csr_matrix(G)[active] @ Z0))
     x, lam, steps = _dual_feasible_start(ws, x0, h)
     active = ws.active
     while steps < limit:

@@ -135,13 +135,14 @@ class BandedKKT:
 
     def _columns(self, Gw: np.ndarray, keys: np.ndarray | None) -> np.ndarray:
         """Z = P^-1 G_W^T, the columns of rows with a known key taken from the cache."""
+        dense = (lambda A: A if isinstance(A, np.ndarray) else A.toarray())
         if keys is None:
-            return self.psolve(np.ascontiguousarray(Gw.T))
+            return self.psolve(np.ascontiguousarray(dense(Gw).T))
         cache = self._zcache
         kl = keys.tolist()
         new = [j for j, k in enumerate(kl) if k not in cache]
         if new:
-            Zn = self.psolve(np.ascontiguousarray(Gw[new].T))
+            Zn = self.psolve(np.ascontiguousarray(dense(Gw[new]).T))
             c0 = len(cache)
             if c0 + len(new) > self._zcols.shape[1]:
                 grown = np.zeros((Zn.shape[0], 2 * (c0 + len(new))))
@@ -165,11 +166,9 @@ class BandedKKT:
         if w == 0:
             x = self.psolve(r1)
             return (x, np.zeros(0)) if np.all(np.isfinite(x)) else None
-        Gw = G[idx]
-        if not isinstance(Gw, np.ndarray):  # the working rows of a sparse G
-            Gw = Gw.toarray()
+        Gw = G[idx]  # for a sparse G, sparse rows: the products with them cost O(nnz w), not O(n w^2)
         Z = self._columns(Gw, keys)
-        Sm = Gw @ Z
+        Sm = np.asarray(Gw @ Z)
         Sm[np.arange(w), np.arange(w)] += delta
         lu, piv, info = GETRF(Sm, overwrite_a=1)
         if info < 0:
