@@ -484,15 +484,18 @@ def bench_horizon(quick: bool) -> None:
         w = np.asarray(res.window_compute_s) * 1e3
         lat = f"{np.median(w):.1f} / {np.percentile(w, 99):.1f} ({w.size})" if w.size > 1 else "-"
         rows.append([label, f"{wall:.3f}", f"{cpu:.3f}", f"{wall / base:.2f}" if math.isfinite(base) else "-",
-                     lat, f"{res.trajectory.duration:.1f}"])
+                     lat, f"{res.evaluations} ({res.evaluations / max(res.windows, 1):.1f})",
+                     f"{res.trajectory.duration:.1f}"])
     if not quick:
         big = random_plan(1000, seed=0)
         wall, cpu, res = timed_plan(big, None, 1, limit_s=120.0) or (math.nan, math.nan, None)
         got["1000 mixed, whole"] = (wall, res)
         rows.append(["1000 mixed, whole", f"{wall:.3f}", f"{cpu:.3f}", "-", "-",
+                     "-" if res is None else f"{res.evaluations} ({res.evaluations / max(res.windows, 1):.1f})",
                      "-" if res is None else f"{res.trajectory.duration:.1f}"])
     print(f"minsnap-trajectories closed form (fixed times, no limits), same process: {base:.3f} s")
-    print(_table(["plan", "wall [s]", "cpu [s]", "/ minsnap", "window ms median / p99 (windows)", "flight [s]"],
+    print(_table(["plan", "wall [s]", "cpu [s]", "/ minsnap", "window ms median / p99 (windows)",
+                  "evaluations (per window or part)", "flight [s]"],
                  rows))
     # the CLI on the N_H = 5 plan: wall time of the process against the planning time it prints
     import tempfile

@@ -59,6 +59,8 @@ class PlanResult:
     empty: every limit is met).  camera_steps: ``camera_rate.CameraStep`` where the plan asks
     for a jump of the camera reference between legs.  window_compute_s: the planning time of
     each receding window (of the kept pass) [s] (a whole plan in lockstep: one entry).
+    evaluations: the points of (2) evaluated (one QP (1) solve and its exact maxima each) by
+    every pass; windows: the windows (or, in lockstep, the stop-to-stop parts) of the kept pass.
     """
 
     plan: FlightPlan
@@ -73,6 +75,8 @@ class PlanResult:
     violations: tuple[str, ...] = ()
     camera_steps: tuple = ()
     window_compute_s: tuple[float, ...] = ()
+    evaluations: int = 0
+    windows: int = 0
 
     @property
     def duration_s(self) -> float:
@@ -182,6 +186,7 @@ def plan_trajectory(
         use_camera = False
         hr = run(cam, 0, with_camera=False)
     qp_solves = hr.qp_solves
+    evaluations = hr.iterations
     rounds = 4 if camera_rounds is None else int(camera_rounds)
     replans = 0
     lim_rate = plan.limits.camera_rate_max
@@ -205,6 +210,7 @@ def plan_trajectory(
             hr, rates = best[1], best[3]  # the stretched bounds have no feasible times of flight
             break
         qp_solves += hr.qp_solves
+        evaluations += hr.iterations
         replans += 1
     over = np.flatnonzero(rates > lim_rate * (1.0 + CAMERA_RATE_SLACK))
     if over.size:
@@ -235,4 +241,5 @@ def plan_trajectory(
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
                       horizon=None if whole else int(nh), camera_replans=replans,
                       violations=tuple(violations), window_compute_s=tuple(hr.window_compute_s),
+                      evaluations=int(evaluations), windows=int(hr.windows),
                       camera_steps=tuple(camera_steps(plan, camera_reference(plan, traj))))
