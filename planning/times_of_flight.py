@@ -18,11 +18,14 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
    limit) asks for under that law, aiming just below 1;
 2. a feasible point by a common factor (with a two-way search where growing stops helping:
    a leg that starts or ends moving wanders further the longer it lasts, so durations are also
-   capped at a few times the leg's rest-to-rest time);
+   capped at a few times the leg's rest-to-rest time); a problem of more than
+   ``LOCAL_MIN_LEGS`` legs first moves its violated legs alone (phase 2a,
+   :func:`_local_feasibility`), since a common factor stretches every leg for the worst one;
 3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
    shrink violates a constraint (their own, or through the QP's coupling another leg's,
    recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
-   cannot shrink by 1 %;
+   cannot shrink by 1 % (on a long problem only the legs near a violation are damped; with
+   ``focus``, a receding window's, only its first legs shrink);
 4. optionally (small problems) a trust-region SLP on log-durations with a finite-difference
    Jacobian, accepting feasible steps only, which can trade one leg's growth for others'
    shrinking.
