@@ -32,7 +32,8 @@ from .camera_reference import _build_axis
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
 from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
-                              optimise_times_of_flight, optimise_times_of_flight_parts)
+                              optimise_times_of_flight)
+from .times_of_flight_parts import optimise_times_of_flight_parts
 
 #: a window that keeps one piece shrinks its first WINDOW_FOCUS legs (receding_windows' focus)
 WINDOW_FOCUS = 3

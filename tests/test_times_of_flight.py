@@ -286,7 +286,7 @@ def test_lockstep_parts_equal_each_part_planned_alone(wind, restart):
     # part's result is the one its own search gets alone (same steps, same answers), and the
     # rounds number the longest part's evaluations, not their sum
     from longtake.planning.min_jerk import MinJerkSolver
-    from longtake.planning.times_of_flight import optimise_times_of_flight_parts
+    from longtake.planning.times_of_flight_parts import optimise_times_of_flight_parts
 
     plan = _zigzag(16, stops={5, 11}, wind=wind)
     vl = clamp_leg_speeds(plan)
@@ -318,7 +318,7 @@ def test_lockstep_parts_equal_each_part_planned_alone(wind, restart):
 
 def test_lockstep_parts_reject_bad_part_boundaries():
     from longtake.planning.flight_plan import PlanError
-    from longtake.planning.times_of_flight import optimise_times_of_flight_parts
+    from longtake.planning.times_of_flight_parts import optimise_times_of_flight_parts
 
     plan = _zigzag(8, stops={4})
     vl = clamp_leg_speeds(plan)
