@@ -12,7 +12,8 @@ QP object sparse) and the new one (the default: dense arrays for problems of at 
 script prints the time per solve (median, mean), the ratio new / old, and the largest
 difference of the knot states (relative to the largest knot state of the solve). Last, the
 end-to-end ``plan_trajectory`` times with the old and the new default, alternating, and the
-flight durations (issue 12's figures: 1338.07 s with N_H = 5, 2274.86 s whole).
+flight durations of both. Times are CPU times of this process (``time.process_time``): the
+machine is shared, and wall times there measure the other jobs as much as this one.
 
 Not a timed test; the figures it prints are recorded in bench/README.md.
 """
@@ -90,12 +91,12 @@ def replay(solvers, calls, **override):
             s = MinJerkSolver(problem, **o)
             times, knots = out[name]
             for c in by_solver.get(i, []):
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 try:
                     knots[c] = s.solve(calls[c][1]).knot_states
                 except MinJerkError:  # infeasible durations: the search of (2) is told so
                     knots[c] = None
-                times[c] = time.perf_counter() - t0
+                times[c] = time.process_time() - t0
     return out
 
 
@@ -113,6 +114,9 @@ def compare(label: str, solvers, calls) -> None:
     print(f"  per solve new: median {1e3 * np.median(tn):.3f} ms, mean {1e3 * np.mean(tn):.3f} ms, "
           f"total {np.sum(tn):.3f} s")
     print(f"  ratio new / old: median {np.median(tn) / np.median(to):.3f}, total {np.sum(tn) / np.sum(to):.3f}")
+    worst = int(np.argmax([0.0 if a is None or b is None else float(np.max(np.abs(a - b)))
+                           for a, b in zip(out["old"][1], out["new"][1])]))
+    print(f"  (the largest difference at solve {worst}, solver {calls[worst][0]})")
     print(f"  largest knot-state difference (relative to max(1, |knot states|)): {diff:.2e}; "
           f"{n_err} solves infeasible (MinJerkError), {mismatch} where old and new disagree on that")
 
@@ -126,9 +130,9 @@ def end_to_end(fp, horizon, repeats: int) -> None:
         for name in (("old", "new") if r % 2 == 0 else ("new", "old")):
             min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = (0, False) if name == "old" else default
             try:
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 res = plan_trajectory(fp, horizon=horizon, camera_min_durations=np.zeros(fp.n_legs))
-                times[name].append(time.perf_counter() - t0)
+                times[name].append(time.process_time() - t0)
             finally:
                 min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = default
             flights[name] = float(np.sum(res.trajectory.durations))
