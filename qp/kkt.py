@@ -257,26 +257,33 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
     W = np.asarray(working, dtype=bool).copy()
     g = np.arange(h.size) if groups is None else np.asarray(groups)
     x = None
+    htol = tol * (1.0 + np.abs(h))
+    dense = banded is None and isinstance(P, np.ndarray) and isinstance(Gd, np.ndarray)
     for _ in range(max_iter):
         idx = np.flatnonzero(W)
         res = None
         if banded is not None:
             res = banded.solve(q, Gd, h, idx, keys=None if keys is None or banded is not factor else keys[idx])
-        if res is None:
+        if res is None and dense:  # kkt_on_active_set's dense branch, without its dispatch
+            z = _dense_kkt(P, q, Gd[idx], h[idx], P.shape[0], idx.size, 1e-10, 3)
+            n_ = P.shape[0]
+            res = (z[:n_], z[n_:]) if z is not None and np.isfinite(z).all() else None
+        elif res is None:
             res = kkt_on_active_set(P, q, Gd, h, idx)
         if res is None:
             break
         x, lam = res
         r = Gd @ x - h
-        viol = r > tol * (1.0 + np.abs(h))
-        neg = lam < -tol * max(1.0, float(np.max(np.abs(lam)))) if lam.size else np.zeros(0, dtype=bool)
-        if not np.any(viol) and not np.any(neg):
+        viol = r > htol
+        neg = lam < -tol * max(1.0, float(np.max(np.abs(lam)))) if lam.size else None
+        any_neg = neg is not None and neg.any()
+        if not any_neg and not viol.any():
             return x, W, True
-        if np.any(neg):
+        if any_neg:
             # drop the most negative multiplier only (dropping several at once, next to
             # dependent rows such as the faces at a polyhedron's vertex, makes the set cycle)
             W[idx[int(np.argmin(lam))]] = False
-        elif np.any(viol):
+        else:
             vi = np.flatnonzero(viol)
             order = vi[np.argsort(-r[vi], kind="stable")]
             _, first = np.unique(g[order], return_index=True)
