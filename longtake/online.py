@@ -21,7 +21,9 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
   ``loop.reference`` becomes the concatenated kept pieces (C2 at every join, each window
   starting from the previous piece's end state exactly), and the heading chain's preview the
   camera reference (``planning.camera_reference.window_reference``) of the kept pieces followed
-  by the newest window's unkept legs. The search is stopped when its next step would overrun
+  by the newest window's unkept legs, joined C2 at the switch to what was published before,
+  which it never changes (``longtake.online_camera.PublishedCamera``: a smooth leg aims at the
+  next leg's start, which the next window moves). The search is stopped when its next step would overrun
   the budget; a window whose cost still exceeds it (its first feasible point of (2) came too
   late) is a deadline miss: its pieces are published when the kept ones end all the same (the
   flight cannot wait, and the reference stays C2) and ``deadline_misses`` counts it: on the
@@ -107,6 +109,7 @@ class OnlinePlanner(Hook):
         self.pending: list = []  # (ready time [s], WindowPlanned) not yet published
         self.result = None  # the HorizonResult once the last window is planned
         self.busy_until = 0.0  # the planner's simulated clock
+        self.camera = None  # the published camera references (online_camera.PublishedCamera)
         self._costs: list[float] = []
         plan = self.plan
         self._gen = receding_windows(plan, self.horizon, clamp_leg_speeds(plan), leg_min_durations(plan), online=True,
@@ -180,6 +183,7 @@ class OnlinePlanner(Hook):
         """Swap the loop's reference for the kept pieces known at ``t``, and the camera preview
         for those followed by ``ev``'s unkept legs."""
         from longtake.flight_setup import heading_reference, poi_rows
+        from longtake.online_camera import PublishedCamera
         from longtake.planning.camera_reference import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
 
@@ -189,8 +193,12 @@ class OnlinePlanner(Hook):
         self.loop.reference = OnlineReference(kept)
         rest = [ev.window.segment(j) for j in range(ev.keep, ev.window.n_segments)]
         preview = PiecewisePolynomial.concatenate(self.pieces[:n_pub] + rest)
-        cam = window_reference(self.plan, preview, 0, None)
-        self.camera = cam
+        ref = window_reference(self.plan, preview, 0, None)
+        if self.camera is None:
+            self.camera = PublishedCamera(ref, self.plan.limits.camera_rate_max)
+        else:  # from t on, C2: what was published before t stands (longtake.online_camera)
+            self.camera.publish(t, ref)
+        cam = self.camera
         t_end = preview.duration + self.planned.scenario.sim.duration_margin_s + 5.0
         if self.chain_hook is not None:
             self.chain_hook.ref_fn = heading_reference(self.planned, self.controller, t_end, camera=cam)
@@ -247,7 +255,18 @@ class OnlinePlanner(Hook):
             "duration_s": dur, "offline_duration_s": offline, "duration_ratio": dur / offline,
             "offline_horizon": self.planned.result.horizon,
             "leg_durations_s": [float(p.duration) for p in self.pieces],
+            "camera_switches": self.camera.report(),
+            "camera_deviation": self.camera_deviation(),
         }
+
+    def camera_deviation(self) -> dict:
+        """The published camera references against Sec. II's rules applied afterwards to the
+        whole flown trajectory (``window_reference`` on every kept piece), on the T_S grid of
+        the flight: per axis RMS and max [deg]."""
+        from longtake.planning.camera_reference import window_reference
+
+        rules = window_reference(self.plan, self.trajectory(), 0, None)
+        return self.camera.deviation(rules, np.arange(int(self.end_s() / self.dt) + 1) * self.dt)
 
 
 def fly_online(loop, planner: OnlinePlanner, margin_s: float, max_s: float):
@@ -276,15 +295,15 @@ def fly_online(loop, planner: OnlinePlanner, margin_s: float, max_s: float):
 
 def online_targets(flight, planner: OnlinePlanner, n_rows: int):
     """The flight's targets (``FlightTargets``) on ``n_rows`` rows of the T_S grid, from the
-    camera reference of the flown (online) trajectory instead of the offline plan's."""
+    camera references the online planner published (``online_camera.PublishedCamera``: C2
+    across the switches; what the heading chain was given) instead of the offline plan's."""
     import dataclasses
 
     from longtake.control.elevation import zero_phase_lowpass
     from longtake.flight_setup import poi_rows
-    from longtake.planning.camera_reference import window_reference
 
     traj = planner.trajectory()  # every leg, unless the flight was cut short (max_duration_s)
-    cam = window_reference(planner.plan, traj, 0, None)
+    cam = planner.camera
     grid = np.arange(n_rows) * planner.dt
     elev = np.asarray(cam.elevation(grid), dtype=float)
     return dataclasses.replace(flight.targets, heading=np.asarray(cam.heading(grid), dtype=float), elevation=elev,

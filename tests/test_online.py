@@ -88,6 +88,17 @@ def test_interrupted_windows_give_a_c2_reference_within_every_limit():
     assert np.allclose(np.asarray(record.ref_position)[rows], traj.evaluate(np.asarray(record.t)[rows]),
                        rtol=0, atol=1e-9)
     assert report["deadline_misses"] == sum(w["cost_s"] > w["budget_s"] for w in inflight)
+    # the camera references published at each window's switch are C2 there (angle, rate and
+    # acceleration of both axes equal on both sides; longtake.online_camera), one switch per
+    # window after the first, and the heading chain's preview is those references
+    cam = planner.camera
+    assert len(cam.splices) == len(report["windows"]) == len(report["camera_switches"]) + 1
+    for before, after in zip(cam.splices[:-1], cam.splices[1:]):
+        tt = np.array([after.t_s])
+        for axis in ("heading", "elevation"):
+            assert np.allclose(before.state(axis, tt), after.state(axis, tt), rtol=0, atol=1e-9), (after.t_s, axis)
+    grid = np.arange(len(record)) * scn.sim.control_dt
+    assert np.allclose(planner.chain_hook.ref_fn(grid), cam.heading_state(grid), rtol=0, atol=1e-12)
 
 
 def test_without_slowdown_the_online_legs_are_the_offline_receding_plan():

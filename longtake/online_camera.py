@@ -1,0 +1,184 @@
+"""The camera reference an online flight publishes (Sec. III-C, with the references of Sec. II).
+
+Each window the online planner publishes (``longtake.online``) brings the camera references of
+the kept pieces followed by its unkept legs (``planning.camera_reference.window_reference``:
+Sec. II's rules on that trajectory). Those rules make a smooth leg depend on the legs after it:
+it aims at the next leg's start (a tangent's angular acceleration there depends on the next
+leg's jerk; where the drone is slow at the knot, the tangent is held at the next leg's first
+well-defined direction), and a chain of smooth legs depends on every duration in it. The next
+window replaces those legs, so the reference of the leg being flown, and of legs already flown,
+changes when it is published: swapped as it is, the heading chain sees its reference jump at
+the switch (up to 6 deg on long_plan at K = 100), and the flight was scored against references
+recomputed afterwards on the flown legs, which the camera was never given (up to 30 deg from
+what it had).
+
+:class:`PublishedCamera` publishes instead, from the switch time t_k on, the new window's
+references plus a correction Delta_k(t), per axis a quintic in t - t_k that starts at the
+difference (angle, rate, angular acceleration) between what was published and the new
+references at t_k and ends at zero, with zero rate and acceleration, at t_k + T_k. So nothing
+before t_k changes (what the heading chain has tracked and previewed up to now stands), the
+published references are C2 at every switch (angle, rate and acceleration continuous), and
+from t_k + T_k on they are the new window's exactly. T_k is the shortest duration of at least
+:data:`BLEND_MIN_S` over which the correction's rate stays within :data:`BLEND_RATE_SHARE` of
+``camera_rate_max`` (its exact maximum, polynomial roots). The flight is scored against these
+published references (``online.online_targets``); ``deviation`` measures how far they are from
+Sec. II's rules applied afterwards to the whole flown trajectory.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from longtake.planning.polynomial import poly_derivative, poly_max_on_interval, polyval, quintic_hermite_matrix
+
+__all__ = ["BLEND_MIN_S", "BLEND_RATE_SHARE", "CameraSplice", "PublishedCamera"]
+
+#: the shortest correction [s]: the heading MPC's preview (N_p T_MPC = 10 x 0.1 s)
+BLEND_MIN_S = 1.0
+#: the correction's rate stays within this share of ``camera_rate_max``
+BLEND_RATE_SHARE = 0.5
+#: the longest correction [s] (an initial rate difference above the share cannot be undone faster)
+BLEND_MAX_S = 30.0
+_AXES = ("heading", "elevation")
+
+
+@dataclass(frozen=True)
+class CameraSplice:
+    """One published window's references from ``t_s`` [s]: ``reference`` (a CameraReference)
+    plus, on [t_s, t_s + blend_s], per axis the correction quintic (coefficients (3, 6): angle,
+    rate, acceleration in t - t_s, lowest order first). ``delta``: per axis the correction's
+    (angle [rad], rate [rad/s], acceleration [rad/s^2]) at t_s."""
+
+    t_s: float
+    reference: object
+    blend_s: float
+    delta: dict
+    coeffs: dict = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.t_s) and self.t_s >= 0 and math.isfinite(self.blend_s) and self.blend_s >= 0):
+            raise ValueError(f"a splice needs t_s >= 0 and blend_s >= 0, got {self.t_s}, {self.blend_s}")
+
+    def state(self, axis: str, t: np.ndarray) -> np.ndarray:
+        """(3, n) angle, rate and acceleration of ``axis`` at times ``t`` (all >= t_s)."""
+        ref = self.reference
+        out = np.asarray(ref.heading_state(t) if axis == "heading" else ref.elevation_state(t), dtype=float).T.copy()
+        if self.blend_s > 0:
+            tau = t - self.t_s
+            m = tau < self.blend_s
+            if np.any(m):
+                out[:, m] += polyval(self.coeffs[axis][:, None, :], tau[m])
+        return out
+
+
+def _correction(delta: tuple[float, float, float], T: float) -> np.ndarray:
+    """(3, 6) the quintic from (angle, rate, acc) ``delta`` to rest at zero over ``T`` [s] and its
+    two derivatives."""
+    c = quintic_hermite_matrix(T) @ np.array([*delta, 0.0, 0.0, 0.0])
+    return np.stack([poly_derivative(c, k) for k in (0, 1, 2)])
+
+
+def _peak_rate(coeffs: np.ndarray, T: float) -> float:
+    """Exact max of the correction's |rate| on [0, T]."""
+    r = coeffs[1]
+    return float(max(poly_max_on_interval(r, T)[0], poly_max_on_interval(-r, T)[0]))
+
+
+class PublishedCamera:
+    """The camera references published so far (see the module docstring): CameraReference's
+    ``heading``, ``elevation``, ``heading_state`` and ``elevation_state`` on the switched
+    references.
+
+    Args:
+        reference: the first window's references (published at t = 0, before take-off).
+        rate_max: the plan's ``camera_rate_max`` [rad/s] (sizes the corrections).
+    """
+
+    def __init__(self, reference, rate_max: float) -> None:
+        if not (math.isfinite(rate_max) and rate_max > 0):
+            raise ValueError(f"rate_max must be > 0, got {rate_max}")
+        self.rate_max = float(rate_max)
+        zero = {a: (0.0, 0.0, 0.0) for a in _AXES}
+        self.splices: list[CameraSplice] = [CameraSplice(0.0, reference, 0.0, zero, {})]
+
+    @property
+    def reference(self):
+        """The newest window's references (what the published ones are from its blend's end on)."""
+        return self.splices[-1].reference
+
+    def publish(self, t: float, reference) -> CameraSplice:
+        """Switch to ``reference`` at ``t`` [s] (not before the last switch), C2 (module docstring)."""
+        t = float(t)
+        if t < self.splices[-1].t_s:
+            raise ValueError(f"a switch at {t} s comes before the last one at {self.splices[-1].t_s} s")
+        tt = np.array([t])
+        delta = {}
+        for axis in _AXES:
+            old = self._state(axis, tt)[:, 0]
+            new = np.asarray(reference.heading_state(tt) if axis == "heading" else reference.elevation_state(tt),
+                             dtype=float).reshape(3)
+            delta[axis] = tuple(float(x) for x in old - new)
+        scale = max(abs(x) for d in delta.values() for x in d)
+        if scale <= 1e-12:
+            sp = CameraSplice(t, reference, 0.0, delta, {})
+        else:
+            r0 = max(abs(d[1]) for d in delta.values())
+            cap = max(BLEND_RATE_SHARE * self.rate_max, r0 * (1.0 + 1e-9))
+            T = BLEND_MIN_S
+            while True:
+                coeffs = {a: _correction(delta[a], T) for a in _AXES}
+                if T >= BLEND_MAX_S or max(_peak_rate(coeffs[a], T) for a in _AXES) <= cap:
+                    break
+                T = min(1.25 * T, BLEND_MAX_S)
+            sp = CameraSplice(t, reference, T, delta, coeffs)
+        self.splices.append(sp)
+        return sp
+
+    # ------------------------------------------------------------------ evaluation
+    def _state(self, axis: str, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        flat = t.reshape(-1)
+        starts = np.array([s.t_s for s in self.splices])
+        # a switch time belongs to the new splice (equal there anyway: C2)
+        idx = np.clip(np.searchsorted(starts, flat, side="right") - 1, 0, len(self.splices) - 1)
+        out = np.empty((3, flat.size))
+        for k in np.unique(idx):
+            m = idx == k
+            out[:, m] = self.splices[int(k)].state(axis, flat[m])
+        return out.reshape((3,) + t.shape)
+
+    def heading_state(self, t) -> np.ndarray:
+        """The MPC reference z = (psi, r, r_dot) of Eq. (3): shape (..., 3)."""
+        return np.moveaxis(self._state("heading", t), 0, -1)
+
+    def elevation_state(self, t) -> np.ndarray:
+        return np.moveaxis(self._state("elevation", t), 0, -1)
+
+    def heading(self, t, derivative: int = 0):
+        out = self._state("heading", t)[derivative]
+        return out[()] if out.ndim == 0 else out
+
+    def elevation(self, t, derivative: int = 0):
+        out = self._state("elevation", t)[derivative]
+        return out[()] if out.ndim == 0 else out
+
+    # ------------------------------------------------------------------ report
+    def report(self) -> list[dict]:
+        """Per switch after the first: its time, the correction at the switch (angle [deg], rate
+        [deg/s] per axis) and its duration [s]."""
+        return [{"t_s": s.t_s, "blend_s": s.blend_s,
+                 "heading_deg": math.degrees(s.delta["heading"][0]),
+                 "heading_rate_deg_s": math.degrees(s.delta["heading"][1]),
+                 "elevation_deg": math.degrees(s.delta["elevation"][0]),
+                 "elevation_rate_deg_s": math.degrees(s.delta["elevation"][1])} for s in self.splices[1:]]
+
+    def deviation(self, reference, t: np.ndarray) -> dict:
+        """RMS and max of the published references minus ``reference`` (Sec. II's rules on the
+        flown trajectory) on the times ``t`` [deg], per axis."""
+        out = {}
+        for axis in _AXES:
+            d = np.degrees(self._state(axis, t)[0] - np.asarray(getattr(reference, axis)(t), dtype=float))
+            out[axis] = {"rms_deg": float(np.sqrt(np.mean(d**2))), "max_deg": float(np.max(np.abs(d)))}
+        return out
