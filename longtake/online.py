@@ -117,18 +117,22 @@ class OnlinePlanner(Hook):
         next(self._gen)
         c0 = self.clock()
         ev = self._gen.send(WindowControl(self.margin_s, None))  # before take-off: no budget
-        self._note(ev, 0.0, None, self.clock() - c0)
+        self._note(ev, 0.0, None, self.clock() - c0, self.margin_s)
         self.pieces.extend(ev.pieces)
         self._publish(ev, 0.0)
         self._finish_if_done()
         self._control = WindowControl
 
-    def _note(self, ev, t_start: float, budget: float | None, compute: float) -> None:
+    def _note(self, ev, t_start: float, budget: float | None, compute: float, requested: float) -> None:
+        """The window's record in ``plan.online.windows``; ``requested``: the first-piece bound
+        sent [s] (``first_piece_bound_s`` is the one it had: the camera rate's where the sent one
+        left no feasible times of flight, ``bound_dropped``)."""
         cost = compute * self.slowdown
         self.windows.append({
             "first_leg": ev.first + 1, "t_start_s": t_start, "compute_s": compute, "cost_s": cost,
             "budget_s": budget, "interrupted": bool(ev.interrupted), "first_piece_s": float(ev.pieces[0].duration),
-            "first_piece_bound_s": ev.first_piece_bound_s,
+            "first_piece_bound_s": ev.first_piece_bound_s, "first_piece_requested_s": float(requested),
+            "bound_dropped": bool(ev.bound_dropped),
             "deadline_miss": budget is not None and cost > budget})
 
     def _finish_if_done(self) -> None:
@@ -159,7 +163,7 @@ class OnlinePlanner(Hook):
 
         ev = self._gen.send(self._control(est + self.margin_s, stop))
         compute = self.clock() - c0
-        self._note(ev, t, budget, compute)
+        self._note(ev, t, budget, compute, est + self.margin_s)
         cost = compute * K
         self._costs.append(cost)
         self.pieces.extend(ev.pieces)
@@ -252,6 +256,7 @@ class OnlinePlanner(Hook):
             "windows": self.windows,
             "deadline_misses": int(sum(w["deadline_miss"] for w in self.windows)),
             "interrupted": int(sum(w["interrupted"] for w in self.windows)),
+            "bound_drops": int(sum(w["bound_dropped"] for w in self.windows)),
             "duration_s": dur, "offline_duration_s": offline, "duration_ratio": dur / offline,
             "offline_horizon": self.planned.result.horizon,
             "leg_durations_s": [float(p.duration) for p in self.pieces],

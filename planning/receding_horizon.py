@@ -146,7 +146,9 @@ class WindowPlanned:
     pieces: those pieces (one-segment PiecewisePolynomials, from the kept state at W_first);
     window: the whole window's trajectory (its legs after the kept ones are a preview);
     compute_s: wall planning time [s]; interrupted: the search was stopped by its budget;
-    first_piece_bound_s: the lower bound its first piece had [s].
+    first_piece_bound_s: the lower bound its first piece had [s]; bound_dropped: the online
+    bound sent (``WindowControl.min_first_s``) left no feasible times of flight, and the window
+    was planned without it (its first piece bounded by the camera rate alone).
     """
 
     first: int
@@ -156,6 +158,7 @@ class WindowPlanned:
     compute_s: float
     interrupted: bool
     first_piece_bound_s: float
+    bound_dropped: bool = False
 
 
 def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
@@ -296,6 +299,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         bounds[i] = lo[i]
         t0 = time.perf_counter()
         cam_fn = camera_for(i)
+        dropped = False
         try:
             try:
                 tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
@@ -308,6 +312,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
                 # corridor; plan without the online bound rather than not at all (the window
                 # record shows the bound it had: its first piece may then be shorter)
                 lo[i] = bounds[i] = cam[i]
+                dropped = True
                 tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
                                           initial=initial, slp_max_legs=slp, camera=cam_fn, stop=ctl.stop,
                                           **problem_options)
@@ -367,7 +372,8 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
             exc.append(float(sol.corridor_excursion_m[j]))
             knots[i + j + 1] = sol.knot_states[j + 1]
             dist[i + j + 1] = sol.autonext_distance_m[j + 1]
-        event = WindowPlanned(i, keep, tuple(pieces[-keep:]), sol.trajectory, times[-1], tof.interrupted, float(lo[i]))
+        event = WindowPlanned(i, keep, tuple(pieces[-keep:]), sol.trajectory, times[-1], tof.interrupted, float(lo[i]),
+                              dropped)
         report(i + keep)
         if i + keep == N:
             yield event  # the last window (what is sent back is not used)

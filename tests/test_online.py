@@ -57,6 +57,21 @@ def _fly_online(slowdown: float, clock):
     return scn, made[0], record, report
 
 
+def _assert_c2_within_limits(plan, traj) -> None:
+    """One piece per leg, C2 at the joins (p, v, a of one piece's end equal the next one's start
+    to 1e-9), within the speed, drag-aware acceleration and jerk bounds by the exact maxima."""
+    assert traj.n_segments == plan.n_legs
+    for k in range(1, traj.n_segments):
+        for d in range(3):
+            left = np.asarray(traj.segment(k - 1).evaluate(float(traj.durations[k - 1]), d))
+            right = np.asarray(traj.segment(k).evaluate(0.0, d))
+            assert np.allclose(left, right, rtol=0, atol=1e-9 * max(1.0, float(np.abs(left).max()))), (k, d)
+    vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
+    assert np.all(vmax <= clamp_leg_speeds(plan) * (1 + 1e-6))
+    assert np.all(amax <= plan.limits.acc_max * (1 + 1e-6))
+    assert np.all(jmax <= plan.limits.jerk_max * (1 + 1e-6))
+
+
 def test_interrupted_windows_give_a_c2_reference_within_every_limit():
     """K = 1000 on a clock of 2 ms per reading: every window after the first runs out of budget
     and returns its first feasible point; the flown trajectory (every kept piece) is C2 at the
@@ -68,18 +83,8 @@ def test_interrupted_windows_give_a_c2_reference_within_every_limit():
     assert len(inflight) >= 2 and all(w["interrupted"] for w in inflight)
     assert report["interrupted"] == len(inflight)
     traj = planner.trajectory()
-    assert traj.n_segments == plan.n_legs
     knots = traj.knots
-    for k in range(1, traj.n_segments):
-        for d in range(3):
-            left = np.asarray(traj.segment(k - 1).evaluate(float(traj.durations[k - 1]), d))
-            right = np.asarray(traj.segment(k).evaluate(0.0, d))
-            assert np.allclose(left, right, rtol=0, atol=1e-9 * max(1.0, float(np.abs(left).max()))), (k, d)
-    vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
-    vl = clamp_leg_speeds(plan)
-    assert np.all(vmax <= vl * (1 + 1e-6))
-    assert np.all(amax <= plan.limits.acc_max * (1 + 1e-6))
-    assert np.all(jmax <= plan.limits.jerk_max * (1 + 1e-6))
+    _assert_c2_within_limits(plan, traj)
     for w in inflight:  # the paper's bound: the first piece lasts at least the cost so far + margin
         assert w["first_piece_s"] >= w["first_piece_bound_s"] * (1 - 1e-9)
     # the loop flew exactly that reference, row by row, to its end (no hold, no jump)
@@ -161,3 +166,44 @@ def test_an_interrupted_search_returns_a_feasible_point_no_shorter_than_the_full
     assert cut.interrupted and not full.interrupted and len(calls) == 1
     assert np.all(cut.ratios <= 1.0) and np.all(cut.durations >= cam[:3] * (1 - 1e-12))
     assert cut.total_s >= full.total_s * (1 - 1e-9) and cut.iterations < full.iterations
+
+
+class _Loop:
+    """What the online planner uses of the flight loop: the reference it swaps."""
+
+    reference = None
+
+
+def test_a_first_piece_bound_that_leaves_no_feasible_window_is_dropped():
+    """example1 at N_H = 2, the window from W1 asked for a first piece of at least 25 s (the mean
+    planning cost so far set to 24.5 s, + the 0.5 s margin): the drone is at 3.9 m/s at W1's
+    validation, and one leg held 25 s from there cannot keep the 2.5 m corridor to W2 (the QP
+    (1) is infeasible from 20 to 30 s). The window is planned without the online bound
+    (``receding_windows``' fallback), so the flight still has a reference: every piece C2 and
+    within the limits, and the window's record says the bound was dropped (25 s asked, the
+    camera rate's 9.07 s had). No flight: the planner is driven window by window, its budget
+    never reached (K = 1e-9)."""
+    from longtake.online import OnlinePlanner
+    from longtake.pipeline import plan_scenario
+    from longtake.scenario import load_scenario
+
+    planned = plan_scenario(load_scenario(EXAMPLE1))
+    plan = planned.scenario.plan
+    cam = leg_min_durations(plan)
+    planner = OnlinePlanner(planned, horizon=2, slowdown=1e-9)
+    planner.reset(_Loop())
+    planner._costs.append(25.0 - planner.margin_s)
+    planner._plan_next(planner._next_start())
+    w = planner.windows[1]
+    assert w["first_leg"] == 2 and w["bound_dropped"]
+    assert w["first_piece_requested_s"] == pytest.approx(25.0)
+    assert w["first_piece_bound_s"] == pytest.approx(cam[1], rel=1e-12)
+    assert cam[1] * (1 - 1e-9) <= w["first_piece_s"] < 20.0
+    while planner.result is None:
+        planner._plan_next(planner._next_start())
+    _assert_c2_within_limits(plan, planner.trajectory())
+    rep = planner.report()
+    for w in rep["windows"]:  # dropped exactly where the bound had is below the one asked for
+        assert w["bound_dropped"] == (w["first_piece_bound_s"] < w["first_piece_requested_s"])
+    assert rep["bound_drops"] == sum(w["bound_dropped"] for w in rep["windows"]) >= 1
+    assert planner.result.first_piece_bounds[1] == pytest.approx(cam[1], rel=1e-12)
