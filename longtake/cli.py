@@ -255,8 +255,9 @@ def _fmt(x, spec: str = ".2f") -> str:
 
 def _print_summary(scn, metrics: dict, out: str) -> None:
     p, f = metrics["plan"], metrics["flight"]
+    off = p.get("offline") if p.get("source") == "online" else p  # run --online: the plan part is the flown one
     rows = [
-        ("plan duration", f"{p['duration_s']:.2f} s", "planned in", f"{p['compute_s'] * 1e3:.0f} ms"),
+        ("plan duration", f"{off['duration_s']:.2f} s", "planned in", f"{off['compute_s'] * 1e3:.0f} ms"),
         ("framing RMS", f"{_fmt(f.get('framing_rms_deg'))} deg", "framing max", f"{_fmt(f.get('framing_max_deg'))} deg"),
         ("framing RMS (POI)", f"{_fmt(f.get('framing_rms_px'), '.1f')} px", "jolt score", f"{_fmt(f.get('jolt_score'), '.1f')} deg/s^3"),
         ("tracking RMS", f"{_fmt(f.get('tracking_rms_m'), '.3f')} m", "real-time factor", f"{_fmt(f.get('real_time_factor'), '.1f')} x"),

@@ -49,7 +49,7 @@ from longtake.errors import LongtakeError
 from longtake.flight import Hook, Step
 
 __all__ = ["DEFAULT_ONLINE_HORIZON", "ONLINE_MARGIN_S", "OnlineReference", "OnlinePlanner", "fly_online",
-           "online_targets", "fly_and_score_online"]
+           "online_targets", "online_planner", "fly_and_score_online"]
 
 DEFAULT_ONLINE_HORIZON = 3  # N_H online where the scenario names none
 ONLINE_MARGIN_S = 0.5  # the margin of the first-piece bound and of the budget [s]
@@ -247,6 +247,20 @@ class OnlinePlanner(Hook):
 
         return PiecewisePolynomial.concatenate(self.pieces)
 
+    def as_planned(self):
+        """The online flight as a plan (``pipeline.PlannedScenario``): the kept pieces (the
+        ``HorizonResult`` of the windows planned in flight, reported leg by leg as a plan is:
+        ``planning.planner.horizon_plan_result``) and the published camera references; None
+        while a window is still unplanned (a flight cut short)."""
+        if self.result is None:
+            return None
+        from longtake.pipeline import PlannedScenario
+        from longtake.planning.planner import horizon_plan_result
+
+        res = horizon_plan_result(self.plan, self.result, compute_s=float(sum(w["compute_s"] for w in self.windows)),
+                                  qp_solves=self.result.qp_solves, horizon=self.horizon)
+        return PlannedScenario(self.planned.scenario, res, self.camera)
+
     def report(self) -> dict:
         """metrics.json's ``plan.online``."""
         offline = float(self.planned.result.duration_s)
@@ -316,16 +330,23 @@ def online_targets(flight, planner: OnlinePlanner, n_rows: int):
                                poi=poi_rows(planner.planned, grid, trajectory=traj))
 
 
-def fly_and_score_online(flight, options):
-    """``run.fly_and_score`` with the online planner in the loop: ``(record, ScoredFlight, failure,
-    plan.online report)``; ``flight.targets`` becomes the online trajectory's (what is scored)."""
+def online_planner(flight, options) -> OnlinePlanner:
+    """The online planner of a run (``RunOptions``) for a built flight: N_H ``--horizon``, else
+    the scenario's; K ``--planner-slowdown``; the flight's heading chain and camera hooks."""
+    horizon = options.horizon if options.horizon is not None else flight.planned.scenario.plan.horizon
+    return OnlinePlanner(flight.planned, horizon, options.planner_slowdown, chain_hook=flight.chain_hook,
+                         camera_hook=flight.camera, controller=flight.options.controller)
+
+
+def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
+    """``run.fly_and_score`` with the online planner in the loop (``planner``, default
+    :func:`online_planner`): ``(record, ScoredFlight, failure, plan.online report)``;
+    ``flight.targets`` becomes the online trajectory's (what is scored)."""
     from longtake.flight_score import score_record
     from longtake.sim.errors import FlightError
 
     scn = flight.planned.scenario
-    horizon = options.horizon if options.horizon is not None else scn.plan.horizon
-    planner = OnlinePlanner(flight.planned, horizon, options.planner_slowdown, chain_hook=flight.chain_hook,
-                            camera_hook=flight.camera, controller=flight.options.controller)
+    planner = planner if planner is not None else online_planner(flight, options)
     loop = flight.loop
     loop.hooks.insert(0, planner)  # first: the hooks after it see the swapped reference and preview
     margin = scn.sim.duration_margin_s

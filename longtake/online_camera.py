@@ -41,6 +41,11 @@ BLEND_MIN_S = 1.0
 BLEND_RATE_SHARE = 0.5
 #: the longest correction [s] (an initial rate difference above the share cannot be undone faster)
 BLEND_MAX_S = 30.0
+#: references closer than this at a switch (angle [rad], rate [rad/s], acceleration [rad/s^2]) are
+#: the same: no correction (a window's references of the kept legs, recomputed, differ by rounding)
+SAME_TOL = 1e-9
+#: the rate the published references' camera rate is sampled at [Hz] (``max_rates``)
+RATE_SAMPLE_HZ = 1000.0
 _AXES = ("heading", "elevation")
 
 
@@ -104,6 +109,20 @@ class PublishedCamera:
         self.splices: list[CameraSplice] = [CameraSplice(0.0, reference, 0.0, zero, {})]
 
     @property
+    def knots(self) -> np.ndarray:
+        """The leg boundaries [s] of the newest window's references (every leg's, once the last
+        window is published)."""
+        return self.reference.knots
+
+    @property
+    def n_legs(self) -> int:
+        return int(len(self.knots) - 1)
+
+    @property
+    def duration(self) -> float:
+        return float(self.knots[-1])
+
+    @property
     def reference(self):
         """The newest window's references (what the published ones are from its blend's end on)."""
         return self.splices[-1].reference
@@ -121,7 +140,7 @@ class PublishedCamera:
                              dtype=float).reshape(3)
             delta[axis] = tuple(float(x) for x in old - new)
         scale = max(abs(x) for d in delta.values() for x in d)
-        if scale <= 1e-12:
+        if scale <= SAME_TOL:
             sp = CameraSplice(t, reference, 0.0, delta, {})
         else:
             r0 = max(abs(d[1]) for d in delta.values())
@@ -163,6 +182,19 @@ class PublishedCamera:
     def elevation(self, t, derivative: int = 0):
         out = self._state("elevation", t)[derivative]
         return out[()] if out.ndim == 0 else out
+
+    def max_rates(self, rate_hz: float = RATE_SAMPLE_HZ) -> np.ndarray:
+        """(N,) per leg (``knots``) the largest camera rate ``max(|psi'|, |theta'|)`` [rad/s],
+        sampled at ``rate_hz`` and at the legs' ends (a correction added to a tangent or POI
+        reference has no exact maximum here; ``camera_rate.max_rates`` is exact on one window's)."""
+        from longtake.planning.camera_reference import camera_rate
+
+        kn = np.asarray(self.knots, dtype=float)
+        out = np.zeros(kn.size - 1)
+        for i in range(out.size):
+            t = np.unique(np.concatenate([np.arange(kn[i], kn[i + 1], 1.0 / rate_hz), [kn[i + 1]]]))
+            out[i] = float(np.max(camera_rate(self._state("heading", t)[1], self._state("elevation", t)[1])))
+        return out
 
     # ------------------------------------------------------------------ report
     def report(self) -> list[dict]:

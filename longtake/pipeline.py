@@ -116,10 +116,13 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
 
 
 def plan_metrics(planned: PlannedScenario) -> dict:
-    """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report)."""
+    """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report). The camera
+    rates are exact on a plan's CameraReference; a camera with its own ``max_rates`` (the
+    references an online flight published, ``longtake.online_camera``) gives them itself."""
     r = planned.result
     lim = planned.scenario.plan.limits
-    cam_rates = np.asarray(max_rates(planned.camera, rate_hz=100.0))
+    own = getattr(planned.camera, "max_rates", None)
+    cam_rates = np.asarray(own() if own is not None else max_rates(planned.camera, rate_hz=100.0))
     vz_max, vz_min = r.trajectory.axis_extrema(1, 2)  # exact vertical speed extrema per leg
     return {
         "duration_s": r.trajectory.duration,

@@ -80,12 +80,14 @@ def _sphere(ax, c, r, **kw) -> None:
     ax.plot_wireframe(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v), **kw)
 
 
-def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
+def plot_plan(path, result, camera, flown: dict | None = None, label: str | None = None, offline=None) -> Path:
     """plan.png: 3-D path with waypoints, autonext balls and corridors; speed, drag-aware
     acceleration and jerk against their limits; heading and elevation references.
 
     ``flown`` (optional): {"t", "position", "cam_heading", "cam_elevation"} from a flight, drawn
-    over the plan.
+    over the plan. ``label``: what the plan is, in the title and the legends (``run --online``:
+    the trajectory flown online); ``offline``: the offline plan's trajectory, drawn thin for
+    comparison (path and speed).
     """
     plt = _pyplot()
     plan, traj = result.plan, result.trajectory
@@ -100,7 +102,10 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
 
     fig = plt.figure(figsize=(14, 9))
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
-    ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned")
+    ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned" if label is None else label)
+    if offline is not None:
+        po = offline.evaluate(offline.sample(min(50.0, PLOT_SAMPLES / max(offline.duration, 1e-3))))
+        ax3.plot(po[:, 0], po[:, 1], po[:, 2], "-", color="0.6", lw=0.8, label="offline plan")
     if flown is not None:
         fp = flown["position"]
         step = max(1, len(fp) // PLOT_SAMPLES)
@@ -127,13 +132,19 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
     ax3.set_xlabel("x east [m]")
     ax3.set_ylabel("y north [m]")
     ax3.set_zlabel("z up [m]")
-    ax3.set_title(f"{plan.name}: {traj.duration:.1f} s, {plan.n_legs} legs"
-                  + ("" if detail else f" (names, balls, corridors drawn up to {DETAIL_MAX_LEGS} legs)"))
+    ax3.set_title(f"{plan.name}" + ("" if label is None else f", {label}") + f": {traj.duration:.1f} s, {plan.n_legs} legs"
+                  + ("" if offline is None else f" (offline plan {offline.duration:.1f} s)")
+                  + ("" if detail else f" (names, balls, corridors drawn up to {DETAIL_MAX_LEGS} legs)"),
+                  fontsize=9 if label else None)
     ax3.legend(loc="upper left", fontsize=7)
 
     knots = traj.knots
     axk = fig.add_subplot(2, 2, 2)
     axk.plot(t, speed, label="|v| [m/s]")
+    if offline is not None:
+        to = np.linspace(0.0, offline.duration, t.size)
+        axk.plot(to, np.linalg.norm(offline.evaluate(to, 1), axis=1), "-", color="0.6", lw=0.8,
+                 label="offline plan |v| [m/s]")
     seg = traj.segment_index(t)
     vlim = np.array([leg.speed_limit for leg in result.legs])[seg]
     axk.plot(t, vlim, "C0:", lw=1, label="clamped speed v~_i")
@@ -148,7 +159,8 @@ def plot_plan(path, result, camera, flown: dict | None = None) -> Path:
 
     for slot, axis in ((3, "heading"), (4, "elevation")):
         ax = fig.add_subplot(2, 2, slot)
-        ax.plot(t, np.degrees(getattr(camera, axis)(t)), label=f"{axis} ref")
+        ax.plot(t, np.degrees(getattr(camera, axis)(t)),
+                label=f"{axis} ref" + ("" if label is None else " (published online)"))
         if flown is not None:
             step = max(1, len(flown["t"]) // PLOT_SAMPLES)
             ax.plot(flown["t"][::step], np.degrees(flown[f"cam_{axis}"][::step]), "--", label=f"camera {axis}")

@@ -3,7 +3,9 @@
 Open it with the Rerun viewer (``rerun flight.rrd``). The entities, world frame ENU (z up), on the
 ``time`` timeline (simulation seconds, the video's clock):
 
-- ``world/plan/trajectory``: the planned path (line strip, 50 Hz samples); ``world/plan/waypoints``
+- ``world/plan/trajectory``: the planned path (line strip, 50 Hz samples; after ``run --online``
+  the trajectory flown online, the kept pieces, labelled so, and ``world/plan/offline`` the
+  offline plan's path, thin); ``world/plan/waypoints``
   (points, named); ``world/plan/corridors`` (one cylinder per leg with a corridor, Sec. III-A);
   ``world/plan/autonext`` (one sphere of the validation radius per autonext waypoint);
   ``world/pois`` (points, named). All static.
@@ -29,13 +31,15 @@ import numpy as np
 
 from longtake.errors import LongtakeError
 
-__all__ = ["RRD_NAME", "write_rerun_recording", "ENTITIES"]
+__all__ = ["RRD_NAME", "write_rerun_recording", "ENTITIES", "ONLINE_ENTITIES"]
 
 RRD_NAME = "flight.rrd"
 #: the entities a recording of a rendered run holds (a headless run: all but world/camera/image)
 ENTITIES = ("world", "world/plan/trajectory", "world/plan/waypoints", "world/plan/corridors", "world/plan/autonext",
             "world/pois", "world/flight/path", "world/drone", "world/drone/body", "world/camera",
             "world/camera/image", "metrics/framing_error_deg", "metrics/camera_jerk_deg_s3", "metrics/speed_m_s")
+#: what a recording of ``run --online`` holds besides (the offline plan's path)
+ONLINE_ENTITIES = ("world/plan/offline",)
 #: Bebop 2 body box [m] (x forward, y left, z up), for the viewer only
 BODY_SIZE_M = (0.33, 0.38, 0.09)
 
@@ -86,16 +90,20 @@ def _corridors(plan):
 
 
 def write_rerun_recording(path: str | os.PathLike, planned, record, scored, targets,
-                          video_path: str | os.PathLike | None = None) -> Path:
+                          video_path: str | os.PathLike | None = None, label: str | None = None,
+                          offline=None) -> Path:
     """Write a run's Rerun recording (module docstring) to ``path``.
 
     Args:
         path: the ``.rrd`` file to write (written beside, then moved into place).
-        planned: the :class:`~longtake.pipeline.PlannedScenario`.
+        planned: the :class:`~longtake.pipeline.PlannedScenario` (after ``run --online``: the
+            trajectory flown online, ``online.OnlinePlanner.as_planned``).
         record: the :class:`~longtake.flight_record.FlightRecord` flown.
         scored: its :class:`~longtake.flight_score.ScoredFlight` (camera track, jolt series).
         targets: its :class:`~longtake.flight_score.FlightTargets` (camera: fovy, size, fps).
         video_path: the onboard mp4, or None (a headless run: no frames).
+        label: the planned path's label (None: "planned").
+        offline: the offline plan's trajectory, logged as ``world/plan/offline`` (or None).
 
     Returns:
         The path written.
@@ -121,7 +129,11 @@ def write_rerun_recording(path: str | os.PathLike, planned, record, scored, targ
         # -- the plan (static)
         ts = traj.sample(50.0)
         rec.log("world/plan/trajectory", rr.LineStrips3D([traj.evaluate(ts)], colors=[[40, 40, 40]], radii=[0.03],
-                                                           labels=["planned"]), static=True)
+                                                           labels=[label or "planned"]), static=True)
+        if offline is not None:
+            rec.log("world/plan/offline", rr.LineStrips3D([offline.evaluate(offline.sample(50.0))],
+                                                          colors=[[150, 150, 150]], radii=[0.015],
+                                                          labels=["offline plan"]), static=True)
         rec.log("world/plan/waypoints", rr.Points3D([w.position for w in plan.waypoints], radii=[0.15],
                                                     labels=[w.name for w in plan.waypoints],
                                                     colors=[[200, 30, 30]]), static=True)

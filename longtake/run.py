@@ -160,10 +160,20 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
     flight = build_flight(planned, flight_options(scn, options, out_dir / "onboard.mp4"))
+    # the plan the outputs show (plan.png, trajectory.json, samples.csv, metrics' plan, flight.rrd):
+    # online, the trajectory flown, i.e. the kept pieces published in flight, and their camera references
+    shown, offline, label = planned, None, None
     if options.online:
-        from longtake.online import fly_and_score_online
+        from longtake.online import fly_and_score_online, online_planner
 
-        record, scored, failure, report = fly_and_score_online(flight, options)
+        planner = online_planner(flight, options)
+        record, scored, failure, report = fly_and_score_online(flight, options, planner)
+        online_plan = planner.as_planned()
+        if online_plan is not None:  # else cut short: the offline plan's outputs stay
+            metrics["plan"] = _write_online_plan(out_dir, online_plan, metrics["plan"])
+            shown, offline = online_plan, planned.result.trajectory
+            label = (f"flown online (K = {options.planner_slowdown:g}, the kept pieces of "
+                     f"{len(report['windows'])} windows)")
         metrics["plan"]["online"] = report
     else:
         record, scored, failure = fly_and_score(flight)
@@ -183,16 +193,30 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
         from longtake.report import plot_flight, plot_plan
 
         plot_flight(out_dir / "flight.png", plot_log)
-        plot_plan(out_dir / "plan.png", planned.result, planned.camera,
+        plot_plan(out_dir / "plan.png", shown.result, shown.camera,
                   flown={"t": record.t, "position": record.position, "cam_heading": tr.heading,
-                         "cam_elevation": tr.elevation})
+                         "cam_elevation": tr.elevation}, label=label, offline=offline)
     write_metrics_json(out_dir / "metrics.json", metrics)
     if options.rerun:
         from longtake.rerun_log import RRD_NAME, write_rerun_recording
 
         video = out_dir / "onboard.mp4" if scored.metrics.get("video") and failure is None else None
-        write_rerun_recording(out_dir / RRD_NAME, planned, record, scored, flight.targets, video_path=video)
+        write_rerun_recording(out_dir / RRD_NAME, shown, record, scored, flight.targets, video_path=video,
+                              label=label, offline=offline)
     from longtake.run_report import write_run_report
 
     write_run_report(out_dir)  # last: built from the files above
     return metrics, planned, plot_log, failure
+
+
+def _write_online_plan(out_dir: Path, online_plan: PlannedScenario, offline_metrics: dict) -> dict:
+    """trajectory.json and samples.csv of the trajectory flown online (over the offline plan's),
+    and metrics.json's ``plan`` for it: ``source: online``, the offline plan's under ``offline``."""
+    from longtake.outputs import iter_plan_samples, write_samples_csv, write_trajectory_json
+    from longtake.budget import SAMPLES_RATE_HZ
+    from longtake.pipeline import plan_metrics
+
+    traj = online_plan.result.trajectory
+    write_trajectory_json(out_dir / "trajectory.json", traj)
+    write_samples_csv(out_dir / "samples.csv", iter_plan_samples(traj, online_plan.camera, SAMPLES_RATE_HZ))
+    return {**plan_metrics(online_plan), "source": "online", "offline": offline_metrics}

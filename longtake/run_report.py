@@ -207,6 +207,16 @@ def _metrics_table(d: dict) -> str:
     return table(["metric", "value", "unit"], rows, left=(0, 2))
 
 
+def _plan_label(plan: dict) -> str:
+    """What the plan part is: "planned", or after ``run --online`` the trajectory flown online
+    (the kept pieces of the windows planned in flight; metrics.json ``plan.source``)."""
+    if plan.get("source") != "online":
+        return "planned"
+    o = plan.get("online") if isinstance(plan.get("online"), dict) else {}
+    return (f"flown online (K = {fmt_value(o.get('slowdown'))}, the kept pieces of {len(o.get('windows') or [])} "
+            f"windows)")
+
+
 def _leg_table(plan: dict) -> str:
     lim = plan.get("limits", {})
     header = ["leg", "to", "type", "time of flight [s]", "active", "max |v| / v~ [m/s]", "max acc / limit [m/s²]",
@@ -258,7 +268,7 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
         sc = {"id": "speed", "title": "speed", "unit": "m/s", "series": [], "limits": []}
         if samples is not None and samples["t"].size:
             ps = np.linalg.norm(np.column_stack([samples["vx"], samples["vy"], samples["vz"]]), axis=1)
-            sc["series"].append(_series(samples["t"], ps, "planned", "#9aa3b2", dash="4 3"))
+            sc["series"].append(_series(samples["t"], ps, _plan_label(plan), "#9aa3b2", dash="4 3"))
         sc["series"].append(_series(t, speed, "flown", "#17803d"))
         sc["steps"] = [{"t0": k["t0"], "t1": k["t1"], "y": float(leg.get("speed_limit"))}
                        for k, leg in zip(knots, plan.get("legs", [])) if leg.get("speed_limit") is not None]
@@ -309,8 +319,10 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
     kind = f"run, controller {fl.get('controller', '?')}" if fl else "plan only"
     parts = [f"<header><h1>{esc(name)} {badge}</h1>",
              f'<p class="desc">{esc(desc)}</p>' if desc else "",
-             f'<div class="meta">{esc(kind)} · planned {fmt_value(plan.get("duration_s"))} s over '
+             f'<div class="meta">{esc(kind)} · {esc(_plan_label(plan))} {fmt_value(plan.get("duration_s"))} s over '
              f'{esc(plan.get("n_legs", len(plan.get("legs", []))))} legs'
+             + (f' (offline plan {fmt_value(plan["offline"].get("duration_s"))} s)'
+                if isinstance(plan.get("offline"), dict) else "")
              + (f' · flown {fmt_value(fl.get("flown_s"))} s' if fl else "") + "</div></header>"]
     if fl and fl.get("error"):
         parts.append(f'<p class="desc" style="color:var(--bad)"><b>flight failed:</b> {esc(fl["error"])}</p>')
@@ -329,9 +341,10 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
                      f'{expect_html if has_video else ""}</div><div>{chart_divs}</div></div>')
     if expect_html and not (charts and has_video):  # beside the video when there is one
         parts.append(expect_html)
-    parts.append("<h2>legs <span class=\"meta\">(shaded: within 1 % of a limit)</span></h2>"
+    parts.append(f"<h2>legs <span class=\"meta\">({esc(_plan_label(plan))}; shaded: within 1 % of a limit)</span></h2>"
                  f'<div class="scroll">{_leg_table(plan)}</div>')
-    cols = [f"<div><h2>plan metrics</h2>{_metrics_table(plan)}</div>"]
+    cols = [f"<div><h2>plan metrics <span class=\"meta\">({esc(_plan_label(plan))})</span></h2>"
+            f"{_metrics_table(plan)}</div>"]
     if fl:
         cols.insert(0, f"<div><h2>flight metrics</h2>{_metrics_table(fl)}</div>")
     parts.append(f'<div class="grid2">{"".join(cols)}</div>')

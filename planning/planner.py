@@ -19,7 +19,7 @@ from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
 from .preprocess import clamp_leg_speeds
 from .receding_horizon import plan_receding_horizon
 
-__all__ = ["LegReport", "PlanResult", "plan_trajectory", "CAMERA_RATE_SLACK"]
+__all__ = ["LegReport", "PlanResult", "plan_trajectory", "horizon_plan_result", "CAMERA_RATE_SLACK"]
 
 CAMERA_RATE_SLACK = 1e-6  # the verified camera rate may exceed camera_rate_max by this fraction (rounding)
 
@@ -150,7 +150,7 @@ def plan_trajectory(
     guesses), the plan is made with the lower bounds and their rounds alone, and the exact check
     decides.
     """
-    from .camera_rate import camera_steps, leg_min_durations, max_rates
+    from .camera_rate import leg_min_durations, max_rates
     from .camera_reference import camera_reference
     from .receding_horizon import leg_label
     from .times_of_flight import TimesOfFlightInfeasible
@@ -217,6 +217,21 @@ def plan_trajectory(
                             "anyway)", leg=k)
         violations.append(f"{leg_label(plan, k)}: {msg}")
     whole = nh is None or N + 1 < int(nh) + 2
+    return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
+                               horizon=None if whole else int(nh), camera_replans=replans,
+                               violations=tuple(violations))
+
+
+def horizon_plan_result(plan: FlightPlan, hr, *, compute_s: float, qp_solves: int, horizon: int | None,
+                        camera_replans: int = 0, violations: tuple[str, ...] = ()) -> PlanResult:
+    """The :class:`PlanResult` of a receding-horizon result ``hr`` (``HorizonResult``: the plan's
+    or, online, the kept pieces of the windows planned in flight): per leg its exact maxima
+    against the limits, and the camera steps of Sec. II's references on its trajectory."""
+    from .camera_rate import camera_steps
+    from .camera_reference import camera_reference
+
+    N = plan.n_legs
+    vl = clamp_leg_speeds(plan)
     traj = hr.trajectory
     vmax, amax, jmax = _segment_maxima(traj, plan.limits.drag, plan.wind)
     legs = []
@@ -231,8 +246,8 @@ def plan_trajectory(
     vp = hr.knot_states[:, 0].copy()
     vp.setflags(write=False)
     return PlanResult(plan=plan, trajectory=traj, legs=tuple(legs), validation_positions=vp,
-                      compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
+                      compute_s=float(compute_s), qp_solves=int(qp_solves),
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
-                      horizon=None if whole else int(nh), camera_replans=replans,
+                      horizon=horizon, camera_replans=camera_replans,
                       violations=tuple(violations), window_compute_s=tuple(hr.window_compute_s),
                       camera_steps=tuple(camera_steps(plan, camera_reference(plan, traj))))

@@ -121,11 +121,13 @@ def test_without_slowdown_the_online_legs_are_the_offline_receding_plan():
 
 
 def test_run_online_writes_plan_online(tmp_path):
-    """``longtake run --online --no-video`` through a subprocess: exit 0, no traceback, and
-    metrics.json's plan.online with one record per window."""
+    """``longtake run --online --no-video --rerun`` through a subprocess: exit 0, no traceback,
+    metrics.json's plan.online with one record per window, and the plan the outputs show is
+    the trajectory flown online, labelled so: metrics.json's plan (the offline plan's under
+    plan.offline), trajectory.json, samples.csv, report.html and flight.rrd's planned path."""
     out = tmp_path / "out"
     p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online", "--no-video",
-                        "--no-progress", "--planner-slowdown", "2", "--out", str(out)],
+                        "--no-progress", "--planner-slowdown", "2", "--rerun", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "Traceback" not in p.stderr
@@ -139,6 +141,29 @@ def test_run_online_writes_plan_online(tmp_path):
     assert o["windows"][0]["budget_s"] is None and all(w["budget_s"] >= 0 for w in o["windows"][1:])
     assert o["deadline_misses"] == sum(w["deadline_miss"] for w in o["windows"])
     assert o["duration_ratio"] == pytest.approx(o["duration_s"] / o["offline_duration_s"])
+    plan = json.loads((out / "metrics.json").read_text())["plan"]
+    assert plan["source"] == "online" and plan["horizon"] == 3
+    assert plan["duration_s"] == pytest.approx(o["duration_s"], rel=1e-12)
+    assert plan["offline"]["duration_s"] == pytest.approx(o["offline_duration_s"], rel=1e-12)
+    assert plan["offline"]["horizon"] is None and "source" not in plan["offline"]
+    assert [leg["duration_s"] for leg in plan["legs"]] == pytest.approx(o["leg_durations_s"], rel=1e-12)
+    segs = json.loads((out / "trajectory.json").read_text())["segments"]
+    assert [sg["duration"] for sg in segs] == pytest.approx(o["leg_durations_s"], rel=1e-12)
+    from longtake.run_report import read_csv_columns
+
+    assert read_csv_columns(out / "samples.csv")["t"][-1] == pytest.approx(o["duration_s"], abs=1e-6)
+    html = (out / "report.html").read_text()
+    assert "flown online (K = 2, the kept pieces of" in html and "offline plan" in html
+    pytest.importorskip("rerun")
+    from rerun.chunk import RrdReader
+
+    labels = {}
+    for chunk in RrdReader(out / "flight.rrd").stream():
+        batch = chunk.to_record_batch()
+        if "LineStrips3D:labels" in batch.schema.names:
+            labels[chunk.entity_path.lstrip("/")] = batch.column("LineStrips3D:labels").to_pylist()[0]
+    assert labels["world/plan/trajectory"][0].startswith("flown online (K = 2")
+    assert labels["world/plan/offline"] == ["offline plan"]
 
 
 def test_run_online_refuses_a_bad_slowdown():
