@@ -57,6 +57,7 @@ from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial import PiecewisePolynomial, poly_derivative
 from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
+from .slp_polish import slp_polish
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
            "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
@@ -71,6 +72,9 @@ FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
 #: a leg held by the camera rate alone may last up to this many times its first guess (others:
 #: ``hi_factor``, 6)
 CAMERA_HI_FACTOR = 60.0
+#: problems of more legs than this look for a feasible point leg by leg first (phase 2a)
+LOCAL_MIN_LEGS = 12
+LOCAL_ROUNDS = 10
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -208,6 +212,31 @@ def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     return np.max(f, axis=1)
 
 
+def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
+    """Phase 2a of the search (a generator, as :func:`_search`): each violated leg moves by the
+    factor its worst ratio asks for under the scaling law, its neighbours growing with it (a
+    short leg whose own growth only widens its loop needs slower neighbours); a leg whose ratio
+    rose as it grew shrinks instead (a slow leg between fast ones: its interior speed bulges more
+    the longer it lasts). At most ``LOCAL_ROUNDS`` evaluations; returns the last point."""
+    direction = np.ones(dt.size)
+    for _ in range(LOCAL_ROUNDS):
+        viol = rmax > 1.0
+        if not np.any(viol):
+            break
+        fv = np.where(viol, np.clip(_leg_factor(r, target), 1.0 + 1e-3, 2.0) ** direction, 1.0)
+        g = np.where(viol & (direction > 0), fv, 1.0)
+        f = fv.copy()
+        f[1:] = np.where(viol[1:], f[1:], np.maximum(f[1:], g[:-1]))
+        f[:-1] = np.where(viol[:-1], f[:-1], np.maximum(f[:-1], g[1:]))
+        new = clip(dt * f)
+        if np.allclose(new, dt, rtol=1e-9):
+            break
+        nsol, nr, nrmax = yield from evaluate(new)
+        direction = np.where(viol & (nrmax > rmax), -direction, direction)
+        dt, sol, r, rmax = new, nsol, nr, nrmax
+    return dt, sol, r, rmax
+
+
 def optimise_times_of_flight(
     problem: MinJerkProblem,
     speed_limits: np.ndarray,
@@ -228,6 +257,7 @@ def optimise_times_of_flight(
     restart_factor: float = 0.0,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic (unless ``stop`` depends on the clock).
 
@@ -249,6 +279,10 @@ def optimise_times_of_flight(
     stop: asked before each further step once a feasible point is found; True interrupts the
     search, which returns its best feasible point so far (``interrupted``; the online planner's
     compute budget, Sec. III-C). The first feasible point is always reached (phases 1-2).
+    focus: phase 3 shrinks only the first ``focus`` legs (None: all). A receding window keeps
+    its first piece only, and its later legs are searched again by the windows that keep them
+    (from this window's durations, the warm start): shrinking them here as well repeats work,
+    which dominated the cost of a window (about 11 of 17 evaluations, bench/README.md).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -258,7 +292,7 @@ def optimise_times_of_flight(
                               camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                               max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
                               hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor,
-                              stop=stop)
+                              stop=stop, focus=focus)
     try:
         request = next(search)
         while True:
@@ -426,6 +460,7 @@ def _search(
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
     for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
@@ -528,7 +563,11 @@ def _search(
             break
         dt = clip(dt * f)
         sol, r, rmax = yield from evaluate(dt)
-    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
+    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag).
+    # A long problem first moves its violated legs alone (phase 2a): a common factor stretches
+    # every leg for the worst one (200 legs: 2.4 times, which phase 3 only partly undid)
+    if S > LOCAL_MIN_LEGS:
+        dt, sol, r, rmax = yield from _local_feasibility(dt, sol, r, rmax, evaluate, clip, target)
     searches = 0
     hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
@@ -566,6 +605,7 @@ def _search(
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
     alpha = np.ones(S)
+    in_focus = np.arange(S) < (S if focus is None else int(focus))
     blocked_by = [set() for _ in range(S)]
     converged = False
     for _ in range(0 if interrupted else max_iter):
@@ -576,13 +616,13 @@ def _search(
         tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
         f = np.clip(_leg_factor(rt, target), 0.8, 1.0)
         step = np.where(~tight, f**alpha, 1.0)
-        movable = step < 1.0 - tol / 2
+        movable = (step < 1.0 - tol / 2) & in_focus
         if not np.any(movable):
             converged = bool(np.all(tight))
             break
         prop = clip(dt * np.where(movable, step, 1.0))
         accepted = False
-        for attempt in range(3):
+        for attempt in range(3 if S <= LOCAL_MIN_LEGS else 5):
             psol, pr_, prmax = yield from evaluate(prop)
             viol = prmax > 1.0
             moved = prop < dt
@@ -601,6 +641,8 @@ def _search(
             if not np.any(prop < dt):
                 break
         if not accepted:
+            if S > LOCAL_MIN_LEGS:
+                continue  # a long problem: the legs near the violations are damped, the others try again
             # the coupling reaches further than the neighbours: damp every leg that moved
             for j in np.flatnonzero(moved):
                 blocked_by[j] |= names
@@ -613,7 +655,7 @@ def _search(
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
     if S <= slp_max_legs and not stopped(rmax):
-        dt, sol, r, J = yield from _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
+        dt, sol, r, J = yield from slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
         if J is not None:
@@ -645,47 +687,3 @@ def _search(
     dt = dt.copy()
     dt.setflags(write=False)
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged and not interrupted, interrupted)
-
-
-def _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
-    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only
-    (a generator, as :func:`_search`: the Jacobian's S points are asked for at once)."""
-    from scipy.optimize import linprog
-
-    S = dt.size
-    rho = 0.2
-    J = None
-    for _ in range(iterations):
-        # forward-difference Jacobian of the (S, NC) ratios w.r.t. log dt_s
-        J = np.zeros((S * NC, S))
-        pts = []
-        for s_ in range(S):
-            d = dt.copy()
-            d[s_] *= np.exp(h)
-            pts.append(d)
-        for s_, (_, rs, _) in enumerate((yield from evaluate_many(pts))):
-            J[:, s_] = (rs - r).reshape(-1) / h
-        rv = r.reshape(-1)
-        rows = rv >= 0.2
-        lb = np.maximum(np.log(lo / dt), -rho)
-        ub = np.minimum(np.log(hi / dt), rho)
-        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.maximum(ub, lb))),
-                      method="highs")
-        if res.status != 0:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-            continue
-        step = res.x
-        if float(dt @ step) > -1e-5 * dt.sum():
-            break  # no first-order decrease left: a KKT point of the linearisation
-        prop = np.minimum(np.maximum(dt * np.exp(step), lo), hi)
-        psol, pr_, prmax = yield from evaluate(prop)
-        if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
-            dt, sol, r = prop, psol, pr_
-            rho = min(rho * 1.5, 0.3)
-        else:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-    return dt, sol, r, J
