@@ -225,14 +225,16 @@ def plan_trajectory(
     whole = nh is None or N + 1 < int(nh) + 2
     return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                                horizon=None if whole else int(nh), camera_replans=replans,
-                               violations=tuple(violations))
+                               violations=tuple(violations), evaluations=evaluations)
 
 
 def horizon_plan_result(plan: FlightPlan, hr, *, compute_s: float, qp_solves: int, horizon: int | None,
-                        camera_replans: int = 0, violations: tuple[str, ...] = ()) -> PlanResult:
+                        camera_replans: int = 0, violations: tuple[str, ...] = (),
+                        evaluations: int | None = None) -> PlanResult:
     """The :class:`PlanResult` of a receding-horizon result ``hr`` (``HorizonResult``: the plan's
     or, online, the kept pieces of the windows planned in flight): per leg its exact maxima
-    against the limits, and the camera steps of Sec. II's references on its trajectory."""
+    against the limits, and the camera steps of Sec. II's references on its trajectory.
+    evaluations: the points of (2) evaluated over every pass (None: ``hr``'s own)."""
     from .camera_rate import camera_steps
     from .camera_reference import camera_reference
 
@@ -256,5 +258,6 @@ def horizon_plan_result(plan: FlightPlan, hr, *, compute_s: float, qp_solves: in
                       corridor_excursion_m=float(np.max(hr.corridor_excursion_m)),
                       horizon=horizon, camera_replans=camera_replans,
                       violations=tuple(violations), window_compute_s=tuple(hr.window_compute_s),
-                      evaluations=int(evaluations), windows=int(hr.windows),
+                      evaluations=int(hr.iterations if evaluations is None else evaluations),
+                      windows=int(hr.windows),
                       camera_steps=tuple(camera_steps(plan, camera_reference(plan, traj))))
