@@ -58,6 +58,20 @@ DENSE_MAX_VARS = 150
 BANDED_QP = True
 
 
+def _infeasible(qp: QPData, err: InfeasibleError) -> MinJerkError:
+    """The user's error for an infeasible QP (1): ``leg`` is the first segment (the problem's
+    0-based index; the callers add their offsets) of the rows that cannot all hold (the row the
+    active-set method could not add and its working set), and the message says how many legs
+    they span."""
+    rows = [r for r in ((err.row,) if err.row is not None else ()) + err.rows if 0 <= r < qp.row_keys.size]
+    segs = np.unique(row_segments(qp.row_keys[np.array(rows, dtype=np.int64)])) if rows else np.zeros(0, dtype=int)
+    span = int(segs[-1] - segs[0]) + 1 if segs.size else 0
+    where = "" if not span else " of this leg" if span == 1 else f" of this leg and the next {span - 1}"
+    return MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints" + where
+                        + " cannot all hold with the fixed waypoints; widen the corridor or the autonext radius, "
+                        "or lower the reference speed", leg=int(segs[0]) if segs.size else None)
+
+
 class _OsqpState:
     """An OSQP workspace and its warm start (one per block solved alone)."""
 
@@ -442,8 +456,7 @@ class MinJerkSolver:
                                                  W0 if W0 is not None else np.zeros(qp.h.size, dtype=bool),
                                                  max_iter=20 * qp.h.size + 100)
             except InfeasibleError as err:
-                raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
-                                   "cannot all hold with the fixed waypoints") from err
+                raise _infeasible(qp, err) from err
             except (QPError, np.linalg.LinAlgError):
                 okd = False
             self.total_active_set += 1
@@ -475,8 +488,7 @@ class MinJerkSolver:
                                           and factor.ok else None,
                                           max_iter=20 * qp.G.shape[0] + 100)
         except InfeasibleError as err:
-            raise MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints "
-                               "cannot all hold with the fixed waypoints") from err
+            raise _infeasible(qp, err) from err
         self.total_active_set += 1
         if not ok:
             raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
@@ -499,7 +511,7 @@ class MinJerkSolver:
             if hit is not None and np.array_equal(hit[0], Tb):
                 sols.append(hit[1])
                 continue
-            so = blk.solve(Tb)
+            so = blk.solve(Tb)  # an infeasible QP is in the first block: only a constrained start can make one
             self._cache[i] = (Tb.copy(), so)
             solves += so.solves
             osqp_calls += so.osqp_calls

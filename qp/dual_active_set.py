@@ -218,7 +218,8 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
                     k = int(np.argmin(ratios))
                     t1 = float(ratios[k])
             if not np.isfinite(t1) and not np.isfinite(t2):
-                raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set")
+                raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set",
+                                      row=p, rows=tuple(active))
             t = min(t1, t2)
             if np.isfinite(t2):
                 x = x + t * z

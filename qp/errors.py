@@ -17,7 +17,16 @@ class ProblemError(QPError):
 
 
 class InfeasibleError(QPError):
-    """The constraints of a quadratic program cannot all hold."""
+    """The constraints of a quadratic program cannot all hold.
+
+    row: the inequality row that could not be added (None: not known); rows: the rows of the
+    working set it conflicts with (the certificate of infeasibility, with ``row``).
+    """
+
+    def __init__(self, message: str = "", *, row: int | None = None, rows: tuple[int, ...] = ()) -> None:
+        super().__init__(message)
+        self.row = None if row is None else int(row)
+        self.rows = tuple(int(r) for r in rows)
 
 
 class SolverError(QPError):

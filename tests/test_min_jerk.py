@@ -354,3 +354,17 @@ def test_the_assembled_qp_as_a_quadratic_program_matches_quadprog():
     x = sol.knot_states.reshape(-1)[qp.free]
     assert np.any(prog.G @ x > prog.h - 1e-9)  # some row binds
     np.testing.assert_allclose(x, ref, rtol=0, atol=1e-8 * (1 + np.abs(ref).max()))
+
+
+def test_an_infeasible_qp_names_the_leg_whose_rows_cannot_hold():
+    # a receding window from a state moving at 10 m/s across a 0.3 m corridor on its first leg:
+    # the corridor's checkpoints cannot hold; the error names that leg (the window's 0-based
+    # index: plan_window adds the window's first leg, and the CLI names it as the user counts it)
+    wps = (Waypoint("W0", [0, 0, 5], "stop"), Waypoint("W1", [10, 0, 5], "lock", speed=3.0),
+           Waypoint("W2", [20, 0, 5], "lock", speed=3.0, corridor=0.3), Waypoint("W3", [30, 0, 5], "stop", speed=3.0))
+    plan = FlightPlan(wps)
+    start = np.array([[10.0, 0, 5], [3.0, 10.0, 0], [0, 10.0, 0]])
+    pr = problem_from_plan(plan, 1, 3, start_state=start)
+    with pytest.raises(MinJerkError, match="infeasible.*of this leg") as err:
+        MinJerkSolver(pr, initial_checkpoints=5).solve(np.array([0.5, 3.0]))
+    assert err.value.leg == 0
