@@ -28,7 +28,9 @@ def ball_polyhedron(n_faces: int) -> tuple[np.ndarray, float]:
     return _ball_normals(n_faces), _inscribed_factor(n_faces)
 
 
+@functools.lru_cache(maxsize=None)
 def _ball_normals(n_faces: int) -> np.ndarray:
+    """The face normals (read-only: made once per face count, every problem's Layout reads them)."""
     dirs = [np.array(v, dtype=float) for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
     by_kind = {1: [], 2: [], 3: []}
     for v in dirs:
@@ -41,7 +43,9 @@ def _ball_normals(n_faces: int) -> np.ndarray:
         normals = by_kind[1] + by_kind[3] + by_kind[2]
     else:
         raise PlanError(f"ball_faces must be 6, 14 or 26, got {n_faces}")
-    return np.array(normals)
+    out = np.array(normals)
+    out.setflags(write=False)
+    return out
 
 
 @functools.lru_cache(maxsize=None)
