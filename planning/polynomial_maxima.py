@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["SCREEN_MIN_ROWS", "batch_poly_max", "bernstein_matrix", "squared_norm_coeffs"]
+__all__ = ["SCREEN_MIN_ROWS", "batch_poly_max", "bernstein_matrix", "kinematic_maxima", "squared_norm_coeffs"]
 
 
 @functools.lru_cache(maxsize=None)
@@ -115,4 +115,107 @@ def squared_norm_coeffs(q: np.ndarray) -> np.ndarray:
     out = np.zeros((S, 2 * K - 1))
     for m in range(K):
         out[:, m : m + K] += np.einsum("sa,sak->sk", q[:, :, m], q)
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _companion_template(n: int) -> np.ndarray:
+    """(n, n) the companion matrix's fixed part: ones below the diagonal (read only)."""
+    C = np.zeros((n, n))
+    if n > 1:
+        C[np.arange(1, n), np.arange(n - 1)] = 1.0
+    C.setflags(write=False)
+    return C
+
+
+def _derivative_roots(d: np.ndarray) -> np.ndarray:
+    """Roots (complex, or real where all are) of each row of ``d`` (R, n + 1), the derivative in
+    scaled time normalised by its largest |coefficient|: the eigenvalues of the companion matrices, a
+    (near) degree drop (|leading| < 1e-12) made a far-away spurious root (the construction of
+    :func:`batch_poly_max`)."""
+    lead = d[:, -1].copy()
+    lead[np.abs(lead) < 1e-12] = 1e-12
+    n = d.shape[1] - 1
+    comp = np.repeat(_companion_template(n)[None], d.shape[0], axis=0)
+    comp[:, :, -1] = -d[:, :-1] / lead[:, None]
+    return np.linalg.eigvals(comp)
+
+
+def _squared_norm(q: np.ndarray) -> np.ndarray:
+    """:func:`squared_norm_coeffs` in fewer array operations, the same sums in the same order
+    (bit for bit): the products ``q_m q_k`` summed over the axes, then each coefficient
+    ``sum_m (q_m . q_{n-m})`` accumulated in m's order, through a skewed view."""
+    R, _, K = q.shape
+    z = np.zeros((R, K, 2 * K))
+    z[:, :, :K] = np.sum(q[:, :, :, None] * q[:, :, None, :], axis=1)
+    return z.reshape(R, 2 * K * K)[:, : K * (2 * K - 1)].reshape(R, K, 2 * K - 1).sum(axis=1)
+
+
+def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, wind: np.ndarray | None = None,
+                     *, screen: bool = True) -> np.ndarray:
+    """(6, S) the exact maxima on each segment of the position polynomials ``coeffs`` (S, 3, K)
+    (lowest order first, local time) over [0, T_s]: ``||v||``, ``||a + drag (v - wind)||``,
+    ``||j||``, ``max v_z``, ``max -v_z`` (each at least 0), and the largest value of ``||v||`` at a
+    critical point strictly inside the segment (0 where it has none), the limits of (2).
+
+    The answers of :func:`batch_poly_max` on :func:`squared_norm_coeffs` of each quantity (and the
+    signed vertical speed), bit for bit, for the whole family at once: one companion eigenvalue
+    call for the two degree-8 squared norms (speed, acceleration), one for the degree-4 ones
+    (jerk; v_z, whose roots also give min v_z), one Horner evaluation of every candidate. A batch
+    of at least ``SCREEN_MIN_ROWS`` rows per family (and ``screen``) goes family by family
+    through :func:`batch_poly_max`, whose Bernstein screen then skips the certified rows.
+    """
+    c = np.asarray(coeffs, dtype=float)
+    T = np.asarray(durations, dtype=float).reshape(-1)
+    S, _, K = c.shape
+    vc = c[:, :, 1:] * np.arange(1, K)
+    ac = drag * vc
+    ac[:, :, : K - 2] += c[:, :, 2:] * (np.arange(2, K) * np.arange(1, K - 1)).astype(float)
+    if wind is not None and drag != 0.0:
+        ac[:, :, 0] -= drag * np.asarray(wind, dtype=float)
+    jc = c[:, :, 3:] * (np.arange(3, K) * np.arange(2, K - 1) * np.arange(1, K - 2)).astype(float)
+    vz = vc[:, 2]
+    out = np.empty((6, S))
+    if screen and 3 * S >= SCREEN_MIN_ROWS:
+        top, _, inner = batch_poly_max(squared_norm_coeffs(vc), T, interior=True)
+        out[0], out[5] = top, inner
+        out[1] = batch_poly_max(squared_norm_coeffs(ac), T)[0]
+        low = batch_poly_max(np.concatenate([squared_norm_coeffs(jc), vz, -vz]), np.tile(T, 3))[0].reshape(3, -1)
+        out[2], out[3:5] = low[0], low[1:]
+        np.sqrt(np.maximum(out[:3], 0.0), out=out[:3])
+        np.maximum(out[3:5], 0.0, out=out[3:5])
+        np.sqrt(np.maximum(out[5], 0.0), out=out[5])
+        return out
+    if K != 6:
+        raise ValueError(f"kinematic_maxima needs quintic segments (6 coefficients), got {K}")
+    ka, kb = 2 * K - 3, K - 1  # coefficients: squared speed and acceleration 9; squared jerk and v_z 5
+    cs = np.zeros((4 * S, ka))
+    cs[: 2 * S] = _squared_norm(np.concatenate([vc, ac]))
+    cs[2 * S : 3 * S, :kb] = _squared_norm(jc)
+    cs[3 * S :, :kb] = vz
+    cs *= np.tile(T[:, None] ** np.arange(ka), (4, 1))
+    d = cs[:, 1:] * np.arange(1, ka)
+    scale = np.max(np.abs(d), axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    d /= scale
+    ra = _derivative_roots(d[: 2 * S])
+    rb = _derivative_roots(d[2 * S :, : kb - 1])
+    sig = np.zeros((4 * S, ka))
+    sig[:, 1] = 1.0
+    np.clip(ra.real, 0.0, 1.0, out=sig[: 2 * S, 2:])
+    np.clip(rb.real, 0.0, 1.0, out=sig[2 * S :, 2:kb])  # the rest: copies of the end 0
+    vals = np.zeros_like(sig)
+    for k in range(ka - 1, -1, -1):
+        vals *= sig
+        vals += cs[:, k : k + 1]
+    top = np.max(vals, axis=1)
+    out[:3] = top[: 3 * S].reshape(3, S)
+    out[3] = top[3 * S :]
+    out[4] = -np.min(vals[3 * S :], axis=1)
+    rv = ra.real[:S]
+    ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(ra.imag[:S]) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
+    out[5] = np.max(np.where(ok, vals[:S, 2:], -np.inf), axis=1)
+    np.sqrt(np.maximum(out[:3], 0.0), out=out[:3])
+    np.maximum(out[3:5], 0.0, out=out[3:5])
+    np.sqrt(np.maximum(out[5], 0.0), out=out[5])
     return out

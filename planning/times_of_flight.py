@@ -55,8 +55,8 @@ import numpy as np
 
 from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
-from .polynomial import PiecewisePolynomial, poly_derivative
-from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
+from .polynomial import PiecewisePolynomial
+from .polynomial_maxima import kinematic_maxima
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
            "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
@@ -129,47 +129,29 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     T_all = traj.durations
     S = T_all.size
     vlim = np.asarray(speed_limits, dtype=float)
-    changed = np.ones(S, dtype=bool)
-    if cache is not None and cache.get("c") is not None and cache["c"].shape == c_all.shape:
-        changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
     prev = None if cache is None else cache.get("m")
-    if prev is not None and prev.shape == (6, S):
+    if prev is not None and prev.shape == (6, S) and cache["c"].shape == c_all.shape:
+        changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
         m = prev.copy()
+        if np.all(changed):
+            m = kinematic_maxima(c_all, T_all, limits.drag, wind)
+        elif np.any(changed):
+            m[:, changed] = kinematic_maxima(c_all[changed], T_all[changed], limits.drag, wind)
     else:
-        m = np.zeros((6, S))
-        changed[:] = True
-    if np.any(changed):
-        c = c_all[changed]
-        T = T_all[changed]
-        vc = poly_derivative(c, 1)[:, :, :-1]
-        ac = poly_derivative(c, 2)[:, :, :-1] + limits.drag * vc  # degree 4: the drag term keeps v's
-        if wind is not None and limits.drag != 0.0:
-            ac = ac.copy()
-            ac[:, :, 0] -= limits.drag * np.asarray(wind, dtype=float)
-        jc = poly_derivative(c, 3)[:, :, :-3]
-        # batched root-finding by degree: the squared speed (degree 8, with its interior
-        # maximum), the squared acceleration, then the squared jerk and the signed vertical
-        # speed (degree 4: companion matrices of 3 x 3, not padded to 7 x 7); rows whose
-        # Bernstein coefficients certify the answer skip the roots (batch_poly_max)
-        top, _, inner = batch_poly_max(squared_norm_coeffs(vc), T, interior=True)
-        m[0, changed] = np.sqrt(np.maximum(top, 0.0))
-        m[5, changed] = np.sqrt(np.maximum(inner, 0.0))
-        m[1, changed] = np.sqrt(np.maximum(batch_poly_max(squared_norm_coeffs(ac), T)[0], 0.0))
-        vz = vc[:, 2]
-        low = batch_poly_max(np.concatenate([squared_norm_coeffs(jc), vz, -vz]), np.tile(T, 3))[0].reshape(3, -1)
-        m[2, changed] = np.sqrt(np.maximum(low[0], 0.0))
-        m[3:5, changed] = np.maximum(low[1:], 0.0)
+        # the exact maxima (speed, its interior critical values, drag-aware acceleration, jerk,
+        # signed vertical speed): every family's roots at once (kinematic_maxima)
+        m = kinematic_maxima(c_all, T_all, limits.drag, wind)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
-    vmax, amax, jmax, upmax, downmax, vin = m
     ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
-    junction = np.zeros(S)
+    r = np.empty((S, 6))
+    r[:, 0] = m[0] / vlim
+    r[:, 1] = 0.0
     if S > 1:
-        junction[1:] = np.maximum(junction[1:], ks[1:-1] / vlim[:-1])  # start of s vs. leg s-1
-        junction[:-1] = np.maximum(junction[:-1], ks[1:-1] / vlim[1:])  # end of s vs. leg s+1
-    r = np.stack([vmax / vlim, junction, amax / limits.acc_max, jmax / limits.jerk_max,
-                  upmax / limits.climb_max, downmax / limits.descent_max], axis=1)
-    return (r, vin / vlim) if interior else r
+        r[1:, 1] = ks[1:-1] / vlim[:-1]  # start of s vs. leg s-1
+        r[:-1, 1] = np.maximum(r[:-1, 1], ks[1:-1] / vlim[1:])  # end of s vs. leg s+1
+    r[:, 2:] = (m[1:5] / np.array([limits.acc_max, limits.jerk_max, limits.climb_max, limits.descent_max])[:, None]).T
+    return (r, m[5] / vlim) if interior else r
 
 
 def with_camera(ratios: np.ndarray, camera, solution: MinJerkSolution) -> np.ndarray:
