@@ -42,7 +42,7 @@ import numpy as np
 from longtake.angles import wrap_angle as _wrap_pi  # the one angle wrapping
 
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
-from .polynomial import PiecewisePolynomial, poly_derivative, poly_max_on_interval, quintic_hermite_matrix
+from .polynomial import PiecewisePolynomial, poly_derivative, quintic_hermite_matrix
 from .polynomial import polyval as _polyval  # the one Horner evaluation
 
 __all__ = [
@@ -107,9 +107,27 @@ class _Poly:
         T = t1 - t0
         # re-centre the rate polynomial on t0 so the interval is [0, T]
         shifted = _shift_poly(r, t0 - self.origin)
-        hi = poly_max_on_interval(shifted, T)[0]
-        lo = -poly_max_on_interval(-shifted, T)[0]
+        hi, lo = _max_min_on_interval(shifted, T)
         return float(max(abs(hi), abs(lo)))
+
+
+def _max_min_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, float]:
+    """(max, min) of a polynomial on [0, duration]: ``poly_max_on_interval`` of ``coeffs`` and
+    of ``-coeffs`` (whose candidates are the same points), value for value, one root-finding."""
+    c = _ptrim(np.asarray(coeffs, dtype=float))
+    if c.size == 0 or (c.size == 1 and c[0] == 0):
+        return 0.0, 0.0
+    cands = [0.0, float(duration)]
+    if c.size > 2:
+        d = _ptrim(poly_derivative(c)[: c.size - 1])
+        if d.size > 1:
+            scale = np.max(np.abs(d))
+            if scale > 0:
+                r = np.roots(d[::-1] / scale)
+                r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
+                cands.extend(float(x) for x in r if 0.0 < x < duration)
+    vals = _polyval(c, np.asarray(cands))
+    return float(np.max(vals)), float(np.min(vals))
 
 
 def _shift_poly(c: np.ndarray, a: float) -> np.ndarray:
@@ -151,6 +169,49 @@ def _atan2_derivs(x, y):
     return f, f1, f2
 
 
+def _ptrim(c: np.ndarray) -> np.ndarray:
+    """``c`` without its trailing zero coefficients (at least one kept), as numpy.polynomial trims."""
+    if c.size == 0 or c[-1] != 0:
+        return c
+    nz = np.flatnonzero(c)
+    return c[: nz[-1] + 1] if nz.size else c[:1]
+
+
+def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``numpy.polynomial.polynomial.polymul`` of float arrays, value for value, without its checks."""
+    return _ptrim(np.convolve(_ptrim(a), _ptrim(b)))
+
+
+def _padd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``polyadd`` (``polysub`` with ``-b``: x - y is x + (-y) in floating point), value for value."""
+    a, b = _ptrim(a), _ptrim(b)
+    if a.size < b.size:
+        a, b = b, a
+    out = a.copy()
+    out[: b.size] += b
+    return _ptrim(out)
+
+
+def _pder(c: np.ndarray) -> np.ndarray:
+    """``polyder`` (a constant's derivative: [0])."""
+    return c[1:] * np.arange(1, c.size) if c.size > 1 else np.zeros(1)
+
+
+def _newton_polish(w_high: list, dw_high: list, x: float, steps: int = 4) -> float:
+    """``steps`` Newton steps on the polynomial of coefficients ``w_high`` (highest first; its
+    derivative's ``dw_high``) from ``x``, a step skipped where the derivative is below 1e-300."""
+    for _ in range(steps):
+        den = dw_high[0] + x * 0
+        for c in dw_high[1:]:
+            den = c + den * x
+        if abs(den) > 1e-300:
+            w = w_high[0] + x * 0
+            for c in w_high[1:]:
+                w = c + w * x
+            x = x - w / den
+    return x
+
+
 def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
     """Local times in [0, T] where the rate of the direction angle of ``u0(tau)`` (3, K) can
     have an extremum: the real parts of the roots of the rate's derivative numerator (and of
@@ -162,26 +223,21 @@ def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
     (theta'^2)' is proportional to M (2 M' F H - M (2 F' H + F H')): the second factor's roots.
     Computed in the scaled time sigma = tau / T, whose power basis stays well conditioned.
     """
-    P = np.polynomial.polynomial
     sc = T ** np.arange(u0.shape[1])
     x0, y0, z0 = (np.asarray(u0[k], dtype=float) * sc for k in range(3))
-    x1, y1, z1 = (P.polyder(c) if c.size > 1 else np.zeros(1) for c in (x0, y0, z0))
-
-    def d(c):
-        return P.polyder(c) if c.size > 1 else np.zeros(1)
-
+    x1, y1, z1 = (_pder(c) for c in (x0, y0, z0))
     if axis == "heading":
-        N = P.polysub(P.polymul(x0, y1), P.polymul(y0, x1))
-        Dn = P.polyadd(P.polymul(x0, x0), P.polymul(y0, y0))
-        W = P.polysub(P.polymul(d(N), Dn), P.polymul(N, d(Dn)))
+        N = _padd(_pmul(x0, y1), -_pmul(y0, x1))
+        Dn = _padd(_pmul(x0, x0), _pmul(y0, y0))
+        W = _padd(_pmul(_pder(N), Dn), -_pmul(N, _pder(Dn)))
     else:
-        H = P.polyadd(P.polymul(x0, x0), P.polymul(y0, y0))
-        F = P.polyadd(H, P.polymul(z0, z0))
-        G = P.polyadd(P.polymul(x0, x1), P.polymul(y0, y1))
-        M = P.polysub(P.polymul(z1, H), P.polymul(z0, G))
-        W = P.polysub(2.0 * P.polymul(P.polymul(d(M), F), H),
-                      P.polymul(M, P.polyadd(2.0 * P.polymul(d(F), H), P.polymul(F, d(H)))))
-    W = np.trim_zeros(np.asarray(W, dtype=float), "b")
+        H = _padd(_pmul(x0, x0), _pmul(y0, y0))
+        F = _padd(H, _pmul(z0, z0))
+        G = _padd(_pmul(x0, x1), _pmul(y0, y1))
+        M = _padd(_pmul(z1, H), -_pmul(z0, G))
+        W = _padd(2.0 * _pmul(_pmul(_pder(M), F), H),
+                  -_pmul(M, _padd(2.0 * _pmul(_pder(F), H), _pmul(F, _pder(H)))))
+    W = _ptrim(np.asarray(W, dtype=float))  # an all-zero W: [0], no roots below
     if W.size < 2:
         return np.zeros(0)
     scale = np.max(np.abs(W))
@@ -198,12 +254,10 @@ def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
     # 1e-4 in sigma (measured: a rate maximum missed by 6.7e-6 of itself on an AMD EPYC's LAPACK),
     # so each root is polished by Newton steps on W; both points stay candidates (each is a
     # real point, evaluated exactly by the caller: a bad step can only add a lower candidate)
-    dW = P.polyder(W)
-    x = r.copy()
-    for _ in range(4):
-        den = P.polyval(x, dW)
-        ok = np.abs(den) > 1e-300
-        x = np.where(ok, x - P.polyval(x, W) / np.where(ok, den, 1.0), x)
+    # (Horner's steps of numpy's polyval in Python floats: the same IEEE operations, so the same
+    # values, without an array operation per coefficient for the few roots there are)
+    x = [_newton_polish(W[::-1].tolist(), _pder(W)[::-1].tolist(), xi) for xi in r.tolist()]
+    x = np.array(x, dtype=float)
     r = np.concatenate([r, x[np.isfinite(x)]])
     r = r[(r > 0.0) & (r < 1.0)]
     return r * T
@@ -281,7 +335,7 @@ class _Direction:
         """The unwrapped angle on a fine grid (built on first evaluation: rates need none)."""
         n = int(min(20000, max(64, math.ceil(self.T / 0.01)))) + 1
         self._grid = np.linspace(0.0, self.T, n)
-        g = np.unwrap(self._held(self._grid)[0])
+        g = np.unwrap(self._held_angle(self._grid))
         self._shift = TWO_PI * round((self._prev_value - g[0]) / TWO_PI)
         self._grid_values = g + self._shift
 
@@ -292,8 +346,8 @@ class _Direction:
     def _low_intervals(self, q: np.ndarray, thr2: float) -> list[tuple[float, float]]:
         """Intervals of [0, T] where the polynomial ``q`` (lowest first) is below ``thr2``."""
         T = self.T
-        c = np.trim_zeros(np.asarray(q, dtype=float).copy(), "b")
-        if c.size == 0:
+        c = _ptrim(np.asarray(q, dtype=float)).copy()
+        if not np.any(c):
             return [(0.0, T)]
         c[0] -= thr2
         pts = [0.0, T]
@@ -327,6 +381,19 @@ class _Direction:
         h1 = np.where(ok, np.sum(xy0 * xy1, axis=-1) / hs, 0.0)
         h2 = np.where(ok, (np.sum(xy1 * xy1, axis=-1) + np.sum(xy0 * xy2, axis=-1)) / hs - h1 * h1 / hs, 0.0)
         return _atan2_derivs((h, h1, h2), (u[0][..., 2], u[1][..., 2], u[2][..., 2]))
+
+    def _held_angle(self, tau: np.ndarray) -> np.ndarray:
+        """The first output of :meth:`_held` alone (the same values; no rates)."""
+        u0 = _polyval(self._u[0], tau[..., None])
+        if self.axis == "heading":
+            f = np.array(np.arctan2(u0[..., 1], u0[..., 0]), dtype=float)
+        else:
+            f = np.array(self._raw(tau)[0], dtype=float)
+        for a, b, bridge in self._bridges:
+            m = (tau >= a) & (tau <= b)
+            if np.any(m):
+                f[m] = bridge.eval(tau[m], 0)
+        return f
 
     def _held(self, tau: np.ndarray):
         f, f1, f2 = (np.array(x, dtype=float) for x in self._raw(tau))

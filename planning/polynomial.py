@@ -50,9 +50,13 @@ def poly_derivative(coeffs: np.ndarray, order: int = 1) -> np.ndarray:
 def polyval(coeffs: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Horner evaluation; ``coeffs`` (..., K) lowest first, ``tau`` broadcastable to (...)."""
     c = np.asarray(coeffs, dtype=float)
-    out = np.zeros(np.broadcast(c[..., 0], tau).shape)
-    for n in range(c.shape[-1] - 1, -1, -1):
-        out = out * tau + c[..., n]
+    K = c.shape[-1]
+    if K == 0:
+        return np.zeros(np.broadcast(c[..., 0], tau).shape)
+    out = tau * 0.0 + c[..., K - 1]  # the first step from 0, as 0 * tau + c
+    for n in range(K - 2, -1, -1):
+        out = out * tau
+        out += c[..., n]
     return out
 
 

@@ -1,0 +1,277 @@
+"""The exact constraint ratios of (2) against a baseline tree, in one process (issue 12, part 4).
+
+Run: ``.venv/bin/python bench/bench_ratios.py [--baseline REF] [--rounds 3] [--quick]``.
+
+The baseline is the ``planning`` package of the git revision ``REF`` (default: 9d0612d, the
+tree before this work), extracted from git into a temporary folder and imported beside the
+current one as ``longtake.planning_baseline`` (the rest of ``longtake`` is shared); plans and
+trajectories are rebuilt in its classes. Nothing of the old code is kept in the package.
+
+1. ``constraint_ratios``: every call the receding-horizon planner makes on bench_planning's
+   ``random_plan(200, seed=0, mixed=False)`` (all lock, N_H = 5) is recorded during one run
+   of the current planner, then replayed through the baseline's and the current function
+   (each with its own per-window caches, in the recorded order), alternating rounds; per-call
+   median and mean, and the largest relative difference of the ratios.
+2. The camera-rate constraint (``camera_rate.camera_ratio_function``'s evaluations): every
+   evaluation of the planner on the shipped scenarios (``long_plan``: N = 55, N_H = 5) and on
+   ``tests/test_camera_rate.random_camera_plan`` seeds 0-5 (12 legs, every camera mode),
+   recorded and replayed the same way.
+3. End to end: ``plan_trajectory`` on the lock-200 plan (N_H = 5 and whole) and on
+   ``long_plan``, baseline and current alternately: wall time and flight duration.
+
+BLAS threads are set to 1 before numpy loads. On a shared machine report the load average
+(printed) with the figures: absolute times are inflated, the ratios are within one process.
+"""
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+             "VECLIB_MAXIMUM_THREADS", "BLIS_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import enum  # noqa: E402
+import importlib  # noqa: E402
+import io  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tarfile  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import types  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from bench_planning import random_plan  # noqa: E402
+from test_camera_rate import random_camera_plan  # noqa: E402
+
+from longtake.planning import camera_rate, receding_horizon  # noqa: E402
+from longtake.planning import times_of_flight as tof  # noqa: E402
+from longtake.planning.planner import plan_trajectory  # noqa: E402
+from longtake.scenario import load_scenario  # noqa: E402
+
+BASELINE = "9d0612d"  # main before issue 12 part 4's speed-ups of the ratios
+
+
+def baseline_package(ref: str):
+    """The ``planning`` package of git revision ``ref``, imported as ``longtake.planning_baseline``."""
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "planning"], capture_output=True,
+                          check=True).stdout
+    tmp = Path(tempfile.mkdtemp(prefix="longtake_baseline_"))
+    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+        tar.extractall(tmp, filter="data")
+    (tmp / "planning").rename(tmp / "planning_baseline")
+    import longtake
+
+    longtake.__path__.append(str(tmp))  # a subpackage of longtake: its ``..errors`` imports resolve
+    pkg = importlib.import_module("longtake.planning_baseline")
+    for name in ("camera_rate", "planner", "times_of_flight", "polynomial", "flight_plan"):
+        importlib.import_module(f"longtake.planning_baseline.{name}")
+    return pkg
+
+
+def to_baseline(obj, pkg):
+    """``obj`` (plans, trajectories, limits: frozen dataclasses and enums of longtake.planning)
+    rebuilt in the baseline package's classes, field by field."""
+    cls = type(obj)
+    if cls.__module__.startswith("longtake.planning."):
+        mod = sys.modules[pkg.__name__ + cls.__module__[len("longtake.planning"):]]
+        base_cls = getattr(mod, cls.__name__)
+        if isinstance(obj, enum.Enum):
+            return base_cls(obj.value)
+        kw = {f.name: to_baseline(getattr(obj, f.name), pkg) for f in dataclasses.fields(obj) if f.init}
+        return base_cls(**kw)
+    if isinstance(obj, tuple):
+        return tuple(to_baseline(x, pkg) for x in obj)
+    if isinstance(obj, list):
+        return [to_baseline(x, pkg) for x in obj]
+    if isinstance(obj, dict):
+        return {k: to_baseline(v, pkg) for k, v in obj.items()}
+    return obj
+
+
+def _stats(times: list[float]) -> tuple[float, float]:
+    a = np.asarray(times)
+    return float(np.median(a)), float(np.mean(a))
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = np.maximum(np.abs(a), np.abs(b))
+    d = np.abs(a - b)
+    return float(np.max(np.where(scale > 0, d / np.where(scale > 0, scale, 1.0), 0.0))) if a.size else 0.0
+
+
+# ------------------------------------------------------------------ 1. constraint_ratios
+def record_ratio_calls(fp) -> list:
+    """(solution, speed limits, limits, wind, cache key, interior) of every constraint_ratios call
+    the planner makes on ``fp`` (N_H = 5)."""
+    calls, keys = [], {}
+    orig = tof.constraint_ratios
+
+    def wrapped(solution, speed_limits, limits, wind=None, *, cache=None, interior=False):
+        key = None if cache is None else keys.setdefault(id(cache), len(keys))
+        calls.append((solution, np.array(speed_limits, dtype=float), limits, wind, key, interior))
+        return orig(solution, speed_limits, limits, wind, cache=cache, interior=interior)
+
+    tof.constraint_ratios = wrapped
+    try:
+        plan_trajectory(fp, horizon=5, camera_min_durations=np.zeros(fp.n_legs))
+    finally:
+        tof.constraint_ratios = orig
+    return calls
+
+
+def replay_ratios(fn, calls: list) -> tuple[list[float], list]:
+    caches: dict = {}
+    times, outs = [], []
+    for sol, vlim, limits, wind, key, interior in calls:
+        cache = None if key is None else caches.setdefault(key, {})
+        t0 = time.perf_counter()
+        out = fn(sol, vlim, limits, wind, cache=cache, interior=interior)
+        times.append(time.perf_counter() - t0)
+        outs.append(out)
+    return times, outs
+
+
+def bench_constraint_ratios(base, rounds: int) -> None:
+    fp = random_plan(200, seed=0, mixed=False, name="lock200")
+    calls = record_ratio_calls(fp)
+    blim = to_baseline(fp.limits, base)
+    bcalls = [(types.SimpleNamespace(trajectory=to_baseline(s.trajectory, base), knot_states=s.knot_states), v,
+               blim, w, k, i) for s, v, _, w, k, i in calls]
+    old_t, new_t = [], []
+    for _ in range(rounds):
+        t, old_out = replay_ratios(base.times_of_flight.constraint_ratios, bcalls)
+        old_t.extend(t)
+        t, new_out = replay_ratios(tof.constraint_ratios, calls)
+        new_t.extend(t)
+    worst = max(max(_rel(a[0], b[0]), _rel(a[1], b[1])) for a, b in zip(old_out, new_out))
+    same = sum(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) for a, b in zip(old_out, new_out))
+    (om, oa), (nm, na) = _stats(old_t), _stats(new_t)
+    S = np.array([c[0].trajectory.n_segments for c in calls])
+    print(f"1. constraint_ratios, lock200 N_H=5: {len(calls)} calls (segments per call {S.min()}-{S.max()}, "
+          f"median {int(np.median(S))}), {rounds} rounds alternating")
+    print(f"   baseline median {om * 1e6:.0f} us, mean {oa * 1e6:.0f} us; current median {nm * 1e6:.0f} us, "
+          f"mean {na * 1e6:.0f} us; new/old median {nm / om:.3f}, mean {na / oa:.3f}")
+    print(f"   largest relative difference of the ratios {worst:.3g}; bit for bit equal in {same} of {len(calls)} calls")
+
+
+# ------------------------------------------------------------------ 2. the camera-rate constraint
+def camera_plans() -> dict:
+    plans = {p.stem: load_scenario(p).plan for p in sorted((ROOT / "scenarios").glob("*.yaml"))}
+    for s in range(6):
+        plans[f"random_camera_plan({s}, 12)"] = random_camera_plan(s, n_legs=12)
+    return plans
+
+
+def record_camera_calls(plans: dict) -> list:
+    calls = []
+    orig = receding_horizon.camera_ratio_function
+    name = None
+
+    def wrapped(plan, first=0, starts=None, prefixes=None):
+        f = orig(plan, first, starts, prefixes)
+
+        def g(solution):
+            calls.append((name, first, starts, prefixes, solution.trajectory))
+            return f(solution)
+        return g
+
+    receding_horizon.camera_ratio_function = wrapped
+    try:
+        for name, plan in plans.items():
+            plan_trajectory(plan)
+    finally:
+        receding_horizon.camera_ratio_function = orig
+    return calls
+
+
+def replay_camera(module, plans: dict, calls: list, convert) -> tuple[list[float], list]:
+    times, outs = [], []
+    for name, first, starts, prefixes, traj in calls:
+        sol = types.SimpleNamespace(trajectory=convert(traj))
+        t0 = time.perf_counter()
+        out = module.camera_ratio_function(plans[name], first, starts, prefixes)(sol)
+        times.append(time.perf_counter() - t0)
+        outs.append(out)
+    return times, outs
+
+
+def bench_camera(base, rounds: int) -> None:
+    plans = camera_plans()
+    calls = record_camera_calls(plans)
+    bplans = {k: to_baseline(p, base) for k, p in plans.items()}
+    old_t, new_t = [], []
+    for _ in range(rounds):
+        t, old_out = replay_camera(base.camera_rate, bplans, calls, lambda tr: to_baseline(tr, base))
+        old_t.extend(t)
+        t, new_out = replay_camera(camera_rate, plans, calls, lambda tr: tr)
+        new_t.extend(t)
+    worst = max(_rel(a, b) for a, b in zip(old_out, new_out))
+    same = sum(np.array_equal(a, b) for a, b in zip(old_out, new_out))
+    (om, oa), (nm, na) = _stats(old_t), _stats(new_t)
+    per_plan = {}
+    for c in calls:
+        per_plan[c[0]] = per_plan.get(c[0], 0) + 1
+    print(f"2. camera-rate constraint: {len(calls)} evaluations ({', '.join(f'{k} {v}' for k, v in per_plan.items())}), "
+          f"{rounds} rounds alternating")
+    print(f"   baseline median {om * 1e3:.2f} ms, mean {oa * 1e3:.2f} ms; current median {nm * 1e3:.2f} ms, "
+          f"mean {na * 1e3:.2f} ms; new/old median {nm / om:.3f}, mean {na / oa:.3f}")
+    print(f"   largest relative difference {worst:.3g}; bit for bit equal in {same} of {len(calls)} evaluations")
+
+
+# ------------------------------------------------------------------ 3. end to end
+def bench_end_to_end(base, rounds: int, quick: bool) -> None:
+    fp = random_plan(200, seed=0, mixed=False, name="lock200")
+    cases = [("lock200 N_H=5", fp, {"horizon": 5, "camera_min_durations": np.zeros(200)}),
+             ("lock200 whole", fp, {"horizon": None, "camera_min_durations": np.zeros(200)})]
+    if not quick:
+        cases.append(("long_plan (N_H=5)", load_scenario(ROOT / "scenarios" / "long_plan.yaml").plan, {}))
+    print("3. plan_trajectory end to end, baseline and current alternately:")
+    for label, plan, kw in cases:
+        bplan = to_baseline(plan, base)
+        ts = {"baseline": [], "current": []}
+        dur = {}
+        for _ in range(rounds):
+            for which, fn, p in (("baseline", base.planner.plan_trajectory, bplan), ("current", plan_trajectory, plan)):
+                t0 = time.perf_counter()
+                r = fn(p, **kw)
+                ts[which].append(time.perf_counter() - t0)
+                dur[which] = r.duration_s
+        ob, nb = min(ts["baseline"]), min(ts["current"])
+        print(f"   {label}: baseline {ob:.2f} s, current {nb:.2f} s (best of {rounds}), new/old {nb / ob:.3f}; "
+              f"flight {dur['baseline']:.2f} s -> {dur['current']:.2f} s"
+              + ("" if dur["baseline"] == dur["current"] else f" (differs by {dur['current'] - dur['baseline']:.3g} s)"))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--baseline", default=BASELINE, help="git revision of the baseline planning package")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="one round, no long_plan end to end")
+    ap.add_argument("--only", default="ratios,camera,e2e")
+    a = ap.parse_args(argv)
+    rounds = 1 if a.quick else a.rounds
+    base = baseline_package(a.baseline)
+    print(f"baseline {a.baseline}; load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
+    only = set(a.only.split(","))
+    if "ratios" in only:
+        bench_constraint_ratios(base, rounds)
+    if "camera" in only:
+        bench_camera(base, rounds)
+    if "e2e" in only:
+        bench_end_to_end(base, rounds, a.quick)
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
