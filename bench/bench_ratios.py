@@ -10,12 +10,13 @@ trajectories are rebuilt in its classes. Nothing of the old code is kept in the 
 1. ``constraint_ratios``: every call the receding-horizon planner makes on bench_planning's
    ``random_plan(200, seed=0, mixed=False)`` (all lock, N_H = 5) is recorded during one run
    of the current planner, then replayed through the baseline's and the current function
-   (each with its own per-window caches, in the recorded order), alternating rounds; per-call
-   median and mean, and the largest relative difference of the ratios.
+   (each with its own per-window caches, in the recorded order), interleaved call by call (the
+   order swapped every call, so that both see the same load); per-call median and mean, and
+   the largest relative difference of the ratios.
 2. The camera-rate constraint (``camera_rate.camera_ratio_function``'s evaluations): every
    evaluation of the planner on the shipped scenarios (``long_plan``: N = 55, N_H = 5) and on
    ``tests/test_camera_rate.random_camera_plan`` seeds 0-5 (12 legs, every camera mode),
-   recorded and replayed the same way.
+   recorded and replayed the same way (per-leg ratios of each evaluation compared).
 3. End to end: ``plan_trajectory`` on the lock-200 plan (N_H = 5 and whole) and on
    ``long_plan``, baseline and current alternately: wall time and flight duration.
 
@@ -129,16 +130,22 @@ def record_ratio_calls(fp) -> list:
     return calls
 
 
-def replay_ratios(fn, calls: list) -> tuple[list[float], list]:
-    caches: dict = {}
-    times, outs = [], []
-    for sol, vlim, limits, wind, key, interior in calls:
-        cache = None if key is None else caches.setdefault(key, {})
-        t0 = time.perf_counter()
-        out = fn(sol, vlim, limits, wind, cache=cache, interior=interior)
-        times.append(time.perf_counter() - t0)
-        outs.append(out)
-    return times, outs
+def replay_ratios(old_fn, new_fn, old_calls: list, new_calls: list, rounds: int):
+    """Per-call times of the two functions, interleaved call by call (the order swapped every
+    call, each with its own caches), and each one's outputs of the last round."""
+    old_t, new_t = [], []
+    for rnd in range(rounds):
+        caches: dict = {"old": {}, "new": {}}
+        old_out, new_out = [], []
+        for n, (oc, nc) in enumerate(zip(old_calls, new_calls)):
+            pair = [("old", old_fn, oc, old_t, old_out), ("new", new_fn, nc, new_t, new_out)]
+            for which, fn, (sol, vlim, limits, wind, key, interior), times, outs in pair[:: 1 if (n + rnd) % 2 else -1]:
+                cache = None if key is None else caches[which].setdefault(key, {})
+                t0 = time.perf_counter()
+                out = fn(sol, vlim, limits, wind, cache=cache, interior=interior)
+                times.append(time.perf_counter() - t0)
+                outs.append(out)
+    return old_t, new_t, old_out, new_out
 
 
 def bench_constraint_ratios(base, rounds: int) -> None:
@@ -147,18 +154,14 @@ def bench_constraint_ratios(base, rounds: int) -> None:
     blim = to_baseline(fp.limits, base)
     bcalls = [(types.SimpleNamespace(trajectory=to_baseline(s.trajectory, base), knot_states=s.knot_states), v,
                blim, w, k, i) for s, v, _, w, k, i in calls]
-    old_t, new_t = [], []
-    for _ in range(rounds):
-        t, old_out = replay_ratios(base.times_of_flight.constraint_ratios, bcalls)
-        old_t.extend(t)
-        t, new_out = replay_ratios(tof.constraint_ratios, calls)
-        new_t.extend(t)
+    old_t, new_t, old_out, new_out = replay_ratios(base.times_of_flight.constraint_ratios, tof.constraint_ratios,
+                                                   bcalls, calls, rounds)
     worst = max(max(_rel(a[0], b[0]), _rel(a[1], b[1])) for a, b in zip(old_out, new_out))
     same = sum(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) for a, b in zip(old_out, new_out))
     (om, oa), (nm, na) = _stats(old_t), _stats(new_t)
     S = np.array([c[0].trajectory.n_segments for c in calls])
     print(f"1. constraint_ratios, lock200 N_H=5: {len(calls)} calls (segments per call {S.min()}-{S.max()}, "
-          f"median {int(np.median(S))}), {rounds} rounds alternating")
+          f"median {int(np.median(S))}), {rounds} rounds, interleaved call by call")
     print(f"   baseline median {om * 1e6:.0f} us, mean {oa * 1e6:.0f} us; current median {nm * 1e6:.0f} us, "
           f"mean {na * 1e6:.0f} us; new/old median {nm / om:.3f}, mean {na / oa:.3f}")
     print(f"   largest relative difference of the ratios {worst:.3g}; bit for bit equal in {same} of {len(calls)} calls")
@@ -194,27 +197,28 @@ def record_camera_calls(plans: dict) -> list:
     return calls
 
 
-def replay_camera(module, plans: dict, calls: list, convert) -> tuple[list[float], list]:
-    times, outs = [], []
-    for name, first, starts, prefixes, traj in calls:
-        sol = types.SimpleNamespace(trajectory=convert(traj))
-        t0 = time.perf_counter()
-        out = module.camera_ratio_function(plans[name], first, starts, prefixes)(sol)
-        times.append(time.perf_counter() - t0)
-        outs.append(out)
-    return times, outs
+def replay_camera(base, plans: dict, bplans: dict, calls: list, rounds: int):
+    """Per-evaluation times of the baseline's and the current camera constraint, interleaved."""
+    old_t, new_t = [], []
+    btraj = [to_baseline(c[4], base) for c in calls]
+    for rnd in range(rounds):
+        old_out, new_out = [], []
+        for n, ((name, first, starts, prefixes, traj), bt) in enumerate(zip(calls, btraj)):
+            pair = [(base.camera_rate, bplans, bt, old_t, old_out), (camera_rate, plans, traj, new_t, new_out)]
+            for module, pl, tr, times, outs in pair[:: 1 if (n + rnd) % 2 else -1]:
+                sol = types.SimpleNamespace(trajectory=tr)
+                t0 = time.perf_counter()
+                out = module.camera_ratio_function(pl[name], first, starts, prefixes)(sol)
+                times.append(time.perf_counter() - t0)
+                outs.append(out)
+    return old_t, new_t, old_out, new_out
 
 
 def bench_camera(base, rounds: int) -> None:
     plans = camera_plans()
     calls = record_camera_calls(plans)
     bplans = {k: to_baseline(p, base) for k, p in plans.items()}
-    old_t, new_t = [], []
-    for _ in range(rounds):
-        t, old_out = replay_camera(base.camera_rate, bplans, calls, lambda tr: to_baseline(tr, base))
-        old_t.extend(t)
-        t, new_out = replay_camera(camera_rate, plans, calls, lambda tr: tr)
-        new_t.extend(t)
+    old_t, new_t, old_out, new_out = replay_camera(base, plans, bplans, calls, rounds)
     worst = max(_rel(a, b) for a, b in zip(old_out, new_out))
     same = sum(np.array_equal(a, b) for a, b in zip(old_out, new_out))
     (om, oa), (nm, na) = _stats(old_t), _stats(new_t)
@@ -222,7 +226,7 @@ def bench_camera(base, rounds: int) -> None:
     for c in calls:
         per_plan[c[0]] = per_plan.get(c[0], 0) + 1
     print(f"2. camera-rate constraint: {len(calls)} evaluations ({', '.join(f'{k} {v}' for k, v in per_plan.items())}), "
-          f"{rounds} rounds alternating")
+          f"{rounds} rounds, interleaved")
     print(f"   baseline median {om * 1e3:.2f} ms, mean {oa * 1e3:.2f} ms; current median {nm * 1e3:.2f} ms, "
           f"mean {na * 1e3:.2f} ms; new/old median {nm / om:.3f}, mean {na / oa:.3f}")
     print(f"   largest relative difference {worst:.3g}; bit for bit equal in {same} of {len(calls)} evaluations")

@@ -44,6 +44,7 @@ from longtake.angles import wrap_angle as _wrap_pi  # the one angle wrapping
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
 from .polynomial import PiecewisePolynomial, poly_derivative, quintic_hermite_matrix
 from .polynomial import polyval as _polyval  # the one Horner evaluation
+from .polynomial_maxima import bernstein_matrix
 
 __all__ = [
     "BLEND_SPEED",
@@ -240,6 +241,14 @@ def _rate_critical_points(u0: np.ndarray, axis: str, T: float) -> np.ndarray:
     W = _ptrim(np.asarray(W, dtype=float))  # an all-zero W: [0], no roots below
     if W.size < 2:
         return np.zeros(0)
+    # W's Bernstein coefficients on [0, 1] all of one sign (beyond their rounding): W has no root
+    # there, the rate is monotone between the blends (the elevation's only other critical
+    # points, theta' = 0, are minima of |theta'|), and its maximum is at an interval's end,
+    # which the caller evaluates anyway; the roots would only add lower candidates
+    B = bernstein_matrix(W.size) @ W
+    margin = 1e-9 * float(np.sum(np.abs(W)))
+    if np.all(B > margin) or np.all(B < -margin):
+        return np.zeros(0)
     scale = np.max(np.abs(W))
     if not scale > 0:
         return np.zeros(0)
@@ -353,6 +362,8 @@ class _Direction:
         pts = [0.0, T]
         if c.size > 1:
             cs = c * T ** np.arange(c.size)  # scaled time: roots in (0, 1)
+            if np.min(bernstein_matrix(c.size) @ cs) > 1e-9 * float(np.sum(np.abs(cs))):
+                return []  # above the threshold throughout (its Bernstein coefficients): no slow stretch
             scale = np.max(np.abs(cs))
             r = np.roots(cs[::-1] / scale)
             r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
