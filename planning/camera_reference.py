@@ -93,14 +93,14 @@ class _Poly:
     coeffs: np.ndarray  # lowest first
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_derivs", tuple(poly_derivative(self.coeffs, k) for k in (0, 1, 2)))
+        object.__setattr__(self, "_derivs", np.stack([poly_derivative(self.coeffs, k) for k in (0, 1, 2)]))
 
     def eval(self, t: np.ndarray, derivative: int) -> np.ndarray:
         return _polyval(self._derivs[derivative], np.asarray(t) - self.origin)
 
     def eval_all(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        tau = np.asarray(t) - self.origin
-        return tuple(_polyval(c, tau) for c in self._derivs)
+        v = _polyval(self._derivs, (np.asarray(t) - self.origin)[..., None])  # the three at once
+        return v[..., 0], v[..., 1], v[..., 2]
 
     def max_abs_rate(self, t0: float, t1: float) -> float:
         """Exact max of |angle'| on [t0, t1] (polynomial roots, at the ends or where angle'' = 0)."""
@@ -309,6 +309,7 @@ class _Direction:
             u = [u0, poly_derivative(u0, 1), poly_derivative(u0, 2)]
             thr = BLEND_DISTANCE
         self._u = u
+        self._U = np.stack(u)  # (3 derivatives, 3 axes, K): evaluated at once
         sq = [np.convolve(u[0][a], u[0][a]) for a in range(3)]
         if axis == "heading":
             q = sq[0] + sq[1]
@@ -381,7 +382,8 @@ class _Direction:
         return out
 
     def _raw(self, tau: np.ndarray):
-        u = [_polyval(c, tau[..., None]) for c in self._u]  # each (..., 3)
+        U = _polyval(self._U, tau[..., None, None])  # (..., 3, 3)
+        u = [U[..., 0, :], U[..., 1, :], U[..., 2, :]]  # each (..., 3)
         if self.axis == "heading":
             return _atan2_derivs((u[0][..., 0], u[1][..., 0], u[2][..., 0]), (u[0][..., 1], u[1][..., 1], u[2][..., 1]))
         # elevation: atan2(u_z, h), h = ||u_xy||
