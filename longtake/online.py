@@ -21,7 +21,9 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
   ``loop.reference`` becomes the concatenated kept pieces (C2 at every join, each window
   starting from the previous piece's end state exactly), and the heading chain's preview the
   camera reference (``planning.camera_reference.window_reference``) of the kept pieces followed
-  by the newest window's unkept legs. The search is stopped when its next step would overrun
+  by the newest window's unkept legs, joined C2 at the switch to what was published before,
+  which it never changes (``longtake.online_camera.PublishedCamera``: a smooth leg aims at the
+  next leg's start, which the next window moves). The search is stopped when its next step would overrun
   the budget; a window whose cost still exceeds it (its first feasible point of (2) came too
   late) is a deadline miss: its pieces are published when the kept ones end all the same (the
   flight cannot wait, and the reference stays C2) and ``deadline_misses`` counts it: on the
@@ -47,7 +49,7 @@ from longtake.errors import LongtakeError
 from longtake.flight import Hook, Step
 
 __all__ = ["DEFAULT_ONLINE_HORIZON", "ONLINE_MARGIN_S", "OnlineReference", "OnlinePlanner", "fly_online",
-           "online_targets", "fly_and_score_online"]
+           "online_targets", "online_planner", "fly_and_score_online"]
 
 DEFAULT_ONLINE_HORIZON = 3  # N_H online where the scenario names none
 ONLINE_MARGIN_S = 0.5  # the margin of the first-piece bound and of the budget [s]
@@ -107,6 +109,7 @@ class OnlinePlanner(Hook):
         self.pending: list = []  # (ready time [s], WindowPlanned) not yet published
         self.result = None  # the HorizonResult once the last window is planned
         self.busy_until = 0.0  # the planner's simulated clock
+        self.camera = None  # the published camera references (online_camera.PublishedCamera)
         self._costs: list[float] = []
         plan = self.plan
         self._gen = receding_windows(plan, self.horizon, clamp_leg_speeds(plan), leg_min_durations(plan), online=True,
@@ -114,18 +117,22 @@ class OnlinePlanner(Hook):
         next(self._gen)
         c0 = self.clock()
         ev = self._gen.send(WindowControl(self.margin_s, None))  # before take-off: no budget
-        self._note(ev, 0.0, None, self.clock() - c0)
+        self._note(ev, 0.0, None, self.clock() - c0, self.margin_s)
         self.pieces.extend(ev.pieces)
         self._publish(ev, 0.0)
         self._finish_if_done()
         self._control = WindowControl
 
-    def _note(self, ev, t_start: float, budget: float | None, compute: float) -> None:
+    def _note(self, ev, t_start: float, budget: float | None, compute: float, requested: float) -> None:
+        """The window's record in ``plan.online.windows``; ``requested``: the first-piece bound
+        sent [s] (``first_piece_bound_s`` is the one it had: the camera rate's where the sent one
+        left no feasible times of flight, ``bound_dropped``)."""
         cost = compute * self.slowdown
         self.windows.append({
             "first_leg": ev.first + 1, "t_start_s": t_start, "compute_s": compute, "cost_s": cost,
             "budget_s": budget, "interrupted": bool(ev.interrupted), "first_piece_s": float(ev.pieces[0].duration),
-            "first_piece_bound_s": ev.first_piece_bound_s,
+            "first_piece_bound_s": ev.first_piece_bound_s, "first_piece_requested_s": float(requested),
+            "bound_dropped": bool(ev.bound_dropped),
             "deadline_miss": budget is not None and cost > budget})
 
     def _finish_if_done(self) -> None:
@@ -156,7 +163,7 @@ class OnlinePlanner(Hook):
 
         ev = self._gen.send(self._control(est + self.margin_s, stop))
         compute = self.clock() - c0
-        self._note(ev, t, budget, compute)
+        self._note(ev, t, budget, compute, est + self.margin_s)
         cost = compute * K
         self._costs.append(cost)
         self.pieces.extend(ev.pieces)
@@ -180,6 +187,7 @@ class OnlinePlanner(Hook):
         """Swap the loop's reference for the kept pieces known at ``t``, and the camera preview
         for those followed by ``ev``'s unkept legs."""
         from longtake.flight_setup import heading_reference, poi_rows
+        from longtake.online_camera import PublishedCamera
         from longtake.planning.camera_reference import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
 
@@ -189,8 +197,12 @@ class OnlinePlanner(Hook):
         self.loop.reference = OnlineReference(kept)
         rest = [ev.window.segment(j) for j in range(ev.keep, ev.window.n_segments)]
         preview = PiecewisePolynomial.concatenate(self.pieces[:n_pub] + rest)
-        cam = window_reference(self.plan, preview, 0, None)
-        self.camera = cam
+        ref = window_reference(self.plan, preview, 0, None)
+        if self.camera is None:
+            self.camera = PublishedCamera(ref, self.plan.limits.camera_rate_max)
+        else:  # from t on, C2: what was published before t stands (longtake.online_camera)
+            self.camera.publish(t, ref)
+        cam = self.camera
         t_end = preview.duration + self.planned.scenario.sim.duration_margin_s + 5.0
         if self.chain_hook is not None:
             self.chain_hook.ref_fn = heading_reference(self.planned, self.controller, t_end, camera=cam)
@@ -235,6 +247,20 @@ class OnlinePlanner(Hook):
 
         return PiecewisePolynomial.concatenate(self.pieces)
 
+    def as_planned(self):
+        """The online flight as a plan (``pipeline.PlannedScenario``): the kept pieces (the
+        ``HorizonResult`` of the windows planned in flight, reported leg by leg as a plan is:
+        ``planning.planner.horizon_plan_result``) and the published camera references; None
+        while a window is still unplanned (a flight cut short)."""
+        if self.result is None:
+            return None
+        from longtake.pipeline import PlannedScenario
+        from longtake.planning.planner import horizon_plan_result
+
+        res = horizon_plan_result(self.plan, self.result, compute_s=float(sum(w["compute_s"] for w in self.windows)),
+                                  qp_solves=self.result.qp_solves, horizon=self.horizon)
+        return PlannedScenario(self.planned.scenario, res, self.camera)
+
     def report(self) -> dict:
         """metrics.json's ``plan.online``."""
         offline = float(self.planned.result.duration_s)
@@ -244,10 +270,22 @@ class OnlinePlanner(Hook):
             "windows": self.windows,
             "deadline_misses": int(sum(w["deadline_miss"] for w in self.windows)),
             "interrupted": int(sum(w["interrupted"] for w in self.windows)),
+            "bound_drops": int(sum(w["bound_dropped"] for w in self.windows)),
             "duration_s": dur, "offline_duration_s": offline, "duration_ratio": dur / offline,
             "offline_horizon": self.planned.result.horizon,
             "leg_durations_s": [float(p.duration) for p in self.pieces],
+            "camera_switches": self.camera.report(),
+            "camera_deviation": self.camera_deviation(),
         }
+
+    def camera_deviation(self) -> dict:
+        """The published camera references against Sec. II's rules applied afterwards to the
+        whole flown trajectory (``window_reference`` on every kept piece), on the T_S grid of
+        the flight: per axis RMS and max [deg]."""
+        from longtake.planning.camera_reference import window_reference
+
+        rules = window_reference(self.plan, self.trajectory(), 0, None)
+        return self.camera.deviation(rules, np.arange(int(self.end_s() / self.dt) + 1) * self.dt)
 
 
 def fly_online(loop, planner: OnlinePlanner, margin_s: float, max_s: float):
@@ -276,15 +314,15 @@ def fly_online(loop, planner: OnlinePlanner, margin_s: float, max_s: float):
 
 def online_targets(flight, planner: OnlinePlanner, n_rows: int):
     """The flight's targets (``FlightTargets``) on ``n_rows`` rows of the T_S grid, from the
-    camera reference of the flown (online) trajectory instead of the offline plan's."""
+    camera references the online planner published (``online_camera.PublishedCamera``: C2
+    across the switches; what the heading chain was given) instead of the offline plan's."""
     import dataclasses
 
     from longtake.control.elevation import zero_phase_lowpass
     from longtake.flight_setup import poi_rows
-    from longtake.planning.camera_reference import window_reference
 
     traj = planner.trajectory()  # every leg, unless the flight was cut short (max_duration_s)
-    cam = window_reference(planner.plan, traj, 0, None)
+    cam = planner.camera
     grid = np.arange(n_rows) * planner.dt
     elev = np.asarray(cam.elevation(grid), dtype=float)
     return dataclasses.replace(flight.targets, heading=np.asarray(cam.heading(grid), dtype=float), elevation=elev,
@@ -292,16 +330,23 @@ def online_targets(flight, planner: OnlinePlanner, n_rows: int):
                                poi=poi_rows(planner.planned, grid, trajectory=traj))
 
 
-def fly_and_score_online(flight, options):
-    """``run.fly_and_score`` with the online planner in the loop: ``(record, ScoredFlight, failure,
-    plan.online report)``; ``flight.targets`` becomes the online trajectory's (what is scored)."""
+def online_planner(flight, options) -> OnlinePlanner:
+    """The online planner of a run (``RunOptions``) for a built flight: N_H ``--horizon``, else
+    the scenario's; K ``--planner-slowdown``; the flight's heading chain and camera hooks."""
+    horizon = options.horizon if options.horizon is not None else flight.planned.scenario.plan.horizon
+    return OnlinePlanner(flight.planned, horizon, options.planner_slowdown, chain_hook=flight.chain_hook,
+                         camera_hook=flight.camera, controller=flight.options.controller)
+
+
+def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
+    """``run.fly_and_score`` with the online planner in the loop (``planner``, default
+    :func:`online_planner`): ``(record, ScoredFlight, failure, plan.online report)``;
+    ``flight.targets`` becomes the online trajectory's (what is scored)."""
     from longtake.flight_score import score_record
     from longtake.sim.errors import FlightError
 
     scn = flight.planned.scenario
-    horizon = options.horizon if options.horizon is not None else scn.plan.horizon
-    planner = OnlinePlanner(flight.planned, horizon, options.planner_slowdown, chain_hook=flight.chain_hook,
-                            camera_hook=flight.camera, controller=flight.options.controller)
+    planner = planner if planner is not None else online_planner(flight, options)
     loop = flight.loop
     loop.hooks.insert(0, planner)  # first: the hooks after it see the swapped reference and preview
     margin = scn.sim.duration_margin_s

@@ -18,11 +18,14 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
    limit) asks for under that law, aiming just below 1;
 2. a feasible point by a common factor (with a two-way search where growing stops helping:
    a leg that starts or ends moving wanders further the longer it lasts, so durations are also
-   capped at a few times the leg's rest-to-rest time);
+   capped at a few times the leg's rest-to-rest time); a problem of more than
+   ``LOCAL_MIN_LEGS`` legs first moves its violated legs alone (phase 2a,
+   :func:`_local_feasibility`), since a common factor stretches every leg for the worst one;
 3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
    shrink violates a constraint (their own, or through the QP's coupling another leg's,
    recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
-   cannot shrink by 1 %;
+   cannot shrink by 1 % (on a long problem only the legs near a violation are damped; with
+   ``focus``, a receding window's, only its first legs shrink);
 4. optionally (small problems) a trust-region SLP on log-durations with a finite-difference
    Jacobian, accepting feasible steps only, which can trade one leg's growth for others'
    shrinking.
@@ -38,13 +41,13 @@ not convex: the result is a feasible, locally tight point, not a certified globa
 The search is written as a generator (:func:`_search`) that asks for the points it needs and
 is sent their exact ratios, so that it does not care who evaluates them:
 :func:`optimise_times_of_flight` evaluates one problem's points one by one;
-:func:`optimise_times_of_flight_parts` runs one search per stop-to-stop part of a whole plan
+:func:`.times_of_flight_parts.optimise_times_of_flight_parts` runs one search per stop-to-stop part of a whole plan
 and evaluates the next point of every part in one QP (1) of the whole plan and one batched
 computation of the maxima per round (the parts in lockstep; each part's result is the one it
 gets alone). Beyond the paper's method, for speed only (bench/README.md, 1c, has the figures).
 Optionally (``restart_factor``, the planner's ``restarts``), a problem whose
 result keeps a leg far longer than its first guess is searched a second time
-(:func:`_search_restarts`).
+(:func:`search_with_restarts`).
 """
 from __future__ import annotations
 
@@ -55,10 +58,10 @@ import numpy as np
 
 from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
-from .polynomial import PiecewisePolynomial
 from .polynomial_maxima import kinematic_maxima
+from .slp_polish import slp_polish
 
-__all__ = ["TimesOfFlight", "optimise_times_of_flight", "optimise_times_of_flight_parts", "constraint_ratios",
+__all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios",
            "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
 
 CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate")
@@ -71,6 +74,9 @@ FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
 #: a leg held by the camera rate alone may last up to this many times its first guess (others:
 #: ``hi_factor``, 6)
 CAMERA_HI_FACTOR = 60.0
+#: problems of more legs than this look for a feasible point leg by leg first (phase 2a)
+LOCAL_MIN_LEGS = 12
+LOCAL_ROUNDS = 10
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -190,6 +196,31 @@ def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     return np.max(f, axis=1)
 
 
+def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
+    """Phase 2a of the search (a generator, as :func:`_search`): each violated leg moves by the
+    factor its worst ratio asks for under the scaling law, its neighbours growing with it (a
+    short leg whose own growth only widens its loop needs slower neighbours); a leg whose ratio
+    rose as it grew shrinks instead (a slow leg between fast ones: its interior speed bulges more
+    the longer it lasts). At most ``LOCAL_ROUNDS`` evaluations; returns the last point."""
+    direction = np.ones(dt.size)
+    for _ in range(LOCAL_ROUNDS):
+        viol = rmax > 1.0
+        if not np.any(viol):
+            break
+        fv = np.where(viol, np.clip(_leg_factor(r, target), 1.0 + 1e-3, 2.0) ** direction, 1.0)
+        g = np.where(viol & (direction > 0), fv, 1.0)
+        f = fv.copy()
+        f[1:] = np.where(viol[1:], f[1:], np.maximum(f[1:], g[:-1]))
+        f[:-1] = np.where(viol[:-1], f[:-1], np.maximum(f[:-1], g[1:]))
+        new = clip(dt * f)
+        if np.allclose(new, dt, rtol=1e-9):
+            break
+        nsol, nr, nrmax = yield from evaluate(new)
+        direction = np.where(viol & (nrmax > rmax), -direction, direction)
+        dt, sol, r, rmax = new, nsol, nr, nrmax
+    return dt, sol, r, rmax
+
+
 def optimise_times_of_flight(
     problem: MinJerkProblem,
     speed_limits: np.ndarray,
@@ -210,6 +241,7 @@ def optimise_times_of_flight(
     restart_factor: float = 0.0,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic (unless ``stop`` depends on the clock).
 
@@ -231,16 +263,20 @@ def optimise_times_of_flight(
     stop: asked before each further step once a feasible point is found; True interrupts the
     search, which returns its best feasible point so far (``interrupted``; the online planner's
     compute budget, Sec. III-C). The first feasible point is always reached (phases 1-2).
+    focus: phase 3 shrinks only the first ``focus`` legs (None: all). A receding window keeps
+    its first piece only, and its later legs are searched again by the windows that keep them
+    (from this window's durations, the warm start): shrinking them here as well repeats work,
+    which dominated the cost of a window (about 11 of 17 evaluations, bench/README.md).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
     cache: dict = {}
-    search = _search_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
+    search = search_with_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
                               camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                               max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
                               hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor,
-                              stop=stop)
+                              stop=stop, focus=focus)
     try:
         request = next(search)
         while True:
@@ -254,109 +290,7 @@ def optimise_times_of_flight(
         return stop.value
 
 
-def optimise_times_of_flight_parts(
-    problem: MinJerkProblem,
-    parts: list[tuple[int, int]],
-    speed_limits: np.ndarray,
-    limits: Limits,
-    *,
-    wind: np.ndarray | None = None,
-    min_durations: np.ndarray | None = None,
-    camera_durations: np.ndarray | None = None,
-    solver: MinJerkSolver | None = None,
-    on_part_done: Callable[[int], None] | None = None,
-    camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
-    **options,
-) -> list[TimesOfFlight]:
-    """(2) on every stop-to-stop part of ``problem`` at once: one result per part.
-
-    parts: (first segment, end segment) of each part, covering the segments in order, every
-    boundary an interior stop of ``problem``. Each part runs the search of
-    :func:`optimise_times_of_flight` on its own legs (its own steps, acceptances and
-    rejections: the result is the one it gets alone), but the parts advance in lockstep: each
-    round evaluates the next point asked for by every part in one QP (1) solve of the whole
-    problem (``solver``: a :class:`MinJerkSolver` made with ``split_at_stops=False``, which
-    finishes only the parts its direct solution violates) and one batched computation of the
-    exact maxima, so the cost per round is one set of array operations over all legs instead of
-    one per part. A part
-    with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
-    on_part_done: called with a part's index when its search has ended (progress reports).
-    options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
-    """
-    S = problem.n_segments
-    if not parts or parts[0][0] != 0 or parts[-1][1] != S or any(b != c for (_, b), (c, _) in zip(parts, parts[1:])):
-        raise PlanError(f"parts must cover segments 0..{S} in order, got {parts}")
-    for a, _ in parts[1:]:
-        if problem.kinds[a] is not KnotKind.STOP:
-            raise PlanError(f"part boundary at knot {a} is not a stop")
-    solver = solver or MinJerkSolver(problem, split_at_stops=False)
-    vlim = np.asarray(speed_limits, dtype=float).reshape(S)
-    w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
-    lo = np.zeros(S) if min_durations is None else np.asarray(min_durations, dtype=float).reshape(S)
-    cam = None if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
-    searches, requests, results, done = [], [], [], [None] * len(parts)
-    current = []
-    for p, (a, b) in enumerate(parts):
-        sub = problem.part(a, b)
-        g = _search_restarts(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
-                             camera_durations=None if cam is None else cam[a:b], **options)
-        searches.append(g)
-        requests.append(list(next(g)))
-        results.append([])
-        current.append(np.asarray(requests[-1][0], dtype=float))
-    cache: dict = {}
-    while any(requests):
-        T = np.concatenate([np.asarray(req[0], dtype=float) if req else current[p] for p, req in enumerate(requests)])
-        so = solver.solve(T)
-        rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
-        rr = with_camera(rr, camera, so)
-        for p, (a, b) in enumerate(parts):
-            if not requests[p]:
-                continue
-            current[p] = np.asarray(requests[p].pop(0), dtype=float)
-            results[p].append((_PartToken(so, a, b), rr[a:b].copy(), inner[a:b].copy()))
-            if requests[p]:
-                continue
-            try:
-                requests[p] = list(searches[p].send(results[p]))
-                results[p] = []
-            except PlanError as e:  # the part's leg index -> the problem's
-                if e.leg is not None:
-                    e.leg += a
-                raise
-            except StopIteration as stop:
-                done[p] = stop.value
-                requests[p] = []
-                if on_part_done is not None:
-                    on_part_done(p)
-    out = []
-    for p, (a, b) in enumerate(parts):
-        tof = done[p]
-        out.append(TimesOfFlight(tof.durations, tof.active, tof.solution.materialise(solver), tof.iterations,
-                                 tof.ratios, tof.converged))
-    return out
-
-
-class _PartToken:
-    """A part's view of a whole-problem QP (1) solution (materialised only for the part's result;
-    its ``n_checkpoints`` counts the part's checkpoints when materialised)."""
-
-    __slots__ = ("so", "a", "b")
-
-    def __init__(self, so: MinJerkSolution, a: int, b: int) -> None:
-        self.so, self.a, self.b = so, a, b
-
-    def materialise(self, solver: MinJerkSolver) -> MinJerkSolution:
-        so, a, b = self.so, self.a, self.b
-        traj = so.trajectory
-        part = PiecewisePolynomial(traj.durations[a:b].copy(), traj.coefficients[a:b].copy())
-        ncp = int(sum(c.shape[0] for c in solver.checkpoints[a:b]))
-        return MinJerkSolution(part, so.knot_states[a : b + 1].copy(), so.corridor_excursion_m[a:b].copy(),
-                               so.autonext_distance_m[a : b + 1].copy(), ncp, so.solves, so.osqp_calls,
-                               part.jerk_cost())
-
-
-def _search_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *,
+def search_with_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *,
                      restart_factor: float = 0.0, **options):
     """:func:`_search`, and where its result has a leg longer than ``restart_factor`` times its
     first guess (not held by its lower bound), a second search from the first result with those
@@ -408,6 +342,7 @@ def _search(
     hi_factor: float = 6.0,
     slp_max_legs: int = 0,
     stop: Callable[[], bool] | None = None,
+    focus: int | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
     for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
@@ -510,7 +445,11 @@ def _search(
             break
         dt = clip(dt * f)
         sol, r, rmax = yield from evaluate(dt)
-    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag)
+    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag).
+    # A long problem first moves its violated legs alone (phase 2a): a common factor stretches
+    # every leg for the worst one (200 legs: 2.4 times, which phase 3 only partly undid)
+    if S > LOCAL_MIN_LEGS:
+        dt, sol, r, rmax = yield from _local_feasibility(dt, sol, r, rmax, evaluate, clip, target)
     searches = 0
     hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
@@ -548,6 +487,7 @@ def _search(
     # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
     # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
     alpha = np.ones(S)
+    in_focus = np.arange(S) < (S if focus is None else int(focus))
     blocked_by = [set() for _ in range(S)]
     converged = False
     for _ in range(0 if interrupted else max_iter):
@@ -558,13 +498,13 @@ def _search(
         tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
         f = np.clip(_leg_factor(rt, target), 0.8, 1.0)
         step = np.where(~tight, f**alpha, 1.0)
-        movable = step < 1.0 - tol / 2
+        movable = (step < 1.0 - tol / 2) & in_focus
         if not np.any(movable):
             converged = bool(np.all(tight))
             break
         prop = clip(dt * np.where(movable, step, 1.0))
         accepted = False
-        for attempt in range(3):
+        for attempt in range(3 if S <= LOCAL_MIN_LEGS else 5):
             psol, pr_, prmax = yield from evaluate(prop)
             viol = prmax > 1.0
             moved = prop < dt
@@ -583,6 +523,8 @@ def _search(
             if not np.any(prop < dt):
                 break
         if not accepted:
+            if S > LOCAL_MIN_LEGS:
+                continue  # a long problem: the legs near the violations are damped, the others try again
             # the coupling reaches further than the neighbours: damp every leg that moved
             for j in np.flatnonzero(moved):
                 blocked_by[j] |= names
@@ -595,7 +537,7 @@ def _search(
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
     if S <= slp_max_legs and not stopped(rmax):
-        dt, sol, r, J = yield from _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
+        dt, sol, r, J = yield from slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
         if J is not None:
@@ -627,47 +569,3 @@ def _search(
     dt = dt.copy()
     dt.setflags(write=False)
     return TimesOfFlight(dt, tuple(active), sol, it, r, converged and not interrupted, interrupted)
-
-
-def _slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol, *, iterations: int = 8, h: float = 1e-4):
-    """Trust-region SLP on (2) in u = log(dt): min sum dt e^u s.t. r(u) <= target, feasible steps only
-    (a generator, as :func:`_search`: the Jacobian's S points are asked for at once)."""
-    from scipy.optimize import linprog
-
-    S = dt.size
-    rho = 0.2
-    J = None
-    for _ in range(iterations):
-        # forward-difference Jacobian of the (S, NC) ratios w.r.t. log dt_s
-        J = np.zeros((S * NC, S))
-        pts = []
-        for s_ in range(S):
-            d = dt.copy()
-            d[s_] *= np.exp(h)
-            pts.append(d)
-        for s_, (_, rs, _) in enumerate((yield from evaluate_many(pts))):
-            J[:, s_] = (rs - r).reshape(-1) / h
-        rv = r.reshape(-1)
-        rows = rv >= 0.2
-        lb = np.maximum(np.log(lo / dt), -rho)
-        ub = np.minimum(np.log(hi / dt), rho)
-        res = linprog(dt, A_ub=J[rows], b_ub=target - rv[rows], bounds=list(zip(lb, np.maximum(ub, lb))),
-                      method="highs")
-        if res.status != 0:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-            continue
-        step = res.x
-        if float(dt @ step) > -1e-5 * dt.sum():
-            break  # no first-order decrease left: a KKT point of the linearisation
-        prop = np.minimum(np.maximum(dt * np.exp(step), lo), hi)
-        psol, pr_, prmax = yield from evaluate(prop)
-        if np.all(prmax <= 1.0) and prop.sum() < dt.sum():
-            dt, sol, r = prop, psol, pr_
-            rho = min(rho * 1.5, 0.3)
-        else:
-            rho /= 3.0
-            if rho < 1e-3:
-                break
-    return dt, sol, r, J
