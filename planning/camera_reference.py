@@ -42,7 +42,7 @@ import numpy as np
 from longtake.angles import wrap_angle as _wrap_pi  # the one angle wrapping
 
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
-from .polynomial import PiecewisePolynomial, poly_derivative, quintic_hermite_matrix
+from .polynomial import PiecewisePolynomial, extremum_candidates, poly_derivative, quintic_hermite_matrix
 from .polynomial import polyval as _polyval  # the one Horner evaluation
 from .polynomial_maxima import bernstein_matrix
 
@@ -118,16 +118,7 @@ def _max_min_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, fl
     c = _ptrim(np.asarray(coeffs, dtype=float))
     if c.size == 0 or (c.size == 1 and c[0] == 0):
         return 0.0, 0.0
-    cands = [0.0, float(duration)]
-    if c.size > 2:
-        d = _ptrim(poly_derivative(c)[: c.size - 1])
-        if d.size > 1:
-            scale = np.max(np.abs(d))
-            if scale > 0:
-                r = np.roots(d[::-1] / scale)
-                r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
-                cands.extend(float(x) for x in r if 0.0 < x < duration)
-    vals = _polyval(c, np.asarray(cands))
+    vals = _polyval(c, np.asarray(extremum_candidates(c, duration)))
     return float(np.max(vals)), float(np.min(vals))
 
 

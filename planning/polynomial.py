@@ -24,6 +24,7 @@ __all__ = [
     "quintic_hermite",
     "quintic_hermite_matrix",
     "poly_derivative",
+    "extremum_candidates",
     "poly_max_on_interval",
     "polyval",
 ]
@@ -60,6 +61,22 @@ def polyval(coeffs: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return out
 
 
+def extremum_candidates(c: np.ndarray, duration: float) -> list[float]:
+    """Where a scalar polynomial ``c`` (lowest order first, trailing zeros trimmed) can have its
+    extrema on ``[0, duration]``: both ends and the real roots of its derivative inside
+    (``numpy.roots`` on the companion matrix; roots within 1e-9 of the real axis taken as real)."""
+    cands = [0.0, float(duration)]
+    if c.size > 2:
+        d = np.trim_zeros(poly_derivative(c)[: c.size - 1], "b")
+        if d.size > 1:
+            scale = np.max(np.abs(d))
+            if scale > 0:
+                r = np.roots(d[::-1] / scale)
+                r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
+                cands.extend(float(x) for x in r if 0.0 < x < duration)
+    return cands
+
+
 def poly_max_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, float]:
     """Exact maximum of a scalar polynomial (lowest order first) on ``[0, duration]``.
 
@@ -68,17 +85,7 @@ def poly_max_on_interval(coeffs: np.ndarray, duration: float) -> tuple[float, fl
     1e-9 of the real axis are taken as real, then each candidate is evaluated exactly).
     """
     c = np.trim_zeros(np.asarray(coeffs, dtype=float), "b")
-    cands = [0.0, float(duration)]
-    if c.size > 2:
-        d = poly_derivative(c)[: c.size - 1]
-        d = np.trim_zeros(d, "b")
-        if d.size > 1:
-            scale = np.max(np.abs(d))
-            if scale > 0:
-                r = np.roots(d[::-1] / scale)
-                r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
-                cands.extend(float(x) for x in r if 0.0 < x < duration)
-    cands_a = np.asarray(cands)
+    cands_a = np.asarray(extremum_candidates(c, duration))
     vals = polyval(c, cands_a) if c.size else np.zeros_like(cands_a)
     i = int(np.argmax(vals))
     return float(vals[i]), float(cands_a[i])
