@@ -157,7 +157,7 @@ def plan_trajectory(
     from .camera_rate import leg_min_durations, max_rates
     from .camera_reference import camera_reference
     from .receding_horizon import leg_label
-    from .times_of_flight import TimesOfFlightInfeasible
+    from .times_of_flight import CORRIDOR_TOL_M, TimesOfFlightInfeasible
 
     t0 = time.perf_counter()
     N = plan.n_legs
@@ -221,6 +221,18 @@ def plan_trajectory(
         if not allow_violations:
             raise PlanError(msg + "; `smooth` camera modes turn more slowly (--allow-violations writes the plan "
                             "anyway)", leg=k)
+        violations.append(f"{leg_label(plan, k)}: {msg}")
+    # the corridor is a constraint of (2) (times_of_flight.CORRIDOR_TOL_M): every piece kept meets
+    # it; checked here on what is returned all the same, as the camera rate is
+    exc = np.asarray(hr.corridor_excursion_m, dtype=float)
+    out = np.flatnonzero(exc > CORRIDOR_TOL_M)
+    if out.size:
+        k = int(out[np.argmax(exc[out])])
+        msg = (f"the trajectory leaves its corridor by {exc[k]:.3f} m" + (f" (and {out.size - 1} more legs)" if out.size > 1
+               else "") + ", and no times of flight keep it in")
+        if not allow_violations:
+            raise PlanError(msg + "; widen the corridor or lower the reference speeds (--allow-violations writes "
+                            "the plan anyway)", leg=k)
         violations.append(f"{leg_label(plan, k)}: {msg}")
     whole = nh is None or N + 1 < int(nh) + 2
     return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,

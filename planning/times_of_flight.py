@@ -62,11 +62,15 @@ from .polynomial_maxima import kinematic_maxima
 from .slp_polish import slp_polish
 
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios",
-           "with_camera", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
+           "all_ratios", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
 
-CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate")
-LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
+CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate", "corridor")
+LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
 NC = len(CONSTRAINT_NAMES)
+#: a leg whose trajectory leaves its corridor by more than this [m] (QP (1) refused the
+#: checkpoint that would keep it in: no trajectory of these durations can, e.g. from a
+#: receding window's moving start) violates the corridor constraint of (2)
+CORRIDOR_TOL_M = 1e-3
 #: the planner's second start (``restarts=True``): a problem whose result has a leg longer than
 #: this many times its first guess is searched again, those legs back at their guess
 RESTART_FACTOR = 2.0
@@ -100,8 +104,8 @@ class TimesOfFlight:
     tolerance in time of flight (shrinking the leg by ``tol`` would reach them by the scaling law:
     ratio >= 1 - tol for speeds, (1 - tol)^2 for the acceleration, (1 - tol)^3 for the jerk):
     "speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or "min_time"
-    for the lower bound.  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
-    (one QP (1) solve each).  ratios: (S, 7) value / limit per leg for CONSTRAINT_NAMES.
+    for the lower bound (a "corridor" is never tight: it is only named as what blocked a leg).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
+    (one QP (1) solve each).  ratios: (S, 8) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     interrupted: the search was stopped (its ``stop`` said so) at this feasible point, the best
     so far (online planning, Sec. III-C).
@@ -160,11 +164,18 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     return (r, m[5] / vlim) if interior else r
 
 
-def with_camera(ratios: np.ndarray, camera, solution: MinJerkSolution) -> np.ndarray:
-    """(S, 7): the (S, 6) ratios of :func:`constraint_ratios` and the camera-rate ratio of
-    ``camera(solution)`` (0 without one)."""
+def all_ratios(ratios: np.ndarray, camera, solution: MinJerkSolution, corridor_radii: np.ndarray) -> np.ndarray:
+    """(S, 8): the (S, 6) ratios of :func:`constraint_ratios`, the camera-rate ratio of
+    ``camera(solution)`` (0 without one) and the corridor's: ``1 + excursion / radius`` where
+    the trajectory leaves its corridor by more than :data:`CORRIDOR_TOL_M` (QP (1) could not
+    keep it in for these durations), else 0 (inside: the corridor never decides tightness)."""
     col = np.zeros(ratios.shape[0]) if camera is None else np.asarray(camera(solution), dtype=float).reshape(-1)
-    return np.concatenate([ratios, col[:, None]], axis=1)
+    exc = np.asarray(solution.corridor_excursion_m, dtype=float).reshape(-1)
+    out = exc > CORRIDOR_TOL_M
+    rad = np.asarray(corridor_radii, dtype=float).reshape(-1)
+    corr = np.where(out, 1.0 + exc / np.where(out & np.isfinite(rad), rad, np.inf), 0.0)
+    corr = np.where(out & ~(corr > 1.0), 1.0 + exc, corr)  # a leg without a finite radius: still a violation
+    return np.concatenate([ratios, col[:, None], corr[:, None]], axis=1)
 
 
 def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -> np.ndarray:
@@ -190,7 +201,9 @@ def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> t
 
 
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
-    """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3)."""
+    """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3); the
+    corridor (column 7) has no such law (a leg from a moving start wanders further the longer it
+    lasts) and asks for no factor: its violations are left to the searches over durations."""
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
                   r[:, 4] / target, r[:, 5] / target, r[:, 6] / target], 1)
     return np.max(f, axis=1)
@@ -284,7 +297,7 @@ def optimise_times_of_flight(
             for d in request:
                 so = solver.solve(d)
                 rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
-                out.append((so, with_camera(rr, camera, so), inner))
+                out.append((so, all_ratios(rr, camera, so, problem.corridor_radii), inner))
             request = search.send(out)
     except StopIteration as stop:
         return stop.value
@@ -345,7 +358,7 @@ def _search(
     focus: int | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
-    for each, ``(solution, ratios (S, 7), interior speed ratios (S,))`` of
+    for each, ``(solution, ratios (S, 8), interior speed ratios (S,))`` of
     :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
     was sent for its durations). Deterministic: the same answers give the same search.
     ``stop()`` is asked at each step once the current point is feasible: True ends the search

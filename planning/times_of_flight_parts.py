@@ -15,7 +15,7 @@ import numpy as np
 from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import TimesOfFlight, search_with_restarts, constraint_ratios, with_camera
+from .times_of_flight import TimesOfFlight, all_ratios, constraint_ratios, search_with_restarts
 
 __all__ = ["optimise_times_of_flight_parts"]
 
@@ -75,7 +75,7 @@ def optimise_times_of_flight_parts(
         T = np.concatenate([np.asarray(req[0], dtype=float) if req else current[p] for p, req in enumerate(requests)])
         so = solver.solve(T)
         rr, inner = constraint_ratios(so, vlim, limits, w, cache=cache, interior=True)
-        rr = with_camera(rr, camera, so)
+        rr = all_ratios(rr, camera, so, problem.corridor_radii)
         for p, (a, b) in enumerate(parts):
             if not requests[p]:
                 continue

@@ -190,3 +190,48 @@ def test_progress_reports_the_legs_planned(horizon, legs):
     plan_trajectory(plan, horizon=horizon, progress=lambda d, n, k: calls.append((d, n, k)))
     assert calls[0] == (0, plan.n_legs, 0) and calls[-1][0] == plan.n_legs
     assert all(n == plan.n_legs for _, n, _ in calls)
+
+
+def _corridor_window_plan():
+    from pathlib import Path
+
+    from longtake.scenario import load_scenario
+
+    return load_scenario(Path(__file__).parent / "fixtures" / "corridor_window.yaml").plan
+
+
+def test_receding_windows_keep_every_corridor():
+    # issue 12: a receding window from a moving start left a 4.4 m corridor by 0.54 m (QP (1)
+    # refused the checkpoint that could not hold for those durations) and the plan was written
+    # without a word; the corridor is now a constraint of (2), so the search picks durations
+    # that keep it, and every leg of the plan is inside its corridor
+    from longtake.planning.times_of_flight import CORRIDOR_TOL_M
+
+    plan = _corridor_window_plan()
+    assert sum(w.corridor is not None for w in plan.waypoints) >= 10
+    res = plan_trajectory(plan, horizon=5, camera_min_durations=np.zeros(plan.n_legs))
+    assert res.violations == ()
+    assert max(leg.corridor_excursion_m for leg in res.legs) <= CORRIDOR_TOL_M
+
+
+def test_a_plan_leaving_its_corridor_is_refused_naming_the_leg(monkeypatch):
+    # the planner's own check on what it returns, as for the camera rate: with the corridor
+    # column of (2) blanked (the search of before), the plan leaves a corridor, and planning
+    # stops naming the leg, or writes the plan with the warning under allow_violations
+    import longtake.planning.times_of_flight as tof
+    from longtake.planning import PlanError
+
+    real = tof.all_ratios
+
+    def blind(ratios, camera, solution, radii):
+        out = real(ratios, camera, solution, radii)
+        out[:, 7] = 0.0
+        return out
+
+    monkeypatch.setattr(tof, "all_ratios", blind)
+    plan = _corridor_window_plan()
+    with pytest.raises(PlanError, match="leaves its corridor by") as err:
+        plan_trajectory(plan, horizon=5, camera_min_durations=np.zeros(plan.n_legs))
+    assert err.value.leg is not None and plan.waypoints[err.value.leg + 1].corridor is not None
+    res = plan_trajectory(plan, horizon=5, camera_min_durations=np.zeros(plan.n_legs), allow_violations=True)
+    assert len(res.violations) == 1 and "leaves its corridor by" in res.violations[0]
