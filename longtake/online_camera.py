@@ -7,10 +7,11 @@ it aims at the next leg's start (a tangent's angular acceleration there depends 
 leg's jerk; where the drone is slow at the knot, the tangent is held at the next leg's first
 well-defined direction), and a chain of smooth legs depends on every duration in it. The next
 window replaces those legs, so the reference of the leg being flown, and of legs already flown,
-changes when it is published: swapped as it is, the heading chain sees its reference jump at
-the switch (up to 6 deg on long_plan at K = 100), and the flight was scored against references
-recomputed afterwards on the flown legs, which the camera was never given (up to 30 deg from
-what it had).
+changes when it is published: swapped as it is, the heading chain saw its reference jump at
+the switch (up to 37 deg on long_plan at K = 100, where the first-piece bound holds smooth legs
+40-75 s long and the quintic's middle moves with the end acceleration times T^2), and the flight
+was scored against references recomputed afterwards on the flown legs, which the camera was
+never given (up to 54 deg from what it had; bench/README.md).
 
 :class:`PublishedCamera` publishes instead, from the switch time t_k on, the new window's
 references plus a correction Delta_k(t), per axis a quintic in t - t_k that starts at the
@@ -19,8 +20,10 @@ references at t_k and ends at zero, with zero rate and acceleration, at t_k + T_
 before t_k changes (what the heading chain has tracked and previewed up to now stands), the
 published references are C2 at every switch (angle, rate and acceleration continuous), and
 from t_k + T_k on they are the new window's exactly. T_k is the shortest duration of at least
-:data:`BLEND_MIN_S` over which the correction's rate stays within :data:`BLEND_RATE_SHARE` of
-``camera_rate_max`` (its exact maximum, polynomial roots). The flight is scored against these
+:data:`BLEND_MIN_S` over which the camera, references and correction together, turns no faster
+than ``camera_rate_max``, or than the new references themselves there, or than at the switch
+(the rate sampled at :data:`RATE_SAMPLE_HZ`; failing that up to :data:`BLEND_MAX_S`, the
+duration with the lowest peak). The flight is scored against these
 published references (``online.online_targets``); ``deviation`` measures how far they are from
 Sec. II's rules applied afterwards to the whole flown trajectory.
 """
@@ -31,15 +34,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from longtake.planning.polynomial import poly_derivative, poly_max_on_interval, polyval, quintic_hermite_matrix
+from longtake.planning.polynomial import poly_derivative, polyval, quintic_hermite_matrix
 
-__all__ = ["BLEND_MIN_S", "BLEND_RATE_SHARE", "CameraSplice", "PublishedCamera"]
+__all__ = ["BLEND_MIN_S", "BLEND_MAX_S", "RATE_SAMPLE_HZ", "CameraSplice", "PublishedCamera"]
 
 #: the shortest correction [s]: the heading MPC's preview (N_p T_MPC = 10 x 0.1 s)
 BLEND_MIN_S = 1.0
-#: the correction's rate stays within this share of ``camera_rate_max``
-BLEND_RATE_SHARE = 0.5
-#: the longest correction [s] (an initial rate difference above the share cannot be undone faster)
+#: the longest correction [s]
 BLEND_MAX_S = 30.0
 #: references closer than this at a switch (angle [rad], rate [rad/s], acceleration [rad/s^2]) are
 #: the same: no correction (a window's references of the kept legs, recomputed, differ by rounding)
@@ -83,12 +84,6 @@ def _correction(delta: tuple[float, float, float], T: float) -> np.ndarray:
     two derivatives."""
     c = quintic_hermite_matrix(T) @ np.array([*delta, 0.0, 0.0, 0.0])
     return np.stack([poly_derivative(c, k) for k in (0, 1, 2)])
-
-
-def _peak_rate(coeffs: np.ndarray, T: float) -> float:
-    """Exact max of the correction's |rate| on [0, T]."""
-    r = coeffs[1]
-    return float(max(poly_max_on_interval(r, T)[0], poly_max_on_interval(-r, T)[0]))
 
 
 class PublishedCamera:
@@ -143,17 +138,35 @@ class PublishedCamera:
         if scale <= SAME_TOL:
             sp = CameraSplice(t, reference, 0.0, delta, {})
         else:
-            r0 = max(abs(d[1]) for d in delta.values())
-            cap = max(BLEND_RATE_SHARE * self.rate_max, r0 * (1.0 + 1e-9))
-            T = BLEND_MIN_S
-            while True:
-                coeffs = {a: _correction(delta[a], T) for a in _AXES}
-                if T >= BLEND_MAX_S or max(_peak_rate(coeffs[a], T) for a in _AXES) <= cap:
-                    break
-                T = min(1.25 * T, BLEND_MAX_S)
+            T, coeffs = self._correction_duration(t, reference, delta)
             sp = CameraSplice(t, reference, T, delta, coeffs)
         self.splices.append(sp)
         return sp
+
+    def _correction_duration(self, t: float, reference, delta: dict) -> tuple[float, dict]:
+        """The correction's duration and coefficients (module docstring): the shortest T >=
+        BLEND_MIN_S (steps of 25 %) over which the published rate, sampled at RATE_SAMPLE_HZ,
+        stays within max(camera_rate_max, the new references' own rate there, the rate at the
+        switch); none up to BLEND_MAX_S: the T with the lowest peak."""
+        tau = np.arange(int(BLEND_MAX_S * RATE_SAMPLE_HZ) + 1) / RATE_SAMPLE_HZ
+        grid = t + tau
+        base = {"heading": np.asarray(reference.heading_state(grid), dtype=float)[:, 1],
+                "elevation": np.asarray(reference.elevation_state(grid), dtype=float)[:, 1]}
+        at_switch = max(abs(float(base[a][0]) + delta[a][1]) for a in _AXES)  # the published rate at t
+        best = None
+        T = BLEND_MIN_S
+        while True:
+            coeffs = {a: _correction(delta[a], T) for a in _AXES}
+            n = int(np.searchsorted(tau, T, side="right"))
+            peak = max(float(np.max(np.abs(base[a][:n] + polyval(coeffs[a][1], tau[:n])))) for a in _AXES)
+            cap = max(self.rate_max, at_switch, max(float(np.max(np.abs(base[a][:n]))) for a in _AXES))
+            if best is None or peak < best[0]:
+                best = (peak, T, coeffs)
+            if peak <= cap * (1.0 + 1e-9):
+                return T, coeffs
+            if T >= BLEND_MAX_S:
+                return best[1], best[2]
+            T = min(1.25 * T, BLEND_MAX_S)
 
     # ------------------------------------------------------------------ evaluation
     def _state(self, axis: str, t) -> np.ndarray:
