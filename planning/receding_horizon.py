@@ -82,16 +82,22 @@ def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,
                 *, start_state: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
                 initial: np.ndarray | None = None, slp_max_legs: int = 0, restart_factor: float = 0.0,
-                camera=None, stop=None, focus: int | None = None, **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
+                camera=None, stop=None, focus: int | None = None, inherit: MinJerkSolver | None = None,
+                **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last).
 
     camera: the camera-rate constraint of (2) for these legs (``camera_rate.camera_ratio_function``).
     stop: interrupts the search of (2) at its best feasible point (``optimise_times_of_flight``).
+    inherit: the previous window's solver: its corridor checkpoints, knot-speed cuts and active
+    rows on the legs both windows share start this one's QP (1) (``MinJerkSolver.inherit_from``;
+    lock200 under N_H = 5: 0.78 of the planning time, bench/README.md).
     A window with no feasible times of flight raises :class:`TimesOfFlightInfeasible` naming
     the plan's leg as the user counts it (``leg 4 (W3 -> W4)``)."""
     pr = problem_from_plan(plan, first, last, start_state=start_state, force_final_stop=True,
                            speed_limits=speed_limits[first:last], **problem_options)
     solver = MinJerkSolver(pr)
+    if inherit is not None:
+        solver.inherit_from(inherit)
     sl = slice(first, last)
     try:
         tof = optimise_times_of_flight(
@@ -245,6 +251,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     times: list[float] = []
     qp_solves = iterations = 0
     start_state = prev_start = None
+    prev_solver = None
     prev_lo = cam
     initial = None
     fallbacks = 0
@@ -314,7 +321,8 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
             try:
                 tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
                                           initial=initial, slp_max_legs=slp, camera=cam_fn,
-                                          stop=None if ctl is None else ctl.stop, focus=wfocus, **problem_options)
+                                          stop=None if ctl is None else ctl.stop, focus=wfocus,
+                                          inherit=prev_solver, **problem_options)
             except PlanError:
                 if ctl is None or not lo[i] > cam[i]:
                     raise
@@ -370,6 +378,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
                 if float(np.sum(tof2.durations)) < float(np.sum(tof.durations)) - 1e-9:
                     tof, solver = tof2, solver2
         times.append(time.perf_counter() - t0)
+        prev_solver = solver
         qp_solves += solver.total_solves
         iterations += tof.iterations
         sol = tof.solution

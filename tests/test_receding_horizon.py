@@ -216,10 +216,14 @@ def test_receding_windows_keep_every_corridor():
 
 def test_a_plan_leaving_its_corridor_is_refused_naming_the_leg(monkeypatch):
     # the planner's own check on what it returns, as for the camera rate: with the corridor
-    # column of (2) blanked (the search of before), the plan leaves a corridor, and planning
-    # stops naming the leg, or writes the plan with the warning under allow_violations
+    # column of (2) blanked and windows not inheriting their QP's rows (the planner of before),
+    # the plan leaves a corridor, and planning stops naming the leg, or writes the plan with the
+    # warning under allow_violations
     import longtake.planning.times_of_flight as tof
     from longtake.planning import PlanError
+    from longtake.planning.min_jerk import MinJerkSolver
+
+    monkeypatch.setattr(MinJerkSolver, "inherit_from", lambda self, prev: 0)
 
     real = tof.all_ratios
 
