@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
+from longtake.control import DEFAULT_TUNED_PATH  # the one definition, re-exported here
 from longtake.control.mpc import MPCSettings, oversampled_chain, prediction_matrices, problem_shape
 from longtake.control.virtual_model import HeadingControlError, VirtualModelParams
 
-DEFAULT_TUNED_PATH = Path(__file__).with_name("tuned_heading.json")
 OMEGA_95 = 6.295793621871612
 """omega T at which the step response of omega^3/(s+omega)^3 reaches 95 %."""
 

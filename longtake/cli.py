@@ -283,7 +283,7 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
 
 
 def add_run_command(sub: argparse._SubParsersAction) -> None:
-    from .run import CONTROLLER_VARIANTS
+    from .control.controllers import CONTROLLERS as CONTROLLER_VARIANTS  # the one table, without the flight loop's imports
 
     p = sub.add_parser(
         "run", help="plan, fly, film and score a scenario",
@@ -357,7 +357,7 @@ def _run_tune(args: argparse.Namespace) -> int:
 
 
 def add_tune_command(sub: argparse._SubParsersAction) -> None:
-    from .control.tuning import DEFAULT_TUNED_PATH
+    from .control import DEFAULT_TUNED_PATH
 
     p = sub.add_parser(
         "tune", help="PSO tuning of the heading MPC weights (Sec. V-A)",

@@ -167,12 +167,16 @@ def plan_metrics(planned: PlannedScenario) -> dict:
     }
 
 
-def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True, report: bool = True) -> dict:
+def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = True, report: bool = True,
+                       plot_worker=None) -> dict:
     """trajectory.json, samples.csv, scenario.yaml (the scenario planned), plan.png, metrics.json
     (plan part) and, last, report.html (``report=False``: not, as when a flight follows); returns
-    the metrics."""
+    the metrics. ``plot_worker``: a started :class:`~longtake.plot_worker.PlotWorker` that draws
+    plan.png while the other files are written (None: drawn here)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    drawing = plot_worker.submit(out_dir / "plan.png", planned.result, planned.camera) \
+        if plot and plot_worker is not None else None
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
     write_samples_csv(out_dir / "samples.csv", iter_plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
     record_scenario(out_dir / SCENARIO_FILE, planned.scenario)  # scenario.yaml, for `longtake export`
@@ -180,11 +184,13 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     # description and expect bounds travel with the numbers: report.html is rebuilt from the folder alone
     metrics = {"scenario": scn.name, "description": scn.description, "expect": scn.expect.bounds(),
                "plan": plan_metrics(planned)}
-    if plot:
+    if plot and drawing is None:
         from longtake.report import plot_plan
 
         plot_plan(out_dir / "plan.png", planned.result, planned.camera)
     write_metrics_json(out_dir / "metrics.json", metrics)
+    if drawing is not None:
+        drawing.result()  # plan.png is in place before report.html links it
     if report:
         from longtake.run_report import write_run_report
 
@@ -206,7 +212,12 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     Returns:
         The plan and its metrics (the metrics.json object).
     """
-    with output_set(out_dir) as tmp:
+    from longtake.plot_worker import PlotWorker
+
+    worker = PlotWorker()
+    with output_set(out_dir) as tmp, worker:
+        if plot:
+            worker.start()  # matplotlib imported in its own process while the plan is computed
         planned = plan_scenario(scenario, horizon, restarts=restarts, progress=progress, **plan_options)
-        metrics = write_plan_outputs(tmp, planned, plot=plot)
+        metrics = write_plan_outputs(tmp, planned, plot=plot, plot_worker=worker)
     return planned, metrics
