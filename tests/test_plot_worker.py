@@ -9,7 +9,7 @@ import pytest
 
 from longtake.errors import LongtakeError
 from longtake.pipeline import plan_to
-from longtake.plot_worker import PlotWorker
+from longtake.plot_worker import Drawing, PlotWorker
 from longtake.scenario import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
@@ -27,7 +27,7 @@ def test_the_worker_draws_the_plan_png_the_command_would(tmp_path, monkeypatch):
 
     monkeypatch.setattr(PlotWorker, "submit", spy)
     plan_to(tmp_path / "worker", scn)
-    assert len(submitted) == 1 and submitted[0] is not None and submitted[0].done()  # drawn by the worker
+    assert len(submitted) == 1 and isinstance(submitted[0], Drawing)  # drawn by the worker
     monkeypatch.setattr("os.cpu_count", lambda: 1)  # one core: no worker, drawn here
     plan_to(tmp_path / "here", scn)
     assert len(submitted) == 2 and submitted[1] is None

@@ -20,3 +20,39 @@ def test_sigint_and_sigterm_during_a_video_run_leave_nothing(tmp_path):
         assert len(lines) == 1 and "nothing was written under a final name" in lines[0], lines
         assert ("SIGTERM" in lines[0]) == (r.signal == "SIGTERM"), lines
         assert r.leftovers == [], (r.signal, r.leftovers)
+
+
+def test_sigint_and_sigterm_while_plan_draws_in_its_worker_leave_nothing(tmp_path):
+    # `longtake plan` draws plan.png in a spawned process (longtake.plot_worker): a signal to the
+    # command's process group during planning still ends it in one line, exit 130, no output
+    # set, and no process of the command left behind (the worker ignores Ctrl-C: no traceback)
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    scn = Path(__file__).resolve().parents[1] / "scenarios" / "long_plan.yaml"
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        out = tmp_path / sig.name
+        p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "plan", str(scn), "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        time.sleep(2.0)  # started, its worker spawned, the plan under way
+        assert p.poll() is None
+        os.killpg(p.pid, sig)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 130, (sig.name, p.returncode, err)
+        assert not has_traceback(err), err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "nothing was written under a final name" in lines[0], lines
+        assert not out.exists() and not any(tmp_path.glob(f".{sig.name}*"))
+        # nothing of the group runs on (the spawn context's resource tracker may linger a moment
+        # as a zombie, dead, until it is reaped)
+        deadline, running = time.monotonic() + 5.0, ["?"]
+        while running and time.monotonic() < deadline:
+            ps = subprocess.run(["ps", "-o", "stat=", "-g", str(p.pid)], capture_output=True, text=True).stdout
+            running = [st for st in ps.split() if not st.startswith("Z")]
+            time.sleep(0.1)
+        assert not running, f"a process of the command's group outlived it after {sig.name}: {running}"
