@@ -104,7 +104,8 @@ class TimesOfFlight:
     tolerance in time of flight (shrinking the leg by ``tol`` would reach them by the scaling law:
     ratio >= 1 - tol for speeds, (1 - tol)^2 for the acceleration, (1 - tol)^3 for the jerk):
     "speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or "min_time"
-    for the lower bound (a "corridor" is never tight: it is only named as what blocked a leg).  solution: the QP (1) solution for ``durations``.  iterations: outer iterations
+    for the lower bound (a "corridor" is never tight: it is only named as what blocked a leg).
+    solution: the QP (1) solution for ``durations``.  iterations: outer iterations
     (one QP (1) solve each).  ratios: (S, 8) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     interrupted: the search was stopped (its ``stop`` said so) at this feasible point, the best
@@ -172,9 +173,8 @@ def all_ratios(ratios: np.ndarray, camera, solution: MinJerkSolution, corridor_r
     col = np.zeros(ratios.shape[0]) if camera is None else np.asarray(camera(solution), dtype=float).reshape(-1)
     exc = np.asarray(solution.corridor_excursion_m, dtype=float).reshape(-1)
     out = exc > CORRIDOR_TOL_M
-    rad = np.asarray(corridor_radii, dtype=float).reshape(-1)
-    corr = np.where(out, 1.0 + exc / np.where(out & np.isfinite(rad), rad, np.inf), 0.0)
-    corr = np.where(out & ~(corr > 1.0), 1.0 + exc, corr)  # a leg without a finite radius: still a violation
+    rad = np.asarray(corridor_radii, dtype=float).reshape(-1)  # finite where an excursion exists
+    corr = np.where(out, 1.0 + exc / np.where(out, rad, 1.0), 0.0)
     return np.concatenate([ratios, col[:, None], corr[:, None]], axis=1)
 
 
