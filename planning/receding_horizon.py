@@ -225,6 +225,8 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     cam = np.asarray(camera_min_durations, dtype=float).reshape(N)
     if horizon is not None and int(horizon) < 1:
         raise PlanError(f"horizon must be >= 1, got {horizon}")
+    if focus is not None and int(focus) < 1:
+        raise PlanError(f"focus must be >= 1 (legs a window shrinks) or None, got {focus}")
     if online and not (np.isfinite(margin_s) and margin_s >= 0):
         raise PlanError(f"margin_s must be >= 0, got {margin_s}")
     whole = horizon is None or N + 1 < int(horizon) + 2
@@ -313,7 +315,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
             lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
         bounds[i] = lo[i]
         keep = last - i if (whole or last == N or is_stop[last]) else 1
-        wfocus = None if (focus is None or keep > 1) else max(int(focus), keep)
+        wfocus = None if (focus is None or keep > 1) else int(focus)  # a window kept whole is searched whole
         t0 = time.perf_counter()
         cam_fn = camera_for(i)
         dropped = False
