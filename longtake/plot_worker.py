@@ -28,9 +28,9 @@ def _serve(conn) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from longtake.report import _pyplot, plot_plan
+    from longtake.report import plot_plan, pyplot
 
-    _pyplot()
+    pyplot()
     while True:
         try:
             req = conn.recv()

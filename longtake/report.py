@@ -13,7 +13,7 @@ import numpy as np
 from longtake.outputs import atomic_path
 from longtake.planning.flight_plan import WaypointType
 
-__all__ = ["plot_plan", "plot_flight", "format_leg_table", "summarise_active", "save_figure"]
+__all__ = ["plot_plan", "plot_flight", "format_leg_table", "summarise_active", "save_figure", "pyplot"]
 
 _TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
 
@@ -25,7 +25,7 @@ DETAIL_MAX_LEGS = 40
 PLOT_SAMPLES = 4000
 
 
-def _pyplot():
+def pyplot():
     """matplotlib.pyplot on the Agg backend, imported on first use (``longtake plan --no-plot``
     and the leg table do not pay for it)."""
     import matplotlib
@@ -40,7 +40,7 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
     """Save ``fig`` as a PNG at ``path`` atomically (temporary file, then moved) and close it."""
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=dpi, format="png")
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return Path(path)
 
 
@@ -89,7 +89,7 @@ def plot_plan(path, result, camera, flown: dict | None = None, label: str | None
     the trajectory flown online); ``offline``: the offline plan's trajectory, drawn thin for
     comparison (path and speed).
     """
-    plt = _pyplot()
+    plt = pyplot()
     plan, traj = result.plan, result.trajectory
     lim = plan.limits
     dur = max(traj.duration, 1e-3)
@@ -178,7 +178,7 @@ def plot_flight(path, log: dict) -> Path:
     ``log`` keys: t, position, ref_position, cam_heading, heading_ref, cam_elevation,
     elevation_ref, framing_error, and optionally jolt (per-frame angular jerk) and clamped.
     """
-    plt = _pyplot()
+    plt = pyplot()
     t = log["t"]
     fig, axs = plt.subplots(4, 1, figsize=(11, 11), sharex=True)
     err = np.linalg.norm(log["position"] - log["ref_position"], axis=1)

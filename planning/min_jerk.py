@@ -35,9 +35,9 @@ from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
-from .min_jerk_assembly import (CORRIDOR_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData, _hessian_values, assemble_qp,
-                                assemble_qp_dense, hermite_position_weights, row_segments, trajectory_from_knots,
-                                var_index)
+from .min_jerk_assembly import (CORRIDOR_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData, assemble_qp,
+                                assemble_qp_dense, hermite_position_weights, hessian_values, row_segments,
+                                trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 from .polynomial import PiecewisePolynomial
 
@@ -70,6 +70,14 @@ def _infeasible(qp: QPData, err: InfeasibleError) -> MinJerkError:
     return MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints" + where
                         + " cannot all hold with the fixed waypoints; widen the corridor or the autonext radius, "
                         "or lower the reference speed", leg=int(segs[0]) if segs.size else None)
+
+
+def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set); on small
+    arrays a broadcast comparison, cheaper than ``np.isin``."""
+    if keys.size * active.size <= 4096:
+        return np.any(keys[:, None] == active[None, :], axis=1)
+    return np.isin(keys, active)
 
 
 class _OsqpState:
@@ -374,8 +382,7 @@ class MinJerkSolver:
             Ab = Abuf[ex["a_off"][b] : ex["a_off"][b] + rows.size * n_b].reshape(rows.size, n_b)
             qb, ub = qp.q[a_:e_], qp.h[rows]
             act = self._block_active.get(b)
-            W0 = (np.any(keys_b[:, None] == act[None, :], axis=1) if act is not None and act.size
-                  else np.zeros(rows.size, dtype=bool))  # membership (small arrays: cheaper than np.isin)
+            W0 = _member(keys_b, act) if act is not None and act.size else np.zeros(rows.size, dtype=bool)
             try:
                 xb, Wb, ok, _ = dual_active_set(Pb, qb, Ab, ub, W0, max_iter=20 * rows.size + 100)
             except (QPError, np.linalg.LinAlgError):
@@ -421,12 +428,7 @@ class MinJerkSolver:
 
     def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None") -> np.ndarray:
         ak = self._active_keys
-        if not ak.size:
-            W0 = None
-        elif qp.row_keys.size * ak.size <= 4096:  # membership; small arrays: cheaper than np.isin
-            W0 = np.any(qp.row_keys[:, None] == ak[None, :], axis=1)
-        else:
-            W0 = np.isin(qp.row_keys, ak)
+        W0 = _member(qp.row_keys, ak) if ak.size else None
         x, W = self._solve_reduced(qp, x0, factor, W0, None)
         self._active_keys = qp.row_keys[W]
         return x
@@ -548,7 +550,7 @@ class MinJerkSolver:
                            taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """A checkpoint at the argmax of every excursion above the tolerance: [(segment, normal)]."""
         pr, L = self.problem, self._layout
-        M = _hessian_values(pr, L, T)["M"]
+        M = hessian_values(pr, L, T)["M"]
         new_cps = []
         for s_ in np.flatnonzero(exc > self.corridor_tol_m):
             frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
@@ -638,7 +640,7 @@ class MinJerkSolver:
             cut_retry = False
             x = qp.x_fixed.copy()
             x[qp.free] = xf
-            traj, coef = trajectory_from_knots(x, T, _hessian_values(pr, L, T)["M"])
+            traj, coef = trajectory_from_knots(x, T, hessian_values(pr, L, T)["M"])
             if last_ok is None:
                 exc, taus = corridor_excursions(pr, coef, T, geometry=L.corridor_geometry)
             else:
@@ -671,7 +673,7 @@ class MinJerkSolver:
 
     def _fixed_cost(self, T: np.ndarray) -> float:
         """Part of x^T H x from fixed-fixed pairs (so that ``cost`` is the full jerk integral)."""
-        return _hessian_values(self.problem, self._layout, T)["fixed_cost"]
+        return hessian_values(self.problem, self._layout, T)["fixed_cost"]
 
 
 def solve_min_jerk(problem: MinJerkProblem, durations: np.ndarray, **solver_options) -> MinJerkSolution:

@@ -35,7 +35,7 @@ from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_m
 
 __all__ = [
     "CORRIDOR_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData", "assemble_qp",
-    "assemble_qp_dense",
+    "assemble_qp_dense", "hessian_values",
     "hermite_jerk_hessians", "hermite_position_weights", "row_segments", "trajectory_from_knots", "var_index",
 ]
 
@@ -337,7 +337,7 @@ class Layout:
         return st
 
 
-def _hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
+def hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
     """P's CSC data, its upper triangle's, the band, q and the fixed-fixed part of the cost for
     durations T (kept on the layout for the next rounds of a solve with the same durations)."""
     tkey = T.tobytes()
@@ -410,7 +410,7 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     pr = problem
     L = layout or Layout(pr)
     T = _check_durations(pr, durations)
-    pv = _hessian_values(pr, L, T)
+    pv = hessian_values(pr, L, T)
     st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts)
     return _sparse_qp(L, pv, st, gvals, h)
 
@@ -456,7 +456,7 @@ def assemble_qp_dense(problem: MinJerkProblem, durations: np.ndarray, checkpoint
     pr = problem
     L = layout or Layout(pr)
     T = _check_durations(pr, durations)
-    pv = _hessian_values(pr, L, T)
+    pv = hessian_values(pr, L, T)
     nf = L.nf
     if "dense" not in pv:
         Pd = np.zeros(nf * nf)

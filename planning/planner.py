@@ -212,28 +212,29 @@ def plan_trajectory(
         qp_solves += hr.qp_solves
         evaluations += hr.iterations
         replans += 1
-    over = np.flatnonzero(rates > lim_rate * (1.0 + CAMERA_RATE_SLACK))
-    if over.size:
-        k = int(over[np.argmax(rates[over])])
-        msg = (f"the camera turns at {np.degrees(rates[k]):.1f} deg/s, above camera_rate_max "
-               f"{np.degrees(lim_rate):g} deg/s" + (f" (and {over.size - 1} more legs)" if over.size > 1 else "")
-               + ", and no times of flight lower it")
+
+    def broken(values: np.ndarray, bound: float, what, why: str, fix: str) -> None:
+        """Legs whose ``values`` exceed ``bound``: PlanError naming the worst (``what(k)``, how
+        many more, ``why``), or, with ``allow_violations``, a line in ``violations``."""
+        over = np.flatnonzero(values > bound)
+        if not over.size:
+            return
+        k = int(over[np.argmax(values[over])])
+        msg = what(k) + (f" (and {over.size - 1} more legs)" if over.size > 1 else "") + why
         if not allow_violations:
-            raise PlanError(msg + "; `smooth` camera modes turn more slowly (--allow-violations writes the plan "
-                            "anyway)", leg=k)
+            raise PlanError(f"{msg}; {fix} (--allow-violations writes the plan anyway)", leg=k)
         violations.append(f"{leg_label(plan, k)}: {msg}")
+
+    broken(rates, lim_rate * (1.0 + CAMERA_RATE_SLACK),
+           lambda k: f"the camera turns at {np.degrees(rates[k]):.1f} deg/s, above camera_rate_max "
+                     f"{np.degrees(lim_rate):g} deg/s", ", and no times of flight lower it",
+           "`smooth` camera modes turn more slowly")
     # the corridor is a constraint of (2) (times_of_flight.CORRIDOR_TOL_M): every piece kept meets
     # it; checked here on what is returned all the same, as the camera rate is
     exc = np.asarray(hr.corridor_excursion_m, dtype=float)
-    out = np.flatnonzero(exc > CORRIDOR_TOL_M)
-    if out.size:
-        k = int(out[np.argmax(exc[out])])
-        msg = (f"the trajectory leaves its corridor by {exc[k]:.3f} m" + (f" (and {out.size - 1} more legs)" if out.size > 1
-               else "") + ", and no times of flight keep it in")
-        if not allow_violations:
-            raise PlanError(msg + "; widen the corridor or lower the reference speeds (--allow-violations writes "
-                            "the plan anyway)", leg=k)
-        violations.append(f"{leg_label(plan, k)}: {msg}")
+    broken(exc, CORRIDOR_TOL_M,
+           lambda k: f"the trajectory leaves its corridor by {exc[k]:.3f} m", ", and no times of flight keep it in",
+           "widen the corridor or lower the reference speeds")
     whole = nh is None or N + 1 < int(nh) + 2
     return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                                horizon=None if whole else int(nh), camera_replans=replans,
