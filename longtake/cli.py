@@ -255,9 +255,19 @@ def _fmt(x, spec: str = ".2f") -> str:
 
 def _print_summary(scn, metrics: dict, out: str) -> None:
     p, f = metrics["plan"], metrics["flight"]
-    off = p.get("offline") if p.get("source") == "online" else p  # run --online: the plan part is the flown one
+    on = p.get("online")
+    # run --online: the plan part is the trajectory flown, the kept pieces of the windows planned in
+    # flight (compute_s: their planning time), the offline plan's under "offline"; a flight cut short
+    # before every window was planned kept the offline plan's outputs
+    flown_online = p.get("source") == "online"
+    if flown_online:
+        first = ("plan duration", f"{p['duration_s']:.2f} s (flown online)", "planned in",
+                 f"{p['compute_s'] * 1e3:.0f} ms (the windows)")
+    else:
+        first = ("offline plan" if on else "plan duration", f"{p['duration_s']:.2f} s", "planned in",
+                 f"{p['compute_s'] * 1e3:.0f} ms")
     rows = [
-        ("plan duration", f"{off['duration_s']:.2f} s", "planned in", f"{off['compute_s'] * 1e3:.0f} ms"),
+        first,
         ("framing RMS", f"{_fmt(f.get('framing_rms_deg'))} deg", "framing max", f"{_fmt(f.get('framing_max_deg'))} deg"),
         ("framing RMS (POI)", f"{_fmt(f.get('framing_rms_px'), '.1f')} px", "jolt score", f"{_fmt(f.get('jolt_score'), '.1f')} deg/s^3"),
         ("tracking RMS", f"{_fmt(f.get('tracking_rms_m'), '.3f')} m", "real-time factor", f"{_fmt(f.get('real_time_factor'), '.1f')} x"),
@@ -269,11 +279,14 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     if "image_jolt_score" in f:
         rows.append(("image jolt score", f"{f['image_jolt_score']:.1f} deg/s^2", "gimbal clamped",
                      f"{100 * (f.get('clamped_fraction') or 0):.1f} %"))
-    on = p.get("online")
     if on:
-        rows.append(("online duration", f"{on['duration_s']:.2f} s ({on['duration_ratio']:.3f} x)",
-                     "windows", f"{len(on['windows'])}, {on['interrupted']} interrupted, "
-                     f"{on['deadline_misses']} late"))
+        windows = f"{len(on['windows'])}, {on['interrupted']} interrupted, {on['deadline_misses']} late"
+        if flown_online:
+            rows.append(("offline plan", f"{on['offline_duration_s']:.2f} s, planned in "
+                         f"{p['offline']['compute_s'] * 1e3:.0f} ms", "online / offline", f"{on['duration_ratio']:.3f} x"))
+            rows.append(("windows", windows, "", ""))
+        else:
+            rows.append(("flown online", f"{on['duration_s']:.2f} s (cut short)", "windows", windows))
     w = [max(len(r[i]) for r in rows) for i in range(4)]
     print(f"{scn.name} [{f['controller']}]")
     for r in rows:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -131,7 +132,17 @@ def test_run_online_writes_plan_online(tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert "Traceback" not in p.stderr
-    assert "online duration" in p.stdout
+    plan = json.loads((out / "metrics.json").read_text())["plan"]
+    # the summary's plan duration is what was flown (the windows' kept pieces), the offline plan's beside it
+    flown = re.search(r"plan duration\s+([0-9.]+) s \(flown online\)\s+planned in\s+(\d+) ms \(the windows\)", p.stdout)
+    offline = re.search(r"offline plan\s+([0-9.]+) s, planned in (\d+) ms\s+online / offline\s+([0-9.]+) x", p.stdout)
+    assert flown and offline, p.stdout
+    assert float(flown.group(1)) == pytest.approx(plan["duration_s"], abs=0.006)
+    assert int(flown.group(2)) == round(plan["compute_s"] * 1e3)
+    assert float(offline.group(1)) == pytest.approx(plan["offline"]["duration_s"], abs=0.006)
+    assert int(offline.group(2)) == round(plan["offline"]["compute_s"] * 1e3)
+    assert float(offline.group(3)) == pytest.approx(plan["duration_s"] / plan["offline"]["duration_s"], abs=6e-4)
+    assert abs(plan["duration_s"] - plan["offline"]["duration_s"]) > 0.01   # K = 2: the two differ, the test tells them apart
     o = json.loads((out / "metrics.json").read_text())["plan"]["online"]
     assert o["slowdown"] == 2.0 and o["horizon"] == 3
     assert len(o["windows"]) >= 3
