@@ -309,6 +309,77 @@ def test_local_engine_start_preloads_every_worker():
         assert engine.map(_imported, ["xml.dom.minidom"]) == [False]
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _blas_threads(_=None) -> dict:
+    """What this process runs its numerical libraries with: the thread variables of its
+    environment, and each loaded OpenBLAS's own thread count (numpy's and scipy's, by
+    ``openblas_get_num_threads`` under the names the wheels export)."""
+    import ctypes
+
+    import numpy as np
+    import scipy.linalg
+
+    scipy.linalg.cho_factor(np.eye(3))             # scipy's OpenBLAS loaded too
+    with open("/proc/self/maps") as f:
+        libs = sorted({line.split()[-1] for line in f if "openblas" in line.lower() and ".so" in line})
+    counts = {}
+    for path in libs:
+        lib = ctypes.CDLL(path)
+        for sym in ("openblas_get_num_threads", "openblas_get_num_threads64_", "scipy_openblas_get_num_threads",
+                    "scipy_openblas_get_num_threads64_"):
+            if hasattr(lib, sym):
+                counts[os.path.basename(path)] = int(getattr(lib, sym)())
+                break
+    return {"env": {k: os.environ.get(k) for k in _THREAD_VARS}, "openblas": counts}
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads the loaded libraries from /proc")
+def test_local_engine_workers_run_one_blas_thread_and_the_parent_keeps_its_environment(monkeypatch):
+    """Every worker of the local pool starts with OMP/OPENBLAS/MKL_NUM_THREADS = 1 and each
+    OpenBLAS it loads (numpy's, scipy's) runs one thread, although the parent sets none of them
+    (OpenBLAS would then take a thread per core: 2 on this machine); the parent's environment is
+    the same before and after."""
+    from longtake.sweep import LocalEngine
+
+    for k in _THREAD_VARS:
+        monkeypatch.delenv(k, raising=False)
+    before = dict(os.environ)
+    with LocalEngine(2) as engine:
+        got = engine.map(_blas_threads, range(4))
+    assert dict(os.environ) == before
+    for g in got:
+        assert g["env"] == {k: "1" for k in _THREAD_VARS}
+        assert len(g["openblas"]) >= 1 and set(g["openblas"].values()) == {1}, g["openblas"]
+
+
+@pytest.mark.slow
+def test_ray_engine_workers_run_one_blas_thread(monkeypatch):
+    """The Ray engine's tasks get the same thread variables (its runtime environment), on a Ray it
+    starts and on one started by the caller without them."""
+    ray = pytest.importorskip("ray")
+    from ray import cloudpickle
+
+    from longtake.sweep import RayEngine
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])   # Ray's workers cannot import this file
+
+    for k in _THREAD_VARS:
+        monkeypatch.delenv(k, raising=False)
+    with RayEngine(workers=2) as eng:
+        own = eng.map(_blas_threads, range(2))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        with RayEngine() as eng:
+            theirs = eng.map(_blas_threads, range(2))
+    finally:
+        ray.shutdown()
+    for g in own + theirs:
+        assert g["env"] == {k: "1" for k in _THREAD_VARS}
+        assert set(g["openblas"].values()) == {1}, g["openblas"]
+
+
 def test_summary_statistics_and_flattening_known_answers():
     """summarise: per scenario and axis combination, over the ok runs only: the median, the 90th
     percentile (linear interpolation) and the max; failures counted. flatten_metrics: nested

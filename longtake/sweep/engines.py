@@ -9,19 +9,30 @@ engine passes anything else to it.
 
 - :class:`LocalEngine`: ``workers`` processes started with ``spawn`` (no state forked from the
   parent; MuJoCo and its GL context are set up afresh in each worker, which inherits
-  ``MUJOCO_GL``); at most ``workers`` items are in flight. A worker that dies (a crash in native
+  ``MUJOCO_GL``); at most ``workers`` items are in flight. Each worker starts with
+  :data:`WORKER_THREADS_ENV` (one BLAS / OpenMP thread) in its environment; the parent's is left
+  as it is. A worker that dies (a crash in native
   code) breaks the pool: it is started again and each item that was in flight is tried again
   alone; the one that kills its worker then is reported failed, the others run.
 - :class:`RayEngine`: ``ray.init(address=...)`` connects to a running cluster (``"auto"``, or
   ``ray://host:10001``), or, with no address, starts a local Ray with ``workers`` CPUs. Each
   item is one task of one CPU; the function is put in the object store once. Needs the
   optional extra ``cluster`` (``pip install 'longtake[cluster]'``); on a cluster every node needs
-  longtake installed, and the sweep's output folder on a file system they all see.
+  longtake installed, and the sweep's output folder on a file system they all see. Its workers
+  get :data:`WORKER_THREADS_ENV` through the runtime environment (``env_vars``).
+
+Why one thread: the engines run one item per core, and OpenBLAS (numpy's and scipy's) otherwise
+starts a thread per core in every worker. On a large plan its second thread bought no wall time
+for twice the CPU time, and a pool of such workers oversubscribes the cores (bench/README.md,
+"Sweep workers' BLAS threads").
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import multiprocessing.context
 import os
+import threading
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -29,9 +40,13 @@ from typing import Any, Callable, Iterator, Sequence
 
 from longtake.errors import LongtakeError
 
-__all__ = ["Engine", "LocalEngine", "RayEngine", "make_engine", "ENGINES", "EngineError"]
+__all__ = ["Engine", "LocalEngine", "RayEngine", "make_engine", "ENGINES", "EngineError", "WORKER_THREADS_ENV"]
 
 ENGINES = ("local", "ray")
+
+#: the environment every worker process of an engine starts with: one thread for OpenMP, OpenBLAS
+#: and MKL, read once as each library loads (before a worker's first numpy import)
+WORKER_THREADS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class EngineError(LongtakeError):
@@ -72,6 +87,46 @@ class Engine:
         self.close()
 
 
+_ENVIRON_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _environ(values: dict[str, str]):
+    """``os.environ`` with ``values`` set, restored on exit (a lock keeps two spawns apart)."""
+    with _ENVIRON_LOCK:
+        saved = {k: os.environ.get(k) for k in values}
+        os.environ.update(values)
+        try:
+            yield
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
+class _WorkerProcess(multiprocessing.context.SpawnProcess):
+    """A spawned process whose interpreter starts with :data:`WORKER_THREADS_ENV` set.
+
+    The child's environment is copied from ``os.environ`` when it is executed, so the values are
+    set for the instant of that call only: nothing imported in the child (its unpickling imports
+    numpy before any pool initializer runs) can see another value, and the parent's own
+    environment is back as it was once the child runs.
+    """
+
+    @staticmethod
+    def _Popen(process_obj):
+        with _environ(WORKER_THREADS_ENV):
+            return multiprocessing.context.SpawnProcess._Popen(process_obj)
+
+
+class _WorkerContext(multiprocessing.context.SpawnContext):
+    """The ``spawn`` context with :class:`_WorkerProcess` as its process."""
+
+    Process = _WorkerProcess
+
+
 def _preload(modules: tuple[str, ...]) -> None:
     """A worker's initializer: import what its items will need once, before the first item."""
     import importlib
@@ -106,7 +161,7 @@ class LocalEngine(Engine):
 
     def _start(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=_WorkerContext(),
                                              initializer=_preload, initargs=(self.preload,))
         return self._pool
 
@@ -224,7 +279,7 @@ class RayEngine(Engine):
             raise EngineError("the ray engine needs Ray: pip install 'longtake[cluster]'", field="--engine") from None
         self._ray = ray
         self._started = False
-        env = {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}
+        env = {"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **WORKER_THREADS_ENV}}
         if not ray.is_initialized():
             kw: dict[str, Any] = {"runtime_env": env, "include_dashboard": False, "logging_level": "warning",
                                   "log_to_driver": False}
@@ -243,7 +298,9 @@ class RayEngine(Engine):
                                   field="--address" if address else "--engine") from None
             self._started = True
         self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self._remote = ray.remote(num_cpus=1, max_retries=1)(_ray_call)
+        # the tasks' own runtime environment pins the threads on a Ray started by the caller too
+        self._remote = ray.remote(num_cpus=1, max_retries=1,
+                                  runtime_env={"env_vars": dict(WORKER_THREADS_ENV)})(_ray_call)
 
     def unordered(self, fn, items):
         ray = self._ray
