@@ -9,13 +9,23 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 
 import numpy as np
 
 from .flight_plan import PlanError
 from .polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
 
-__all__ = ["ball_polyhedron", "corridor_excursions", "corridor_geometry", "orthonormal_pair"]
+__all__ = ["SCREEN_PIECES", "ball_polyhedron", "corridor_excursions", "corridor_geometry", "orthonormal_pair",
+           "subdivided_bernstein_matrix"]
+
+#: the corridor screen splits each segment into this many equal pieces of its scaled time and
+#: tests every piece's Bernstein control points (lock200 under N_H = 5: 88 % of the segments
+#: inside their corridor certified, 39 % with the whole segment's control points alone)
+SCREEN_PIECES = 32
+#: a control point certifies only this far inside the cylinder (relative to r^2): the rounding
+#: of the control points (~1e-16 of the coordinates) cannot make a certified segment touch it
+SCREEN_MARGIN = 1e-9
 
 
 def ball_polyhedron(n_faces: int) -> tuple[np.ndarray, float]:
@@ -67,6 +77,26 @@ def _circumradius(N: np.ndarray) -> float:
     return best
 
 
+@functools.lru_cache(maxsize=None)
+def subdivided_bernstein_matrix(K: int, n: int) -> np.ndarray:
+    """(n K, K) the Bernstein coefficients of a polynomial of K power coefficients (lowest order
+    first, on [0, 1]) on each of the n pieces ``[i / n, (i + 1) / n]``, piece by piece (read only).
+
+    On piece i, ``p(i / n + s / n)`` has the power coefficients ``c'_j = sum_k C(k, j) (i / n)^(k - j)
+    n^-j c_k``; :func:`~.polynomial_maxima.bernstein_matrix` maps them to the Bernstein form."""
+    B = bernstein_matrix(K)
+    k = np.arange(K)
+    binom = np.array([[math.comb(kk, j) for kk in range(K)] for j in range(K)], dtype=float)  # (j, k)
+    out = np.zeros((n * K, K))
+    for i in range(n):
+        a = i / n
+        expo = k[None, :] - k[:, None]  # k - j
+        shift = np.where(expo >= 0, binom * np.power(a, np.maximum(expo, 0)), 0.0) * (1.0 / n) ** k[:, None]
+        out[i * K : (i + 1) * K] = B @ shift
+    out.setflags(write=False)
+    return out
+
+
 def orthonormal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing the unit vector u to an orthonormal frame (u, e1, e2)."""
     a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
@@ -97,9 +127,10 @@ def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
     segments: (S,) bool, only these segments are checked (the others get 0).
     geometry: ``corridor_geometry(problem)`` when the caller keeps it (the same numbers).
 
-    A segment whose Bernstein control points (in its scaled time) all lie inside the corridor's
-    cylinder lies inside it (the convex-hull property; the cylinder is convex): excursion 0,
-    without the root-finding.
+    A segment whose Bernstein control points on each of ``SCREEN_PIECES`` equal pieces of its
+    scaled time all lie inside the corridor's cylinder (by a relative ``SCREEN_MARGIN`` of r^2)
+    lies inside it (the convex-hull property on each piece; the cylinder is convex): excursion 0,
+    without the root-finding (the exact maximum's answer there).
     """
     pr = problem
     S = pr.n_segments
@@ -113,9 +144,9 @@ def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
     T = np.asarray(durations, dtype=float)
     K = coef.shape[2]
     cs = coef[has] * T[has, None, None] ** np.arange(K)
-    ctrl = np.einsum("jk,sak->saj", bernstein_matrix(K), cs) - A0_all[has][:, :, None]
+    ctrl = np.einsum("jk,sak->saj", subdivided_bernstein_matrix(K, SCREEN_PIECES), cs) - A0_all[has][:, :, None]
     d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax_all[has]) ** 2
-    out = ~np.all(d2 <= pr.corridor_radii[has, None] ** 2, axis=1)
+    out = ~np.all(d2 <= (1.0 - SCREEN_MARGIN) * pr.corridor_radii[has, None] ** 2, axis=1)
     if not out.any():
         return exc, taus
     has = has[out]

@@ -287,6 +287,52 @@ def test_corridor_screen_by_control_points_agrees_with_root_finding():
     assert 0 < np.count_nonzero(ref) < S   # both kinds of segment are present
 
 
+def test_subdivided_bernstein_pieces_reproduce_the_polynomial():
+    # piece i of subdivided_bernstein_matrix(K, n): the Bernstein form of p on [i / n, (i + 1) / n]
+    from math import comb
+
+    from longtake.planning.corridor import subdivided_bernstein_matrix
+    rng = np.random.default_rng(4)
+    c = rng.normal(size=6)
+    n = 5
+    M = subdivided_bernstein_matrix(6, n)
+    assert M.shape == (30, 6) and not M.flags.writeable
+    for i in range(n):
+        b = M[6 * i : 6 * i + 6] @ c
+        for s_ in (0.0, 0.37, 1.0):
+            basis = np.array([comb(5, j) * s_**j * (1 - s_) ** (5 - j) for j in range(6)])
+            assert basis @ b == pytest.approx(np.polyval(c[::-1], (i + s_) / n), abs=1e-12)
+
+
+def test_corridor_screen_certifies_an_arch_near_the_wall_without_roots(monkeypatch):
+    # an arch up to 0.98 r from the axis: the whole segment's control points bulge out of the
+    # cylinder (the root-finding was needed), each of the pieces' control points stay in: 0 m,
+    # as the exact maximum says, and no root-finding
+    import longtake.planning.corridor as corridor_mod
+
+    T = np.array([4.0])
+    sig = np.linspace(0.0, 1.0, 41)
+    y = 0.98 * 4.0 * sig * (1.0 - sig)  # the peak 0.98 at sigma = 1/2
+    ys = np.polynomial.polynomial.polyfit(sig, y, 5)
+    coef = np.zeros((1, 3, 6))
+    coef[0, 0, :2] = [0.0, 10.0 / T[0]]
+    coef[0, 1] = ys / T[0] ** np.arange(6)
+    axes = np.array([[[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]])
+    pr = MinJerkProblem(np.array([[0.0, 0, 0], [10.0, 0, 0]]), ("stop", "stop"), [np.nan, np.nan], [1.0], axes)
+    ctrl_y = bernstein_matrix(6) @ ys
+    assert np.max(np.abs(ctrl_y)) > 1.0  # the whole segment's screen cannot certify it
+    exact = np.sqrt(batch_poly_max(squared_norm_coeffs(coef[:, 1:, :]), T)[0][0])
+    assert 0.97 < exact < 1.0
+    calls = []
+    monkeypatch.setattr(corridor_mod, "batch_poly_max", lambda *a, **k: calls.append(a) or batch_poly_max(*a, **k))
+    exc, _ = corridor_excursions(pr, coef, T)
+    assert exc[0] == 0.0 and not calls
+    # pushed out by 1 %: found by the roots, the exact excursion
+    coef[0, 1] *= 1.0 / 0.97
+    exc, _ = corridor_excursions(pr, coef, T)
+    assert calls and exc[0] == pytest.approx(exact / 0.97 - 1.0, rel=1e-9)
+
+
 def test_joint_solve_of_stop_separated_blocks_equals_the_split_solve():
     # split_at_stops=False: one QP (1) of the whole problem, the blocks the direct solution
     # violates finished alone by the warm dual active-set method, unchanged blocks cached. Over
