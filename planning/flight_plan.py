@@ -6,6 +6,7 @@ may build them directly.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -182,6 +183,10 @@ class FlightPlan:
     def n_legs(self) -> int:
         return len(self.waypoints) - 1
 
-    @property
+    @functools.cached_property
     def positions(self) -> np.ndarray:
-        return np.stack([w.position for w in self.waypoints])
+        """(N + 1, 3) waypoint positions [m], read-only (computed once: the receding windows ask
+        for them about four times per window)."""
+        out = np.stack([w.position for w in self.waypoints])
+        out.setflags(write=False)
+        return out
