@@ -528,7 +528,7 @@ class MinJerkSolver:
 
     def _durations(self, durations) -> np.ndarray:
         T = np.asarray(durations, dtype=float).reshape(-1)
-        if T.size != self.problem.n_segments or np.any(~(T > 0)) or not np.all(np.isfinite(T)):
+        if T.size != self.problem.n_segments or not ((T > 0).all() and np.isfinite(T).all()):
             raise MinJerkError(f"need {self.problem.n_segments} finite durations > 0, got {T}")
         return T
 
@@ -549,10 +549,13 @@ class MinJerkSolver:
     def _add_corridor_cuts(self, traj: PiecewisePolynomial, T: np.ndarray, exc: np.ndarray,
                            taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """A checkpoint at the argmax of every excursion above the tolerance: [(segment, normal)]."""
+        out = np.flatnonzero(exc > self.corridor_tol_m)
+        if not out.size:
+            return []
         pr, L = self.problem, self._layout
         M = hessian_values(pr, L, T)["M"]
         new_cps = []
-        for s_ in np.flatnonzero(exc > self.corridor_tol_m):
+        for s_ in out:
             frac = float(np.clip(taus[s_] / T[s_], 0.0, 1.0))
             # a point fixed by the knots cannot move: no checkpoint there
             w = hermite_position_weights(np.array([frac * T[s_]]), T[s_ : s_ + 1], M[s_ : s_ + 1])[0]
@@ -576,14 +579,16 @@ class MinJerkSolver:
 
     def _add_speed_cuts(self, x: np.ndarray) -> bool:
         """A cut along the velocity of every knot near or past its speed bound; whether any was added."""
-        knots_v = x.reshape(-1, 3, 3)[:, 1]
         skn = self._layout.speed_knots_arr
-        sp_all = np.sqrt(np.sum(knots_v[skn] ** 2, axis=1))
+        if not skn.size:
+            return False
+        kv = x.reshape(-1, 3, 3)[skn, 1]
+        sp_all = np.sqrt((kv * kv).sum(axis=1))
         near = sp_all > (1.0 - SPEED_CUT_TRIGGER) * self.problem.knot_speed_max[skn]
         added = False
-        for k, sp_k in zip(skn[near].tolist(), sp_all[near].tolist()):
+        for k, v_k, sp_k in zip(skn[near].tolist(), kv[near], sp_all[near].tolist()):
             C = self.speed_cuts.get(k, np.zeros((0, 3)))
-            n_k = knots_v[k] / sp_k
+            n_k = v_k / sp_k
             if C.shape[0] < 48 and not np.any(C @ n_k > 1.0 - 1e-9):
                 self.speed_cuts[k] = np.vstack([C, n_k])
                 self._cuts_gen += 1

@@ -166,6 +166,8 @@ class PiecewisePolynomial:
     knots: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        # (array methods rather than numpy's functions: a receding window builds one per
+        # evaluation of (2), where their Python wrappers were a third of this)
         d = np.asarray(self.durations, dtype=float).reshape(-1)
         c = np.asarray(self.coefficients, dtype=float)
         if c.ndim != 3 or c.shape[0] != d.size or c.shape[1] != 3:
@@ -174,16 +176,18 @@ class PiecewisePolynomial:
             )
         if d.size == 0:
             raise ValueError("a trajectory needs at least one segment")
-        if not np.all(np.isfinite(d)) or np.any(d <= 0):
+        if not (np.isfinite(d).all() and (d > 0).all()):
             raise ValueError(f"segment durations must be finite and > 0, got {d}")
-        if not np.all(np.isfinite(c)):
+        if not np.isfinite(c).all():
             raise ValueError("trajectory coefficients must be finite")
         d.setflags(write=False)
         c = c.copy()
         c.setflags(write=False)
         object.__setattr__(self, "durations", d)
         object.__setattr__(self, "coefficients", c)
-        k = np.concatenate([[0.0], np.cumsum(d)])
+        k = np.empty(d.size + 1)
+        k[0] = 0.0
+        np.cumsum(d, out=k[1:])
         k.setflags(write=False)
         object.__setattr__(self, "knots", k)
 

@@ -128,6 +128,24 @@ def _companion_template(n: int) -> np.ndarray:
     return C
 
 
+try:  # numpy's own gufunc behind np.linalg.eigvals (the same LAPACK geev), without its Python checks
+    from numpy.linalg import _umath_linalg as _umath_linalg
+
+    _EIGVALS = _umath_linalg.eigvals
+except ImportError:  # pragma: no cover - another numpy layout: the public function
+    _EIGVALS = None
+
+
+def _eigvals(a: np.ndarray) -> np.ndarray:
+    """Eigenvalues (complex) of the finite real matrices ``a`` (R, n, n): ``np.linalg.eigvals``'s
+    numbers; where they are not all finite (no convergence) that function is called, and raises."""
+    if _EIGVALS is not None and np.isfinite(a).all():
+        w = _EIGVALS(a, signature="d->D")
+        if np.isfinite(w).all():
+            return w
+    return np.linalg.eigvals(a)
+
+
 def _derivative_roots(d: np.ndarray) -> np.ndarray:
     """Roots (complex, or real where all are) of each row of ``d`` (R, n + 1), the derivative in
     scaled time normalised by its largest |coefficient|: the eigenvalues of the companion matrices, a
@@ -138,7 +156,7 @@ def _derivative_roots(d: np.ndarray) -> np.ndarray:
     n = d.shape[1] - 1
     comp = np.repeat(_companion_template(n)[None], d.shape[0], axis=0)
     comp[:, :, -1] = -d[:, :-1] / lead[:, None]
-    return np.linalg.eigvals(comp)
+    return _eigvals(comp)
 
 
 def _squared_norm(q: np.ndarray) -> np.ndarray:
@@ -147,7 +165,7 @@ def _squared_norm(q: np.ndarray) -> np.ndarray:
     ``sum_m (q_m . q_{n-m})`` accumulated in m's order, through a skewed view."""
     R, _, K = q.shape
     z = np.zeros((R, K, 2 * K))
-    z[:, :, :K] = np.sum(q[:, :, :, None] * q[:, :, None, :], axis=1)
+    z[:, :, :K] = (q[:, :, :, None] * q[:, :, None, :]).sum(axis=1)
     return z.reshape(R, 2 * K * K)[:, : K * (2 * K - 1)].reshape(R, K, 2 * K - 1).sum(axis=1)
 
 
@@ -193,28 +211,29 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     cs[: 2 * S] = _squared_norm(np.concatenate([vc, ac]))
     cs[2 * S : 3 * S, :kb] = _squared_norm(jc)
     cs[3 * S :, :kb] = vz
-    cs *= np.tile(T[:, None] ** np.arange(ka), (4, 1))
+    cs.reshape(4, S, ka)[:] *= (T[:, None] ** np.arange(ka))[None]
     d = cs[:, 1:] * np.arange(1, ka)
-    scale = np.max(np.abs(d), axis=1, keepdims=True)
+    scale = abs(d).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     d /= scale
     ra = _derivative_roots(d[: 2 * S])
     rb = _derivative_roots(d[2 * S :, : kb - 1])
     sig = np.zeros((4 * S, ka))
     sig[:, 1] = 1.0
-    np.clip(ra.real, 0.0, 1.0, out=sig[: 2 * S, 2:])
-    np.clip(rb.real, 0.0, 1.0, out=sig[2 * S :, 2:kb])  # the rest: copies of the end 0
+    # the roots' real parts clipped to [0, 1] (np.clip's numbers: max, then min)
+    np.minimum(np.maximum(ra.real, 0.0, out=sig[: 2 * S, 2:]), 1.0, out=sig[: 2 * S, 2:])
+    np.minimum(np.maximum(rb.real, 0.0, out=sig[2 * S :, 2:kb]), 1.0, out=sig[2 * S :, 2:kb])  # the rest: copies of the end 0
     vals = np.zeros_like(sig)
     for k in range(ka - 1, -1, -1):
         vals *= sig
         vals += cs[:, k : k + 1]
-    top = np.max(vals, axis=1)
+    top = vals.max(axis=1)
     out[:3] = top[: 3 * S].reshape(3, S)
     out[3] = top[3 * S :]
-    out[4] = -np.min(vals[3 * S :], axis=1)
+    out[4] = -vals[3 * S :].min(axis=1)
     rv = ra.real[:S]
-    ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(ra.imag[:S]) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
-    out[5] = np.max(np.where(ok, vals[:S, 2:], -np.inf), axis=1)
+    ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(ra.imag[:S]) <= 1e-7 * np.maximum(1.0, abs(rv)))
+    out[5] = np.where(ok, vals[:S, 2:], -np.inf).max(axis=1)
     np.sqrt(np.maximum(out[:3], 0.0), out=out[:3])
     np.maximum(out[3:5], 0.0, out=out[3:5])
     np.sqrt(np.maximum(out[5], 0.0), out=out[5])

@@ -142,11 +142,11 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
     vlim = np.asarray(speed_limits, dtype=float)
     prev = None if cache is None else cache.get("m")
     if prev is not None and prev.shape == (6, S) and cache["c"].shape == c_all.shape:
-        changed = ~(np.all(c_all == cache["c"], axis=(1, 2)) & (T_all == cache["T"]))
+        changed = ~((c_all == cache["c"]).all(axis=(1, 2)) & (T_all == cache["T"]))
         m = prev.copy()
-        if np.all(changed):
+        if changed.all():
             m = kinematic_maxima(c_all, T_all, limits.drag, wind)
-        elif np.any(changed):
+        elif changed.any():
             m[:, changed] = kinematic_maxima(c_all[changed], T_all[changed], limits.drag, wind)
     else:
         # the exact maxima (speed, its interior critical values, drag-aware acceleration, jerk,
@@ -154,7 +154,8 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
         m = kinematic_maxima(c_all, T_all, limits.drag, wind)
     if cache is not None:
         cache.update(c=c_all.copy(), T=T_all.copy(), m=m.copy())
-    ks = np.linalg.norm(solution.knot_states[:, 1], axis=1)  # knot speeds
+    kv = solution.knot_states[:, 1]
+    ks = np.sqrt((kv * kv).sum(axis=1))  # knot speeds (np.linalg.norm's sum)
     r = np.empty((S, 6))
     r[:, 0] = m[0] / vlim
     r[:, 1] = 0.0
@@ -170,12 +171,16 @@ def all_ratios(ratios: np.ndarray, camera, solution: MinJerkSolution, corridor_r
     ``camera(solution)`` (0 without one) and the corridor's: ``1 + excursion / radius`` where
     the trajectory leaves its corridor by more than :data:`CORRIDOR_TOL_M` (QP (1) could not
     keep it in for these durations), else 0 (inside: the corridor never decides tightness)."""
-    col = np.zeros(ratios.shape[0]) if camera is None else np.asarray(camera(solution), dtype=float).reshape(-1)
+    S = ratios.shape[0]
+    r = np.zeros((S, 8))
+    r[:, :6] = ratios
+    if camera is not None:
+        r[:, 6] = np.asarray(camera(solution), dtype=float).reshape(-1)
     exc = np.asarray(solution.corridor_excursion_m, dtype=float).reshape(-1)
-    out = exc > CORRIDOR_TOL_M
-    rad = np.asarray(corridor_radii, dtype=float).reshape(-1)  # finite where an excursion exists
-    corr = np.where(out, 1.0 + exc / np.where(out, rad, 1.0), 0.0)
-    return np.concatenate([ratios, col[:, None], corr[:, None]], axis=1)
+    out = (exc > CORRIDOR_TOL_M).nonzero()[0]
+    if out.size:  # the radius is finite where an excursion exists
+        r[out, 7] = 1.0 + exc[out] / np.asarray(corridor_radii, dtype=float).reshape(-1)[out]
+    return r
 
 
 def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -> np.ndarray:

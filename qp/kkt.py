@@ -259,15 +259,14 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
     x = None
     htol = tol * (1.0 + np.abs(h))
     dense = banded is None and isinstance(P, np.ndarray) and isinstance(Gd, np.ndarray)
+    kkt = _DenseKKT(P, q, Gd, h) if dense else None
     for _ in range(max_iter):
-        idx = np.flatnonzero(W)
+        idx = W.nonzero()[0]
         res = None
         if banded is not None:
             res = banded.solve(q, Gd, h, idx, keys=None if keys is None or banded is not factor else keys[idx])
         if res is None and dense:  # kkt_on_active_set's dense branch, without its dispatch
-            z = _dense_kkt(P, q, Gd[idx], h[idx], P.shape[0], idx.size, 1e-10, 3)
-            n_ = P.shape[0]
-            res = (z[:n_], z[n_:]) if z is not None and np.isfinite(z).all() else None
+            res = kkt.solve(idx)
         elif res is None:
             res = kkt_on_active_set(P, q, Gd, h, idx)
         if res is None:
@@ -275,20 +274,64 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
         x, lam = res
         r = Gd @ x - h
         viol = r > htol
-        neg = lam < -tol * max(1.0, float(np.max(np.abs(lam)))) if lam.size else None
-        any_neg = neg is not None and neg.any()
+        any_neg = False
+        if lam.size:
+            neg = lam < -tol * max(1.0, float(abs(lam).max()))
+            any_neg = bool(neg.any())
         if not any_neg and not viol.any():
             return x, W, True
         if any_neg:
             # drop the most negative multiplier only (dropping several at once, next to
             # dependent rows such as the faces at a polyhedron's vertex, makes the set cycle)
-            W[idx[int(np.argmin(lam))]] = False
+            W[idx[int(lam.argmin())]] = False
         else:
-            vi = np.flatnonzero(viol)
-            order = vi[np.argsort(-r[vi], kind="stable")]
-            _, first = np.unique(g[order], return_index=True)
-            W[order[first]] = True
+            # the most violated row of each violated group joins
+            vi = viol.nonzero()[0]
+            order = vi[(-r[vi]).argsort(kind="stable")]
+            seen = set()
+            for j, gj in zip(order.tolist(), g[order].tolist()):
+                if gj not in seen:
+                    seen.add(gj)
+                    W[j] = True
     return (np.zeros(P.shape[0]) if x is None else x), W, False
+
+
+class _DenseKKT:
+    """:func:`_dense_kkt` for the working sets of one dense QP: the KKT matrix of every row is
+    laid out once and each working set's system taken from it (the same numbers, the same steps)."""
+
+    def __init__(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, h: np.ndarray) -> None:
+        n, m = P.shape[0], h.size
+        K = np.zeros((n + m, n + m))
+        K[:n, :n] = P
+        K[n:, :n] = G
+        K[:n, n:] = G.T
+        self.K, self.n = K, n
+        self.rhs = np.concatenate([-q, h])
+        self.top = np.arange(n)
+
+    def solve(self, idx: np.ndarray, delta: float = 1e-10, refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
+        n, w = self.n, idx.size
+        sel = np.concatenate([self.top, n + idx])
+        K0 = self.K[sel[:, None], sel]
+        K = K0.copy()
+        N = n + w
+        if w:
+            K.flat[n * (N + 1) :: N + 1] = -delta
+        lu, piv, info = GETRF(K, overwrite_a=1)
+        if info < 0:
+            return None
+        rhs = self.rhs[sel]
+        z, info = GETRS(lu, piv, rhs, trans=0, overwrite_b=0)
+        tiny = 1e-13 * (1.0 + float(abs(rhs).max()))
+        for _ in range(refine if w else 0):
+            r = rhs - K0 @ z
+            if float(abs(r).max()) <= tiny:
+                break
+            z = z + GETRS(lu, piv, r, trans=0, overwrite_b=1)[0]
+        if not np.isfinite(z).all():
+            return None
+        return z[:n], z[n:]
 
 
 def solve_kkt(problem: QuadraticProgram, working: np.ndarray | None = None, *, max_iter: int = 50,

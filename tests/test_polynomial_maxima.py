@@ -158,3 +158,18 @@ def test_kinematic_maxima_equal_a_dense_sampling_reference(seed):
         ref_in = _interior_critical_speed(v, a, T[s])
         assert abs(m[5, s] - ref_in) <= 1e-9 * max(1.0, ref_in), (s, m[5, s], ref_in)
     assert at_end >= 10  # the cases with a maximum at an end were met, not only interior ones
+
+
+def test_eigenvalues_without_the_public_wrapper_are_numpys():
+    # _eigvals calls the gufunc behind np.linalg.eigvals: the same numbers; a matrix it cannot
+    # handle (not finite) goes to np.linalg.eigvals, which raises as before
+    from longtake.planning.polynomial_maxima import _eigvals
+
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(7, 5, 5))
+    ref = np.linalg.eigvals(a)
+    assert np.array_equal(_eigvals(a), ref)
+    bad = a.copy()
+    bad[2, 1, 1] = np.nan
+    with pytest.raises(np.linalg.LinAlgError):
+        _eigvals(bad)

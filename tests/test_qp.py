@@ -181,3 +181,22 @@ def test_workspaces_are_set_up_once_then_updated():
     assert all(o is solvers[0] for o in solvers) and ws.calls == 4 and daqp_ws.calls == 4
     ws.solve_data(P, d.q, G[:5], lo[:5], d.h[:5])  # fewer rows: another pattern
     assert ws._solver is not solvers[0]
+
+
+def test_dense_kkt_of_a_working_set_from_the_whole_layout_is_bit_for_bit():
+    # polish_active_set's dense solves lay out the KKT matrix of every row once and take each
+    # working set's from it: the same numbers as assembling that system alone (_dense_kkt)
+    from longtake.qp.kkt import _dense_kkt, _DenseKKT
+
+    rng = np.random.default_rng(11)
+    n, m = 12, 9
+    A = rng.normal(size=(n, n))
+    P = A @ A.T + n * np.eye(n)
+    q, G, h = rng.normal(size=n), rng.normal(size=(m, n)), rng.normal(size=m)
+    kkt = _DenseKKT(P, q, G, h)
+    for idx in (np.zeros(0, dtype=np.int64), np.array([3]), np.array([0, 4, 8]), np.arange(m)):
+        z = _dense_kkt(P, q, G[idx], h[idx], n, idx.size, 1e-10, 3)
+        x, lam = kkt.solve(idx)
+        assert np.array_equal(x, z[:n]) and np.array_equal(lam, z[n:])
+        if idx.size:  # the rows of W hold with equality
+            np.testing.assert_allclose(G[idx] @ x, h[idx], atol=1e-9)
