@@ -51,6 +51,9 @@ from longtake.control.virtual_model import (
 )
 
 VARIANTS = ("foh", "zoh", "full_rate")
+#: the longest prediction horizon [MPC steps]: 10 s of preview at T_MPC = 0.1 s, several times the
+#: paper's grid (6-15); the prediction matrices grow as hp^2 and the full-rate MPC's as (N hp)^2
+HP_MAX = 100
 
 
 @dataclass(frozen=True)
@@ -77,8 +80,8 @@ class MPCSettings:
 
     def __post_init__(self) -> None:
         check_rates(self.t_s, self.n)
-        if int(self.hp) != self.hp or self.hp < 1:
-            raise HeadingControlError(f"hp must be a positive integer number of MPC steps, got {self.hp}")
+        if int(self.hp) != self.hp or not 1 <= self.hp <= HP_MAX:
+            raise HeadingControlError(f"hp must be a whole number of MPC steps in [1, {HP_MAX}], got {self.hp}")
         if int(self.hu) != self.hu or not 1 <= self.hu <= self.hp:
             raise HeadingControlError(f"hu must be an integer in [1, hp={self.hp}], got {self.hu}")
         for name in ("mu_psi", "mu_r", "mu_rdot"):
@@ -91,6 +94,8 @@ class MPCSettings:
             raise HeadingControlError(f"unknown MPC variant {self.variant!r}: choose one of {VARIANTS}")
         if isinstance(self.model, dict):
             object.__setattr__(self, "model", VirtualModelParams(**self.model))
+        if not isinstance(self.model, VirtualModelParams):
+            raise HeadingControlError(f"model must be the virtual model's parameters (a mapping), got {self.model!r}")
 
     @property
     def t_mpc(self) -> float:
@@ -105,6 +110,8 @@ class MPCSettings:
 
     @classmethod
     def from_dict(cls, d: dict) -> "MPCSettings":
+        if not isinstance(d, dict):
+            raise HeadingControlError(f"expected a mapping of MPC settings, got {type(d).__name__}")
         d = dict(d)
         known = {f for f in cls.__dataclass_fields__}
         unknown = set(d) - known

@@ -203,13 +203,10 @@ def sign_changes(x: np.ndarray, rel_threshold: float = 0.02) -> np.ndarray:
     return counts
 
 
-def save_tuned_settings(settings: MPCSettings, path: Path | str | None = None, **extra) -> Path:
-    """Write the tuned settings (and any extra, JSON-serialisable information) to path."""
-    path = Path(path) if path is not None else DEFAULT_TUNED_PATH
-    path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"settings": settings.to_dict(), **extra}
-    path.write_text(json.dumps(doc, indent=2) + "\n")
-    return path
+def tuned_settings_json(settings: MPCSettings, **extra) -> str:
+    """The text of a tuned settings file (``load_tuned_settings`` reads it back): the settings and
+    any extra, JSON-serialisable information. ``longtake tune`` writes it atomically."""
+    return json.dumps({"settings": settings.to_dict(), **extra}, indent=2) + "\n"
 
 
 def load_tuned_settings(path: Path | str | None = None) -> MPCSettings:
@@ -220,7 +217,7 @@ def load_tuned_settings(path: Path | str | None = None) -> MPCSettings:
     try:
         doc = json.loads(path.read_text())
         return MPCSettings.from_dict(doc["settings"])
-    except (KeyError, TypeError, ValueError) as exc:  # ValueError: bad JSON, bad UTF-8, bad values
+    except (KeyError, TypeError, ValueError, RecursionError) as exc:  # ValueError: bad JSON, bad UTF-8, bad values
         raise HeadingControlError(f"tuned settings file {path} is malformed ({exc}): rerun `longtake tune`") from exc
 
 

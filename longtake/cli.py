@@ -33,7 +33,7 @@ from .errors import (
     EXIT_USER_ERROR,
     LongtakeError,
 )
-from .cli_args import positive_float
+from .cli_args import output_path, positive_float
 from .missions.cli import add_export_command, add_import_command
 from .report_command import add_report_command
 from .sweep.command import add_engine_arguments, add_sweep_command
@@ -212,7 +212,7 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
         description="Plan the minimum-jerk trajectory and camera references of a scenario; write "
         "trajectory.json, samples.csv, metrics.json and plan.png; print a table per leg.")
     p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    p.add_argument("--out", metavar="DIR", help="output folder (default: renders/<scenario>)")
+    p.add_argument("--out", type=output_path, metavar="DIR", help="output folder (default: renders/<scenario>)")
     p.add_argument("--horizon", type=_horizon_arg, metavar="N",
                    help="receding waypoint horizon N_H, overriding the scenario's (0: the whole plan)")
     p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
@@ -304,7 +304,7 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
         "controller, render the onboard video and score framing and jolts. Writes onboard.mp4, "
         "flight.csv, metrics.json, trajectory.json, samples.csv, plan.png and flight.png.")
     p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
-    p.add_argument("--out", metavar="DIR", help="output folder (default: renders/<scenario>)")
+    p.add_argument("--out", type=output_path, metavar="DIR", help="output folder (default: renders/<scenario>)")
     p.add_argument("--no-video", action="store_true", help="fly headless (geometric scores only)")
     p.add_argument("--controller", choices=list(CONTROLLER_VARIANTS),
                    help="heading controller (default: the scenario's, else foh_mpc)")
@@ -343,6 +343,10 @@ def _run_tune(args: argparse.Namespace) -> int:
     from .control.tuning import TuningSpec
     from .control.virtual_model import VirtualModelParams
 
+    from .outputs import check_writable
+
+    if args.figures:  # refused before the search, which can take minutes
+        check_writable(args.figures, folder=True, option="--figures")
     model = VirtualModelParams.third_order() if args.order == 3 else VirtualModelParams()
     kw = dict(hp_values=args.hp, hu_values=args.hu, particles=args.particles, iterations=args.iterations,
               seed=args.seed, out_path=args.out, workers=args.workers, show_progress=not args.no_progress,
@@ -385,8 +389,8 @@ def add_tune_command(sub: argparse._SubParsersAction) -> None:
                    help="virtual heading model: 2 (psi, r; D != 0, the default) or 3 (psi, r, r_dot; D = 0)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
     add_engine_arguments(p, workers=False)
-    p.add_argument("--out", default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
-    p.add_argument("--figures", metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")
+    p.add_argument("--out", type=output_path, default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
+    p.add_argument("--figures", type=output_path, metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_run_tune)
 

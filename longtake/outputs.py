@@ -37,6 +37,7 @@ __all__ = [
     "FLIGHT_HEADER",
     "atomic_write_text",
     "atomic_path",
+    "check_writable",
     "write_trajectory_json",
     "write_samples_csv",
     "write_metrics_json",
@@ -74,17 +75,66 @@ def _umask() -> int:
     return mask
 
 
+def _reason(e: OSError) -> str:
+    """What an OSError says, in the user's words (the path it is about, when not the file itself)."""
+    if isinstance(e, (FileExistsError, NotADirectoryError)) and e.filename:
+        return f"{e.filename} is a file, not a folder"
+    return f"{e.strerror or e}" + (f" ({e.filename})" if e.filename and e.strerror else "")
+
+
+def check_writable(path: str | os.PathLike, *, folder: bool = False, option: str | None = None) -> Path:
+    """Refuse, before any work, an output path that cannot be written: a file path that is a
+    folder, a folder path that is a file, or one under a file or in a folder not writable.
+    Nothing is created. ``option`` names the flag in the error (``--out``).
+
+    Raises:
+        OutputError: naming ``path`` and what was expected.
+    """
+    path = Path(path)
+    if not str(path).strip():
+        raise OutputError("expected a path, got an empty one", field=option)
+    if path.exists() or path.is_symlink():
+        if folder and not path.is_dir():
+            raise OutputError("exists and is not a folder; expected a folder", file=str(path), field=option)
+        if not folder and path.is_dir():
+            raise OutputError("is a folder; expected the path of a file to write", file=str(path), field=option)
+    parent = path.parent if not path.is_dir() else path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputError(f"{parent} is a file, not a folder", file=str(path), field=option)
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write in {parent}: permission denied", file=str(path), field=option)
+    return path
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = ""):
-    """Yield a temporary path beside ``path``; move it into place only if the block succeeds."""
+    """Yield a temporary path beside ``path``; move it into place only if the block succeeds.
+
+    Raises:
+        OutputError: ``path`` is a folder, or its folder cannot be made or written (the
+            block's own errors pass unchanged).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".tmp", dir=path.parent)
+    if path.is_dir():
+        raise OutputError("is a folder; expected the path of a file to write", file=str(path))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create its folder: {_reason(e)}", file=str(path)) from None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or ".tmp", dir=path.parent)
+    except OSError as e:
+        raise OutputError(f"cannot write in {path.parent}: {e.strerror or e}", file=str(path)) from None
     os.close(fd)
     try:
         yield Path(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
+        try:
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
+            os.replace(tmp, path)
+        except OSError as e:
+            raise OutputError(f"cannot write the file: {_reason(e)}", file=str(path)) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -92,8 +142,16 @@ def atomic_path(path: str | os.PathLike, suffix: str = ""):
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` whole or not at all (:func:`atomic_path`).
+
+    Raises:
+        OutputError: the file cannot be written (a folder there, a full disk).
+    """
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        try:
+            tmp.write_text(text)
+        except OSError as e:
+            raise OutputError(f"cannot write the file: {_reason(e)}", file=str(path)) from None
     return Path(path)
 
 
@@ -347,7 +405,7 @@ def output_set(target: str | os.PathLike) -> Iterator[Path]:
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise OutputError(f"cannot create the output folder: {e.strerror or e}", file=str(parent)) from None
+        raise OutputError(f"cannot create the output folder: {_reason(e)}", file=str(target)) from None
     remove_stale_temporaries(parent)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_TMP_TAG}{os.getpid()}-", dir=parent))

@@ -81,6 +81,16 @@ class RunOptions:
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
             raise LongtakeError(f"unknown controller {self.controller!r}: choose one of "
                                 f"{', '.join(CONTROLLER_VARIANTS)}", field="--controller")
+        from longtake.errors import ScenarioError
+        from longtake.scenario.specs import RenderSpec
+
+        for name in ("width", "height", "fps"):  # the scenario file's render: rules, before any work
+            value = getattr(self, name)
+            if value is not None:
+                try:
+                    RenderSpec(**{name: value})
+                except ScenarioError as e:
+                    raise LongtakeError(e.message, field=f"--{name}") from None
 
 
 @dataclasses.dataclass
@@ -102,9 +112,9 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         controller=options.controller or scn.camera.controller,
         video=render.enabled if options.video is None else options.video,
         video_path=video_path,
-        width=options.width or render.width,
-        height=options.height or render.height,
-        fps=options.fps or render.fps,
+        width=render.width if options.width is None else options.width,
+        height=render.height if options.height is None else options.height,
+        fps=render.fps if options.fps is None else options.fps,
         quality=render.quality if options.quality is None else options.quality,
         max_duration_s=options.max_duration_s,
         progress=options.progress,

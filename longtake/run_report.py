@@ -18,13 +18,14 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from longtake.errors import LongtakeError
 from longtake.html_page import esc, fmt_value, json_script, page, table
 
-__all__ = ["REPORT_NAME", "write_run_report", "build_run_report", "read_csv_columns", "decimate_minmax",
+__all__ = ["REPORT_NAME", "write_run_report", "build_run_report", "check_metrics", "read_csv_columns", "decimate_minmax",
            "camera_jerk_series", "video_fps"]
 
 REPORT_NAME = "report.html"
@@ -47,19 +48,38 @@ _UNITS = {
 }
 
 
-def read_csv_columns(path: str | os.PathLike) -> dict[str, np.ndarray]:
+#: the columns of flight.csv and samples.csv the page draws
+FLIGHT_COLUMNS = ("t", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "cam_heading_deg", "cam_elevation_deg",
+                  "framing_error_deg")
+SAMPLES_COLUMNS = ("t", "vx", "vy", "vz", "jx", "jy", "jz")
+
+
+def read_csv_columns(path: str | os.PathLike, required: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """A numeric CSV with a header row as ``{column: (N,) float array}``.
 
+    Args:
+        required: columns the header must have.
+
     Raises:
-        LongtakeError: the file is missing, empty or not numeric (names the file).
+        LongtakeError: the file is missing, empty, not numeric or lacks a required column (names
+            the file).
     """
+    import warnings
+
     path = Path(path)
     try:
-        with open(path) as f:
+        with open(path) as f, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numpy's "input contained no data": a header alone is an empty table
             header = f.readline().strip().split(",")
+            missing = [c for c in required if c not in header]
+            if missing:
+                raise LongtakeError(f"expected the columns {', '.join(required)}; missing {', '.join(missing)}",
+                                    file=str(path), field="header")
             data = np.loadtxt(f, delimiter=",", ndmin=2)
     except FileNotFoundError:
         raise LongtakeError(f"{path}: no such file") from None
+    except UnicodeDecodeError as e:
+        raise LongtakeError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except ValueError as e:
         raise LongtakeError(f"{path}: expected numeric CSV rows under the header ({e})") from None
     if data.size == 0:
@@ -202,6 +222,63 @@ def _flat(d: dict, prefix: str = "", skip=("legs", "limits", "margins")) -> list
     return out
 
 
+_LEG_NUMBERS = ("duration_s", "speed_limit", "max_speed", "max_acc", "max_jerk", "camera_rate_deg_s",
+                "corridor_excursion_m", "autonext_distance_m")
+_LIMIT_NUMBERS = ("acc_max", "jerk_max", "camera_rate_max_deg")
+
+
+def check_metrics(metrics: Any, path: str | os.PathLike) -> None:
+    """Refuse a metrics.json the page cannot be built from, naming the field: the parts it reads
+    (``plan``, its ``legs`` and ``limits``, ``flight``, ``expect``) of the wrong kind, or a
+    number there that is not one.
+
+    Raises:
+        LongtakeError: ``path: field: expected ...``.
+    """
+    def bad(field: str, what: str, got: Any):
+        shown = repr(got) if len(repr(got)) <= 40 else repr(got)[:37] + "..."
+        return LongtakeError(f"expected {what}, got {shown}", file=str(path), field=field)
+
+    def mapping(node: Any, field: str, optional: bool = True) -> dict:
+        if node is None and optional:
+            return {}
+        if not isinstance(node, dict):
+            raise bad(field, "a mapping" + (" or null" if optional else ""), node)
+        return node
+
+    def numbers(node: dict, keys, field: str, null: bool = True) -> None:
+        for k in keys:
+            v = node.get(k)
+            if v is None and null:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise bad(f"{field}.{k}", "a number or null" if null else "a number", v)
+            try:
+                float(v)
+            except OverflowError:
+                raise bad(f"{field}.{k}", "a number within the float range", v) from None
+
+    if not isinstance(metrics, dict) or not isinstance(metrics.get("plan"), dict):
+        raise LongtakeError("expected the plan metrics of longtake plan or run", file=str(path), field="plan")
+    plan = metrics["plan"]
+    numbers(plan, ("duration_s",), "plan")
+    legs = plan.get("legs")
+    if legs is not None and not isinstance(legs, list):
+        raise bad("plan.legs", "a list of legs", legs)
+    for i, leg in enumerate(legs or []):
+        numbers(mapping(leg, f"plan.legs[{i}]", optional=False), _LEG_NUMBERS, f"plan.legs[{i}]")
+        active = leg.get("active")
+        if active is not None and not (isinstance(active, list) and all(isinstance(a, str) for a in active)):
+            raise bad(f"plan.legs[{i}].active", "a list of constraint names", active)
+    numbers(mapping(plan.get("limits"), "plan.limits"), _LIMIT_NUMBERS, "plan.limits")
+    online = plan.get("online")
+    if isinstance(online, dict) and not isinstance(online.get("windows") or [], list):
+        raise bad("plan.online.windows", "a list of windows", online.get("windows"))
+    numbers(mapping(metrics.get("flight"), "flight"), ("fps", "flown_s"), "flight")
+    expect = mapping(metrics.get("expect"), "expect")
+    numbers(expect, list(expect), "expect", null=False)
+
+
 def _metrics_table(d: dict) -> str:
     rows = [(k, v, _UNITS.get(k.rsplit(".", 1)[-1], "")) for k, v in _flat(d)]
     return table(["metric", "value", "unit"], rows, left=(0, 2))
@@ -281,7 +358,8 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
               "limits": [], "steps": [{"t0": k["t0"], "t1": k["t1"], "y": float(leg.get("speed_limit"))}
                                       for k, leg in zip(knots, plan.get("legs", [])) if leg.get("speed_limit") is not None]}
         jc = {"id": "jerk", "title": "planned jerk", "unit": "m/s³", "series": [_series(ts, j, "planned", "#8a4fc8")],
-              "limits": [{"y": float(plan["limits"]["jerk_max"]), "label": "jerk_max"}] if plan.get("limits") else []}
+              "limits": [{"y": float(jerk_max), "label": "jerk_max"}]
+              if (jerk_max := (plan.get("limits") or {}).get("jerk_max")) is not None else []}
         charts += [sc, jc]
     for c in charts:
         c["knots"] = knots
@@ -302,11 +380,15 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
         raise LongtakeError(f"{mpath}: no such file (not a longtake run or plan folder)") from None
     except json.JSONDecodeError as e:
         raise LongtakeError(f"{mpath}: not valid JSON ({e})") from None
-    if not isinstance(metrics, dict) or not isinstance(metrics.get("plan"), dict):
-        raise LongtakeError(f"{mpath}: plan: expected the plan metrics of longtake plan or run")
+    except RecursionError:
+        raise LongtakeError(f"{mpath}: nested too deeply to be the metrics of longtake plan or run") from None
+    except UnicodeDecodeError as e:
+        raise LongtakeError(f"{mpath}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    check_metrics(metrics, mpath)
     plan, fl = metrics["plan"], metrics.get("flight")
-    flight = read_csv_columns(out_dir / "flight.csv") if (fl and (out_dir / "flight.csv").exists()) else None
-    samples = read_csv_columns(out_dir / "samples.csv") if (out_dir / "samples.csv").exists() else None
+    flight = read_csv_columns(out_dir / "flight.csv", FLIGHT_COLUMNS) \
+        if (fl and (out_dir / "flight.csv").exists()) else None
+    samples = read_csv_columns(out_dir / "samples.csv", SAMPLES_COLUMNS) if (out_dir / "samples.csv").exists() else None
     has_video = bool(fl and fl.get("video")) and (out_dir / VIDEO_NAME).exists()
     # the rate jolts are measured at: the video's ("fps" of the flight metrics), else 30 Hz
     fps = float((fl or {}).get("fps") or (video_fps(out_dir / VIDEO_NAME) if has_video else None) or DEFAULT_FPS)

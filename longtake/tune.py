@@ -23,10 +23,11 @@ from longtake.control.tuning import (
     DEFAULT_TUNED_PATH,
     ResponseProblem,
     TuningSpec,
-    save_tuned_settings,
     spec_to_dict,
+    tuned_settings_json,
 )
 from longtake.control.virtual_model import HeadingControlError
+from longtake.outputs import atomic_write_text, check_writable
 
 
 @dataclass(frozen=True)
@@ -106,6 +107,10 @@ def run_tune(hp_values=(6, 8, 10, 12, 15), hu_values=(1, 2, 3, 4, 5), particles:
     pairs = [(int(hp), int(hu)) for hp in hp_values for hu in hu_values if hu <= hp]
     if not pairs:
         raise HeadingControlError("empty tuning grid: give hp_values and hu_values with some hu <= hp")
+    for hp, hu in pairs:  # every grid point valid (hp <= HP_MAX) before the first is searched
+        MPCSettings(hp=hp, hu=hu, n=spec.n, t_s=spec.t_s, model=spec.model)
+    if out_path is not None:
+        check_writable(out_path, option="--out")
     pso = PSOParams(particles=particles, iterations=iterations)
     t0 = time.perf_counter()
     results = []
@@ -117,8 +122,8 @@ def run_tune(hp_values=(6, 8, 10, 12, 15), hu_values=(1, 2, 3, 4, 5), particles:
     elapsed = time.perf_counter() - t0
     path = None
     if out_path is not None:
-        path = save_tuned_settings(
-            best.settings, out_path, cost=best.cost, terms=best.terms, seed=int(seed), particles=int(particles),
+        path = atomic_write_text(out_path, tuned_settings_json(
+            best.settings, cost=best.cost, terms=best.terms, seed=int(seed), particles=int(particles),
             iterations=int(iterations), spec=spec_to_dict(spec), elapsed_s=elapsed,
-            grid=[r.to_dict() for r in results])
+            grid=[r.to_dict() for r in results]))
     return TuneResult(best.settings, best.cost, tuple(results), path, elapsed)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..cli_args import positive_float
+from ..cli_args import output_path, positive_float
 
 __all__ = ["add_import_command", "add_export_command"]
 
@@ -50,7 +50,7 @@ def add_import_command(sub: argparse._SubParsersAction) -> None:
         "ENU frame about the home point; heights are relative to home. check, plan and run also take these "
         "files directly.")
     p.add_argument("file", metavar="FILE", help="mission file (.plan, .csv, .kmz)")
-    p.add_argument("--out", required=True, metavar="SCENARIO.yaml", help="scenario file to write")
+    p.add_argument("--out", type=output_path, required=True, metavar="SCENARIO.yaml", help="scenario file to write")
     p.add_argument("--format", choices=("qgc", "litchi", "wpml"), help="the file's format (default: detected)")
     p.add_argument("--home", type=_home_arg, metavar="LAT,LON,ALT",
                    help="ENU origin (default: the plan's home; Litchi, WPML: the first waypoint on the ground)")
@@ -81,7 +81,7 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
         "leg's speed, heading or POI and gimbal pitch. Needs the scenario's geo.home or --home.")
     p.add_argument("outdir", metavar="OUTDIR", help="output folder of longtake plan or run")
     p.add_argument("--format", choices=("qgc", "litchi"), required=True)
-    p.add_argument("--out", required=True, metavar="FILE", help="mission file to write (.plan or .csv)")
+    p.add_argument("--out", type=output_path, required=True, metavar="FILE", help="mission file to write (.plan or .csv)")
     p.add_argument("--home", type=_home_arg, metavar="LAT,LON,ALT", help="geodetic home (default: the scenario's geo.home)")
     p.add_argument("--scenario", metavar="FILE", help="the scenario planned (default: OUTDIR/scenario.yaml)")
     p.add_argument("--tolerance", type=positive_float, default=0.3, metavar="M",

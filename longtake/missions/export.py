@@ -274,10 +274,17 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
     scn = load_scenario(sf)
     tj = d / "trajectory.json"
     try:
-        traj = PiecewisePolynomial.from_json(json.loads(read_limited(tj).decode("utf-8")))
+        doc = json.loads(read_limited(tj).decode("utf-8"))
+        segs = doc.get("segments") if isinstance(doc, dict) else None
+        if not isinstance(segs, list) or not segs or not all(isinstance(sg, dict) for sg in segs):
+            raise MissionError('not a trajectory.json of longtake plan: expected {"segments": [{"duration", '
+                               '"coefficients"}, ...]} with at least one segment', file=str(tj))
+        traj = PiecewisePolynomial.from_json(doc)
     except MissionError:
         raise
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as e:
+    except RecursionError:
+        raise MissionError("not a trajectory.json of longtake plan: nested too deeply", file=str(tj)) from None
+    except (ValueError, KeyError, TypeError, IndexError, UnicodeDecodeError) as e:
         raise MissionError(f"not a trajectory.json of longtake plan: {e}", file=str(tj)) from None
     t, hd, el = _read_samples(d / "samples.csv")
     if home is None:

@@ -84,7 +84,10 @@ class _Items:
             return math.nan
         if isinstance(node, bool) or not isinstance(node, (int, float)):
             raise self.b.error(path, f"expected a number{' or null' if nan_ok else ''}, got {node!r}")
-        v = float(node)
+        try:
+            v = float(node)
+        except OverflowError:  # a JSON integer past the float range
+            raise self.b.error(path, f"expected a finite number, got an integer of {len(str(abs(node)))} digits") from None
         if not (math.isfinite(v) or nan_ok):
             raise self.b.error(path, f"expected a finite number, got {node!r}")
         return v
@@ -146,6 +149,8 @@ def read_qgc(data: bytes, file: str, *, home: GeoHome | None = None, limits: Lim
         raise MissionError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
     except json.JSONDecodeError as e:
         raise MissionError(f"JSON syntax error at column {e.colno}: {e.msg}", file=file, field=f"line {e.lineno}") from None
+    except RecursionError:
+        raise MissionError("JSON nested too deeply to be a QGroundControl plan", file=file) from None
     probe = MissionBuilder(file, "qgc", GeoHome(0.0, 0.0))
     r = _Items(probe)
     if not isinstance(doc, dict):

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from ..cli_args import output_path
 from .engines import ENGINES
 
 __all__ = ["add_sweep_command", "add_engine_arguments"]
@@ -59,7 +60,7 @@ def add_sweep_command(sub: argparse._SubParsersAction) -> None:
         "finished runs are skipped), and write DIR/results.csv, summary.csv, summary.md and plots/. A failed "
         "run is a row with its error; the exit code is 0 when every run ended.")
     p.add_argument("file", metavar="FILE", help="sweep YAML file")
-    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--out", type=output_path, metavar="DIR", required=True, help="output folder")
     add_engine_arguments(p)
     p.add_argument("--repeats", type=_workers, default=None, metavar="K",
                    help="override the file's repeats (a reduced study: the first K repeats, the same runs and ids)")

@@ -109,6 +109,12 @@ def _row(run: RunSpec, result: dict) -> dict:
     return row
 
 
+def _is_result(doc) -> bool:
+    """Whether ``doc`` (a result.json read back) has the shape :func:`execute_run` writes."""
+    return (isinstance(doc, dict) and doc.get("status") in ("ok", "failed") and isinstance(doc.get("metrics"), dict)
+            and "error" in doc and "wall_s" in doc)
+
+
 def _failed(run: RunSpec, error: str) -> dict:
     return {"run_id": run.run_id, "status": "failed", "error": error, "wall_s": float("nan"), "metrics": {}}
 
@@ -130,7 +136,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
     """
     from .results import write_results
 
-    out = Path(out_dir)
+    from longtake.outputs import check_writable
+
+    out = check_writable(out_dir, folder=True, option="--out")  # before any run flies
     runs_dir = out / "runs"
     runs = expand_runs(spec)
     results: dict[str, dict] = {}
@@ -138,9 +146,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
         f = runs_dir / run.run_id / RESULT_FILE
         if f.is_file():
             try:
-                results[run.run_id] = json.loads(f.read_text())
-            except ValueError:
-                pass  # half-written by an older version: run it again
+                res = json.loads(f.read_text())
+            except (ValueError, RecursionError):
+                continue  # half-written by an older version, or not ours: run it again
+            if _is_result(res):
+                results[run.run_id] = res
     skipped = len(results)
     todo = [r for r in runs if r.run_id not in results]
     own = engine is None

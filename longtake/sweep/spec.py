@@ -28,6 +28,7 @@ import glob
 import hashlib
 import itertools
 import json
+import math
 import re
 import zlib
 from dataclasses import dataclass
@@ -40,12 +41,17 @@ import yaml
 from longtake.errors import LongtakeError
 
 __all__ = ["SweepError", "SweepSpec", "RunSpec", "RandomSpec", "load_sweep", "parse_sweep", "expand_runs",
-           "set_field", "run_id"]
+           "set_field", "run_id", "run_count", "check_run_count", "RUNS_MAX"]
 
 SWEEP_KEYS = ("name", "description", "scenarios", "axes", "random", "repeats", "base_seed", "video", "plots")
 DISTRIBUTIONS = ("uniform", "normal")
 #: fields each repeat sets (from base_seed + k): not axes
 SEED_FIELDS = ("seed", "wind.gusts.seed")
+#: the most runs a sweep expands into: each resolved scenario is validated before any run flies
+#: (about 2 ms each), and 100,000 flights of 15 s take about three days on two cores
+RUNS_MAX = 100_000
+#: the largest scenario seed (a numpy seed of 64 bits, signed)
+SEED_MAX = 2**63 - 1
 _PATH_RE = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*$")
 _PART_RE = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
 
@@ -282,20 +288,50 @@ def parse_sweep(text: str, file: str = "<sweep>", base_dir: Path | str = ".") ->
         a, b = (_number(x, file, f"{where}.{kind}[{j}]") for j, x in enumerate(ab))
         if kind == "uniform" and not a <= b:
             raise SweepError(f"expected low <= high, got [{a:g}, {b:g}]", file=file, field=f"{where}.{kind}")
+        if kind == "uniform" and not np.isfinite(b - a):
+            raise SweepError(f"expected a range high - low within the float range, got [{a:g}, {b:g}]", file=file,
+                             field=f"{where}.{kind}")
         if kind == "normal" and not b >= 0:
             raise SweepError(f"expected a standard deviation >= 0, got {b:g}", file=file, field=f"{where}.{kind}[1]")
         rnd.append(RandomSpec(path, kind, a, b))
 
     repeats = _integer(doc.get("repeats", 1), file, "repeats", 1)
     base_seed = _integer(doc.get("base_seed", 0), file, "base_seed", 0)
+    if base_seed + repeats - 1 > SEED_MAX:
+        raise SweepError(f"expected a whole number <= {SEED_MAX - repeats + 1} (repeat k's seed, base_seed + k, is a "
+                         f"scenario seed, at most 2^63 - 1), got {_show(base_seed)}", file=file, field="base_seed")
     flags = {}
     for key in ("video", "plots"):
         v = doc.get(key, False)
         if not isinstance(v, bool):
             raise SweepError(f"expected true or false, got {_show(v)}", file=file, field=key)
         flags[key] = v
-    return SweepSpec(name=name, description=description, path=Path(file), scenarios=tuple(files), axes=tuple(axes),
+    spec = SweepSpec(name=name, description=description, path=Path(file), scenarios=tuple(files), axes=tuple(axes),
                      random=tuple(rnd), repeats=repeats, base_seed=base_seed, **flags)
+    check_run_count(spec)
+    return spec
+
+
+def run_count(spec: SweepSpec) -> int:
+    """The runs ``spec`` expands into before duplicates are dropped: scenarios x the product of
+    the axes' lengths x repeats."""
+    return len(spec.scenarios) * math.prod(len(v) for _, v in spec.axes) * spec.repeats
+
+
+def check_run_count(spec: SweepSpec) -> None:
+    """Refuse a sweep of more than :data:`RUNS_MAX` runs (a typo in ``repeats`` or an axis of
+    thousands of values), before anything is expanded.
+
+    Raises:
+        SweepError: naming the sweep file and ``repeats`` or ``axes``.
+    """
+    n = run_count(spec)
+    if n > RUNS_MAX:
+        field = "repeats" if len(spec.scenarios) * spec.repeats > RUNS_MAX or not spec.axes else "axes"
+        raise SweepError(f"the sweep expands into {n:,} runs ({len(spec.scenarios)} scenarios x "
+                         f"{math.prod(len(v) for _, v in spec.axes):,} axis combinations x {spec.repeats:,} repeats), "
+                         f"above the {RUNS_MAX:,} a sweep may have: fewer axis values or repeats",
+                         file=str(spec.path), field=field)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
@@ -331,6 +367,7 @@ def expand_runs(spec: SweepSpec) -> list[RunSpec]:
     """
     from longtake.scenario import parse_scenario
 
+    check_run_count(spec)  # again: ``--repeats`` replaces the file's
     file = str(spec.path)
     runs: list[RunSpec] = []
     seen: set[str] = set()
