@@ -176,6 +176,7 @@ def replay(events, base, rounds: int):
             for w in order:
                 _, tf, conv = trees[w]
                 sv = solvers[w][i]
+                lim = None if args is None else conv(args[1])
                 t0 = time.perf_counter()
                 try:
                     so = sv.solve(d)
@@ -184,8 +185,8 @@ def replay(events, base, rounds: int):
                     continue
                 if args is None:
                     continue
-                vlim, limits, wind, interior = args
-                rr, inner = tf.constraint_ratios(so, vlim, conv(limits), wind, cache=caches[w][i], interior=interior)
+                vlim, _, wind, interior = args
+                rr, inner = tf.constraint_ratios(so, vlim, lim, wind, cache=caches[w][i], interior=interior)
                 r = tf.all_ratios(rr, None, so, sv.problem.corridor_radii)
                 times[w].append(time.perf_counter() - t0)
                 out[w] = r

@@ -61,7 +61,10 @@ def hermite_jerk_hessians(durations: np.ndarray) -> np.ndarray:
     By time scaling, ``H(T) = D H(1) D / T^5`` with ``D = diag(1, T, T^2, 1, T, T^2)``.
     """
     T = np.asarray(durations, dtype=float).reshape(-1)
-    D = np.stack([np.ones_like(T), T, T**2, np.ones_like(T), T, T**2], axis=1)
+    D = np.empty((T.size, 6))
+    D[:, 0] = D[:, 3] = 1.0
+    D[:, 1] = D[:, 4] = T
+    D[:, 2] = D[:, 5] = T**2
     return D[:, :, None] * _H_UNIT[None] * D[:, None, :] / T[:, None, None] ** 5
 
 
@@ -105,6 +108,10 @@ CORRIDOR_KEY = 1 << 40
 SPEED_KEY = 1 << 39  # row keys of the knot-speed cuts (a group per knot, apart from its ball)
 SPEED_CUT_MARGIN = 1e-2  # knot-speed cuts sit this fraction inside the bound: the exact speed stays below it
 SPEED_CUT_TRIGGER = 5e-3  # a knot faster than (1 - this) of its bound gets a cut along its velocity
+
+
+# var_index(j // 3, j % 3, a) of a segment's local Hermite variable j (p0, v0, a0, p1, v1, a1) and axis a: (6, 3)
+_CP_LOCAL = 9 * (np.arange(6)[:, None] // 3) + 3 * (np.arange(6)[:, None] % 3) + np.arange(3)[None, :]
 
 
 def var_index(knot, deriv, axis):
@@ -290,11 +297,10 @@ class Layout:
             roff[sel] = offsets[seg[c]]
         rkeys = CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)
         R = rn.shape[0]
-        jj, aa = np.meshgrid(np.arange(6), np.arange(3), indexing="ij")  # (6, 3): local j, axis a
         rseg = seg[rcp]
-        ccols = var_index(rseg[:, None, None] + jj[None] // 3, jj[None] % 3, aa[None])  # (R, 6, 3)
-        crows = np.broadcast_to(nb + np.arange(R)[:, None, None], ccols.shape)
-        cvals_n = np.broadcast_to(rn[:, None, :], ccols.shape)  # normal component per entry
+        ccols = 9 * rseg[:, None, None] + _CP_LOCAL[None]  # (R, 6, 3): the variables of local j, axis a
+        crows = np.repeat(nb + np.arange(R), 18).reshape(R, 6, 3)
+        cvals_n = np.repeat(rn[:, None, :], 6, axis=1)  # normal component per entry
         return R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys
 
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,

@@ -109,10 +109,11 @@ def hermite_matrices(durations) -> np.ndarray:
         ValueError: a duration that is not > 0.
     """
     T = np.asarray(durations, dtype=float).reshape(-1)
-    if np.any(~(T > 0)):
+    if not (T > 0).all():
         raise ValueError(f"segment durations must be > 0, got {T}")
     out = np.zeros((T.size, 6, 6))
-    Tp = np.stack([T, T**2, T**3, T**4, T**5], axis=1)  # T^1..T^5
+    Tp = np.empty((T.size, 5))  # T^1..T^5
+    Tp[:, 0], Tp[:, 1], Tp[:, 2], Tp[:, 3], Tp[:, 4] = T, T**2, T**3, T**4, T**5
     out[:, 0, 0] = 1.0
     out[:, 1, 1] = 1.0
     out[:, 2, 2] = 0.5
