@@ -117,18 +117,32 @@ def record(fp, horizon) -> list:
     init0, inherit0, solve0, cr0 = S.__init__, S.inherit_from, S.solve, tof.constraint_ratios
     last = {}
 
+    keep, depth = [], [0]
+
     def init(self, problem, **opts):
-        init0(self, problem, **opts)
-        ids[id(self)] = len(ids)
-        events.append(("solver", problem, opts))
+        depth[0] += 1
+        try:
+            init0(self, problem, **opts)
+        finally:
+            depth[0] -= 1
+        if depth[0] == 0:  # a top-level solver (a block's own solver is the parent's business)
+            keep.append(self)  # alive until the end: no other solver takes its id
+            ids[id(self)] = len(ids)
+            events.append(("solver", problem, opts))
 
     def inherit(self, prev):
         events.append(("inherit", ids[id(self)], ids[id(prev)]))
         return inherit0(self, prev)
 
     def solve(self, durations):
-        events.append(["solve", ids.get(id(self)), np.array(durations, dtype=float), None])
-        so = solve0(self, durations)
+        if depth[0] or id(self) not in ids:
+            return solve0(self, durations)
+        events.append(["solve", ids[id(self)], np.array(durations, dtype=float), None])
+        depth[0] += 1
+        try:
+            so = solve0(self, durations)
+        finally:
+            depth[0] -= 1
         last["so"] = (events[-1], so)
         return so
 
