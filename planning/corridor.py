@@ -144,9 +144,11 @@ def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
     T = np.asarray(durations, dtype=float)
     K = coef.shape[2]
     cs = coef[has] * T[has, None, None] ** np.arange(K)
-    ctrl = np.einsum("jk,sak->saj", subdivided_bernstein_matrix(K, SCREEN_PIECES), cs) - A0_all[has][:, :, None]
-    d2 = np.sum(ctrl**2, axis=1) - np.einsum("saj,sa->sj", ctrl, ax_all[has]) ** 2
-    out = ~np.all(d2 <= (1.0 - SCREEN_MARGIN) * pr.corridor_radii[has, None] ** 2, axis=1)
+    ctrl = cs @ subdivided_bernstein_matrix(K, SCREEN_PIECES).T  # (n, 3, pieces K) control points
+    ctrl -= A0_all[has][:, :, None]
+    along = (ctrl * ax_all[has][:, :, None]).sum(axis=1)
+    d2 = (ctrl * ctrl).sum(axis=1) - along * along
+    out = ~(d2 <= (1.0 - SCREEN_MARGIN) * pr.corridor_radii[has, None] ** 2).all(axis=1)
     if not out.any():
         return exc, taus
     has = has[out]

@@ -78,7 +78,7 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
     cands = [np.zeros((S, 1)), np.ones((S, 1))]
     if K > 2:
         d = cs[:, 1:] * np.arange(1, K)[None, :]  # derivative, degree K - 2
-        scale = np.max(np.abs(d), axis=1, keepdims=True)
+        scale = abs(d).max(axis=1, keepdims=True)
         scale[scale == 0] = 1.0
         d = d / scale
         n = d.shape[1] - 1
@@ -90,22 +90,22 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
             idx = np.arange(n - 1)
             comp[:, idx + 1, idx] = 1.0
         comp[:, :, -1] = -d[:, :-1] / lead[:, None]
-        roots = np.linalg.eigvals(comp)
-        cands.append(np.clip(roots.real, 0.0, 1.0))
+        roots = _eigvals(comp)
+        cands.append(np.minimum(np.maximum(roots.real, 0.0), 1.0))  # np.clip's numbers
     sig = np.concatenate(cands, axis=1)
     vals = np.zeros_like(sig)
     for k in range(K - 1, -1, -1):
         vals = vals * sig + cs[:, k : k + 1]
-    i = np.argmax(vals, axis=1)
+    i = vals.argmax(axis=1)
     r = np.arange(S)
     if not interior:
         return vals[r, i], sig[r, i] * T
     inner = np.full(S, -np.inf)
     if K > 2:
         rv = roots.real
-        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(roots.imag) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
-        if np.any(ok):
-            inner = np.max(np.where(ok, vals[:, 2:], -np.inf), axis=1)
+        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(roots.imag) <= 1e-7 * np.maximum(1.0, abs(rv)))
+        if ok.any():
+            inner = np.where(ok, vals[:, 2:], -np.inf).max(axis=1)
     return vals[r, i], sig[r, i] * T, inner
 
 
