@@ -536,7 +536,7 @@ class MinJerkSolver:
         """The free variables of one round: the equality-constrained optimum, the solution when it
         satisfies every inequality, else finished by :meth:`_qp_solve` (MinJerkError: infeasible)."""
         x0 = self._direct(qp, factor)
-        if qp.G.shape[0] and np.any(qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))):
+        if qp.G.shape[0] and (qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))).any():
             return self._qp_solve(qp, x0, factor, T)
         return x0
 
@@ -650,7 +650,7 @@ class MinJerkSolver:
                 exc, taus = corridor_excursions(pr, coef, T, geometry=L.corridor_geometry)
             else:
                 # a later round: only the segments whose knots moved can have moved in or out
-                moved = np.any(x.reshape(-1, 9) != last_ok[1].reshape(-1, 9), axis=1)
+                moved = (x.reshape(-1, 9) != last_ok[1].reshape(-1, 9)).any(axis=1)
                 sel = moved[:-1] | moved[1:]
                 e1, t1 = corridor_excursions(pr, coef, T, segments=sel, geometry=L.corridor_geometry)
                 exc, taus = np.where(sel, e1, last_exc[0]), np.where(sel, t1, last_exc[1])
