@@ -444,6 +444,11 @@ class DenseQP:
     _parts: tuple = field(repr=False, default=())
     _sparse: list = field(repr=False, default_factory=list)
 
+    def p_values(self) -> dict:
+        """What depends on the durations alone (:func:`hessian_values`' dict, kept for the
+        next rounds of the same durations: a caller may keep its own results there)."""
+        return self._parts[1]
+
     def sparse(self) -> QPData:
         """The same QP as scipy.sparse matrices (:class:`QPData`), built once."""
         if not self._sparse:

@@ -169,6 +169,17 @@ def _squared_norm(q: np.ndarray) -> np.ndarray:
     return z.reshape(R, 2 * K * K)[:, : K * (2 * K - 1)].reshape(R, K, 2 * K - 1).sum(axis=1)
 
 
+@functools.lru_cache(maxsize=None)
+def _derivative_factors(K: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The factors of the first three derivatives' coefficients of a polynomial of K coefficients
+    (k, k (k - 1), k (k - 1) (k - 2) for the coefficient k; read only)."""
+    out = (np.arange(1, K), (np.arange(2, K) * np.arange(1, K - 1)).astype(float),
+           (np.arange(3, K) * np.arange(2, K - 1) * np.arange(1, K - 2)).astype(float))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, wind: np.ndarray | None = None,
                      *, screen: bool = True) -> np.ndarray:
     """(6, S) the exact maxima on each segment of the position polynomials ``coeffs`` (S, 3, K)
@@ -186,12 +197,13 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     c = np.asarray(coeffs, dtype=float)
     T = np.asarray(durations, dtype=float).reshape(-1)
     S, _, K = c.shape
-    vc = c[:, :, 1:] * np.arange(1, K)
+    f1, f2, f3 = _derivative_factors(K)
+    vc = c[:, :, 1:] * f1
     ac = drag * vc
-    ac[:, :, : K - 2] += c[:, :, 2:] * (np.arange(2, K) * np.arange(1, K - 1)).astype(float)
+    ac[:, :, : K - 2] += c[:, :, 2:] * f2
     if wind is not None and drag != 0.0:
         ac[:, :, 0] -= drag * np.asarray(wind, dtype=float)
-    jc = c[:, :, 3:] * (np.arange(3, K) * np.arange(2, K - 1) * np.arange(1, K - 2)).astype(float)
+    jc = c[:, :, 3:] * f3
     vz = vc[:, 2]
     out = np.empty((6, S))
     if screen and 3 * S >= SCREEN_MIN_ROWS:
