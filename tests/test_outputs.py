@@ -122,3 +122,33 @@ def test_streamed_csv_equals_the_whole_one(tmp_path):
     lines = a.splitlines()
     assert len(lines) == 1002 and lines[0] == "x,i,y" and lines[5].split(",")[1] == "4"
     assert float(lines[1].split(",")[0]) == pytest.approx(cols[0][0], abs=1e-6)
+
+
+def test_csv_rows_are_the_text_of_numpy_savetxt():
+    """The CSV writers format a chunk in one %-formatting: the same text, byte for byte, as
+    np.savetxt with the same formats (negative zeros, large and tiny values, integer columns)."""
+    import io
+
+    from longtake.outputs import _format_rows
+
+    rng = np.random.default_rng(3)
+    cols = [rng.normal(size=500) * 10.0 ** rng.integers(-9, 9) for _ in range(6)]
+    cols[2][:3] = [-0.0, 1e-300, -123456789.1234567]
+    cols.append(rng.integers(-5, 300, 500))
+    buf = io.StringIO()
+    fmts = ["%.6f"] * 6 + ["%d"]
+    np.savetxt(buf, np.column_stack([c.astype(float) for c in cols]), fmt=fmts, delimiter=",")
+    assert _format_rows(cols, "%.6f") == buf.getvalue()
+    assert _format_rows([], "%.6f") == ""
+
+
+def test_scenario_lines_are_the_python_emitters():
+    """scenario.yaml's flow lines come from libyaml's emitter where there is one: the text of
+    PyYAML's own (names with quotes, nulls, booleans, exponents, negative zero)."""
+    import yaml
+
+    from longtake.missions.mission import _flow
+
+    for d in ({"name": "W1 'it''s'", "n": None, "b": True, "x": [1.0, -0.0, 1e-9, 123456789.123]},
+              {"limits": {"speed_max": 8.0, "drag": 0.35}}, [float("inf"), 2, "a: b"]):
+        assert _flow(d) == yaml.safe_dump(d, default_flow_style=True, sort_keys=False, width=10**6).strip()
