@@ -134,7 +134,8 @@ def _format_rows(cols: list[np.ndarray], fmt: str) -> str:
         return ""
     table = np.column_stack([c.astype(np.int64) if f == "%d" else c.astype(float) for c, f in zip(cols, fmts)])
     # one %-formatting of the whole chunk: the text of np.savetxt (the same row format applied
-    # to the same floats), 2.9 times faster on samples.csv's 16 columns
+    # to the same floats) in 0.7-0.8 of its time on samples.csv's 16 columns (the float formatting
+    # itself, about 0.2 us a value, is what is left)
     return ((",".join(fmts) + "\n") * table.shape[0]) % tuple(table.ravel().tolist())
 
 
