@@ -78,7 +78,7 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
     cands = [np.zeros((S, 1)), np.ones((S, 1))]
     if K > 2:
         d = cs[:, 1:] * np.arange(1, K)[None, :]  # derivative, degree K - 2
-        scale = np.max(np.abs(d), axis=1, keepdims=True)
+        scale = abs(d).max(axis=1, keepdims=True)
         scale[scale == 0] = 1.0
         d = d / scale
         n = d.shape[1] - 1
@@ -90,22 +90,22 @@ def batch_poly_max(coeffs: np.ndarray, durations: np.ndarray, *, interior: bool 
             idx = np.arange(n - 1)
             comp[:, idx + 1, idx] = 1.0
         comp[:, :, -1] = -d[:, :-1] / lead[:, None]
-        roots = np.linalg.eigvals(comp)
-        cands.append(np.clip(roots.real, 0.0, 1.0))
+        roots = _eigvals(comp)
+        cands.append(np.minimum(np.maximum(roots.real, 0.0), 1.0))  # np.clip's numbers
     sig = np.concatenate(cands, axis=1)
     vals = np.zeros_like(sig)
     for k in range(K - 1, -1, -1):
         vals = vals * sig + cs[:, k : k + 1]
-    i = np.argmax(vals, axis=1)
+    i = vals.argmax(axis=1)
     r = np.arange(S)
     if not interior:
         return vals[r, i], sig[r, i] * T
     inner = np.full(S, -np.inf)
     if K > 2:
         rv = roots.real
-        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (np.abs(roots.imag) <= 1e-7 * np.maximum(1.0, np.abs(rv)))
-        if np.any(ok):
-            inner = np.max(np.where(ok, vals[:, 2:], -np.inf), axis=1)
+        ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(roots.imag) <= 1e-7 * np.maximum(1.0, abs(rv)))
+        if ok.any():
+            inner = np.where(ok, vals[:, 2:], -np.inf).max(axis=1)
     return vals[r, i], sig[r, i] * T, inner
 
 
@@ -169,6 +169,17 @@ def _squared_norm(q: np.ndarray) -> np.ndarray:
     return z.reshape(R, 2 * K * K)[:, : K * (2 * K - 1)].reshape(R, K, 2 * K - 1).sum(axis=1)
 
 
+@functools.lru_cache(maxsize=None)
+def _derivative_factors(K: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The factors of the first three derivatives' coefficients of a polynomial of K coefficients
+    (k, k (k - 1), k (k - 1) (k - 2) for the coefficient k; read only)."""
+    out = (np.arange(1, K), (np.arange(2, K) * np.arange(1, K - 1)).astype(float),
+           (np.arange(3, K) * np.arange(2, K - 1) * np.arange(1, K - 2)).astype(float))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, wind: np.ndarray | None = None,
                      *, screen: bool = True) -> np.ndarray:
     """(6, S) the exact maxima on each segment of the position polynomials ``coeffs`` (S, 3, K)
@@ -186,12 +197,13 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     c = np.asarray(coeffs, dtype=float)
     T = np.asarray(durations, dtype=float).reshape(-1)
     S, _, K = c.shape
-    vc = c[:, :, 1:] * np.arange(1, K)
+    f1, f2, f3 = _derivative_factors(K)
+    vc = c[:, :, 1:] * f1
     ac = drag * vc
-    ac[:, :, : K - 2] += c[:, :, 2:] * (np.arange(2, K) * np.arange(1, K - 1)).astype(float)
+    ac[:, :, : K - 2] += c[:, :, 2:] * f2
     if wind is not None and drag != 0.0:
         ac[:, :, 0] -= drag * np.asarray(wind, dtype=float)
-    jc = c[:, :, 3:] * (np.arange(3, K) * np.arange(2, K - 1) * np.arange(1, K - 2)).astype(float)
+    jc = c[:, :, 3:] * f3
     vz = vc[:, 2]
     out = np.empty((6, S))
     if screen and 3 * S >= SCREEN_MIN_ROWS:
