@@ -121,6 +121,20 @@ def test_mission_json_with_a_huge_integer_or_deep_nesting_is_one_line(tmp_path, 
         _refused(capsys, cmd, f"{deep}: JSON nested too deeply", absent=[tmp_path / "d.yaml"])
 
 
+def test_a_mission_height_near_the_float_range_is_one_line(tmp_path):
+    """In a subprocess: numpy's "overflow encountered in dot" (the distance to the previous
+    waypoint) was printed above the refusal."""
+    item = '{"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, 0, %s, 8, %s]}'
+    plan = tmp_path / "high.plan"
+    plan.write_text('{"fileType": "Plan", "mission": {"version": 2, "plannedHomePosition": [47, 8, 400], "items": ['
+                    + item % (47, 10) + ", " + item % (47.001, "1e308") + "]}}")
+    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(plan)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.strip() == (f"{plan}: waypoints[2].position: lies 1e+308 m from the first waypoint; the world is "
+                                "100 km in radius around the first waypoint (a typo in a coordinate?)")
+
+
 def test_export_refuses_a_trajectory_json_of_the_wrong_shape(copy_of, tmp_path, capsys):
     """A JSON list there was an AttributeError (exit 70)."""
     d = copy_of()

@@ -22,6 +22,7 @@ from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointTy
 from .geodesy import GeoHome
 
 __all__ = [
+    "distance_m",
     "MissionError",
     "MissionWaypoint",
     "Mission",
@@ -102,6 +103,12 @@ def log_warnings(mission: Mission) -> None:
         _log.warning(w)
 
 
+def distance_m(a, b) -> float:
+    """|a - b| [m] in Python floats: a coordinate near the float range gives inf, not numpy's
+    overflow warning on stderr (the scenario parser then refuses it, naming the field)."""
+    return math.hypot(*(float(x) - float(y) for x, y in zip(a, b)))
+
+
 class MissionBuilder:
     """Collects waypoints and warnings while a reader walks its file; :meth:`build` checks them.
 
@@ -141,7 +148,7 @@ class MissionBuilder:
         """Add a POI (reusing one at the same place); returns its name."""
         p = np.asarray(position, float)
         for k, v in self.pois.items():
-            if np.linalg.norm(v - p) < 1e-3:
+            if distance_m(v, p) < 1e-3:
                 return k
         self.pois[name] = p
         self.poi_sources[name] = source
@@ -155,7 +162,7 @@ class MissionBuilder:
                       "ground clearance the simulator needs: raised to it")
             p[2] = GROUND_CLEARANCE_M
         wp = replace(wp, position=p)
-        if self.waypoints and np.linalg.norm(self.waypoints[-1].position - p) < 1e-3:
+        if self.waypoints and distance_m(self.waypoints[-1].position, p) < 1e-3:
             prev = self.waypoints[-1]
             stop = WaypointType.STOP in (prev.type, wp.type)
             merged = replace(prev, source=f"{prev.source}; also {wp.name} ({wp.source})")

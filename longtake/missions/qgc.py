@@ -37,6 +37,7 @@ from .mission import (
     MissionError,
     MissionWaypoint,
     compass_to_enu,
+    distance_m,
 )
 
 __all__ = ["read_qgc", "looks_like_qgc", "write_qgc", "MAV_CMD_NAMES"]
@@ -240,7 +241,7 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
         else:
             h_int = ("tangent",)
         e_int = ("poi", roi) if roi is not None else ("const", pitch)
-        if np.linalg.norm(b.waypoints[-1].position - pos) >= 1e-3:
+        if distance_m(b.waypoints[-1].position, pos) >= 1e-3:
             hb, eb = heading.leg(h_int, b.pois), elevation.leg(e_int, b.pois)
         else:  # merges into the previous waypoint (MissionBuilder.add): no leg, no camera change
             hb = eb = None
@@ -290,7 +291,7 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
                 position(p, frame, ipath), WaypointType.STOP if stop else WaypointType.AUTONEXT, radius, yaw)
         elif cmd == NAV_LOITER_TIME:
             pos = position(p, frame, ipath)
-            if b.waypoints and np.linalg.norm(b.waypoints[-1].position - pos) < 1e-3:
+            if b.waypoints and distance_m(b.waypoints[-1].position, pos) < 1e-3:
                 b.make_stop()
             else:
                 add(name, src + f", {p[0]:g} s", pos, WaypointType.STOP, None, math.nan)
