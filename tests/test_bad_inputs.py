@@ -265,3 +265,20 @@ def test_a_result_json_not_of_longtake_is_run_again_not_a_crash(tmp_path):
     assert engine.items == ids[:2]                 # the two that are not results fly again
     assert (res.ran, res.skipped, res.failed, len(res.rows)) == (2, 1, 0, 3)
     assert json.loads((tmp_path / "o" / "runs" / ids[0] / RESULT_FILE).read_text())["status"] == "ok"
+
+
+def test_a_sweep_of_a_binary_file_a_folder_or_a_mission_file_is_one_line(tmp_path, capsys):
+    """A scenario that is not UTF-8 was a UnicodeDecodeError and a glob matching a folder an
+    IsADirectoryError (exit 70); a mission file was read as YAML ("fileType: unknown key")."""
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"name: x\n\x80\x81\n")
+    (tmp_path / "a_folder.yaml").mkdir()
+    sweep = tmp_path / "s.yaml"
+    cases = [(f"[{binary}]", f"{binary}: line 2: byte 0x80 at column 1 is not UTF-8"),
+             (f"['{tmp_path}/a_folder*']", f"{sweep}: scenarios[0]: no scenario file matches"),
+             (f"[{FIX / 'legacy_items.plan'}]", f"{sweep}: scenarios: {FIX / 'legacy_items.plan'} is a QGroundControl "
+                                                ".plan mission; a sweep sets the fields of scenario YAML files")]
+    for scenarios, message in cases:
+        sweep.write_text(f"scenarios: {scenarios}\n")
+        _refused(capsys, ["sweep", sweep, "--out", tmp_path / "o", "--workers", "1", "--no-progress"], message,
+                 absent=[tmp_path / "o"])

@@ -250,8 +250,8 @@ def parse_sweep(text: str, file: str = "<sweep>", base_dir: Path | str = ".") ->
         if not isinstance(pat, str) or not pat.strip():
             raise SweepError(f"expected a path or glob, got {_show(pat)}", file=file, field=f"scenarios[{i}]")
         full = Path(pat) if Path(pat).is_absolute() else base / pat
-        hits = sorted(Path(p) for p in glob.glob(str(full), recursive=True)) if glob.has_magic(pat) else \
-            ([full] if full.is_file() else [])
+        hits = sorted(Path(p) for p in glob.glob(str(full), recursive=True) if Path(p).is_file()) \
+            if glob.has_magic(pat) else ([full] if full.is_file() else [])
         if not hits:
             raise SweepError(f"no scenario file matches {pat!r} (looked for {full})", file=file, field=f"scenarios[{i}]")
         for h in hits:
@@ -373,7 +373,7 @@ def expand_runs(spec: SweepSpec) -> list[RunSpec]:
     seen: set[str] = set()
     combos = list(itertools.product(*[list(enumerate(v)) for _, v in spec.axes])) if spec.axes else [()]
     for scn_file in spec.scenarios:
-        base_text = scn_file.read_text(encoding="utf-8")
+        base_text = _scenario_text(scn_file, file)
         parse_scenario(base_text, file=str(scn_file), base_dir=scn_file.parent)  # the file itself is valid
         raw = _yaml_load(base_text, str(scn_file))
         for combo in combos:
@@ -418,6 +418,27 @@ def expand_runs(spec: SweepSpec) -> list[RunSpec]:
                                     axis_values=tuple(values), repeat=k, random_values=tuple(draws),
                                     text=text, video=spec.video, plots=spec.plots))
     return runs
+
+
+def _scenario_text(scn_file: Path, file: str) -> str:
+    """The YAML text of a swept scenario file; a mission file (which ``check`` and ``run`` read
+    directly) is refused: its fields are not the scenario's, so no axis could set them.
+
+    Raises:
+        SweepError: a mission file, or one that cannot be read; ScenarioError: not UTF-8.
+    """
+    from longtake.scenario.formats import decode_text, input_formats
+
+    try:
+        data = scn_file.read_bytes()
+    except OSError as e:
+        raise SweepError(f"cannot read {scn_file}: {e.strerror or e}", file=file, field="scenarios") from None
+    fmt = next((f for f in input_formats() if f.detect(scn_file, data)), None)
+    if fmt is not None:
+        raise SweepError(f"{scn_file} is a {fmt.name} mission; a sweep sets the fields of scenario YAML files: write "
+                         f"one with `longtake import {scn_file} --out FILE.yaml` and sweep that", file=file,
+                         field="scenarios")
+    return decode_text(data, str(scn_file))
 
 
 def _set(doc: dict, path: str, value: Any, file: str, where: str, scn_file: Path) -> None:
