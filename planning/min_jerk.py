@@ -273,12 +273,13 @@ class MinJerkSolver:
             return factor.psolve(-qp.q)
         band = qp.P_band
         if band.shape[0] > 2:  # LAPACK pbsv, as solveh_banded calls it (ptsv for a tridiagonal band)
-            pv = qp.p_values() if isinstance(qp, DenseQP) else {}
-            if "x0" in pv:  # a later round of the same durations: P and q are the same
+            pv = qp.p_values() if isinstance(qp, DenseQP) else None
+            if pv is not None and "x0" in pv:  # a later round of the same durations: the same P and q
                 return pv["x0"].copy()
             _, x, info = PBSV(band, -qp.q, lower=0, overwrite_ab=0, overwrite_b=1)
             if info == 0:
-                pv["x0"] = x.copy()
+                if pv is not None:
+                    pv["x0"] = x.copy()
                 return x
             return self._general_solve(qp)
         try:

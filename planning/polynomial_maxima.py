@@ -147,7 +147,7 @@ def _eigvals(a: np.ndarray) -> np.ndarray:
 
 
 def _derivative_roots(d: np.ndarray) -> np.ndarray:
-    """Roots (complex, or real where all are) of each row of ``d`` (R, n + 1), the derivative in
+    """Roots (complex) of each row of ``d`` (R, n + 1), the derivative in
     scaled time normalised by its largest |coefficient|: the eigenvalues of the companion matrices, a
     (near) degree drop (|leading| < 1e-12) made a far-away spurious root (the construction of
     :func:`batch_poly_max`)."""
