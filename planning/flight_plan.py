@@ -86,12 +86,25 @@ class AngleBehaviour:
             object.__setattr__(self, "poi_position", _vec3(self.poi_position, f"poi {self.poi}"))
 
 
+#: the ground plane [m] (z up: the simulated world's floor is z = 0); no trajectory may go below it
+GROUND_Z_M = 0.0
+#: the lowest a trajectory may come to the ground [m] (above ``GROUND_Z_M``) on a leg whose two
+#: waypoints are higher; a leg with a waypoint below this height may come down to that waypoint's
+#: height, no lower (a take-off or landing point near the ground: :func:`.ground.leg_floors`).
+#: The Bebop 2's collision hull (models/bebop2.xml) reaches 0.045 m below its centre, and a
+#: corner of its 0.4 m width 0.1 m lower at 30 deg of tilt; the rest is the controller's
+#: tracking error. Mission imports raise waypoints to ``missions.mission.GROUND_CLEARANCE_M``
+#: (0.5 m), above this, so that their legs never start at their floor.
+TRAJECTORY_CLEARANCE_M = 0.3
+
+
 @dataclass(frozen=True)
 class Waypoint:
     """A waypoint and, except for W0, the leg that reaches it.
 
-    position: [m], world ENU.  radius: autonext validation radius [m].  speed: reference speed on
-    the leg [m/s].  corridor: corridor radius on the leg [m] (None: no corridor).
+    position: [m], world ENU, at or above the ground (``GROUND_Z_M``).  radius: autonext
+    validation radius [m].  speed: reference speed on the leg [m/s].  corridor: corridor radius
+    on the leg [m] (None: no corridor).
     """
 
     name: str
@@ -112,6 +125,9 @@ class Waypoint:
             raise PlanError(f"waypoint {self.name}: speed must be > 0, got {self.speed}")
         if self.corridor is not None and not (math.isfinite(self.corridor) and self.corridor > 0):
             raise PlanError(f"waypoint {self.name}: corridor must be > 0, got {self.corridor}")
+        if self.position[2] < GROUND_Z_M:
+            raise PlanError(f"waypoint {self.name}: z = {self.position[2]:g} m is below the ground (z = {GROUND_Z_M:g}, "
+                            f"z up): no trajectory may go there")
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,9 @@ Beyond the paper: after each solve the corridors are checked exactly (the square
 the axis is a polynomial per segment, maximised from its derivative's roots,
 :func:`~.corridor.corridor_excursions`) and a checkpoint (cutting plane) is added at every
 excursion's argmax, then the QP is solved again, until no excursion above ``corridor_tol_m`` is
-left; knots faster than their bound get cutting planes on their velocity the same way.
+left; knots faster than their bound get cutting planes on their velocity the same way, and the
+ground (:mod:`.ground`): a row ``z(tau) >= floor`` at every segment's exact minimum of z(t) below
+its leg's floor.
 """
 from __future__ import annotations
 
@@ -35,9 +37,10 @@ from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
-from .min_jerk_assembly import (CORRIDOR_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData, assemble_qp,
-                                assemble_qp_dense, hermite_position_weights, hessian_values, row_segments,
-                                trajectory_from_knots, var_index)
+from .ground import add_ground_cuts, ground_depths
+from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData,
+                                assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
+                                infeasible_error, row_segments, trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 from .polynomial import PiecewisePolynomial
 
@@ -56,20 +59,6 @@ DENSE_MAX_VARS = 150
 # active-set method's P^-1 g) through the banded Cholesky factor of P it already has, instead of
 # a sparse LU per KKT system and per call (the default of ``MinJerkSolver(banded_qp=None)``).
 BANDED_QP = True
-
-
-def _infeasible(qp: QPData, err: InfeasibleError) -> MinJerkError:
-    """The user's error for an infeasible QP (1): ``leg`` is the first segment (the problem's
-    0-based index; the callers add their offsets) of the rows that cannot all hold (the row the
-    active-set method could not add and its working set), and the message says how many legs
-    they span."""
-    rows = [r for r in ((err.row,) if err.row is not None else ()) + err.rows if 0 <= r < qp.row_keys.size]
-    segs = np.unique(row_segments(qp.row_keys[np.array(rows, dtype=np.int64)])) if rows else np.zeros(0, dtype=int)
-    span = int(segs[-1] - segs[0]) + 1 if segs.size else 0
-    where = "" if not span else " of this leg" if span == 1 else f" of this leg and the next {span - 1}"
-    return MinJerkError("minimum-jerk QP is infeasible: the autonext balls and corridor checkpoints" + where
-                        + " cannot all hold with the fixed waypoints; widen the corridor or the autonext radius, "
-                        "or lower the reference speed", leg=int(segs[0]) if segs.size else None)
 
 
 def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -185,6 +174,7 @@ class MinJerkSolver:
                             if np.isfinite(self.problem.corridor_radii[s]) else np.zeros((0, 4))
                             for s in range(S)]
         self.speed_cuts: dict[int, np.ndarray] = {}
+        self.ground_cuts = [np.zeros(0) for _ in range(S)]  # per segment: fractions where z >= its floor
         # bumped whenever the checkpoints or speed cuts change (the rows' key; never back to a used value)
         self._cuts_gen = getattr(self, "_cuts_gen", -1) + 1
         self._osqp = _OsqpState()
@@ -197,6 +187,7 @@ class MinJerkSolver:
         self._active_keys = np.zeros(0, dtype=np.int64)
         self.total_active_set = 0
         self.refused_checkpoints = 0
+        self.refused_ground_cuts = 0
         self.total_solves = 0
         self.total_osqp = 0
         self.total_polish = 0
@@ -206,11 +197,12 @@ class MinJerkSolver:
     def inherit_from(self, prev: "MinJerkSolver") -> int:
         """Start from what ``prev``, a solver of an overlapping problem of the same plan (the
         previous receding window, Sec. III-C), found on the legs and knots the two share: its
-        corridor checkpoints, knot-speed cuts and active rows (the warm start of the first QP).
+        corridor checkpoints, knot-speed cuts, ground cuts and active rows (the warm start of the first QP).
 
         Legs and knots are matched by their plan waypoints (``waypoint_index``); a leg takes the
         checkpoints only where both problems give it the same corridor, a knot its speed cuts
-        only where it is of the same kind with the same speed bound in both. Call it before the
+        only where it is of the same kind with the same speed bound in both, a leg its ground cuts
+        where both give it the same floor (they hold for any durations). Call it before the
         first solve. This changes the QP this solver solves (the inherited rows hold from its
         first solve on, where a new solver would add a checkpoint only where an excursion
         appears), so its solutions can differ from a fresh solver's, by what those rows exclude.
@@ -222,12 +214,15 @@ class MinJerkSolver:
         pr, pp = self.problem, prev.problem
         off = int(pr.waypoint_index[0]) - int(pp.waypoint_index[0])  # prev's knot k is this one's k - off
         taken = 0
-        seg_map = {}
+        seg_map, ground_map = {}, {}
         for s_ in range(pr.n_segments):
             sp_ = s_ + off
             if not 0 <= sp_ < pp.n_segments or pp.waypoint_index[sp_] != pr.waypoint_index[s_] \
                     or pp.waypoint_index[sp_ + 1] != pr.waypoint_index[s_ + 1]:
                 continue
+            if pr.ground_floor_m[s_] == pp.ground_floor_m[sp_] and not self.ground_cuts[s_].size:
+                self.ground_cuts[s_] = prev.ground_cuts[sp_].copy()
+                ground_map[sp_] = s_
             if not (np.isfinite(pr.corridor_radii[s_]) and pr.corridor_radii[s_] == pp.corridor_radii[sp_]
                     and np.array_equal(pr.corridor_axes[s_], pp.corridor_axes[sp_])):
                 continue
@@ -247,7 +242,8 @@ class MinJerkSolver:
         keys = []
         for key in prev._active_keys.tolist():
             if key >= CORRIDOR_KEY:
-                ok = (key - CORRIDOR_KEY) // (64 * 4096) in seg_map
+                base, segs = (GROUND_KEY, ground_map) if key >= GROUND_KEY else (CORRIDOR_KEY, seg_map)
+                ok = (key - base) // (64 * 4096) in segs
                 shift = off * 64 * 4096
             elif key >= SPEED_KEY:
                 kp = (key - SPEED_KEY) // 64
@@ -458,7 +454,7 @@ class MinJerkSolver:
                                                  W0 if W0 is not None else np.zeros(qp.h.size, dtype=bool),
                                                  max_iter=20 * qp.h.size + 100)
             except InfeasibleError as err:
-                raise _infeasible(qp, err) from err
+                raise infeasible_error(qp, err) from err
             except (QPError, np.linalg.LinAlgError):
                 okd = False
             self.total_active_set += 1
@@ -490,13 +486,13 @@ class MinJerkSolver:
                                           and factor.ok else None,
                                           max_iter=20 * qp.G.shape[0] + 100)
         except InfeasibleError as err:
-            raise _infeasible(qp, err) from err
+            raise infeasible_error(qp, err) from err
         self.total_active_set += 1
         if not ok:
             raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
         return x, W
 
-    _COUNTERS = ("total_active_set", "refused_checkpoints", "total_solves", "total_osqp", "total_polish",
+    _COUNTERS = ("total_active_set", "refused_checkpoints", "refused_ground_cuts", "total_solves", "total_osqp", "total_polish",
                  "total_warm_polish", "total_osqp_polish")
 
     def _aggregate(self) -> None:
@@ -524,7 +520,8 @@ class MinJerkSolver:
         dist = np.concatenate([so.autonext_distance_m[:-1] for so in sols] + [sols[-1].autonext_distance_m[-1:]])
         exc = np.concatenate([so.corridor_excursion_m for so in sols])
         return MinJerkSolution(traj, knots, exc, dist, int(sum(so.n_checkpoints for so in sols)), solves,
-                               osqp_calls, float(sum(so.cost for so in sols)))
+                               osqp_calls, float(sum(so.cost for so in sols)),
+                               np.concatenate([so.ground_depth_m for so in sols]))
 
     def _durations(self, durations) -> np.ndarray:
         T = np.asarray(durations, dtype=float).reshape(-1)
@@ -591,7 +588,7 @@ class MinJerkSolver:
         return added
 
     def solve(self, durations: np.ndarray) -> MinJerkSolution:
-        """Solve QP (1) for the given durations, adding corridor checkpoints until no excursion."""
+        """Solve QP (1) for the given durations, adding checkpoints and ground cuts until no excursion."""
         pr = self.problem
         T = self._durations(durations)
         if self._blocks:
@@ -600,16 +597,18 @@ class MinJerkSolver:
         solves = 0
         osqp_calls0 = self.total_osqp
         new_cps: list = []
+        new_g: list = []
         cut_retry = False
-        last_ok = None  # (qp, x, traj, exc) of the last corridor-checked solve; set before any retry uses it
-        last_exc = (np.zeros(pr.n_segments), np.zeros(pr.n_segments))  # its excursions and their times
+        last_ok = None  # (qp, x, traj, exc, depths) of the last checked solve; set before any retry uses it
+        last_exc = (np.zeros(pr.n_segments),) * 4  # its excursions and their times, ground depths and theirs
         factor = None
         for _ in range(self.max_rounds + 1):
             if self.dense:
                 qp = assemble_qp_dense(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L,
-                                       rows_key=self._cuts_gen)
+                                       rows_key=self._cuts_gen, ground_cuts=self.ground_cuts)
             else:
-                qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L)
+                qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L,
+                                 ground_cuts=self.ground_cuts)
             if factor is None and L.nf >= BANDED_KKT_MIN and 4 * L.bw <= L.nf:
                 # P depends on the durations only: one banded Cholesky factor for every round and polish
                 factor = BandedKKT.from_band(qp.P_band, qp.P_full)
@@ -617,9 +616,9 @@ class MinJerkSolver:
             try:
                 xf = self._round(qp, factor, T)
             except MinJerkError:
-                if not new_cps:
+                if not new_cps and not new_g:
                     raise
-                if not cut_retry:
+                if new_cps and not cut_retry:
                     # a checkpoint just added cannot hold (e.g. next to a fixed start state
                     # inside the corridor's circle but outside the shrunk one): make them
                     # cuts tangent to the circle itself, which never exclude such a state
@@ -629,13 +628,16 @@ class MinJerkSolver:
                     self._rows_changed(factor)
                     cut_retry = True
                     continue
-                # still infeasible: drop them, keep the previous solution, report its excursion
+                # still infeasible: drop them, keep the previous solution, report its excursion and depth
                 for s_, _ in new_cps:
                     self.checkpoints[s_] = self.checkpoints[s_][:-1]
+                for s_ in new_g:
+                    self.ground_cuts[s_] = self.ground_cuts[s_][:-1]
                 self._cuts_gen += 1
                 self._rows_changed(factor)
                 self.refused_checkpoints += len(new_cps)
-                qp, x, traj, exc = last_ok
+                self.refused_ground_cuts += len(new_g)
+                qp, x, traj, exc, gd = last_ok
                 break
             cut_retry = False
             x = qp.x_fixed.copy()
@@ -643,22 +645,27 @@ class MinJerkSolver:
             traj, coef = trajectory_from_knots(x, T, hessian_values(pr, L, T)["M"])
             if last_ok is None:
                 exc, taus = corridor_excursions(pr, coef, T, geometry=L.corridor_geometry)
+                gd, gt = ground_depths(coef, T, pr.ground_floor_m)
             else:
                 # a later round: only the segments whose knots moved can have moved in or out
                 moved = np.any(x.reshape(-1, 9) != last_ok[1].reshape(-1, 9), axis=1)
                 sel = moved[:-1] | moved[1:]
                 e1, t1 = corridor_excursions(pr, coef, T, segments=sel, geometry=L.corridor_geometry)
                 exc, taus = np.where(sel, e1, last_exc[0]), np.where(sel, t1, last_exc[1])
-            last_exc = (exc, taus)
-            last_ok = (qp, x, traj, exc)
+                g1, u1 = ground_depths(coef, T, pr.ground_floor_m, sel)
+                gd, gt = np.where(sel, g1, last_exc[2]), np.where(sel, u1, last_exc[3])
+            last_exc = (exc, taus, gd, gt)
+            last_ok = (qp, x, traj, exc, gd)
             new_cps = self._add_corridor_cuts(traj, T, exc, taus)
-            if not self._add_speed_cuts(x) and not new_cps:
+            new_g = add_ground_cuts(self.ground_cuts, gd, gt, T, L.red >= 0)
+            self._cuts_gen += bool(new_g)
+            if not self._add_speed_cuts(x) and not new_cps and not new_g:
                 break
         self.total_solves += solves
-        return self._solution(qp, x, traj, exc, T, solves, self.total_osqp - osqp_calls0)
+        return self._solution(qp, x, traj, exc, T, solves, self.total_osqp - osqp_calls0, gd)
 
     def _solution(self, qp: QPData, x: np.ndarray, traj: PiecewisePolynomial, exc: np.ndarray, T: np.ndarray,
-                  solves: int, osqp_calls: int) -> MinJerkSolution:
+                  solves: int, osqp_calls: int, depth: np.ndarray) -> MinJerkSolution:
         pr = self.problem
         K = pr.n_knots
         knots = x.reshape(K, 3, 3)
@@ -669,7 +676,7 @@ class MinJerkSolver:
         xf = x[qp.free]
         cost = float(0.5 * xf @ (qp.P_full @ xf) + qp.q @ xf + self._fixed_cost(T))
         ncp = int(sum(c.shape[0] for c in self.checkpoints))
-        return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, osqp_calls, cost)
+        return MinJerkSolution(traj, knots.copy(), exc, dist, ncp, solves, osqp_calls, cost, depth)
 
     def _fixed_cost(self, T: np.ndarray) -> float:
         """Part of x^T H x from fixed-fixed pairs (so that ``cost`` is the full jerk integral)."""

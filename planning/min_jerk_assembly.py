@@ -12,7 +12,10 @@ and acceleration ``(p, v, a)`` at every knot; segment ``s`` is the quintic Hermi
 * corridor of a leg: at checkpoints (local times on the segment), the position satisfies a
   cutting plane tangent to the corridor's cylinder at the radial direction where the exact check
   found the excursion (or, for checkpoints given in advance, the regular polygon inscribed in
-  the circle). A checkpoint position is linear in the knot variables, so these rows are linear.
+  the circle). A checkpoint position is linear in the knot variables, so these rows are linear;
+* the ground (beyond the paper, :mod:`.ground`): at a cut's local time on a segment,
+  ``z(tau) >= floor`` of its leg, one row, scaled to unit norm over its free variables (a cut
+  next to a fixed state has tiny weights, which the QP's tolerance would otherwise not hold).
 
 The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
 matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
@@ -34,8 +37,8 @@ from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
 from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
 
 __all__ = [
-    "CORRIDOR_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData", "assemble_qp",
-    "assemble_qp_dense", "hessian_values",
+    "CORRIDOR_KEY", "GROUND_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData", "assemble_qp",
+    "assemble_qp_dense", "hessian_values", "infeasible_error",
     "hermite_jerk_hessians", "hermite_position_weights", "row_segments", "trajectory_from_knots", "var_index",
 ]
 
@@ -102,6 +105,7 @@ class QPData:
 
 
 CORRIDOR_KEY = 1 << 40
+GROUND_KEY = 1 << 41  # row keys of the ground cuts: GROUND_KEY + (segment * 4096 + cut) * 64
 SPEED_KEY = 1 << 39  # row keys of the knot-speed cuts (a group per knot, apart from its ball)
 SPEED_CUT_MARGIN = 1e-2  # knot-speed cuts sit this fraction inside the bound: the exact speed stays below it
 SPEED_CUT_TRIGGER = 5e-3  # a knot faster than (1 - this) of its bound gets a cut along its velocity
@@ -298,8 +302,9 @@ class Layout:
         return R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys
 
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
-             speed_cuts: dict[int, np.ndarray] | None = None, *, key=None):
-        """Structure of the inequality rows for a checkpoint and speed-cut set (cached while unchanged).
+             speed_cuts: dict[int, np.ndarray] | None = None, *, key=None, ground_cuts: list[np.ndarray] | None = None):
+        """Structure of the inequality rows for a checkpoint, speed-cut and ground-cut set (cached
+        while unchanged).
 
         key: a caller's key of the set, changed whenever the set changes (None: the set's bytes)."""
         if key is not None and ("given", key) == self._rows_key:
@@ -311,7 +316,8 @@ class Layout:
         else:
             key = (tuple((s_, c.tobytes()) for s_, c in enumerate(cps)
                          if c.shape[0] and np.isfinite(pr.corridor_radii[s_])),
-                   tuple((k, c.tobytes()) for k, c in sorted(cuts.items())))
+                   tuple((k, c.tobytes()) for k, c in sorted(cuts.items())),
+                   tuple((s_, np.asarray(c).tobytes()) for s_, c in enumerate(ground_cuts or ()) if len(c)))
         if key == self._rows_key:
             return self._rows
         srows, scols, svals, sub, skeys = _speed_rows(pr, cuts, self.n_ball_rows)
@@ -322,17 +328,19 @@ class Layout:
         pre_keys = np.concatenate([self.ball_keys, skeys.astype(np.int64)])
         nb = self.n_ball_rows + sub.size
         R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys = self._corridor_rows(pr, cps, nb)
-        rows_all = np.concatenate([pre_rows, crows.reshape(-1)])
-        cols_all = np.concatenate([pre_cols, ccols.reshape(-1)])
-        m = nb + R
+        gseg, gfrac, grows, gcols, gkeys = _ground_rows(pr, ground_cuts, nb + R)
+        rows_all = np.concatenate([pre_rows, crows.reshape(-1), grows])
+        cols_all = np.concatenate([pre_cols, ccols.reshape(-1), gcols])
+        m = nb + R + gseg.size
         red = self.red[cols_all]
         isfree = red >= 0
         fx = ~isfree
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
                   fixed_rows=rows_all[fx], fixed_x=self.x_fixed[cols_all[fx]],
-                  ub=np.concatenate([pre_ub, roff]), isfree=isfree, free_rows=rows_all[isfree],
-                  free_cols=red[isfree], rows_all=rows_all, cols_all=cols_all, pre_vals=pre_vals,
-                  keys=np.concatenate([pre_keys, rkeys]).astype(np.int64))
+                  ub=np.concatenate([pre_ub, roff, -pr.ground_floor_m[gseg]]), isfree=isfree,
+                  free_rows=rows_all[isfree], free_cols=red[isfree], rows_all=rows_all, cols_all=cols_all,
+                  pre_vals=pre_vals, keys=np.concatenate([pre_keys, rkeys, gkeys]).astype(np.int64),
+                  gseg=gseg, gfrac=gfrac, g_free=(self.red[gcols] >= 0).reshape(-1, 6))
         self._rows_key, self._rows = key, st
         return st
 
@@ -355,20 +363,44 @@ def hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
     return L._p_val
 
 
+def _ground_rows(pr: MinJerkProblem, ground_cuts: list[np.ndarray] | None, r0: int):
+    """The ground cuts' rows from row ``r0`` on, in segment order (the entries of z of the
+    segment's six Hermite variables): (segment (G,), fraction (G,), rows (6 G,), cols (6 G,), keys (G,))."""
+    used = [s_ for s_, c in enumerate(ground_cuts or ()) if len(c) and np.isfinite(pr.ground_floor_m[s_])]
+    if not used:
+        z = np.zeros(0, dtype=np.int64)
+        return z, np.zeros(0), z, z, z
+    n = np.array([len(ground_cuts[s_]) for s_ in used], dtype=np.int64)
+    seg = np.repeat(np.array(used, dtype=np.int64), n)
+    frac = np.concatenate([np.asarray(ground_cuts[s_], dtype=float) for s_ in used])
+    idx = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)
+    j = np.arange(6)
+    cols = var_index(seg[:, None] + j[None] // 3, j[None] % 3, 2).reshape(-1)
+    rows = np.repeat(r0 + np.arange(seg.size), 6)
+    return seg, frac, rows, cols, GROUND_KEY + (seg * 4096 + idx) * 64
+
+
 def _row_values(pr: MinJerkProblem, L: Layout, T: np.ndarray, M: np.ndarray, checkpoints, speed_cuts,
-                rows_key=None):
+                rows_key=None, ground_cuts=None):
     """(row structure, G's CSC data, h) for durations T (M: their Hermite matrices) and a
-    checkpoint / speed-cut set."""
-    st = L.rows(pr, checkpoints, speed_cuts, key=rows_key)
+    checkpoint / speed-cut / ground-cut set."""
+    st = L.rows(pr, checkpoints, speed_cuts, key=rows_key, ground_cuts=ground_cuts)
+    parts, ub = [st["pre_vals"]], st["ub"]
     if st["R"]:
         seg = st["seg"]
         W = hermite_position_weights(st["frac"] * T[seg], T[seg], M[seg])  # (C, 6)
-        cv = (np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1)
-        vals = np.concatenate([st["pre_vals"], cv])
-    else:
-        vals = st["pre_vals"]
+        parts.append((np.repeat(W[st["rcp"]], 3, axis=1) * st["cvals_n"]).reshape(-1))
+    if st["gseg"].size:  # -z(tau) <= -floor, over the norm of its free weights
+        seg = st["gseg"]
+        W = hermite_position_weights(st["gfrac"] * T[seg], T[seg], M[seg])  # (G, 6)
+        nrm = np.sqrt(np.sum(np.where(st["g_free"], W, 0.0) ** 2, axis=1))
+        nrm = np.where(nrm > 0.0, nrm, 1.0)
+        parts.append((-W / nrm[:, None]).reshape(-1))
+        ub = ub.copy()
+        ub[ub.size - seg.size :] /= nrm
+    vals = np.concatenate(parts) if len(parts) > 1 else parts[0]
     isfree = st["isfree"]
-    h = st["ub"] - np.bincount(st["fixed_rows"], weights=vals[~isfree] * st["fixed_x"], minlength=st["m"])
+    h = ub - np.bincount(st["fixed_rows"], weights=vals[~isfree] * st["fixed_x"], minlength=st["m"])
     return st, vals[isfree], h
 
 
@@ -395,7 +427,8 @@ def _sparse_qp(L: Layout, pv: dict, st: dict, gvals: np.ndarray, h: np.ndarray) 
 
 
 def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
-                *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None) -> QPData:
+                *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None,
+                ground_cuts: list[np.ndarray] | None = None) -> QPData:
     """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
 
     checkpoints[s]: (C, 4) rows ``[fraction, n_x, n_y, n_z]`` of segment s: at local time
@@ -405,13 +438,15 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     inscribed in the circle.
     speed_cuts[k]: (C, 3) unit normals n of cuts ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
     on the velocity of knot k.
+    ground_cuts[s]: (C,) fractions of segment s where ``z(fraction * T_s) >= ground_floor_m[s]``
+    (ignored where the floor is nan).
     layout: the problem's :class:`Layout` (kept by the solver across assemblies).
     """
     pr = problem
     L = layout or Layout(pr)
     T = _check_durations(pr, durations)
     pv = hessian_values(pr, L, T)
-    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts)
+    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, ground_cuts=ground_cuts)
     return _sparse_qp(L, pv, st, gvals, h)
 
 
@@ -447,10 +482,10 @@ class DenseQP:
 
 def assemble_qp_dense(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
                       *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None,
-                      rows_key=None) -> DenseQP:
+                      rows_key=None, ground_cuts: list[np.ndarray] | None = None) -> DenseQP:
     """:func:`assemble_qp` into dense arrays (:class:`DenseQP`): the same entries, no sparse matrix.
 
-    rows_key: a key for the checkpoint and speed-cut set that changes whenever they change
+    rows_key: a key for the checkpoint, speed-cut and ground-cut set that changes whenever they change
     (the solver's count of changes), instead of comparing their bytes (None: compared).
     """
     pr = problem
@@ -462,7 +497,7 @@ def assemble_qp_dense(problem: MinJerkProblem, durations: np.ndarray, checkpoint
         Pd = np.zeros(nf * nf)
         Pd[L.p_dense_idx] = pv["pdata"]
         pv["dense"] = Pd.reshape(nf, nf)
-    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, rows_key)
+    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, rows_key, ground_cuts)
     if "g_flat" not in st:
         st["g_flat"] = st["free_rows"].astype(np.int64) * nf + st["free_cols"]
     Gd = np.zeros(st["m"] * nf)
@@ -473,12 +508,13 @@ def assemble_qp_dense(problem: MinJerkProblem, durations: np.ndarray, checkpoint
 
 def row_segments(keys: np.ndarray) -> np.ndarray:
     """The segment each inequality row belongs to, from its key (ball and speed rows: the segment
-    that ends at their knot, knot 0's the first; corridor rows: their segment)."""
+    that ends at their knot, knot 0's the first; corridor and ground rows: their segment)."""
     keys = np.asarray(keys, dtype=np.int64)
     corr = keys >= CORRIDOR_KEY
     spd = (keys >= SPEED_KEY) & ~corr
     knot = np.where(spd, keys - SPEED_KEY, keys) // 64
-    return np.where(corr, (keys - CORRIDOR_KEY) // (64 * 4096), np.maximum(knot - 1, 0))
+    cut = (keys - np.where(keys >= GROUND_KEY, GROUND_KEY, CORRIDOR_KEY)) // (64 * 4096)
+    return np.where(corr, cut, np.maximum(knot - 1, 0))
 
 
 def trajectory_from_knots(x: np.ndarray, durations: np.ndarray,
@@ -491,3 +527,17 @@ def trajectory_from_knots(x: np.ndarray, durations: np.ndarray,
     loc = np.concatenate([X[:-1], X[1:]], axis=1)  # (S, 6, 3)
     coef = np.einsum("sij,sja->sai", hermite_matrices(T) if M is None else M, loc)
     return PiecewisePolynomial(T, coef), coef
+
+
+def infeasible_error(qp: "QPData | DenseQP", err) -> MinJerkError:
+    """The user's error for an infeasible QP (1) (``err``: the backend's ``InfeasibleError``):
+    ``leg`` is the first segment (the problem's 0-based index; the callers add their offsets) of
+    the rows that cannot all hold (the row the active-set method could not add and its working
+    set), and the message says how many legs they span."""
+    rows = [r for r in ((err.row,) if err.row is not None else ()) + err.rows if 0 <= r < qp.row_keys.size]
+    segs = np.unique(row_segments(qp.row_keys[np.array(rows, dtype=np.int64)])) if rows else np.zeros(0, dtype=int)
+    span = int(segs[-1] - segs[0]) + 1 if segs.size else 0
+    where = "" if not span else " of this leg" if span == 1 else f" of this leg and the next {span - 1}"
+    return MinJerkError("minimum-jerk QP is infeasible: the autonext balls, corridor checkpoints and ground cuts" + where
+                        + " cannot all hold with the fixed waypoints; widen the corridor or the autonext radius, "
+                        "or lower the reference speed", leg=int(segs[0]) if segs.size else None)

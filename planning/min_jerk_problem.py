@@ -15,6 +15,7 @@ import numpy as np
 
 from .corridor import ball_polyhedron
 from .flight_plan import FlightPlan, PlanError, WaypointType
+from .ground import leg_floors
 from .polynomial import PiecewisePolynomial
 
 __all__ = ["KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "problem_from_plan"]
@@ -56,6 +57,10 @@ class MinJerkProblem:
     along the knot's velocity, added by :class:`MinJerkSolver` where the exact speed comes
     within ``SPEED_CUT_TRIGGER`` of the bound (the exact knot speed stays a constraint of (2),
     "junction_speed").
+    ground_floor_m: (K-1,) the lowest z each segment may reach [m], nan for none (the default):
+    beyond the paper, held by cutting planes ``z(tau) >= floor`` that :class:`MinJerkSolver` adds
+    at the exact minimum of z(t) where it dips below (:mod:`.ground`; ``problem_from_plan`` sets
+    :func:`.ground.leg_floors`).
     """
 
     positions: np.ndarray
@@ -68,6 +73,7 @@ class MinJerkProblem:
     corridor_faces: int = 12
     waypoint_index: np.ndarray | None = None
     knot_speed_max: np.ndarray | None = None
+    ground_floor_m: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         P = np.array(self.positions, dtype=float)
@@ -101,8 +107,11 @@ class MinJerkProblem:
         vk = np.full(K, np.nan) if self.knot_speed_max is None else np.array(self.knot_speed_max, dtype=float)
         if vk.shape != (K,) or np.any(vk[np.isfinite(vk)] <= 0) or np.any(np.isinf(vk)):
             raise MinJerkError(f"knot_speed_max must be {K} values > 0 [m/s] or nan, got {vk}")
+        gf = np.full(K - 1, np.nan) if self.ground_floor_m is None else np.array(self.ground_floor_m, dtype=float)
+        if gf.shape != (K - 1,) or np.any(np.isinf(gf)):
+            raise MinJerkError(f"ground_floor_m must be {K - 1} finite heights [m] or nan, got {gf}")
         for name, v in (("positions", P), ("radii", radii), ("corridor_radii", cr), ("corridor_axes", ca),
-                        ("start_state", ss), ("waypoint_index", wi), ("knot_speed_max", vk)):
+                        ("start_state", ss), ("waypoint_index", wi), ("knot_speed_max", vk), ("ground_floor_m", gf)):
             if v is not None:
                 v.setflags(write=False)
                 object.__setattr__(self, name, v)
@@ -119,7 +128,7 @@ class MinJerkProblem:
         return MinJerkProblem(self.positions[a : b + 1], self.kinds[a : b + 1], self.radii[a : b + 1],
                               self.corridor_radii[a:b], self.corridor_axes[a:b], self.start_state if a == 0 else None,
                               self.ball_faces, self.corridor_faces, self.waypoint_index[a : b + 1],
-                              self.knot_speed_max[a : b + 1])
+                              self.knot_speed_max[a : b + 1], self.ground_floor_m[a:b])
 
     @property
     def n_segments(self) -> int:
@@ -146,6 +155,8 @@ def problem_from_plan(
     waypoint was replaced by a constrained state.
     speed_limits: (last - first,) the clamped reference speeds of the window's legs [m/s]; each
     interior knot's speed is then bounded by the smaller of its two legs' (``knot_speed_max``).
+    Each leg's floor is :func:`.ground.leg_floors` of its waypoints (``ground_floor_m``), the first
+    leg's no higher than a ``start_state``'s height (a start the ground rows cannot move).
     """
     wps = plan.waypoints
     last = len(wps) - 1 if last is None else last
@@ -171,8 +182,11 @@ def problem_from_plan(
             raise MinJerkError(f"need {last - first} speed limits for window {first}..{last}, got {vl.size}")
         vk = np.full(len(sel), np.nan)
         vk[1:-1] = np.minimum(vl[:-1], vl[1:])
+    floors = leg_floors(pos[:-1, 2], pos[1:, 2])
+    if start_state is not None:
+        floors[0] = min(floors[0], float(np.asarray(start_state, dtype=float).reshape(3, 3)[0, 2]))
     return MinJerkProblem(pos, tuple(kinds), radii, cr, axes, start_state, ball_faces, corridor_faces,
-                          np.arange(first, last + 1), vk)
+                          np.arange(first, last + 1), vk, floors)
 
 
 @dataclass(frozen=True)
@@ -184,6 +198,8 @@ class MinJerkSolution:
     autonext_distance_m: (K,) exact distance of each autonext knot from its waypoint (nan else).
     n_checkpoints: corridor checkpoints in the last QP.  solves: linear/QP solves used.
     osqp_calls: how many of them were OSQP.  cost: int ||jerk||^2 dt.
+    ground_depth_m: (S,) how far each segment goes below its floor, exactly (0: not at all;
+    ``ground_floor_m``, :func:`.ground.ground_depths`); None: not checked (read as zeros).
     """
 
     trajectory: PiecewisePolynomial
@@ -194,6 +210,7 @@ class MinJerkSolution:
     solves: int
     osqp_calls: int
     cost: float
+    ground_depth_m: np.ndarray | None = None
 
     @property
     def max_corridor_excursion_m(self) -> float:

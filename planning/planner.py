@@ -13,7 +13,7 @@ from types import EllipsisType
 
 import numpy as np
 
-from .flight_plan import FlightPlan, PlanError, WaypointType
+from .flight_plan import TRAJECTORY_CLEARANCE_M, FlightPlan, PlanError, WaypointType
 from .polynomial import PiecewisePolynomial, poly_derivative
 from .polynomial_maxima import batch_poly_max, squared_norm_coeffs
 from .preprocess import clamp_leg_speeds
@@ -157,6 +157,7 @@ def plan_trajectory(
     from .camera_rate import leg_min_durations, max_rates
     from .camera_reference import camera_reference
     from .receding_horizon import leg_label
+    from .ground import GROUND_TOL_M, plan_floors
     from .times_of_flight import CORRIDOR_TOL_M, TimesOfFlightInfeasible
 
     t0 = time.perf_counter()
@@ -235,6 +236,14 @@ def plan_trajectory(
     broken(exc, CORRIDOR_TOL_M,
            lambda k: f"the trajectory leaves its corridor by {exc[k]:.3f} m", ", and no times of flight keep it in",
            "widen the corridor or lower the reference speeds")
+    # the ground likewise (QP (1)'s ground cuts, a constraint of (2): ground.GROUND_TOL_M): the
+    # exact minimum of z(t) on every leg against its floor (ground.leg_floors)
+    floors = plan_floors(plan)
+    zmin = -batch_poly_max(-hr.trajectory.coefficients[:, 2], hr.trajectory.durations, screen=False)[0]
+    broken(floors - zmin, GROUND_TOL_M,
+           lambda k: f"the trajectory comes down to z = {zmin[k]:.3f} m, below the leg's floor of {floors[k]:.3g} m "
+                     f"(the lower of {TRAJECTORY_CLEARANCE_M:g} m above the ground and its waypoints' heights)",
+           ", and no times of flight keep it above", "raise the waypoints near the ground or lower the reference speeds")
     whole = nh is None or N + 1 < int(nh) + 2
     return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
                                horizon=None if whole else int(nh), camera_replans=replans,

@@ -5,6 +5,7 @@
                           ||a(t) + lambda (v(t) - v_wind)|| <= a_max   everywhere
                           ||j(t)|| <= j_max                            everywhere
                           -descent_max <= v_z(t) <= climb_max          everywhere
+                          z(t) >= floor_i                   on segment i  (beyond the paper: the ground)
 
 where the trajectory is the minimum-jerk solution of QP (1) for ``dt`` (:mod:`.min_jerk`). All
 constraints are checked exactly in continuous time (maxima of polynomials from the roots of their
@@ -57,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import Limits, PlanError
+from .ground import GROUND_TOL_M
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial_maxima import kinematic_maxima
 from .slp_polish import slp_polish
@@ -64,8 +66,9 @@ from .slp_polish import slp_polish
 __all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios",
            "all_ratios", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
 
-CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate", "corridor")
-LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0, 1.0])  # value ~ duration^-e under a common time scaling
+CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate", "corridor", "ground")
+# value ~ duration^-e under a common time scaling (the corridor and the ground have no such law: never tight)
+LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0, 1.0, 1.0])
 NC = len(CONSTRAINT_NAMES)
 #: a leg whose trajectory leaves its corridor by more than this [m] (QP (1) refused the
 #: checkpoint that would keep it in: no trajectory of these durations can, e.g. from a
@@ -90,9 +93,13 @@ class TimesOfFlightInfeasible(PlanError):
 
     def __init__(self, leg: int, constraint: str, ratio: float) -> None:
         self.constraint, self.ratio = constraint, float(ratio)
-        super().__init__(f"no feasible times of flight: the {constraint} stays at {ratio:.4g} times its bound "
-                         f"however the legs are timed; loosen that limit, lower the reference speeds or widen "
-                         f"the corridor and autonext radii", leg=leg)
+        if constraint == "ground":  # its ratio is 1 + the depth [m]
+            what = f"the trajectory stays {ratio - 1.0:.3g} m below the leg's floor"
+            fix = "raise the waypoints near the ground or lower the reference speeds"
+        else:
+            what = f"the {constraint} stays at {ratio:.4g} times its bound"
+            fix = "loosen that limit, lower the reference speeds or widen the corridor and autonext radii"
+        super().__init__(f"no feasible times of flight: {what} however the legs are timed; {fix}", leg=leg)
 
 
 
@@ -104,9 +111,9 @@ class TimesOfFlight:
     tolerance in time of flight (shrinking the leg by ``tol`` would reach them by the scaling law:
     ratio >= 1 - tol for speeds, (1 - tol)^2 for the acceleration, (1 - tol)^3 for the jerk):
     "speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate" or "min_time"
-    for the lower bound (a "corridor" is never tight: it is only named as what blocked a leg).
+    for the lower bound (a "corridor" or "ground" is never tight: only named as what blocked a leg).
     solution: the QP (1) solution for ``durations``.  iterations: outer iterations
-    (one QP (1) solve each).  ratios: (S, 8) value / limit per leg for CONSTRAINT_NAMES.
+    (one QP (1) solve each).  ratios: (S, 9) value / limit per leg for CONSTRAINT_NAMES.
     converged: every leg active within the tolerance (else the result is feasible, not tight).
     interrupted: the search was stopped (its ``stop`` said so) at this feasible point, the best
     so far (online planning, Sec. III-C).
@@ -166,16 +173,20 @@ def constraint_ratios(solution: MinJerkSolution, speed_limits: np.ndarray, limit
 
 
 def all_ratios(ratios: np.ndarray, camera, solution: MinJerkSolution, corridor_radii: np.ndarray) -> np.ndarray:
-    """(S, 8): the (S, 6) ratios of :func:`constraint_ratios`, the camera-rate ratio of
-    ``camera(solution)`` (0 without one) and the corridor's: ``1 + excursion / radius`` where
+    """(S, 9): the (S, 6) ratios of :func:`constraint_ratios`, the camera-rate ratio of
+    ``camera(solution)`` (0 without one), the corridor's: ``1 + excursion / radius`` where
     the trajectory leaves its corridor by more than :data:`CORRIDOR_TOL_M` (QP (1) could not
-    keep it in for these durations), else 0 (inside: the corridor never decides tightness)."""
+    keep it in for these durations), else 0 (inside: the corridor never decides tightness), and
+    the ground's: ``1 + depth [m]`` where it dips more than :data:`.ground.GROUND_TOL_M` below
+    its leg's floor (``solution.ground_depth_m``: QP (1)'s ground cuts could not hold), else 0."""
     col = np.zeros(ratios.shape[0]) if camera is None else np.asarray(camera(solution), dtype=float).reshape(-1)
     exc = np.asarray(solution.corridor_excursion_m, dtype=float).reshape(-1)
     out = exc > CORRIDOR_TOL_M
     rad = np.asarray(corridor_radii, dtype=float).reshape(-1)  # finite where an excursion exists
     corr = np.where(out, 1.0 + exc / np.where(out, rad, 1.0), 0.0)
-    return np.concatenate([ratios, col[:, None], corr[:, None]], axis=1)
+    depth = np.zeros(ratios.shape[0]) if solution.ground_depth_m is None else solution.ground_depth_m
+    ground = np.where(depth > GROUND_TOL_M, 1.0 + depth, 0.0)
+    return np.concatenate([ratios, col[:, None], corr[:, None], ground[:, None]], axis=1)
 
 
 def first_guess(lengths: np.ndarray, speed_limits: np.ndarray, limits: Limits) -> np.ndarray:
@@ -202,8 +213,9 @@ def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> t
 
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3); the
-    corridor (column 7) has no such law (a leg from a moving start wanders further the longer it
-    lasts) and asks for no factor: its violations are left to the searches over durations."""
+    corridor and the ground (columns 7, 8) have no such law (a leg from a moving start wanders
+    further the longer it lasts) and ask for no factor: their violations are left to the searches
+    over durations."""
     f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
                   r[:, 4] / target, r[:, 5] / target, r[:, 6] / target], 1)
     return np.max(f, axis=1)
@@ -358,7 +370,7 @@ def _search(
     focus: int | None = None,
 ):
     """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
-    for each, ``(solution, ratios (S, 8), interior speed ratios (S,))`` of
+    for each, ``(solution, ratios (S, 9), interior speed ratios (S,))`` of
     :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
     was sent for its durations). Deterministic: the same answers give the same search.
     ``stop()`` is asked at each step once the current point is feasible: True ends the search

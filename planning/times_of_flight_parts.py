@@ -119,4 +119,4 @@ class _PartToken:
         ncp = int(sum(c.shape[0] for c in solver.checkpoints[a:b]))
         return MinJerkSolution(part, so.knot_states[a : b + 1].copy(), so.corridor_excursion_m[a:b].copy(),
                                so.autonext_distance_m[a : b + 1].copy(), ncp, so.solves, so.osqp_calls,
-                               part.jerk_cost())
+                               part.jerk_cost(), None if so.ground_depth_m is None else so.ground_depth_m[a:b].copy())

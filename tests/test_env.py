@@ -109,7 +109,7 @@ def test_specs_rates_reward_and_episode_end():
 
 def test_a_crash_ends_the_episode_with_discount_zero(tmp_path):
     text = ORBIT.read_text().replace("position: [10, 0, 5]\n    type: autonext\n    radius: 2.5",
-                                     "position: [10, 0, -1]\n    type: lock")
+                                     "position: [10, 0, 0]\n    type: lock")
     bad = tmp_path / "underground.yaml"
     bad.write_text(text)
     env = load(bad)

@@ -97,6 +97,9 @@ BAD = [
     ({"waypoints__1": [15, 0, 4]}, "waypoints[1]", "expected a mapping"),
     # geometry and references
     ({"waypoints__2__position": [15, 0, 4]}, "waypoints[2].position", "coincides with waypoints[1] (W1)"),
+    ({"waypoints__2__position": [25, 5, -0.25]}, "waypoints[2].position",
+     "W2 lies 0.25 m below the ground (z = -0.25 m); expected z >= 0 m"),
+    ({"waypoints__0__position": [0, 0, -1e-3]}, "waypoints[0].position", "W0 lies 0.001 m below the ground"),
     ({"waypoints__3__heading": {"mode": "poi", "poi": "statu"}}, "waypoints[3].heading.poi",
      "no POI named 'statu' (did you mean 'statue'?); defined: statue"),
     ({"pois": DEL}, "waypoints[3].heading.poi", "no POI is defined"),

@@ -106,7 +106,7 @@ def test_crash_keeps_the_log_and_says_when(tmp_path):
     from longtake.run import FlightFailed
 
     text = (SCENARIOS[0].parent / "orbit_short.yaml").read_text()
-    text = text.replace("position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, -1]\n    type: lock")
+    text = text.replace("position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, 0]\n    type: lock")
     bad = tmp_path / "underground.yaml"
     bad.write_text(text)
     with pytest.raises(FlightFailed, match=r"at t = [0-9.]+ s, position .*ground"):

@@ -123,15 +123,15 @@ def test_expansion_is_the_cartesian_product_with_seeded_repeats(tmp_path):
 
 # ------------------------------------------------------------------------------ end to end
 def test_sweep_cli_local_engine(tmp_path):
-    """Two runs of orbit_short (mass error 0 and 10 %) and two of a plan through the ground
-    (they crash): 4 rows, 2 failed with their error, exit 0; a re-run skips all 4 and writes the
+    """Two runs of orbit_short (mass error 0 and 10 %) and two of a plan down to the ground (a
+    lock at z = 0, which the planner allows: the hull reaches below the vehicle's centre; they crash): 4 rows, 2 failed with their error, exit 0; a re-run skips all 4 and writes the
     same results.csv; bad sweeps exit 2 with one line and write nothing."""
     scn = tmp_path / "scn"
     scn.mkdir()
     text = ORBIT.read_text()
     (scn / "orbit.yaml").write_text(text)
     bad = text.replace("name: orbit_short", "name: underground").replace(
-        "position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, -1]\n    type: lock")
+        "position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, 0]\n    type: lock")
     assert bad != text.replace("name: orbit_short", "name: underground")
     (scn / "underground.yaml").write_text(bad)
     study = tmp_path / "study"

@@ -179,7 +179,9 @@ def planned_scenarios():
 
 
 def _random_vertical_plan(n_legs, seed):
-    # steep climbs and dives between lock / autonext waypoints: the curve's v_z overshoots the leg's
+    # steep climbs and dives between lock / autonext waypoints: the curve's v_z overshoots the leg's.
+    # The walk is raised so that its lowest waypoint is 2 m up (it went to 4.7 m below the ground,
+    # which the planner now refuses; the shape, and so what the test checks, is the same)
     rng = np.random.default_rng(seed)
     P = [np.array([0.0, 0.0, 10.0])]
     types = []
@@ -187,8 +189,10 @@ def _random_vertical_plan(n_legs, seed):
         step = rng.uniform(-1, 1, 3) * np.array([12.0, 12.0, 10.0])
         P.append(P[-1] + step)
         types.append("stop" if i == n_legs - 1 else str(rng.choice(["lock", "autonext"])))
+    P = np.array(P)
+    P[:, 2] += max(0.0, 2.0 - P[:, 2].min())
     lim = Limits(climb_max=float(rng.uniform(0.8, 2.0)), descent_max=float(rng.uniform(0.6, 1.5)))
-    return _plan(np.array(P), types, speeds=rng.uniform(3.0, 8.0, n_legs), limits=lim)
+    return _plan(P, types, speeds=rng.uniform(3.0, 8.0, n_legs), limits=lim)
 
 
 def _assert_vertical_bounds(plan, res):
@@ -267,9 +271,10 @@ def test_whole_plan_parts_between_stops_are_independent():
 
 def _zigzag(n_legs, stops, *, seed=3, corridor=4.0, wind=(0, 0, 0)):
     """A seeded zig-zag of ``n_legs`` legs (5-20 m, speeds 2-7 m/s), stops at ``stops``, else
-    alternating autonext / lock, a corridor on every leg."""
+    alternating autonext / lock, a corridor on every leg; from 8 m up, so that the walk's +-1.5 m
+    steps stay above the ground (from 5 m, seed 27 went to 0.78 m below it)."""
     rng = np.random.default_rng(seed)
-    p = [np.array([0.0, 0.0, 5.0])]
+    p = [np.array([0.0, 0.0, 8.0])]
     heading = 0.0
     for _ in range(n_legs):
         heading += rng.uniform(-1.8, 1.8)

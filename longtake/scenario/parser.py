@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import LongtakeError, ScenarioError
-from ..planning.flight_plan import AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint, WaypointType
+from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
+                                    WaypointType)
 from ..sim.sensors import SensorNoise
 from .reader import Reader
 from .reader import join as _join
@@ -260,6 +261,11 @@ class ScenarioParser:
                 raise self.r.error(f"{path}.name", f"{name!r} is already the name of waypoints[{names[name]}]")
             names[name] = i
             pos = self._position(m["position"], f"{path}.position", out[0].position if out else None)
+            if pos[2] < GROUND_Z_M:
+                raise self.r.error(f"{path}.position", f"{name} lies {GROUND_Z_M - pos[2]:.4g} m below the ground "
+                                                       f"(z = {pos[2]:g} m); expected z >= {GROUND_Z_M:g} m (z is up, the "
+                                                       f"ground is z = {GROUND_Z_M:g}: a take-off or landing point is on it "
+                                                       f"or above)")
             tnode = m.get("type", "stop")
             types = [t.value for t in WaypointType]
             if not isinstance(tnode, str) or tnode not in types:

@@ -1,0 +1,105 @@
+"""The ground as a constraint of QP (1) and of (2) (beyond the paper): a floor per leg, the exact
+minimum of z(t) on each segment, and the cutting planes that keep the trajectory above its floor.
+
+A minimum-jerk leg between low lock or autonext waypoints overshoots downwards (QP (1) chooses
+the knot velocities and accelerations freely), and seeded random plans whose lowest waypoint is
+0.4 m above the ground went up to 0.9 m below it (bench/README.md). As the corridors are
+(:mod:`.corridor`), the ground is held by cutting planes found by an exact check: after a round
+of QP (1), the minimum of each segment's z(t), a quintic, is found from the real roots of its
+derivative (:func:`ground_depths`), and where it lies below the leg's floor a row
+``z(tau*) >= floor`` at the argmin ``tau*`` (linear in the Hermite knot variables of the
+segment) is added and the QP solved again, until no segment is deeper than
+:data:`GROUND_CUT_TOL_M` (:class:`.min_jerk.MinJerkSolver`). A leg still below its floor after
+that (the cut could not hold: the states that fix it are fixed) is a violation of the ground
+constraint of (2) (:data:`GROUND_TOL_M`, ``times_of_flight.all_ratios``) and of the planner's
+final check.
+
+The floor of a leg (:func:`leg_floors`) is ``min(GROUND_Z_M + TRAJECTORY_CLEARANCE_M, z_a, z_b)``
+for its waypoints' heights z_a, z_b, and never below ``GROUND_Z_M``: nothing dips below the
+clearance between waypoints above it, a leg to or from a take-off or landing point lower than the
+clearance does not go below that point, and nothing goes below the ground.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .flight_plan import GROUND_Z_M, TRAJECTORY_CLEARANCE_M, FlightPlan
+from .polynomial import hermite_matrices
+from .polynomial_maxima import batch_poly_max, bernstein_matrix
+
+__all__ = ["GROUND_CUT_TOL_M", "GROUND_TOL_M", "add_ground_cuts", "ground_depths", "leg_floors", "plan_floors"]
+
+#: QP (1) adds a cut on a segment whose exact minimum of z(t) is deeper than this below its
+#: floor [m] (the cuts hold to the QP's tolerance, 1e-9 of the row)
+GROUND_CUT_TOL_M = 1e-7
+#: a leg deeper than this below its floor [m] after the cuts violates the ground constraint of
+#: (2) and the planner's check
+GROUND_TOL_M = 1e-6
+
+
+def leg_floors(z_a, z_b) -> np.ndarray:
+    """The floor [m] of legs from height ``z_a`` to ``z_b`` [m] (arrays): the lower of the clearance
+    ``GROUND_Z_M + TRAJECTORY_CLEARANCE_M`` and both waypoints' heights, at least ``GROUND_Z_M``."""
+    z = np.minimum(np.asarray(z_a, dtype=float), np.asarray(z_b, dtype=float))
+    return np.maximum(np.minimum(GROUND_Z_M + TRAJECTORY_CLEARANCE_M, z), GROUND_Z_M)
+
+
+def plan_floors(plan: FlightPlan) -> np.ndarray:
+    """(N,) the floor of each leg of ``plan`` [m] (:func:`leg_floors` of its waypoints)."""
+    z = plan.positions[:, 2]
+    return leg_floors(z[:-1], z[1:])
+
+
+def ground_depths(coef: np.ndarray, durations: np.ndarray, floors: np.ndarray,
+                  segments: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ``(depth_m (S,), argmin_tau (S,))``: how far each segment's z(t) goes below its floor
+    (0 where it does not, or where the floor is nan) and where its minimum is [s, local time].
+
+    coef: (S, 3, K) the segments' power coefficients (lowest order first, local time);
+    durations: (S,) [s]; floors: (S,) [m], nan for none; segments: (S,) bool, only these are
+    checked (the others get 0). A segment whose Bernstein coefficients of z (in its scaled time)
+    are all at or above the floor lies above it (the convex-hull property): no root-finding, so a
+    plan high above the ground costs one small matrix product per round.
+    """
+    S = coef.shape[0]
+    depth = np.zeros(S)
+    tau = np.zeros(S)
+    fl = np.asarray(floors, dtype=float)
+    has = np.isfinite(fl) if segments is None else np.isfinite(fl) & np.asarray(segments, dtype=bool)
+    if not has.any():
+        return depth, tau
+    idx = np.flatnonzero(has)
+    T = np.asarray(durations, dtype=float)[idx]
+    c = coef[idx, 2, :] - np.pad(fl[idx, None], ((0, 0), (0, coef.shape[2] - 1)))  # z(t) - floor
+    K = c.shape[1]
+    low = np.min((c * T[:, None] ** np.arange(K)) @ bernstein_matrix(K).T, axis=1) < 0.0
+    if not low.any():
+        return depth, tau
+    idx, c, T = idx[low], c[low], T[low]
+    top, arg = batch_poly_max(-c, T, screen=False)  # the maximum of floor - z(t)
+    depth[idx] = np.maximum(top, 0.0)
+    tau[idx] = arg
+    return depth, tau
+
+
+def add_ground_cuts(cuts: list[np.ndarray], depth: np.ndarray, tau: np.ndarray, durations: np.ndarray,
+                    free: np.ndarray) -> list[int]:
+    """Append a cut at the argmin (as a fraction of its segment) of every segment deeper than
+    :data:`GROUND_CUT_TOL_M` below its floor whose z there can move: ``cuts[s]`` (C,) fractions.
+
+    free: (9 K,) bool, which knot variables are free (knot-major: ``9 k + 3 d + axis``). A point whose weights on the free variables all vanish (the end of a segment at a
+    fixed position, any point of a leg between two stops) cannot be moved by a cut: none is
+    added there, and its depth is left to (2) and the planner's check. Returns the segments cut.
+    """
+    out = []
+    jz = 9 * (np.arange(6) // 3) + 3 * (np.arange(6) % 3) + 2  # z of (p0, v0, a0, p1, v1, a1), from knot s
+    for s_ in np.flatnonzero(depth > GROUND_CUT_TOL_M).tolist():
+        frac = float(np.clip(tau[s_] / durations[s_], 0.0, 1.0))
+        w = (frac * durations[s_]) ** np.arange(6) @ hermite_matrices(durations[s_ : s_ + 1])[0]
+        if not np.any(free[9 * s_ + jz] & (np.abs(w) > 1e-12 * max(1.0, float(np.max(np.abs(w)))))):
+            continue
+        if np.any(np.abs(cuts[s_] - frac) < 1e-12):
+            continue  # already a row (held to the QP's tolerance): nothing a new one would add
+        cuts[s_] = np.append(cuts[s_], frac)  # appended: row keys stay stable
+        out.append(s_)
+    return out
