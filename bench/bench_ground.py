@@ -78,11 +78,11 @@ def survey(seeds: int, n_legs: int = 8):
             try:
                 res = plan_trajectory(plan, horizon=horizon, camera_min_durations=np.zeros(plan.n_legs))
             except PlanError as e:
-                rows.append((horizon, seed, "refused", np.nan, np.nan, time.perf_counter() - t0, str(e)))
+                rows.append((horizon, seed, "refused", np.nan, np.nan, time.perf_counter() - t0, str(e), 0))
                 continue
             zmin = leg_minima(res.trajectory)
             rows.append((horizon, seed, "written", float(np.min(zmin)), float(np.max(plan_floors(plan) - zmin)),
-                         time.perf_counter() - t0, ""))
+                         time.perf_counter() - t0, "", res.qp_solves))
     return rows
 
 
@@ -99,7 +99,8 @@ def main() -> None:
         below_floor = [r for r in wr if r[4] > 1e-6]
         print(f"N_H={horizon}: {len(wr)}/{len(sel)} written, {len(under)} below the ground (lowest z "
               f"{min(r[3] for r in wr):.3f} m), {len(below_floor)} below a leg's floor "
-              f"(worst {max([r[4] for r in wr] + [0.0]):.2e} m); plan time {sum(r[5] for r in sel):.1f} s")
+              f"(worst {max([r[4] for r in wr] + [0.0]):.2e} m); plan time {sum(r[5] for r in sel):.1f} s, "
+              f"{sum(r[7] for r in sel)} QP (1) solves")
         for r in sel:
             if r[2] == "refused":
                 print(f"  seed {r[1]}: refused: {r[6]}")

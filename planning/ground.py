@@ -7,8 +7,8 @@ the knot velocities and accelerations freely), and seeded random plans whose low
 (:mod:`.corridor`), the ground is held by cutting planes found by an exact check: after a round
 of QP (1), the minimum of each segment's z(t), a quintic, is found from the real roots of its
 derivative (:func:`ground_depths`), and where it lies below the leg's floor a row
-``z(tau*) >= floor`` at the argmin ``tau*`` (linear in the Hermite knot variables of the
-segment) is added and the QP solved again, until no segment is deeper than
+``z(tau*) >= floor + margin`` at the argmin ``tau*`` (linear in the Hermite knot variables of
+the segment; :func:`ground_cut_levels`) is added and the QP solved again, until no segment is deeper than
 :data:`GROUND_CUT_TOL_M` (:class:`.min_jerk.MinJerkSolver`). A leg still below its floor after
 that (the cut could not hold: the states that fix it are fixed) is a violation of the ground
 constraint of (2) (:data:`GROUND_TOL_M`, ``times_of_flight.all_ratios``) and of the planner's
@@ -27,7 +27,8 @@ from .flight_plan import GROUND_Z_M, TRAJECTORY_CLEARANCE_M, FlightPlan
 from .polynomial import hermite_matrices
 from .polynomial_maxima import batch_poly_max, bernstein_matrix
 
-__all__ = ["GROUND_CUT_TOL_M", "GROUND_TOL_M", "add_ground_cuts", "ground_depths", "leg_floors", "plan_floors"]
+__all__ = ["GROUND_CUT_MARGIN_M", "GROUND_CUT_TOL_M", "GROUND_TOL_M", "add_ground_cuts", "ground_cut_levels",
+           "ground_depths", "leg_floors", "plan_floors"]
 
 #: QP (1) adds a cut on a segment whose exact minimum of z(t) is deeper than this below its
 #: floor [m] (the cuts hold to the QP's tolerance, 1e-9 of the row)
@@ -35,6 +36,11 @@ GROUND_CUT_TOL_M = 1e-7
 #: a leg deeper than this below its floor [m] after the cuts violates the ground constraint of
 #: (2) and the planner's check
 GROUND_TOL_M = 1e-6
+#: a cut holds z this far above the floor [m] where the leg's fixed heights leave room (half the
+#: gap at most): the trajectory bulges a little between a cut and its neighbourhood's new
+#: minimum, and without the margin each cut needed another round (lowest waypoint 0.4 m, N_H = 5:
+#: 1512 QP (1) solves where 933 were needed without the ground; 972 with the margin)
+GROUND_CUT_MARGIN_M = 1e-3
 
 
 def leg_floors(z_a, z_b) -> np.ndarray:
@@ -48,6 +54,23 @@ def plan_floors(plan: FlightPlan) -> np.ndarray:
     """(N,) the floor of each leg of ``plan`` [m] (:func:`leg_floors` of its waypoints)."""
     z = plan.positions[:, 2]
     return leg_floors(z[:-1], z[1:])
+
+
+def ground_cut_levels(problem) -> np.ndarray:
+    """(S,) the height [m] a ground cut holds on each segment of ``problem`` (a
+    :class:`.min_jerk_problem.MinJerkProblem`): its floor plus :data:`GROUND_CUT_MARGIN_M`, or
+    plus half the gap between the floor and the lower of the heights that bound the leg (its
+    knots' waypoints, a constrained start's) where that is less; nan where there is no floor.
+
+    A cut is kept for later durations (as a corridor checkpoint is), so it must never exclude
+    every trajectory: with the margin under half that gap, z(t) >= floor + margin has room
+    between any fixed heights (a take-off or landing point at its own leg's floor: no margin)."""
+    fl = np.asarray(problem.ground_floor_m, dtype=float)
+    z = problem.positions[:, 2]
+    low = np.minimum(z[:-1], z[1:])
+    if problem.start_state is not None:
+        low[0] = min(low[0], float(problem.start_state[0, 2]))
+    return fl + np.clip(0.5 * (low - fl), 0.0, GROUND_CUT_MARGIN_M)
 
 
 def ground_depths(coef: np.ndarray, durations: np.ndarray, floors: np.ndarray,

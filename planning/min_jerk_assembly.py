@@ -14,8 +14,9 @@ and acceleration ``(p, v, a)`` at every knot; segment ``s`` is the quintic Hermi
   found the excursion (or, for checkpoints given in advance, the regular polygon inscribed in
   the circle). A checkpoint position is linear in the knot variables, so these rows are linear;
 * the ground (beyond the paper, :mod:`.ground`): at a cut's local time on a segment,
-  ``z(tau) >= floor`` of its leg, one row, scaled to unit norm over its free variables (a cut
-  next to a fixed state has tiny weights, which the QP's tolerance would otherwise not hold).
+  ``z(tau) >= level``, a little above its leg's floor (:func:`.ground.ground_cut_levels`), one
+  row, scaled to unit norm over its free variables (a cut next to a fixed state has tiny
+  weights, which the QP's tolerance would otherwise not hold).
 
 The cost ``int ||jerk||^2 dt = x^T H x`` is exact: each segment contributes the 6x6 jerk Gram
 matrix of the quintic Hermite (per axis), so ``H`` is block-banded. Fixed variables are
@@ -33,6 +34,7 @@ import scipy.sparse as sp
 from longtake.qp import QuadraticProgram
 
 from .corridor import ball_polyhedron, corridor_geometry, orthonormal_pair
+from .ground import ground_cut_levels
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
 from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
 
@@ -158,6 +160,7 @@ class Layout:
         self._pr = pr
         self._polygons = None  # the corridors' inscribed polygons (initial checkpoints only), made on first use
         self.corridor_geometry = corridor_geometry(pr)
+        self.ground_levels = ground_cut_levels(pr)
         self._rows_key = None
         self._rows = None
         self._p_key = None  # the durations of the last P assembled (kept for the next round)
@@ -337,7 +340,7 @@ class Layout:
         fx = ~isfree
         st = dict(m=m, R=R, seg=seg.astype(int), frac=frac, rcp=rcp, cvals_n=cvals_n.reshape(R, 18),
                   fixed_rows=rows_all[fx], fixed_x=self.x_fixed[cols_all[fx]],
-                  ub=np.concatenate([pre_ub, roff, -pr.ground_floor_m[gseg]]), isfree=isfree,
+                  ub=np.concatenate([pre_ub, roff, -self.ground_levels[gseg]]), isfree=isfree,
                   free_rows=rows_all[isfree], free_cols=red[isfree], rows_all=rows_all, cols_all=cols_all,
                   pre_vals=pre_vals, keys=np.concatenate([pre_keys, rkeys, gkeys]).astype(np.int64),
                   gseg=gseg, gfrac=gfrac, g_free=(self.red[gcols] >= 0).reshape(-1, 6))
@@ -438,8 +441,8 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     inscribed in the circle.
     speed_cuts[k]: (C, 3) unit normals n of cuts ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
     on the velocity of knot k.
-    ground_cuts[s]: (C,) fractions of segment s where ``z(fraction * T_s) >= ground_floor_m[s]``
-    (ignored where the floor is nan).
+    ground_cuts[s]: (C,) fractions of segment s where ``z(fraction * T_s) >= level`` (the leg's
+    floor and a margin, :func:`.ground.ground_cut_levels`; none where the floor is nan).
     layout: the problem's :class:`Layout` (kept by the solver across assemblies).
     """
     pr = problem
