@@ -43,6 +43,9 @@ GROUND_TOL_M = 1e-6
 GROUND_CUT_MARGIN_M = 1e-3
 
 
+_Z_VARS = np.array([2, 5, 8, 11, 14, 17])  # z of (p0, v0, a0, p1, v1, a1) from a segment's first knot
+
+
 def leg_floors(z_a, z_b) -> np.ndarray:
     """The floor [m] of legs from height ``z_a`` to ``z_b`` [m] (arrays): the lower of the clearance
     ``GROUND_Z_M + TRAJECTORY_CLEARANCE_M`` and both waypoints' heights, at least ``GROUND_Z_M``."""
@@ -84,22 +87,23 @@ def ground_depths(coef: np.ndarray, durations: np.ndarray, floors: np.ndarray,
     are all at or above the floor lies above it (the convex-hull property): no root-finding, so a
     plan high above the ground costs one small matrix product per round.
     """
-    S = coef.shape[0]
+    S, _, K = coef.shape
     depth = np.zeros(S)
     tau = np.zeros(S)
     fl = np.asarray(floors, dtype=float)
-    has = np.isfinite(fl) if segments is None else np.isfinite(fl) & np.asarray(segments, dtype=bool)
-    if not has.any():
-        return depth, tau
-    idx = np.flatnonzero(has)
-    T = np.asarray(durations, dtype=float)[idx]
-    c = coef[idx, 2, :] - np.pad(fl[idx, None], ((0, 0), (0, coef.shape[2] - 1)))  # z(t) - floor
-    K = c.shape[1]
-    low = np.min((c * T[:, None] ** np.arange(K)) @ bernstein_matrix(K).T, axis=1) < 0.0
+    T = np.asarray(durations, dtype=float)
+    # the Bernstein coefficients of z on [0, 1] (they sum the basis to 1: those of z - floor are
+    # these minus the floor); a nan floor compares False
+    bern = (coef[:, 2, :] * T[:, None] ** np.arange(K)) @ bernstein_matrix(K).T
+    low = np.min(bern, axis=1) < fl
+    if segments is not None:
+        low &= np.asarray(segments, dtype=bool)
     if not low.any():
         return depth, tau
-    idx, c, T = idx[low], c[low], T[low]
-    top, arg = batch_poly_max(-c, T, screen=False)  # the maximum of floor - z(t)
+    idx = np.flatnonzero(low)
+    c = -coef[idx, 2, :]
+    c[:, 0] += fl[idx]  # floor - z(t)
+    top, arg = batch_poly_max(c, T[idx], screen=False)
     depth[idx] = np.maximum(top, 0.0)
     tau[idx] = arg
     return depth, tau
@@ -110,16 +114,16 @@ def add_ground_cuts(cuts: list[np.ndarray], depth: np.ndarray, tau: np.ndarray, 
     """Append a cut at the argmin (as a fraction of its segment) of every segment deeper than
     :data:`GROUND_CUT_TOL_M` below its floor whose z there can move: ``cuts[s]`` (C,) fractions.
 
-    free: (9 K,) bool, which knot variables are free (knot-major: ``9 k + 3 d + axis``). A point whose weights on the free variables all vanish (the end of a segment at a
-    fixed position, any point of a leg between two stops) cannot be moved by a cut: none is
-    added there, and its depth is left to (2) and the planner's check. Returns the segments cut.
+    free: (9 K,) bool, which knot variables are free (knot-major: ``9 k + 3 d + axis``). A point
+    whose weights on the free variables all vanish (the end of a segment at a fixed position,
+    any point of a leg between two stops) cannot be moved by a cut: none is added there, and its
+    depth is left to (2) and the planner's check. Returns the segments cut.
     """
     out = []
-    jz = 9 * (np.arange(6) // 3) + 3 * (np.arange(6) % 3) + 2  # z of (p0, v0, a0, p1, v1, a1), from knot s
     for s_ in np.flatnonzero(depth > GROUND_CUT_TOL_M).tolist():
         frac = float(np.clip(tau[s_] / durations[s_], 0.0, 1.0))
         w = (frac * durations[s_]) ** np.arange(6) @ hermite_matrices(durations[s_ : s_ + 1])[0]
-        if not np.any(free[9 * s_ + jz] & (np.abs(w) > 1e-12 * max(1.0, float(np.max(np.abs(w)))))):
+        if not np.any(free[9 * s_ + _Z_VARS] & (np.abs(w) > 1e-12 * max(1.0, float(np.max(np.abs(w)))))):
             continue
         if np.any(np.abs(cuts[s_] - frac) < 1e-12):
             continue  # already a row (held to the QP's tolerance): nothing a new one would add
