@@ -80,14 +80,17 @@ def baseline_package(ref: str):
 
 def to_baseline(obj, pkg):
     """``obj`` (plans, trajectories, limits: frozen dataclasses and enums of longtake.planning)
-    rebuilt in the baseline package's classes, field by field."""
+    rebuilt in the baseline package's classes, field by field (a field the baseline's class
+    does not have is left out: a baseline from before it, e.g. ``MinJerkProblem.ground_floor_m``)."""
     cls = type(obj)
     if cls.__module__.startswith("longtake.planning."):
         mod = sys.modules[pkg.__name__ + cls.__module__[len("longtake.planning"):]]
         base_cls = getattr(mod, cls.__name__)
         if isinstance(obj, enum.Enum):
             return base_cls(obj.value)
-        kw = {f.name: to_baseline(getattr(obj, f.name), pkg) for f in dataclasses.fields(obj) if f.init}
+        known = {f.name for f in dataclasses.fields(base_cls)}
+        kw = {f.name: to_baseline(getattr(obj, f.name), pkg) for f in dataclasses.fields(obj)
+              if f.init and f.name in known}
         return base_cls(**kw)
     if isinstance(obj, tuple):
         return tuple(to_baseline(x, pkg) for x in obj)
