@@ -39,8 +39,8 @@ from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
 from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
 
 __all__ = [
-    "CORRIDOR_KEY", "GROUND_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData", "assemble_qp",
-    "assemble_qp_dense", "hessian_values", "infeasible_error",
+    "CORRIDOR_KEY", "GROUND_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData",
+    "assemble_qp", "assemble_qp_dense", "hessian_values", "infeasible_error",
     "hermite_jerk_hessians", "hermite_position_weights", "row_segments", "trajectory_from_knots", "var_index",
 ]
 
@@ -311,7 +311,8 @@ class Layout:
         return R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys
 
     def rows(self, pr: MinJerkProblem, checkpoints: list[np.ndarray] | None,
-             speed_cuts: dict[int, np.ndarray] | None = None, *, key=None, ground_cuts: list[np.ndarray] | None = None):
+             speed_cuts: dict[int, np.ndarray] | None = None, *, key=None,
+             ground_cuts: list[np.ndarray] | None = None):
         """Structure of the inequality rows for a checkpoint, speed-cut and ground-cut set (cached
         while unchanged).
 
@@ -383,8 +384,7 @@ def _ground_rows(pr: MinJerkProblem, ground_cuts: list[np.ndarray] | None, r0: i
     seg = np.repeat(np.array(used, dtype=np.int64), n)
     frac = np.concatenate([np.asarray(ground_cuts[s_], dtype=float) for s_ in used])
     idx = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)
-    j = np.arange(6)
-    cols = var_index(seg[:, None] + j[None] // 3, j[None] % 3, 2).reshape(-1)
+    cols = (9 * seg[:, None] + _CP_LOCAL[None, :, 2]).reshape(-1)  # z of the local j
     rows = np.repeat(r0 + np.arange(seg.size), 6)
     return seg, frac, rows, cols, GROUND_KEY + (seg * 4096 + idx) * 64
 
