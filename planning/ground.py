@@ -95,7 +95,7 @@ def ground_depths(coef: np.ndarray, durations: np.ndarray, floors: np.ndarray,
     # the Bernstein coefficients of z on [0, 1] (they sum the basis to 1: those of z - floor are
     # these minus the floor); a nan floor compares False
     bern = (coef[:, 2, :] * T[:, None] ** np.arange(K)) @ bernstein_matrix(K).T
-    low = np.min(bern, axis=1) < fl
+    low = bern.min(axis=1) < fl
     if segments is not None:
         low &= np.asarray(segments, dtype=bool)
     if not low.any():
