@@ -241,8 +241,9 @@ def plan_trajectory(
     floors = plan_floors(plan)
     zmin = -batch_poly_max(-hr.trajectory.coefficients[:, 2], hr.trajectory.durations, screen=False)[0]
     broken(floors - zmin, GROUND_TOL_M,
-           lambda k: f"the trajectory comes down to z = {zmin[k]:.3f} m, below the leg's floor of {floors[k]:.3g} m "
-                     f"(the lower of {TRAJECTORY_CLEARANCE_M:g} m above the ground and its waypoints' heights)",
+           lambda k: f"the trajectory comes down to z = {zmin[k]:.4g} m, {floors[k] - zmin[k]:.3g} m below the leg's "
+                     f"floor of {floors[k]:.3g} m (the lower of {TRAJECTORY_CLEARANCE_M:g} m above the ground and its "
+                     f"waypoints' heights)",
            ", and no times of flight keep it above", "raise the waypoints near the ground or lower the reference speeds")
     whole = nh is None or N + 1 < int(nh) + 2
     return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,

@@ -180,7 +180,7 @@ def test_without_the_ground_rows_the_fixture_goes_underground_and_the_planner_re
     # writes the plan with the warning under allow_violations
     _no_floors(monkeypatch)
     plan = load_scenario(LOW_PASS).plan
-    with pytest.raises(PlanError, match=r"comes down to z = -0\.\d+ m, below the leg's floor of 0\.3 m") as err:
+    with pytest.raises(PlanError, match=r"comes down to z = -0\.\d+ m, 1\.2\d m below the leg's floor of 0\.3 m") as err:
         plan_trajectory(plan, horizon=5, camera_min_durations=np.zeros(plan.n_legs))
     assert "raise the waypoints near the ground" in str(err.value) and err.value.leg is not None
     res = plan_trajectory(plan, horizon=5, camera_min_durations=np.zeros(plan.n_legs), allow_violations=True)

@@ -37,7 +37,9 @@ __all__ = [
 ]
 
 #: lowest height above home a waypoint may have [m]: the simulator counts any ground contact
-#: as a crash, so "on the ground" (a landing, a take-off point) means this far above it.
+#: as a crash, so "on the ground" (a landing, a take-off point) means this far above it. Above
+#: the planner's ``planning.flight_plan.TRAJECTORY_CLEARANCE_M`` (0.3 m, the lowest a leg between
+#: such waypoints may come down to): an imported leg never starts at its floor.
 GROUND_CLEARANCE_M = 0.5
 #: acceptance radius of an autonext waypoint whose source gives none (QGC param2 = 0) [m]
 DEFAULT_RADIUS_M = 2.0
