@@ -8,16 +8,20 @@ the knot velocities and accelerations freely), and seeded random plans whose low
 of QP (1), the minimum of each segment's z(t), a quintic, is found from the real roots of its
 derivative (:func:`ground_depths`), and where it lies below the leg's floor a row
 ``z(tau*) >= floor + margin`` at the argmin ``tau*`` (linear in the Hermite knot variables of
-the segment; :func:`ground_cut_levels`) is added and the QP solved again, until no segment is deeper than
-:data:`GROUND_CUT_TOL_M` (:class:`.min_jerk.MinJerkSolver`). A leg still below its floor after
-that (the cut could not hold: the states that fix it are fixed) is a violation of the ground
-constraint of (2) (:data:`GROUND_TOL_M`, ``times_of_flight.all_ratios``) and of the planner's
-final check.
+the segment; :func:`ground_cut_levels`) is added and the QP solved again, until no segment is
+deeper than :data:`GROUND_CUT_TOL_M` (:class:`.min_jerk.MinJerkSolver`). A leg still below its
+floor after that (the cut could not hold: the states that fix it are fixed) is a violation of
+the ground constraint of (2) (:data:`GROUND_TOL_M`, ``times_of_flight.all_ratios``) and of the
+planner's final check.
 
 The floor of a leg (:func:`leg_floors`) is ``min(GROUND_Z_M + TRAJECTORY_CLEARANCE_M, z_a, z_b)``
 for its waypoints' heights z_a, z_b, and never below ``GROUND_Z_M``: nothing dips below the
 clearance between waypoints above it, a leg to or from a take-off or landing point lower than the
-clearance does not go below that point, and nothing goes below the ground.
+clearance does not go below that point, and nothing goes below the ground. What users expect
+of a low shot: a trajectory that never dips under the lower of its two waypoints near the ground
+(a dip the camera operator did not ask for, and the drone's first contact), and a take-off or
+landing point at 0.1 m that is still allowed. The clearance (0.3 m) is the airframe's bottom
+when tilted plus the tracking error (``flight_plan.TRAJECTORY_CLEARANCE_M``).
 """
 from __future__ import annotations
 
