@@ -81,6 +81,11 @@ class RunOptions:
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
             raise LongtakeError(f"unknown controller {self.controller!r}: choose one of "
                                 f"{', '.join(CONTROLLER_VARIANTS)}", field="--controller")
+        if self.rerun:  # before the flight, not after it
+            import importlib.util
+
+            if importlib.util.find_spec("rerun") is None:
+                raise LongtakeError("needs rerun-sdk: pip install 'longtake[rerun]'", field="--rerun")
         from longtake.errors import ScenarioError
         from longtake.scenario.specs import RenderSpec
 
