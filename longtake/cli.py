@@ -461,9 +461,34 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
+#: options whose value may start with a minus sign followed by a digit and a comma (a southern
+#: latitude, ``--home -33.86,151.21,0``), which argparse would take for an option of its own
+_SIGNED_LIST_OPTIONS = ("--home",)
+
+
+def _join_signed_values(argv: Sequence[str]) -> list[str]:
+    """``--home -33.8,151.2`` as ``--home=-33.8,151.2`` (argparse reads ``-33.8`` alone as a number
+    but ``-33.8,151.2`` as an unknown option)."""
+    out: list[str] = []
+    it = iter(argv)
+    for a in it:
+        if a in _SIGNED_LIST_OPTIONS:
+            nxt = next(it, None)
+            if nxt is not None and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+                out.append(f"{a}={nxt}")
+                continue
+            out.append(a)
+            if nxt is not None:
+                out.append(nxt)
+            continue
+        out.append(a)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (see ``build_parser``'s epilog and ``longtake.errors``)."""
     parser = build_parser()
+    argv = _join_signed_values(sys.argv[1:] if argv is None else list(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse: --help, --version, or a usage error (code 2)

@@ -300,3 +300,13 @@ def test_run_rerun_without_rerun_sdk_is_refused_before_the_flight(monkeypatch, t
     monkeypatch.setattr(longtake.run, "plan_scenario", no_planning)
     _refused(capsys, ["run", SCN / "example1.yaml", "--no-video", "--rerun", "--out", tmp_path / "o"],
              "--rerun: needs rerun-sdk: pip install 'longtake[rerun]'", absent=[tmp_path / "o"])
+
+
+def test_a_southern_home_after_a_space_is_a_value_not_an_option(planned, tmp_path, capsys):
+    """``--home -33.86,151.21,0`` was refused ("expected one argument"): argparse took the value
+    for an option; only ``--home=-33.86,...`` worked."""
+    out = tmp_path / "m.csv"
+    assert main(["export", str(planned), "--format", "litchi", "--home", "-33.86,151.21,0", "--out", str(out)]) == 0, \
+        capsys.readouterr().err
+    first = out.read_text().splitlines()[1].split(",")
+    assert abs(float(first[0]) + 33.86) < 1e-3 and abs(float(first[1]) - 151.21) < 1e-3
