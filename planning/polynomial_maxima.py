@@ -128,17 +128,32 @@ def _companion_template(n: int) -> np.ndarray:
     return C
 
 
-try:  # numpy's own gufunc behind np.linalg.eigvals (the same LAPACK geev), without its Python checks
-    from numpy.linalg import _umath_linalg as _umath_linalg
+def _private_eigvals():
+    """numpy's own gufunc behind ``np.linalg.eigvals`` (the same LAPACK geev, without its Python
+    checks), or None where this numpy has no such private function or it does not give a probe's
+    known eigenvalues as complex numbers (another layout, name or signature: the public function)."""
+    try:
+        from numpy.linalg import _umath_linalg
 
-    _EIGVALS = _umath_linalg.eigvals
-except ImportError:  # pragma: no cover - another numpy layout: the public function
-    _EIGVALS = None
+        gufunc = _umath_linalg.eigvals
+        probe = np.array([[[2.0, 1.0], [1.0, 3.0]], [[0.0, -1.0], [1.0, 0.0]]])  # a real pair, a complex pair
+        known = np.array([[(5.0 - math.sqrt(5.0)) / 2.0, (5.0 + math.sqrt(5.0)) / 2.0], [-1j, 1j]])
+        w = gufunc(probe, signature="d->D")
+        if isinstance(w, np.ndarray) and w.dtype == np.complex128 and w.shape == known.shape \
+                and np.allclose(np.sort_complex(w), known, rtol=0.0, atol=1e-12):
+            return gufunc
+    except (ImportError, AttributeError, TypeError, ValueError):
+        pass
+    return None
+
+
+_EIGVALS = _private_eigvals()
 
 
 def _eigvals(a: np.ndarray) -> np.ndarray:
-    """Eigenvalues (complex) of the finite real matrices ``a`` (R, n, n): ``np.linalg.eigvals``'s
-    numbers; where they are not all finite (no convergence) that function is called, and raises."""
+    """Eigenvalues of the finite real matrices ``a`` (R, n, n): ``np.linalg.eigvals``'s numbers
+    (complex; real where all are when that function answers: without the private gufunc, or where
+    the gufunc's are not all finite: no convergence, and that function raises)."""
     if _EIGVALS is not None and np.isfinite(a).all():
         w = _EIGVALS(a, signature="d->D")
         if np.isfinite(w).all():

@@ -173,3 +173,32 @@ def test_eigenvalues_without_the_public_wrapper_are_numpys():
     bad[2, 1, 1] = np.nan
     with pytest.raises(np.linalg.LinAlgError):
         _eigvals(bad)
+
+
+def test_eigenvalues_fall_back_to_numpys_function_without_the_private_gufunc(monkeypatch):
+    # numpy.linalg._umath_linalg is private: a numpy without its eigvals (or with another
+    # signature) makes the module use np.linalg.eigvals, not fail at import; the maxima agree
+    import numpy.linalg._umath_linalg as private
+
+    from longtake.planning import polynomial_maxima as pm
+
+    assert pm._private_eigvals() is private.eigvals  # this numpy (constraints.txt): the gufunc
+    with monkeypatch.context() as m:  # (np.linalg.eigvals itself needs it back afterwards)
+        m.delattr(private, "eigvals")
+        assert pm._private_eigvals() is None
+    gufunc = private.eigvals
+
+    def other(a, **kw):  # a gufunc that answers otherwise (here: real parts only)
+        return gufunc(a, **kw).real
+
+    with monkeypatch.context() as m:
+        m.setattr(private, "eigvals", other)
+        assert pm._private_eigvals() is None
+    rng = np.random.default_rng(6)
+    c = rng.normal(size=(40, 3, 6))
+    T = rng.uniform(0.5, 3.0, 40)
+    ref = pm.kinematic_maxima(c, T, 0.3, screen=False)
+    monkeypatch.setattr(pm, "_EIGVALS", None)
+    np.testing.assert_allclose(pm.kinematic_maxima(c, T, 0.3, screen=False), ref, rtol=1e-12, atol=1e-12)
+    a = rng.normal(size=(4, 5, 5))
+    np.testing.assert_array_equal(pm._eigvals(a), np.linalg.eigvals(a))
