@@ -20,8 +20,9 @@ __all__ = ["SCREEN_PIECES", "ball_polyhedron", "corridor_excursions", "corridor_
            "subdivided_bernstein_matrix"]
 
 #: the corridor screen splits each segment into this many equal pieces of its scaled time and
-#: tests every piece's Bernstein control points (lock200 under N_H = 5: 97 % of the inside
-#: segments that the whole segment's control points left to root-finding are certified)
+#: tests every piece's Bernstein control points (lock200 under N_H = 5: 96 % of the inside
+#: segments that the whole segment's control points left to root-finding are certified; 98 % of
+#: all the inside segments, against 50 % by the whole segment's)
 SCREEN_PIECES = 32
 #: a control point certifies only this far inside the cylinder (relative to r^2): the rounding
 #: of the control points (~1e-16 of the coordinates) cannot make a certified segment touch it

@@ -304,8 +304,8 @@ def _angle(b: AngleBehaviour | None):
     return {"mode": "poi", "poi": b.poi}
 
 
-#: libyaml's emitter where PyYAML has it (the same text as the Python one, twice as fast: a
-#: scenario.yaml of 200 waypoints took 0.28 s of ``longtake plan``)
+#: libyaml's emitter where PyYAML has it (the same text as the Python one, faster: the lines of
+#: 200 waypoints of ``longtake import`` in 0.03-0.04 s instead of 0.09-0.12 s, load average 4)
 _DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
