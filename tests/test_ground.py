@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import os
 import sys
 from pathlib import Path
 
@@ -16,7 +17,7 @@ from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
 from longtake.planning.ground import (GROUND_CUT_MARGIN_M, GROUND_CUT_TOL_M, GROUND_TOL_M, ground_cut_levels,
                                       ground_depths, leg_floors, plan_floors)
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
-from longtake.planning.min_jerk_assembly import GROUND_KEY
+from longtake.planning.min_jerk_assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
 from longtake.planning.polynomial_maxima import batch_poly_max
 from longtake.planning.times_of_flight import all_ratios
 from longtake.scenario import load_scenario
@@ -25,7 +26,13 @@ ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("bench_ground", ROOT / "bench" / "bench_ground.py")
 bench_ground = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("bench_ground", bench_ground)
+_threads = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 _spec.loader.exec_module(bench_ground)
+for _k, _v in _threads.items():  # the bench pins BLAS threads for its own process: not this session's
+    if _v is None:
+        os.environ.pop(_k, None)
+    else:
+        os.environ[_k] = _v
 low_plan = bench_ground.low_plan
 LOW_PASS = Path(__file__).parent / "fixtures" / "low_pass.yaml"
 
@@ -149,6 +156,17 @@ def test_ground_cuts_are_kept_for_other_durations_and_inherited_by_the_next_wind
     assert np.any(a._active_keys >= GROUND_KEY) and g.size > 0
     sb = b.solve(T[1:6] - np.array([t1, 0, 0, 0, 0]))
     assert np.all(_leg_minima(sb.trajectory) >= b.problem.ground_floor_m - GROUND_CUT_TOL_M)
+
+
+def test_row_keys_decode_to_their_segments():
+    # ball face f of knot k: k * 64 + f (segment k - 1, knot 0's the first); speed cut of knot k:
+    # SPEED_KEY + k * 64 + c; corridor and ground rows: KEY + (segment * 4096 + cut) * 64 + face,
+    # the ground's above every corridor key (the highest cut index included)
+    keys = np.array([3 * 64 + 5, 0 * 64 + 2, SPEED_KEY + 2 * 64 + 1, CORRIDOR_KEY + (4 * 4096 + 7) * 64 + 3,
+                     CORRIDOR_KEY + (9 * 4096 + 4095) * 64 + 63, GROUND_KEY + (6 * 4096 + 0) * 64,
+                     GROUND_KEY + (6 * 4096 + 4095) * 64, GROUND_KEY + (0 * 4096 + 1) * 64])
+    np.testing.assert_array_equal(row_segments(keys), [2, 0, 1, 4, 9, 6, 6, 0])
+    assert CORRIDOR_KEY + (10**6 * 4096 + 4095) * 64 + 63 < GROUND_KEY
 
 
 def test_the_ground_column_of_2_is_one_plus_the_depth_beyond_its_tolerance():
