@@ -37,6 +37,7 @@ from .mission import (
     MissionError,
     MissionWaypoint,
     compass_to_enu,
+    distance_m,
 )
 
 __all__ = ["read_qgc", "looks_like_qgc", "write_qgc", "MAV_CMD_NAMES"]
@@ -84,7 +85,10 @@ class _Items:
             return math.nan
         if isinstance(node, bool) or not isinstance(node, (int, float)):
             raise self.b.error(path, f"expected a number{' or null' if nan_ok else ''}, got {node!r}")
-        v = float(node)
+        try:
+            v = float(node)
+        except OverflowError:  # a JSON integer past the float range
+            raise self.b.error(path, f"expected a finite number, got an integer of {len(str(abs(node)))} digits") from None
         if not (math.isfinite(v) or nan_ok):
             raise self.b.error(path, f"expected a finite number, got {node!r}")
         return v
@@ -146,6 +150,8 @@ def read_qgc(data: bytes, file: str, *, home: GeoHome | None = None, limits: Lim
         raise MissionError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
     except json.JSONDecodeError as e:
         raise MissionError(f"JSON syntax error at column {e.colno}: {e.msg}", file=file, field=f"line {e.lineno}") from None
+    except RecursionError:
+        raise MissionError("JSON nested too deeply to be a QGroundControl plan", file=file) from None
     probe = MissionBuilder(file, "qgc", GeoHome(0.0, 0.0))
     r = _Items(probe)
     if not isinstance(doc, dict):
@@ -235,7 +241,7 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
         else:
             h_int = ("tangent",)
         e_int = ("poi", roi) if roi is not None else ("const", pitch)
-        if np.linalg.norm(b.waypoints[-1].position - pos) >= 1e-3:
+        if distance_m(b.waypoints[-1].position, pos) >= 1e-3:
             hb, eb = heading.leg(h_int, b.pois), elevation.leg(e_int, b.pois)
         else:  # merges into the previous waypoint (MissionBuilder.add): no leg, no camera change
             hb = eb = None
@@ -285,7 +291,7 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
                 position(p, frame, ipath), WaypointType.STOP if stop else WaypointType.AUTONEXT, radius, yaw)
         elif cmd == NAV_LOITER_TIME:
             pos = position(p, frame, ipath)
-            if b.waypoints and np.linalg.norm(b.waypoints[-1].position - pos) < 1e-3:
+            if b.waypoints and distance_m(b.waypoints[-1].position, pos) < 1e-3:
                 b.make_stop()
             else:
                 add(name, src + f", {p[0]:g} s", pos, WaypointType.STOP, None, math.nan)
