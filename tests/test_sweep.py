@@ -411,3 +411,56 @@ def test_an_unreachable_ray_address_is_one_line(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip() == "--address: cannot reach a Ray cluster at 127.0.0.1:1: Connection refused"
     assert not (tmp_path / "out").exists()
+
+
+def _interrupt_sweep(tmp_path: Path, name: str, wait_for_runs: bool) -> tuple[subprocess.CompletedProcess, Path]:
+    """``longtake sweep`` (4 runs, 2 workers) in its own process group, sent SIGINT as Ctrl-C
+    sends it: to every process of the group, the workers too."""
+    import signal
+    import time
+
+    sweep = _sweep(tmp_path, f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controller: [foh_mpc, pd, zoh_mpc, "
+                             "full_rate_mpc]\n", name=f"{name}.yaml")
+    out = tmp_path / name
+    p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "sweep", str(sweep), "--out", str(out), "--workers",
+                          "2", "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True, env={**os.environ, "MUJOCO_GL": "egl"})
+    children = Path(f"/proc/{p.pid}/task/{p.pid}/children")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 60:
+        if wait_for_runs and (out / "runs").is_dir() and any((out / "runs").iterdir()):
+            break  # a worker is flying a run
+        if not wait_for_runs and children.exists() and len(children.read_text().split()) >= 2:
+            break  # the workers are spawned, importing the run pipeline
+        time.sleep(0.02)
+    os.killpg(p.pid, signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    t1 = time.monotonic()
+    while time.monotonic() - t1 < 10:   # every worker gone (a zombie is reaped by init once the parent is gone)
+        try:
+            os.killpg(p.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("a process of the sweep outlived it")
+    return subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr), out
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="finds the workers in /proc")
+def test_ctrl_c_during_a_sweep_is_one_line_and_leaves_no_temporaries(tmp_path):
+    """Ctrl-C reached the workers too: one still starting printed its KeyboardInterrupt traceback
+    ("Exception in initializer:"), and a worker killed in a flight left its output set's hidden
+    temporary in runs/. Now the workers ignore it and the command stops them: exit 130, one line,
+    no temporary, no empty folders when no run had ended; finished runs are kept (resumable)."""
+    for name, wait in (("starting", False), ("flying", True)):
+        r, out = _interrupt_sweep(tmp_path, name, wait)
+        assert r.returncode == 130, r.stderr
+        assert r.stderr.strip() == "interrupted; nothing was written under a final name", r.stderr
+        runs = out / "runs"
+        left = [p.name for p in runs.iterdir()] if runs.is_dir() else []
+        assert not [n for n in left if n.startswith(".")], left
+        finished = [n for n in left if (runs / n / "result.json").is_file()]
+        assert sorted(finished) == sorted(left)          # every run folder there is a finished run
+        if not finished:
+            assert not out.exists()

@@ -32,6 +32,7 @@ import contextlib
 import multiprocessing
 import multiprocessing.context
 import os
+import signal
 import threading
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -71,10 +72,14 @@ class Engine:
         """``[fn(x) for x in items]`` on the engine's workers, in order; the first error is raised
         (as :class:`EngineError` carrying its one-line message)."""
         out: list = [None] * len(items)
-        for i, ok, value in self.unordered(fn, items):
-            if not ok:
-                raise EngineError(f"item {i} failed on the {self.name} engine: {value}")
-            out[i] = value
+        results = self.unordered(fn, items)
+        try:
+            for i, ok, value in results:
+                if not ok:
+                    raise EngineError(f"item {i} failed on the {self.name} engine: {value}")
+                out[i] = value
+        finally:
+            results.close()   # now, not when collected: the items still in flight are stopped
         return out
 
     def close(self) -> None:
@@ -106,6 +111,27 @@ def _environ(values: dict[str, str]):
                     os.environ[k] = v
 
 
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold a SIGINT that arrives in the block and deliver it to the previous handler after it
+    (main thread only: elsewhere Python runs no signal handler, and the block runs as it is)."""
+    held: list[int] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if held:
+            if callable(previous):
+                previous(signal.SIGINT, None)      # default_int_handler: KeyboardInterrupt
+            elif previous == signal.SIG_DFL:
+                signal.raise_signal(signal.SIGINT)
+
+
 class _WorkerProcess(multiprocessing.context.SpawnProcess):
     """A spawned process whose interpreter starts with :data:`WORKER_THREADS_ENV` set.
 
@@ -117,8 +143,16 @@ class _WorkerProcess(multiprocessing.context.SpawnProcess):
 
     @staticmethod
     def _Popen(process_obj):
-        with _environ(WORKER_THREADS_ENV):
-            return multiprocessing.context.SpawnProcess._Popen(process_obj)
+        # SIGINT blocked in this thread for the instant of the exec: the child starts with it
+        # blocked (a Ctrl-C during its start-up cannot print a traceback there) and the pool's
+        # initializer ignores it. (LocalEngine submits under _sigint_deferred, so a Ctrl-C
+        # taken by another thread meanwhile is raised once the child is one of the pool's.)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            with _environ(WORKER_THREADS_ENV):
+                return multiprocessing.context.SpawnProcess._Popen(process_obj)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 class _WorkerContext(multiprocessing.context.SpawnContext):
@@ -128,9 +162,12 @@ class _WorkerContext(multiprocessing.context.SpawnContext):
 
 
 def _preload(modules: tuple[str, ...]) -> None:
-    """A worker's initializer: import what its items will need once, before the first item."""
+    """A worker's initializer: ignore Ctrl-C (the parent stops the pool, see
+    :meth:`LocalEngine.terminate`), then import what its items will need once, before the first item."""
     import importlib
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})   # a pending one is dropped: ignored
     for name in modules:
         importlib.import_module(name)
 
@@ -170,8 +207,14 @@ class LocalEngine(Engine):
         the engine. ``unordered`` starts the pool itself when this was not called."""
         pool = self._start()
         # `workers` items submitted at once make the pool spawn `workers` processes
-        for fut in [pool.submit(_noop) for _ in range(self.workers)]:
-            fut.result()
+        try:
+            with _sigint_deferred():
+                futures = [pool.submit(_noop) for _ in range(self.workers)]
+            for fut in futures:
+                fut.result()
+        except BaseException:
+            self.terminate()
+            raise
         return self
 
     def _reset(self) -> None:
@@ -189,7 +232,9 @@ class LocalEngine(Engine):
             if suspects:
                 i = suspects.popleft()
                 try:
-                    value = pool.submit(fn, items[i]).result()
+                    with _sigint_deferred():
+                        fut = pool.submit(fn, items[i])
+                    value = fut.result()
                 except BrokenProcessPool as e:
                     self._reset()
                     yield i, False, f"a worker process died running it ({_one_line(e)})"
@@ -197,6 +242,9 @@ class LocalEngine(Engine):
                 except Exception as e:  # noqa: BLE001 - any failure of the item is its result
                     yield i, False, _one_line(e)
                     continue
+                except BaseException:  # Ctrl-C while the suspect runs alone
+                    self.terminate()
+                    raise
                 yield i, True, value
                 continue
             inflight: dict = {}
@@ -206,7 +254,8 @@ class LocalEngine(Engine):
                     while queue and len(inflight) < self.workers:
                         i = queue.popleft()
                         try:
-                            inflight[pool.submit(fn, items[i])] = i
+                            with _sigint_deferred():  # a Ctrl-C is raised once the item is recorded
+                                inflight[pool.submit(fn, items[i])] = i
                         except BrokenProcessPool:
                             queue.appendleft(i)
                             broken = True
@@ -226,18 +275,37 @@ class LocalEngine(Engine):
                             yield i, False, _one_line(e)
                             continue
                         yield i, True, value
-            except BaseException:
-                for fut in inflight:
-                    fut.cancel()
+            except BaseException as e:
+                # Ctrl-C, SIGTERM, an error of the caller's, or the caller closing this generator:
+                # the workers ignore Ctrl-C and would fly their items to the end (an interrupt
+                # may also come between a submit and its record in `inflight`)
+                if inflight or not isinstance(e, GeneratorExit):
+                    self.terminate()
                 raise
             if broken:
                 suspects.extend(sorted(inflight.values()))   # in flight when the pool broke
                 self._reset()
 
+    def terminate(self) -> None:
+        """Stop every worker now (SIGTERM), the items in flight with them; a later item starts
+        a new pool. The interrupt path: a worker ignores Ctrl-C, so that one Ctrl-C gives one
+        line from the command, not a traceback from each worker."""
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        for proc in list(getattr(pool, "_processes", {}).values()):  # no public way before Python 3.14
+            with contextlib.suppress(OSError, ValueError, AttributeError):
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def __exit__(self, *exc) -> None:
+        # leaving on an exception (Ctrl-C among them): stop the items in flight, do not wait for them
+        self.terminate() if exc[0] is not None else self.close()
 
 
 def _check_reachable(address: str, timeout_s: float = 5.0) -> None:

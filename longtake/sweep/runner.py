@@ -8,6 +8,7 @@ that diverges, anything else it raises) is a row with status ``failed`` and its 
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -136,9 +137,10 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
     """
     from .results import write_results
 
-    from longtake.outputs import check_writable
+    from longtake.outputs import check_writable, remove_stale_temporaries
 
     out = check_writable(out_dir, folder=True, option="--out")  # before any run flies
+    created = not out.exists()
     runs_dir = out / "runs"
     runs = expand_runs(spec)
     results: dict[str, dict] = {}
@@ -163,9 +165,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
                    disable=None, smoothing=0.1)
     failed_now = 0
     t0 = time.perf_counter()
+    results_iter = engine.unordered(execute_run, [(r, str(runs_dir)) for r in todo])
     try:
-        tasks = [(r, str(runs_dir)) for r in todo]
-        for i, ok, value in engine.unordered(execute_run, tasks):
+        for i, ok, value in results_iter:
             run = todo[i]
             res = value if ok else _failed(run, value)
             failed_now += res["status"] != "ok"
@@ -175,13 +177,19 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, engine: Engine | None = None
                 bar.set_postfix(failed=failed_now, refresh=False)
                 bar.update(1)
     finally:
+        results_iter.close()  # on Ctrl-C: the runs in flight stop now (their workers ignore it)
         if bar is not None:
             bar.close()
         if own:
             engine.close()
+        remove_stale_temporaries(runs_dir)  # the output sets of runs stopped in flight
         rows = tuple(_row(r, results[r.run_id]) for r in runs if r.run_id in results)
         if write and rows:
             write_results(out, spec, rows)
+        if created and not rows:  # stopped before any run ended: no empty folders left either
+            for d in (runs_dir, out):
+                with contextlib.suppress(OSError):
+                    d.rmdir()
     wall = time.perf_counter() - t0
     failed = sum(1 for r in rows if r["status"] != "ok")
     now = {t.run_id for t in todo}
