@@ -21,7 +21,8 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
    a leg that starts or ends moving wanders further the longer it lasts, so durations are also
    capped at a few times the leg's rest-to-rest time); a problem of more than
    ``LOCAL_MIN_LEGS`` legs first moves its violated legs alone (phase 2a,
-   :func:`_local_feasibility`), since a common factor stretches every leg for the worst one;
+   :func:`_local_feasibility`), then grows the neighbours of the legs still violated (phase
+   2b, :func:`_neighbours_grown`), since a common factor stretches every leg for the worst one;
 3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
    shrink violates a constraint (their own, or through the QP's coupling another leg's,
    recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
@@ -84,6 +85,12 @@ CAMERA_HI_FACTOR = 60.0
 #: problems of more legs than this look for a feasible point leg by leg first (phase 2a)
 LOCAL_MIN_LEGS = 12
 LOCAL_ROUNDS = 10
+#: phase 2b (:func:`_neighbours_grown`): the first reach [legs each side] of a violated leg's
+#: neighbourhood (one more leg each time the worst violation does not fall), and the rounds, or
+#: the rounds without a fall, after which the common factor takes over from where 2b began
+LOCAL_REACH = 1
+LOCAL_GROWTH_ROUNDS = 15
+LOCAL_STALLS = 3
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -250,6 +257,28 @@ def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
         direction = np.where(viol & (nrmax > rmax), -direction, direction)
         dt, sol, r, rmax = new, nsol, nr, nrmax
     return dt, sol, r, rmax
+
+
+def _neighbours_grown(dt, r, rmax, reach, clip, target):
+    """Phase 2b of the search of a long problem: the durations with the legs within
+    ``reach`` of a violated leg, not the violated legs themselves, slower by the square of the
+    largest factor the violated legs ask for under the scaling law (1.02-1.5).
+
+    What phase 2a leaves violated on a long plan is a slow leg between fast ones whose speed
+    bulges under the knot velocities its neighbours bring (random all-lock plans, 100-200 legs:
+    a leg of 19 s at 1.05 of its speed bound whose own duration, from half to twice, cannot bring
+    it below 1.05): its neighbours must slow down, not the leg, nor every leg of the plan. The
+    common factor that did it before stretched 200 legs from 1381 to 2856 s of flight for two
+    such legs, and phase 3 gave back only part of it (bench/README.md, 4d). None where no
+    neighbour can grow (all at their upper bound): the common factor takes over."""
+    viol = rmax > 1.0
+    near = viol.copy()
+    for _ in range(reach):
+        near[1:] |= near[:-1].copy()
+        near[:-1] |= near[1:].copy()
+    k = float(np.clip(np.max(_leg_factor(r, target)[viol]) ** 2, 1.02, 1.5))
+    new = clip(np.where(near & ~viol, dt * k, dt))
+    return None if np.allclose(new, dt, rtol=1e-9) else new
 
 
 def optimise_times_of_flight(
@@ -482,6 +511,11 @@ def _search(
     if S > LOCAL_MIN_LEGS:
         dt, sol, r, rmax = yield from _local_feasibility(dt, sol, r, rmax, evaluate, clip, target)
     searches = 0
+    # a long problem still infeasible after phase 2a: its violated legs' neighbours grow first
+    # (phase 2b, :func:`_neighbours_grown`), the common factor only if that does not settle it
+    local = S > LOCAL_MIN_LEGS
+    local_rounds = stalls = 0
+    before_2b = (dt, sol, r, rmax)
     hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
         if np.all(rmax <= 1.0):
@@ -495,6 +529,14 @@ def _search(
             hi = np.where(at_hi, np.minimum(hi * grow, hi_camera), hi)
         k = float(np.max(_leg_factor(r, target)))
         new = clip(dt * min(max(k, 1.0 + 1e-6), 4.0))
+        if local:
+            grown = _neighbours_grown(dt, r, rmax, LOCAL_REACH + stalls, clip, target)
+            local_rounds += 1
+            if grown is None:  # no neighbour can grow: the common factor, from where phase 2b began
+                local = False
+                dt, sol, r, rmax = before_2b
+                continue
+            new = grown
         if np.allclose(new, dt, rtol=1e-9) and searches < 2:
             # growing no longer helps (at the upper bound, or the ratios grow with the
             # durations): search a common factor downwards for the least violation
@@ -508,7 +550,17 @@ def _search(
         if np.allclose(new, dt, rtol=1e-9):
             break
         dt = new
+        worst_before = float(np.max(rmax))
         sol, r, rmax = yield from evaluate(dt)
+        if local:
+            # where the worst violation did not fall, the neighbourhood grows by a leg on each
+            # side; after LOCAL_GROWTH_ROUNDS rounds, or LOCAL_STALLS without a fall, the common
+            # factor takes over from where phase 2b began (it ends feasible or at its bounds; the
+            # neighbours grown for nothing are undone)
+            stalls += int(float(np.max(rmax)) >= worst_before)
+            if (local_rounds >= LOCAL_GROWTH_ROUNDS or stalls >= LOCAL_STALLS) and not np.all(rmax <= 1.0):
+                local = False
+                dt, sol, r, rmax = before_2b
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
         # ``leg`` is the problem's own index: plan_window and the lockstep parts add their first

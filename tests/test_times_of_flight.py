@@ -360,3 +360,48 @@ def test_restart_with_long_legs_back_at_their_guess_shortens_the_flight():
     assert np.all(a.durations <= 2.0 * gc)
     np.testing.assert_array_equal(a.durations, b.durations)
     assert a.iterations == b.iterations
+
+
+def test_phase_2b_grows_only_the_neighbours_of_a_violated_leg():
+    """Phase 2b of (2) on a long problem: the legs within ``reach`` of a violated leg, not the
+    leg itself, slow down by the square of the factor it asks for under the scaling law
+    (clipped to 1.02-1.5); nothing to grow (every neighbour at its bound) gives None."""
+    from longtake.planning.times_of_flight import NC, _leg_factor, _neighbours_grown
+
+    S = 7
+    r = np.full((S, NC), 0.5)
+    r[3, 0] = 1.05  # leg 3's speed: factor 1.05 / 0.996 under the law (speed ~ 1 / duration)
+    rmax = r.max(axis=1)
+    dt = np.arange(1.0, S + 1.0)
+    k = float(_leg_factor(r, 0.996)[3]) ** 2
+    ident = lambda d: d  # noqa: E731 - no bounds
+    np.testing.assert_allclose(_neighbours_grown(dt, r, rmax, 1, ident, 0.996),
+                               dt * np.array([1, 1, k, 1, k, 1, 1]), rtol=1e-15)
+    np.testing.assert_allclose(_neighbours_grown(dt, r, rmax, 2, ident, 0.996),
+                               dt * np.array([1, k, k, 1, k, k, 1]), rtol=1e-15)
+    r[3, 0] = 1.001  # a small violation still grows them by 2 %
+    np.testing.assert_allclose(_neighbours_grown(dt, r, r.max(axis=1), 1, ident, 0.996)[[2, 4]], dt[[2, 4]] * 1.02)
+    assert _neighbours_grown(dt, r, r.max(axis=1), 1, lambda d: np.minimum(d, dt), 0.996) is None
+
+
+def test_a_long_all_lock_plan_is_not_stretched_for_a_slow_leg_between_fast_ones():
+    """bench_planning's random all-lock plan of 100 legs (seed 7): phase 2a leaves a slow leg
+    between fast ones at 1.05 of its speed bound, which no duration of its own fixes. The common
+    factor that settled it stretched the whole plan, and phase 3 gave back only part of it: the
+    whole plan flew 1144 s where the receding horizon N_H = 5 flies 677 s. Growing the
+    neighbours first (phase 2b) gives a whole plan within 10 % of the receding horizon's, inside
+    every limit."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("bench_planning", Path(__file__).resolve().parents[1] / "bench" /
+                                                  "bench_planning.py")
+    bench = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("bench_planning", bench)
+    spec.loader.exec_module(bench)
+    fp = bench.random_plan(100, 7, mixed=False)
+    whole = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
+    receding = plan_trajectory(fp, horizon=5, camera_min_durations=np.zeros(fp.n_legs))
+    assert not whole.violations and not receding.violations
+    assert whole.trajectory.duration < 1.1 * receding.trajectory.duration
