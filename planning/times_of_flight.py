@@ -26,7 +26,8 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
 3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
    shrink violates a constraint (their own, or through the QP's coupling another leg's,
    recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
-   cannot shrink by 1 % (on a long problem only the legs near a violation are damped; with
+   cannot shrink by 1 % (on a long problem only the legs near a violation are damped, and the
+   phase ends once two steps in a row each gain less than ``LONG_STOP_GAIN``; with
    ``focus``, a receding window's, only its first legs shrink);
 4. optionally (small problems) a trust-region SLP on log-durations with a finite-difference
    Jacobian, accepting feasible steps only, which can trade one leg's growth for others'
@@ -91,6 +92,10 @@ LOCAL_ROUNDS = 10
 LOCAL_REACH = 1
 LOCAL_GROWTH_ROUNDS = 15
 LOCAL_STALLS = 3
+#: phase 3 of a long problem ends after two accepted steps in a row that each shorten the flight
+#: by less than this fraction (lock200 whole: 82 -> 66 evaluations of (2) for 1364.9 -> 1365.6 s;
+#: windows and other problems of at most LOCAL_MIN_LEGS legs go on until every leg is tight)
+LONG_STOP_GAIN = 1e-3
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -573,6 +578,7 @@ def _search(
     in_focus = np.arange(S) < (S if focus is None else int(focus))
     blocked_by = [set() for _ in range(S)]
     converged = False
+    small = 0
     for _ in range(0 if interrupted else max_iter):
         if stopped(rmax):
             break
@@ -614,7 +620,12 @@ def _search(
             alpha = np.where(moved, alpha * 0.4, alpha)
             continue
         alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
+        gain = float(np.sum(dt) - np.sum(prop)) / float(np.sum(dt))
         dt, sol, r, rmax = prop, psol, pr_, prmax
+        if S > LOCAL_MIN_LEGS:
+            small = small + 1 if gain < LONG_STOP_GAIN else 0
+            if small >= 2:
+                break
     # phase 4 (small problems): sequential linear programming on log-durations with a
     # finite-difference Jacobian of every ratio, a trust region, and only feasible steps
     # accepted. It trades one constraint's growth for other legs' shrinking, which the

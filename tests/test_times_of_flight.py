@@ -405,3 +405,28 @@ def test_a_long_all_lock_plan_is_not_stretched_for_a_slow_leg_between_fast_ones(
     receding = plan_trajectory(fp, horizon=5, camera_min_durations=np.zeros(fp.n_legs))
     assert not whole.violations and not receding.violations
     assert whole.trajectory.duration < 1.1 * receding.trajectory.duration
+
+
+def test_a_long_search_stops_when_its_steps_gain_less_than_a_tenth_of_a_percent(monkeypatch):
+    """Phase 3 of a long problem (> LOCAL_MIN_LEGS legs) ends after two accepted steps in a row
+    that each shorten the flight by less than LONG_STOP_GAIN: fewer evaluations of (2), and a
+    flight within a few of those steps of the search run to the end (a 60-leg all-lock plan:
+    48 against 58 evaluations, 441.81 against 441.73 s)."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    from longtake.planning import times_of_flight as tof
+
+    spec = importlib.util.spec_from_file_location("bench_planning", Path(__file__).resolve().parents[1] / "bench" /
+                                                  "bench_planning.py")
+    bench = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("bench_planning", bench)
+    spec.loader.exec_module(bench)
+    fp = bench.random_plan(60, 3, mixed=False)
+    short = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
+    gain = tof.LONG_STOP_GAIN
+    monkeypatch.setattr(tof, "LONG_STOP_GAIN", 0.0)
+    full = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
+    assert short.evaluations < full.evaluations
+    assert full.trajectory.duration <= short.trajectory.duration < full.trajectory.duration * (1 + 4 * gain)
