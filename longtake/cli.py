@@ -272,6 +272,8 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
         ("framing RMS (POI)", f"{_fmt(f.get('framing_rms_px'), '.1f')} px", "jolt score", f"{_fmt(f.get('jolt_score'), '.1f')} deg/s^3"),
         ("tracking RMS", f"{_fmt(f.get('tracking_rms_m'), '.3f')} m", "real-time factor", f"{_fmt(f.get('real_time_factor'), '.1f')} x"),
     ]
+    if f.get("min_height_m") is not None:
+        rows.append(("lowest point", f"{f['min_height_m']:.3f} m above the ground", "at", f"{f['min_height_t_s']:.2f} s"))
     img = f.get("image")
     if img:
         rows.append(("marker vs projection", f"{img['marker_vs_projection_rms_px']:.2f} px RMS",

@@ -19,7 +19,7 @@ from longtake.angles import wrap_angle
 from longtake.flight_record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
-__all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "flight_csv",
+__all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "ground_clearance", "flight_csv",
            "row_framing_error",
            "FLIGHT_CSV_HEADER"]
 
@@ -34,7 +34,9 @@ class FlightTargets:
     controller: its name; video: whether it was rendered; heading, elevation (N,): the planned
     camera references [rad]; elevation_cmd (N,): the elevation the gimbal is given [rad];
     poi (N, 3): the framed POI, NaN rows where none (None: no POI leg); limits: the gimbal cone;
-    fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame.
+    fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame;
+    hull: the vehicle's collision hull and ground_z_m: the ground plane's height [m], for the
+    clearance (``min_height_m``; None: not scored).
     """
 
     controller: str
@@ -49,6 +51,8 @@ class FlightTargets:
     height: int
     fps: float
     steps_per_frame: float
+    hull: object = field(default=None, repr=False)
+    ground_z_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     yaw_err = record.yaw_measured - record.heading_cmd
     out["yaw_tracking_rms_deg"] = float(np.degrees(np.sqrt(np.nanmean(yaw_err**2))))
     out["heading_ref_lag_rms_deg"] = float(np.degrees(np.sqrt(np.mean((record.heading_cmd - targets.heading[:m]) ** 2))))
+    out.update(ground_clearance(record, targets.hull, targets.ground_z_m, failure))
     out["real_time_factor"] = flown_s / wall_s if wall_s else None
     out["wall_s"] = wall_s
     frames = [] if camera is None else camera.frames
@@ -163,6 +168,36 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     if failure is not None:
         out["error"] = str(failure)
     return ScoredFlight(out, track, jolt_series)
+
+
+def ground_clearance(record: FlightRecord, hull, ground_z_m: float | None,
+                     failure: BaseException | None = None) -> dict:
+    """The flight's clearance above the ground (metrics.json ``flight``).
+
+    ``min_height_m``: the height of the collision hull's lowest point above the ground, the least
+    over the recorded rows [m] (at the start of every control step T_S, from the exact pose:
+    :func:`longtake.sim.clearance.hull_lowest_z`), ``min_height_t_s`` when [s] (both None without
+    a hull, a ground or a row); ``ground_contact``: the flight was stopped by a contact of the
+    vehicle with the ground. Any contact stops a flight (``sim.vehicle``), so a flight that went
+    on to its end never touched anything; the rows of a stopped one end at the start of the
+    control step of the contact, so its ``min_height_m`` may still be above 0.
+
+    Args:
+        record: the rows flown.
+        hull: the vehicle's :class:`~longtake.sim.clearance.VehicleHull`, or None.
+        ground_z_m: the ground plane's height [m], or None (no ground).
+        failure: the fault that stopped the flight, or None.
+    """
+    from longtake.sim.clearance import GROUND_GEOM, lowest_of_record
+    from longtake.sim.errors import FlightError
+
+    out: dict = {"min_height_m": None, "min_height_t_s": None}
+    if hull is not None and ground_z_m is not None and len(record):
+        z, i = lowest_of_record(hull, record.position, record.R_world_body)
+        out = {"min_height_m": z - ground_z_m, "min_height_t_s": float(record.t[i])}
+    out["ground_contact"] = bool(isinstance(failure, FlightError) and failure.kind == "contact"
+                                 and failure.touched == GROUND_GEOM)
+    return out
 
 
 def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack) -> tuple[list[str], list]:

@@ -212,6 +212,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
 
     from longtake.control.elevation import zero_phase_lowpass
     from longtake.control.nmfc import NMFCYaw
+    from longtake.sim.clearance import ground_height, vehicle_hull
     from longtake.sim.gimbal import GimbalLimits
     from longtake.sim.renderer import FrameClock
 
@@ -238,7 +239,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     targets = FlightTargets(controller=name, video=bool(options.video), heading=head_raw, elevation=elev_raw,
                             elevation_cmd=elev_cmd, poi=pois, limits=limits,
                             fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
-                            height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame)
+                            height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame,
+                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model))
     psi0 = float(head_raw[0])
 
     hooks: list = []

@@ -44,6 +44,7 @@ _UNITS = {
     "real_time_factor": "x", "wall_s": "s", "image_jolt_score": "deg/s²", "heading_chain_s": "s",
     "render_encode_s": "s", "marker_vs_projection_rms_px": "px", "marker_vs_projection_max_px": "px",
     "framing_rms_px_measured": "px", "clamped_fraction": "", "camera_rate_deg_s": "deg/s",
+    "min_height_m": "m", "min_height_t_s": "s",
 }
 
 

@@ -13,6 +13,8 @@ class FlightError(LongtakeError, RuntimeError):
 
     Attributes:
         kind: ``"nan"``, ``"contact"`` or ``"flip"``.
+        touched: for a contact, the name of the geom the vehicle touched (``"ground"``, a
+            building's), else None.
         t: simulation time at which it was detected [s].
         position: world position (ENU) of the vehicle then [m] (may hold NaN for ``"nan"``).
         detail: what happened, in words.
@@ -21,8 +23,9 @@ class FlightError(LongtakeError, RuntimeError):
 
     exit_code = EXIT_RUN_FAILED
 
-    def __init__(self, kind: str, t: float, position, detail: str) -> None:
+    def __init__(self, kind: str, t: float, position, detail: str, *, touched: str | None = None) -> None:
         self.kind = kind
+        self.touched = touched
         self.t = float(t)
         self.position = np.array(position, dtype=float)
         self.detail = detail

@@ -232,4 +232,4 @@ class Vehicle:
                 oname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, own) or f"geom {own}"
                 raise FlightError("contact", d.time, self._qpos[0:3],
                                   f"vehicle geom {oname!r} touched {name!r} "
-                                  f"(speed {np.linalg.norm(self._linvel):.2f} m/s)")
+                                  f"(speed {np.linalg.norm(self._linvel):.2f} m/s)", touched=name)
