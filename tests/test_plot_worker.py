@@ -46,6 +46,7 @@ def test_an_error_while_drawing_is_raised_and_leaves_nothing(tmp_path, monkeypat
 
     real_submit = PlotWorker.submit
     monkeypatch.setattr(PlotWorker, "submit", bad_submit)
-    with pytest.raises(LongtakeError, match="cannot write the outputs"):
+    # (atomic_path names the figure and why: its folder cannot be made)
+    with pytest.raises(LongtakeError, match=r"/proc/no/such/dir/plan\.png: cannot create its folder"):
         plan_to(tmp_path / "out", scn)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
