@@ -11,7 +11,9 @@ engine passes anything else to it.
   parent; MuJoCo and its GL context are set up afresh in each worker, which inherits
   ``MUJOCO_GL``); at most ``workers`` items are in flight. Each worker starts with
   :data:`WORKER_THREADS_ENV` (one BLAS / OpenMP thread) in its environment; the parent's is left
-  as it is. A worker that dies (a crash in native
+  as it is. The workers ignore Ctrl-C (it reaches the whole process group): the engine stops
+  them (:meth:`LocalEngine.terminate`) when the iteration is interrupted or left with items in
+  flight, so one Ctrl-C gives the command's one line. A worker that dies (a crash in native
   code) breaks the pool: it is started again and each item that was in flight is tried again
   alone; the one that kills its worker then is reported failed, the others run.
 - :class:`RayEngine`: ``ray.init(address=...)`` connects to a running cluster (``"auto"``, or
