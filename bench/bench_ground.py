@@ -17,13 +17,14 @@ Not a timed test; the figures are recorded in bench/README.md.
 from __future__ import annotations
 
 import os
+import sys
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")  # one core, as bench/bench_planning.py (before numpy loads)
+    if "numpy" not in sys.modules:  # one core, as bench/bench_planning.py (before numpy loads; not the tests')
+        os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
 import math  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 

@@ -20,15 +20,18 @@ Not a timed test; the figures it prints are recorded in bench/README.md.
 from __future__ import annotations
 
 import os
+import sys
 
+# one BLAS thread, set before numpy loads; imported where numpy already runs (the tests' random
+# plans), it could change nothing but the environment of that process's later subprocesses
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
              "VECLIB_MAXIMUM_THREADS", "BLIS_NUM_THREADS"):
-    os.environ[_var] = "1"
+    if "numpy" not in sys.modules:
+        os.environ[_var] = "1"
 
 import argparse  # noqa: E402
 import math  # noqa: E402
 import signal  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
-import os
 import sys
 from pathlib import Path
 
@@ -26,13 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("bench_ground", ROOT / "bench" / "bench_ground.py")
 bench_ground = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("bench_ground", bench_ground)
-_threads = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 _spec.loader.exec_module(bench_ground)
-for _k, _v in _threads.items():  # the bench pins BLAS threads for its own process: not this session's
-    if _v is None:
-        os.environ.pop(_k, None)
-    else:
-        os.environ[_k] = _v
 low_plan = bench_ground.low_plan
 LOW_PASS = Path(__file__).parent / "fixtures" / "low_pass.yaml"
 
