@@ -311,8 +311,9 @@ def _angle(b: AngleBehaviour | None):
     return {"mode": "poi", "poi": b.poi}
 
 
-#: libyaml's emitter where PyYAML has it (the same text as the Python one, faster: the lines of
-#: 200 waypoints of ``longtake import`` in 0.03-0.04 s instead of 0.09-0.12 s, load average 4)
+#: libyaml's emitter where PyYAML has it (the same text as the Python one, faster: the
+#: scenario.yaml that ``longtake plan`` records of lock200, 200 waypoints (``export.record_scenario``),
+#: in 0.010-0.025 s instead of 0.053-0.066 s, load average 2.5; ``longtake import``'s lines alike)
 _DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
