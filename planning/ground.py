@@ -31,8 +31,8 @@ from .flight_plan import GROUND_Z_M, TRAJECTORY_CLEARANCE_M, FlightPlan
 from .polynomial import hermite_matrices
 from .polynomial_maxima import batch_poly_max, bernstein_matrix
 
-__all__ = ["GROUND_CUT_MARGIN_M", "GROUND_CUT_TOL_M", "GROUND_TOL_M", "add_ground_cuts", "ground_cut_levels",
-           "ground_depths", "leg_floors", "plan_floors"]
+__all__ = ["CUTS_PER_SEGMENT_MAX", "GROUND_CUT_MARGIN_M", "GROUND_CUT_TOL_M", "GROUND_TOL_M", "add_ground_cuts",
+           "ground_cut_levels", "ground_depths", "leg_floors", "plan_floors"]
 
 #: QP (1) adds a cut on a segment whose exact minimum of z(t) is deeper than this below its
 #: floor [m] (the cuts hold to the QP's tolerance, 1e-9 of the row)
@@ -45,6 +45,10 @@ GROUND_TOL_M = 1e-6
 #: minimum, and without the margin each cut needed another round (lowest waypoint 0.4 m, N_H = 5:
 #: 1512 QP (1) solves where 933 were needed without the ground; 972 with the margin)
 GROUND_CUT_MARGIN_M = 1e-3
+#: the most ground cuts (and corridor checkpoints) a segment holds: a cut's index is a field of
+#: its row key of this many values (``min_jerk_assembly.GROUND_KEY``, ``CORRIDOR_KEY``); one more
+#: would take the key of the next segment's first cut
+CUTS_PER_SEGMENT_MAX = 4096
 
 
 _Z_VARS = np.array([2, 5, 8, 11, 14, 17])  # z of (p0, v0, a0, p1, v1, a1) from a segment's first knot
@@ -121,10 +125,13 @@ def add_ground_cuts(cuts: list[np.ndarray], depth: np.ndarray, tau: np.ndarray, 
     free: (9 K,) bool, which knot variables are free (knot-major: ``9 k + 3 d + axis``). A point
     whose weights on the free variables all vanish (the end of a segment at a fixed position,
     any point of a leg between two stops) cannot be moved by a cut: none is added there, and its
-    depth is left to (2) and the planner's check. Returns the segments cut.
+    depth is left to (2) and the planner's check, as on a segment that holds
+    :data:`CUTS_PER_SEGMENT_MAX` cuts already. Returns the segments cut.
     """
     out = []
     for s_ in np.flatnonzero(depth > GROUND_CUT_TOL_M).tolist():
+        if cuts[s_].size >= CUTS_PER_SEGMENT_MAX:
+            continue
         frac = float(np.clip(tau[s_] / durations[s_], 0.0, 1.0))
         w = (frac * durations[s_]) ** np.arange(6) @ hermite_matrices(durations[s_ : s_ + 1])[0]
         if not np.any(free[9 * s_ + _Z_VARS] & (np.abs(w) > 1e-12 * max(1.0, float(np.max(np.abs(w)))))):

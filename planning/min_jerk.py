@@ -37,7 +37,7 @@ from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
-from .ground import add_ground_cuts, ground_depths
+from .ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
 from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData,
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
                                 infeasible_error, row_segments, trajectory_from_knots, var_index)
@@ -573,7 +573,7 @@ class MinJerkSolver:
             # checkpoints inside, so one cut usually settles an excursion); where that cannot
             # hold (a fixed state nearby between the two circles), the cut at the radius itself
             entry = np.concatenate([[frac], nrm / (1.0 - self.corridor_margin)])
-            if movable and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
+            if movable and cp.shape[0] < CUTS_PER_SEGMENT_MAX and not np.any(np.all(np.abs(cp - entry) < 1e-9, axis=1)):
                 self.checkpoints[s_] = np.vstack([cp, entry])  # appended: row keys stay stable
                 self._cuts_gen += 1
                 new_cps.append((s_, nrm))

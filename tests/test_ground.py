@@ -13,8 +13,8 @@ import pytest
 from longtake.planning import FlightPlan, PlanError, Waypoint, WaypointType, plan_trajectory
 from longtake.planning import min_jerk_problem
 from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
-from longtake.planning.ground import (GROUND_CUT_MARGIN_M, GROUND_CUT_TOL_M, GROUND_TOL_M, ground_cut_levels,
-                                      ground_depths, leg_floors, plan_floors)
+from longtake.planning.ground import (CUTS_PER_SEGMENT_MAX, GROUND_CUT_MARGIN_M, GROUND_CUT_TOL_M, GROUND_TOL_M,
+                                      add_ground_cuts, ground_cut_levels, ground_depths, leg_floors, plan_floors)
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
 from longtake.planning.min_jerk_assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
 from longtake.planning.polynomial_maxima import batch_poly_max
@@ -160,6 +160,31 @@ def test_row_keys_decode_to_their_segments():
                      GROUND_KEY + (6 * 4096 + 4095) * 64, GROUND_KEY + (0 * 4096 + 1) * 64])
     np.testing.assert_array_equal(row_segments(keys), [2, 0, 1, 4, 9, 6, 6, 0])
     assert CORRIDOR_KEY + (10**6 * 4096 + 4095) * 64 + 63 < GROUND_KEY
+
+
+def test_a_segment_full_of_cuts_takes_no_more():
+    # a cut's index is a field of CUTS_PER_SEGMENT_MAX values in its row key: one more ground cut
+    # or corridor checkpoint on a segment would take the key of the next segment's first
+    plan, pr, T = _fixture_problem()
+    S = pr.n_segments
+    free = MinJerkSolver(pr)._layout.red >= 0
+    cuts = [np.zeros(0) for _ in range(S)]
+    cuts[2] = np.linspace(0.0, 0.2, CUTS_PER_SEGMENT_MAX)
+    out = add_ground_cuts(cuts, np.ones(S), 0.5 * T, T, free)
+    assert 2 not in out and cuts[2].size == CUTS_PER_SEGMENT_MAX
+    assert {1, 3} <= set(out) and all(cuts[s_].tolist() == [0.5] for s_ in out)
+    keys = GROUND_KEY + (np.array([2, 3]) * 4096 + np.array([CUTS_PER_SEGMENT_MAX - 1, 0])) * 64
+    assert row_segments(keys).tolist() == [2, 3]  # the last index a segment holds is still its own
+    cplan = FlightPlan((Waypoint("W0", [0, 0, 5.0]), Waypoint("W1", [10, 0, 5.0], "lock", speed=4.0, corridor=1.0),
+                        Waypoint("W2", [10, 10, 5.0], "stop", speed=4.0, corridor=1.0)))
+    solver = MinJerkSolver(problem_from_plan(cplan))
+    Tc = np.array([3.0, 3.0])
+    so = solver.solve(Tc)
+    full = np.zeros((CUTS_PER_SEGMENT_MAX, 4))
+    full[:, 0] = np.linspace(0.0, 0.2, CUTS_PER_SEGMENT_MAX)
+    solver.checkpoints[0] = full
+    new = solver._add_corridor_cuts(so.trajectory, Tc, np.ones(2), 0.6 * Tc)
+    assert [s_ for s_, _ in new] == [1] and solver.checkpoints[0].shape[0] == CUTS_PER_SEGMENT_MAX
 
 
 def test_the_ground_column_of_2_is_one_plus_the_depth_beyond_its_tolerance():
