@@ -120,8 +120,23 @@ class OnlinePlanner(Hook):
         self._note(ev, 0.0, None, self.clock() - c0, self.margin_s)
         self.pieces.extend(ev.pieces)
         self._publish(ev, 0.0)
+        self._face_first_window(loop)
         self._finish_if_done()
         self._control = WindowControl
+
+    def _face_first_window(self, loop) -> None:
+        """The drone takes off facing the camera heading window 0 publishes at t = 0, and the
+        heading chain starts there: the offline plan's heading at t = 0, which the loop was reset
+        to, differs where it depends on the first legs' durations (a tangent heading from a stop
+        holds the first direction of motion: example1's offline 13.50 deg against window 0's
+        14.23 deg, a framing error of 0.73 deg from take-off, the flight's largest, against an
+        expected 0.7). This hook resets before the heading chain's (it is first in the loop)."""
+        psi0 = float(self.camera.heading(0.0))
+        if self.chain_hook is not None:
+            self.chain_hook.psi0 = psi0
+        st, vehicle = getattr(loop, "state", None), getattr(loop, "vehicle", None)
+        if st is not None and vehicle is not None:  # a flight loop (not a planner driven alone)
+            loop.state = vehicle.reset(st.position, psi0, st.velocity)
 
     def _note(self, ev, t_start: float, budget: float | None, compute: float, requested: float) -> None:
         """The window's record in ``plan.online.windows``; ``requested``: the first-piece bound
@@ -352,6 +367,7 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
     margin = scn.sim.duration_margin_s
     max_s = options.max_duration_s if options.max_duration_s is not None else \
         20.0 * float(flight.planned.result.duration_s) + 60.0
+    psi0 = None if flight.chain_hook is None else flight.chain_hook.psi0
     flight.reset()
     failure = None
     wall0 = time.perf_counter()
@@ -359,6 +375,9 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
         record = fly_online(loop, planner, margin, max_s)
     except FlightError as err:
         failure, record = err, err.log
+    finally:
+        if psi0 is not None:  # the flight's own start heading again (the planner moved it to window 0's)
+            flight.chain_hook.psi0 = psi0
     wall = time.perf_counter() - wall0
     flight.targets = online_targets(flight, planner, len(record))
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,

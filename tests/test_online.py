@@ -243,3 +243,34 @@ def test_a_first_piece_bound_that_leaves_no_feasible_window_is_dropped():
         assert w["bound_dropped"] == (w["first_piece_bound_s"] < w["first_piece_requested_s"])
     assert rep["bound_drops"] == sum(w["bound_dropped"] for w in rep["windows"]) >= 1
     assert planner.result.first_piece_bounds[1] == pytest.approx(cam[1], rel=1e-12)
+
+
+def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
+    """example1's first leg has a tangent heading from a stop: the reference at t = 0 holds the
+    first direction of motion, which depends on the first legs' durations, so window 0's
+    (13.50 deg offline, 14.23 deg in window 0). The drone and the heading chain start at window
+    0's, the heading commanded at take-off is the published reference, and the flight's framing
+    error starts at zero (it was 0.73 deg there, the flight's largest, against example1's
+    expected 0.7); the offline start heading is the flight's own again afterwards."""
+    from longtake import online
+    from longtake.flight_score import score_record
+    from longtake.flight_setup import FlightOptions, build_flight
+    from longtake.pipeline import plan_scenario
+    from longtake.run import RunOptions
+    from longtake.scenario import load_scenario
+
+    scn = load_scenario(EXAMPLE1)
+    planned = plan_scenario(scn)
+    flight = build_flight(planned, FlightOptions(controller=scn.camera.controller))
+    psi_offline = flight.chain_hook.psi0
+    planner = online.online_planner(flight, RunOptions(online=True, planner_slowdown=2.0, video=False, progress=False))
+    planner.clock = TickClock(0.002)
+    record, scored, failure, _ = online.fly_and_score_online(
+        flight, RunOptions(online=True, planner_slowdown=2.0, video=False, progress=False), planner)
+    assert failure is None
+    psi_window0 = float(planner.camera.heading(0.0))
+    assert abs(psi_window0 - psi_offline) > np.radians(0.5)  # the case this test is about
+    assert record.yaw_measured[0] == pytest.approx(psi_window0, abs=1e-9)
+    assert record.heading_cmd[0] == pytest.approx(psi_window0, abs=1e-6)
+    assert scored.metrics["framing_max_deg"] <= scn.expect.bounds()["framing_max_deg"]
+    assert flight.chain_hook.psi0 == psi_offline
