@@ -1,6 +1,6 @@
 """``python -m longtake``: the same as the ``longtake`` command."""
 import sys
 
-from .cli import main
+from .entry import main
 
 sys.exit(main())

@@ -56,3 +56,51 @@ def test_sigint_and_sigterm_while_plan_draws_in_its_worker_leave_nothing(tmp_pat
             running = [st for st in ps.split() if not st.startswith("Z")]
             time.sleep(0.1)
         assert not running, f"a process of the command's group outlived it after {sig.name}: {running}"
+
+
+def test_ctrl_c_while_the_command_imports_is_one_line(monkeypatch, capsys):
+    """The ``longtake`` command (``longtake.entry``) imports the CLI, whose numpy, scipy and
+    planner imports take about 0.6 s, under the same rule as a running command: a Ctrl-C there
+    is one line and exit 130, not the import machinery's traceback."""
+    import importlib.abc
+    import sys
+
+    from longtake import entry
+
+    class Interrupted(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name == "longtake.cli":
+                raise KeyboardInterrupt
+            return None
+
+    exits = []
+    monkeypatch.setattr(entry, "_exit", exits.append)
+    monkeypatch.delitem(sys.modules, "longtake.cli", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Interrupted()] + sys.meta_path)
+    assert entry.main(["check", "x.yaml"]) == 130
+    assert exits == [130]
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["interrupted while starting; nothing was written"]
+
+
+def test_sigint_a_quarter_second_after_start_is_one_line(tmp_path):
+    # the same through a real process: SIGINT while `python -m longtake` is still starting (0.1,
+    # 0.25, 0.4 s in: the CLI's imports here take about 0.6 s; on a faster machine the CLI's own handler
+    # answers, with its own single line)
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    scn = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
+    for delay in (0.1, 0.25, 0.4):
+        p = subprocess.Popen([sys.executable, "-m", "longtake", "plan", str(scn), "--out", str(tmp_path / "o")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 130, (delay, err)
+        assert not has_traceback(err), err
+        assert len(err.strip().splitlines()) == 1 and "nothing was written" in err, err
+        assert not (tmp_path / "o").exists()
