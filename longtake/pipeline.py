@@ -189,12 +189,14 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
 
         plot_plan(out_dir / "plan.png", planned.result, planned.camera)
     write_metrics_json(out_dir / "metrics.json", metrics)
-    if drawing is not None:
-        drawing.result()  # plan.png is in place before report.html links it
     if report:
         from longtake.run_report import write_run_report
 
-        write_run_report(out_dir)
+        # written while the worker finishes plan.png (lock200: the figure was the last 0.1-0.2 s
+        # of `longtake plan`); the output set appears once both are in, or not at all
+        write_run_report(out_dir, coming=("plan.png",) if drawing is not None else ())
+    if drawing is not None:
+        drawing.result()
     return metrics
 
 

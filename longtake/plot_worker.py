@@ -3,9 +3,9 @@
 Outside the planner, matplotlib's import (0.65 s on this 2-core machine) and the figure (about
 0.9 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second core
 exists, a spawned process imports matplotlib while the plan is computed and draws plan.png
-while this process writes the other outputs; the command waits for it before report.html (which
-links plan.png) and before the output set is put in place, so nothing changes for the reader
-of the folder. With one core, or where no process can be started, plan.png is drawn here, as
+while this process writes the other outputs and report.html (which links plan.png as coming);
+the command waits for it before the output set is put in place, so nothing changes for the
+reader of the folder. With one core, or where no process can be started, plan.png is drawn here, as
 before. An error while drawing is raised here, as it would have been.
 
 The worker is a daemon :class:`multiprocessing.Process` on a pipe (not a process pool): once its

@@ -367,8 +367,12 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
     return charts
 
 
-def build_run_report(out_dir: str | os.PathLike) -> str:
+def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -> str:
     """The HTML text of ``out_dir``'s report (a ``longtake run`` or ``longtake plan`` folder).
+
+    coming: files of the folder still being written beside the report, linked as if they were
+    there (``longtake plan``'s plan.png, drawn by its worker: the output set appears only once
+    it is in, or not at all).
 
     Raises:
         LongtakeError: ``out_dir`` has no readable metrics.json.
@@ -431,13 +435,13 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
     if fl:
         cols.insert(0, f"<div><h2>flight metrics</h2>{_metrics_table(fl)}</div>")
     parts.append(f'<div class="grid2">{"".join(cols)}</div>')
-    files = [f for f in _FILES if (out_dir / f).is_file()]
+    files = [f for f in _FILES if (out_dir / f).is_file() or f in coming]
     if files:
         links = " · ".join(f'<a href="{f}">{f}</a>' for f in files)
         rrd = ' <span class="meta">(flight.rrd: open it with <code>rerun flight.rrd</code>)</span>' \
             if "flight.rrd" in files else ""
         parts.append(f'<h2>files</h2><p class="meta">{links}{rrd}</p>')
-    imgs = [f'<img src="{p}" alt="{p}">' for p in ("flight.png", "plan.png") if (out_dir / p).exists()]
+    imgs = [f'<img src="{p}" alt="{p}">' for p in ("flight.png", "plan.png") if (out_dir / p).exists() or p in coming]
     if imgs:
         parts.append(f'<h2>plots</h2><div class="plots">{"".join(imgs)}</div>')
     data = {"charts": charts, "duration": float(fl.get("flown_s") if fl and fl.get("flown_s") else plan.get("duration_s") or 0.0),
@@ -446,12 +450,13 @@ def build_run_report(out_dir: str | os.PathLike) -> str:
     return page(f"{name} · longtake report", "\n".join(parts), _SCRIPT)
 
 
-def write_run_report(out_dir: str | os.PathLike) -> Path:
-    """Write ``out_dir/report.html`` from the folder's files (atomically) and return its path."""
+def write_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -> Path:
+    """Write ``out_dir/report.html`` from the folder's files (atomically) and return its path
+    (``coming``: as :func:`build_run_report`)."""
     from longtake.outputs import atomic_write_text
 
     out_dir = Path(out_dir)
-    return atomic_write_text(out_dir / REPORT_NAME, build_run_report(out_dir))
+    return atomic_write_text(out_dir / REPORT_NAME, build_run_report(out_dir, coming))
 
 
 _SCRIPT = r"""

@@ -34,6 +34,12 @@ def test_the_worker_draws_the_plan_png_the_command_would(tmp_path, monkeypatch):
     a, b = ((tmp_path / d / "plan.png").read_bytes() for d in ("worker", "here"))
     assert a[:8] == b"\x89PNG\r\n\x1a\n" and a == b
     assert "plan.png" in (tmp_path / "worker" / "report.html").read_text()
+    # report.html is written while the worker draws (plan.png linked as coming): the page the
+    # finished folder gives, byte for byte
+    from longtake.run_report import build_run_report
+
+    html = (tmp_path / "worker" / "report.html").read_text()
+    assert html == build_run_report(tmp_path / "worker")
 
 
 def test_an_error_while_drawing_is_raised_and_leaves_nothing(tmp_path, monkeypatch):
