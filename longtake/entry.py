@@ -8,6 +8,7 @@ of the command (exit 130, nothing written: no command has started).
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 from .errors import EXIT_INTERRUPTED  # no third-party import there
@@ -20,13 +21,34 @@ _exit = os._exit
 
 
 def main(argv=None) -> int:
-    """Import :mod:`longtake.cli` and run its ``main`` (a Ctrl-C during the import: one line, 130)."""
+    """Import :mod:`longtake.cli` and run its ``main`` (a Ctrl-C during the import: one line, 130).
+
+    A Ctrl-C during the import is whatever error the import then raises, not only
+    KeyboardInterrupt: one landing in numpy's extension initialisation comes out as numpy's
+    ImportError ("PyCapsule_Import could not import module 'datetime'"). So the SIGINTs that
+    arrive meanwhile are counted (and raise KeyboardInterrupt, as Python's own handler does):
+    a KeyboardInterrupt, or any error of an import that one interrupted, is that interrupt."""
+    interrupts: list[int] = []
+
+    def on_sigint(signum, frame):
+        interrupts.append(signum)
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGINT, on_sigint)
+    except ValueError:  # not the main thread: a Ctrl-C is the main thread's
+        previous = None
     try:
         from longtake.cli import main as cli_main
-    except KeyboardInterrupt:
+    except BaseException as e:
+        if not (interrupts or isinstance(e, KeyboardInterrupt)):
+            raise
         print("interrupted while starting; nothing was written", file=sys.stderr)
         sys.stdout.flush()
         sys.stderr.flush()
         _exit(EXIT_INTERRUPTED)
         return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     return cli_main(argv)

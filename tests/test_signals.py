@@ -7,6 +7,7 @@ temporary folder), that is, in the middle of the flight (``fuzz_scenarios.interr
 """
 from __future__ import annotations
 
+import pytest
 from fuzz_scenarios import has_traceback, interrupt_video_runs
 
 
@@ -83,20 +84,42 @@ def test_ctrl_c_while_the_command_imports_is_one_line(monkeypatch, capsys):
     assert err == ["interrupted while starting; nothing was written"]
 
 
+def _importing_numpy(pid: int, timeout_s: float = 60.0) -> bool:
+    """Wait until process ``pid`` has mapped numpy's extension (it is inside the CLI's import,
+    past the interpreter's start and ``longtake.entry``'s guard); False if it never does."""
+    import time
+
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < timeout_s:
+        try:
+            with open(f"/proc/{pid}/maps") as f:
+                if "/numpy/" in f.read():
+                    return True
+        except OSError:
+            return False
+        time.sleep(0.005)
+    return False
+
+
 def test_sigint_a_quarter_second_after_start_is_one_line(tmp_path):
-    # the same through a real process: SIGINT while `python -m longtake` is still starting (0.1,
-    # 0.25, 0.4 s in: the CLI's imports here take about 0.6 s; on a faster machine the CLI's own handler
-    # answers, with its own single line)
+    # the same through a real process: SIGINT while `python -m longtake` is still importing the
+    # CLI (0, 0.01, 0.15, 0.3 s after numpy's extension is mapped: the CLI's imports take about 0.6 s
+    # here; on a faster machine the CLI's own handler answers, with its own single line). Timed
+    # from numpy's import, not from the start: on this shared machine the interpreter's own
+    # start took over 0.1 s under load, where no Python code of longtake's can catch a Ctrl-C
     import signal
     import subprocess
     import sys
     import time
     from pathlib import Path
 
+    if not Path("/proc/self/maps").exists():
+        pytest.skip("needs /proc to see the command's imports")
     scn = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
-    for delay in (0.1, 0.25, 0.4):
+    for delay in (0.0, 0.01, 0.15, 0.3):
         p = subprocess.Popen([sys.executable, "-m", "longtake", "plan", str(scn), "--out", str(tmp_path / "o")],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert _importing_numpy(p.pid), p.communicate(timeout=60)
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=60)
