@@ -112,3 +112,12 @@ class BudgetError(LongtakeError):
 
 class OutputError(LongtakeError):
     """An output folder that cannot be written (or holds files longtake did not write)."""
+
+
+def printable_path(path) -> str:
+    """``path`` as text that UTF-8 can hold: a file name of bytes that are not UTF-8 (a Latin-1
+    name on this system, which Python keeps as lone surrogates) shows them as ``\\xe9`` escapes
+    (the names, descriptions and comment lines of the scenarios written are UTF-8 text)."""
+    import os
+
+    return os.fsencode(str(path)).decode("utf-8", "backslashreplace")

@@ -310,3 +310,26 @@ def test_a_southern_home_after_a_space_is_a_value_not_an_option(planned, tmp_pat
         capsys.readouterr().err
     first = out.read_text().splitlines()[1].split(",")
     assert abs(float(first[0]) + 33.86) < 1e-3 and abs(float(first[1]) - 151.21) < 1e-3
+
+
+def test_file_names_that_are_not_utf8_are_written_as_escapes(tmp_path):
+    """A mission and a scenario whose file names are Latin-1 bytes (kept by Python as lone
+    surrogates) import and plan: the names, descriptions and comment lines derived from them
+    show the bytes as \\xe9 escapes (they crashed, exit 70, where UTF-8 text was written).
+    Through the command itself: its stderr escapes such names as Python's does."""
+    import os
+
+    mission = os.fsdecode(bytes(tmp_path) + b"/m\xe9.csv")
+    shutil.copy(FIX / "poi_orbit.csv", mission)
+    imported = tmp_path / "imported.yaml"
+    cmd = [sys.executable, "-m", "longtake"]
+    p = subprocess.run(cmd + ["import", mission, "--out", str(imported)], capture_output=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    text = imported.read_text(encoding="utf-8")
+    assert "/m\\xe9.csv (Litchi CSV)" in text and "name: m\\xe9" in text
+    scenario = os.fsdecode(bytes(tmp_path) + b"/sc\xe9.yaml")
+    shutil.copy(imported, scenario)
+    p = subprocess.run(cmd + ["plan", scenario, "--out", str(tmp_path / "out")], capture_output=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    first = (tmp_path / "out" / "scenario.yaml").read_text(encoding="utf-8").splitlines()[0]
+    assert first.endswith("/sc\\xe9.yaml")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import printable_path
 from ..planning.flight_plan import Limits
 from .geodesy import GeoHome, parse_home, to_enu, to_geodetic
 from .litchi import looks_like_litchi, read_litchi
@@ -90,7 +91,7 @@ def read_mission(path: str | Path, fmt: str | None = None, *, home: GeoHome | No
         fmt = detect_format(path, data)
         if fmt is None:
             raise MissionError("not a QGroundControl plan, Litchi CSV or DJI WPML/KMZ mission (pass --format)", file=file)
-    name = Path(file).stem or "mission"
+    name = printable_path(Path(file).stem) or "mission"
     if fmt == "qgc":
         return read_qgc(data, file, home=home, limits=limits, name=name)
     if fmt == "litchi":

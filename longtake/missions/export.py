@@ -60,11 +60,12 @@ def record_scenario(path: str | Path, scenario) -> Path:
     horizon, POIs and waypoints; what a run adds around the plan (render, sim, camera control,
     expect) stays in the source file, named in the first line."""
     from ..outputs import atomic_write_text
+    from ..errors import printable_path
     from .mission import _angle, _flow
 
     plan = scenario.plan
     src = getattr(scenario, "path", None)
-    lines = [f"{_FROM}{Path(src).resolve() if src is not None else '(not a file)'}",
+    lines = [f"{_FROM}{printable_path(Path(src).resolve()) if src is not None else '(not a file)'}",
              "# the flight plan as planned (longtake export reads it)",
              _flow({"name": scenario.name}).strip("{}")]
     if scenario.description:

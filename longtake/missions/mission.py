@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import yaml
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, printable_path
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
 from .geodesy import GeoHome
 
@@ -329,7 +329,7 @@ def scenario_yaml(mission: Mission) -> str:
     line per waypoint with a comment naming the source item it came from."""
     h = mission.home
     lines = [
-        f"# Imported by `longtake import` from {mission.file} ({_FORMAT_NAMES.get(mission.format, mission.format)}).",
+        f"# Imported by `longtake import` from {printable_path(mission.file)} ({_FORMAT_NAMES.get(mission.format, mission.format)}).",
         f"# Local ENU frame about the home, lat {h.lat_deg:.8f}, lon {h.lon_deg:.8f} (WGS-84), heights relative",
         "# to home; the waypoint comments name the source item each came from.",
     ]
@@ -337,7 +337,7 @@ def scenario_yaml(mission: Mission) -> str:
     lines += [f"# {w.split(': warning: ', 1)[-1]}" if ": warning: " in w else f"# {w}" for w in mission.warnings]
     lines += [
         _flow({"name": mission.name}).strip("{}"),
-        _flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {mission.file}"}).strip("{}"),
+        _flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {printable_path(mission.file)}"}).strip("{}"),
         "geo:",
         f"  home: {_flow([_num(h.lat_deg, 9), _num(h.lon_deg, 9), _num(h.alt_m, 3)])}   # lat_deg, lon_deg, alt_m",
         "limits:",

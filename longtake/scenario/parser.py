@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import LongtakeError, ScenarioError
+from ..errors import LongtakeError, ScenarioError, printable_path
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
 from ..sim.sensors import SensorNoise
@@ -490,6 +490,6 @@ class ScenarioParser:
 def parse_scenario(text: str, file: str = "<scenario>", base_dir: Path | str = ".") -> Scenario:
     """Validate a scenario given as YAML text; ``file`` names it in errors."""
     doc = load_yaml(text, file)
-    stem = Path(file).stem if file and not file.startswith("<") else "scenario"
+    stem = printable_path(Path(file).stem) if file and not file.startswith("<") else "scenario"
     return ScenarioParser(file, Path(base_dir)).scenario(doc, None if file.startswith("<") else Path(file), stem)
 
