@@ -384,13 +384,8 @@ def test_phase_2b_grows_only_the_neighbours_of_a_violated_leg():
     assert _neighbours_grown(dt, r, r.max(axis=1), 1, lambda d: np.minimum(d, dt), 0.996) is None
 
 
-def test_a_long_all_lock_plan_is_not_stretched_for_a_slow_leg_between_fast_ones():
-    """bench_planning's random all-lock plan of 100 legs (seed 7): phase 2a leaves a slow leg
-    between fast ones at 1.05 of its speed bound, which no duration of its own fixes. The common
-    factor that settled it stretched the whole plan, and phase 3 gave back only part of it: the
-    whole plan flew 1144 s where the receding horizon N_H = 5 flies 677 s. Growing the
-    neighbours first (phase 2b) gives a whole plan within 10 % of the receding horizon's, inside
-    every limit."""
+def _bench_planning():
+    """bench/bench_planning.py as a module (its seeded random plans)."""
     import importlib.util
     import sys
     from pathlib import Path
@@ -400,6 +395,17 @@ def test_a_long_all_lock_plan_is_not_stretched_for_a_slow_leg_between_fast_ones(
     bench = importlib.util.module_from_spec(spec)
     sys.modules.setdefault("bench_planning", bench)
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_a_long_all_lock_plan_is_not_stretched_for_a_slow_leg_between_fast_ones():
+    """bench_planning's random all-lock plan of 100 legs (seed 7): phase 2a leaves a slow leg
+    between fast ones at 1.05 of its speed bound, which no duration of its own fixes. The common
+    factor that settled it stretched the whole plan, and phase 3 gave back only part of it: the
+    whole plan flew 1144 s where the receding horizon N_H = 5 flies 677 s. Growing the
+    neighbours first (phase 2b) gives a whole plan within 10 % of the receding horizon's, inside
+    every limit."""
+    bench = _bench_planning()
     fp = bench.random_plan(100, 7, mixed=False)
     whole = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
     receding = plan_trajectory(fp, horizon=5, camera_min_durations=np.zeros(fp.n_legs))
@@ -412,17 +418,9 @@ def test_a_long_search_stops_when_its_steps_gain_less_than_a_tenth_of_a_percent(
     that each shorten the flight by less than LONG_STOP_GAIN: fewer evaluations of (2), and a
     flight within a few of those steps of the search run to the end (a 60-leg all-lock plan:
     48 against 58 evaluations, 441.81 against 441.73 s)."""
-    import importlib.util
-    import sys
-    from pathlib import Path
-
     from longtake.planning import times_of_flight as tof
 
-    spec = importlib.util.spec_from_file_location("bench_planning", Path(__file__).resolve().parents[1] / "bench" /
-                                                  "bench_planning.py")
-    bench = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("bench_planning", bench)
-    spec.loader.exec_module(bench)
+    bench = _bench_planning()
     fp = bench.random_plan(60, 3, mixed=False)
     short = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
     gain = tof.LONG_STOP_GAIN
