@@ -34,12 +34,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import enum  # noqa: E402
-import importlib  # noqa: E402
-import io  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tarfile  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 import types  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -50,6 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from test_camera_rate import random_camera_plan  # noqa: E402
 
@@ -59,23 +55,6 @@ from longtake.planning.planner import plan_trajectory  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 
 BASELINE = "9d0612d"  # main before issue 12 part 4's speed-ups of the ratios
-
-
-def baseline_package(ref: str):
-    """The ``planning`` package of git revision ``ref``, imported as ``longtake.planning_baseline``."""
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "planning"], capture_output=True,
-                          check=True).stdout
-    tmp = Path(tempfile.mkdtemp(prefix="longtake_baseline_"))
-    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-        tar.extractall(tmp, filter="data")
-    (tmp / "planning").rename(tmp / "planning_baseline")
-    import longtake
-
-    longtake.__path__.append(str(tmp))  # a subpackage of longtake: its ``..errors`` imports resolve
-    pkg = importlib.import_module("longtake.planning_baseline")
-    for name in ("camera_rate", "planner", "times_of_flight", "polynomial", "flight_plan"):
-        importlib.import_module(f"longtake.planning_baseline.{name}")
-    return pkg
 
 
 def to_baseline(obj, pkg):
@@ -267,7 +246,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="ratios,camera,e2e")
     a = ap.parse_args(argv)
     rounds = 1 if a.quick else a.rounds
-    base = baseline_package(a.baseline)
+    base = baseline_packages(a.baseline, ("planning",), ("camera_rate", "planner", "times_of_flight",
+                                                            "polynomial", "flight_plan"))
     print(f"baseline {a.baseline}; load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     only = set(a.only.split(","))
     if "ratios" in only:

@@ -27,12 +27,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
-import importlib  # noqa: E402
-import io  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tarfile  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -41,6 +36,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 
+from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from bench_ratios import to_baseline  # noqa: E402
 
@@ -50,28 +46,6 @@ from longtake.planning.planner import plan_trajectory  # noqa: E402
 
 BASELINE = "8510577"  # main before this work (session 6)
 PARTS = ("solve", "constraint_ratios", "all_ratios")
-
-
-def baseline_packages(ref: str):
-    """The ``planning`` and ``qp`` packages of git revision ``ref``, imported as
-    ``longtake.planning_baseline`` and ``longtake.qp_baseline`` (the first importing the second)."""
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "planning", "qp"], capture_output=True,
-                          check=True).stdout
-    tmp = Path(tempfile.mkdtemp(prefix="longtake_window_baseline_"))
-    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-        tar.extractall(tmp, filter="data")
-    (tmp / "planning").rename(tmp / "planning_baseline")
-    (tmp / "qp").rename(tmp / "qp_baseline")
-    for f in (tmp / "planning_baseline").glob("*.py"):
-        f.write_text(f.read_text().replace("longtake.qp", "longtake.qp_baseline"))
-    import longtake
-
-    longtake.__path__.append(str(tmp))
-    importlib.import_module("longtake.qp_baseline")
-    pkg = importlib.import_module("longtake.planning_baseline")
-    for name in ("planner", "times_of_flight", "min_jerk", "flight_plan", "polynomial"):
-        importlib.import_module(f"longtake.planning_baseline.{name}")
-    return pkg
 
 
 class Timers:
@@ -235,7 +209,8 @@ def main(argv=None) -> int:
     ap.add_argument("--horizon", type=int, default=5)
     ap.add_argument("--replay-only", action="store_true", help="no end-to-end plans")
     a = ap.parse_args(argv)
-    base = baseline_packages(a.baseline)
+    base = baseline_packages(a.baseline, ("planning", "qp"), ("planner", "times_of_flight", "min_jerk",
+                                                               "flight_plan", "polynomial"))
     fp = random_plan(a.legs, seed=0, mixed=False)
     bfp = to_baseline(fp, base)
     print(f"baseline {a.baseline}; random_plan({a.legs}, seed=0, mixed=False), N_H = {a.horizon}; "
