@@ -219,7 +219,7 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     worker = PlotWorker()
     with output_set(out_dir) as tmp, worker:
         if plot:
-            worker.start()  # matplotlib imported in its own process while the plan is computed
+            worker.start(scenario.plan)  # matplotlib and the plan's figure made in a process of their own
         planned = plan_scenario(scenario, horizon, restarts=restarts, progress=progress, **plan_options)
         metrics = write_plan_outputs(tmp, planned, plot=plot, plot_worker=worker)
     return planned, metrics

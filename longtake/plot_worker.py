@@ -1,91 +1,172 @@
 """plan.png drawn in a process of its own, beside the planning (``longtake plan``, issue 12 part 5).
 
-Outside the planner, matplotlib's import (0.65 s on this 2-core machine) and the figure (about
-0.9 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second core
-exists, a spawned process imports matplotlib while the plan is computed and draws plan.png
-while this process writes the other outputs and report.html (which links plan.png as coming);
-the command waits for it before the output set is put in place, so nothing changes for the
-reader of the folder. With one core, or where no process can be started, plan.png is drawn here, as
-before. An error while drawing is raised here, as it would have been.
+Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) and the figure
+(about 0.45 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
+core exists, a worker process is started before the planning; while the plan is computed it
+imports matplotlib, draws a throwaway figure of the flight plan (the first figure of a process
+costs about 0.1 s more than the next) and makes the figure of what the flight plan alone fixes
+(:class:`longtake.report.PlanFigure`: axes, labels, waypoints, names, corridors); once the plan
+is in, it adds the trajectory and saves plan.png while this process writes the other outputs
+and report.html (which links plan.png as coming). The command waits for it before the output
+set is put in place, so nothing changes for the reader of the folder. With one core, or where
+no process can be started, plan.png is drawn here, as before. An error while drawing is raised
+here, as it would have been.
 
-The worker is a daemon :class:`multiprocessing.Process` on a pipe (not a process pool): once its
-figure is in, it is not waited for (a pool's shutdown waited 0.26 s for the interpreter to end).
+The worker is a plain ``python -c`` child on two pipes, messages pickled with a length in front
+(not a :mod:`multiprocessing` process: a spawned process first imports the command's main
+module, ``longtake.cli`` and all it imports, 0.4-0.5 s of the worker's time, and importing
+:mod:`multiprocessing` costs the command 0.05 s). Once its figure is in, it is not waited for.
 """
 from __future__ import annotations
 
-import multiprocessing
 import os
+import pickle
+import struct
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
-__all__ = ["PlotWorker"]
+__all__ = ["PlotWorker", "Drawing"]
+
+_HEADER = struct.Struct("!Q")
+
+#: the child's program: the parent's import path first (as multiprocessing's spawn passes it),
+#: then the loop of :func:`_serve`
+_BOOT = ("import sys, pickle, struct; n, = struct.unpack('!Q', sys.stdin.buffer.read(8)); "
+         "sys.path[:] = pickle.loads(sys.stdin.buffer.read(n)); "
+         "from longtake.plot_worker import _serve; _serve()")
 
 
-def _serve(conn) -> None:
-    """The worker: matplotlib (Agg) and longtake.report first, then one figure per request.
+def _send(fh, obj) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    fh.write(_HEADER.pack(len(data)) + data)
+    fh.flush()
 
-    Ctrl-C is the command's to handle (it stops this process): ignored here, so that it prints
-    no traceback of its own."""
+
+def _read_exactly(fh, n: int) -> bytes:
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = fh.read(n - len(buf))
+        if not chunk:
+            raise EOFError
+        buf += chunk
+    return bytes(buf)
+
+
+def _recv(fh):
+    (n,) = _HEADER.unpack(_read_exactly(fh, _HEADER.size))
+    return pickle.loads(_read_exactly(fh, n))
+
+
+def _picklable(err: BaseException) -> BaseException:
+    """``err`` if it survives pickling, else a RuntimeError naming it (the command's line)."""
+    try:
+        pickle.loads(pickle.dumps(err))
+        return err
+    except Exception:  # noqa: BLE001 - an exception that does not pickle still has to be told
+        return RuntimeError(f"{type(err).__name__}: {err}")
+
+
+def _serve() -> None:
+    """The worker: read requests on stdin, answer on (the original) stdout.
+
+    Requests: ``("plan", flight_plan)`` (draw a throwaway figure, then make the one to finish),
+    ``("draw", path, result, camera, same)`` (finish and save it, ``same``: ``result.plan`` is that
+    flight plan, else a figure of ``result.plan`` is made first; answered with None or the
+    error), None (end). Ctrl-C is the command's to handle (it stops this process): ignored here, so that
+    it prints no traceback of its own. What the libraries print goes to stderr, never into the
+    answers."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from longtake.report import plot_plan, pyplot
+    requests = sys.stdin.buffer
+    answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    from longtake.report import PlanFigure, pyplot, warm_plan_figure
 
     pyplot()
+    figure, failed = None, None
     while True:
         try:
-            req = conn.recv()
+            req = _recv(requests)
         except EOFError:
             return
         if req is None:
             return
-        path, result, camera = req
+        if req[0] == "plan":
+            try:
+                warm_plan_figure(req[1])
+                figure, failed = PlanFigure(req[1]), None
+            except BaseException as e:  # noqa: BLE001 - said when the figure is asked for
+                figure, failed = None, e
+            continue
+        _, path, result, camera, same = req
         try:
-            plot_plan(path, result, camera)
-            conn.send(None)
+            if not same:
+                if figure is not None:
+                    figure.close()
+                figure, failed = PlanFigure(result.plan), None
+            if failed is not None:
+                raise failed
+            figure.finish(path, result, camera)
+            _send(answers, None)
         except BaseException as e:  # noqa: BLE001 - the error goes back to the command, which raises it
-            conn.send(e)
+            _send(answers, _picklable(e))
+        figure, failed = None, None
 
 
 class Drawing:
     """A figure being drawn by the worker; ``result()`` waits for it and raises its error."""
 
-    def __init__(self, conn) -> None:
-        self._conn = conn
+    def __init__(self, answers) -> None:
+        self._answers = answers
 
     def result(self) -> None:
         try:
-            err = self._conn.recv()
-        except EOFError:
+            err = _recv(self._answers)
+        except (EOFError, OSError):
             raise OSError("the process drawing plan.png ended without it") from None
         if err is not None:
             raise err
 
 
 class PlotWorker:
-    """One spawned process drawing plan.png; ``start()`` before planning, ``submit`` after.
+    """One worker process drawing plan.png; ``start()`` before planning, ``submit`` after.
 
     Use as a context manager: the process is stopped on exit (a Ctrl-C also reaches it: it is in
-    the command's process group).
+    the command's process group, and ignores it; the command's exit ends it).
     """
 
     def __init__(self) -> None:
-        self._proc = None
-        self._conn = None
+        self._proc: subprocess.Popen | None = None
+        self._plan = None
+        self._writer: threading.Thread | None = None
 
-    def start(self) -> "PlotWorker":
-        """Spawn the process now (its imports overlap the planning); nothing on a single core."""
+    def start(self, plan=None) -> "PlotWorker":
+        """Start the process now (its imports overlap the planning); nothing on a single core.
+        ``plan``: the flight plan to be planned, whose figure the worker makes meanwhile."""
         if (os.cpu_count() or 1) < 2 or self._proc is not None:
             return self
-        os.environ.setdefault("MPLBACKEND", "Agg")
+        env = dict(os.environ)
+        env.setdefault("MPLBACKEND", "Agg")
         try:
-            ctx = multiprocessing.get_context("spawn")
-            here, there = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(there,), daemon=True, name="longtake-plot")
-            proc.start()
+            proc = subprocess.Popen([sys.executable, *subprocess._args_from_interpreter_flags(), "-c", _BOOT],
+                                    stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, close_fds=True)
         except OSError:
             return self
-        there.close()
-        self._proc, self._conn = proc, here
+        self._proc, self._plan = proc, plan
+        first = [list(sys.path)] + ([("plan", plan)] if plan is not None else [])
+
+        def write() -> None:  # a plan of more than a pipe's 64 KiB waits for the worker to read it
+            try:
+                for msg in first:
+                    _send(proc.stdin, msg)
+            except (OSError, ValueError):  # the worker is gone (or stopped): submit says so
+                pass
+
+        self._writer = threading.Thread(target=write, name="longtake-plot-request", daemon=True)
+        self._writer.start()
         return self
 
     def submit(self, path: Path, result, camera) -> Drawing | None:
@@ -93,24 +174,30 @@ class PlotWorker:
         :class:`Drawing` to wait for), or None where no worker runs (the caller draws it)."""
         if self._proc is None:
             return None
+        self._writer.join()
         try:
-            self._conn.send((str(path), result, camera))
-        except (OSError, EOFError):  # the worker is gone: draw it here
+            _send(self._proc.stdin, ("draw", str(path), result, camera, result.plan is self._plan))
+        except (OSError, ValueError):  # the worker is gone: draw it here
             self.close()
             return None
-        return Drawing(self._conn)
+        return Drawing(self._proc.stdout)
 
     def close(self) -> None:
-        """Stop the worker without waiting for its interpreter to end."""
-        if self._proc is not None:
+        """Stop the worker: it has nothing to finish once its answer is in (nor when the command
+        fails or is interrupted: the output set's temporary folder, where it writes, is removed
+        after this)."""
+        proc, self._proc, self._plan = self._proc, None, None
+        if proc is None:
+            return
+        if proc.poll() is None:
+            proc.kill()
+        self._writer.join()
+        for fh in (proc.stdin, proc.stdout):
             try:
-                self._conn.send(None)
-            except (OSError, EOFError):
+                fh.close()
+            except OSError:
                 pass
-            self._conn.close()
-            if self._proc.is_alive():
-                self._proc.terminate()
-            self._proc = self._conn = None
+        proc.wait()
 
     def __enter__(self) -> "PlotWorker":
         return self

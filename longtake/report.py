@@ -13,7 +13,7 @@ import numpy as np
 from longtake.outputs import atomic_path
 from longtake.planning.flight_plan import WaypointType
 
-__all__ = ["plot_plan", "plot_flight", "format_leg_table", "summarise_active", "save_figure", "pyplot"]
+__all__ = ["plot_plan", "PlanFigure", "warm_plan_figure", "plot_flight", "format_leg_table", "summarise_active", "save_figure", "pyplot"]
 
 _TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
 
@@ -88,88 +88,139 @@ def plot_plan(path, result, camera, flown: dict | None = None, label: str | None
     over the plan. ``label``: what the plan is, in the title and the legends (``run --online``:
     the trajectory flown online); ``offline``: the offline plan's trajectory, drawn thin for
     comparison (path and speed).
+
+    In one go: :class:`PlanFigure` of ``result.plan``, finished at once (``longtake plan``'s
+    worker makes the figure while the plan is computed and finishes it after).
     """
-    plt = pyplot()
-    plan, traj = result.plan, result.trajectory
-    lim = plan.limits
-    dur = max(traj.duration, 1e-3)
-    t = np.linspace(0.0, traj.duration, int(min(PLOT_SAMPLES, max(2, math.ceil(dur * max(50.0, 2000.0 / dur))))) + 1)
-    p, v, a, j = (traj.evaluate(t, k) for k in range(4))
-    speed = np.linalg.norm(v, axis=1)
-    acc = np.linalg.norm(a + lim.drag * (v - plan.wind), axis=1)
-    jerk = np.linalg.norm(j, axis=1)
-    detail = plan.n_legs <= DETAIL_MAX_LEGS
+    return PlanFigure(result.plan).finish(path, result, camera, flown=flown, label=label, offline=offline)
 
-    fig = plt.figure(figsize=(14, 9))
-    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
-    ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned" if label is None else label)
-    if offline is not None:
-        po = offline.evaluate(offline.sample(min(50.0, PLOT_SAMPLES / max(offline.duration, 1e-3))))
-        ax3.plot(po[:, 0], po[:, 1], po[:, 2], "-", color="0.6", lw=0.8, label="offline plan")
-    if flown is not None:
-        fp = flown["position"]
-        step = max(1, len(fp) // PLOT_SAMPLES)
-        ax3.plot(fp[::step, 0], fp[::step, 1], fp[::step, 2], "m--", lw=1.0, label="flown")
-    wps = plan.waypoints
-    P = plan.positions
-    for kind, colour in _TYPE_COLOUR.items():
-        m = np.array([w.type is kind for w in wps])
-        if np.any(m):
-            ax3.scatter(P[m, 0], P[m, 1], P[m, 2], color=colour, s=30 if detail else 8)
-    if detail:
-        for i, w in enumerate(wps):
-            ax3.text(*w.position, f" {w.name}", fontsize=8)
-            if w.type is WaypointType.AUTONEXT:
-                _sphere(ax3, w.position, w.radius, color="tab:green", lw=0.3, alpha=0.5)
-            if i > 0 and w.corridor is not None:
-                _cylinder(ax3, wps[i - 1].position, w.position, w.corridor, color="tab:gray", alpha=0.08,
-                          linewidth=0)
-    for name, poi in plan.pois.items():
-        ax3.scatter(*poi, color="magenta", marker="*", s=80)
-        ax3.text(*poi, f" {name}", color="magenta", fontsize=8)
-    ax3.scatter(*result.validation_positions.T, color="k", marker="x", s=15 if detail else 4, label="validation")
-    _set_equal_3d(ax3, np.vstack([p, P]))
-    ax3.set_xlabel("x east [m]")
-    ax3.set_ylabel("y north [m]")
-    ax3.set_zlabel("z up [m]")
-    ax3.set_title(f"{plan.name}" + ("" if label is None else f", {label}") + f": {traj.duration:.1f} s, {plan.n_legs} legs"
-                  + ("" if offline is None else f" (offline plan {offline.duration:.1f} s)")
-                  + ("" if detail else f" (names, balls, corridors drawn up to {DETAIL_MAX_LEGS} legs)"),
-                  fontsize=9 if label else None)
-    ax3.legend(loc="upper left", fontsize=7)
 
-    knots = traj.knots
-    axk = fig.add_subplot(2, 2, 2)
-    axk.plot(t, speed, label="|v| [m/s]")
-    if offline is not None:
-        to = np.linspace(0.0, offline.duration, t.size)
-        axk.plot(to, np.linalg.norm(offline.evaluate(to, 1), axis=1), "-", color="0.6", lw=0.8,
-                 label="offline plan |v| [m/s]")
-    seg = traj.segment_index(t)
-    vlim = np.array([leg.speed_limit for leg in result.legs])[seg]
-    axk.plot(t, vlim, "C0:", lw=1, label="clamped speed v~_i")
-    axk.plot(t, acc, label="|a + λ(v - v_w)| [m/s²]")
-    axk.axhline(lim.acc_max, color="C1", ls=":", lw=1)
-    axk.plot(t, jerk, label="|j| [m/s³]")
-    axk.axhline(lim.jerk_max, color="C2", ls=":", lw=1)
-    _knot_lines(axk, knots)
-    axk.set_xlabel("t [s]")
-    axk.set_title("speed, drag-aware acceleration, jerk against limits (dotted)")
-    axk.legend(fontsize=7, loc="upper right")
+def warm_plan_figure(plan) -> None:
+    """Draw a throwaway :class:`PlanFigure` of ``plan`` off screen: the first figure a process
+    draws pays for fonts, glyphs and the 3-D axes' machinery, the next does not. A throwaway,
+    not the figure to be finished: a 3-D axis drawn once keeps its tick labels' places, and a
+    later ``tight_layout`` with other limits reads them (plan.png lost its top half)."""
+    fig = PlanFigure(plan)
+    try:
+        fig.fig.canvas.draw()
+    finally:
+        fig.close()
 
-    for slot, axis in ((3, "heading"), (4, "elevation")):
-        ax = fig.add_subplot(2, 2, slot)
-        ax.plot(t, np.degrees(getattr(camera, axis)(t)),
-                label=f"{axis} ref" + ("" if label is None else " (published online)"))
+
+class PlanFigure:
+    """plan.png in two steps: what the flight plan alone fixes, then what its trajectory adds.
+
+    The constructor makes the figure from the flight plan (parsed before the planner runs):
+    the four axes and their labels, the waypoints by type, names, autonext balls, corridors and
+    POIs; :meth:`finish` adds the trajectory, the validation points, the limits, titles and
+    legends in the order :func:`plot_plan` always added them, and saves. :func:`warm_plan_figure`
+    draws a throwaway one beforehand.
+    """
+
+    def __init__(self, plan) -> None:
+        plt = pyplot()
+        self.plan = plan
+        self.detail = detail = plan.n_legs <= DETAIL_MAX_LEGS
+        self.fig = fig = plt.figure(figsize=(14, 9))
+        self.ax3 = ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+        # (the trajectory's line, added by finish, draws under these whatever the order: a 3-D
+        # axes draws its lines first and then its collections sorted by depth)
+        wps = plan.waypoints
+        P = plan.positions
+        for kind, colour in _TYPE_COLOUR.items():
+            m = np.array([w.type is kind for w in wps])
+            if np.any(m):
+                ax3.scatter(P[m, 0], P[m, 1], P[m, 2], color=colour, s=30 if detail else 8)
+        if detail:
+            for i, w in enumerate(wps):
+                ax3.text(*w.position, f" {w.name}", fontsize=8)
+                if w.type is WaypointType.AUTONEXT:
+                    _sphere(ax3, w.position, w.radius, color="tab:green", lw=0.3, alpha=0.5)
+                if i > 0 and w.corridor is not None:
+                    _cylinder(ax3, wps[i - 1].position, w.position, w.corridor, color="tab:gray", alpha=0.08,
+                              linewidth=0)
+        for name, poi in plan.pois.items():
+            ax3.scatter(*poi, color="magenta", marker="*", s=80)
+            ax3.text(*poi, f" {name}", color="magenta", fontsize=8)
+        ax3.set_xlabel("x east [m]")
+        ax3.set_ylabel("y north [m]")
+        ax3.set_zlabel("z up [m]")
+        self.axk = axk = fig.add_subplot(2, 2, 2)
+        axk.set_xlabel("t [s]")
+        axk.set_title("speed, drag-aware acceleration, jerk against limits (dotted)")
+        self.axes_angle = {}
+        for slot, axis in ((3, "heading"), (4, "elevation")):
+            ax = self.axes_angle[axis] = fig.add_subplot(2, 2, slot)
+            ax.set_ylabel(f"{axis} [deg]")
+            ax.set_xlabel("t [s]")
+
+    def close(self) -> None:
+        """Drop the figure unsaved."""
+        pyplot().close(self.fig)
+
+    def finish(self, path, result, camera, flown: dict | None = None, label: str | None = None,
+               offline=None) -> Path:
+        """Add ``result``'s trajectory and ``camera``'s references (``flown``, ``label``,
+        ``offline``: as :func:`plot_plan`) and save the figure at ``path``; the figure is closed."""
+        try:
+            self._add_plan(result, camera, flown, label, offline)
+        except BaseException:
+            self.close()
+            raise
+        self.fig.tight_layout()
+        return save_figure(self.fig, path)
+
+    def _add_plan(self, result, camera, flown, label, offline) -> None:
+        plan, traj = self.plan, result.trajectory
+        detail, ax3, axk = self.detail, self.ax3, self.axk
+        lim = plan.limits
+        dur = max(traj.duration, 1e-3)
+        t = np.linspace(0.0, traj.duration, int(min(PLOT_SAMPLES, max(2, math.ceil(dur * max(50.0, 2000.0 / dur))))) + 1)
+        p, v, a, j = (traj.evaluate(t, k) for k in range(4))
+        speed = np.linalg.norm(v, axis=1)
+        acc = np.linalg.norm(a + lim.drag * (v - plan.wind), axis=1)
+        jerk = np.linalg.norm(j, axis=1)
+
+        ax3.plot(p[:, 0], p[:, 1], p[:, 2], "k-", lw=1.5, label="planned" if label is None else label)
+        if offline is not None:
+            po = offline.evaluate(offline.sample(min(50.0, PLOT_SAMPLES / max(offline.duration, 1e-3))))
+            ax3.plot(po[:, 0], po[:, 1], po[:, 2], "-", color="0.6", lw=0.8, label="offline plan")
         if flown is not None:
-            step = max(1, len(flown["t"]) // PLOT_SAMPLES)
-            ax.plot(flown["t"][::step], np.degrees(flown[f"cam_{axis}"][::step]), "--", label=f"camera {axis}")
-        _knot_lines(ax, knots)
-        ax.set_ylabel(f"{axis} [deg]")
-        ax.set_xlabel("t [s]")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    return save_figure(fig, path)
+            fp = flown["position"]
+            step = max(1, len(fp) // PLOT_SAMPLES)
+            ax3.plot(fp[::step, 0], fp[::step, 1], fp[::step, 2], "m--", lw=1.0, label="flown")
+        ax3.scatter(*result.validation_positions.T, color="k", marker="x", s=15 if detail else 4, label="validation")
+        _set_equal_3d(ax3, np.vstack([p, plan.positions]))
+        ax3.set_title(f"{plan.name}" + ("" if label is None else f", {label}") + f": {traj.duration:.1f} s, {plan.n_legs} legs"
+                      + ("" if offline is None else f" (offline plan {offline.duration:.1f} s)")
+                      + ("" if detail else f" (names, balls, corridors drawn up to {DETAIL_MAX_LEGS} legs)"),
+                      fontsize=9 if label else None)
+        ax3.legend(loc="upper left", fontsize=7)
+
+        knots = traj.knots
+        axk.plot(t, speed, label="|v| [m/s]")
+        if offline is not None:
+            to = np.linspace(0.0, offline.duration, t.size)
+            axk.plot(to, np.linalg.norm(offline.evaluate(to, 1), axis=1), "-", color="0.6", lw=0.8,
+                     label="offline plan |v| [m/s]")
+        seg = traj.segment_index(t)
+        vlim = np.array([leg.speed_limit for leg in result.legs])[seg]
+        axk.plot(t, vlim, "C0:", lw=1, label="clamped speed v~_i")
+        axk.plot(t, acc, label="|a + λ(v - v_w)| [m/s²]")
+        axk.axhline(lim.acc_max, color="C1", ls=":", lw=1)
+        axk.plot(t, jerk, label="|j| [m/s³]")
+        axk.axhline(lim.jerk_max, color="C2", ls=":", lw=1)
+        _knot_lines(axk, knots)
+        axk.legend(fontsize=7, loc="upper right")
+
+        for axis, ax in self.axes_angle.items():
+            ax.plot(t, np.degrees(getattr(camera, axis)(t)),
+                    label=f"{axis} ref" + ("" if label is None else " (published online)"))
+            if flown is not None:
+                step = max(1, len(flown["t"]) // PLOT_SAMPLES)
+                ax.plot(flown["t"][::step], np.degrees(flown[f"cam_{axis}"][::step]), "--", label=f"camera {axis}")
+            _knot_lines(ax, knots)
+            ax.legend(fontsize=7)
 
 
 def plot_flight(path, log: dict) -> Path:

@@ -1,22 +1,39 @@
-"""plan.png drawn by a spawned process beside the planning (longtake.plot_worker, issue 12 part
-5): the same file, byte for byte, as drawn in the command's own process, and a single core
-(or no worker) draws it in-process as before."""
+"""plan.png drawn by a worker process beside the planning (longtake.plot_worker, issue 12 part
+5): the same file, byte for byte, as drawn in the command's own process, whether the worker
+made the flight plan's figure before the plan was in or not; a single core (or no worker)
+draws it in-process as before; a worker that fails or dies fails the command with nothing
+written."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
 
+import numpy as np
+
 from longtake.errors import LongtakeError
-from longtake.pipeline import plan_to
+from longtake.pipeline import plan_scenario, plan_to
 from longtake.plot_worker import Drawing, PlotWorker
+from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plot_plan, warm_plan_figure
 from longtake.scenario import load_scenario
 
-SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIO = SCENARIOS / "example1.yaml"
+#: 55 legs: beyond DETAIL_MAX_LEGS (no names, balls, corridors), where a 3-D axes drawn before
+#: its limits are set lays the figure out wrong (the reason warm_plan_figure draws a throwaway)
+LONG = SCENARIOS / "long_plan.yaml"
 
 
-def test_the_worker_draws_the_plan_png_the_command_would(tmp_path, monkeypatch):
-    scn = load_scenario(SCENARIO)
+def _pixels(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGBA"))
+
+
+@pytest.mark.parametrize("scenario", [SCENARIO, LONG], ids=["example1", "long_plan"])
+def test_the_worker_draws_the_plan_png_the_command_would(tmp_path, monkeypatch, scenario):
+    scn = load_scenario(scenario)
     submitted = []
     real_submit = PlotWorker.submit
 
@@ -56,3 +73,64 @@ def test_an_error_while_drawing_is_raised_and_leaves_nothing(tmp_path, monkeypat
     with pytest.raises(LongtakeError, match=r"/proc/no/such/dir/plan\.png: cannot create its folder"):
         plan_to(tmp_path / "out", scn)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+@pytest.mark.parametrize("scenario", [SCENARIO, LONG], ids=["example1", "long_plan"])
+def test_a_figure_made_before_the_plan_is_in_saves_the_pixels_of_one_made_in_one_go(tmp_path, scenario):
+    # the worker's order: a throwaway figure of the flight plan drawn, the figure to keep made
+    # from the flight plan alone, and only then the trajectory added (PlanFigure.finish)
+    planned = plan_scenario(load_scenario(scenario))
+    plan = planned.result.plan
+    assert (plan.n_legs > DETAIL_MAX_LEGS) == (scenario == LONG)
+    plot_plan(tmp_path / "one_go.png", planned.result, planned.camera)
+    warm_plan_figure(plan)
+    early = PlanFigure(plan)
+    warm_plan_figure(plan)  # another figure drawn meanwhile changes nothing of this one
+    early.finish(tmp_path / "early.png", planned.result, planned.camera)
+    a, b = _pixels(tmp_path / "one_go.png"), _pixels(tmp_path / "early.png")
+    assert a.shape == b.shape == (990, 1540, 4)
+    assert np.array_equal(a, b), f"{np.count_nonzero(np.any(a != b, axis=-1))} pixels differ"
+    assert len(np.unique(a.reshape(-1, 4), axis=0)) > 50  # a figure, not a blank page
+
+
+def test_a_worker_started_on_another_flight_plan_draws_the_planned_one(tmp_path):
+    # the figure made early is of the flight plan given to start(); a result of another plan
+    # (none of plan_to's, but submit allows it) gets a figure of its own plan
+    other = plan_scenario(load_scenario(SCENARIO))
+    with PlotWorker().start(load_scenario(LONG).plan) as worker:
+        drawing = worker.submit(tmp_path / "w.png", other.result, other.camera)
+        assert drawing is not None
+        drawing.result()
+    plot_plan(tmp_path / "here.png", other.result, other.camera)
+    assert (tmp_path / "w.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+
+
+def test_a_worker_that_dies_fails_the_command_in_one_line_with_nothing_written(tmp_path, monkeypatch):
+    # the worker is killed (as by the OOM killer) once plan.png is asked of it: the command
+    # fails with one OutputError naming the folder, and no output set nor temporary is left
+    import subprocess
+    import sys
+
+    real_submit = PlotWorker.submit
+
+    def submit_then_die(self, *args):
+        drawing = real_submit(self, *args)
+        self._proc.kill()
+        return drawing
+
+    monkeypatch.setattr(PlotWorker, "submit", submit_then_die)
+    scn = load_scenario(SCENARIO)
+    with pytest.raises(LongtakeError, match=r"cannot write the outputs: the process drawing plan\.png ended without it") as e:
+        plan_to(tmp_path / "out", scn)
+    assert "\n" not in str(e.value)
+    assert not (tmp_path / "out").exists() and list(tmp_path.iterdir()) == []
+    # and through the command: one line on stderr, exit 2 (an OutputError), nothing written
+    code = ("import sys; from longtake.plot_worker import PlotWorker as W; s = W.submit\n"
+            "def die(self, *a):\n d = s(self, *a); self._proc.kill(); return d\n"
+            "W.submit = die\nfrom longtake.cli import main; sys.exit(main(sys.argv[1:]))")
+    r = subprocess.run([sys.executable, "-c", code, "plan", str(SCENARIO), "--out", str(tmp_path / "cli")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "the process drawing plan.png ended without it" in lines[0], r.stderr
+    assert list(tmp_path.iterdir()) == []
