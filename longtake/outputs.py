@@ -16,6 +16,7 @@ import csv
 import json
 import math
 import os
+import re
 import secrets
 import shutil
 import tempfile
@@ -184,22 +185,120 @@ def write_metrics_json(path, metrics: dict) -> Path:
 #: rows formatted and written at a time by the CSV writers (bounds their memory)
 CSV_CHUNK_ROWS = 20_000
 
+_PAD = 0  # a byte no field holds: what the fixed-width layout of _fixed_point_rows leaves out
 
-def _format_rows(cols: list[np.ndarray], fmt: str) -> str:
-    """Rows of equal-length columns as CSV text (integer columns written as integers)."""
-    fmts = ["%d" if np.issubdtype(c.dtype, np.integer) else fmt for c in cols]
-    if not cols:
-        return ""
+
+def _printf_rows(cols: list[np.ndarray], fmts: list[str]) -> str:
     table = np.column_stack([c.astype(np.int64) if f == "%d" else c.astype(float) for c, f in zip(cols, fmts)])
     # one %-formatting of the whole chunk: the text of np.savetxt (the same row format applied
-    # to the same floats) in 0.7-0.8 of its time on samples.csv's 16 columns (the float formatting
-    # itself, about 0.2 us a value, is what is left)
+    # to the same floats) in 0.7-0.8 of its time on samples.csv's 16 columns
     return ((",".join(fmts) + "\n") * table.shape[0]) % tuple(table.ravel().tolist())
 
 
-def write_csv_chunks(path, header: list[str], chunks: Iterable[list[np.ndarray]], fmt: str = "%.6f") -> Path:
+def _scaled_integers(x: np.ndarray, decimals: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(|n|, negative)`` with ``n`` the integer that ``"%.{decimals}f" % x`` writes without its
+    point, for every value; None where a value is not finite or too large to hold exactly.
+
+    ``x * 10**decimals`` rounded to the nearest integer is that integer unless the product lies
+    within its own rounding error of a half (the decimal value of ``x`` may then round either
+    way): those few values (about 1 in 4000 at 1e3) are formatted by Python itself."""
+    r = x * float(10 ** decimals)
+    if not np.all(np.abs(r) < 2.0 ** 52):  # also false for nan and inf
+        return None
+    n = np.rint(r)
+    near_half = np.abs(r - n) >= 0.5 - 2.0 * np.spacing(np.abs(r))
+    a = np.abs(n).astype(np.int64)
+    for i in np.flatnonzero(near_half):
+        a[i] = int(("%.*f" % (decimals, x[i])).lstrip("-").replace(".", ""))
+    return a, np.signbit(x)
+
+
+def _field_bytes(a: np.ndarray, neg: np.ndarray, decimals: int, sep: int) -> np.ndarray:
+    """(rows, width) bytes of the fields ``[-]digits[.decimals]`` then ``sep``, right-aligned in
+    a width that holds the longest, padded with _PAD on the left."""
+    q, f = np.divmod(a, 10 ** decimals) if decimals else (a, None)
+    k = np.ones(a.shape, dtype=np.int64)  # digits before the point
+    top = 10
+    while np.any(q >= top):
+        k += q >= top
+        top *= 10
+    kmax = int(k.max()) if k.size else 1
+    frac = decimals + 1 if decimals else 0  # the point and the decimals
+    width = 1 + kmax + frac + 1
+    out = np.zeros((a.size, width), dtype=np.uint8)
+    out[:, -1] = sep
+    if decimals:
+        out[:, width - 1 - frac] = ord(".")
+        g = f
+        for j in range(decimals):  # last decimal first
+            g, digit = np.divmod(g, 10)
+            out[:, width - 2 - j] = digit + 48
+    g = q
+    for i in range(kmax + 1):  # units first; one more place for a sign
+        col = width - 2 - frac - i
+        g, digit = np.divmod(g, 10)
+        out[:, col] = np.where(i < k, digit + 48, np.where((i == k) & neg, ord("-"), _PAD))
+    return out
+
+
+def _fixed_point_rows(cols: list[np.ndarray], decimals: list[int], read_back: dict[int, list] | None = None
+                      ) -> str | None:
+    """The text of :func:`_printf_rows` for formats ``%.Nf`` and ``%d`` (``decimals``: N, 0 for
+    ``%d``), built from integer digits in numpy: the same bytes in about a quarter of the time
+    (samples.csv of a 200-leg plan: 63 000 rows, 0.21 s of %-formatting). None where a value
+    cannot go this way (not finite, too large): the caller formats it as before.
+
+    read_back: {column index: list} to which each column is appended as a CSV reader parses the
+    text back (the nearest doubles of the decimals written: ``n / 10**N`` divided exactly once,
+    which IEEE division rounds as strtod does)."""
+    fields, backs = [], {}
+    for i, (c, d) in enumerate(zip(cols, decimals)):
+        if d == 0:
+            v = c.astype(np.int64)
+            a, neg = np.abs(v), v < 0
+        else:
+            got = _scaled_integers(c.astype(float), d)
+            if got is None:
+                return None
+            a, neg = got
+        fields.append(_field_bytes(a, neg, d, ord("\n") if i == len(cols) - 1 else ord(",")))
+        if read_back is not None and i in read_back:
+            back = a / float(10 ** d) if d else a.astype(float)
+            backs[i] = np.where(neg, -back, back)
+    table = np.concatenate(fields, axis=1)
+    for i, back in backs.items():
+        read_back[i].append(back)
+    return table[table != _PAD].tobytes().decode("ascii")
+
+
+def _format_rows(cols: list[np.ndarray], fmt: str, read_back: dict[int, list] | None = None) -> str:
+    """Rows of equal-length columns as CSV text (integer columns written as integers), the text
+    of ``np.savetxt`` with these formats. ``read_back``: as :func:`_fixed_point_rows` (used only
+    with a ``%.Nf`` ``fmt``)."""
+    fmts = ["%d" if np.issubdtype(c.dtype, np.integer) else fmt for c in cols]
+    if not cols:
+        return ""
+    m = re.fullmatch(r"%\.(\d)f", fmt)
+    if m is not None:
+        d = int(m.group(1))
+        text = _fixed_point_rows(cols, [0 if f == "%d" else d for f in fmts], read_back)
+        if text is not None:
+            return text
+    if read_back is not None:
+        read_back[-1] = None  # not known without parsing the text: the reader reads the file
+    return _printf_rows(cols, fmts)
+
+
+def write_csv_chunks(path, header: list[str], chunks: Iterable[list[np.ndarray]], fmt: str = "%.6f", *,
+                     read_back: dict[str, np.ndarray | None] | None = None) -> Path:
     """Write the CSV ``header`` then the rows of each chunk (a list of equal-length columns),
-    streaming: only one chunk is held at a time. The file appears complete or not at all."""
+    streaming: only one chunk is held at a time. The file appears complete or not at all.
+
+    read_back: a dict naming columns of ``header``; each is set to the column as a reader of the
+    file parses it (``read_csv_columns`` of longtake.run_report, to the bit), without reading it
+    (for a page built from the file beside it); or to None where a value of the file is not
+    finite or too large (the text formatted by Python alone, then: read the file)."""
+    wanted = None if read_back is None else {header.index(name): [] for name in read_back}
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         fh.write(",".join(header) + "\n")
         for cols in chunks:
@@ -210,7 +309,12 @@ def write_csv_chunks(path, header: list[str], chunks: Iterable[list[np.ndarray]]
             if any(len(c) != n for c in cols):
                 raise ValueError("all CSV columns must have the same length")
             if n:
-                fh.write(_format_rows(cols, fmt))
+                fh.write(_format_rows(cols, fmt, wanted))
+    if wanted is not None:
+        known = -1 not in wanted
+        for i, parts in wanted.items():
+            if i >= 0:
+                read_back[header[i]] = (np.concatenate(parts) if parts else np.zeros(0)) if known else None
     return Path(path)
 
 
@@ -261,11 +365,12 @@ def plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0)
     return _samples_at(trajectory, camera, trajectory.sample(rate_hz))
 
 
-def write_samples_csv(path, samples) -> Path:
+def write_samples_csv(path, samples, *, read_back: dict[str, np.ndarray | None] | None = None) -> Path:
     """samples.csv from a dict of columns (``plan_samples``) or an iterable of such dicts
-    (``iter_plan_samples``, streamed)."""
+    (``iter_plan_samples``, streamed); ``read_back``: as :func:`write_csv_chunks`."""
     chunks = [samples] if isinstance(samples, dict) else samples
-    return write_csv_chunks(path, SAMPLES_HEADER, ([c[k] for k in SAMPLES_HEADER] for c in chunks))
+    return write_csv_chunks(path, SAMPLES_HEADER, ([c[k] for k in SAMPLES_HEADER] for c in chunks),
+                            read_back=read_back)
 
 
 # --------------------------------------------------------------------------- output sets

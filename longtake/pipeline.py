@@ -22,6 +22,7 @@ from longtake.planning.camera_rate import max_rates
 from longtake.planning.camera_reference import CameraReference, camera_reference
 from longtake.scenario import Scenario
 
+
 __all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs", "plan_to", "check_scenario_budget"]
 
 
@@ -178,7 +179,13 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     drawing = plot_worker.submit(out_dir / "plan.png", planned.result, planned.camera) \
         if plot and plot_worker is not None else None
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
-    write_samples_csv(out_dir / "samples.csv", iter_plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ))
+    samples = None  # the columns report.html draws, as it would read them back from samples.csv
+    if report:
+        from longtake.run_report import SAMPLES_COLUMNS
+
+        samples = dict.fromkeys(SAMPLES_COLUMNS)
+    write_samples_csv(out_dir / "samples.csv", iter_plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ),
+                      read_back=samples)
     record_scenario(out_dir / SCENARIO_FILE, planned.scenario)  # scenario.yaml, for `longtake export`
     scn = planned.scenario
     # description and expect bounds travel with the numbers: report.html is rebuilt from the folder alone
@@ -194,7 +201,8 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
 
         # written while the worker finishes plan.png (lock200: the figure was the last 0.1-0.2 s
         # of `longtake plan`); the output set appears once both are in, or not at all
-        write_run_report(out_dir, coming=("plan.png",) if drawing is not None else ())
+        write_run_report(out_dir, coming=("plan.png",) if drawing is not None else (),
+                         samples=samples if all(v is not None for v in samples.values()) else None)
     if drawing is not None:
         drawing.result()
     return metrics

@@ -367,12 +367,16 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
     return charts
 
 
-def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -> str:
+def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = (),
+                     samples: dict[str, np.ndarray] | None = None) -> str:
     """The HTML text of ``out_dir``'s report (a ``longtake run`` or ``longtake plan`` folder).
 
     coming: files of the folder still being written beside the report, linked as if they were
     there (``longtake plan``'s plan.png, drawn by its worker: the output set appears only once
     it is in, or not at all).
+    samples: the columns ``SAMPLES_COLUMNS`` of the folder's samples.csv as
+    :func:`read_csv_columns` reads them, from its writer (``read_back`` of
+    ``longtake.outputs.write_samples_csv``: 63 000 rows are 0.05 s to parse), else read here.
 
     Raises:
         LongtakeError: ``out_dir`` has no readable metrics.json.
@@ -393,7 +397,8 @@ def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -
     plan, fl = metrics["plan"], metrics.get("flight")
     flight = read_csv_columns(out_dir / "flight.csv", FLIGHT_COLUMNS) \
         if (fl and (out_dir / "flight.csv").exists()) else None
-    samples = read_csv_columns(out_dir / "samples.csv", SAMPLES_COLUMNS) if (out_dir / "samples.csv").exists() else None
+    if samples is None:
+        samples = read_csv_columns(out_dir / "samples.csv", SAMPLES_COLUMNS) if (out_dir / "samples.csv").exists() else None
     has_video = bool(fl and fl.get("video")) and (out_dir / VIDEO_NAME).exists()
     # the rate jolts are measured at: the video's ("fps" of the flight metrics), else 30 Hz
     fps = float((fl or {}).get("fps") or (video_fps(out_dir / VIDEO_NAME) if has_video else None) or DEFAULT_FPS)
@@ -450,13 +455,14 @@ def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -
     return page(f"{name} · longtake report", "\n".join(parts), _SCRIPT)
 
 
-def write_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = ()) -> Path:
+def write_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = (),
+                     samples: dict[str, np.ndarray] | None = None) -> Path:
     """Write ``out_dir/report.html`` from the folder's files (atomically) and return its path
-    (``coming``: as :func:`build_run_report`)."""
+    (``coming``, ``samples``: as :func:`build_run_report`)."""
     from longtake.outputs import atomic_write_text
 
     out_dir = Path(out_dir)
-    return atomic_write_text(out_dir / REPORT_NAME, build_run_report(out_dir, coming))
+    return atomic_write_text(out_dir / REPORT_NAME, build_run_report(out_dir, coming, samples))
 
 
 _SCRIPT = r"""

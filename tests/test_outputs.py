@@ -142,6 +142,41 @@ def test_csv_rows_are_the_text_of_numpy_savetxt():
     assert _format_rows([], "%.6f") == ""
 
 
+def test_fixed_point_rows_are_the_text_of_printf_and_read_back_to_the_bit(tmp_path):
+    """The %.Nf writer builds its text from integer digits: byte for byte the text of Python's
+    %-formatting (correctly rounded, half to even on exact ties), on the values where rounding
+    x * 10**N could go wrong (dyadic ties such as 0.0078125, near-halves one ulp either side,
+    magnitudes from 1e-12 to 1e9, negative zeros); and the columns it reads back are the doubles
+    a reader of the file parses, to the bit. A value it cannot vouch for (nan, inf, 1e300) sends
+    the chunk through %-formatting, and the read-back is None (the report reads the file)."""
+    from longtake.outputs import _printf_rows
+    from longtake.run_report import read_csv_columns
+
+    rng = np.random.default_rng(7)
+    n = 20_000
+    half = (rng.integers(-10**7, 10**7, n) + 0.5) / 1e6
+    x = np.concatenate([rng.normal(size=n) * 10.0 ** rng.integers(-12, 10, n),
+                        rng.integers(-10**9, 10**9, n) / 2.0 ** rng.integers(0, 30, n),
+                        half, np.nextafter(half, np.inf), np.nextafter(half, -np.inf),
+                        [-0.0, 0.0, -1e-9, 0.0078125, -0.0078125, 0.0000005, 0.0000015, 4.5e9, -4.5e9]])
+    cols = [x, np.arange(x.size) - 7, x[::-1].copy()]
+    for d in (6, 2):
+        back = {"a": None, "b": None, "i": None}
+        path = write_csv_chunks(tmp_path / f"{d}.csv", ["a", "i", "b"], [cols], fmt=f"%.{d}f", read_back=back)
+        text = path.read_text()
+        assert text == "a,i,b\n" + _printf_rows(cols, [f"%.{d}f", "%d", f"%.{d}f"])
+        parsed = read_csv_columns(path)
+        for k in "aib":
+            assert back[k].dtype == parsed[k].dtype == np.float64
+            assert np.array_equal(back[k].view(np.int64), parsed[k].view(np.int64)), (d, k)  # -0.0 included
+        assert np.count_nonzero(np.signbit(back["a"]) & (back["a"] == 0)) >= 2
+    odd = [np.array([1.0, np.nan, -np.inf, 1e300]), np.arange(4)]
+    back = {"x": None}
+    path = write_csv_chunks(tmp_path / "odd.csv", ["x", "i"], [odd], read_back=back)
+    assert path.read_text() == "x,i\n1.000000,0\nnan,1\n-inf,2\n" + "%.6f,3\n" % 1e300
+    assert back == {"x": None}
+
+
 def test_scenario_lines_are_the_python_emitters():
     """scenario.yaml's flow lines come from libyaml's emitter where there is one: the text of
     PyYAML's own (names with quotes, nulls, booleans, exponents, negative zero)."""
