@@ -201,7 +201,7 @@ def _scaled_integers(x: np.ndarray, decimals: int) -> tuple[np.ndarray, np.ndarr
 
     ``x * 10**decimals`` rounded to the nearest integer is that integer unless the product lies
     within its own rounding error of a half (the decimal value of ``x`` may then round either
-    way): those few values (about 1 in 4000 at 1e3) are formatted by Python itself."""
+    way): those few values (one in two million at |x| = 1e3) are formatted by Python itself."""
     r = x * float(10 ** decimals)
     if not np.all(np.abs(r) < 2.0 ** 52):  # also false for nan and inf
         return None
