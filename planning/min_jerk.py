@@ -28,19 +28,19 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from longtake.qp import (BandedKKT, InfeasibleError, OsqpWorkspace, QPError, dual_active_set,
-                         polish_active_set)
+from longtake.qp import (BandedKKT, InfeasibleError, InterleavedKKT, OsqpWorkspace, QPError, dual_active_set,
+                         dual_active_set_banded, polish_active_set)
 from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
 from .ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
+from .min_jerk_joint import JointBlocks, _member
 from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData,
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
-                                infeasible_error, row_segments, trajectory_from_knots, var_index)
+                                infeasible_error, trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 from .polynomial import PiecewisePolynomial
 
@@ -61,14 +61,6 @@ DENSE_MAX_VARS = 150
 BANDED_QP = True
 
 
-def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set); on small
-    arrays a broadcast comparison, cheaper than ``np.isin``."""
-    if keys.size * active.size <= 4096:
-        return np.any(keys[:, None] == active[None, :], axis=1)
-    return np.isin(keys, active)
-
-
 class _OsqpState:
     """An OSQP workspace and its warm start (one per block solved alone)."""
 
@@ -77,7 +69,7 @@ class _OsqpState:
         self.warm: tuple[np.ndarray, np.ndarray] | None = None
 
 
-class MinJerkSolver:
+class MinJerkSolver(JointBlocks):
     """Stateful solver of QP (1) for one problem: OSQP set up once, updated and warm-started.
 
     The corridor checkpoints it adds are kept (as fractions of their segment) for later calls
@@ -342,91 +334,6 @@ class MinJerkSolver:
             return self._qp_solve_one(qp, x0, factor)
         return self._qp_solve_joint(qp, x0, factor, T)
 
-    def _qp_solve_joint(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None",
-                        T: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`_qp_solve` for a QP that separates at interior stops into several blocks.
-
-        The blocks share no variable (the stops fix every state between them), so each block
-        the equality-constrained minimum ``x0`` violates is finished alone, from its own
-        previous active set, by the dual active-set method on its dense matrices (exact and
-        finite; warm-started, it is cheaper on these small blocks than the polish, which can
-        fail and fall back to OSQP: bench/README.md); should it fail, as :meth:`_qp_solve_one` finishes a whole problem
-        (OSQP warm-started per block, the polish, the active-set method from OSQP's set). A
-        block whose durations and rows are those of its last solve keeps its last solution.
-        Everything else of the solve (assembly, the banded factor and direct solve, trajectory,
-        corridors, maxima) is one set of array operations over all blocks.
-        """
-        if isinstance(qp, DenseQP):
-            qp = qp.sparse()
-        ex = self._extraction(qp)
-        nf_b, v0 = self._block_nf, self._block_v0
-        viol = qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))
-        todo = np.unique(ex["rb"][viol])
-        x = x0.copy()
-        Pbuf = Abuf = None
-        for b in todo.tolist():
-            rows = ex["rows"][b]
-            keys_b = qp.row_keys[rows]
-            a_, e_ = v0[b], v0[b] + nf_b[b]
-            sig = (None if T is None else T[self._block_segs[b]].tobytes(), keys_b.tobytes(), self._rows_gen)
-            hit = self._block_cache.get(b)
-            if hit is not None and hit[0] == sig:
-                x[a_:e_] = hit[1]
-                continue
-            if Pbuf is None:
-                Pbuf = np.zeros(self._p_size)
-                Pbuf[self._p_flat] = qp.P_full.data
-                Abuf = np.zeros(ex["a_size"])
-                Abuf[ex["a_flat"]] = qp.G.data
-            n_b = int(nf_b[b])
-            Pb = Pbuf[self._p_off[b] : self._p_off[b] + n_b * n_b].reshape(n_b, n_b)
-            Ab = Abuf[ex["a_off"][b] : ex["a_off"][b] + rows.size * n_b].reshape(rows.size, n_b)
-            qb, ub = qp.q[a_:e_], qp.h[rows]
-            act = self._block_active.get(b)
-            W0 = _member(keys_b, act) if act is not None and act.size else np.zeros(rows.size, dtype=bool)
-            try:
-                xb, Wb, ok, _ = dual_active_set(Pb, qb, Ab, ub, W0, max_iter=20 * rows.size + 100)
-            except (QPError, np.linalg.LinAlgError):
-                ok = False
-            self.total_active_set += 1
-            if not ok:
-                Pc = sp.csc_matrix(Pb)
-                sub = QPData(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), ub, qp.free[a_:e_], qp.x_fixed,
-                             keys_b)
-                xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, _OsqpState()),
-                                             polish_first=False)
-            x[a_:e_] = xb
-            self._block_active[b] = keys_b[Wb]
-            self._block_cache[b] = (sig, xb.copy())
-        self._active_keys = np.concatenate([self._block_active.get(b, np.zeros(0, dtype=np.int64))
-                                            for b in range(self.n_blocks)])
-        return x
-
-    def _extraction(self, qp: QPData) -> dict:
-        """Where each entry of A goes in its block's dense matrix (per row structure, cached)."""
-        pat = (qp.G.indptr.tobytes(), qp.G.indices.tobytes(), qp.row_keys.tobytes())
-        if self._ex_key == pat:
-            return self._ex
-        rb = self._seg_block[row_segments(qp.row_keys)]
-        m = rb.size
-        order = np.argsort(rb, kind="stable")
-        counts = np.bincount(rb, minlength=self.n_blocks)
-        starts = np.concatenate([[0], np.cumsum(counts)])
-        rows = [order[starts[b] : starts[b + 1]] for b in range(self.n_blocks)]
-        rpos = np.zeros(m, dtype=np.int64)
-        rpos[order] = np.arange(m) - starts[rb[order]]
-        A = qp.G
-        cols = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
-        r = A.indices
-        cb = self._var_block[cols]
-        if np.any(cb != rb[r]):
-            raise MinJerkError("a row of QP (1) couples two stop-separated blocks")
-        a_off = np.concatenate([[0], np.cumsum(counts * self._block_nf)])
-        a_flat = a_off[cb] + rpos[r] * self._block_nf[cb] + (cols - self._block_v0[cb])
-        self._ex_key = pat
-        self._ex = dict(rb=rb, rows=rows, a_off=a_off, a_flat=a_flat, a_size=int(a_off[-1]))
-        return self._ex
-
     def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None") -> np.ndarray:
         ak = self._active_keys
         W0 = _member(qp.row_keys, ak) if ak.size else None
@@ -442,6 +349,17 @@ class MinJerkSolver:
         groups = qp.row_keys // 64
         dense = isinstance(qp, DenseQP)
         big = qp.free.size > self.osqp_max_vars
+        if big and not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
+            # the dual active-set method from the warm start, its KKT systems banded in knot order
+            try:
+                x, W, ok, _ = dual_active_set_banded(InterleavedKKT(qp.P_band, qp.P_full, qp.G), qp.q, qp.h,
+                                                     np.zeros(qp.h.size, dtype=bool) if W0 is None else W0,
+                                                     psolve=factor.psolve, max_iter=20 * qp.G.shape[0] + 100)
+            except InfeasibleError as err:
+                raise infeasible_error(qp, err) from err
+            self.total_active_set += 1
+            if ok:
+                return x, W
         if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
                                          max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp)

@@ -16,10 +16,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import InfeasibleError, SolverError
+from .interleaved_kkt import InterleavedKKT, KKTWorkingSet
 from .lapack import cho_factor, cho_solve, tri_lower_solve
 from .problem import QuadraticProgram, Solution
 
-__all__ = ["dual_active_set", "solve_dual_active_set"]
+__all__ = ["dual_active_set", "dual_active_set_banded", "solve_dual_active_set"]
 
 
 class _WorkingSet:
@@ -235,6 +236,109 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
             lam = np.maximum(lam[:-1], 0.0)
     W = np.zeros(m, dtype=bool)
     W[np.asarray(active, dtype=int)] = True
+    return x, W, False, steps
+
+
+def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, working: np.ndarray, *,
+                           psolve, max_iter: int = 0, tol: float = 1e-9,
+                           kmax: int = 32) -> tuple[np.ndarray, np.ndarray, bool, int]:
+    """:func:`dual_active_set` with its KKT systems solved in knot order (:mod:`.interleaved_kkt`).
+
+    The same method, the same steps and tests: the minimum on the warm-start set with its
+    negative multipliers dropped, then the most violated row added, with partial steps that drop
+    the row whose multiplier reaches zero. Each step's directions (``z = -P^-1 a_p + Z_W r``,
+    ``r = S^-1 G_W P^-1 a_p``) are one solve of the KKT system ``[[P, G_W^T], [G_W, 0]] [z; -r]
+    = [-a_p; 0]`` through the banded LU of the interleaved KKT matrix (updated by one bordered
+    column per row added or dropped), so nothing of order n w (the columns ``P^-1 G_W^T``) or w^3
+    is formed; the result is the minimum on the final working set, solved and refined again.
+
+    Args:
+        kkt: the QP's P (banded) and G (local rows).
+        q: (n,) linear cost.  h: (m,) bounds.  working: (m,) bool, the warm-start working set.
+        psolve: ``b -> P^-1 b`` (a banded Cholesky factor of P the caller keeps; for the
+            dependence test ``a_p^T z`` against ``a_p^T P^-1 a_p``, as :func:`dual_active_set`).
+        max_iter: step limit (0: ``10 m + 50``).  tol: a row holds within ``tol (1 + |h|)``.
+        kmax: changes of the working set before it is factorised anew.
+
+    Returns:
+        ``(x, working, converged, steps)``; not converged also where a KKT system was singular
+        or its residual stayed above rounding level (dependent warm-start rows): the caller then
+        falls back to :func:`dual_active_set`.
+
+    Raises:
+        InfeasibleError: no point satisfies every row.
+    """
+    n, m = kkt.n, h.size
+    G = kkt.G
+    limit = max_iter if max_iter > 0 else 10 * m + 50
+    ws = KKTWorkingSet(kkt, np.flatnonzero(np.asarray(working, dtype=bool)), kmax=kmax)
+    fail = (np.zeros(n), np.asarray(working, dtype=bool), False, 0)
+    steps = 0
+    while True:  # the minimum on the warm-start set, its negative multipliers dropped
+        steps += 1
+        if not ws.ok:
+            return fail
+        x, lam = ws.solve(-q, h[ws.active])
+        if not (np.isfinite(x).all() and np.isfinite(lam).all()):
+            return fail
+        if not ws.w or np.min(lam) >= 0.0:
+            lam = np.maximum(lam, 0.0)
+            break
+        neg = np.flatnonzero(lam < 0.0)
+        for k in neg[::-1].tolist():
+            ws.drop(k)
+        if neg.size > kmax // 2:
+            ws.refactor()
+    e = np.zeros(n)
+    while steps < limit:
+        slack = h - G @ x
+        active = ws.active
+        if active:
+            slack[np.asarray(active)] = np.inf
+        p = int(np.argmin(slack)) if m else 0
+        if m == 0 or slack[p] >= -tol * (1.0 + abs(h[p])):
+            x, lam, ok = ws.solve_refined(-q, h[ws.active])
+            W = np.zeros(m, dtype=bool)
+            W[np.asarray(ws.active, dtype=int)] = True
+            return x, W, ok, steps
+        cols, vals = kkt.row(p)
+        e[cols] = vals
+        apzp = float(e @ psolve(e))
+        e[cols] = 0.0
+        lam_p = 0.0
+        while steps < limit:
+            steps += 1
+            z, rneg = ws.solve_row(p)
+            rr = -rneg
+            zn = -float(z[cols] @ vals)
+            t2 = -float(h[p] - x[cols] @ vals) / zn if zn > 1e-10 * apzp else np.inf
+            t1, k = np.inf, -1
+            if ws.w:
+                pos = rr > 1e-12 * max(1.0, float(np.max(np.abs(rr))))
+                if np.any(pos):
+                    ratios = np.where(pos, lam / np.where(pos, rr, 1.0), np.inf)
+                    k = int(np.argmin(ratios))
+                    t1 = float(ratios[k])
+            if not np.isfinite(t1) and not np.isfinite(t2):
+                raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set",
+                                      row=p, rows=tuple(ws.active))
+            t = min(t1, t2)
+            if np.isfinite(t2):
+                x = x + t * z
+            if ws.w:
+                lam = lam - t * rr
+            lam_p += t
+            if t2 <= t1:
+                ws.add(p)
+                lam = np.append(np.maximum(lam, 0.0), lam_p)
+                break
+            ws.drop(k)
+            lam[k] = lam[-1]  # the working set deletes by moving its last row into k
+            lam = np.maximum(lam[:-1], 0.0)
+        if not ws.ok:
+            return fail
+    W = np.zeros(m, dtype=bool)
+    W[np.asarray(ws.active, dtype=int)] = True
     return x, W, False, steps
 
 

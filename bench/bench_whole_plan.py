@@ -1,0 +1,105 @@
+"""The whole-plan planning time against a baseline tree, in one process (issue 12, part 4).
+
+Run: ``.venv/bin/python bench/bench_whole_plan.py [--baseline REF] [--rounds 3] [--plans lock200,...]
+[--horizon]``.
+
+The baseline is the ``planning`` and ``qp`` packages of the git revision ``REF`` (default:
+8704769, main before this work), extracted from git and imported beside the current ones
+(:mod:`baseline_tree`). Each plan of bench/README.md 4b/4d (bench_planning's ``random_plan``:
+lock200 = 200 legs seed 0 all lock, mixed200 = seed 0 mixed, mixed100 = seed 5 mixed, lock100 =
+seed 7 all lock) is planned whole (``plan_trajectory(horizon=None)``) through the baseline and
+the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
+plan: the best wall time of each tree, the ratio new / old, the evaluations of (2), the flight
+time of each tree and the largest relative difference of the durations. ``--horizon`` adds the
+same for a receding horizon N_H = 5.
+
+BLAS threads are set to 1 before numpy loads. On a shared machine report the load average
+(printed) with the figures: absolute times are inflated, the ratios are within one process.
+"""
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+             "VECLIB_MAXIMUM_THREADS", "BLIS_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+from baseline_tree import baseline_packages  # noqa: E402
+from bench_planning import random_plan  # noqa: E402
+from bench_ratios import to_baseline  # noqa: E402
+
+from longtake.planning.planner import plan_trajectory  # noqa: E402
+
+BASELINE = "8704769"  # main before this work (session 7)
+PLANS = {"lock200": (200, 0, False), "mixed200": (200, 0, True), "mixed100": (100, 5, True),
+         "lock100": (100, 7, False)}
+
+
+def _plan(fn, fp, horizon):
+    t0 = time.perf_counter()
+    res = fn(fp, horizon=horizon, camera_min_durations=np.zeros(fp.n_legs))
+    return time.perf_counter() - t0, res
+
+
+def compare(name: str, base, horizon: int | None, rounds: int) -> dict:
+    """Best wall time of each tree over ``rounds`` alternated plans, evaluations, durations."""
+    n, seed, mixed = PLANS[name]
+    fp = random_plan(n, seed=seed, mixed=mixed)
+    trees = {"old": (base.planner.plan_trajectory, to_baseline(fp, base)), "new": (plan_trajectory, fp)}
+    wall: dict[str, list[float]] = {"old": [], "new": []}
+    out: dict[str, object] = {}
+    for r in range(rounds):
+        for which in (("old", "new") if r % 2 == 0 else ("new", "old")):
+            fn, plan_in = trees[which]
+            t, res = _plan(fn, plan_in, horizon)
+            wall[which].append(t)
+            out[which] = res
+    do = np.asarray(out["old"].trajectory.durations, dtype=float)
+    dn = np.asarray(out["new"].trajectory.durations, dtype=float)
+    rel = float(np.max(np.abs(dn - do) / do)) if do.shape == dn.shape else float("nan")
+    return dict(name=name, horizon=horizon, old=min(wall["old"]), new=min(wall["new"]),
+                ev_old=int(np.sum(out["old"].evaluations)), ev_new=int(np.sum(out["new"].evaluations)),
+                flight_old=float(do.sum()), flight_new=float(dn.sum()), rel=rel,
+                bits=bool(do.shape == dn.shape and np.array_equal(do, dn)))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--baseline", default=BASELINE, help="git revision of the baseline planning and qp packages")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--plans", default=",".join(PLANS), help="comma-separated: " + ", ".join(PLANS))
+    ap.add_argument("--horizon", action="store_true", help="also a receding horizon N_H = 5")
+    a = ap.parse_args(argv)
+    names = [p for p in a.plans.split(",") if p]
+    unknown = set(names) - set(PLANS)
+    if unknown:
+        ap.error(f"unknown plan(s) {sorted(unknown)}: expected {', '.join(PLANS)}")
+    base = baseline_packages(a.baseline, ("planning", "qp"), ("planner", "times_of_flight", "min_jerk",
+                                                               "flight_plan", "polynomial"))
+    print(f"baseline {a.baseline}; {a.rounds} rounds per plan, the trees alternated; "
+          f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
+    print(f"{'plan':>9s} {'N_H':>5s} {'old [s]':>8s} {'new [s]':>8s} {'new/old':>7s} {'evaluations':>11s} "
+          f"{'flight old [s]':>15s} {'flight new [s]':>15s} {'durations':>10s}")
+    for name in names:
+        for horizon in ((None, 5) if a.horizon else (None,)):
+            x = compare(name, base, horizon, a.rounds)
+            same = "bit for bit" if x["bits"] else f"{x['rel']:.1e}"
+            print(f"{name:>9s} {'whole' if horizon is None else horizon:>5} {x['old']:8.3f} {x['new']:8.3f} "
+                  f"{x['new'] / x['old']:7.3f} {x['ev_old']:>5d}/{x['ev_new']:<5d} {x['flight_old']:15.9f} "
+                  f"{x['flight_new']:15.9f} {same:>10s}", flush=True)
+    print(f"load average at the end {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,314 @@
+"""KKT systems of changing working sets, banded in knot order (multipliers interleaved with the variables).
+
+For ``min 1/2 x^T P x + q^T x s.t. G x <= h`` with a banded P and local rows of G (the nonzeros of
+each row within a few consecutive variables: a row of QP (1) touches one segment's knot states),
+the KKT matrix of a working set W,
+
+    K_W = [[P, G_W^T], [G_W, -delta I]],
+
+is itself banded once each multiplier is placed right after the last variable its row touches:
+its bandwidth is that of P plus the rows placed within one row's span of variables (about 20 for
+QP (1), against n = 1194 variables and w = 170 rows for 200 lock waypoints). One banded LU with
+partial pivoting (LAPACK ``gbtrf``) costs O((n + w) b^2) and a solve O((n + w) b): no dense
+n-by-w block ``P^-1 G_W^T`` is ever formed (:class:`~.kkt.BandedKKT` forms it, O(n bw w) per
+working set).
+
+A working set that changes by a few rows keeps the factor of its base set and solves through
+the bordered system ``[[K_b, V], [V^T, C]]``: a column ``[g_j; 0]`` with ``C_jj = -delta`` per row
+added, a column ``e_j`` with ``C_jj = 0`` per base row dropped (it holds that multiplier at zero
+and frees the row's equation), the columns ``K_b^-1 V`` computed once each and the k-by-k Schur
+complement ``C - V^T K_b^-1 V`` factorised densely (the block-LU update of active-set methods,
+Gill, Murray, Saunders and Wright 1984). Past ``kmax`` changes the current set is factorised anew.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from .lapack import GETRF, GETRS
+
+__all__ = ["InterleavedKKT", "KKTWorkingSet"]
+
+GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
+
+
+class _BaseFactor:
+    """The banded LU of ``K_W`` for one working set W, in the interleaved order.
+
+    pos_var: (n,) position of each variable; rowpos: (m,) position of each row of G (-1: not in
+    W); N: the order of K_W; kl: its bandwidth (lower = upper)."""
+
+    __slots__ = ("pos_var", "rowpos", "N", "kl", "lu", "piv", "ok")
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return GBTRS(self.lu, self.kl, self.kl, b, self.piv)[0]
+
+
+class InterleavedKKT:
+    """The KKT matrices of the working sets of one QP: P banded, the rows of G local.
+
+    Args:
+        band: (bw + 1, n) the upper band of P as ``scipy.linalg.solveh_banded`` reads it
+            (``band[bw - d, j] = P[j - d, j]``).
+        P: (n, n) P itself, dense or sparse (residuals of the iterative refinement).
+        G: (m, n) the inequality rows, sparse or dense.
+        delta: the regularisation of the multiplier block (0: none; 1e-10, as
+            :func:`~.kkt.kkt_on_active_set` uses, moves the multipliers of QP (1) by up to 4e-8
+            relative, since the smallest eigenvalue of ``G_W P^-1 G_W^T`` is there about 3e-4,
+            so the active-set method's steps solve the exact system and leave dependent rows,
+            a singular factor, to its caller).
+    """
+
+    def __init__(self, band: np.ndarray, P, G, *, delta: float = 0.0) -> None:
+        bw, n = band.shape[0] - 1, band.shape[1]
+        pr, pc, pv = [], [], []
+        for d in range(bw + 1):
+            j = np.arange(d, n)
+            v = band[bw - d, d:]
+            nz = v != 0.0
+            pr.append(j[nz] - d)
+            pc.append(j[nz])
+            pv.append(v[nz])
+        self.pr, self.pc, self.pv = np.concatenate(pr), np.concatenate(pc), np.concatenate(pv)
+        self.n, self.delta, self.P = n, float(delta), P
+        Gc = sp.csr_matrix(G)
+        Gc.sum_duplicates()
+        self.G = Gc
+        self.GT = Gc.T.tocsr()
+        m = Gc.shape[0]
+        self.m = m
+        lens = np.diff(Gc.indptr)
+        self.gr = np.repeat(np.arange(m), lens)
+        self.hi = np.zeros(m, dtype=np.int64)  # the last variable each row touches
+        nonempty = lens > 0
+        if nonempty.any():
+            self.hi[nonempty] = np.maximum.reduceat(Gc.indices, Gc.indptr[:-1][nonempty])
+
+    def row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """(columns, values) of row j of G."""
+        a, b = self.G.indptr[j], self.G.indptr[j + 1]
+        return self.G.indices[a:b], self.G.data[a:b]
+
+    def factor(self, W: np.ndarray) -> _BaseFactor:
+        """The banded LU of ``K_W`` for the rows ``W`` (int array)."""
+        n, m = self.n, self.m
+        W = np.asarray(W, dtype=np.int64)
+        w = W.size
+        f = _BaseFactor()
+        order = np.lexsort((W, self.hi[W]))
+        rs = W[order]
+        hs = self.hi[rs]
+        ar = np.arange(n)
+        f.pos_var = ar + np.searchsorted(hs, ar, side="left")  # the rows ending before variable i come first
+        f.rowpos = np.full(m, -1, dtype=np.int64)
+        f.rowpos[rs] = hs + 1 + np.arange(w)
+        f.N = N = n + w
+        rr, cc = f.pos_var[self.pr], f.pos_var[self.pc]
+        if w:
+            sel = f.rowpos[self.gr] >= 0
+            gr, gc, gv = f.rowpos[self.gr[sel]], f.pos_var[self.G.indices[sel]], self.G.data[sel]
+            kl = int(max(np.max(cc - rr), np.max(gr - gc) if gr.size else 0, 1))
+        else:
+            kl = int(max(np.max(cc - rr) if rr.size else 0, 1))
+        f.kl = kl
+        ab = np.zeros((3 * kl + 1, N))
+        d0 = 2 * kl
+        ab[d0 + rr - cc, cc] = self.pv
+        ab[d0 + cc - rr, rr] = self.pv
+        if w:
+            ab[d0 + gr - gc, gc] = gv
+            ab[d0 + gc - gr, gr] = gv
+            ab[d0, f.rowpos[rs]] = -self.delta
+        f.lu, f.piv, info = GBTRF(ab, kl, kl, overwrite_ab=1)
+        f.ok = info == 0
+        return f
+
+
+class KKTWorkingSet:
+    """A working set W (rows of G, in the order an active-set method keeps them) and the KKT
+    solves on it: ``[[P, G_W^T], [G_W, -delta I]] [x; lambda] = [r1; r2]``.
+
+    Rows join with :meth:`add` and leave with :meth:`drop` (the last row takes the place of the
+    one dropped, as :class:`~.dual_active_set._WorkingSet` keeps them); each change costs one
+    banded solve, and after ``kmax`` changes the set is factorised anew.
+    """
+
+    def __init__(self, kkt: InterleavedKKT, active, *, kmax: int = 32) -> None:
+        self.kkt = kkt
+        self.kmax = int(kmax)
+        self.active: list[int] = [int(j) for j in active]
+        self.refactor()
+
+    @property
+    def w(self) -> int:
+        return len(self.active)
+
+    @property
+    def ok(self) -> bool:
+        return self.base.ok
+
+    def refactor(self) -> None:
+        """Factorise the current set anew (no changes left)."""
+        self.base = b = self.kkt.factor(np.array(self.active, dtype=np.int64))
+        self.src = b.rowpos[np.array(self.active, dtype=np.int64)]  # where each row's multiplier is solved
+        self.k = 0
+        self._Y = np.zeros((b.N, self.kmax))
+        self._S = np.zeros((self.kmax, self.kmax))
+        self._crow: list[int] = []  # the row of each change
+        self._cadd: list[bool] = []  # added (True) or a base row dropped (False)
+        self._cidx: list[np.ndarray] = []  # the change's column V_i: positions and values
+        self._cval: list[np.ndarray] = []
+        self._flat = None
+        self._slu = None
+        self._urow = None
+
+    # -- the bordered system
+    def _vt(self, u: np.ndarray) -> np.ndarray:
+        """V^T u over the changes."""
+        if self._flat is None:
+            idx = np.concatenate(self._cidx)
+            val = np.concatenate(self._cval)
+            seg = np.repeat(np.arange(self.k), [a.size for a in self._cidx])
+            self._flat = (idx, val, seg)
+        idx, val, seg = self._flat
+        return np.bincount(seg, weights=u[idx] * val, minlength=self.k)
+
+    def _new_change(self, j: int, added: bool) -> None:
+        b, kkt = self.base, self.kkt
+        if added:
+            cols, vals = kkt.row(j)
+            idx, val, c = b.pos_var[cols], vals, -kkt.delta
+        else:
+            idx, val, c = np.array([b.rowpos[j]]), np.ones(1), 0.0
+        if added:
+            y = -self._row_solve(j)  # the solve of the row's last direction, when it was
+        else:
+            v = np.zeros(b.N)
+            v[idx] = val
+            y = b.solve(v)
+        k = self.k
+        s = np.empty(k + 1)
+        if k:
+            s[:k] = -self._vt(y)
+        s[k] = c - float(y[idx] @ val)
+        self._Y[:, k] = y
+        self._S[k, : k + 1] = s
+        self._S[: k + 1, k] = s
+        self._crow.append(j)
+        self._cadd.append(added)
+        self._cidx.append(idx)
+        self._cval.append(val)
+        self.k = k + 1
+        self._flat = self._slu = None
+
+    def _remove_change(self, i: int) -> None:
+        last = self.k - 1
+        N = self.base.N
+        if i != last:
+            self._Y[:, i] = self._Y[:, last]
+            self._S[i, : last + 1] = self._S[last, : last + 1]
+            self._S[: last + 1, i] = self._S[: last + 1, last]
+            self._S[i, i] = self._S[last, last]
+            for lst in (self._crow, self._cadd, self._cidx, self._cval):
+                lst[i] = lst[last]
+            self.src[self.src == N + last] = N + i
+        for lst in (self._crow, self._cadd, self._cidx, self._cval):
+            lst.pop()
+        self.k = last
+        self._flat = self._slu = None
+
+    def add(self, j: int) -> None:
+        """Row j joins W (at the end)."""
+        j = int(j)
+        b = self.base
+        if b.rowpos[j] >= 0:  # a base row dropped before: its drop is undone
+            self._remove_change(self._crow.index(j))
+            pos = b.rowpos[j]
+        else:
+            self._new_change(j, True)
+            pos = b.N + self.k - 1
+        self.active.append(j)
+        self.src = np.append(self.src, pos)
+        if self.k >= self.kmax:
+            self.refactor()
+
+    def drop(self, k: int) -> None:
+        """Row ``active[k]`` leaves W (the last row takes its place)."""
+        j = self.active[k]
+        last = self.w - 1
+        if self.src[k] >= self.base.N:  # a row added since the factorisation
+            self._remove_change(int(self.src[k]) - self.base.N)
+        else:
+            self._new_change(j, False)
+        self.src[k] = self.src[last]
+        self.active[k] = self.active[last]
+        self.active.pop()
+        self.src = self.src[:last]
+        if self.k >= self.kmax:
+            self.refactor()
+
+    def solve(self, r1: np.ndarray, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(x, multipliers in the order of ``active``) of the KKT system."""
+        b = self.base
+        N = b.N
+        full = np.zeros(N + self.k)
+        full[b.pos_var] = r1
+        if self.src.size:
+            full[self.src] = r2
+        return self._finish(b.solve(full[:N]), full[N:])
+
+    def solve_row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`solve` for ``r1 = -g_j``, ``r2 = 0``: the directions of an active-set step that
+        adds row j. Its solve with the base factor is kept while the factor is, for the next
+        direction of the same row (after a drop) and for the row's own column when it joins."""
+        b = self.base
+        u = self._row_solve(int(j))
+        return self._finish(u.copy(), np.zeros(self.k))
+
+    def _row_solve(self, j: int) -> np.ndarray:
+        """K_b^-1 [-g_j; 0], kept for the last row asked."""
+        b = self.base
+        hit = self._urow
+        if hit is None or hit[0] != j or hit[1] is not b:
+            cols, vals = self.kkt.row(j)
+            v = np.zeros(b.N)
+            v[b.pos_var[cols]] = -vals
+            self._urow = hit = (j, b, b.solve(v))
+        return hit[2]
+
+    def _finish(self, u: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The bordered system's solution from ``u = K_b^-1 rhs_b`` and the changes' rhs ``c``."""
+        b, k = self.base, self.k
+        if k:
+            if self._slu is None:
+                self._slu = GETRF(self._S[:k, :k])[:2]
+            mu = GETRS(self._slu[0], self._slu[1], c - self._vt(u))[0]
+            u = u - self._Y[:, :k] @ mu
+            full = np.concatenate([u, mu])
+        else:
+            full = u
+        return full[b.pos_var], full[self.src]
+
+    def solve_refined(self, r1: np.ndarray, r2: np.ndarray, *, refine: int = 3,
+                      rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, bool]:
+        """:meth:`solve` refined against the unregularised system (up to ``refine`` steps, until the
+        residual is at rounding level, as :meth:`~.kkt.BandedKKT.solve` does): ``(x, multipliers,
+        ok)``, ok when the residual left is below ``rtol (1 + max |r|)`` (not: a singular or
+        near-singular factor, e.g. dependent rows)."""
+        x, lam = self.solve(r1, r2)
+        kkt = self.kkt
+        idx = np.array(self.active, dtype=np.int64)
+        scale = 1.0 + max(float(np.abs(r1).max()) if r1.size else 0.0, float(np.abs(r2).max()) if r2.size else 0.0)
+        lam_full = np.zeros(kkt.m)
+        err = np.inf
+        for it in range(refine + 1):
+            lam_full[idx] = lam
+            e1 = r1 - kkt.P @ x - kkt.GT @ lam_full
+            e2 = r2 - (kkt.G @ x)[idx]
+            err = max(float(np.abs(e1).max()) if e1.size else 0.0, float(np.abs(e2).max()) if e2.size else 0.0)
+            if err <= 1e-13 * scale or it == refine or not np.isfinite(err):
+                break
+            dx, dl = self.solve(e1, e2)
+            x, lam = x + dx, lam + dl
+        return x, lam, bool(err <= rtol * scale)
