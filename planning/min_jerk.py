@@ -530,7 +530,7 @@ class MinJerkSolver:
 
     def _durations(self, durations) -> np.ndarray:
         T = np.asarray(durations, dtype=float).reshape(-1)
-        if T.size != self.problem.n_segments or not ((T > 0).all() and np.isfinite(T).all()):
+        if T.size != self.problem.n_segments or not (T.min() > 0.0 and T.max() < np.inf):  # no nan either
             raise MinJerkError(f"need {self.problem.n_segments} finite durations > 0, got {T}")
         return T
 

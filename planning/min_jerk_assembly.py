@@ -25,6 +25,7 @@ each inequality row with a stable key (its ball face, knot-speed cut or corridor
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -116,6 +117,8 @@ SPEED_CUT_MARGIN = 1e-2  # knot-speed cuts sit this fraction inside the bound: t
 SPEED_CUT_TRIGGER = 5e-3  # a knot faster than (1 - this) of its bound gets a cut along its velocity
 
 
+_AXES = np.arange(3)
+_AXES.setflags(write=False)
 # var_index(j // 3, j % 3, a) of a segment's local Hermite variable j (p0, v0, a0, p1, v1, a1) and axis a: (6, 3)
 _CP_LOCAL = 9 * (np.arange(6)[:, None] // 3) + 3 * (np.arange(6)[:, None] % 3) + np.arange(3)[None, :]
 
@@ -146,10 +149,55 @@ def _speed_rows(pr: MinJerkProblem, cuts: dict[int, np.ndarray], r0: int):
     kr = np.repeat(np.array(ks, dtype=np.int64), Fk)  # the knot of each cut
     loc = np.arange(kr.size) - np.repeat(np.cumsum(Fk) - Fk, Fk)  # its index at the knot
     srows = np.repeat(r0 + np.arange(kr.size), 3)
-    scols = var_index(np.repeat(kr, 3), 1, np.tile(np.arange(3), kr.size))
+    scols = ((9 * kr + 3)[:, None] + _AXES).reshape(-1)  # var_index(knot, 1, axis), axis-minor
     svals = np.concatenate([cuts[k] for k in ks]).reshape(-1)
     sub = (1.0 - SPEED_CUT_MARGIN) * pr.knot_speed_max[kr]
     return srows, scols, svals, sub, SPEED_KEY + kr * 64 + loc
+
+
+#: problems of at most this many segments share their Hessian pattern (:func:`_hessian_pattern`:
+#: the receding windows of a plan, a few knot-kind sequences; longer problems build their own)
+PATTERN_CACHE_MAX_SEGMENTS = 12
+
+
+@functools.lru_cache(maxsize=256)
+def _hessian_pattern(S: int, fixed_bytes: bytes) -> dict:
+    """The index arrays of :meth:`Layout._hessian_pattern` for S segments and the fixed knot
+    variables (``Layout.fixed``'s bytes): COO pattern of the jerk Hessian, the reduced CSC
+    pattern of P, its upper triangle and band, each entry's place in the (S, 6, 6) per-segment
+    Hessians (read only: shared by every layout of the same fixed variables)."""
+    fixed = np.frombuffer(fixed_bytes, dtype=bool)
+    free = np.flatnonzero(~fixed)
+    red = -np.ones(fixed.size, dtype=int)
+    red[free] = np.arange(free.size)
+    out = {}
+    s, a, j, l = np.meshgrid(np.arange(S), np.arange(3), np.arange(6), np.arange(6), indexing="ij")
+    out["h_rows"] = h_rows = var_index(s + j // 3, j % 3, a).reshape(-1)
+    out["h_cols"] = h_cols = var_index(s + l // 3, l % 3, a).reshape(-1)
+    rr, cc = red[h_rows], red[h_cols]
+    out["ff"] = ff = (rr >= 0) & (cc >= 0)
+    out["fc"] = fc = (rr >= 0) & (cc < 0)
+    out["cc_mask"] = cm = (rr < 0) & (cc < 0)
+    out["ff_r"], out["ff_c"] = rr[ff], cc[ff]
+    out["fc_r"], out["fc_c"] = rr[fc], h_cols[fc]
+    nf = free.size
+    out["nf"] = nf
+    uniq, out["p_inv"], out["p_indices"], out["p_indptr"] = csc_pattern(out["ff_r"], out["ff_c"], (nf, nf))
+    pr_, pc_ = uniq % max(nf, 1), uniq // max(nf, 1)
+    out["p_nnz"] = uniq.size
+    up = pr_ <= pc_
+    out["p_up"] = np.flatnonzero(up)
+    _, _, out["pu_indices"], out["pu_indptr"] = csc_pattern(pr_[up], pc_[up], (nf, nf))
+    out["bw"] = bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
+    out["band_idx"] = (bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
+    out["p_dense_idx"] = pr_ * nf + pc_  # flat index in the dense (nf, nf)
+    # each entry's place in the (S, 6, 6) per-segment Hessians (the same for the 3 axes)
+    hflat = (s * 36 + j * 6 + l).reshape(-1)
+    out["ff_h"], out["fc_h"], out["cc_h"] = hflat[ff], hflat[fc], hflat[cm]
+    for v in out.values():
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
+    return out
 
 
 class Layout:
@@ -197,32 +245,13 @@ class Layout:
 
     def _hessian_pattern(self, pr: MinJerkProblem) -> None:
         """COO pattern of the jerk Hessian (segment, axis, local row and column); the reduced
-        CSC pattern of P, its upper triangle and its band."""
-        S = pr.n_segments
-        s, a, j, l = np.meshgrid(np.arange(S), np.arange(3), np.arange(6), np.arange(6), indexing="ij")
-        self.h_rows = var_index(s + j // 3, j % 3, a).reshape(-1)
-        self.h_cols = var_index(s + l // 3, l % 3, a).reshape(-1)
-        rr, cc = self.red[self.h_rows], self.red[self.h_cols]
-        self.ff = (rr >= 0) & (cc >= 0)
-        self.fc = (rr >= 0) & (cc < 0)
-        self.cc_mask = (rr < 0) & (cc < 0)
-        self.ff_r, self.ff_c = rr[self.ff], cc[self.ff]
-        self.fc_r, self.fc_c = rr[self.fc], self.h_cols[self.fc]
-        nf = self.free.size
-        self.nf = nf
-        uniq, self.p_inv, self.p_indices, self.p_indptr = csc_pattern(self.ff_r, self.ff_c, (nf, nf))
-        pr_, pc_ = uniq % max(nf, 1), uniq // max(nf, 1)
-        self.p_nnz = uniq.size
-        up = pr_ <= pc_
-        self.p_up = np.flatnonzero(up)
-        _, _, self.pu_indices, self.pu_indptr = csc_pattern(pr_[up], pc_[up], (nf, nf))
-        self.bw = int(np.max(pc_[up] - pr_[up])) if nf else 0
-        self.band_idx = (self.bw + pr_[up] - pc_[up]) * nf + pc_[up]  # flat index in (bw + 1, nf)
-        self.p_dense_idx = pr_ * nf + pc_  # flat index in the dense (nf, nf)
+        CSC pattern of P, its upper triangle and its band (:func:`_hessian_pattern`, shared by
+        the problems of the same knot kinds), and the fixed values that enter q and the cost."""
+        key = (pr.n_segments, self.fixed.tobytes())
+        pat = (_hessian_pattern if pr.n_segments <= PATTERN_CACHE_MAX_SEGMENTS else _hessian_pattern.__wrapped__)(*key)
+        for name, value in pat.items():
+            setattr(self, name, value)
         self.fc_x = self.x_fixed[self.fc_c]
-        # each entry's place in the (S, 6, 6) per-segment Hessians (the same for the 3 axes)
-        hflat = (s * 36 + j * 6 + l).reshape(-1)
-        self.ff_h, self.fc_h, self.cc_h = hflat[self.ff], hflat[self.fc], hflat[self.cc_mask]
         self.cc_xr = self.x_fixed[self.h_rows[self.cc_mask]]
         self.cc_xc = self.x_fixed[self.h_cols[self.cc_mask]]
 
@@ -290,18 +319,23 @@ class Layout:
         cidx = np.concatenate([np.arange(cps[s_].shape[0]) for s_ in used])
         frac = allc[:, 0]
         nrm = allc[:, 1:]
-        poly = ~np.any(nrm != 0.0, axis=1)
-        F = np.where(poly, pr.corridor_faces, 1)
-        rcp = np.repeat(np.arange(ncp), F)
-        local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
-        rn = nrm[rcp].copy()
+        poly = ~(nrm != 0.0).any(axis=1)
         roff = np.einsum("ij,ij->i", nrm, pr.corridor_axes[seg, 0]) + pr.corridor_radii[seg]
-        roff = roff[rcp]
-        for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
-            normals, offsets = self._corridor_polygons(pr)
-            sel = rcp == c
-            rn[sel] = normals[seg[c]]
-            roff[sel] = offsets[seg[c]]
+        if poly.any():
+            F = np.where(poly, pr.corridor_faces, 1)
+            rcp = np.repeat(np.arange(ncp), F)
+            local = np.arange(rcp.size) - np.repeat(np.cumsum(F) - F, F)  # face index within its checkpoint
+            rn = nrm[rcp].copy()
+            roff = roff[rcp]
+            for c in np.flatnonzero(poly):  # the inscribed polygon (initial checkpoints only)
+                normals, offsets = self._corridor_polygons(pr)
+                sel = rcp == c
+                rn[sel] = normals[seg[c]]
+                roff[sel] = offsets[seg[c]]
+        else:  # cutting planes only (the checkpoints found by the exact check): one row each
+            rcp = np.arange(ncp)
+            local = np.zeros(ncp, dtype=np.int64)
+            rn = nrm
         rkeys = CORRIDOR_KEY + ((seg[rcp] * 4096 + cidx[rcp]) * 64 + local)
         R = rn.shape[0]
         rseg = seg[rcp]

@@ -118,6 +118,10 @@ def squared_norm_coeffs(q: np.ndarray) -> np.ndarray:
     return out
 
 
+_ARANGE = np.arange(16)
+_ARANGE.setflags(write=False)
+
+
 @functools.lru_cache(maxsize=None)
 def _companion_template(n: int) -> np.ndarray:
     """(n, n) the companion matrix's fixed part: ones below the diagonal (read only)."""
@@ -234,12 +238,18 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     if K != 6:
         raise ValueError(f"kinematic_maxima needs quintic segments (6 coefficients), got {K}")
     ka, kb = 2 * K - 3, K - 1  # coefficients: squared speed and acceleration 9; squared jerk and v_z 5
-    cs = np.zeros((4 * S, ka))
-    cs[: 2 * S] = _squared_norm(np.concatenate([vc, ac]))
-    cs[2 * S : 3 * S, :kb] = _squared_norm(jc)
+    # the speed, acceleration and jerk polynomials side by side (the jerk's 3 coefficients padded
+    # with zeros to 5): one squared norm for the three (its padded products are zeros, which
+    # leave every sum as it was; the jerk's columns past 5 are set to 0 as they were)
+    q = np.zeros((3 * S, 3, K - 1))
+    q[:S], q[S : 2 * S], q[2 * S :, :, :3] = vc, ac, jc
+    cs = np.empty((4 * S, ka))
+    cs[: 3 * S] = _squared_norm(q)
+    cs[2 * S : 3 * S, kb:] = 0.0
     cs[3 * S :, :kb] = vz
-    cs.reshape(4, S, ka)[:] *= (T[:, None] ** np.arange(ka))[None]
-    d = cs[:, 1:] * np.arange(1, ka)
+    cs[3 * S :, kb:] = 0.0
+    cs.reshape(4, S, ka)[:] *= (T[:, None] ** _ARANGE[:ka])[None]
+    d = cs[:, 1:] * _ARANGE[1:ka]
     scale = abs(d).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     d /= scale
@@ -261,7 +271,7 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     rv = ra.real[:S]
     ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(ra.imag[:S]) <= 1e-7 * np.maximum(1.0, abs(rv)))
     out[5] = np.where(ok, vals[:S, 2:], -np.inf).max(axis=1)
-    np.sqrt(np.maximum(out[:3], 0.0), out=out[:3])
-    np.maximum(out[3:5], 0.0, out=out[3:5])
-    np.sqrt(np.maximum(out[5], 0.0), out=out[5])
+    np.maximum(out, 0.0, out=out)  # each at least 0 (the interior speed's -inf where it has none)
+    np.sqrt(out[:3], out=out[:3])
+    np.sqrt(out[5], out=out[5])
     return out

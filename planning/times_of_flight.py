@@ -234,9 +234,10 @@ def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     corridor and the ground (columns 7, 8) have no such law (a leg from a moving start wanders
     further the longer it lasts) and ask for no factor: their violations are left to the searches
     over durations."""
-    f = np.stack([r[:, 0] / target, r[:, 1] / target, np.sqrt(r[:, 2] / target), np.cbrt(r[:, 3] / target),
-                  r[:, 4] / target, r[:, 5] / target, r[:, 6] / target], 1)
-    return np.max(f, axis=1)
+    f = r[:, :7] / target
+    np.sqrt(f[:, 2], out=f[:, 2])
+    np.cbrt(f[:, 3], out=f[:, 3])
+    return f.max(axis=1)
 
 
 def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
@@ -336,7 +337,9 @@ def optimise_times_of_flight(
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     w = None if wind is None else np.asarray(wind, dtype=float).reshape(3)
-    cache: dict = {}
+    # the maxima of legs unchanged since the last evaluation are kept: only a problem with an
+    # interior stop has such legs (a block of unchanged durations); elsewhere the QP couples them all
+    cache = {} if any(k is KnotKind.STOP for k in problem.kinds[1:-1]) else None
     search = search_with_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
                               camera_durations=camera_durations, initial=initial, tol=tol, target=target,
                               max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
@@ -470,7 +473,7 @@ def _search(
             for d, (so, rr, inner) in zip(ask, answers):
                 it += 1
                 rr = np.array(rr, dtype=float)
-                rr[0] = rr[0] / start_use
+                rr[0] /= start_use
                 rt = rr.copy()
                 if capped:
                     rt[:, 0] = inner
@@ -482,7 +485,7 @@ def _search(
         out = []
         for key in keys:
             so, rr = seen[key]
-            out.append((so, rr.copy(), np.max(rr, axis=1)))
+            out.append((so, rr.copy(), rr.max(axis=1)))
         return out
 
     def evaluate(d):
@@ -505,7 +508,7 @@ def _search(
     for _ in range(jacobi_steps):
         if stopped(rmax):
             break
-        f = np.clip(_leg_factor(r, target), 0.7, 1.5)
+        f = np.minimum(np.maximum(_leg_factor(r, target), 0.7), 1.5)  # np.clip's numbers
         if np.all(np.abs(f - 1.0) < tol / 2):
             break
         dt = clip(dt * f)
@@ -585,7 +588,7 @@ def _search(
         at_lo = dt <= lo * (1 + 1e-9)
         rt = tightness(dt)
         tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
-        f = np.clip(_leg_factor(rt, target), 0.8, 1.0)
+        f = np.minimum(np.maximum(_leg_factor(rt, target), 0.8), 1.0)  # np.clip's numbers
         step = np.where(~tight, f**alpha, 1.0)
         movable = (step < 1.0 - tol / 2) & in_focus
         if not np.any(movable):
@@ -620,7 +623,7 @@ def _search(
             alpha = np.where(moved, alpha * 0.4, alpha)
             continue
         alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
-        gain = float(np.sum(dt) - np.sum(prop)) / float(np.sum(dt))
+        gain = float(dt.sum() - prop.sum()) / float(dt.sum())
         dt, sol, r, rmax = prop, psol, pr_, prmax
         if S > LOCAL_MIN_LEGS:
             small = small + 1 if gain < LONG_STOP_GAIN else 0

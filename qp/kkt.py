@@ -276,8 +276,9 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
         viol = r > htol
         any_neg = False
         if lam.size:
-            neg = lam < -tol * max(1.0, float(abs(lam).max()))
-            any_neg = bool(neg.any())
+            # a multiplier below -tol max(1, max |lambda|): the smallest one is (two reductions)
+            lo, hi = float(lam.min()), float(lam.max())
+            any_neg = lo < -tol * max(1.0, -lo, hi)
         if not any_neg and not viol.any():
             return x, W, True
         if any_neg:
@@ -313,7 +314,7 @@ class _DenseKKT:
     def solve(self, idx: np.ndarray, delta: float = 1e-10, refine: int = 3) -> tuple[np.ndarray, np.ndarray] | None:
         n, w = self.n, idx.size
         sel = np.concatenate([self.top, n + idx])
-        K0 = self.K[sel[:, None], sel]
+        K0 = self.K.take(sel, 0).take(sel, 1)  # K[sel][:, sel] (a third of the fancy index's time)
         K = K0.copy()
         N = n + w
         if w:

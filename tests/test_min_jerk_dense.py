@@ -136,3 +136,31 @@ def test_inherit_from_takes_the_shared_legs_rows():
     qp = assemble_qp(pr, T2, nxt.checkpoints, speed_cuts=nxt.speed_cuts)
     assert np.all(qp.G @ sol.knot_states.reshape(-1)[qp.free] <= qp.h + 1e-9 * (1 + np.abs(qp.h)))
     assert sol.max_corridor_excursion_m <= 1e-6
+
+
+def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_values():
+    # the receding windows of a plan: the Hessian pattern of a 5-leg problem is built once per
+    # fixed-variable pattern (min_jerk_assembly._hessian_pattern) and shared, read only; what
+    # depends on the problem's values (q, the fixed cost) stays its own: a layout made after
+    # the cache holds its pattern assembles the same QP, bit for bit, as one made from scratch
+    from longtake.planning import min_jerk_assembly as mja
+    rng = np.random.default_rng(3)
+    probs = []
+    for _ in range(2):
+        plan = _random_plan(rng, 5, corridor_every=1, autonext=0.0)  # all lock: the same kinds
+        start = np.array([[0.2, -0.1, 5.1], rng.uniform(-1, 1, 3), rng.uniform(-0.3, 0.3, 3)])
+        probs.append(problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0)))
+    assert probs[0].kinds == probs[1].kinds and not np.array_equal(probs[0].positions, probs[1].positions)
+    T = _durations(probs[1], rng)
+    mja._hessian_pattern.cache_clear()
+    fresh = assemble_qp_dense(probs[1], T, layout=Layout(probs[1]))
+    L0, L1 = Layout(probs[0]), Layout(probs[1])
+    assert mja._hessian_pattern.cache_info().hits >= 1
+    assert L0.p_inv is L1.p_inv and not L1.p_inv.flags.writeable  # shared, read only
+    shared = assemble_qp_dense(probs[1], T, layout=L1)
+    other = assemble_qp_dense(probs[0], T, layout=L0)
+    for name in ("P_full", "q", "G", "h", "P_band", "x_fixed"):
+        np.testing.assert_array_equal(getattr(shared, name), getattr(fresh, name))
+    assert shared.fixed_cost == fresh.fixed_cost
+    assert not np.array_equal(other.q, shared.q)  # the fixed positions enter q: not shared
+    np.testing.assert_array_equal(other.P_full, shared.P_full)  # P depends on the durations alone
