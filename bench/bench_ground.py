@@ -12,7 +12,7 @@ Run: ``.venv/bin/python bench/bench_ground.py [--seeds 40] [--repeats 3]``.
    altitude 2-40 m: the ground rows never bite) planned with the ground rows and without
    (every floor nan), alternating, the ratio of the wall times.
 
-Not a timed test; the figures are recorded in bench/README.md.
+Not a timed test; the figures are recorded in bench/results/ground.md.
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ checkout's :func:`longtake.sim.clearance.hull_lowest_z`, so a checkout without t
 ``flight.min_height_m`` metric is measured the same way), the lowest z of the planned (flown
 online: published) trajectory, the tracking RMS, framing RMS and jolt score, and the online
 planner's fallbacks (windows interrupted by their budget, deadline misses, first-piece bounds
-dropped). Not a timed test; the figures are recorded in bench/README.md ("The ground").
+dropped). Not a timed test; the figures are recorded in bench/results/ground.md.
 """
 from __future__ import annotations
 

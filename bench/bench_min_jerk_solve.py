@@ -15,7 +15,7 @@ end-to-end ``plan_trajectory`` times with the old and the new default, alternati
 flight durations of both. Times are CPU times of this process (``time.process_time``): the
 machine is shared, and wall times there measure the other jobs as much as this one.
 
-Not a timed test; the figures it prints are recorded in bench/README.md.
+Not a timed test; the figures it prints are recorded in bench/results/min_jerk_solve.md.
 """
 from __future__ import annotations
 

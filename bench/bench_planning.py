@@ -15,7 +15,7 @@ Run: ``.venv/bin/python bench/bench_planning.py [--quick] [--only time,peers,fig
 3. Fig. 5 of the paper: the optimality loss T(N_H) / T(whole) - 1 against N_H, saved as
    renders/bench/fig5_optimality_loss.png.
 
-Not a timed test; the figures it prints are recorded in bench/README.md.
+Not a timed test; the figures it prints are recorded in bench/results/planning.md and horizon.md.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """QP backends on the QPs the project actually solves: DAQP against the hand-written ones (issue 11).
 
 Run: ``.venv/bin/python bench/bench_qp.py [--quick]`` (needs ``pip install daqp``; not a dependency
-unless it wins, see bench/README.md).
+unless it wins, see bench/results/qp.md).
 
 1. Dense blocks of the min-jerk QP (1): an N = 200 seeded random plan (bench_planning.random_plan)
    is planned whole and with a receding horizon N_H = 5, and every call the planner makes to the

@@ -1,7 +1,7 @@
 """A seeded mutator of the shipped scenarios, and the runner that feeds them to the command line.
 
 Used by ``tests/test_fuzz.py`` (a few hundred files in the default run, thousands under the slow
-marker) and by ``bench/bench_fuzz.py`` (1,000 fresh mutations, the figures of bench/README.md).
+marker) and by ``bench/bench_fuzz.py`` (1,000 fresh mutations, the figures of bench/results/fuzz_online.md).
 Each mutation is what a hostile or careless user writes: wrong types, typos, missing keys, huge,
 tiny, NaN and inf numbers, huge integers, truncated files, bad encodings, deep nesting, alias
 bombs, several documents, and extreme but valid values.

@@ -3,7 +3,7 @@ drone keeps off the ground (metrics.json ``flight.ground_contact``, ``flight.min
 
 Before QP (1) had ground rows (main 8510577) tests/fixtures/low_pass.yaml went 0.93 m below the
 ground under N_H = 5, and every one of these flights stopped on a contact of the hull with the
-ground at t = 5.4 s (bench/README.md, "The ground": low flights)."""
+ground at t = 5.4 s (bench/results/ground.md: low flights)."""
 from __future__ import annotations
 
 import importlib.util
@@ -81,7 +81,7 @@ def test_the_low_fixture_flown_online_at_k100_keeps_off_the_ground(tmp_path, mon
 def test_random_low_plans_flown_offline_and_online_keep_off_the_ground(tmp_path, monkeypatch, seed):
     """bench_ground.low_plan(8, seed) (lowest waypoint 0.4 m, lock / autonext at random), N_H = 5,
     flown offline and online at K = 100 on a tick clock (10 ms a reading): no contact, the hull
-    at least MIN_HEIGHT_M above the ground (0.20 m the least over seeds 0-9, bench/README.md)."""
+    at least MIN_HEIGHT_M above the ground (0.20 m the least over seeds 0-9, bench/results/ground.md)."""
     spec = importlib.util.spec_from_file_location("bench_low_flights", ROOT / "bench" / "bench_low_flights.py")
     bench = importlib.util.module_from_spec(spec)
     sys.modules.setdefault("bench_low_flights", bench)
