@@ -54,9 +54,17 @@ class HeadingChainHook(Hook):
         self.psi0 = float(psi0)
         self.compute_s = 0.0
         self.last = None
+        self._next_start: float | None = None
+
+    def start_next_at(self, psi: float) -> None:
+        """The next :meth:`reset` (only that one) starts the virtual model at ``psi`` [rad]
+        instead of ``psi0``: a hook that resets before this one and knows a better take-off
+        heading (the online planner's window 0) sets it, and nothing needs restoring after."""
+        self._next_start = float(psi)
 
     def reset(self, loop: FlightLoop) -> None:
-        self.chain.reset(self.psi0, 0.0, 0.0)
+        psi, self._next_start = (self.psi0 if self._next_start is None else self._next_start), None
+        self.chain.reset(psi, 0.0, 0.0)
         self.compute_s = 0.0
 
     def before_step(self, step: Step) -> None:

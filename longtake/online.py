@@ -133,7 +133,7 @@ class OnlinePlanner(Hook):
         expected 0.7). This hook resets before the heading chain's (it is first in the loop)."""
         psi0 = float(self.camera.heading(0.0))
         if self.chain_hook is not None:
-            self.chain_hook.psi0 = psi0
+            self.chain_hook.start_next_at(psi0)  # this flight only: the next reset is the offline psi0 again
         st, vehicle = getattr(loop, "state", None), getattr(loop, "vehicle", None)
         if st is not None and vehicle is not None:  # a flight loop (not a planner driven alone)
             loop.state = vehicle.reset(st.position, psi0, st.velocity)
@@ -367,7 +367,6 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
     margin = scn.sim.duration_margin_s
     max_s = options.max_duration_s if options.max_duration_s is not None else \
         20.0 * float(flight.planned.result.duration_s) + 60.0
-    psi0 = None if flight.chain_hook is None else flight.chain_hook.psi0
     flight.reset()
     failure = None
     wall0 = time.perf_counter()
@@ -375,9 +374,6 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
         record = fly_online(loop, planner, margin, max_s)
     except FlightError as err:
         failure, record = err, err.log
-    finally:
-        if psi0 is not None:  # the flight's own start heading again (the planner moved it to window 0's)
-            flight.chain_hook.psi0 = psi0
     wall = time.perf_counter() - wall0
     flight.targets = online_targets(flight, planner, len(record))
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,

@@ -274,3 +274,24 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     assert record.heading_cmd[0] == pytest.approx(psi_window0, abs=1e-6)
     assert scored.metrics["framing_max_deg"] <= scn.expect.bounds()["framing_max_deg"]
     assert flight.chain_hook.psi0 == psi_offline
+
+
+def test_a_start_heading_set_for_the_next_reset_holds_for_that_reset_only():
+    """``HeadingChainHook.start_next_at`` (what the online planner calls for its take-off heading)
+    moves the next reset's start and no later one: an offline flight after an online one starts
+    the virtual model at the plan's own psi0 again, with nothing to restore."""
+    from longtake.flight_hooks import HeadingChainHook
+
+    starts = []
+
+    class Chain:
+        def reset(self, psi, r, r_dot):
+            starts.append((psi, r, r_dot))
+
+    hook = HeadingChainHook(Chain(), lambda t: np.zeros((np.size(t), 3)), psi0=0.25)
+    hook.reset(None)
+    hook.start_next_at(-1.5)
+    hook.reset(None)
+    hook.reset(None)
+    assert starts == [(0.25, 0.0, 0.0), (-1.5, 0.0, 0.0), (0.25, 0.0, 0.0)]
+    assert hook.psi0 == 0.25
