@@ -333,3 +333,20 @@ def test_file_names_that_are_not_utf8_are_written_as_escapes(tmp_path):
     assert p.returncode == 0, p.stderr
     first = (tmp_path / "out" / "scenario.yaml").read_text(encoding="utf-8").splitlines()[0]
     assert first.endswith("/sc\\xe9.yaml")
+
+
+def test_export_refuses_a_tolerance_below_what_the_missions_hold(tmp_path, capsys, planned):
+    """--tolerance 1e-300 was accepted: radii are written to the millimetre (0.0004 m became
+    radius 0) and waypoints within 1 mm merged, so the export claimed a precision it cannot hold.
+    Under 1 cm it is one line, exit 2, no file; 1 cm itself writes a mission."""
+    from longtake.missions import GeoHome, read_mission
+    from longtake.missions.export import TOLERANCE_MIN_M
+
+    out = tmp_path / "m.csv"
+    for tol in ("1e-300", "0.0004", "0.009"):
+        _refused(capsys, ["export", planned, "--format", "litchi", "--home", "45,6,0", "--out", out, "--tolerance", tol],
+                 "--tolerance: expected at least 0.01 m", absent=[out])
+    assert main(["export", str(planned), "--format", "litchi", "--home", "45,6,0", "--out", str(out),
+                 "--tolerance", str(TOLERANCE_MIN_M)]) == 0
+    back = read_mission(out, home=GeoHome(45.0, 6.0))
+    assert len(back.waypoints) > 2

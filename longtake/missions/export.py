@@ -30,6 +30,11 @@ __all__ = ["ExportWaypoint", "export_waypoints", "export_mission", "record_scena
 #: the scenario copy a plan's output folder holds
 SCENARIO_FILE = "scenario.yaml"
 SAMPLE_DT_S = 0.02
+#: the least chord tolerance [m]: the formats write heights and acceptance radii to the millimetre
+#: (a tolerance under 0.5 mm was written as radius 0), waypoints within 1 mm of the last are
+#: merged, and the chords are checked on samples SAMPLE_DT_S apart; below a centimetre a mission
+#: would claim a precision it does not hold
+TOLERANCE_MIN_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -143,14 +148,17 @@ def export_waypoints(scenario, trajectory: PiecewisePolynomial, t_samples: np.nd
         scenario: the scenario planned (its waypoint types and camera modes per leg).
         trajectory: the planned trajectory (segment i reaches waypoint i + 1).
         t_samples, heading_deg, elevation_deg: the camera references (samples.csv).
-        tolerance: chord tolerance and acceptance radius [m], > 0; at most half the narrowest
-            corridor radius of the scenario.
+        tolerance: chord tolerance and acceptance radius [m], at least ``TOLERANCE_MIN_M``; at
+            most half the narrowest corridor radius of the scenario (lowered to that).
 
     Returns:
         The waypoints, the first the start; the last a stop.
     """
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise MissionError(f"--tolerance: expected a distance > 0 m, got {tolerance!r}")
+    if tolerance < TOLERANCE_MIN_M:
+        raise MissionError(f"--tolerance: expected at least {TOLERANCE_MIN_M:g} m (the missions hold heights and radii "
+                           f"to the millimetre), got {tolerance:g} m")
     wps = scenario.plan.waypoints
     corridors = [w.corridor for w in wps[1:] if w.corridor is not None]
     if corridors:  # the polyline and the balls about it stay inside the narrowest corridor
