@@ -34,9 +34,6 @@ from .errors import (
     LongtakeError,
 )
 from .cli_args import output_path, positive_float
-from .missions.cli import add_export_command, add_import_command
-from .report_command import add_report_command
-from .sweep.command import add_engine_arguments, add_sweep_command
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR", "EXIT_RUN_FAILED",
            "EXIT_EXPECT_FAILED", "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED"]
@@ -390,6 +387,8 @@ def add_tune_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--order", type=int, choices=(2, 3), default=2,
                    help="virtual heading model: 2 (psi, r; D != 0, the default) or 3 (psi, r, r_dot; D = 0)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    from .sweep.command import add_engine_arguments
+
     add_engine_arguments(p, workers=False)
     p.add_argument("--out", type=output_path, default=str(DEFAULT_TUNED_PATH), help=f"settings file (default {DEFAULT_TUNED_PATH})")
     p.add_argument("--figures", type=output_path, metavar="DIR", help="also write Fig. 8 and Fig. 9 as PNG into DIR")
@@ -412,7 +411,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USER_ERROR, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: every subcommand, in the order of ``--help``: the module (None: this one) and the function that
+#: registers it. A command's module is imported when its parser is built: ``longtake plan`` builds
+#: only its own (the sweep's engines import multiprocessing, 0.09 s of the command's start).
+_COMMANDS = {
+    "check": (None, "add_check_command"),
+    "plan": (None, "add_plan_command"),
+    "run": (None, "add_run_command"),
+    "tune": (None, "add_tune_command"),
+    "sweep": ("longtake.sweep.command", "add_sweep_command"),
+    "import": ("longtake.missions.cli", "add_import_command"),
+    "export": ("longtake.missions.cli", "add_export_command"),
+    "report": ("longtake.report_command", "add_report_command"),
+}
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` runs where the parser of that one alone parses it as the whole
+    parser would: its first word, behind the main parser's own options only (no ``--help``)."""
+    for a in argv:
+        if a in ("--debug", "--version"):
+            continue
+        return a if a in _COMMANDS else None
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``longtake`` parser: every subcommand, or ``command``'s alone (what :func:`main`
+    builds for a command line naming one: the others' modules are not imported)."""
     parser = _Parser(
         prog="longtake",
         description="Autonomous aerial long takes: plan, fly and film cinematographic flight plans in MuJoCo.",
@@ -431,14 +457,12 @@ def build_parser() -> argparse.ArgumentParser:
         return add(name, **kw)
 
     sub.add_parser = add_parser
-    add_check_command(sub)
-    add_plan_command(sub)
-    add_run_command(sub)
-    add_tune_command(sub)
-    add_sweep_command(sub)
-    add_import_command(sub)
-    add_export_command(sub)
-    add_report_command(sub)
+    import importlib
+
+    for name, (module, function) in _COMMANDS.items():
+        if command is None or name == command:
+            register = globals()[function] if module is None else getattr(importlib.import_module(module), function)
+            register(sub)
     return parser
 
 
@@ -489,8 +513,8 @@ def _join_signed_values(argv: Sequence[str]) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (see ``build_parser``'s epilog and ``longtake.errors``)."""
-    parser = build_parser()
     argv = _join_signed_values(sys.argv[1:] if argv is None else list(argv))
+    parser = build_parser(_command_of(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse: --help, --version, or a usage error (code 2)
@@ -529,5 +553,28 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_INTERNAL_ERROR
 
 
+def exit_process(code: int) -> None:
+    """End the process with ``code`` once its command has returned, without the interpreter's
+    teardown of every module (0.07-0.12 s of ``longtake plan`` after numpy and scipy): the exit
+    handlers (``atexit``) run and the standard streams are flushed first, as at a normal exit.
+    Where a thread other than the main one (and not a daemon) still runs, the usual exit, which
+    waits for it."""
+    import atexit
+    import os
+    import threading
+
+    run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
+    others = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon and t.is_alive()]
+    if run_exit_handlers is None or others:
+        sys.exit(code)
+    run_exit_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed, or a reader gone (| head): nothing more to say
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    exit_process(main())

@@ -192,3 +192,46 @@ def test_tune_writes_settings_and_figures(tmp_path, capsys):
     assert main(["tune", "--hp", "6", "--hu", "2", "--particles", "6", "--iterations", "2", "--workers", "1",
                  "--order", "3", "--out", str(out3), "--no-progress"]) == 0
     assert load_tuned_settings(out3).model.order == 3
+
+
+def test_a_command_line_builds_only_its_own_command_the_same_parser():
+    """`longtake plan ...` registers the plan command alone (the other commands' modules are not
+    imported); each command's own parser is the one of the full parser, help text for help
+    text, and a line that does not start with a command's name gets the full parser."""
+    from longtake.cli import _COMMANDS, _command_of, build_parser
+
+    def sub_help(parser, name):
+        action = next(a for a in parser._actions if a.dest == "command")
+        return action.choices[name].format_help()
+
+    full = build_parser()
+    for name in _COMMANDS:
+        assert sub_help(build_parser(name), name) == sub_help(full, name), name
+    assert _command_of(["--debug", "plan", "x.yaml"]) == "plan"
+    assert _command_of(["plan", "--help"]) == "plan"
+    for argv in (["--help", "plan"], ["-h"], ["bogus", "plan"], [], ["x.yaml"]):
+        assert _command_of(argv) is None, argv
+    code = ("import sys; from longtake.cli import main; rc = main(sys.argv[1:]); "
+            "print(sorted(m for m in sys.modules if m.startswith(('longtake.sweep', 'longtake.report_command', "
+            "'longtake.missions.cli', 'multiprocessing.pool')))); sys.exit(rc)")
+    r = subprocess.run([sys.executable, "-c", code, "check", "-q", str(SCN / "example1.yaml")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", (r.stdout, r.stderr)
+
+
+def test_the_command_ends_without_teardown_but_with_its_exit_handlers_and_output(tmp_path):
+    """exit_process: the exit code, what was printed (not yet flushed into a pipe), the atexit
+    handlers; a non-daemon thread still running is waited for, as by a normal exit."""
+    code = ("import atexit, sys, threading, time; from longtake.cli import exit_process\n"
+            "atexit.register(lambda: print('handler', flush=True))\n"
+            "if sys.argv[1] == 'thread':\n"
+            "    threading.Thread(target=lambda: (time.sleep(0.3), print('thread', flush=True))).start()\n"
+            "print('printed', end=' '); exit_process(3)")
+    for mode, expected in (("plain", "printed handler\n"), ("thread", "printed thread\nhandler\n")):
+        r = subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True, timeout=60)
+        assert (r.returncode, r.stdout, r.stderr) == (3, expected, ""), mode
+    # the command itself: its lines and exit code through `python -m longtake.cli`
+    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(SCN / "example1.yaml"),
+                        str(tmp_path / "missing.yaml")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout.startswith(f"{SCN / 'example1.yaml'}: ok")
+    assert r.stderr.strip().endswith("missing.yaml: file not found") and len(r.stderr.splitlines()) == 1
