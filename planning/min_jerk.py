@@ -42,6 +42,7 @@ from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPE
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
                                 infeasible_error, row_segments, trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
+from .min_jerk_warm import OsqpState as _OsqpState, RoundStart, member as _member
 from .polynomial import PiecewisePolynomial
 
 __all__ = [
@@ -59,22 +60,6 @@ DENSE_MAX_VARS = 150
 # active-set method's P^-1 g) through the banded Cholesky factor of P it already has, instead of
 # a sparse LU per KKT system and per call (the default of ``MinJerkSolver(banded_qp=None)``).
 BANDED_QP = True
-
-
-def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set); on small
-    arrays a broadcast comparison, cheaper than ``np.isin``."""
-    if keys.size * active.size <= 4096:
-        return np.any(keys[:, None] == active[None, :], axis=1)
-    return np.isin(keys, active)
-
-
-class _OsqpState:
-    """An OSQP workspace and its warm start (one per block solved alone)."""
-
-    def __init__(self) -> None:
-        self.workspace: OsqpWorkspace | None = None
-        self.warm: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class MinJerkSolver:
@@ -185,6 +170,7 @@ class MinJerkSolver:
         self._ex = None
         self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
         self._active_keys = np.zeros(0, dtype=np.int64)
+        self._round_start = RoundStart()  # the last dense polish's KKT solution (min_jerk_warm)
         self.total_active_set = 0
         self.refused_checkpoints = 0
         self.refused_ground_cuts = 0
@@ -442,10 +428,14 @@ class MinJerkSolver:
         groups = qp.row_keys // 64
         dense = isinstance(qp, DenseQP)
         big = qp.free.size > self.osqp_max_vars
+        last: dict = {}  # a dense polish's final KKT solution, kept for the next round (RoundStart)
         if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
-                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp)
+                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp,
+                                         start=self._round_start.start(qp, W0, self._rows_gen) if dense else None,
+                                         last=last if dense else None)
             self.total_polish += 1
+            self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
             if ok:
                 self.total_warm_polish += 1
                 return x, W
@@ -465,8 +455,9 @@ class MinJerkSolver:
             self.total_active_set += 1
             if okd:
                 x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, Wd, groups=groups, max_iter=self.polish_iter,
-                                             factor=factor, keys=qp.row_keys)
+                                             factor=factor, keys=qp.row_keys, last=last)
                 self.total_polish += 1
+                self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
                 return (x, W) if ok else (xd, Wd)
         if not big:
             xo, yo, status = self._osqp_solve(qp, x0, state)

@@ -229,6 +229,11 @@ def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> t
     return lo, np.maximum(lo, floor_s)
 
 
+def _unchanged(new: np.ndarray, dt: np.ndarray) -> bool:
+    """``np.allclose(new, dt, rtol=1e-9)`` for finite durations (the same test, without its wrappers)."""
+    return bool((np.abs(new - dt) <= 1e-8 + 1e-9 * np.abs(dt)).all())
+
+
 def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
     """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3); the
     corridor and the ground (columns 7, 8) have no such law (a leg from a moving start wanders
@@ -509,7 +514,7 @@ def _search(
         if stopped(rmax):
             break
         f = np.minimum(np.maximum(_leg_factor(r, target), 0.7), 1.5)  # np.clip's numbers
-        if np.all(np.abs(f - 1.0) < tol / 2):
+        if (np.abs(f - 1.0) < tol / 2).all():
             break
         dt = clip(dt * f)
         sol, r, rmax = yield from evaluate(dt)
@@ -526,7 +531,7 @@ def _search(
     before_2b = (dt, sol, r, rmax)
     hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
     for _ in range(60):
-        if np.all(rmax <= 1.0):
+        if (rmax <= 1.0).all():
             break
         # a camera turn scales as 1 / duration (a rest-to-rest path keeps its shape): a leg held
         # at its upper bound by the camera rate alone may grow up to CAMERA_HI_FACTOR guesses
@@ -535,7 +540,7 @@ def _search(
         if np.any(at_hi & (r[:, 6] > 1.0)):
             grow = max(1.1, 1.05 * float(np.max(r[at_hi, 6])))
             hi = np.where(at_hi, np.minimum(hi * grow, hi_camera), hi)
-        k = float(np.max(_leg_factor(r, target)))
+        k = float(_leg_factor(r, target).max())
         new = clip(dt * min(max(k, 1.0 + 1e-6), 4.0))
         if local:
             grown = _neighbours_grown(dt, r, rmax, LOCAL_REACH + stalls, clip, target)
@@ -545,7 +550,7 @@ def _search(
                 dt, sol, r, rmax = before_2b
                 continue
             new = grown
-        if np.allclose(new, dt, rtol=1e-9) and searches < 2:
+        if _unchanged(new, dt) and searches < 2:
             # growing no longer helps (at the upper bound, or the ratios grow with the
             # durations): search a common factor downwards for the least violation
             searches += 1
@@ -555,10 +560,10 @@ def _search(
             dt = cands[best]
             sol, r, rmax = evals[best]
             continue
-        if np.allclose(new, dt, rtol=1e-9):
+        if _unchanged(new, dt):
             break
         dt = new
-        worst_before = float(np.max(rmax))
+        worst_before = float(rmax.max())
         sol, r, rmax = yield from evaluate(dt)
         if local:
             # where the worst violation did not fall, the neighbourhood grows by a leg on each
@@ -587,11 +592,11 @@ def _search(
             break
         at_lo = dt <= lo * (1 + 1e-9)
         rt = tightness(dt)
-        tight = (np.max(rt, axis=1) >= 1.0 - tol) | at_lo
+        tight = (rt.max(axis=1) >= 1.0 - tol) | at_lo
         f = np.minimum(np.maximum(_leg_factor(rt, target), 0.8), 1.0)  # np.clip's numbers
         step = np.where(~tight, f**alpha, 1.0)
         movable = (step < 1.0 - tol / 2) & in_focus
-        if not np.any(movable):
+        if not movable.any():
             converged = bool(np.all(tight))
             break
         prop = clip(dt * np.where(movable, step, 1.0))
@@ -600,10 +605,10 @@ def _search(
             psol, pr_, prmax = yield from evaluate(prop)
             viol = prmax > 1.0
             moved = prop < dt
-            if not np.any(viol):
+            if not viol.any():
                 accepted = True
                 break
-            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j in np.flatnonzero(viol) for k in range(NC) if pr_[j, k] > 1.0}
+            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j, k in zip(*(x.tolist() for x in (pr_ > 1.0).nonzero()))}
             near = viol.copy()
             for _k in range(attempt + 1):
                 near[1:] |= near[:-1].copy()
@@ -612,7 +617,7 @@ def _search(
                 blocked_by[j] |= names
             alpha = np.where(near & moved, alpha * 0.4, alpha)
             prop = np.where(near, dt, prop)
-            if not np.any(prop < dt):
+            if not (prop < dt).any():
                 break
         if not accepted:
             if S > LOCAL_MIN_LEGS:

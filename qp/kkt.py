@@ -228,7 +228,9 @@ def _polish_factor(P, G, factor: BandedKKT | None, factor_large: bool = False):
 def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
                       *, groups: np.ndarray | None = None, max_iter: int = 8,
                       tol: float = 1e-9, factor: BandedKKT | None = None,
-                      keys: np.ndarray | None = None, factor_large: bool = False) -> tuple[np.ndarray, np.ndarray, bool]:
+                      keys: np.ndarray | None = None, factor_large: bool = False,
+                      start: tuple[np.ndarray, np.ndarray] | None = None,
+                      last: dict | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
     """Exact solution of ``min 1/2 x^T P x + q^T x s.t. G x <= h`` from a guessed working set.
 
     Solves the KKT system on the working set W (:func:`kkt_on_active_set`); the result is
@@ -248,6 +250,11 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
         keys: stable keys of the rows, with which ``factor`` keeps P^-1 g_i across polishes.
         factor_large: use ``factor`` also for a large problem (G kept sparse; only the working
             rows made dense), instead of a sparse LU of each KKT system.
+        start: ``(x, lambda)``, the KKT solution on ``working`` of this very system (the same P,
+            q and rows of W, bit for bit: a later round of QP (1) with rows added), used for
+            the first solve instead of solving it again.
+        last: a dict that receives ``x`` and ``lam``, the KKT solution on the returned working
+            set, when the polish succeeds.
 
     Returns:
         ``(x, working, ok)``; not ok: the caller falls back to an exact method
@@ -262,8 +269,8 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
     kkt = _DenseKKT(P, q, Gd, h) if dense else None
     for _ in range(max_iter):
         idx = W.nonzero()[0]
-        res = None
-        if banded is not None:
+        res, start = start, None  # the first working set's solution where the caller has it
+        if res is None and banded is not None:
             res = banded.solve(q, Gd, h, idx, keys=None if keys is None or banded is not factor else keys[idx])
         if res is None and dense:  # kkt_on_active_set's dense branch, without its dispatch
             res = kkt.solve(idx)
@@ -280,6 +287,8 @@ def polish_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray,
             lo, hi = float(lam.min()), float(lam.max())
             any_neg = lo < -tol * max(1.0, -lo, hi)
         if not any_neg and not viol.any():
+            if last is not None:
+                last.update(x=x, lam=lam)
             return x, W, True
         if any_neg:
             # drop the most negative multiplier only (dropping several at once, next to

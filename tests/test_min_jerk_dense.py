@@ -164,3 +164,40 @@ def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_value
     assert shared.fixed_cost == fresh.fixed_cost
     assert not np.array_equal(other.q, shared.q)  # the fixed positions enter q: not shared
     np.testing.assert_array_equal(other.P_full, shared.P_full)  # P depends on the durations alone
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed, monkeypatch):
+    # a later round of the same durations (checkpoints added) polishes from the working set the
+    # last round ended on: its KKT system is the same, so its first solve is the kept solution
+    # (min_jerk_warm.RoundStart). Solved with and without it, over a search-like sequence of
+    # durations, every solution is the same bit for bit, with fewer KKT factorisations
+    from longtake.planning import min_jerk_warm
+    from longtake.qp import kkt
+    rng = np.random.default_rng(100 + seed)  # the plans of test_dense_path_gives_the_sparse_solutions
+    plan = _random_plan(rng, 5)
+    start = np.array([[0.1, 0.2, 5.0], rng.normal(size=3), 0.3 * rng.normal(size=3)])
+    pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 4.0))
+    T = _durations(pr, rng)
+    seq = [T] + [T * rng.uniform(0.85, 1.15, T.size) for _ in range(9)]
+    n = [0]
+    solve0 = kkt._DenseKKT.solve
+
+    def counted(self, idx, *a, **k):
+        n[0] += 1
+        return solve0(self, idx, *a, **k)
+
+    monkeypatch.setattr(kkt._DenseKKT, "solve", counted)
+    runs = {}
+    for reuse in (True, False):
+        if not reuse:
+            monkeypatch.setattr(min_jerk_warm.RoundStart, "start", lambda self, qp, w, g: None)
+        n[0] = 0
+        solver = MinJerkSolver(pr)
+        sols = [solver.solve(Ti) for Ti in seq]
+        runs[reuse] = (sols, n[0], sum(so.solves for so in sols) - len(seq))
+    (a, na, later), (b, nb, _) = runs[True], runs[False]
+    for sa, sb in zip(a, b):
+        assert np.array_equal(sa.knot_states, sb.knot_states) and sa.n_checkpoints == sb.n_checkpoints
+        assert np.array_equal(sa.trajectory.coefficients, sb.trajectory.coefficients)
+    assert later > 0 and na < nb  # later rounds happened, and some started from the kept solution
