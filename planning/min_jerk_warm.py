@@ -1,33 +1,15 @@
-"""Warm starts of QP (1)'s solves (:class:`.min_jerk.MinJerkSolver`): what a solve keeps for the next.
+"""The start of a later round's polish of QP (1) (:class:`.min_jerk.MinJerkSolver`, the dense path).
 
-* the working set, by the rows' stable keys (:func:`member`: which rows of a new QP it holds);
-* OSQP's workspace and its last primal-dual point (:class:`OsqpState`, one per block solved alone);
-* the KKT solution of the last dense polish (:class:`RoundStart`): a later round of the same
-  durations only adds rows (checkpoints, knot-speed and ground cuts), and its polish starts from
-  the working set the last round ended on, whose KKT system is the same, bit for bit; its first
-  solve is that solution, not a second factorisation of the same matrix.
+A later round of the same durations only adds rows (corridor checkpoints, knot-speed and ground
+cuts), and its polish starts from the working set the last round ended on, whose KKT system is
+the same, bit for bit: :class:`RoundStart` keeps the last polish's KKT solution, so that the
+first solve of the next is that solution, not a second factorisation of the same matrix.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["OsqpState", "RoundStart", "member"]
-
-
-def member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set); on small
-    arrays a broadcast comparison, cheaper than ``np.isin``."""
-    if keys.size * active.size <= 4096:
-        return np.any(keys[:, None] == active[None, :], axis=1)
-    return np.isin(keys, active)
-
-
-class OsqpState:
-    """An OSQP workspace and its warm start (one per block solved alone)."""
-
-    def __init__(self) -> None:
-        self.workspace = None  # longtake.qp.OsqpWorkspace, set up on first use
-        self.warm: tuple[np.ndarray, np.ndarray] | None = None
+__all__ = ["RoundStart"]
 
 
 class RoundStart:
