@@ -218,6 +218,8 @@ class Layout:
         self.ground_levels = ground_cut_levels(pr)
         self._rows_key = None
         self._rows = None
+        self._part_keys = [None, None]  # the speed-cut and checkpoint sets of the rows' parts kept in _parts
+        self._parts: list = [None, None]
         self._p_key = None  # the durations of the last P assembled (kept for the next round)
         self._p_val = None
 
@@ -364,14 +366,23 @@ class Layout:
                    tuple((s_, np.asarray(c).tobytes()) for s_, c in enumerate(ground_cuts or ()) if len(c)))
         if key == self._rows_key:
             return self._rows
-        srows, scols, svals, sub, skeys = _speed_rows(pr, cuts, self.n_ball_rows)
-        pre_rows = np.concatenate([self.ball_rows, srows])
-        pre_cols = np.concatenate([self.ball_cols, scols])
-        pre_vals = np.concatenate([self.ball_vals, svals])
-        pre_ub = np.concatenate([self.ball_ub, sub])
-        pre_keys = np.concatenate([self.ball_keys, skeys.astype(np.int64)])
-        nb = self.n_ball_rows + sub.size
-        R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys = self._corridor_rows(pr, cps, nb)
+        # a set changes by one kind of row at a time (a checkpoint, or a knot's speed cut): the
+        # ball and speed rows, and the corridor rows (numbered from 0), are kept by their contents
+        skey = tuple((k, c.tobytes()) for k, c in sorted(cuts.items()))
+        if self._part_keys[0] != skey:
+            srows, scols, svals, sub, skeys = _speed_rows(pr, cuts, self.n_ball_rows)
+            self._parts[0] = (np.concatenate([self.ball_rows, srows]), np.concatenate([self.ball_cols, scols]),
+                              np.concatenate([self.ball_vals, svals]), np.concatenate([self.ball_ub, sub]),
+                              np.concatenate([self.ball_keys, skeys.astype(np.int64)]))
+            self._part_keys[0] = skey
+        pre_rows, pre_cols, pre_vals, pre_ub, pre_keys = self._parts[0]
+        nb = pre_ub.size
+        ckey = tuple((s_, c.tobytes()) for s_, c in enumerate(cps) if c.shape[0])
+        if self._part_keys[1] != ckey:
+            self._parts[1] = self._corridor_rows(pr, cps, 0)
+            self._part_keys[1] = ckey
+        R, seg, frac, rcp, ccols, crows, cvals_n, roff, rkeys = self._parts[1]
+        crows = crows + nb
         gseg, gfrac, grows, gcols, gkeys = _ground_rows(pr, ground_cuts, nb + R)
         rows_all = np.concatenate([pre_rows, crows.reshape(-1), grows])
         cols_all = np.concatenate([pre_cols, ccols.reshape(-1), gcols])
@@ -401,7 +412,7 @@ def hessian_values(pr: MinJerkProblem, L: Layout, T: np.ndarray) -> dict:
     band = np.zeros((L.bw + 1) * L.nf)
     band[L.band_idx] = pu
     q = np.bincount(L.fc_r, weights=2.0 * hs[L.fc_h] * L.fc_x, minlength=L.nf)
-    fixed_cost = float(np.sum(hs[L.cc_h] * L.cc_xr * L.cc_xc))
+    fixed_cost = float((hs[L.cc_h] * L.cc_xr * L.cc_xc).sum())
     L._p_key, L._p_val = tkey, dict(pdata=pdata, pu=pu, band=band.reshape(L.bw + 1, L.nf), q=q,
                                     fixed_cost=fixed_cost, M=hermite_matrices(T))
     return L._p_val

@@ -201,3 +201,36 @@ def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed
         assert np.array_equal(sa.knot_states, sb.knot_states) and sa.n_checkpoints == sb.n_checkpoints
         assert np.array_equal(sa.trajectory.coefficients, sb.trajectory.coefficients)
     assert later > 0 and na < nb  # later rounds happened, and some started from the kept solution
+
+
+def test_rows_of_a_changed_set_equal_the_rows_built_from_scratch():
+    # a layout keeps the ball and speed-cut rows and the checkpoint rows of its last set
+    # (Layout.rows: a set changes by one kind at a time); the rows of each set in a sequence
+    # (a checkpoint added, a speed cut added, a checkpoint changed in place under a new key,
+    # both changed) are those of a fresh layout, bit for bit
+    rng = np.random.default_rng(0)
+    plan = _random_plan(rng, 5, corridor_every=1)
+    start = np.array([[0.2, -0.1, 5.1], [1.0, 0.4, 0.1], [0.3, 0.0, -0.2]])
+    pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0))
+    T = _durations(pr, rng)
+    cps = [np.array([[0.3, 0.0, 0.0, 0.0]]), np.zeros((0, 4)), np.array([[0.5, 0.0, 0.6, 0.8]]), np.zeros((0, 4)),
+           np.zeros((0, 4))]
+    cuts = {2: np.array([[0.6, 0.8, 0.0]])}
+    sets = [(cps, cuts)]
+    cps2 = list(cps)
+    cps2[4] = np.array([[0.2, 1.0, 0.0, 0.0]])
+    sets.append((cps2, cuts))
+    cuts3 = {**cuts, 3: np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])}
+    sets.append((cps2, cuts3))
+    sets.append((None, cuts3))  # cps2 with a checkpoint changed in place (the solver's retry at the circle)
+    sets.append((cps, cuts))
+    L = Layout(pr)
+    for i, (c, k) in enumerate(sets):
+        if c is None:
+            cps2[2][0, 1:] = [0.8, 0.0, 0.6]  # the same array object as in the last set: only its contents moved
+            c = cps2
+        a = assemble_qp_dense(pr, T, c, speed_cuts=k, layout=L, rows_key=i)
+        b = assemble_qp_dense(pr, T, c, speed_cuts=k, layout=Layout(pr))
+        for name in ("G", "h", "row_keys"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.G.shape[0] != assemble_qp_dense(pr, T, cps2, speed_cuts=cuts3, layout=L, rows_key=99).G.shape[0]
