@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse.linalg as spla
+from longtake.qp.lazy import lazy_module
+spla = lazy_module("scipy.sparse.linalg")
 
 from longtake.qp import (BandedKKT, InfeasibleError, InterleavedKKT, OsqpWorkspace, QPError, dual_active_set,
                          dual_active_set_banded, polish_active_set)

@@ -30,7 +30,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
+from longtake.qp.lazy import lazy_module
+sp = lazy_module("scipy.sparse")
 
 from longtake.qp import QuadraticProgram
 

@@ -10,7 +10,8 @@ change.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
+from longtake.qp.lazy import lazy_module
+sp = lazy_module("scipy.sparse")
 
 from typing import TYPE_CHECKING
 

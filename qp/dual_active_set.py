@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
+from .lazy import lazy_module
+sp = lazy_module("scipy.sparse")
+spla = lazy_module("scipy.sparse.linalg")
 
 from .errors import InfeasibleError, SolverError
 from .interleaved_kkt import InterleavedKKT, KKTWorkingSet

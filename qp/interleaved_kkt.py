@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
+from .lazy import lazy_module
+sp = lazy_module("scipy.sparse")
 
 from .lapack import GETRF, GETRS
 

@@ -11,8 +11,9 @@ working set through the small Schur complement ``G_W P^-1 G_W^T``.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
+from .lazy import lazy_module
+sp = lazy_module("scipy.sparse")
+spla = lazy_module("scipy.sparse.linalg")
 
 from .errors import SolverError
 from .lapack import GETRF, GETRS, PBTRF, PBTRS

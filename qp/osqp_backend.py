@@ -11,8 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
+from .lazy import lazy_module
+osqp = lazy_module("osqp")
+sp = lazy_module("scipy.sparse")
 
 from .errors import InfeasibleError, SolverError
 from .problem import QuadraticProgram, Solution

@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
+from .lazy import lazy_module
+sp = lazy_module("scipy.sparse")
 
 from .errors import ProblemError
 
