@@ -30,13 +30,13 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
-from longtake.qp import (BandedKKT, InfeasibleError, InterleavedKKT, OsqpWorkspace, QPError, dual_active_set,
-                         dual_active_set_banded, polish_active_set)
+from longtake.qp import BandedKKT, InfeasibleError, OsqpWorkspace, QPError, dual_active_set, polish_active_set
 from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
 from .corridor import corridor_excursions
 from .ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
+from .min_jerk_banded import solve_banded
 from .min_jerk_joint import JointBlocks, _member
 from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData,
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
@@ -177,6 +177,7 @@ class MinJerkSolver(JointBlocks):
         self._ex = None
         self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
         self._active_keys = np.zeros(0, dtype=np.int64)
+        self._banded_ws = None  # (factor, rows generation, row keys, KKTWorkingSet) of the last banded solve
         self.total_active_set = 0
         self.refused_checkpoints = 0
         self.refused_ground_cuts = 0
@@ -350,11 +351,8 @@ class MinJerkSolver(JointBlocks):
         dense = isinstance(qp, DenseQP)
         big = qp.free.size > self.osqp_max_vars
         if big and not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
-            # the dual active-set method from the warm start, its KKT systems banded in knot order
             try:
-                x, W, ok, _ = dual_active_set_banded(InterleavedKKT(qp.P_band, qp.P_full, qp.G), qp.q, qp.h,
-                                                     np.zeros(qp.h.size, dtype=bool) if W0 is None else W0,
-                                                     psolve=factor.psolve, max_iter=20 * qp.G.shape[0] + 100)
+                x, W, ok, self._banded_ws = solve_banded(qp, factor, W0, self._banded_ws, self._rows_gen)
             except InfeasibleError as err:
                 raise infeasible_error(qp, err) from err
             self.total_active_set += 1

@@ -19,7 +19,6 @@ sending each window its first-piece bound and the budget (``stop``) of its searc
 """
 from __future__ import annotations
 
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -76,7 +75,11 @@ class HorizonResult:
 
 def _relabel(names: tuple[str, ...], first: int) -> tuple[str, ...]:
     """Window-local "name@j" (segment j of the window) -> "name@legK" (plan leg K = first + j + 1)."""
-    return tuple(re.sub(r"@(\d+)$", lambda m: f"@leg{first + int(m.group(1)) + 1}", n) for n in names)
+    out = []
+    for n in names:  # re.sub(r"@(\d+)$", ...) without a regular expression per name (4730 per whole lock200)
+        head, at, tail = n.rpartition("@")
+        out.append(f"{head}@leg{first + int(tail) + 1}" if at and tail.isascii() and tail.isdigit() else n)
+    return tuple(out)
 
 
 def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarray, min_durations: np.ndarray,

@@ -240,8 +240,8 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
 
 
 def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, working: np.ndarray, *,
-                           psolve, max_iter: int = 0, tol: float = 1e-9,
-                           kmax: int = 32) -> tuple[np.ndarray, np.ndarray, bool, int]:
+                           psolve, max_iter: int = 0, tol: float = 1e-9, kmax: int = 32,
+                           ws: KKTWorkingSet | None = None) -> tuple[np.ndarray, np.ndarray, bool, int]:
     """:func:`dual_active_set` with its KKT systems solved in knot order (:mod:`.interleaved_kkt`).
 
     The same method, the same steps and tests: the minimum on the warm-start set with its
@@ -259,6 +259,9 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             dependence test ``a_p^T z`` against ``a_p^T P^-1 a_p``, as :func:`dual_active_set`).
         max_iter: step limit (0: ``10 m + 50``).  tol: a row holds within ``tol (1 + |h|)``.
         kmax: changes of the working set before it is factorised anew.
+        ws: the warm start as a working set on ``kkt`` with its factor (``working`` is then not
+            read; the last solve's, :meth:`~.interleaved_kkt.KKTWorkingSet.rebind`-ed onto the
+            next round's rows): it ends as the final working set, for the next call.
 
     Returns:
         ``(x, working, converged, steps)``; not converged also where a KKT system was singular
@@ -271,7 +274,8 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
     n, m = kkt.n, h.size
     G = kkt.G
     limit = max_iter if max_iter > 0 else 10 * m + 50
-    ws = KKTWorkingSet(kkt, np.flatnonzero(np.asarray(working, dtype=bool)), kmax=kmax)
+    if ws is None:
+        ws = KKTWorkingSet(kkt, np.flatnonzero(np.asarray(working, dtype=bool)), kmax=kmax)
     fail = (np.zeros(n), np.asarray(working, dtype=bool), False, 0)
     steps = 0
     while True:  # the minimum on the warm-start set, its negative multipliers dropped

@@ -33,6 +33,19 @@ __all__ = ["InterleavedKKT", "KKTWorkingSet"]
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
 
+_BAND_ENTRIES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _band_entries(bw: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, columns) of the upper band of an n-by-n matrix of bandwidth bw (kept per shape)."""
+    hit = _BAND_ENTRIES.get((bw, n))
+    if hit is None:
+        d = np.repeat(np.arange(bw + 1), n - np.arange(bw + 1))
+        c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
+        hit = _BAND_ENTRIES[(bw, n)] = (c - d, c)
+    return hit
+
+
 class _BaseFactor:
     """The banded LU of ``K_W`` for one working set W, in the interleaved order.
 
@@ -62,20 +75,17 @@ class InterleavedKKT:
 
     def __init__(self, band: np.ndarray, P, G, *, delta: float = 0.0) -> None:
         bw, n = band.shape[0] - 1, band.shape[1]
-        pr, pc, pv = [], [], []
-        for d in range(bw + 1):
-            j = np.arange(d, n)
-            v = band[bw - d, d:]
-            nz = v != 0.0
-            pr.append(j[nz] - d)
-            pc.append(j[nz])
-            pv.append(v[nz])
-        self.pr, self.pc, self.pv = np.concatenate(pr), np.concatenate(pc), np.concatenate(pv)
+        pr, pc = _band_entries(bw, n)
+        pv = band[bw - (pc - pr), pc]
+        nz = pv != 0.0
+        self.pr, self.pc, self.pv = pr[nz], pc[nz], pv[nz]
         self.n, self.delta, self.P = n, float(delta), P
-        Gc = sp.csr_matrix(G)
-        Gc.sum_duplicates()
+        Gc = G if sp.isspmatrix_csr(G) else sp.csr_matrix(G)
+        if not Gc.has_canonical_format:
+            Gc = Gc.copy()
+            Gc.sum_duplicates()
         self.G = Gc
-        self.GT = Gc.T.tocsr()
+        self.GT = Gc.T  # a CSC view: G^T y without a copy
         m = Gc.shape[0]
         self.m = m
         lens = np.diff(Gc.indptr)
@@ -113,13 +123,15 @@ class InterleavedKKT:
             kl = int(max(np.max(cc - rr) if rr.size else 0, 1))
         f.kl = kl
         ab = np.zeros((3 * kl + 1, N))
-        d0 = 2 * kl
-        ab[d0 + rr - cc, cc] = self.pv
-        ab[d0 + cc - rr, rr] = self.pv
+        flat = ab.reshape(-1)  # K[r, c] at ab[2 kl + r - c, c]: flat (2 kl + r - c) N + c
+        d0 = 2 * kl * N
+        flat[d0 + rr * N - cc * (N - 1)] = self.pv
+        flat[d0 + cc * N - rr * (N - 1)] = self.pv
         if w:
-            ab[d0 + gr - gc, gc] = gv
-            ab[d0 + gc - gr, gr] = gv
-            ab[d0, f.rowpos[rs]] = -self.delta
+            flat[d0 + gr * N - gc * (N - 1)] = gv
+            flat[d0 + gc * N - gr * (N - 1)] = gv
+            rp = f.rowpos[rs]
+            flat[d0 + rp] = -self.delta
         f.lu, f.piv, info = GBTRF(ab, kl, kl, overwrite_ab=1)
         f.ok = info == 0
         return f
@@ -162,6 +174,27 @@ class KKTWorkingSet:
         self._flat = None
         self._slu = None
         self._urow = None
+
+    def rebind(self, kkt: InterleavedKKT, rows: np.ndarray) -> bool:
+        """Move onto ``kkt``, the same QP with its rows renumbered and rows added or removed
+        (the next round of QP (1) for the same durations): ``rows[j]`` is the new index of old
+        row j (-1: gone). The rows kept must keep their data, and P must be the same: the factor
+        is kept. False (nothing changed) where a row of the set or of its factor is gone."""
+        b = self.base
+        old_base = np.flatnonzero(b.rowpos >= 0)
+        act = np.array(self.active, dtype=np.int64)
+        crow = np.array(self._crow, dtype=np.int64)
+        if kkt.n != self.kkt.n or rows.size != b.rowpos.size or any(
+                (rows[a] < 0).any() for a in (old_base, act, crow)):
+            return False
+        rowpos = np.full(kkt.m, -1, dtype=np.int64)
+        rowpos[rows[old_base]] = b.rowpos[old_base]
+        b.rowpos = rowpos
+        self.active = rows[act].tolist()
+        self._crow = rows[crow].tolist()
+        self.kkt = kkt
+        self._urow = None
+        return True
 
     # -- the bordered system
     def _vt(self, u: np.ndarray) -> np.ndarray:

@@ -146,3 +146,37 @@ def test_dependent_warm_start_rows_are_refused_not_solved_wrongly():
     else:
         xs, Ws, oks, _ = dual_active_set(P, q, G2, h2, warm)  # the fallback solves it
         assert oks and _rel(xs, _quadprog(P, q, G, h)) < 1e-8
+
+
+def test_a_working_set_rebound_onto_renumbered_rows_solves_as_a_fresh_one():
+    # the next round of QP (1) for the same durations: rows added and the old ones renumbered
+    # (their data kept); the rebound set keeps its factor and its changes and solves the KKT
+    # system of the same rows as a set factorised anew on the new QP
+    P, band, q, G, h = _chain_qp(7)
+    m = h.size
+    rng = np.random.default_rng(7)
+    kkt = InterleavedKKT(band, P, G)
+    ws = KKTWorkingSet(kkt, rng.choice(m, 20, replace=False), kmax=16)
+    for j in rng.choice(np.setdiff1d(np.arange(m), ws.active), 4, replace=False):
+        ws.add(int(j))
+    ws.drop(0)
+    assert ws.k == 5
+    extra = rng.normal(size=(6, P.shape[0])) * (np.arange(P.shape[0]) < 2 * NV)  # local rows (segment 0)
+    perm = rng.permutation(m + 6)  # new row i is old row perm[i] (>= m: an added row)
+    Gall = np.vstack([G, extra])[perm]
+    new_of_old = np.argsort(perm)[:m]
+    kkt2 = InterleavedKKT(band, P, Gall)
+    assert ws.rebind(kkt2, new_of_old) and ws.k == 5
+    fresh = KKTWorkingSet(kkt2, ws.active)
+    r1, r2 = rng.normal(size=P.shape[0]), rng.normal(size=ws.w)
+    (x, lam), (xf, lf) = ws.solve(r1, r2), fresh.solve(r1, r2)
+    assert _rel(x, xf) < 1e-10 and _rel(lam, lf) < 1e-10
+    ws.add(int(np.flatnonzero(perm >= m)[0]))  # a row that is new in this round joins
+    fresh = KKTWorkingSet(kkt2, ws.active)
+    r2 = rng.normal(size=ws.w)
+    (x, lam), (xf, lf) = ws.solve(r1, r2), fresh.solve(r1, r2)
+    assert _rel(x, xf) < 1e-10 and _rel(lam, lf) < 1e-10
+    gone = np.arange(m + 6)
+    gone[ws.active[0]] = -1  # a row of the set removed: refused, the set left as it was
+    before = list(ws.active)
+    assert not ws.rebind(kkt2, gone) and ws.active == before
