@@ -42,6 +42,7 @@ from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPE
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
                                 infeasible_error, trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
+from .min_jerk_warm import RoundStart
 from .polynomial import PiecewisePolynomial
 
 __all__ = [
@@ -178,6 +179,7 @@ class MinJerkSolver(JointBlocks):
         self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
         self._active_keys = np.zeros(0, dtype=np.int64)
         self._banded_ws = None  # (factor, rows generation, row keys, KKTWorkingSet) of the last banded solve
+        self._round_start = RoundStart()  # the last dense polish's KKT solution (min_jerk_warm)
         self.total_active_set = 0
         self.refused_checkpoints = 0
         self.refused_ground_cuts = 0
@@ -358,10 +360,14 @@ class MinJerkSolver(JointBlocks):
             self.total_active_set += 1
             if ok:
                 return x, W
+        last: dict = {}  # a dense polish's final KKT solution, kept for the next round (RoundStart)
         if W0 is not None and polish_first:
             x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
-                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp)
+                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp,
+                                         start=self._round_start.start(qp, W0, self._rows_gen) if dense else None,
+                                         last=last if dense else None)
             self.total_polish += 1
+            self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
             if ok:
                 self.total_warm_polish += 1
                 return x, W
@@ -381,8 +387,9 @@ class MinJerkSolver(JointBlocks):
             self.total_active_set += 1
             if okd:
                 x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, Wd, groups=groups, max_iter=self.polish_iter,
-                                             factor=factor, keys=qp.row_keys)
+                                             factor=factor, keys=qp.row_keys, last=last)
                 self.total_polish += 1
+                self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
                 return (x, W) if ok else (xd, Wd)
         if not big:
             xo, yo, status = self._osqp_solve(qp, x0, state)
