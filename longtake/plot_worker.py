@@ -38,9 +38,13 @@ _BOOT = ("import sys, pickle, struct; n, = struct.unpack('!Q', sys.stdin.buffer.
          "from longtake.plot_worker import _serve; _serve()")
 
 
-def _send(fh, obj) -> None:
+def _frame(obj) -> bytes:
     data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    fh.write(_HEADER.pack(len(data)) + data)
+    return _HEADER.pack(len(data)) + data
+
+
+def _send(fh, obj) -> None:
+    fh.write(_frame(obj))
     fh.flush()
 
 
@@ -103,7 +107,7 @@ def _serve() -> None:
             continue
         _, path, result, camera, same = req
         try:
-            if not same:
+            if not same or (figure is None and failed is None):
                 if figure is not None:
                     figure.close()
                 figure, failed = PlanFigure(result.plan), None
@@ -141,6 +145,7 @@ class PlotWorker:
     def __init__(self) -> None:
         self._proc: subprocess.Popen | None = None
         self._plan = None
+        self._sent = False
         self._writer: threading.Thread | None = None
 
     def start(self, plan=None) -> "PlotWorker":
@@ -155,13 +160,23 @@ class PlotWorker:
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, close_fds=True)
         except OSError:
             return self
-        self._proc, self._plan = proc, plan
-        first = [list(sys.path)] + ([("plan", plan)] if plan is not None else [])
+        self._proc = proc
+        # pickled here, before the planning: the planner fills caches of the plan meanwhile
+        # (pickled by the thread, a dict changed size during its iteration)
+        data = _frame(list(sys.path))
+        if plan is not None:
+            try:
+                data += _frame(("plan", plan))
+                self._plan = plan
+            except Exception:  # noqa: BLE001 - a plan that does not pickle: its figure is made after
+                self._plan = None
+        self._sent = False
 
         def write() -> None:  # a plan of more than a pipe's 64 KiB waits for the worker to read it
             try:
-                for msg in first:
-                    _send(proc.stdin, msg)
+                proc.stdin.write(data)
+                proc.stdin.flush()
+                self._sent = True
             except (OSError, ValueError):  # the worker is gone (or stopped): submit says so
                 pass
 
@@ -176,7 +191,8 @@ class PlotWorker:
             return None
         self._writer.join()
         try:
-            _send(self._proc.stdin, ("draw", str(path), result, camera, result.plan is self._plan))
+            same = self._sent and self._plan is not None and result.plan is self._plan
+            _send(self._proc.stdin, ("draw", str(path), result, camera, same))
         except (OSError, ValueError):  # the worker is gone: draw it here
             self.close()
             return None
