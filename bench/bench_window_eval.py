@@ -27,6 +27,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import importlib  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -189,6 +190,42 @@ def replay(events, base, rounds: int):
     return times, np.array(diffs)
 
 
+class _count_work:
+    """Counts, per tree, the dense KKT factorisations (``_DenseKKT.solve``) and the row
+    structures built (``Layout.rows`` calls that did not return the kept one) while active."""
+
+    def __init__(self, base) -> None:
+        from longtake.planning import min_jerk_assembly as mja
+        from longtake.qp import kkt
+        self.mods = {"old": (importlib.import_module("longtake.qp_baseline.kkt"),
+                             importlib.import_module("longtake.planning_baseline.min_jerk_assembly")),
+                     "new": (kkt, mja)}
+        self.n = {w: {"kkt": 0, "rows": 0} for w in self.mods}
+
+    def __enter__(self):
+        self._orig = []
+        for w, (k, m) in self.mods.items():
+            n = self.n[w]
+            s0, r0 = k._DenseKKT.solve, m.Layout.rows
+
+            def solve(self_, *a, _s0=s0, _n=n, **kw):
+                _n["kkt"] += 1
+                return _s0(self_, *a, **kw)
+
+            def rows(self_, *a, _r0=r0, _n=n, **kw):
+                kept = self_._rows
+                out = _r0(self_, *a, **kw)
+                _n["rows"] += out is not kept
+                return out
+            k._DenseKKT.solve, m.Layout.rows = solve, rows
+            self._orig.append((k, m, s0, r0))
+        return self
+
+    def __exit__(self, *exc):
+        for k, m, s0, r0 in self._orig:
+            k._DenseKKT.solve, m.Layout.rows = s0, r0
+
+
 def run(label, plan_fn, fp, timers: Timers, horizon):
     with timers:
         t0 = time.perf_counter()
@@ -219,13 +256,18 @@ def main(argv=None) -> int:
     n_ev = sum(e[0] == "solve" and e[3] is not None for e in events)
     print(f"recorded {n_ev} evaluations in {sum(e[0] == 'solver' for e in events)} windows; replayed through "
           f"both trees, interleaved evaluation by evaluation, {a.rounds} rounds")
-    times, worst = replay(events, base, a.rounds)
+    counts = _count_work(base)
+    with counts:
+        times, worst = replay(events, base, a.rounds)
     to, tn = np.array(times["old"]), np.array(times["new"])
     print(f"  per evaluation old: median {1e6 * np.median(to):.1f} us, mean {1e6 * np.mean(to):.1f} us; "
           f"new: median {1e6 * np.median(tn):.1f} us, mean {1e6 * np.mean(tn):.1f} us")
     print(f"  new/old: median {np.median(tn) / np.median(to):.3f}, mean {np.mean(tn) / np.mean(to):.3f} "
           f"(old/new {np.mean(to) / np.mean(tn):.2f}x); per-evaluation ratio new/old median "
           f"{np.median(tn / to):.3f}")
+    print("  work per replayed round: " + "; ".join(
+        f"{w}: {counts.n[w]['kkt'] // a.rounds} dense KKT factorisations, {counts.n[w]['rows'] // a.rounds} row "
+        f"structures built" for w in ("old", "new")))
     print(f"  relative difference of the ratios (value / limit, every column) per evaluation: largest "
           f"{worst.max():.2e}, 99th percentile {np.quantile(worst, 0.99):.2e}, median {np.median(worst):.2e}; "
           f"bit for bit in {int(np.sum(worst == 0))} of {worst.size}")

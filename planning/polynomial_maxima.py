@@ -154,28 +154,30 @@ def _private_eigvals():
 _EIGVALS = _private_eigvals()
 
 
-def _eigvals(a: np.ndarray) -> np.ndarray:
+def _eigvals(a: np.ndarray, finite: bool = False) -> np.ndarray:
     """Eigenvalues of the finite real matrices ``a`` (R, n, n): ``np.linalg.eigvals``'s numbers
     (complex; real where all are when that function answers: without the private gufunc, or where
-    the gufunc's are not all finite: no convergence, and that function raises)."""
-    if _EIGVALS is not None and np.isfinite(a).all():
+    the gufunc's are not all finite: no convergence, and that function raises). finite: the
+    caller has checked that ``a`` is finite."""
+    if _EIGVALS is not None and (finite or np.isfinite(a).all()):
         w = _EIGVALS(a, signature="d->D")
         if np.isfinite(w).all():
             return w
     return np.linalg.eigvals(a)
 
 
-def _derivative_roots(d: np.ndarray) -> np.ndarray:
+def _derivative_roots(d: np.ndarray, finite: bool = False) -> np.ndarray:
     """Roots (complex) of each row of ``d`` (R, n + 1), the derivative in
     scaled time normalised by its largest |coefficient|: the eigenvalues of the companion matrices, a
     (near) degree drop (|leading| < 1e-12) made a far-away spurious root (the construction of
-    :func:`batch_poly_max`)."""
-    lead = d[:, -1].copy()
-    lead[np.abs(lead) < 1e-12] = 1e-12
+    :func:`batch_poly_max`). finite: the caller has checked that ``d`` is finite (so are the
+    companions: |d| <= 1 over |leading| >= 1e-12)."""
+    lead = d[:, -1]
+    lead = np.where(np.abs(lead) < 1e-12, 1e-12, lead)
     n = d.shape[1] - 1
     comp = np.repeat(_companion_template(n)[None], d.shape[0], axis=0)
-    comp[:, :, -1] = -d[:, :-1] / lead[:, None]
-    return _eigvals(comp)
+    np.divide(d[:, :-1], -lead[:, None], out=comp[:, :, -1])  # -d / lead, exactly
+    return _eigvals(comp, finite)
 
 
 def _squared_norm(q: np.ndarray) -> np.ndarray:
@@ -241,8 +243,8 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     # the speed, acceleration and jerk polynomials side by side (the jerk's 3 coefficients padded
     # with zeros to 5): one squared norm for the three (its padded products are zeros, which
     # leave every sum as it was; the jerk's columns past 5 are set to 0 as they were)
-    q = np.zeros((3 * S, 3, K - 1))
-    q[:S], q[S : 2 * S], q[2 * S :, :, :3] = vc, ac, jc
+    q = np.empty((3 * S, 3, K - 1))
+    q[:S], q[S : 2 * S], q[2 * S :, :, :3], q[2 * S :, :, 3:] = vc, ac, jc, 0.0
     cs = np.empty((4 * S, ka))
     cs[: 3 * S] = _squared_norm(q)
     cs[2 * S : 3 * S, kb:] = 0.0
@@ -253,8 +255,9 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     scale = abs(d).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     d /= scale
-    ra = _derivative_roots(d[: 2 * S])
-    rb = _derivative_roots(d[2 * S :, : kb - 1])
+    finite = bool(np.isfinite(d).all())  # the companions' check, once for both families
+    ra = _derivative_roots(d[: 2 * S], finite)
+    rb = _derivative_roots(d[2 * S :, : kb - 1], finite)
     sig = np.zeros((4 * S, ka))
     sig[:, 1] = 1.0
     # the roots' real parts clipped to [0, 1] (np.clip's numbers: max, then min)
@@ -269,7 +272,8 @@ def kinematic_maxima(coeffs: np.ndarray, durations: np.ndarray, drag: float, win
     out[3] = top[3 * S :]
     out[4] = -vals[3 * S :].min(axis=1)
     rv = ra.real[:S]
-    ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(ra.imag[:S]) <= 1e-7 * np.maximum(1.0, abs(rv)))
+    # batch_poly_max's test, 1e-7 max(1, |rv|) = 1e-7 where rv lies inside (0, 1)
+    ok = (rv > 1e-9) & (rv < 1.0 - 1e-9) & (abs(ra.imag[:S]) <= 1e-7)
     out[5] = np.where(ok, vals[:S, 2:], -np.inf).max(axis=1)
     np.maximum(out, 0.0, out=out)  # each at least 0 (the interior speed's -inf where it has none)
     np.sqrt(out[:3], out=out[:3])
