@@ -38,7 +38,7 @@ from longtake.qp.lapack import PBSV
 from .corridor import corridor_excursions
 from .ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
 from .min_jerk_joint import JointBlocks, _member
-from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_CUT_TRIGGER, SPEED_KEY, DenseQP, Layout, QPData,
+from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, DenseQP, Layout, QPData,
                                 assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
                                 infeasible_error, trajectory_from_knots, var_index)
 from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
@@ -476,7 +476,7 @@ class MinJerkSolver(JointBlocks):
     def _add_corridor_cuts(self, traj: PiecewisePolynomial, T: np.ndarray, exc: np.ndarray,
                            taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """A checkpoint at the argmax of every excursion above the tolerance: [(segment, normal)]."""
-        out = np.flatnonzero(exc > self.corridor_tol_m)
+        out = (exc > self.corridor_tol_m).nonzero()[0]
         if not out.size:
             return []
         pr, L = self.problem, self._layout
@@ -511,7 +511,9 @@ class MinJerkSolver(JointBlocks):
             return False
         kv = x.reshape(-1, 3, 3)[skn, 1]
         sp_all = np.sqrt((kv * kv).sum(axis=1))
-        near = sp_all > (1.0 - SPEED_CUT_TRIGGER) * self.problem.knot_speed_max[skn]
+        near = sp_all > self._layout.speed_trigger
+        if not near.any():
+            return False
         added = False
         for k, v_k, sp_k in zip(skn[near].tolist(), kv[near], sp_all[near].tolist()):
             C = self.speed_cuts.get(k, np.zeros((0, 3)))

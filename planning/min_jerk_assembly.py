@@ -277,6 +277,8 @@ class Layout:
         self.speed_knots = [k for k, kind in enumerate(pr.kinds)
                             if kind in (KnotKind.AUTONEXT, KnotKind.LOCK) and np.isfinite(pr.knot_speed_max[k])]
         self.speed_knots_arr = np.array(self.speed_knots, dtype=np.int64)
+        # a knot faster than this gets a cut along its velocity (MinJerkSolver._add_speed_cuts)
+        self.speed_trigger = (1.0 - SPEED_CUT_TRIGGER) * pr.knot_speed_max[self.speed_knots_arr]
         cat = (lambda z, dt: np.concatenate(z) if z else np.zeros(0, dtype=dt))
         self.ball_rows, self.ball_cols = cat(rows, int), cat(cols, int)
         self.ball_vals, self.ball_ub = cat(vals, float), cat(ub, float)
