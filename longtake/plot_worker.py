@@ -101,7 +101,7 @@ def _serve() -> None:
         if req[0] == "plan":
             try:
                 warm_plan_figure(req[1])
-                figure, failed = PlanFigure(req[1]), None
+                figure, failed = PlanFigure(req[1]).make_ticks(), None
             except BaseException as e:  # noqa: BLE001 - said when the figure is asked for
                 figure, failed = None, e
             continue

@@ -36,10 +36,15 @@ def pyplot():
     return plt
 
 
+#: zlib level of the PNGs: 1 rather than Pillow's 6 (the same pixels; plan.png of a 200-leg plan
+#: 0.41 MB instead of 0.38 MB, encoded in 0.03 s instead of 0.05 s)
+PNG_COMPRESS_LEVEL = 1
+
+
 def save_figure(fig, path, dpi: int = 110) -> Path:
     """Save ``fig`` as a PNG at ``path`` atomically (temporary file, then moved) and close it."""
     with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=dpi, format="png")
+        fig.savefig(tmp, dpi=dpi, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     pyplot().close(fig)
     return Path(path)
 
@@ -114,7 +119,7 @@ class PlanFigure:
     the four axes and their labels, the waypoints by type, names, autonext balls, corridors and
     POIs; :meth:`finish` adds the trajectory, the validation points, the limits, titles and
     legends in the order :func:`plot_plan` always added them, and saves. :func:`warm_plan_figure`
-    draws a throwaway one beforehand.
+    draws a throwaway one beforehand; :meth:`make_ticks` makes the tick objects beforehand.
     """
 
     def __init__(self, plan) -> None:
@@ -153,6 +158,15 @@ class PlanFigure:
             ax = self.axes_angle[axis] = fig.add_subplot(2, 2, slot)
             ax.set_ylabel(f"{axis} [deg]")
             ax.set_xlabel("t [s]")
+
+    def make_ticks(self, n: int = 12) -> "PlanFigure":
+        """Make ``n`` tick objects on each axis now (about 1 ms each, made while the figure is
+        first laid out otherwise; the layout uses as many as it needs, the others are not drawn)."""
+        for ax in self.fig.axes:
+            for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
+                if axis is not None:
+                    axis.get_major_ticks(n)
+        return self
 
     def close(self) -> None:
         """Drop the figure unsaved."""

@@ -84,7 +84,7 @@ def test_a_figure_made_before_the_plan_is_in_saves_the_pixels_of_one_made_in_one
     assert (plan.n_legs > DETAIL_MAX_LEGS) == (scenario == LONG)
     plot_plan(tmp_path / "one_go.png", planned.result, planned.camera)
     warm_plan_figure(plan)
-    early = PlanFigure(plan)
+    early = PlanFigure(plan).make_ticks()
     warm_plan_figure(plan)  # another figure drawn meanwhile changes nothing of this one
     early.finish(tmp_path / "early.png", planned.result, planned.camera)
     a, b = _pixels(tmp_path / "one_go.png"), _pixels(tmp_path / "early.png")
