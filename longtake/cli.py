@@ -21,8 +21,6 @@ import sys
 import traceback
 from typing import Sequence
 
-import numpy as np
-
 from . import __version__
 from .errors import (
     EXIT_EXPECT_FAILED,
@@ -54,6 +52,8 @@ def _internal_line(err: BaseException, file: str | None = None) -> str:
 # --------------------------------------------------------------------------- check
 def _summary(scn) -> list[str]:
     """A few lines describing a valid scenario."""
+    import numpy as np
+
     from .planning.camera_rate import leg_min_durations
 
     plan = scn.plan
@@ -158,13 +158,19 @@ def _default_out(scenario_path: str) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
-    from .pipeline import plan_to
-    from .report import format_leg_table
+    from .plot_worker import PlotWorker
 
-    scn = _load(args.scenario, args.budget)
-    out = args.out or _default_out(args.scenario)
-    planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot, progress=True,
-                               allow_violations=args.allow_violations, camera_rounds=args.camera_rounds)
+    with PlotWorker() as worker:
+        if not args.no_plot:
+            worker.start()  # first: its matplotlib import overlaps this process's numpy, scipy and planner
+        from .pipeline import plan_to
+        from .report import format_leg_table
+
+        scn = _load(args.scenario, args.budget)
+        out = args.out or _default_out(args.scenario)
+        planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot,
+                                   progress=True, plot_worker=worker, allow_violations=args.allow_violations,
+                                   camera_rounds=args.camera_rounds)
     m = metrics["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")

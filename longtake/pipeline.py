@@ -209,7 +209,8 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
 
 
 def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-            plot: bool = True, progress: bool = False, **plan_options) -> tuple[PlannedScenario, dict]:
+            plot: bool = True, progress: bool = False, plot_worker=None,
+            **plan_options) -> tuple[PlannedScenario, dict]:
     """``longtake plan``: plan ``scenario`` and write its outputs into ``out_dir`` as one set.
 
     The folder is checked first (an :class:`~longtake.errors.OutputError` before any planning
@@ -217,6 +218,9 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     beside it and put in place whole when all are written (``longtake.outputs.output_set``):
     on an error or an interrupt nothing appears under ``out_dir``.
 
+    plot_worker: a :class:`~longtake.plot_worker.PlotWorker` started already (``longtake plan``
+    starts it before its own imports), else one is started here; closed here either way, before
+    the output set is put in place or removed.
     plan_options: ``allow_violations``, ``camera_rounds`` (:func:`plan_scenario`).
 
     Returns:
@@ -224,7 +228,7 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     """
     from longtake.plot_worker import PlotWorker
 
-    worker = PlotWorker()
+    worker = plot_worker if plot_worker is not None else PlotWorker()
     with output_set(out_dir) as tmp, worker:
         if plot:
             worker.start(scenario.plan)  # matplotlib and the plan's figure made in a process of their own

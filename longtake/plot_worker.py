@@ -2,12 +2,12 @@
 
 Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) and the figure
 (about 0.45 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
-core exists, a worker process is started before the planning; while the plan is computed it
-imports matplotlib, draws a throwaway figure of the flight plan (the first figure of a process
-costs about 0.1 s more than the next) and makes the figure of what the flight plan alone fixes
-(:class:`longtake.report.PlanFigure`: axes, labels, waypoints, names, corridors); once the plan
-is in, it adds the trajectory and saves plan.png while this process writes the other outputs
-and report.html (which links plan.png as coming). The command waits for it before the output
+core exists, a worker process is started first thing (``longtake plan`` starts it before its own
+imports); while this process imports the planner and plans, it imports matplotlib and makes
+the figure of what the flight plan alone fixes (:class:`longtake.report.PlanFigure`: axes,
+labels, waypoints, names, corridors, tick objects); once the plan is in, it adds the trajectory
+and saves plan.png (0.3 s for 200 legs) while this process writes the other outputs and
+report.html (which links plan.png as coming). The command waits for it before the output
 set is put in place, so nothing changes for the reader of the folder. With one core, or where
 no process can be started, plan.png is drawn here, as before. An error while drawing is raised
 here, as it would have been.
@@ -75,7 +75,7 @@ def _picklable(err: BaseException) -> BaseException:
 def _serve() -> None:
     """The worker: read requests on stdin, answer on (the original) stdout.
 
-    Requests: ``("plan", flight_plan)`` (draw a throwaway figure, then make the one to finish),
+    Requests: ``("plan", flight_plan)`` (make the figure of what it alone fixes),
     ``("draw", path, result, camera, same)`` (finish and save it, ``same``: ``result.plan`` is that
     flight plan, else a figure of ``result.plan`` is made first; answered with None or the
     error), None (end). Ctrl-C is the command's to handle (it stops this process): ignored here, so that
@@ -87,7 +87,7 @@ def _serve() -> None:
     requests = sys.stdin.buffer
     answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    from longtake.report import PlanFigure, pyplot, warm_plan_figure
+    from longtake.report import PlanFigure, pyplot
 
     pyplot()
     figure, failed = None, None
@@ -100,7 +100,6 @@ def _serve() -> None:
             return
         if req[0] == "plan":
             try:
-                warm_plan_figure(req[1])
                 figure, failed = PlanFigure(req[1]).make_ticks(), None
             except BaseException as e:  # noqa: BLE001 - said when the figure is asked for
                 figure, failed = None, e
@@ -136,7 +135,8 @@ class Drawing:
 
 
 class PlotWorker:
-    """One worker process drawing plan.png; ``start()`` before planning, ``submit`` after.
+    """One worker process drawing plan.png: ``start()`` as early as can be, ``prepare(plan)``
+    before planning, ``submit`` after.
 
     Use as a context manager: the process is stopped on exit (a Ctrl-C also reaches it: it is in
     the command's process group, and ignores it; the command's exit ends it).
@@ -149,9 +149,11 @@ class PlotWorker:
         self._writer: threading.Thread | None = None
 
     def start(self, plan=None) -> "PlotWorker":
-        """Start the process now (its imports overlap the planning); nothing on a single core.
-        ``plan``: the flight plan to be planned, whose figure the worker makes meanwhile."""
+        """Start the process now (its imports overlap what this process does meanwhile: its own
+        imports, the planning); nothing on a single core. ``plan``: as :meth:`prepare`."""
         if (os.cpu_count() or 1) < 2 or self._proc is not None:
+            if plan is not None:
+                self.prepare(plan)
             return self
         env = dict(os.environ)
         env.setdefault("MPLBACKEND", "Agg")
@@ -161,25 +163,37 @@ class PlotWorker:
         except OSError:
             return self
         self._proc = proc
+        try:
+            _send(proc.stdin, list(sys.path))  # a few hundred bytes: the pipe holds them
+        except (OSError, ValueError):  # gone already: drawn here
+            self.close()
+            return self
+        if plan is not None:
+            self.prepare(plan)
+        return self
+
+    def prepare(self, plan) -> "PlotWorker":
+        """The flight plan about to be planned: the worker makes its figure meanwhile (once; where
+        no worker runs, nothing)."""
+        if self._proc is None or self._writer is not None:
+            return self
         # pickled here, before the planning: the planner fills caches of the plan meanwhile
         # (pickled by the thread, a dict changed size during its iteration)
-        data = _frame(list(sys.path))
-        if plan is not None:
-            try:
-                data += _frame(("plan", plan))
-                self._plan = plan
-            except Exception:  # noqa: BLE001 - a plan that does not pickle: its figure is made after
-                self._plan = None
-        self._sent = False
+        try:
+            data = _frame(("plan", plan))
+        except Exception:  # noqa: BLE001 - a plan that does not pickle: its figure is made after
+            return self
+        stdin = self._proc.stdin
 
         def write() -> None:  # a plan of more than a pipe's 64 KiB waits for the worker to read it
             try:
-                proc.stdin.write(data)
-                proc.stdin.flush()
+                stdin.write(data)
+                stdin.flush()
                 self._sent = True
             except (OSError, ValueError):  # the worker is gone (or stopped): submit says so
                 pass
 
+        self._plan = plan
         self._writer = threading.Thread(target=write, name="longtake-plot-request", daemon=True)
         self._writer.start()
         return self
@@ -189,7 +203,8 @@ class PlotWorker:
         :class:`Drawing` to wait for), or None where no worker runs (the caller draws it)."""
         if self._proc is None:
             return None
-        self._writer.join()
+        if self._writer is not None:
+            self._writer.join()
         try:
             same = self._sent and self._plan is not None and result.plan is self._plan
             _send(self._proc.stdin, ("draw", str(path), result, camera, same))
@@ -207,7 +222,9 @@ class PlotWorker:
             return
         if proc.poll() is None:
             proc.kill()
-        self._writer.join()
+        if self._writer is not None:
+            self._writer.join()
+            self._writer = None
         for fh in (proc.stdin, proc.stdout):
             try:
                 fh.close()

@@ -13,7 +13,7 @@ import numpy as np
 from longtake.outputs import atomic_path
 from longtake.planning.flight_plan import WaypointType
 
-__all__ = ["plot_plan", "PlanFigure", "warm_plan_figure", "plot_flight", "format_leg_table", "summarise_active", "save_figure", "pyplot"]
+__all__ = ["plot_plan", "PlanFigure", "plot_flight", "format_leg_table", "summarise_active", "save_figure", "pyplot"]
 
 _TYPE_COLOUR = {WaypointType.STOP: "tab:red", WaypointType.LOCK: "tab:blue", WaypointType.AUTONEXT: "tab:green"}
 
@@ -100,26 +100,17 @@ def plot_plan(path, result, camera, flown: dict | None = None, label: str | None
     return PlanFigure(result.plan).finish(path, result, camera, flown=flown, label=label, offline=offline)
 
 
-def warm_plan_figure(plan) -> None:
-    """Draw a throwaway :class:`PlanFigure` of ``plan`` off screen: the first figure a process
-    draws pays for fonts, glyphs and the 3-D axes' machinery, the next does not. A throwaway,
-    not the figure to be finished: a 3-D axis drawn once keeps its tick labels' places, and a
-    later ``tight_layout`` with other limits reads them (plan.png lost its top half)."""
-    fig = PlanFigure(plan)
-    try:
-        fig.fig.canvas.draw()
-    finally:
-        fig.close()
-
-
 class PlanFigure:
     """plan.png in two steps: what the flight plan alone fixes, then what its trajectory adds.
 
     The constructor makes the figure from the flight plan (parsed before the planner runs):
     the four axes and their labels, the waypoints by type, names, autonext balls, corridors and
     POIs; :meth:`finish` adds the trajectory, the validation points, the limits, titles and
-    legends in the order :func:`plot_plan` always added them, and saves. :func:`warm_plan_figure`
-    draws a throwaway one beforehand; :meth:`make_ticks` makes the tick objects beforehand.
+    legends in the order :func:`plot_plan` always added them, and saves; :meth:`make_ticks` makes
+    the tick objects beforehand. The figure is not drawn before it is finished: a 3-D axis drawn
+    once keeps its tick labels' places, and the ``tight_layout`` of other limits reads them (the
+    figure lost its top half). (Drawing a throwaway figure first, for the process's fonts and
+    caches, gained nothing measurable: 0.36 s either way for lock200's first figure.)
     """
 
     def __init__(self, plan) -> None:

@@ -14,13 +14,13 @@ import numpy as np
 from longtake.errors import LongtakeError
 from longtake.pipeline import plan_scenario, plan_to
 from longtake.plot_worker import Drawing, PlotWorker
-from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plot_plan, warm_plan_figure
+from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plot_plan
 from longtake.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 SCENARIO = SCENARIOS / "example1.yaml"
 #: 55 legs: beyond DETAIL_MAX_LEGS (no names, balls, corridors), where a 3-D axes drawn before
-#: its limits are set lays the figure out wrong (the reason warm_plan_figure draws a throwaway)
+#: its limits are set lays the figure out wrong (the reason the early figure is not drawn)
 LONG = SCENARIOS / "long_plan.yaml"
 
 
@@ -77,15 +77,14 @@ def test_an_error_while_drawing_is_raised_and_leaves_nothing(tmp_path, monkeypat
 
 @pytest.mark.parametrize("scenario", [SCENARIO, LONG], ids=["example1", "long_plan"])
 def test_a_figure_made_before_the_plan_is_in_saves_the_pixels_of_one_made_in_one_go(tmp_path, scenario):
-    # the worker's order: a throwaway figure of the flight plan drawn, the figure to keep made
-    # from the flight plan alone, and only then the trajectory added (PlanFigure.finish)
+    # the worker's order: the figure made from the flight plan alone (and its tick objects),
+    # another figure drawn meanwhile, and only then the trajectory added (PlanFigure.finish)
     planned = plan_scenario(load_scenario(scenario))
     plan = planned.result.plan
     assert (plan.n_legs > DETAIL_MAX_LEGS) == (scenario == LONG)
     plot_plan(tmp_path / "one_go.png", planned.result, planned.camera)
-    warm_plan_figure(plan)
     early = PlanFigure(plan).make_ticks()
-    warm_plan_figure(plan)  # another figure drawn meanwhile changes nothing of this one
+    plot_plan(tmp_path / "meanwhile.png", planned.result, planned.camera)  # changes nothing of this one
     early.finish(tmp_path / "early.png", planned.result, planned.camera)
     a, b = _pixels(tmp_path / "one_go.png"), _pixels(tmp_path / "early.png")
     assert a.shape == b.shape == (990, 1540, 4)
@@ -134,3 +133,22 @@ def test_a_worker_that_dies_fails_the_command_in_one_line_with_nothing_written(t
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "the process drawing plan.png ended without it" in lines[0], r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_worker_started_before_the_scenario_is_read_ends_with_a_bad_scenario(tmp_path):
+    # `longtake plan` starts its worker first thing; a scenario that fails to load still gives
+    # one line, exit 2, nothing written, and no process of the command's group left running
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nwaypoints: [1, 2]\n")
+    p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "plan", str(bad), "--out", str(tmp_path / "out")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and len(err.strip().splitlines()) == 1 and str(bad) in err, err
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["bad.yaml"]
+    # at once: the command killed and reaped its worker before it ended (a worker left behind
+    # would still be importing matplotlib here, then end by itself on its closed pipe)
+    ps = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(p.pid)], capture_output=True, text=True).stdout
+    assert ps.strip() == "", ps
