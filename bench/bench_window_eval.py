@@ -13,7 +13,8 @@ N_H = 5 runs through the baseline and the current tree alternately, ``rounds`` t
 three parts of every evaluation are timed (``time.perf_counter``) by wrappers in both trees.
 Printed: per evaluation (the mean of each part over the evaluations of a run, the best run),
 the ratio new / old, the plan's wall time (best of the rounds), and the largest relative
-difference of the durations and of the flight time.
+difference of the durations and of the flight time; per replayed round, each tree's dense KKT
+factorisations (``_DenseKKT.solve``) and row structures built (``Layout.rows``).
 
 BLAS threads are set to 1 before numpy loads. On a shared machine report the load average
 (printed) with the figures: absolute times are inflated, the ratios are within one process.
