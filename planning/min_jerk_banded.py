@@ -51,6 +51,6 @@ def solve_banded(qp: QPData, factor: BandedKKT, W0: np.ndarray | None, last, row
         ws = None  # the warm start is not the last solve's set
     if ws is None:
         ws = KKTWorkingSet(kkt, np.flatnonzero(W0))
-    x, W, ok, _ = dual_active_set_banded(kkt, qp.q, qp.h, W0, psolve=factor.psolve, ws=ws,
+    x, W, ok, _ = dual_active_set_banded(kkt, qp.q, qp.h, W0, quad=factor.quad, ws=ws,
                                          max_iter=20 * qp.G.shape[0] + 100)
     return x, W, ok, ((factor, rows_gen, qp.row_keys, ws) if ok else None)

@@ -240,7 +240,7 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
 
 
 def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, working: np.ndarray, *,
-                           psolve, max_iter: int = 0, tol: float = 1e-9, kmax: int = 32,
+                           quad, max_iter: int = 0, tol: float = 1e-9, kmax: int = 32,
                            ws: KKTWorkingSet | None = None) -> tuple[np.ndarray, np.ndarray, bool, int]:
     """:func:`dual_active_set` with its KKT systems solved in knot order (:mod:`.interleaved_kkt`).
 
@@ -255,8 +255,9 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
     Args:
         kkt: the QP's P (banded) and G (local rows).
         q: (n,) linear cost.  h: (m,) bounds.  working: (m,) bool, the warm-start working set.
-        psolve: ``b -> P^-1 b`` (a banded Cholesky factor of P the caller keeps; for the
-            dependence test ``a_p^T z`` against ``a_p^T P^-1 a_p``, as :func:`dual_active_set`).
+        quad: ``b -> b^T P^-1 b`` (:meth:`~.kkt.BandedKKT.quad` of a banded Cholesky factor of P
+            the caller keeps), the scale of the dependence test ``a_p^T z`` against
+            ``a_p^T P^-1 a_p``, as :func:`dual_active_set` makes it.
         max_iter: step limit (0: ``10 m + 50``).  tol: a row holds within ``tol (1 + |h|)``.
         kmax: changes of the working set before it is factorised anew.
         ws: the warm start as a working set on ``kkt`` with its factor (``working`` is then not
@@ -307,7 +308,7 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             return x, W, ok, steps
         cols, vals = kkt.row(p)
         e[cols] = vals
-        apzp = float(e @ psolve(e))
+        apzp = quad(e)
         e[cols] = 0.0
         lam_p = 0.0
         while steps < limit:

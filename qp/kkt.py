@@ -15,7 +15,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import SolverError
-from .lapack import GETRF, GETRS, PBTRF, PBTRS
+from .lapack import GETRF, GETRS, PBTRF, PBTRS, TBSV
 from .problem import QuadraticProgram, Solution
 
 __all__ = ["BANDED_KKT_MIN", "DENSE_KKT_MAX", "BandedKKT", "bandwidth", "kkt_on_active_set", "polish_active_set",
@@ -132,6 +132,12 @@ class BandedKKT:
         if b.ndim == 1:
             return PBTRS(self.cf, b[:, None], lower=0)[0][:, 0]
         return PBTRS(self.cf, b, lower=0)[0]
+
+    def quad(self, b: np.ndarray) -> float:
+        """b^T P^-1 b for a (n,) b: ``|U^-T b|^2`` with ``P = U^T U`` (one banded triangular
+        solve, half of :meth:`psolve`)."""
+        y = TBSV(self.cf.shape[0] - 1, self.cf, b, lower=0, trans=1)
+        return float(y @ y)
 
     def _columns(self, Gw: np.ndarray, keys: np.ndarray | None) -> np.ndarray:
         """Z = P^-1 G_W^T, the columns of rows with a known key taken from the cache."""

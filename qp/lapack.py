@@ -2,7 +2,7 @@
 
 scipy's ``cho_factor`` / ``lu_factor`` / ``solveh_banded`` check their inputs on every call, which
 dominated the many small solves of the active-set methods; these wrappers call the same LAPACK
-routines (``potrf``/``potrs``/``trtrs``, ``getrf``/``getrs``, ``pbtrf``/``pbtrs``/``pbsv``) for
+routines (``potrf``/``potrs``/``trtrs``, ``getrf``/``getrs``, ``pbtrf``/``pbtrs``/``pbsv``, BLAS ``tbsv``) for
 float64 arrays and leave the checking to the caller.
 """
 from __future__ import annotations
@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["GETRF", "GETRS", "PBSV", "PBTRF", "PBTRS", "cho_factor", "cho_solve", "tri_lower_solve"]
+__all__ = ["GETRF", "GETRS", "PBSV", "PBTRF", "PBTRS", "TBSV", "cho_factor", "cho_solve", "tri_lower_solve"]
 
 _POTRF, _POTRS, _TRTRS = sla.get_lapack_funcs(("potrf", "potrs", "trtrs"), (np.zeros((1, 1)),))
 GETRF, GETRS, PBSV, PBTRF, PBTRS = sla.get_lapack_funcs(("getrf", "getrs", "pbsv", "pbtrf", "pbtrs"),
                                                         (np.zeros((1, 1)),))
+(TBSV,) = sla.get_blas_funcs(("tbsv",), (np.zeros((1, 1)),))  # banded triangular solve (BLAS)
 
 
 def cho_factor(M: np.ndarray) -> np.ndarray:

@@ -115,7 +115,7 @@ def test_banded_dual_active_set_is_the_schur_one_and_matches_quadprog(seed):
     flip[rng.choice(m, 6, replace=False)] ^= True
     for warm in (np.zeros(m, dtype=bool), W0, flip):
         xa, Wa, oka, sa = dual_active_set(P, q, G, h, warm)
-        xb, Wb, okb, sb = dual_active_set_banded(InterleavedKKT(band, P, G), q, h, warm, psolve=fac.psolve, kmax=8)
+        xb, Wb, okb, sb = dual_active_set_banded(InterleavedKKT(band, P, G), q, h, warm, quad=fac.quad, kmax=8)
         assert oka and okb
         assert _rel(xb, xa) < 1e-10 and _rel(xb, ref) < 1e-8
         assert np.array_equal(Wa, Wb) and sa == sb
@@ -129,7 +129,7 @@ def test_banded_dual_active_set_certifies_infeasibility():
     G2, h2 = np.vstack([G, g, -g]), np.concatenate([h, [-1.0, -1.0]])  # g x <= -1 and g x >= 1
     fac = BandedKKT(P, 2 * NV - 1)
     with pytest.raises(InfeasibleError):
-        dual_active_set_banded(InterleavedKKT(band, P, G2), q, h2, np.zeros(h2.size, dtype=bool), psolve=fac.psolve)
+        dual_active_set_banded(InterleavedKKT(band, P, G2), q, h2, np.zeros(h2.size, dtype=bool), quad=fac.quad)
 
 
 def test_dependent_warm_start_rows_are_refused_not_solved_wrongly():
@@ -140,7 +140,7 @@ def test_dependent_warm_start_rows_are_refused_not_solved_wrongly():
     warm = np.zeros(h2.size, dtype=bool)
     warm[[3, h2.size - 1]] = True
     fac = BandedKKT(P, 2 * NV - 1)
-    x, W, ok, _ = dual_active_set_banded(InterleavedKKT(band, P, G2), q, h2, warm, psolve=fac.psolve)
+    x, W, ok, _ = dual_active_set_banded(InterleavedKKT(band, P, G2), q, h2, warm, quad=fac.quad)
     if ok:  # converged despite it: then it is the optimum
         assert _rel(x, _quadprog(P, q, G, h)) < 1e-8
     else:
