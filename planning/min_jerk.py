@@ -56,9 +56,10 @@ __all__ = [
 # than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). The default of
 # ``MinJerkSolver(dense_max_vars=None)``; 0 keeps every problem sparse (the path before).
 DENSE_MAX_VARS = 150
-# A problem above osqp_max_vars solves its active-set steps (the polish's KKT systems, the dual
-# active-set method's P^-1 g) through the banded Cholesky factor of P it already has, instead of
-# a sparse LU per KKT system and per call (the default of ``MinJerkSolver(banded_qp=None)``).
+# A sparse problem (above dense_max_vars) with a banded P goes from its warm start to the dual
+# active-set method on its KKT systems banded in knot order (.min_jerk_banded), and only should
+# that fail to the polish, OSQP and the method's Schur-complement form, their active-set steps
+# through the banded Cholesky factor of P (the default of ``MinJerkSolver(banded_qp=None)``).
 BANDED_QP = True
 
 
@@ -88,8 +89,9 @@ class MinJerkSolver(JointBlocks):
     what the lockstep parts of (2) use, one solve per round for all parts; the same solutions).
     dense_max_vars: a problem of at most this many free variables is assembled and solved on
     dense arrays (the same numbers, the same steps; None: :data:`DENSE_MAX_VARS`, 0: never).
-    banded_qp: a large problem's active-set steps through the banded factor of P (None:
-    :data:`BANDED_QP`; False: sparse LU factorisations, the path before).
+    banded_qp: a sparse problem by the dual active-set method on its banded KKT systems, its
+    fallbacks' steps through the banded factor of P (None: :data:`BANDED_QP`; False: OSQP, the
+    polish and sparse LU factorisations, the path before).
     """
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
@@ -317,6 +319,9 @@ class MinJerkSolver(JointBlocks):
                   T: np.ndarray | None = None) -> np.ndarray:
         """Exact QP solution when the equality-constrained minimum ``x0`` violates a row.
 
+        0. A sparse problem with a banded P (``banded_qp``): the dual active-set method from
+           the previous solve's active set, its KKT systems banded in knot order
+           (:func:`.min_jerk_banded.solve_banded`: exact, finite); steps 1-3 only should it fail.
         1. The active set of the previous solve (the outer iterations of (2) change the
            durations a little, so it is usually still right) is tried by an exact KKT solve
            (:func:`polish_active_set`: sparse direct solve, feasibility and multiplier check,
@@ -352,7 +357,7 @@ class MinJerkSolver(JointBlocks):
         groups = qp.row_keys // 64
         dense = isinstance(qp, DenseQP)
         big = qp.free.size > self.osqp_max_vars
-        if big and not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
+        if not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
             try:
                 x, W, ok, self._banded_ws = solve_banded(qp, factor, W0, self._banded_ws, self._rows_gen)
             except InfeasibleError as err:

@@ -1,8 +1,8 @@
-"""A large QP (1) by the dual active-set method on its KKT systems banded in knot order.
+"""A sparse QP (1) by the dual active-set method on its KKT systems banded in knot order.
 
-Above ``MinJerkSolver.osqp_max_vars`` free variables (200 lock waypoints: 1194), QP (1) goes
-from the previous active set to the exact dual active-set method directly
-(:func:`longtake.qp.dual_active_set_banded`): P is block-tridiagonal in knot-major order and every
+A QP (1) above ``MinJerkSolver.dense_max_vars`` free variables (200 lock waypoints: 1194; 100:
+594) goes from the previous active set to the exact dual active-set method directly
+(:func:`longtake.qp.dual_active_set_banded`), with no OSQP and no polish: P is block-tridiagonal in knot-major order and every
 row touches one segment's knot states, so the KKT matrix of a working set, its multipliers
 interleaved with the variables, is banded (:mod:`longtake.qp.interleaved_kkt`). A later round of
 the same durations (more corridor checkpoints, speed or ground cuts; the rows kept have the
