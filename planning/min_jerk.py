@@ -361,8 +361,8 @@ class MinJerkSolver(JointBlocks):
         if not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
             try:
                 x, W, ok, self._banded_ws = solve_banded(qp, factor, W0, self._banded_ws, self._rows_gen)
-            except InfeasibleError as err:
-                raise infeasible_error(qp, err) from err
+            except InfeasibleError:  # certified again below by the Schur-complement form (steps 1-3)
+                ok, self._banded_ws = False, None
             self.total_active_set += 1
             if ok:
                 return x, W

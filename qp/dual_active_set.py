@@ -314,6 +314,8 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
         lam_p = 0.0
         while steps < limit:
             steps += 1
+            if not ws.ok:  # a refactorisation of the set met a singular KKT matrix
+                return fail
             z, rneg = ws.solve_row(p)
             rr = -rneg
             zn = -float(z[cols] @ vals)

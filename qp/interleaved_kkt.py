@@ -56,6 +56,8 @@ class _BaseFactor:
     __slots__ = ("pos_var", "rowpos", "N", "kl", "lu", "piv", "ok")
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        if not self.ok:
+            return np.full(b.shape, np.nan)
         return GBTRS(self.lu, self.kl, self.kl, b, self.piv)[0]
 
 
@@ -123,6 +125,9 @@ class InterleavedKKT:
         else:
             kl = int(max(np.max(cc - rr) if rr.size else 0, 1))
         f.kl = kl
+        if 3 * kl + 1 > N:  # rows that are not local: no band to speak of (the caller falls back)
+            f.lu, f.piv, f.ok = None, None, False
+            return f
         ab = np.zeros((3 * kl + 1, N))
         flat = ab.reshape(-1)  # K[r, c] at ab[2 kl + r - c, c]: flat (2 kl + r - c) N + c
         d0 = 2 * kl * N
