@@ -21,12 +21,14 @@ import secrets
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import TYPE_CHECKING, Iterable, Iterator
 
 import numpy as np
 
 from longtake.errors import OutputError
-from longtake.planning.polynomial import PiecewisePolynomial
+
+if TYPE_CHECKING:  # the writers only call its methods: plan.png's worker imports this module, not the planner
+    from longtake.planning.polynomial import PiecewisePolynomial
 
 __all__ = [
     "output_set",

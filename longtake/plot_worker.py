@@ -75,11 +75,13 @@ def _picklable(err: BaseException) -> BaseException:
 def _serve() -> None:
     """The worker: read requests on stdin, answer on (the original) stdout.
 
-    Requests: ``("plan", flight_plan)`` (make the figure of what it alone fixes),
-    ``("draw", path, result, camera, same)`` (finish and save it, ``same``: ``result.plan`` is that
-    flight plan, else a figure of ``result.plan`` is made first; answered with None or the
-    error), None (end). Ctrl-C is the command's to handle (it stops this process): ignored here, so that
-    it prints no traceback of its own. What the libraries print goes to stderr, never into the
+    Requests (arrays, strings and numbers: this process imports matplotlib and
+    :mod:`longtake.report_plan`, not the planner): ``("plan", sketch)`` (make the figure of what
+    the :class:`~longtake.report_plan.PlanSketch` fixes), ``("draw", path, curves, sketch)``
+    (finish it with the :class:`~longtake.report_plan.PlanCurves` and save it; ``sketch``: None
+    for the figure made, else the one to make first; answered with None or the error), None
+    (end). Ctrl-C is the command's to handle (it stops this process): ignored here, so that it
+    prints no traceback of its own. What the libraries print goes to stderr, never into the
     answers."""
     import signal
 
@@ -87,7 +89,7 @@ def _serve() -> None:
     requests = sys.stdin.buffer
     answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    from longtake.report import PlanFigure, pyplot
+    from longtake.report_plan import PlanFigure, pyplot
 
     pyplot()
     figure, failed = None, None
@@ -104,15 +106,15 @@ def _serve() -> None:
             except BaseException as e:  # noqa: BLE001 - said when the figure is asked for
                 figure, failed = None, e
             continue
-        _, path, result, camera, same = req
+        _, path, curves, sketch = req
         try:
-            if not same or (figure is None and failed is None):
+            if sketch is not None:
                 if figure is not None:
                     figure.close()
-                figure, failed = PlanFigure(result.plan), None
+                figure, failed = PlanFigure(sketch), None
             if failed is not None:
                 raise failed
-            figure.finish(path, result, camera)
+            figure.finish(path, curves)
             _send(answers, None)
         except BaseException as e:  # noqa: BLE001 - the error goes back to the command, which raises it
             _send(answers, _picklable(e))
@@ -177,12 +179,11 @@ class PlotWorker:
         no worker runs, nothing)."""
         if self._proc is None or self._writer is not None:
             return self
-        # pickled here, before the planning: the planner fills caches of the plan meanwhile
-        # (pickled by the thread, a dict changed size during its iteration)
-        try:
-            data = _frame(("plan", plan))
-        except Exception:  # noqa: BLE001 - a plan that does not pickle: its figure is made after
-            return self
+        from longtake.report import plan_sketch
+
+        # pickled here, before the planning, not by the thread (which raced the planner filling
+        # the plan's cached positions: "dictionary changed size during iteration")
+        data = _frame(("plan", plan_sketch(plan)))
         stdin = self._proc.stdin
 
         def write() -> None:  # a plan of more than a pipe's 64 KiB waits for the worker to read it
@@ -205,9 +206,12 @@ class PlotWorker:
             return None
         if self._writer is not None:
             self._writer.join()
+        from longtake.report import plan_curves, plan_sketch
+
+        curves = plan_curves(result, camera)
+        sketch = None if self._sent and result.plan is self._plan else plan_sketch(result.plan)
         try:
-            same = self._sent and self._plan is not None and result.plan is self._plan
-            _send(self._proc.stdin, ("draw", str(path), result, camera, same))
+            _send(self._proc.stdin, ("draw", str(path), curves, sketch))
         except (OSError, ValueError):  # the worker is gone: draw it here
             self.close()
             return None

@@ -14,7 +14,7 @@ import numpy as np
 from longtake.errors import LongtakeError
 from longtake.pipeline import plan_scenario, plan_to
 from longtake.plot_worker import Drawing, PlotWorker
-from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plot_plan
+from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plan_curves, plan_sketch, plot_plan
 from longtake.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -83,13 +83,37 @@ def test_a_figure_made_before_the_plan_is_in_saves_the_pixels_of_one_made_in_one
     plan = planned.result.plan
     assert (plan.n_legs > DETAIL_MAX_LEGS) == (scenario == LONG)
     plot_plan(tmp_path / "one_go.png", planned.result, planned.camera)
-    early = PlanFigure(plan).make_ticks()
+    early = PlanFigure(plan_sketch(plan)).make_ticks()
     plot_plan(tmp_path / "meanwhile.png", planned.result, planned.camera)  # changes nothing of this one
-    early.finish(tmp_path / "early.png", planned.result, planned.camera)
+    early.finish(tmp_path / "early.png", plan_curves(planned.result, planned.camera))
     a, b = _pixels(tmp_path / "one_go.png"), _pixels(tmp_path / "early.png")
     assert a.shape == b.shape == (990, 1540, 4)
     assert np.array_equal(a, b), f"{np.count_nonzero(np.any(a != b, axis=-1))} pixels differ"
     assert len(np.unique(a.reshape(-1, 4), axis=0)) > 50  # a figure, not a blank page
+
+
+def test_the_worker_gets_numbers_and_imports_no_planner():
+    """What the worker is sent pickles as numpy arrays, builtins and longtake.report_plan's
+    classes, and report_plan with the worker's module imports neither scipy nor the planner
+    (0.3-0.4 s of the worker's start, competing with the planning on a loaded machine)."""
+    import pickle
+    import pickletools
+    import subprocess
+    import sys
+
+    planned = plan_scenario(load_scenario(SCENARIO))
+    for obj in (plan_sketch(planned.result.plan), plan_curves(planned.result, planned.camera)):
+        modules = {arg.split(" ")[0] for op, arg, _ in pickletools.genops(pickle.dumps(obj, protocol=5))
+                   if op.name in ("GLOBAL", "STACK_GLOBAL") and isinstance(arg, str)}
+        strings = [arg for op, arg, _ in pickletools.genops(pickle.dumps(obj, protocol=5))
+                   if op.name in ("SHORT_BINUNICODE", "BINUNICODE")]
+        modules |= {m for m in strings if m.startswith(("longtake", "scipy"))}
+        assert modules <= {"numpy", "numpy._core.multiarray", "numpy._core.numeric", "builtins",
+                           "longtake.report_plan"}, modules
+    code = ("import sys, longtake.plot_worker, longtake.report_plan; "
+            "print(sorted(m for m in sys.modules if m.startswith(('scipy', 'longtake.planning', 'longtake.qp'))))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", (r.stdout, r.stderr)
 
 
 def test_a_worker_started_on_another_flight_plan_draws_the_planned_one(tmp_path):
