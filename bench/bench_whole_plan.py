@@ -11,7 +11,11 @@ seed 7 all lock) is planned whole (``plan_trajectory(horizon=None)``) through th
 the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
 plan: the best wall time of each tree, the ratio new / old, the evaluations of (2), the flight
 time of each tree and the largest relative difference of the durations. ``--horizon`` adds the
-same for a receding horizon N_H = 5.
+same for a receding horizon N_H = 5. ``--qp`` first records the QP (1) solves of lock200's
+whole plan (the current tree's warm starts) and replays each through the dual active-set
+method in its Schur-complement form (``dual_active_set`` with the banded Cholesky factor of P,
+the baseline's method) and in its banded KKT form (``dual_active_set_banded``), alternated:
+the time of each, their steps and working sets, and the largest difference of their x.
 
 BLAS threads are set to 1 before numpy loads. On a shared machine report the load average
 (printed) with the figures: absolute times are inflated, the ratios are within one process.
@@ -38,7 +42,9 @@ from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from bench_ratios import to_baseline  # noqa: E402
 
+from longtake.planning import min_jerk, min_jerk_banded  # noqa: E402
 from longtake.planning.planner import plan_trajectory  # noqa: E402
+from longtake.qp import BandedKKT, InterleavedKKT, dual_active_set, dual_active_set_banded  # noqa: E402
 
 BASELINE = "8704769"  # main before this work (session 7)
 PLANS = {"lock200": (200, 0, False), "mixed200": (200, 0, True), "mixed100": (100, 5, True),
@@ -73,12 +79,65 @@ def compare(name: str, base, horizon: int | None, rounds: int) -> dict:
                 bits=bool(do.shape == dn.shape and np.array_equal(do, dn)))
 
 
+def record_qps(name: str = "lock200") -> list[tuple]:
+    """(qp, warm start) of every banded QP (1) solve of the plan's whole planning, in order."""
+    n, seed, mixed = PLANS[name]
+    out = []
+    solve0 = min_jerk_banded.solve_banded
+
+    def solve(qp, factor, W0, last, rows_gen):
+        out.append((qp, np.zeros(qp.h.size, dtype=bool) if W0 is None else W0.copy()))
+        return solve0(qp, factor, W0, last, rows_gen)
+
+    min_jerk.solve_banded = solve
+    try:
+        plan_trajectory(random_plan(n, seed=seed, mixed=mixed), horizon=None,
+                        camera_min_durations=np.zeros(n))
+    finally:
+        min_jerk.solve_banded = solve0
+    return out
+
+
+def replay_qps(qps: list[tuple], rounds: int) -> None:
+    """Each recorded QP through both forms of the method, alternated; printed."""
+    t = {"schur": [], "banded": []}
+    steps = {"schur": 0, "banded": 0}
+    same_w, dx = 0, 0.0
+    for r in range(rounds):
+        for i, (qp, W0) in enumerate(qps):
+            f = BandedKKT.from_band(qp.P_band, qp.P_full)
+            res = {}
+            for which in (("schur", "banded") if (i + r) % 2 == 0 else ("banded", "schur")):
+                t0 = time.perf_counter()
+                if which == "schur":
+                    res[which] = dual_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, psolve=f.psolve,
+                                                 max_iter=20 * qp.h.size + 100)
+                else:
+                    res[which] = dual_active_set_banded(InterleavedKKT(qp.P_band, qp.P_full, qp.G), qp.q, qp.h, W0,
+                                                        quad=f.quad, max_iter=20 * qp.h.size + 100)
+                t[which].append(time.perf_counter() - t0)
+            if r == 0:
+                (xa, Wa, _, sa), (xb, Wb, _, sb) = res["schur"], res["banded"]
+                steps["schur"] += sa
+                steps["banded"] += sb
+                same_w += bool(np.array_equal(Wa, Wb))
+                dx = max(dx, float(np.max(np.abs(xa - xb)) / max(1.0, float(np.max(np.abs(xa))))))
+    n = len(qps)
+    ts, tb = (np.array(t[w]).reshape(rounds, n).sum(axis=1) for w in ("schur", "banded"))
+    print(f"{n} QP (1) solves of lock200 whole, {rounds} rounds alternated: Schur form {ts.min():.3f} s "
+          f"(best round), banded {tb.min():.3f} s, banded / Schur {tb.min() / ts.min():.3f} "
+          f"(per round {', '.join(f'{b / a:.3f}' for a, b in zip(ts, tb))}); steps {steps['schur']} / "
+          f"{steps['banded']}; the same working set in {same_w} of {n}; largest x difference {dx:.1e} "
+          f"(relative to max(1, |x|))")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--baseline", default=BASELINE, help="git revision of the baseline planning and qp packages")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--plans", default=",".join(PLANS), help="comma-separated: " + ", ".join(PLANS))
     ap.add_argument("--horizon", action="store_true", help="also a receding horizon N_H = 5")
+    ap.add_argument("--qp", action="store_true", help="also replay lock200's QP (1) solves through both forms")
     a = ap.parse_args(argv)
     names = [p for p in a.plans.split(",") if p]
     unknown = set(names) - set(PLANS)
@@ -86,6 +145,8 @@ def main(argv=None) -> int:
         ap.error(f"unknown plan(s) {sorted(unknown)}: expected {', '.join(PLANS)}")
     base = baseline_packages(a.baseline, ("planning", "qp"), ("planner", "times_of_flight", "min_jerk",
                                                                "flight_plan", "polynomial"))
+    if a.qp:
+        replay_qps(record_qps(), a.rounds)
     print(f"baseline {a.baseline}; {a.rounds} rounds per plan, the trees alternated; "
           f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     print(f"{'plan':>9s} {'N_H':>5s} {'old [s]':>8s} {'new [s]':>8s} {'new/old':>7s} {'evaluations':>11s} "
