@@ -158,19 +158,15 @@ def _default_out(scenario_path: str) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
-    from .plot_worker import PlotWorker
+    from .pipeline import plan_to
+    from .report import format_leg_table
 
-    with PlotWorker() as worker:
-        if not args.no_plot:
-            worker.start()  # first: its matplotlib import overlaps this process's numpy, scipy and planner
-        from .pipeline import plan_to
-        from .report import format_leg_table
-
-        scn = _load(args.scenario, args.budget)
-        out = args.out or _default_out(args.scenario)
-        planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot,
-                                   progress=True, plot_worker=worker, allow_violations=args.allow_violations,
-                                   camera_rounds=args.camera_rounds)
+    scn = _load(args.scenario, args.budget)
+    out = args.out or _default_out(args.scenario)
+    # (plan_to starts the plot worker once the planner is imported: started before, its import
+    # competed with this process's on a loaded machine, 0.1-0.2 s more before the planning)
+    planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot, progress=True,
+                               allow_violations=args.allow_violations, camera_rounds=args.camera_rounds)
     m = metrics["plan"]
     print(f"{scn.name}: {m['duration_s']:.2f} s over {m['n_legs']} legs, planned in {m['compute_s'] * 1e3:.0f} ms "
           f"({m['qp_solves']} QP solves, horizon {m['horizon'] if m['horizon'] else 'whole plan'})")
@@ -557,6 +553,21 @@ def main(argv: Sequence[str] | None = None) -> int:
                 traceback.print_exc()
             print(_internal_line(e, file), file=sys.stderr)
             return EXIT_INTERNAL_ERROR
+
+
+def preload(argv: Sequence[str] | None = None) -> None:
+    """Import what the command of ``argv`` runs on: numpy, scipy and the planner
+    (``longtake.pipeline``) and the command's own module. :mod:`longtake.entry` calls it under
+    its Ctrl-C guard, as when this module imported them all: a Ctrl-C there is one line and exit
+    130, where one landing in an extension module's initialisation inside a command marks the
+    interpreter to end by SIGINT (-2) whatever the command returns."""
+    import importlib
+
+    command = _command_of(_join_signed_values(sys.argv[1:] if argv is None else list(argv)))
+    importlib.import_module("longtake.pipeline")
+    module = _COMMANDS.get(command, (None, None))[0]
+    if module is not None:
+        importlib.import_module(module)
 
 
 def exit_process(code: int) -> None:

@@ -39,7 +39,9 @@ def main(argv=None) -> int:
     except ValueError:  # not the main thread: a Ctrl-C is the main thread's
         previous = None
     try:
-        from longtake.cli import main as cli_main
+        from longtake.cli import main as cli_main, preload
+
+        preload(argv)  # numpy, scipy, the planner and the command's module: under this guard
     except BaseException as e:
         if not (interrupts or isinstance(e, KeyboardInterrupt)):
             raise

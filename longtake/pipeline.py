@@ -9,6 +9,7 @@ anything is sampled.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +80,13 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
         raise _locate(e, scenario)
 
 
+def _on_terminal(stream) -> bool:
+    try:
+        return bool(stream is not None and stream.isatty())
+    except (ValueError, OSError):  # closed
+        return False
+
+
 def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, progress: bool,
                    run: RunShape | None, allow_violations: bool = False,
                    camera_rounds: int | None = None) -> PlannedScenario:
@@ -88,7 +96,9 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None
-    if progress:
+    # the bar shows on a terminal only (tqdm's disable=None): elsewhere tqdm is not imported
+    # (0.01-0.04 s before the planning)
+    if progress and _on_terminal(sys.stderr):
         from tqdm import tqdm
 
         bar = tqdm(total=plan.n_legs, unit="leg", desc=f"{scenario.name}: planning", leave=False, disable=None)
@@ -209,8 +219,7 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
 
 
 def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None, *, restarts: bool = False,
-            plot: bool = True, progress: bool = False, plot_worker=None,
-            **plan_options) -> tuple[PlannedScenario, dict]:
+            plot: bool = True, progress: bool = False, **plan_options) -> tuple[PlannedScenario, dict]:
     """``longtake plan``: plan ``scenario`` and write its outputs into ``out_dir`` as one set.
 
     The folder is checked first (an :class:`~longtake.errors.OutputError` before any planning
@@ -218,9 +227,6 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     beside it and put in place whole when all are written (``longtake.outputs.output_set``):
     on an error or an interrupt nothing appears under ``out_dir``.
 
-    plot_worker: a :class:`~longtake.plot_worker.PlotWorker` started already (``longtake plan``
-    starts it before its own imports), else one is started here; closed here either way, before
-    the output set is put in place or removed.
     plan_options: ``allow_violations``, ``camera_rounds`` (:func:`plan_scenario`).
 
     Returns:
@@ -228,7 +234,7 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     """
     from longtake.plot_worker import PlotWorker
 
-    worker = plot_worker if plot_worker is not None else PlotWorker()
+    worker = PlotWorker()
     with output_set(out_dir) as tmp, worker:
         if plot:
             worker.start(scenario.plan)  # matplotlib and the plan's figure made in a process of their own
