@@ -481,16 +481,30 @@ def _on_sigterm(signum, frame):
 
 
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
+def _signals_as_interrupt(interrupts: list):
+    """SIGTERM raises :class:`_Terminated`; a SIGINT is appended to ``interrupts`` and raises
+    KeyboardInterrupt as Python's own handler does (where that is the handler in place). The
+    record matters because the commands import numpy and the planner lazily: a Ctrl-C landing
+    in an extension's initialisation comes out as that import's ImportError, not as
+    KeyboardInterrupt, and is still the user's interrupt."""
+    def on_sigint(signum, frame):
+        interrupts.append(signum)
+        raise KeyboardInterrupt
+
     try:
         old = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread: leave SIGTERM as it is
+    except ValueError:  # not the main thread: leave the signals as they are
         yield
         return
+    old_int = signal.getsignal(signal.SIGINT)
+    if old_int is signal.default_int_handler:
+        signal.signal(signal.SIGINT, on_sigint)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
+        if old_int is signal.default_int_handler:
+            signal.signal(signal.SIGINT, old_int)
 
 
 #: options whose value may start with a minus sign followed by a digit and a comma (a southern
@@ -531,7 +545,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USER_ERROR
     file = getattr(args, "scenario", None)
-    with _sigterm_as_interrupt():
+    interrupts: list[int] = []
+    with _signals_as_interrupt(interrupts):
         try:
             return int(args.func(args))
         except LongtakeError as e:
@@ -555,6 +570,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception as e:
             if args.debug:
                 traceback.print_exc()
+            if interrupts:  # an error a Ctrl-C caused (an interrupted import): the interrupt
+                print(f"{file + ': ' if file else ''}interrupted; nothing was written under a final name", file=sys.stderr)
+                return EXIT_INTERRUPTED
             print(_internal_line(e, file), file=sys.stderr)
             return EXIT_INTERNAL_ERROR
 

@@ -23,6 +23,12 @@ _exit = os._exit
 def main(argv=None) -> int:
     """Import :mod:`longtake.cli` and run its ``main`` (a Ctrl-C during the import: one line, 130).
 
+    Called without ``argv`` (as the process's entry point) it ends the process by
+    :func:`longtake.cli.exit_process` with the command's code: the exit handlers run and the
+    streams are flushed, then no teardown of numpy and scipy (0.07-0.12 s), and an interrupt
+    that landed in an extension's Python code cannot turn the exit into death by SIGINT (-2,
+    seen once the commands imported numpy lazily); with ``argv`` it returns the code.
+
     A Ctrl-C during the import is whatever error the import then raises, not only
     KeyboardInterrupt: one landing in numpy's extension initialisation comes out as numpy's
     ImportError ("PyCapsule_Import could not import module 'datetime'"). So the SIGINTs that
@@ -51,4 +57,9 @@ def main(argv=None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
-    return cli_main(argv)
+    code = cli_main(argv)
+    if argv is None:  # the process's own entry (the console script, python -m longtake): end it here
+        from longtake.cli import exit_process
+
+        exit_process(code)
+    return code

@@ -103,10 +103,12 @@ def _importing_numpy(pid: int, timeout_s: float = 60.0) -> bool:
 
 def test_sigint_a_quarter_second_after_start_is_one_line(tmp_path):
     # the same through a real process: SIGINT while `python -m longtake` is still importing the
-    # CLI (0, 0.01, 0.15, 0.3 s after numpy's extension is mapped: the CLI's imports take about 0.6 s
-    # here; on a faster machine the CLI's own handler answers, with its own single line). Timed
+    # CLI (0, 0.01, 0.15, 0.3 s after numpy's extension is mapped; later the CLI's own handler
+    # answers, with its own single line, and since the commands import lazily the whole example1
+    # plan may be over by 0.3 s: such a run must have succeeded, and is not counted). Timed
     # from numpy's import, not from the start: on this shared machine the interpreter's own
     # start took over 0.1 s under load, where no Python code of longtake's can catch a Ctrl-C
+    import shutil
     import signal
     import subprocess
     import sys
@@ -116,14 +118,51 @@ def test_sigint_a_quarter_second_after_start_is_one_line(tmp_path):
     if not Path("/proc/self/maps").exists():
         pytest.skip("needs /proc to see the command's imports")
     scn = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
+    interrupted = 0
     for delay in (0.0, 0.01, 0.15, 0.3):
         p = subprocess.Popen([sys.executable, "-m", "longtake", "plan", str(scn), "--out", str(tmp_path / "o")],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         assert _importing_numpy(p.pid), p.communicate(timeout=60)
         time.sleep(delay)
-        p.send_signal(signal.SIGINT)
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=60)
+        if delay > 0.1 and p.returncode == 0:  # the whole command was quicker than the delay
+            shutil.rmtree(tmp_path / "o")
+            continue
+        interrupted += 1
         assert p.returncode == 130, (delay, err)
         assert not has_traceback(err), err
         assert len(err.strip().splitlines()) == 1 and "nothing was written" in err, err
         assert not (tmp_path / "o").exists()
+    assert interrupted >= 2  # the first two delays always land in the imports
+
+
+def test_an_error_a_ctrl_c_caused_inside_a_command_is_the_interrupt(monkeypatch, capsys):
+    """The commands import numpy and the planner lazily, inside ``cli.main``: a Ctrl-C landing in
+    an extension's initialisation comes out as that import's ImportError (numpy's "PyCapsule_Import
+    could not import module 'datetime'"), which was reported as an internal error, exit 70. A
+    SIGINT received during the command makes any error it raises the interrupt (one line, 130);
+    the same error without a SIGINT is still the internal error it is."""
+    import signal
+
+    from longtake import cli
+
+    def interrupted_import(args):
+        try:
+            signal.raise_signal(signal.SIGINT)  # the handler main installed raises KeyboardInterrupt here
+        except KeyboardInterrupt:
+            raise ImportError("PyCapsule_Import could not import module 'datetime'") from None
+        return 0
+
+    def broken_import(args):
+        raise ImportError("a real import error")
+
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    for func, rc, words in ((interrupted_import, 130, "interrupted; nothing was written"),
+                            (broken_import, 70, "internal error: ImportError: a real import error")):
+        monkeypatch.setattr(cli, "_run_check", func)  # the parser main builds takes it
+        assert cli.main(["check", "x.yaml"]) == rc
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
