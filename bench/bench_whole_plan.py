@@ -7,7 +7,7 @@ The baseline is the ``planning`` and ``qp`` packages of the git revision ``REF``
 8704769, main before this work), extracted from git and imported beside the current ones
 (:mod:`baseline_tree`). Each plan of bench/README.md 4b/4d (bench_planning's ``random_plan``:
 lock200 = 200 legs seed 0 all lock, mixed200 = seed 0 mixed, mixed100 = seed 5 mixed, lock100 =
-seed 7 all lock) is planned whole (``plan_trajectory(horizon=None)``) through the baseline and
+seed 7 all lock; on request mixed1000 = 1000 legs seed 0 mixed, bench_planning's N = 1000) is planned whole (``plan_trajectory(horizon=None)``) through the baseline and
 the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
 plan: the best wall time of each tree, the ratio new / old, the evaluations of (2), the flight
 time of each tree and the largest relative difference of the durations. ``--horizon`` adds the
@@ -48,7 +48,8 @@ from longtake.qp import BandedKKT, InterleavedKKT, dual_active_set, dual_active_
 
 BASELINE = "8704769"  # main before this work (session 7)
 PLANS = {"lock200": (200, 0, False), "mixed200": (200, 0, True), "mixed100": (100, 5, True),
-         "lock100": (100, 7, False)}
+         "lock100": (100, 7, False), "mixed1000": (1000, 0, True)}
+DEFAULT = ("lock200", "mixed200", "mixed100", "lock100")  # mixed1000 (bench_planning's N = 1000) on request
 
 
 def _plan(fn, fp, horizon):
@@ -135,7 +136,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--baseline", default=BASELINE, help="git revision of the baseline planning and qp packages")
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--plans", default=",".join(PLANS), help="comma-separated: " + ", ".join(PLANS))
+    ap.add_argument("--plans", default=",".join(DEFAULT), help="comma-separated: " + ", ".join(PLANS))
     ap.add_argument("--horizon", action="store_true", help="also a receding horizon N_H = 5")
     ap.add_argument("--qp", action="store_true", help="also replay lock200's QP (1) solves through both forms")
     a = ap.parse_args(argv)

@@ -301,9 +301,7 @@ class KKTWorkingSet:
         """:meth:`solve` for ``r1 = -g_j``, ``r2 = 0``: the directions of an active-set step that
         adds row j. Its solve with the base factor is kept while the factor is, for the next
         direction of the same row (after a drop) and for the row's own column when it joins."""
-        b = self.base
-        u = self._row_solve(int(j))
-        return self._finish(u.copy(), np.zeros(self.k))
+        return self._finish(self._row_solve(int(j)), None)
 
     def _row_solve(self, j: int) -> np.ndarray:
         """K_b^-1 [-g_j; 0], kept for the last row asked."""
@@ -316,15 +314,18 @@ class KKTWorkingSet:
             self._urow = hit = (j, b, b.solve(v))
         return hit[2]
 
-    def _finish(self, u: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The bordered system's solution from ``u = K_b^-1 rhs_b`` and the changes' rhs ``c``."""
+    def _finish(self, u: np.ndarray, c: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The bordered system's solution from ``u = K_b^-1 rhs_b`` (not changed) and the
+        changes' rhs ``c`` (None: zeros)."""
         b, k = self.base, self.k
         if k:
             if self._slu is None:
                 self._slu = GETRF(self._S[:k, :k])[:2]
-            mu = GETRS(self._slu[0], self._slu[1], c - self._vt(u))[0]
-            u = u - self._Y[:, :k] @ mu
-            full = np.concatenate([u, mu])
+            vt = self._vt(u)
+            mu = GETRS(self._slu[0], self._slu[1], -vt if c is None else c - vt, overwrite_b=1)[0]
+            full = np.empty(b.N + k)
+            np.subtract(u, self._Y[:, :k] @ mu, out=full[: b.N])
+            full[b.N :] = mu
         else:
             full = u
         return full[b.pos_var], full[self.src]
