@@ -1,0 +1,61 @@
+"""A sparse QP (1) by the banded dual active set (planning/min_jerk_banded.py) against the path
+before it (OSQP, the polish and sparse LU factorisations: ``banded_qp=False``), solve after solve.
+
+Tolerance: knot states within 1e-9 of the larger one (both exact methods on the same QP; the
+measured differences are 1e-13 to 1e-11, the rounding of two factorisations).
+"""
+import numpy as np
+import pytest
+
+import longtake.planning.min_jerk_banded as mjb
+from longtake.planning.flight_plan import FlightPlan, Waypoint
+from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+
+
+def _plan(rng, n_legs, autonext):
+    """A seeded random walk of 6-14 m legs, autonext or lock waypoints, tight corridors on every
+    second leg, low enough in places for ground rows."""
+    p = np.array([0.0, 0.0, 3.0])
+    wps = [Waypoint("W0", p.copy())]
+    heading = 0.0
+    for i in range(1, n_legs + 1):
+        heading += rng.uniform(-2.0, 2.0)
+        p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
+        p[2] = max(p[2], 1.0)
+        last = i == n_legs
+        kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
+        wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
+                            speed=rng.uniform(3.0, 7.0), corridor=0.6 if i % 2 == 0 else None))
+    return FlightPlan(tuple(wps))
+
+
+@pytest.mark.parametrize("seed,autonext", [(0, 0.0), (1, 0.5), (2, 0.3)])
+def test_banded_path_gives_the_solutions_of_the_path_before(seed, autonext, monkeypatch):
+    rng = np.random.default_rng(seed)
+    n = 40
+    plan = _plan(rng, n, autonext)
+    pr = problem_from_plan(plan, speed_limits=np.full(n, 4.0))
+    calls = {"solves": 0, "rebound": 0}
+    next0 = mjb._next_round
+
+    def counted(*a):
+        ws = next0(*a)
+        calls["rebound"] += ws is not None
+        calls["solves"] += 1
+        return ws
+
+    monkeypatch.setattr(mjb, "_next_round", counted)
+    old, new = MinJerkSolver(pr, banded_qp=False), MinJerkSolver(pr)
+    assert new._layout.nf > 150 and not new.dense  # the sparse path
+    L = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1)
+    T = L / 4.0 * rng.uniform(0.8, 1.3, n)
+    for i in range(6):
+        Ti = T * rng.uniform(0.85, 1.15, n) if i else T
+        a, b = old.solve(Ti), new.solve(Ti)
+        scale = 1.0 + np.abs(a.knot_states).max()
+        assert np.max(np.abs(b.knot_states - a.knot_states)) <= 1e-9 * scale
+        assert b.n_checkpoints == a.n_checkpoints and b.solves == a.solves
+        assert abs(b.cost - a.cost) <= 1e-9 * (1.0 + abs(a.cost))
+    # the banded path ran, rounds after the first went on from the last round's factor, and the
+    # path before solved with OSQP (the two paths are different code)
+    assert calls["solves"] > 6 and calls["rebound"] > 0 and new.total_osqp == 0 and old.total_osqp > 0
