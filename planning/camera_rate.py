@@ -77,7 +77,7 @@ def joint_max_rates(ref: CameraReference) -> np.ndarray:
 
 
 def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None = None,
-                          prefixes: dict | None = None):
+                          prefixes: dict | None = None, legs: int | None = None):
     """The camera-rate constraint of (2) for a window of plan legs from ``first``: a function of
     a QP (1) solution (its S segments are legs first..first+S-1) returning (S,) each leg's
     largest camera rate over ``limits.camera_rate_max``, exact, on the reference the camera
@@ -89,6 +89,10 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
     ``first`` without a prefix; absent at W0: the initial angle at rest). An axis that does not
     move on the window (all constant, or one smooth transition from rest that the window's end
     eases to rest) contributes nothing and is not built.
+
+    legs: the window's number of legs where the caller knows it: None is returned instead of a
+    function when no axis moves on those legs (the constraint is zero there; a window of an
+    all-lock plan without camera modes asked for 2441 such zeros, 20 ms of its planning).
     """
     lim = plan.limits.camera_rate_max
     starts, prefixes = starts or {}, prefixes or {}
@@ -103,6 +107,9 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
         st = starts.get(axis)
         return (all(b.mode is AngleMode.SMOOTH and b.end is None for b in bs)
                 and (st is None or (st[1] == 0.0 and st[2] == 0.0)))
+
+    if legs is not None and all(still(axis, legs, float(prefixes.get(axis) or 0.0)) for axis in AXES):
+        return None
 
     def ratios(solution) -> np.ndarray:
         traj = solution.trajectory

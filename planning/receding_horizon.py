@@ -283,12 +283,13 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
                 starts[axis] = cam_states[c0][axis]
         return prefixes, starts
 
-    def camera_for(first: int):
-        """The camera constraint of (2) for a window from ``first`` (None without it)."""
+    def camera_for(first: int, legs: int):
+        """The camera constraint of (2) for a window of ``legs`` legs from ``first`` (None without
+        it, or where no camera axis moves on those legs)."""
         if not camera:
             return None
         prefixes, starts = camera_window(first)
-        return camera_ratio_function(plan, first, starts, prefixes)
+        return camera_ratio_function(plan, first, starts, prefixes, legs=legs)
 
     def keep_camera_states(first: int, traj: PiecewisePolynomial, keep: int) -> None:
         """The reference's state at the knots just kept (the next windows start from them)."""
@@ -320,7 +321,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         keep = last - i if (whole or last == N or is_stop[last]) else 1
         wfocus = None if (focus is None or keep > 1) else int(focus)  # a window kept whole is searched whole
         t0 = time.perf_counter()
-        cam_fn = camera_for(i)
+        cam_fn = camera_for(i, last - i)
         dropped = False
         try:
             try:
@@ -347,7 +348,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
             # go on from there as from a stop (reported in ``fallback_stops``).
             pieces.pop()
             tof1, solver1 = plan_window(plan, i - 1, i, vl, prev_lo, start_state=prev_start,
-                                        camera_durations=cam, camera=camera_for(i - 1), **problem_options)
+                                        camera_durations=cam, camera=camera_for(i - 1, 1), **problem_options)
             keep_camera_states(i - 1, tof1.solution.trajectory, 1)
             pieces.append(None)
             qp_solves += solver1.total_solves

@@ -177,3 +177,8 @@ def test_window_ratios_skip_only_axes_that_do_not_move():
     assert np.all(moving > 0.0)
     want = joint_max_rates(window_reference(plan, res.trajectory, 0, start)) / plan.limits.camera_rate_max
     np.testing.assert_allclose(moving, want, rtol=1e-12)
+    # told the window's size, the still window has no constraint at all (None), the moving one
+    # the same function
+    S = res.trajectory.n_segments
+    assert camera_ratio_function(plan, legs=S) is None
+    np.testing.assert_array_equal(camera_ratio_function(plan, 0, start, legs=S)(sol), moving)
