@@ -266,9 +266,11 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             next round's rows): it ends as the final working set, for the next call.
 
     Returns:
-        ``(x, working, converged, steps)``; not converged also where a KKT system was singular
-        or its residual stayed above rounding level (dependent warm-start rows): the caller then
-        falls back to :func:`dual_active_set`.
+        ``(x, working, converged, steps)``; converged: x is certified optimal (the KKT residual
+        on the final set at rounding level, every row within ``tol``, every multiplier >= -1e-7
+        of the largest); not converged also where a KKT system was singular or that
+        certificate fails (dependent warm-start rows): the caller then falls back to
+        :func:`dual_active_set`.
 
     Raises:
         InfeasibleError: no point satisfies every row.
@@ -303,7 +305,12 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             slack[np.asarray(active)] = np.inf
         p = int(np.argmin(slack)) if m else 0
         if m == 0 or slack[p] >= -tol * (1.0 + abs(h[p])):
+            # the minimum on the final set, solved and refined; returned as converged only with
+            # its certificate: the KKT residual at rounding level, every row held, every
+            # multiplier non-negative (a working set made singular by rounding fails here)
             x, lam, ok = ws.solve_refined(-q, h[ws.active])
+            ok = ok and bool(np.all(G @ x - h <= tol * (1.0 + np.abs(h)))) and (
+                not lam.size or float(lam.min()) >= -1e-7 * max(1.0, float(np.abs(lam).max())))
             W = np.zeros(m, dtype=bool)
             W[np.asarray(ws.active, dtype=int)] = True
             return x, W, ok, steps
