@@ -549,7 +549,7 @@ class MinJerkSolver(JointBlocks):
                                        rows_key=self._cuts_gen, ground_cuts=self.ground_cuts)
             else:
                 qp = assemble_qp(pr, T, self.checkpoints, speed_cuts=self.speed_cuts, layout=L,
-                                 ground_cuts=self.ground_cuts)
+                                 rows_key=self._cuts_gen, ground_cuts=self.ground_cuts)
             if factor is None and L.nf >= BANDED_KKT_MIN and 4 * L.bw <= L.nf:
                 # P depends on the durations only: one banded Cholesky factor for every round and polish
                 factor = BandedKKT.from_band(qp.P_band, qp.P_full)

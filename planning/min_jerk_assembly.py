@@ -34,6 +34,7 @@ from longtake.qp.lazy import lazy_module
 sp = lazy_module("scipy.sparse")
 
 from longtake.qp import QuadraticProgram
+from longtake.qp.interleaved_kkt import csr_row_spans
 
 from .corridor import ball_polyhedron, corridor_geometry, orthonormal_pair
 from .ground import ground_cut_levels
@@ -105,10 +106,36 @@ class QPData:
     x_fixed: np.ndarray
     row_keys: np.ndarray
     P_band: np.ndarray | None = None
+    _parts: tuple = field(repr=False, compare=False, default=())
 
     def program(self) -> QuadraticProgram:
         """The reduced QP as a :class:`longtake.qp.QuadraticProgram` (validated)."""
         return QuadraticProgram(self.P_full, self.q, self.G, self.h)
+
+    def p_values(self) -> dict:
+        """What depends on the durations alone (:func:`hessian_values`' dict, kept for the next
+        rounds of the same durations: a caller may keep its own results there); {} for a
+        QPData built by hand."""
+        return self._parts[1] if self._parts else {}
+
+    def g_csr(self) -> tuple:
+        """(G as scipy CSR, canonical; :func:`~longtake.qp.interleaved_kkt.csr_row_spans` of its
+        pattern): G's entries scattered into a CSR pattern kept with the row structure (the
+        arrays ``G.tocsr()`` gives, without the conversion)."""
+        if not self._parts:
+            Gc = self.G if sp.isspmatrix_csr(self.G) else sp.csr_matrix(self.G)
+            if not Gc.has_canonical_format:
+                Gc = Gc.copy()
+                Gc.sum_duplicates()
+            return Gc, csr_row_spans(Gc.indptr, Gc.indices)
+        L, _, st, gvals = self._parts
+        if "csr" not in st:
+            _, inv, indices, indptr = csc_pattern(st["free_cols"], st["free_rows"], (L.nf, st["m"]))
+            st["csr"] = (inv, indices, indptr, csr_row_spans(indptr, indices))
+        inv, indices, indptr, spans = st["csr"]
+        data = np.zeros(indices.size)
+        data[inv] = gvals
+        return sp.csr_matrix((data, indices, indptr), shape=(st["m"], L.nf)), spans
 
 
 CORRIDOR_KEY = 1 << 40
@@ -480,12 +507,12 @@ def _sparse_qp(L: Layout, pv: dict, st: dict, gvals: np.ndarray, h: np.ndarray) 
                      sp.csc_matrix((pv["pu"], L.pu_indices, L.pu_indptr), shape=(nf, nf)))
     P_full, P = pv["csc"]
     G = sp.csc_matrix((adata, st["indices"], st["indptr"]), shape=(m, nf))
-    return QPData(P_full, P, pv["q"], G, h, L.free, L.x_fixed, st["keys"], pv["band"])
+    return QPData(P_full, P, pv["q"], G, h, L.free, L.x_fixed, st["keys"], pv["band"], (L, pv, st, gvals))
 
 
 def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: list[np.ndarray] | None = None,
                 *, speed_cuts: dict[int, np.ndarray] | None = None, layout: Layout | None = None,
-                ground_cuts: list[np.ndarray] | None = None) -> QPData:
+                rows_key=None, ground_cuts: list[np.ndarray] | None = None) -> QPData:
     """Assemble the reduced QP (1) for the given durations and corridor checkpoints (pure).
 
     checkpoints[s]: (C, 4) rows ``[fraction, n_x, n_y, n_z]`` of segment s: at local time
@@ -498,12 +525,14 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     ground_cuts[s]: (C,) fractions of segment s where ``z(fraction * T_s) >= level`` (the leg's
     floor and a margin, :func:`.ground.ground_cut_levels`; none where the floor is nan).
     layout: the problem's :class:`Layout` (kept by the solver across assemblies).
+    rows_key: a key for the checkpoint, speed-cut and ground-cut set that changes whenever they
+    change (the solver's count of changes), instead of comparing their bytes (None: compared).
     """
     pr = problem
     L = layout or Layout(pr)
     T = _check_durations(pr, durations)
     pv = hessian_values(pr, L, T)
-    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, ground_cuts=ground_cuts)
+    st, gvals, h = _row_values(pr, L, T, pv["M"], checkpoints, speed_cuts, rows_key, ground_cuts)
     return _sparse_qp(L, pv, st, gvals, h)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from longtake.qp import BandedKKT, InterleavedKKT, KKTWorkingSet, dual_active_set_banded
+from longtake.qp.interleaved_kkt import band_upper_entries
 
 from .min_jerk_assembly import QPData
 
@@ -44,7 +45,13 @@ def solve_banded(qp: QPData, factor: BandedKKT, W0: np.ndarray | None, last, row
     Raises:
         longtake.qp.InfeasibleError: no point satisfies every row.
     """
-    kkt = InterleavedKKT(qp.P_band, qp.P_full, qp.G)
+    pv = qp.p_values()
+    entries = pv.get("band_entries")
+    if entries is None:  # P's band entries, the same for every round of these durations
+        entries = band_upper_entries(qp.P_band)
+        pv["band_entries"] = entries
+    G, spans = qp.g_csr()
+    kkt = InterleavedKKT(qp.P_band, qp.P_full, G, band_entries=entries, row_spans=spans)
     W0 = np.zeros(qp.h.size, dtype=bool) if W0 is None else W0
     ws = _next_round(last, factor, rows_gen, qp.row_keys, kkt)
     if ws is not None and not np.array_equal(np.sort(ws.active), np.flatnonzero(W0)):

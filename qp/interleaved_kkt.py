@@ -29,7 +29,7 @@ sp = lazy_module("scipy.sparse")
 
 from .lapack import GETRF, GETRS
 
-__all__ = ["InterleavedKKT", "KKTWorkingSet"]
+__all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spans"]
 
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
@@ -45,6 +45,31 @@ def _band_entries(bw: int, n: int) -> tuple[np.ndarray, np.ndarray]:
         c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
         hit = _BAND_ENTRIES[(bw, n)] = (c - d, c)
     return hit
+
+
+def band_upper_entries(band: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rows, columns, values) of the nonzero entries of the upper band ``band`` ((bw + 1, n),
+    ``scipy.linalg.solveh_banded``'s storage) of a symmetric matrix, in the order
+    :class:`InterleavedKKT` scatters them (a caller may keep them for other KKT systems of the same P)."""
+    bw, n = band.shape[0] - 1, band.shape[1]
+    pr, pc = _band_entries(bw, n)
+    pv = band[bw - (pc - pr), pc]
+    nz = pv != 0.0
+    return pr[nz], pc[nz], pv[nz]
+
+
+def csr_row_spans(indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the row of each stored entry, the last column each row touches (0 where none)) of a
+    canonical CSR pattern: what :class:`InterleavedKKT` reads of G's structure (a caller may
+    keep them for matrices of the same pattern)."""
+    m = indptr.size - 1
+    lens = np.diff(indptr)
+    gr = np.repeat(np.arange(m), lens)
+    hi = np.zeros(m, dtype=np.int64)  # the last variable each row touches
+    nonempty = lens > 0
+    if nonempty.any():
+        hi[nonempty] = np.maximum.reduceat(indices, indptr[:-1][nonempty])
+    return gr, hi
 
 
 class _BaseFactor:
@@ -68,35 +93,32 @@ class InterleavedKKT:
         band: (bw + 1, n) the upper band of P as ``scipy.linalg.solveh_banded`` reads it
             (``band[bw - d, j] = P[j - d, j]``).
         P: (n, n) P itself, dense or sparse (residuals of the iterative refinement).
-        G: (m, n) the inequality rows, sparse or dense.
+        G: (m, n) the inequality rows, sparse or dense (with ``row_spans``: CSR, canonical).
         delta: the regularisation of the multiplier block (0: none; 1e-10, as
             :func:`~.kkt.kkt_on_active_set` uses, moves the multipliers of QP (1) by up to 4e-8
             relative, since the smallest eigenvalue of ``G_W P^-1 G_W^T`` is there about 3e-4,
             so the active-set method's steps solve the exact system and leave dependent rows,
             a singular factor, to its caller).
+        band_entries: :func:`band_upper_entries` of ``band``, where the caller keeps them.
+        row_spans: :func:`csr_row_spans` of G's pattern, where the caller keeps them.
     """
 
-    def __init__(self, band: np.ndarray, P, G, *, delta: float = 0.0) -> None:
-        bw, n = band.shape[0] - 1, band.shape[1]
-        pr, pc = _band_entries(bw, n)
-        pv = band[bw - (pc - pr), pc]
-        nz = pv != 0.0
-        self.pr, self.pc, self.pv = pr[nz], pc[nz], pv[nz]
+    def __init__(self, band: np.ndarray, P, G, *, delta: float = 0.0, band_entries=None, row_spans=None) -> None:
+        n = band.shape[1]
+        self.pr, self.pc, self.pv = band_upper_entries(band) if band_entries is None else band_entries
         self.n, self.delta, self.P = n, float(delta), P
-        Gc = G if sp.isspmatrix_csr(G) else sp.csr_matrix(G)
-        if not Gc.has_canonical_format:
-            Gc = Gc.copy()
-            Gc.sum_duplicates()
+        if row_spans is None:
+            Gc = G if sp.isspmatrix_csr(G) else sp.csr_matrix(G)
+            if not Gc.has_canonical_format:
+                Gc = Gc.copy()
+                Gc.sum_duplicates()
+            self.gr, self.hi = csr_row_spans(Gc.indptr, Gc.indices)
+        else:
+            Gc = G
+            self.gr, self.hi = row_spans
         self.G = Gc
         self.GT = Gc.T  # a CSC view: G^T y without a copy
-        m = Gc.shape[0]
-        self.m = m
-        lens = np.diff(Gc.indptr)
-        self.gr = np.repeat(np.arange(m), lens)
-        self.hi = np.zeros(m, dtype=np.int64)  # the last variable each row touches
-        nonempty = lens > 0
-        if nonempty.any():
-            self.hi[nonempty] = np.maximum.reduceat(Gc.indices, Gc.indptr[:-1][nonempty])
+        self.m = Gc.shape[0]
 
     def row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         """(columns, values) of row j of G."""

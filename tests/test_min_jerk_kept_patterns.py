@@ -1,0 +1,103 @@
+"""What the sparse QP (1) keeps between assemblies (the whole plan's path, bench/results/horizon.md 4h):
+the rows of a checkpoint / cut set kept under the solver's key, G's CSR pattern and its row spans
+kept with the rows, P's band entries kept per durations. Each is checked bit for bit against what
+a fresh assembly (a new Layout, the set compared by its bytes) and a fresh conversion give, on
+every QP (1) a solver assembles over a sequence of durations of a random problem (the rows
+growing with checkpoints, speed and ground cuts as the search of (2) makes them grow)."""
+import numpy as np
+import pytest
+
+import longtake.planning.min_jerk as mj
+from longtake.planning.flight_plan import FlightPlan, Waypoint
+from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+from longtake.planning.min_jerk_assembly import Layout, assemble_qp
+from longtake.qp import InterleavedKKT
+from longtake.qp.interleaved_kkt import band_upper_entries, csr_row_spans
+
+
+def _plan(rng, n_legs, autonext):
+    """A seeded random walk of 6-14 m legs, autonext or lock waypoints, tight corridors on every
+    second leg, low enough in places for ground rows."""
+    p = np.array([0.0, 0.0, 3.0])
+    wps = [Waypoint("W0", p.copy())]
+    heading = 0.0
+    for i in range(1, n_legs + 1):
+        heading += rng.uniform(-2.0, 2.0)
+        p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
+        p[2] = max(p[2], 1.0)
+        last = i == n_legs
+        kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
+        wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
+                            speed=rng.uniform(3.0, 7.0), corridor=0.6 if i % 2 == 0 else None))
+    return FlightPlan(tuple(wps))
+
+
+def _same_sparse(a, b):
+    assert a.shape == b.shape and a.format == b.format
+    for name in ("indptr", "indices", "data"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype
+        np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("seed,autonext", [(0, 0.0), (1, 0.5), (2, 0.3)])
+def test_kept_rows_and_patterns_equal_fresh_ones_bit_for_bit(seed, autonext, monkeypatch):
+    rng = np.random.default_rng(seed)
+    n = 40
+    pr = problem_from_plan(_plan(rng, n, autonext), speed_limits=np.full(n, 4.0))
+    seen = {"qps": 0, "rows_sizes": set()}
+    assemble0 = mj.assemble_qp
+
+    def checked(problem, T, checkpoints, **kw):
+        qp = assemble0(problem, T, checkpoints, **kw)
+        assert kw.get("rows_key") is not None  # the solver keys its row sets
+        fresh = assemble_qp(problem, T, [c.copy() for c in checkpoints],
+                            speed_cuts={k: c.copy() for k, c in kw["speed_cuts"].items()},
+                            ground_cuts=[c.copy() for c in kw["ground_cuts"]], layout=Layout(problem))
+        for name in ("P_full", "P", "G"):
+            _same_sparse(getattr(qp, name), getattr(fresh, name))
+        for name in ("q", "h", "row_keys", "P_band", "free", "x_fixed"):
+            np.testing.assert_array_equal(getattr(qp, name), getattr(fresh, name))
+        # G's CSR from the kept pattern: the conversion's arrays; its row spans: the conversion's
+        Gc, spans = qp.g_csr()
+        ref = fresh.G.tocsr()
+        _same_sparse(Gc, ref)
+        for x, y in zip(spans, csr_row_spans(ref.indptr, ref.indices)):
+            np.testing.assert_array_equal(x, y)
+        # the KKT systems' data from the kept parts: those of a KKT built from scratch
+        k_kept = InterleavedKKT(qp.P_band, qp.P_full, Gc, band_entries=band_upper_entries(qp.P_band), row_spans=spans)
+        k_new = InterleavedKKT(fresh.P_band, fresh.P_full, fresh.G)
+        for name in ("pr", "pc", "pv", "gr", "hi"):
+            np.testing.assert_array_equal(getattr(k_kept, name), getattr(k_new, name))
+        _same_sparse(k_kept.G, k_new.G)
+        seen["qps"] += 1
+        seen["rows_sizes"].add(qp.G.shape[0])
+        return qp
+
+    monkeypatch.setattr(mj, "assemble_qp", checked)
+    solver = MinJerkSolver(pr)
+    assert not solver.dense and solver._layout.nf > 150  # the sparse (banded) path
+    L = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1)
+    T = L / 4.0 * rng.uniform(0.8, 1.3, n)
+    for i in range(6):
+        solver.solve(T * rng.uniform(0.7, 1.15, n) if i else T * 0.7)
+    # several rounds, and row sets that grew (checkpoints or cuts added)
+    assert seen["qps"] > 6 and len(seen["rows_sizes"]) > 1
+
+
+def test_p_band_entries_kept_per_durations():
+    # the band entries solve_banded keeps in the durations' dict are those of that P
+    rng = np.random.default_rng(3)
+    n = 30
+    pr = problem_from_plan(_plan(rng, n, 0.0), speed_limits=np.full(n, 4.0))
+    L = Layout(pr)
+    T = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1) / 4.0
+    a = assemble_qp(pr, T, None, layout=L)
+    b = assemble_qp(pr, T, None, layout=L)
+    assert a.p_values() is b.p_values()  # the same durations: one dict
+    c = assemble_qp(pr, T * 1.1, None, layout=L)
+    assert c.p_values() is not a.p_values()
+    r, col, v = band_upper_entries(c.P_band)
+    P = c.P_full.toarray()
+    np.testing.assert_array_equal(v, P[r, col])
+    assert np.all(col >= r) and np.count_nonzero(np.triu(P)) == v.size
