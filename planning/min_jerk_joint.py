@@ -27,11 +27,15 @@ __all__ = ["JointBlocks"]
 
 
 def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set); on small
-    arrays a broadcast comparison, cheaper than ``np.isin``."""
+    """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set, int64
+    keys); on small arrays a broadcast comparison, on large ones a binary search in the sorted
+    keys of ``active`` (``np.isin``'s answer, without its sort of both arrays together)."""
     if keys.size * active.size <= 4096:
         return np.any(keys[:, None] == active[None, :], axis=1)
-    return np.isin(keys, active)
+    a = np.sort(active)
+    pos = np.searchsorted(a, keys)
+    np.minimum(pos, a.size - 1, out=pos)
+    return a[pos] == keys
 
 
 class JointBlocks:

@@ -276,7 +276,6 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
         InfeasibleError: no point satisfies every row.
     """
     n, m = kkt.n, h.size
-    G = kkt.G
     limit = max_iter if max_iter > 0 else 10 * m + 50
     if ws is None:
         ws = KKTWorkingSet(kkt, np.flatnonzero(np.asarray(working, dtype=bool)), kmax=kmax)
@@ -299,7 +298,7 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             ws.refactor()
     e = np.zeros(n)
     while steps < limit:
-        slack = h - G @ x
+        slack = h - kkt.gx(x)
         active = ws.active
         if active:
             slack[np.asarray(active)] = np.inf
@@ -309,7 +308,7 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             # its certificate: the KKT residual at rounding level, every row held, every
             # multiplier non-negative (a working set made singular by rounding fails here)
             x, lam, ok = ws.solve_refined(-q, h[ws.active])
-            ok = ok and bool(np.all(G @ x - h <= tol * (1.0 + np.abs(h)))) and (
+            ok = ok and bool(np.all(kkt.gx(x) - h <= tol * (1.0 + np.abs(h)))) and (
                 not lam.size or float(lam.min()) >= -1e-7 * max(1.0, float(np.abs(lam).max())))
             W = np.zeros(m, dtype=bool)
             W[np.asarray(ws.active, dtype=int)] = True

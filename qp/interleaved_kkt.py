@@ -34,6 +34,27 @@ __all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spa
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
 
+def _private_csr_matvec():
+    """scipy's own kernel behind ``csr_matrix @ vector`` (``y += A x`` into a zeroed y, the same
+    sums in the same order), or None where this scipy has no such private function or it does
+    not give a probe's known product (then ``G @ x``)."""
+    try:
+        from scipy.sparse import _sparsetools
+
+        fn = _sparsetools.csr_matvec
+        indptr, indices = np.array([0, 2, 3], dtype=np.int32), np.array([0, 2, 1], dtype=np.int32)
+        y = np.zeros(2)
+        fn(2, 3, indptr, indices, np.array([1.0, 2.0, 3.0]), np.array([1.0, 10.0, 100.0]), y)
+        if np.array_equal(y, [201.0, 30.0]):
+            return fn
+    except (ImportError, AttributeError, TypeError, ValueError):
+        pass
+    return None
+
+
+_CSR_MATVEC = _private_csr_matvec()
+
+
 _BAND_ENTRIES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
 
@@ -120,6 +141,15 @@ class InterleavedKKT:
         self.GT = Gc.T  # a CSC view: G^T y without a copy
         self.m = Gc.shape[0]
 
+    def gx(self, x: np.ndarray) -> np.ndarray:
+        """G x (float64 x of n): ``G @ x``'s numbers, without scipy's dispatch."""
+        if _CSR_MATVEC is None or x.dtype != np.float64 or self.G.data.dtype != np.float64:
+            return self.G @ x
+        y = np.zeros(self.m)
+        G = self.G
+        _CSR_MATVEC(self.m, self.n, G.indptr, G.indices, G.data, x, y)
+        return y
+
     def row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         """(columns, values) of row j of G."""
         a, b = self.G.indptr[j], self.G.indptr[j + 1]
@@ -197,9 +227,11 @@ class KKTWorkingSet:
         self._S = np.zeros((self.kmax, self.kmax))
         self._crow: list[int] = []  # the row of each change
         self._cadd: list[bool] = []  # added (True) or a base row dropped (False)
-        self._cidx: list[np.ndarray] = []  # the change's column V_i: positions and values
-        self._cval: list[np.ndarray] = []
-        self._flat = None
+        # the changes' columns V_i, flat: positions, values and the change of each entry (the
+        # entries of one change kept together in their order; the changes in any order)
+        self._fidx = np.zeros(0, dtype=np.int64)
+        self._fval = np.zeros(0)
+        self._fseg = np.zeros(0, dtype=np.int64)
         self._slu = None
         self._urow = None
 
@@ -226,14 +258,8 @@ class KKTWorkingSet:
 
     # -- the bordered system
     def _vt(self, u: np.ndarray) -> np.ndarray:
-        """V^T u over the changes."""
-        if self._flat is None:
-            idx = np.concatenate(self._cidx)
-            val = np.concatenate(self._cval)
-            seg = np.repeat(np.arange(self.k), [a.size for a in self._cidx])
-            self._flat = (idx, val, seg)
-        idx, val, seg = self._flat
-        return np.bincount(seg, weights=u[idx] * val, minlength=self.k)
+        """V^T u over the changes (each change's entries summed in their order)."""
+        return np.bincount(self._fseg, weights=u[self._fidx] * self._fval, minlength=self.k)
 
     def _new_change(self, j: int, added: bool) -> None:
         b, kkt = self.base, self.kkt
@@ -258,10 +284,11 @@ class KKTWorkingSet:
         self._S[: k + 1, k] = s
         self._crow.append(j)
         self._cadd.append(added)
-        self._cidx.append(idx)
-        self._cval.append(val)
+        self._fidx = np.concatenate([self._fidx, idx])
+        self._fval = np.concatenate([self._fval, val])
+        self._fseg = np.concatenate([self._fseg, np.full(idx.size, k, dtype=np.int64)])
         self.k = k + 1
-        self._flat = self._slu = None
+        self._slu = None
 
     def _remove_change(self, i: int) -> None:
         last = self.k - 1
@@ -271,13 +298,17 @@ class KKTWorkingSet:
             self._S[i, : last + 1] = self._S[last, : last + 1]
             self._S[: last + 1, i] = self._S[: last + 1, last]
             self._S[i, i] = self._S[last, last]
-            for lst in (self._crow, self._cadd, self._cidx, self._cval):
+            for lst in (self._crow, self._cadd):
                 lst[i] = lst[last]
             self.src[self.src == N + last] = N + i
-        for lst in (self._crow, self._cadd, self._cidx, self._cval):
+        for lst in (self._crow, self._cadd):
             lst.pop()
+        keep = self._fseg != i
+        self._fidx, self._fval, self._fseg = self._fidx[keep], self._fval[keep], self._fseg[keep]
+        if i != last:
+            self._fseg[self._fseg == last] = i  # the last change's entries, now change i's
         self.k = last
-        self._flat = self._slu = None
+        self._slu = None
 
     def add(self, j: int) -> None:
         """Row j joins W (at the end)."""
@@ -367,7 +398,7 @@ class KKTWorkingSet:
         for it in range(refine + 1):
             lam_full[idx] = lam
             e1 = r1 - kkt.P @ x - kkt.GT @ lam_full
-            e2 = r2 - (kkt.G @ x)[idx]
+            e2 = r2 - kkt.gx(x)[idx]
             err = max(float(np.abs(e1).max()) if e1.size else 0.0, float(np.abs(e2).max()) if e2.size else 0.0)
             if err <= 1e-13 * scale or it == refine or not np.isfinite(err):
                 break

@@ -11,7 +11,7 @@ import longtake.planning.min_jerk as mj
 from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
 from longtake.planning.min_jerk_assembly import Layout, assemble_qp
-from longtake.qp import InterleavedKKT
+from longtake.qp import InterleavedKKT, KKTWorkingSet
 from longtake.qp.interleaved_kkt import band_upper_entries, csr_row_spans
 
 
@@ -101,3 +101,79 @@ def test_p_band_entries_kept_per_durations():
     P = c.P_full.toarray()
     np.testing.assert_array_equal(v, P[r, col])
     assert np.all(col >= r) and np.count_nonzero(np.triu(P)) == v.size
+
+
+def _chain(seed, knots=30, nv=6, rows_per_segment=3):
+    """(P, band, G): a random block-tridiagonal P (bandwidth 2 nv - 1) and rows local to a segment."""
+    rng = np.random.default_rng(seed)
+    n = nv * knots
+    L = np.zeros((n, n))
+    for d in range(nv):
+        L[np.arange(d, n), np.arange(n - d)] = rng.normal(size=n - d) * 0.3
+    L[np.arange(n), np.arange(n)] = np.abs(L).sum(axis=1) + 0.5
+    P = L @ L.T
+    bw = 2 * nv - 1
+    band = np.zeros((bw + 1, n))
+    for d in range(bw + 1):
+        band[bw - d, d:] = np.diagonal(P, d)
+    G = np.zeros(((knots - 1) * rows_per_segment, n))
+    for s in range(knots - 1):
+        G[s * rows_per_segment : (s + 1) * rows_per_segment, nv * s : nv * s + 2 * nv] = \
+            rng.normal(size=(rows_per_segment, 2 * nv))
+    return P, band, G
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bordered_columns_kept_flat_give_each_change_its_own_sequential_sum(seed):
+    # V^T u of the changes kept in flat arrays (appended, removed, relabelled) is, bit for bit,
+    # each change's own entries summed in their order from 0 (what the columns concatenated in
+    # change order gave), through random adds and drops of rows, with undone drops
+    P, band, G = _chain(seed)
+    kkt = InterleavedKKT(band, P, G)
+    rng = np.random.default_rng(50 + seed)
+    m = G.shape[0]
+    ws = KKTWorkingSet(kkt, rng.choice(m, 20, replace=False), kmax=64)
+    checked = 0
+    for _ in range(50):
+        if ws.w and rng.uniform() < 0.45:
+            ws.drop(int(rng.integers(ws.w)))
+        else:
+            out = np.setdiff1d(np.arange(m), ws.active)
+            ws.add(int(rng.choice(out)))
+        if not ws.k:
+            continue
+        b = ws.base
+        u = rng.normal(size=b.N)
+        ref = np.zeros(ws.k)
+        for i, (j, added) in enumerate(zip(ws._crow, ws._cadd)):
+            if added:
+                cols, vals = kkt.row(j)
+                idx, val = b.pos_var[cols], vals
+            else:
+                idx, val = np.array([b.rowpos[j]]), np.ones(1)
+            acc = 0.0
+            for a_, v_ in zip(u[idx], val):
+                acc += a_ * v_
+            ref[i] = acc
+        np.testing.assert_array_equal(ws._vt(u), ref)
+        checked += 1
+    assert checked > 30 and ws.k > 5
+
+
+def test_g_x_by_the_kernel_equals_the_matrix_product():
+    P, band, G = _chain(7)
+    kkt = InterleavedKKT(band, P, G)
+    x = np.random.default_rng(1).normal(size=P.shape[0])
+    np.testing.assert_array_equal(kkt.gx(x), kkt.G @ x)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_member_equals_isin(seed):
+    from longtake.planning.min_jerk_joint import _member
+
+    rng = np.random.default_rng(seed)
+    keys = np.unique(rng.integers(0, 1 << 42, 900)).astype(np.int64)
+    rng.shuffle(keys)
+    for act in (rng.choice(keys, 170, replace=False), np.concatenate([rng.choice(keys, 60), rng.integers(0, 1 << 42, 40)]),
+                keys[:3], np.array([keys.max() + 1, keys.min() - 1])):
+        np.testing.assert_array_equal(_member(keys, act.astype(np.int64)), np.isin(keys, act))
