@@ -33,21 +33,27 @@ def main(argv=None) -> int:
     KeyboardInterrupt: one landing in numpy's extension initialisation comes out as numpy's
     ImportError ("PyCapsule_Import could not import module 'datetime'"). So the SIGINTs that
     arrive meanwhile are counted (and raise KeyboardInterrupt, as Python's own handler does):
-    a KeyboardInterrupt, or any error of an import that one interrupted, is that interrupt."""
+    a KeyboardInterrupt, or any error of an import that one interrupted, is that interrupt, and
+    so is a counted one whose error was swallowed on the way. A process started with SIGINT
+    ignored keeps ignoring it."""
     interrupts: list[int] = []
 
     def on_sigint(signum, frame):
         interrupts.append(signum)
         raise KeyboardInterrupt
 
-    try:
-        previous = signal.signal(signal.SIGINT, on_sigint)
-    except ValueError:  # not the main thread: a Ctrl-C is the main thread's
-        previous = None
+    previous = None
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:  # started ignoring it (nohup, a background job): kept
+        try:
+            previous = signal.signal(signal.SIGINT, on_sigint)
+        except ValueError:  # not the main thread: a Ctrl-C is the main thread's
+            pass
     try:
         from longtake.cli import main as cli_main, preload
 
         preload(argv)  # numpy, scipy, the planner and the command's module: under this guard
+        if interrupts:  # the interrupt's error swallowed on the way (an optional import's except ImportError)
+            raise KeyboardInterrupt
     except BaseException as e:
         if not (interrupts or isinstance(e, KeyboardInterrupt)):
             raise
