@@ -22,7 +22,7 @@ import numpy as np
 from longtake.outputs import atomic_path
 
 __all__ = ["PlanSketch", "PlanCurves", "OfflineCurves", "FlownCurves", "PlanFigure", "DETAIL_MAX_LEGS",
-           "PLOT_SAMPLES", "PNG_COMPRESS_LEVEL", "pyplot", "save_figure"]
+           "PLOT_SAMPLES", "PLAN_DPI", "PNG_COMPRESS_LEVEL", "pyplot", "save_figure"]
 
 #: waypoint type (``WaypointType.value``) -> colour, in the order the scatters are drawn
 _TYPE_COLOUR = {"stop": "tab:red", "lock": "tab:blue", "autonext": "tab:green"}
@@ -32,6 +32,8 @@ _TYPE_COLOUR = {"stop": "tab:red", "lock": "tab:blue", "autonext": "tab:green"}
 DETAIL_MAX_LEGS = 40
 #: plan.png evaluates the trajectory and camera references at most at this many times
 PLOT_SAMPLES = 4000
+#: plan.png's resolution [dots per inch]: 1540 x 990 pixels
+PLAN_DPI = 110
 #: zlib level of the PNGs: 1 rather than Pillow's 6 (the same pixels; plan.png of a 200-leg plan
 #: 0.41 MB instead of 0.38 MB, encoded in 0.03 s instead of 0.05 s)
 PNG_COMPRESS_LEVEL = 1
@@ -188,7 +190,9 @@ class PlanFigure:
         plt = pyplot()
         self.sketch = sketch
         detail = sketch.detail
-        self.fig = fig = plt.figure(figsize=(14, 9))
+        # made at the dpi it is saved at: laid out (tight_layout) and drawn with one renderer, whose
+        # text metrics it reuses (0.02 s of 0.25; the layout then moves by less than a pixel)
+        self.fig = fig = plt.figure(figsize=(14, 9), dpi=PLAN_DPI)
         self.ax3 = ax3 = fig.add_subplot(2, 2, 1, projection="3d")
         # (the trajectory's line, added by finish, draws under these whatever the order: a 3-D
         # axes draws its lines first and then its collections sorted by depth)
@@ -240,7 +244,7 @@ class PlanFigure:
             self.close()
             raise
         self.fig.tight_layout()
-        return save_figure(self.fig, path)
+        return save_figure(self.fig, path, dpi=PLAN_DPI)
 
     def _add(self, c: PlanCurves) -> None:
         sk, ax3, axk = self.sketch, self.ax3, self.axk
