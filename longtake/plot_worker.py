@@ -159,6 +159,9 @@ class PlotWorker:
             return self
         env = dict(os.environ)
         env.setdefault("MPLBACKEND", "Agg")
+        # one BLAS thread: the figure needs none, and numpy's OpenBLAS starting a pool of its own
+        # costs the worker 0.05 s of its start (beside the command's own pools)
+        env.setdefault("OPENBLAS_NUM_THREADS", "1")
         try:
             proc = subprocess.Popen([sys.executable, *subprocess._args_from_interpreter_flags(), "-c", _BOOT],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, close_fds=True)
