@@ -1,21 +1,23 @@
 """plan.png drawn in a process of its own, beside the planning (``longtake plan``, issue 12 part 5).
 
 Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) and the figure
-(about 0.45 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
-core exists, a worker process is started first thing (``longtake plan`` starts it before its own
-imports); while this process imports the planner and plans, it imports matplotlib and makes
-the figure of what the flight plan alone fixes (:class:`longtake.report.PlanFigure`: axes,
-labels, waypoints, names, corridors, tick objects); once the plan is in, it adds the trajectory
-and saves plan.png (0.3 s for 200 legs) while this process writes the other outputs and
-report.html (which links plan.png as coming). The command waits for it before the output
-set is put in place, so nothing changes for the reader of the folder. With one core, or where
-no process can be started, plan.png is drawn here, as before. An error while drawing is raised
-here, as it would have been.
+(about 0.3 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
+core exists, a worker process is started once the planner is imported (started before, its
+import competed with the command's own on a loaded machine); while this process plans, it
+imports matplotlib and :mod:`longtake.report_plan` (not the planner: it is sent arrays and
+strings) and makes the figure of what the flight plan alone fixes
+(:class:`~longtake.report_plan.PlanFigure`: axes, labels, waypoints, names, corridors, tick
+objects); once the plan is in, it adds the curves and saves plan.png while this process writes
+the other outputs and report.html (which links plan.png as coming). The command waits for it
+before the output set is put in place, so nothing changes for the reader of the folder. With
+one core, or where no process can be started, plan.png is drawn here, as before. An error while
+drawing is raised here, as it would have been.
 
 The worker is a plain ``python -c`` child on two pipes, messages pickled with a length in front
 (not a :mod:`multiprocessing` process: a spawned process first imports the command's main
 module, ``longtake.cli`` and all it imports, 0.4-0.5 s of the worker's time, and importing
-:mod:`multiprocessing` costs the command 0.05 s). Once its figure is in, it is not waited for.
+:mod:`multiprocessing` costs the command 0.05 s). Once its figure is in, it is killed, not
+waited for.
 """
 from __future__ import annotations
 
