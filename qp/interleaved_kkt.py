@@ -22,6 +22,8 @@ Gill, Murray, Saunders and Wright 1984). Past ``kmax`` changes the current set i
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.linalg as sla
 from .lazy import lazy_module
@@ -34,17 +36,17 @@ __all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spa
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
 
-_BAND_ENTRIES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-
-
+@functools.lru_cache(maxsize=8)
 def _band_entries(bw: int, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(rows, columns) of the upper band of an n-by-n matrix of bandwidth bw (kept per shape)."""
-    hit = _BAND_ENTRIES.get((bw, n))
-    if hit is None:
-        d = np.repeat(np.arange(bw + 1), n - np.arange(bw + 1))
-        c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
-        hit = _BAND_ENTRIES[(bw, n)] = (c - d, c)
-    return hit
+    """(rows, columns) of the upper band of an n-by-n matrix of bandwidth bw, read only (kept for
+    the last few shapes: 0.2 MB each for 200 lock waypoints, and a process planning whole plans of
+    many sizes, a sweep or a fuzz run, kept one per size before)."""
+    d = np.repeat(np.arange(bw + 1), n - np.arange(bw + 1))
+    c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
+    r = c - d
+    r.setflags(write=False)
+    c.setflags(write=False)
+    return r, c
 
 
 def band_upper_entries(band: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -180,3 +180,27 @@ def test_a_working_set_rebound_onto_renumbered_rows_solves_as_a_fresh_one():
     gone[ws.active[0]] = -1  # a row of the set removed: refused, the set left as it was
     before = list(ws.active)
     assert not ws.rebind(kkt2, gone) and ws.active == before
+
+
+def test_the_band_patterns_kept_are_bounded_and_read_only():
+    # a process planning whole plans of many sizes (a sweep, a fuzz run) kept the band pattern of
+    # every size it met (0.2 MB each at 200 lock waypoints); the last few are kept, read only, and
+    # a size met again after its pattern was dropped still solves right
+    from longtake.qp import interleaved_kkt as ik
+
+    ik._band_entries.cache_clear()
+    first = None
+    for knots in range(8, 22):
+        P, band, q, G, h = _chain_qp(knots, knots=knots)
+        InterleavedKKT(band, P, G)  # its band pattern kept
+        first = first or (P, band, G, h)
+    assert ik._band_entries.cache_info().currsize <= 8
+    rows, cols = ik._band_entries(band.shape[0] - 1, band.shape[1])
+    assert not rows.flags.writeable and not cols.flags.writeable
+    P, band, G, h = first
+    idx = np.arange(0, h.size, 3)
+    ws = KKTWorkingSet(InterleavedKKT(band, P, G), idx)
+    r1 = np.ones(P.shape[0])
+    x, lam = ws.solve(r1, h[idx])
+    xd, ld = _dense_kkt(P, G, idx, r1, h[idx])
+    assert _rel(x, xd) < 1e-10 and _rel(lam, ld) < 1e-10
