@@ -36,10 +36,12 @@ __all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spa
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
 
+@functools.cache
 def _private_csr_matvec():
     """scipy's own kernel behind ``csr_matrix @ vector`` (``y += A x`` into a zeroed y, the same
     sums in the same order), or None where this scipy has no such private function or it does
-    not give a probe's known product (then ``G @ x``)."""
+    not give a probe's known product (then ``G @ x``). Looked up on first use: importing it
+    imports scipy.sparse, which the receding-window plan never needs (qp/lazy.py)."""
     try:
         from scipy.sparse import _sparsetools
 
@@ -53,8 +55,6 @@ def _private_csr_matvec():
         pass
     return None
 
-
-_CSR_MATVEC = _private_csr_matvec()
 
 
 @functools.lru_cache(maxsize=8)
@@ -145,11 +145,12 @@ class InterleavedKKT:
 
     def gx(self, x: np.ndarray) -> np.ndarray:
         """G x (float64 x of n): ``G @ x``'s numbers, without scipy's dispatch."""
-        if _CSR_MATVEC is None or x.dtype != np.float64 or self.G.data.dtype != np.float64:
+        matvec = _private_csr_matvec()
+        if matvec is None or x.dtype != np.float64 or self.G.data.dtype != np.float64:
             return self.G @ x
         y = np.zeros(self.m)
         G = self.G
-        _CSR_MATVEC(self.m, self.n, G.indptr, G.indices, G.data, x, y)
+        matvec(self.m, self.n, G.indptr, G.indices, G.data, x, y)
         return y
 
     def row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
