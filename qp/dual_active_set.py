@@ -138,10 +138,17 @@ def _operators(P, G, psolve=None):
 
 
 def _dual_feasible_start(ws: _WorkingSet, x0: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """The minimum on the warm-start set, its negative multipliers dropped: (x, lambda, solves)."""
+    """The minimum on the warm-start set, its negative multipliers dropped: (x, lambda, solves).
+
+    A warm-start set of dependent rows (S singular) has no such minimum in general (its
+    equalities may contradict each other: least squares gave a point off them, which the method
+    then returned as converged while violating a row of the set); the start is then the empty
+    set, the unconstrained minimum, from which the method is exact."""
     steps = 0
     while True:
         steps += 1
+        if ws.w and ws._L is None:
+            ws.reset([], np.zeros((0, ws.n)), np.zeros((ws.n, 0)))
         if ws.w:
             lam = ws.solve(ws.Aw @ x0 - h[ws.active])
             x = x0 - ws.Zw @ lam

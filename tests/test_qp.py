@@ -200,3 +200,23 @@ def test_dense_kkt_of_a_working_set_from_the_whole_layout_is_bit_for_bit():
         assert np.array_equal(x, z[:n]) and np.array_equal(lam, z[n:])
         if idx.size:  # the rows of W hold with equality
             np.testing.assert_allclose(G[idx] @ x, h[idx], atol=1e-9)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_a_warm_start_of_contradictory_dependent_rows_still_gives_the_optimum(sparse):
+    """Rows 0 and 1 are parallel (x0 <= 1, 2 x0 <= 4): as a warm-start set their equalities
+    contradict each other. The start on that set took least squares (x0 = 1.8, off both) and
+    the method returned it as converged, violating row 0; it now starts from the empty set:
+    the optimum (1, 1, 2), as quadprog and the cold start give it, whatever the warm start."""
+    from longtake.qp import dual_active_set
+
+    P, q = np.eye(3), -2.0 * np.ones(3)
+    G, h = np.array([[1.0, 0, 0], [2.0, 0, 0], [0, 1.0, 0]]), np.array([1.0, 4.0, 1.0])
+    want = quadprog.solve_qp(P, -q, -G.T, -h, 0)[0]
+    np.testing.assert_allclose(want, [1.0, 1.0, 2.0], atol=1e-12)
+    for warm in ([1, 1, 0], [1, 1, 1], [0, 1, 1], [0, 0, 0]):
+        args = (sp.csc_matrix(P), q, sp.csr_matrix(G)) if sparse else (P, q, G)
+        x, W, ok, _ = dual_active_set(*args, h, np.array(warm, dtype=bool))
+        assert ok, warm
+        np.testing.assert_allclose(x, want, atol=1e-12, err_msg=str(warm))
+        assert np.all(G @ x <= h + 1e-12)
