@@ -1,7 +1,7 @@
 """The whole-plan planning time against a baseline tree, in one process (issue 12, part 4).
 
 Run: ``.venv/bin/python bench/bench_whole_plan.py [--baseline REF] [--rounds 3] [--plans lock200,...]
-[--horizon]``.
+[--horizon] [--cpu]``.
 
 The baseline is the ``planning`` and ``qp`` packages of the git revision ``REF`` (default:
 8704769, main before this work), extracted from git and imported beside the current ones
@@ -10,7 +10,8 @@ lock200 = 200 legs seed 0 all lock, mixed200 = seed 0 mixed, mixed100 = seed 5 m
 seed 7 all lock; on request mixed1000 = 1000 legs seed 0 mixed, bench_planning's N = 1000) is planned whole (``plan_trajectory(horizon=None)``) through the baseline and
 the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
 plan: the best wall time of each tree, the ratio new / old, the evaluations of (2), the flight
-time of each tree and the largest relative difference of the durations. ``--horizon`` adds the
+time of each tree and the largest relative difference of the durations (``--cpu``: the times are
+this process's CPU time, which a loaded machine inflates less than the wall). ``--horizon`` adds the
 same for a receding horizon N_H = 5. ``--qp`` first records the QP (1) solves of lock200's
 whole plan (the current tree's warm starts) and replays each through the dual active-set
 method in its Schur-complement form (``dual_active_set`` with the banded Cholesky factor of P,
@@ -52,10 +53,13 @@ PLANS = {"lock200": (200, 0, False), "mixed200": (200, 0, True), "mixed100": (10
 DEFAULT = ("lock200", "mixed200", "mixed100", "lock100")  # mixed1000 (bench_planning's N = 1000) on request
 
 
+CLOCK = time.perf_counter  # --cpu: time.process_time (this process's CPU time: less of the other load's share)
+
+
 def _plan(fn, fp, horizon):
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     res = fn(fp, horizon=horizon, camera_min_durations=np.zeros(fp.n_legs))
-    return time.perf_counter() - t0, res
+    return CLOCK() - t0, res
 
 
 def compare(name: str, base, horizon: int | None, rounds: int) -> dict:
@@ -139,7 +143,10 @@ def main(argv=None) -> int:
     ap.add_argument("--plans", default=",".join(DEFAULT), help="comma-separated: " + ", ".join(PLANS))
     ap.add_argument("--horizon", action="store_true", help="also a receding horizon N_H = 5")
     ap.add_argument("--qp", action="store_true", help="also replay lock200's QP (1) solves through both forms")
+    ap.add_argument("--cpu", action="store_true", help="time the plans by this process's CPU time, not the wall")
     a = ap.parse_args(argv)
+    global CLOCK
+    CLOCK = time.process_time if a.cpu else time.perf_counter
     names = [p for p in a.plans.split(",") if p]
     unknown = set(names) - set(PLANS)
     if unknown:
@@ -148,7 +155,7 @@ def main(argv=None) -> int:
                                                                "flight_plan", "polynomial"))
     if a.qp:
         replay_qps(record_qps(), a.rounds)
-    print(f"baseline {a.baseline}; {a.rounds} rounds per plan, the trees alternated; "
+    print(f"baseline {a.baseline}; {a.rounds} rounds per plan, the trees alternated; {'CPU' if a.cpu else 'wall'} times; "
           f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     print(f"{'plan':>9s} {'N_H':>5s} {'old [s]':>8s} {'new [s]':>8s} {'new/old':>7s} {'evaluations':>11s} "
           f"{'flight old [s]':>15s} {'flight new [s]':>15s} {'durations':>10s}")

@@ -292,10 +292,11 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             lam = np.maximum(lam, 0.0)
             break
         neg = np.flatnonzero(lam < 0.0)
-        for k in neg[::-1].tolist():
-            ws.drop(k)
-        if neg.size > kmax // 2:
-            ws.refactor()
+        if neg.size > kmax // 2:  # factorised anew: the drops' bordered columns would be discarded
+            ws.drop_and_refactor(neg[::-1].tolist())
+        else:
+            for k in neg[::-1].tolist():
+                ws.drop(k)
     e = np.zeros(n)
     while steps < limit:
         slack = h - kkt.gx(x)

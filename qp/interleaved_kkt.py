@@ -340,6 +340,15 @@ class KKTWorkingSet:
         if self.k >= self.kmax:
             self.refactor()
 
+    def drop_and_refactor(self, ks: list[int]) -> None:
+        """:meth:`drop` of each ``active[k]`` for k in ``ks`` (in that order), then
+        :meth:`refactor`: the set :meth:`drop` leaves, in its order, and its factor, without the
+        bordered columns of the drops (the factorisation anew discards them)."""
+        for k in ks:
+            self.active[k] = self.active[-1]  # the last row takes its place, as drop() does
+            self.active.pop()
+        self.refactor()
+
     def solve(self, r1: np.ndarray, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(x, multipliers in the order of ``active``) of the KKT system."""
         b = self.base

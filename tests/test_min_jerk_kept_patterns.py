@@ -177,3 +177,34 @@ def test_member_equals_isin(seed):
     for act in (rng.choice(keys, 170, replace=False), np.concatenate([rng.choice(keys, 60), rng.integers(0, 1 << 42, 40)]),
                 keys[:3], np.array([keys.max() + 1, keys.min() - 1])):
         np.testing.assert_array_equal(_member(keys, act.astype(np.int64)), np.isin(keys, act))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_drop_and_refactor_is_the_drops_then_a_refactorisation(seed):
+    # the set, its order and its solves bit for bit those of drop() row by row (bordered columns,
+    # refactorisations past kmax) followed by refactor(), from a set that already has changes
+    P, band, G = _chain(seed)
+    rng = np.random.default_rng(80 + seed)
+    m = G.shape[0]
+    start = rng.choice(m, 40, replace=False)
+    extra = rng.choice(np.setdiff1d(np.arange(m), start), 5, replace=False)
+    sets = []
+    for fast in (False, True):
+        ws = KKTWorkingSet(InterleavedKKT(band, P, G), start, kmax=8)
+        for j in extra:
+            ws.add(int(j))
+        ks = sorted(np.random.default_rng(seed).choice(ws.w, 20, replace=False).tolist(), reverse=True)
+        if fast:
+            ws.drop_and_refactor(ks)
+        else:
+            for k in ks:
+                ws.drop(k)
+            ws.refactor()
+        sets.append(ws)
+    a, b = sets
+    assert a.active == b.active and a.k == b.k == 0
+    np.testing.assert_array_equal(a.src, b.src)
+    r1 = rng.normal(size=P.shape[0])
+    r2 = rng.normal(size=a.w)
+    for x, y in zip(a.solve(r1, r2), b.solve(r1, r2)):
+        np.testing.assert_array_equal(x, y)
