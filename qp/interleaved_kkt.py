@@ -22,6 +22,8 @@ Gill, Murray, Saunders and Wright 1984). Past ``kmax`` changes the current set i
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.linalg as sla
 from .lazy import lazy_module
@@ -34,10 +36,12 @@ __all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spa
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 
 
+@functools.cache
 def _private_csr_matvec():
     """scipy's own kernel behind ``csr_matrix @ vector`` (``y += A x`` into a zeroed y, the same
     sums in the same order), or None where this scipy has no such private function or it does
-    not give a probe's known product (then ``G @ x``)."""
+    not give a probe's known product (then ``G @ x``). Looked up on first use: importing it
+    imports scipy.sparse, which the receding-window plan never needs (qp/lazy.py)."""
     try:
         from scipy.sparse import _sparsetools
 
@@ -52,20 +56,18 @@ def _private_csr_matvec():
     return None
 
 
-_CSR_MATVEC = _private_csr_matvec()
 
-
-_BAND_ENTRIES: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-
-
+@functools.lru_cache(maxsize=8)
 def _band_entries(bw: int, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(rows, columns) of the upper band of an n-by-n matrix of bandwidth bw (kept per shape)."""
-    hit = _BAND_ENTRIES.get((bw, n))
-    if hit is None:
-        d = np.repeat(np.arange(bw + 1), n - np.arange(bw + 1))
-        c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
-        hit = _BAND_ENTRIES[(bw, n)] = (c - d, c)
-    return hit
+    """(rows, columns) of the upper band of an n-by-n matrix of bandwidth bw, read only (kept for
+    the last few shapes: 0.2 MB each for 200 lock waypoints, and a process planning whole plans of
+    many sizes, a sweep or a fuzz run, kept one per size before)."""
+    d = np.repeat(np.arange(bw + 1), n - np.arange(bw + 1))
+    c = np.concatenate([np.arange(k, n) for k in range(bw + 1)])
+    r = c - d
+    r.setflags(write=False)
+    c.setflags(write=False)
+    return r, c
 
 
 def band_upper_entries(band: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -143,11 +145,12 @@ class InterleavedKKT:
 
     def gx(self, x: np.ndarray) -> np.ndarray:
         """G x (float64 x of n): ``G @ x``'s numbers, without scipy's dispatch."""
-        if _CSR_MATVEC is None or x.dtype != np.float64 or self.G.data.dtype != np.float64:
+        matvec = _private_csr_matvec()
+        if matvec is None or x.dtype != np.float64 or self.G.data.dtype != np.float64:
             return self.G @ x
         y = np.zeros(self.m)
         G = self.G
-        _CSR_MATVEC(self.m, self.n, G.indptr, G.indices, G.data, x, y)
+        matvec(self.m, self.n, G.indptr, G.indices, G.data, x, y)
         return y
 
     def row(self, j: int) -> tuple[np.ndarray, np.ndarray]:
