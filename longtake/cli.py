@@ -415,7 +415,7 @@ class _Parser(argparse.ArgumentParser):
 
 #: every subcommand, in the order of ``--help``: the module (None: this one) and the function that
 #: registers it. A command's module is imported when its parser is built: ``longtake plan`` builds
-#: only its own (the sweep's engines import multiprocessing, 0.09 s of the command's start).
+#: only its own (the sweep's engines import multiprocessing: about 0.05 s of the command's start).
 _COMMANDS = {
     "check": (None, "add_check_command"),
     "plan": (None, "add_plan_command"),
