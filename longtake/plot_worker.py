@@ -2,8 +2,9 @@
 
 Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) and the figure
 (about 0.45 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
-core exists, a worker process is started first thing (``longtake plan`` starts it before its own
-imports); while this process imports the planner and plans, it imports matplotlib and makes
+core exists, a worker process is started before the planning (``plan_to``, once the scenario is
+read and the planner imported: started before, its imports competed with the command's own);
+while this process plans, it imports matplotlib and makes
 the figure of what the flight plan alone fixes (:class:`longtake.report.PlanFigure`: axes,
 labels, waypoints, names, corridors, tick objects); once the plan is in, it adds the trajectory
 and saves plan.png (0.3 s for 200 legs) while this process writes the other outputs and

@@ -160,8 +160,9 @@ def test_a_worker_that_dies_fails_the_command_in_one_line_with_nothing_written(t
 
 
 def test_the_worker_started_before_the_scenario_is_read_ends_with_a_bad_scenario(tmp_path):
-    # `longtake plan` starts its worker first thing; a scenario that fails to load still gives
-    # one line, exit 2, nothing written, and no process of the command's group left running
+    # a scenario that fails to load gives one line, exit 2, nothing written, and no process of
+    # the command's group left running (plan_to starts the worker only once the scenario is
+    # read: the next test is the one of a worker started and then not needed)
     import subprocess
     import sys
 
@@ -175,4 +176,27 @@ def test_the_worker_started_before_the_scenario_is_read_ends_with_a_bad_scenario
     # at once: the command killed and reaped its worker before it ended (a worker left behind
     # would still be importing matplotlib here, then end by itself on its closed pipe)
     ps = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(p.pid)], capture_output=True, text=True).stdout
+    assert ps.strip() == "", ps
+
+
+def test_a_plan_that_fails_after_its_worker_started_leaves_no_process(tmp_path):
+    # the worker is started with the flight plan, before the planning; planning that then fails
+    # (here a PlanError raised by the planner) gives one line, exit 2, nothing written, and the
+    # worker killed and reaped before the command ends
+    import subprocess
+    import sys
+
+    code = ("import sys, longtake.pipeline as pl\n"
+            "from longtake.planning.flight_plan import PlanError\n"
+            "def fail(*a, **k):\n"
+            "    raise PlanError('no plan today')\n"
+            "pl.plan_scenario = fail\n"
+            "from longtake.cli import main; sys.exit(main(sys.argv[1:]))")
+    p = subprocess.Popen([sys.executable, "-c", code, "plan", str(SCENARIO), "--out", str(tmp_path / "out")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and err.strip().splitlines()[-1].endswith("no plan today"), err
+    assert len(err.strip().splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+    ps = subprocess.run(["ps", "-o", "pid=,stat=,args=", "-g", str(p.pid)], capture_output=True, text=True).stdout
     assert ps.strip() == "", ps
