@@ -9,7 +9,8 @@ The baseline is the ``planning`` and ``qp`` packages of the git revision ``REF``
 lock200 = 200 legs seed 0 all lock, mixed200 = seed 0 mixed, mixed100 = seed 5 mixed, lock100 =
 seed 7 all lock; on request mixed1000 = 1000 legs seed 0 mixed, bench_planning's N = 1000) is planned whole (``plan_trajectory(horizon=None)``) through the baseline and
 the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
-plan: the best wall time of each tree, the ratio new / old, the evaluations of (2), the flight
+plan: the best wall time of each tree, the ratio new / old of the bests and the median of each
+round's ratio (the two runs of a round are one after the other), the evaluations of (2), the flight
 time of each tree and the largest relative difference of the durations (``--cpu``: the times are
 this process's CPU time, which a loaded machine inflates less than the wall). ``--horizon`` adds the
 same for a receding horizon N_H = 5. ``--qp`` first records the QP (1) solves of lock200's
@@ -78,7 +79,8 @@ def compare(name: str, base, horizon: int | None, rounds: int) -> dict:
     do = np.asarray(out["old"].trajectory.durations, dtype=float)
     dn = np.asarray(out["new"].trajectory.durations, dtype=float)
     rel = float(np.max(np.abs(dn - do) / do)) if do.shape == dn.shape else float("nan")
-    return dict(name=name, horizon=horizon, old=min(wall["old"]), new=min(wall["new"]),
+    paired = np.array(wall["new"]) / np.array(wall["old"])  # each round's pair, run one after the other
+    return dict(name=name, horizon=horizon, old=min(wall["old"]), new=min(wall["new"]), med=float(np.median(paired)),
                 ev_old=int(np.sum(out["old"].evaluations)), ev_new=int(np.sum(out["new"].evaluations)),
                 flight_old=float(do.sum()), flight_new=float(dn.sum()), rel=rel,
                 bits=bool(do.shape == dn.shape and np.array_equal(do, dn)))
@@ -157,14 +159,14 @@ def main(argv=None) -> int:
         replay_qps(record_qps(), a.rounds)
     print(f"baseline {a.baseline}; {a.rounds} rounds per plan, the trees alternated; {'CPU' if a.cpu else 'wall'} times; "
           f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
-    print(f"{'plan':>9s} {'N_H':>5s} {'old [s]':>8s} {'new [s]':>8s} {'new/old':>7s} {'evaluations':>11s} "
+    print(f"{'plan':>9s} {'N_H':>5s} {'old [s]':>8s} {'new [s]':>8s} {'new/old':>7s} {'median':>6s} {'evaluations':>11s} "
           f"{'flight old [s]':>15s} {'flight new [s]':>15s} {'durations':>10s}")
     for name in names:
         for horizon in ((None, 5) if a.horizon else (None,)):
             x = compare(name, base, horizon, a.rounds)
             same = "bit for bit" if x["bits"] else f"{x['rel']:.1e}"
             print(f"{name:>9s} {'whole' if horizon is None else horizon:>5} {x['old']:8.3f} {x['new']:8.3f} "
-                  f"{x['new'] / x['old']:7.3f} {x['ev_old']:>5d}/{x['ev_new']:<5d} {x['flight_old']:15.9f} "
+                  f"{x['new'] / x['old']:7.3f} {x['med']:6.3f} {x['ev_old']:>5d}/{x['ev_new']:<5d} {x['flight_old']:15.9f} "
                   f"{x['flight_new']:15.9f} {same:>10s}", flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     return 0

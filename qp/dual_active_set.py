@@ -10,6 +10,8 @@ whose Cholesky factor grows by one row per added constraint.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg as sla
 from .lazy import lazy_module
@@ -310,7 +312,7 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
         active = ws.active
         if active:
             slack[np.asarray(active)] = np.inf
-        p = int(np.argmin(slack)) if m else 0
+        p = int(slack.argmin()) if m else 0
         if m == 0 or slack[p] >= -tol * (1.0 + abs(h[p])):
             # the minimum on the final set, solved and refined; returned as converged only with
             # its certificate: the KKT residual at rounding level, every row held, every
@@ -335,17 +337,18 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
             zn = -float(z[cols] @ vals)
             t2 = -float(h[p] - x[cols] @ vals) / zn if zn > 1e-10 * apzp else np.inf
             t1, k = np.inf, -1
-            if ws.w:
-                pos = rr > 1e-12 * max(1.0, float(np.max(np.abs(rr))))
-                if np.any(pos):
+            if ws.w:  # (array methods and math on scalars: the numbers of np.max, np.any, np.argmin, np.isfinite)
+                pos = rr > 1e-12 * max(1.0, float(np.abs(rr).max()))
+                if pos.any():
                     ratios = np.where(pos, lam / np.where(pos, rr, 1.0), np.inf)
-                    k = int(np.argmin(ratios))
+                    k = int(ratios.argmin())
                     t1 = float(ratios[k])
-            if not np.isfinite(t1) and not np.isfinite(t2):
+            finite2 = math.isfinite(t2)
+            if not finite2 and not math.isfinite(t1):
                 raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set",
                                       row=p, rows=tuple(ws.active))
             t = min(t1, t2)
-            if np.isfinite(t2):
+            if finite2:
                 x = x + t * z
             if ws.w:
                 lam = lam - t * rr
