@@ -34,6 +34,8 @@ from .lapack import GETRF, GETRS
 __all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spans"]
 
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
+#: a factor whose smallest |pivot| is below this fraction of its largest counts as singular
+PIVOT_RATIO_MIN = 1e-12
 
 
 @functools.cache
@@ -194,7 +196,11 @@ class InterleavedKKT:
             rp = f.rowpos[rs]
             flat[d0 + rp] = -self.delta
         f.lu, f.piv, info = GBTRF(ab, kl, kl, overwrite_ab=1)
-        f.ok = info == 0
+        # singular also where rounding left a tiny pivot instead of an exact zero (contradictory
+        # dependent warm-start rows: |u_ii| ratios of 1e-17; QP (1)'s factors: 2e-5 at least),
+        # whose solves are noise (the active-set method then reported a feasible QP infeasible)
+        u = np.abs(f.lu[2 * kl])
+        f.ok = info == 0 and bool(u.min() > PIVOT_RATIO_MIN * u.max())
         return f
 
 

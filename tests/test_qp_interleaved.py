@@ -204,3 +204,30 @@ def test_the_band_patterns_kept_are_bounded_and_read_only():
     x, lam = ws.solve(r1, h[idx])
     xd, ld = _dense_kkt(P, G, idx, r1, h[idx])
     assert _rel(x, xd) < 1e-10 and _rel(lam, ld) < 1e-10
+
+
+@pytest.mark.parametrize("seed", [32, 162, 172, 267, 270])
+def test_contradictory_dependent_warm_starts_are_not_called_infeasible(seed):
+    # chain QPs with scaled copies of a few rows (parallel, other bounds) and a random warm start
+    # holding some of both: the KKT matrix of that start is singular, but rounding left tiny
+    # pivots (1e-17 of the largest) rather than a zero, and the method went on from its noise to
+    # report these feasible QPs infeasible. Such a factor now counts as singular: not converged
+    # (the caller's fallback, dual_active_set, then gives quadprog's optimum), never infeasible
+    rng = np.random.default_rng(seed)
+    P, band, q, G, h = _chain_qp(seed, knots=int(rng.integers(3, 25)), rows_per_segment=int(rng.integers(1, 6)))
+    m = h.size
+    extra = []
+    for _ in range(int(rng.integers(0, 4))):
+        j = int(rng.integers(m))
+        extra.append((G[j] * rng.uniform(0.5, 2), h[j]))
+    G = np.vstack([G] + [g[None] for g, _ in extra])
+    h = np.concatenate([h, [b for _, b in extra]])
+    warm = rng.uniform(size=h.size) < rng.uniform(0, 0.6)
+    kmax = int(rng.integers(2, 33))
+    ref = _quadprog(P, q, G, h)
+    x, W, ok, _ = dual_active_set_banded(InterleavedKKT(band, P, G), q, h, warm,
+                                         quad=BandedKKT(P, 2 * NV - 1).quad, kmax=kmax)
+    if ok:
+        assert _rel(x, ref) < 1e-8
+    xs, Ws, oks, _ = dual_active_set(P, q, G, h, warm)
+    assert oks and _rel(xs, ref) < 1e-8
