@@ -582,6 +582,8 @@ def preload(argv: Sequence[str] | None = None) -> None:
     import importlib
 
     command = _command_of(_join_signed_values(sys.argv[1:] if argv is None else list(argv)))
+    if command is None:  # --version, --help, no or an unknown command: nothing of the planner runs
+        return
     importlib.import_module("longtake.pipeline")
     module = _COMMANDS.get(command, (None, None))[0]
     if module is not None:

@@ -48,3 +48,19 @@ def test_the_receding_windows_plan_without_scipy_sparse_or_osqp_and_the_whole_pl
     receding, whole = r.stdout.splitlines()
     assert receding == "5 55 []"
     assert whole.split()[1:] == ["5", "True"] and whole.split()[0] in ("None", "0")
+
+
+def test_preload_imports_the_planner_for_a_command_only():
+    # longtake.entry preloads the command's modules under its Ctrl-C guard; --version, --help or
+    # no command run nothing of the planner, and preloading it cost them 0.13 s
+    code = textwrap.dedent("""
+        import sys
+        from longtake import cli
+        for argv in (["--version"], ["--help"], [], ["bogus"]):
+            cli.preload(argv)
+            assert "longtake.pipeline" not in sys.modules, argv
+        cli.preload(["check", "x.yaml"])
+        assert "longtake.pipeline" in sys.modules
+    """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
