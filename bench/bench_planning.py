@@ -22,12 +22,8 @@ from __future__ import annotations
 import os
 import sys
 
-# one BLAS thread, set before numpy loads; imported where numpy already runs (the tests' random
-# plans), it could change nothing but the environment of that process's later subprocesses
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
-             "VECLIB_MAXIMUM_THREADS", "BLIS_NUM_THREADS"):
-    if "numpy" not in sys.modules:
-        os.environ[_var] = "1"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import one_blas_thread  # noqa: E402,F401  (one BLAS thread, before numpy loads)
 
 import argparse  # noqa: E402
 import math  # noqa: E402
