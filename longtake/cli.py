@@ -32,6 +32,7 @@ from .errors import (
     LongtakeError,
 )
 from .cli_args import output_path, positive_float
+from .interrupts import sigints_counted
 
 __all__ = ["main", "build_parser", "add_check_command", "EXIT_OK", "EXIT_USER_ERROR", "EXIT_RUN_FAILED",
            "EXIT_EXPECT_FAILED", "EXIT_INTERNAL_ERROR", "EXIT_INTERRUPTED"]
@@ -478,29 +479,20 @@ def _on_sigterm(signum, frame):
 
 @contextlib.contextmanager
 def _signals_as_interrupt(interrupts: list):
-    """SIGTERM raises :class:`_Terminated`; a SIGINT is appended to ``interrupts`` and raises
-    KeyboardInterrupt as Python's own handler does (where that is the handler in place). The
-    record matters because the commands import numpy and the planner lazily: a Ctrl-C landing
-    in an extension's initialisation comes out as that import's ImportError, not as
-    KeyboardInterrupt, and is still the user's interrupt."""
-    def on_sigint(signum, frame):
-        interrupts.append(signum)
-        raise KeyboardInterrupt
-
+    """SIGTERM raises :class:`_Terminated`; a SIGINT is recorded in ``interrupts`` and raises
+    KeyboardInterrupt (:func:`longtake.interrupts.sigints_counted`): a command's own lazy imports
+    (scipy.sparse of a whole plan, matplotlib where the plot worker died) can turn a Ctrl-C into
+    an ImportError, which is still the user's interrupt."""
     try:
         old = signal.signal(signal.SIGTERM, _on_sigterm)
     except ValueError:  # not the main thread: leave the signals as they are
         yield
         return
-    old_int = signal.getsignal(signal.SIGINT)
-    if old_int is signal.default_int_handler:
-        signal.signal(signal.SIGINT, on_sigint)
     try:
-        yield
+        with sigints_counted(interrupts):
+            yield
     finally:
         signal.signal(signal.SIGTERM, old)
-        if old_int is signal.default_int_handler:
-            signal.signal(signal.SIGINT, old_int)
 
 
 #: options whose value may start with a minus sign followed by a digit and a comma (a southern

@@ -8,10 +8,10 @@ of the command (exit 130, nothing written: no command has started).
 from __future__ import annotations
 
 import os
-import signal
 import sys
 
 from .errors import EXIT_INTERRUPTED  # no third-party import there
+from .interrupts import sigints_counted
 
 #: how the process ends after a Ctrl-C during the CLI's import (tests replace it). Not
 #: ``sys.exit``: an interrupt that lands in C code running Python source (some extension
@@ -37,21 +37,11 @@ def main(argv=None) -> int:
     so is a counted one whose error was swallowed on the way. A process started with SIGINT
     ignored keeps ignoring it."""
     interrupts: list[int] = []
-
-    def on_sigint(signum, frame):
-        interrupts.append(signum)
-        raise KeyboardInterrupt
-
-    previous = None
-    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:  # started ignoring it (nohup, a background job): kept
-        try:
-            previous = signal.signal(signal.SIGINT, on_sigint)
-        except ValueError:  # not the main thread: a Ctrl-C is the main thread's
-            pass
     try:
-        from longtake.cli import main as cli_main, preload
+        with sigints_counted(interrupts):
+            from longtake.cli import main as cli_main, preload
 
-        preload(argv)  # numpy, scipy, the planner and the command's module: under this guard
+            preload(argv)  # numpy, scipy, the planner and the command's module: under this guard
         if interrupts:  # the interrupt's error swallowed on the way (an optional import's except ImportError)
             raise KeyboardInterrupt
     except BaseException as e:
@@ -62,9 +52,6 @@ def main(argv=None) -> int:
         sys.stderr.flush()
         _exit(EXIT_INTERRUPTED)
         return EXIT_INTERRUPTED
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
     code = cli_main(argv)
     if argv is None:  # the process's own entry (the console script, python -m longtake): end it here
         from longtake.cli import exit_process
