@@ -8,25 +8,15 @@ import numpy as np
 import pytest
 
 import longtake.planning.min_jerk_banded as mjb
-from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+
+from test_min_jerk_dense import _random_plan
 
 
 def _plan(rng, n_legs, autonext):
     """A seeded random walk of 6-14 m legs, autonext or lock waypoints, tight corridors on every
-    second leg, low enough in places for ground rows."""
-    p = np.array([0.0, 0.0, 3.0])
-    wps = [Waypoint("W0", p.copy())]
-    heading = 0.0
-    for i in range(1, n_legs + 1):
-        heading += rng.uniform(-2.0, 2.0)
-        p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
-        p[2] = max(p[2], 1.0)
-        last = i == n_legs
-        kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
-        wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
-                            speed=rng.uniform(3.0, 7.0), corridor=0.6 if i % 2 == 0 else None))
-    return FlightPlan(tuple(wps))
+    second leg, low enough in places for ground rows (from 3 m up, at 1 m or above)."""
+    return _random_plan(rng, n_legs, corridor_every=2, autonext=autonext, z0=3.0, z_min=1.0)
 
 
 @pytest.mark.parametrize("seed,autonext", [(0, 0.0), (1, 0.5), (2, 0.3)])

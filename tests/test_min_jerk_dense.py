@@ -11,14 +11,17 @@ from longtake.planning.min_jerk_assembly import DenseQP, Layout, assemble_qp, as
 SPARSE = dict(dense_max_vars=0, banded_qp=False)  # the path before the dense one
 
 
-def _random_plan(rng, n_legs, *, corridor_every=2, autonext=0.5):
-    """A seeded random walk: legs 6-14 m, autonext or lock waypoints, tight corridors on some legs."""
-    p = np.array([0.0, 0.0, 5.0])
+def _random_plan(rng, n_legs, *, corridor_every=2, autonext=0.5, z0=5.0, z_min=None):
+    """A seeded random walk: legs 6-14 m, autonext or lock waypoints, tight corridors on some legs;
+    from ``z0`` up, kept at ``z_min`` or above where given."""
+    p = np.array([0.0, 0.0, z0])
     wps = [Waypoint("W0", p.copy())]
     heading = 0.0
     for i in range(1, n_legs + 1):
         heading += rng.uniform(-2.0, 2.0)
         p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
+        if z_min is not None:
+            p[2] = max(p[2], z_min)
         last = i == n_legs
         kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
         wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
