@@ -108,17 +108,25 @@ def camera_ratio_function(plan: FlightPlan, first: int = 0, starts: dict | None 
         return (all(b.mode is AngleMode.SMOOTH and b.end is None for b in bs)
                 and (st is None or (st[1] == 0.0 and st[2] == 0.0)))
 
-    if legs is not None and all(still(axis, legs, float(prefixes.get(axis) or 0.0)) for axis in AXES):
+    leads = {axis: float(prefixes.get(axis) or 0.0) for axis in AXES}
+    moving_of: dict[int, tuple[str, ...]] = {}
+
+    def moving(S: int) -> tuple[str, ...]:
+        """The axes that move on the window's S legs (the same for every solution of S legs)."""
+        axes = moving_of.get(S)
+        if axes is None:
+            axes = moving_of[S] = tuple(axis for axis in AXES if not still(axis, S, leads[axis]))
+        return axes
+
+    if legs is not None and not moving(legs):
         return None
 
     def ratios(solution) -> np.ndarray:
         traj = solution.trajectory
         S = traj.n_segments
         out = np.zeros(S)
-        for axis in AXES:
-            lead = float(prefixes.get(axis) or 0.0)
-            if still(axis, S, lead):
-                continue
+        for axis in moving(S):
+            lead = leads[axis]
             full = traj if not lead else with_lead(traj, lead)
             pieces = _build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
             out = np.maximum(out, _joint_rates(pieces, full.knots, 1 if lead else 0))
