@@ -80,7 +80,7 @@ def main() -> None:
     ap.add_argument("--chunks", type=int, default=10, help="interleaved timing chunks per variant")
     ap.add_argument("--chunk-seconds", type=float, default=2.0, help="simulated seconds per chunk")
     args = ap.parse_args()
-    model = build_world()
+    model = build_world(dressing=False)
     total = args.chunks * args.chunk_seconds
     print(f"world: {model.ngeom} geoms, physics step {model.opt.timestep * 1e3:.1f} ms, control 5 ms, "
           f"{args.chunks} interleaved chunks of {args.chunk_seconds:g} s simulated per variant")

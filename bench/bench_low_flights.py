@@ -62,7 +62,7 @@ def hull_min_height(flight_csv: Path) -> tuple[float, float]:
     R = np.empty((len(q), 9))
     for i, qi in enumerate(q):
         mujoco.mju_quat2Mat(R[i], qi / np.linalg.norm(qi))
-    model = build_world(n_buildings=0)
+    model = build_world(n_buildings=0, dressing=False)
     z, i = lowest_of_record(vehicle_hull(model, "bebop2"), np.stack([col["x"], col["y"], col["z"]], axis=1),
                             R.reshape(-1, 3, 3))
     return z - ground_height(model), float(col["t"][i])

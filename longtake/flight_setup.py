@@ -3,7 +3,8 @@
 :func:`build_flight` assembles, from a :class:`~longtake.pipeline.PlannedScenario`, the one
 :class:`~longtake.flight.FlightLoop` that ``longtake run`` and the dm_env environment fly:
 
-- the world (``sim/world.py``, seeded buildings kept clear of the path) and the vehicle with
+- the world (``longtake/scenario_world.py``: the park, kept clear of the waypoints' polyline, and
+  a subject at each POI) and the vehicle with
   drag and wind; the flight controller believes the mass with the scenario's ``mass_error``
   and the mean wind;
 - the references on the T_S grid: p, v, a, j of the trajectory (:class:`SampledReference`); the
@@ -172,10 +173,9 @@ def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
     from longtake.control.flight_controller import FlightController, FlightControllerParams
     from longtake.sim.vehicle import Vehicle, VehicleParams
     from longtake.sim.wind import Wind, WindParams
-    from longtake.sim.world import build_world
+    from longtake.scenario_world import build_scenario_world
 
-    path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))
-    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path])
+    model = build_scenario_world(scn, quality=quality)
     model.opt.timestep = scn.sim.physics_dt
     data = data_factory(model)
     w = scn.wind

@@ -57,7 +57,7 @@ def _distance(model, data, g1: int, g2: int) -> float:
 def test_the_hull_lowest_point_is_mujocos_distance_to_the_ground():
     """At 300 seeded poses of the Bebop 2 in longtake's world (heights 0.02-0.6 m: some touch, some
     sink into the ground) the closed form equals MuJoCo's signed hull-ground distance to 1e-12 m."""
-    model = build_world(n_buildings=0)
+    model = build_world(n_buildings=0, dressing=False)
     data = mujoco.MjData(model)
     hull = vehicle_hull(model, "bebop2")
     assert hull.names == ("hull",) and ground_height(model) == 0.0
@@ -108,7 +108,7 @@ def test_a_hull_without_a_closed_form_is_refused():
 
 
 def _loop(z0: float, z_ref: float):
-    model = build_world(n_buildings=0)
+    model = build_world(n_buildings=0, dressing=False)
     vehicle = Vehicle(model, mujoco.MjData(model))
     fc = FlightController(FlightControllerParams(mass=vehicle.mass, dt=0.005))
     hold = TrajectoryReference.hold(np.array([0.0, 0.0, z_ref]))

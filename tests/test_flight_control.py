@@ -42,7 +42,7 @@ class _Hold:
 
 @pytest.fixture(scope="module")
 def world():
-    return build_world(seed=0)
+    return build_world(seed=0, dressing=False)   # the plain world: these flights know nothing of a park
 
 
 def _fly(model, traj, *, wind=WindParams(), wind_estimate=(0, 0, 0), params=None, heading=None,

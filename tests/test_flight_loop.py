@@ -83,7 +83,7 @@ class _Swap(Hook):
 
 
 def test_a_hook_can_swap_the_reference_mid_flight():
-    model = build_world(seed=0, n_buildings=0)
+    model = build_world(seed=0, n_buildings=0, dressing=False)
     import mujoco
 
     v = Vehicle(model, mujoco.MjData(model))
@@ -104,7 +104,7 @@ def test_a_loop_without_a_heading_hook_says_so():
 
     from longtake.flight import FlightLoopError
 
-    model = build_world(seed=0, n_buildings=0)
+    model = build_world(seed=0, n_buildings=0, dressing=False)
     loop = FlightLoop(Vehicle(model, mujoco.MjData(model)), FlightController())
     loop.reset((0.0, 0.0, 2.0))
     with pytest.raises(FlightLoopError, match="heading"):

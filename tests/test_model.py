@@ -140,7 +140,10 @@ def test_sensors_read_the_state():
 
 def test_world_pois_buildings_and_render_settings():
     path = [[0, 0, 2], [15, 0, 4], [25, 5, 5], [30, 20, 5]]
-    m = build_world(POIS, keep_clear=[path], clearance=6.0, seed=5)
+    m = build_world(POIS, keep_clear=[path], clearance=6.0, seed=5, markers=True)
+    assert all(m.geom(poi_geom_name(n)).id >= 0 for n in POIS)
+    with pytest.raises(KeyError):                       # markers are for the image checks only
+        build_world(POIS, seed=5).geom(poi_geom_name("statue"))
     for name, p in POIS.items():
         g = m.geom(poi_geom_name(name))
         np.testing.assert_allclose(g.pos, p)
@@ -149,43 +152,60 @@ def test_world_pois_buildings_and_render_settings():
     buildings = [m.geom(i) for i in range(m.ngeom) if (m.geom(i).name or "").startswith("building_")]
     assert len(buildings) >= 10
     seg = np.array(path, dtype=float)
-    for b in buildings:
-        c = b.pos[:2]
-        # Distance from the building's centre to the polyline exceeds clearance + its half-diagonal.
+    solid = [i for i in range(m.ngeom) if m.geom_bodyid[i] == 0 and m.geom_contype[i] and
+             m.geom_type[i] != mujoco.mjtGeom.mjGEOM_PLANE and not m.geom(i).name.startswith(("subject_", "plinth_"))]
+    assert len(solid) > 100                              # buildings, roofs, trees, benches, lamps
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    for g in solid:
+        # Every seeded object's centre is clearance + its bounding radius from the polyline (horizontally).
+        c = d.geom_xpos[g][:2]
         dmin = min(np.linalg.norm(c - (a[:2] + np.clip((c - a[:2]) @ (e[:2] - a[:2]) / ((e[:2] - a[:2]) @ (e[:2] - a[:2])), 0, 1) * (e[:2] - a[:2])))
                    for a, e in zip(seg[:-1], seg[1:]))
-        assert dmin >= 6.0 + math.hypot(b.size[0], b.size[1]) - 1e-9
+        reach = math.hypot(*m.geom_size[g][:2]) if m.geom(g).name.startswith("building_") else 0.0
+        assert dmin >= 6.0 + reach - 1e-6, m.geom(g).name
     assert m.vis.quality.shadowsize == 0 and m.vis.quality.offsamples == 0
     assert np.all(m.mat_reflectance == 0.0)
     mq = build_world(POIS, quality=True)
     assert mq.vis.quality.shadowsize == 4096 and mq.vis.quality.offsamples == 4
     assert mq.mat_reflectance[int(mq.geom("ground").matid[0])] > 0
+    plain = build_world(POIS, seed=5, dressing=False)      # the test-pattern world of before
+    assert plain.geom("ground").matid[0] == plain.mat("ground").id and plain.ngeom < m.ngeom
     # Seeded placement: same seed same world, another seed another one.
-    assert world_spec(POIS, seed=5).to_xml() == world_spec(POIS, seed=5).to_xml()
-    assert world_spec(POIS, seed=5).to_xml() != world_spec(POIS, seed=6).to_xml()
+    # (the world's generated textures are pixel buffers, which MjSpec.to_xml cannot write: the
+    # plain world's XML and the compiled models are compared)
+    assert world_spec(POIS, seed=5, dressing=False).to_xml() == world_spec(POIS, seed=5, dressing=False).to_xml()
+    assert world_spec(POIS, seed=5, dressing=False).to_xml() != world_spec(POIS, seed=6, dressing=False).to_xml()
+    again = build_world(POIS, seed=5, keep_clear=[path], clearance=6.0, markers=True)
+    for field in ("geom_pos", "geom_size", "geom_quat", "geom_matid", "tex_data", "mesh_vert"):
+        assert np.array_equal(getattr(m, field), getattr(again, field)), field
     b5, b6 = build_world(POIS, seed=5), build_world(POIS, seed=6)
     assert np.array_equal(b5.geom_pos, build_world(POIS, seed=5).geom_pos)
     assert not np.array_equal(b5.geom_pos, b6.geom_pos)
 
 
 def test_world_is_the_scene_file_edited_with_mjspec():
-    """The world starts from models/scene.xml (vehicle included): its look (textures, materials,
-    sun) is the scene's, its landmarks are gone, the ground is sized, and the added elements
-    (buildings, POI markers and posts, drag site and actuators) are there with their settings."""
+    """The world starts from models/scene.xml (vehicle included): the scene's textures, materials
+    and sun are kept (the park adds its generated ones), its landmarks are gone, the ground is
+    sized, and the added elements (buildings, subjects, POI markers, drag site and actuators) are
+    there with their settings."""
     scene = mujoco.MjModel.from_xml_path(str(SCENE))
-    m = build_world(POIS, ground_size=80.0, seed=2)
+    m = build_world(POIS, ground_size=80.0, seed=2, markers=True)
     for name in SCENE_LANDMARKS:     # removed (the world's own building_0, building_1 are seeded)
         assert scene.geom(name).id >= 0
         assert name == "poi_marker" or not np.array_equal(m.geom(name).pos, scene.geom(name).pos)
     with pytest.raises(KeyError):
         m.geom("poi_marker")
-    assert [scene.tex(i).name for i in range(scene.ntex)] == [m.tex(i).name for i in range(m.ntex)]
+    assert [scene.tex(i).name for i in range(scene.ntex)] == [m.tex(i).name for i in range(scene.ntex)]
+    assert {m.tex(i).name for i in range(scene.ntex, m.ntex)} == {"grass", "gravel", "facade_a", "facade_b", "bark",
+                                                                 "stone"}
     for i in range(scene.nmat):
         name = scene.mat(i).name
         if name != "ground":
             np.testing.assert_array_equal(m.mat(name).rgba, scene.mat(name).rgba)
     np.testing.assert_allclose(m.geom("ground").size[:2], [80.0, 80.0])
-    np.testing.assert_allclose(m.mat("ground").texrepeat, [40.0, 40.0])
+    assert m.geom("ground").matid[0] == m.mat("lawn").id
+    np.testing.assert_allclose(m.mat("lawn").texrepeat, [40.0, 40.0])
     assert m.nbody == scene.nbody and m.body("bebop2").id == scene.body("bebop2").id
     assert [m.actuator(i).name for i in range(m.nu)] == ["thrust_fl", "thrust_fr", "thrust_rl", "thrust_rr",
                                                          "drag_x", "drag_y", "drag_z"]
@@ -195,11 +215,16 @@ def test_world_is_the_scene_file_edited_with_mjspec():
         assert m.actuator_trnid[a.id, 0] == m.site("imu").id and m.actuator_trnid[a.id, 1] == m.site("drag_ref").id
         np.testing.assert_array_equal(a.gear, np.eye(6)[i])
         assert m.actuator_biastype[a.id] == mujoco.mjtBias.mjBIAS_AFFINE and not m.actuator_ctrllimited[a.id]
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
     for name, p in POIS.items():
-        post = m.geom(f"post_{name}")
-        assert post.size[1] == pytest.approx((p[2] - 0.5) / 2) and post.contype == 0 == post.conaffinity
-    yaws = [m.geom(f"building_{i}").quat for i in range(5)]
-    assert all(abs(q[1]) < 1e-12 and abs(q[2]) < 1e-12 and abs(q[3]) > 1e-3 for q in yaws)  # turned about z
+        # the subject's head is the POI, its feet on a plinth whose top is 1.62 m below it
+        np.testing.assert_allclose(d.geom_xpos[m.geom(f"subject_{name}_head").id], p, atol=1e-9)
+        plinth = m.geom(f"plinth_{name}")
+        assert 2 * plinth.size[2] == pytest.approx(p[2] - 1.62) and plinth.contype == 1
+    for i in range(5):   # buildings turned about z (a box mesh: turned in its own principal frame)
+        R = d.geom_xmat[m.geom(f"building_{i}").id].reshape(3, 3)
+        np.testing.assert_allclose(abs(R[2, 2]), 1.0, atol=1e-9)
 
 
 def test_world_rejects_bad_poi():

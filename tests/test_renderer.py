@@ -156,7 +156,7 @@ def test_world_model_marker_matches_projection(W, H):
     from longtake.sim import world
 
     poi = np.array([25.0, 12.0, 3.0])
-    m = world.build_world({"statue": poi}, n_buildings=8)
+    m = world.build_world({"statue": poi}, n_buildings=8, markers=True)
     d = mujoco.MjData(m)
     gimbal = VirtualGimbal(m, "onboard")
     with OnboardRenderer(m, "onboard", W, H) as r:

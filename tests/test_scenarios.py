@@ -18,9 +18,12 @@ SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.y
 HEADLESS = RunOptions(video=False, plots=False, progress=False)
 
 
-def _fly(path: Path, out: Path, **kw):
+def _fly(path: Path, out: Path, markers: bool = False, **kw):
     opts = RunOptions(**{**HEADLESS.__dict__, **kw})
-    return run_scenario(load_scenario(path), out, opts).metrics
+    scn = load_scenario(path)
+    if markers:    # the magenta POI markers the image checks find
+        scn = dataclasses.replace(scn, render=dataclasses.replace(scn.render, markers=True))
+    return run_scenario(scn, out, opts).metrics
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
@@ -45,7 +48,7 @@ def test_rendered_framing_matches_geometry(tmp_path):
     wide, and H.264 is not involved since detection runs on the rendered frames), and the
     measured offset from the image centre agrees with the geometric framing_rms_px."""
     path = next(p for p in SCENARIOS if p.stem == "orbit_short")
-    m = _fly(path, tmp_path, video=True, width=320, height=180, fps=15)["flight"]
+    m = _fly(path, tmp_path, markers=True, video=True, width=320, height=180, fps=15)["flight"]
     img = m["image"]
     video = tmp_path / "onboard.mp4"
     assert video.stat().st_size > 10_000

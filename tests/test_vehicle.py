@@ -23,7 +23,7 @@ from longtake.sim.world import VEHICLE_XML, build_world  # noqa: E402
 
 @pytest.fixture(scope="module")
 def world():
-    return build_world(seed=1)
+    return build_world(seed=1, dressing=False)   # the plain world: these flights know nothing of a park
 
 
 def _vehicle(model, wind=None, params=None):
@@ -140,7 +140,7 @@ def _seeded_run(model):
 
 
 def test_two_seeded_runs_are_bit_identical(world):
-    a, b = _seeded_run(world), _seeded_run(build_world(seed=1))
+    a, b = _seeded_run(world), _seeded_run(build_world(seed=1, dressing=False))
     for name in ("t", "position", "velocity", "quat", "omega", "rotor_cmd", "wind"):
         assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
     assert np.std(a.wind[:, 0]) > 0.1         # the gusts were really on
@@ -223,7 +223,7 @@ def test_flip_beyond_90_deg_raises(world):
 
 
 def test_contact_with_a_building_is_a_crash():
-    m = build_world(n_buildings=1, seed=2)
+    m = build_world(n_buildings=1, seed=2, dressing=False)     # a plain box (the park's have a roof on)
     b = m.geom("building_0")
     start = b.pos + np.array([0.0, 0.0, b.size[2] + 1.0])   # 1 m above the roof
     loop = _loop(m, reference=lambda t: TrajectoryReference.hold(b.pos))

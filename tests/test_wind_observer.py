@@ -125,7 +125,7 @@ def test_reset_forgets():
 
 @pytest.fixture(scope="module")
 def world():
-    return build_world(seed=0)
+    return build_world(seed=0, dressing=False)   # the plain world: these flights know nothing of a park
 
 
 def _fly(model, *, wind, observer_s, wind_estimate=(0.0, 0.0, 0.0), mass_error=0.0):

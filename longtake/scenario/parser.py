@@ -51,7 +51,7 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
-RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
+RENDER_KEYS = ("width", "height", "fps", "quality", "enabled", "markers")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
             "wind_observer_s")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
@@ -347,7 +347,7 @@ class ScenarioParser:
                 kw[key] = self.r.integer(m[key], f"render.{key}", ge=16, le=7680, what="a whole number of pixels")
         if "fps" in m:
             kw["fps"] = self.r.integer(m["fps"], "render.fps", ge=1, le=240, what="a whole number of frames per second")
-        for key in ("quality", "enabled"):
+        for key in ("quality", "enabled", "markers"):
             if key in m:
                 kw[key] = self.r.boolean(m[key], f"render.{key}")
         return self._wrap("render", RenderSpec, **kw)

@@ -78,13 +78,15 @@ class WindSpec:
 @dataclass(frozen=True)
 class RenderSpec:
     """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
-    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
+    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all;
+    markers: a magenta sphere at each POI (over the subject's head), for the image checks."""
 
     width: int = 640
     height: int = 360
     fps: int = 30
     quality: bool = False
     enabled: bool = True
+    markers: bool = False
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
