@@ -107,6 +107,9 @@ def _run_check(args: argparse.Namespace) -> int:
         try:
             scn = _load(f, args.budget)
             check_scenario_budget(scn)
+            from .plan_clearance import check_scene
+
+            check_scene(scn)
         except LongtakeError as e:
             print(_error_line(e.located(file=f)), file=sys.stderr)
             rc = max(rc, e.exit_code)
@@ -176,6 +179,10 @@ def _run_plan(args: argparse.Namespace) -> int:
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
+    c = m.get("clearance") or {}
+    if c.get("min_m") is not None:
+        print(f"clearance to the world {c['min_m']:.2f} m (limit {c['limit_m']:.2f} m) from {c['geom']!r} on leg "
+              f"{c['leg']} at t = {c['t_s']:.2f} s")
     _warn_camera_rate(args.scenario, m)
     from .planning.camera_rate import format_steps
 

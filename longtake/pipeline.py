@@ -32,6 +32,7 @@ class PlannedScenario:
     scenario: Scenario
     result: object  # planning.PlanResult
     camera: CameraReference
+    clearance: object = None  # longtake.plan_clearance.PlanClearance (None: not measured, an online flight's)
 
 
 def check_scenario_budget(scenario: Scenario, run: RunShape | None = None) -> None:
@@ -71,7 +72,9 @@ def plan_scenario(scenario: Scenario, horizon: int | None = None, *, restarts: b
 
     Raises:
         BudgetError: the plan needs more than ``scenario.budget`` allows.
-        PlanError: no feasible plan (the message names the leg as the user counts it).
+        PlanError: no feasible plan, or one that passes closer to a geom of the world than
+            ``limits.clearance_m`` (``longtake.plan_clearance``) (the message names the leg as
+            the user counts it).
     """
     try:
         return _plan_scenario(scenario, horizon, restarts=restarts, progress=progress, run=run,
@@ -123,7 +126,12 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     durations = np.asarray(result.trajectory.durations, dtype=float)
     check_budget(scenario, scenario_needs(scenario, float(result.trajectory.duration), run), legs=durations)
     cam = camera_reference(plan, result.trajectory)
-    return PlannedScenario(scenario, result, cam)
+    from longtake.plan_clearance import plan_clearance, refuse
+
+    clearance = plan_clearance(scenario, result.trajectory)
+    if not allow_violations:
+        refuse(clearance, [w.name for w in plan.waypoints])
+    return PlannedScenario(scenario, result, cam, clearance)
 
 
 def plan_metrics(planned: PlannedScenario) -> dict:
@@ -135,6 +143,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
     own = getattr(planned.camera, "max_rates", None)
     cam_rates = np.asarray(own() if own is not None else max_rates(planned.camera, rate_hz=100.0))
     vz_max, vz_min = r.trajectory.axis_extrema(1, 2)  # exact vertical speed extrema per leg
+    clearance = planned.clearance
     return {
         "duration_s": r.trajectory.duration,
         "max_speed": r.max_speed,
@@ -146,7 +155,9 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
         "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
-        "violations": list(getattr(r, "violations", ())),
+        "violations": list(getattr(r, "violations", ())) + list(clearance.violations if clearance else ()),
+        "clearance_min_m": None if clearance is None or clearance.min_m == float("inf") else clearance.min_m,
+        "clearance": None if clearance is None else clearance.metrics(),
         "camera_steps": [{"waypoint": st.name, "axis": st.axis, "jump_deg": float(np.degrees(st.jump))}
                          for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),

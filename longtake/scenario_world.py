@@ -20,6 +20,11 @@ def waypoint_polyline(scn) -> np.ndarray:
     return np.array([w.position for w in scn.plan.waypoints], dtype=float).reshape(-1, 3)
 
 
+#: the look of every scenario's world (True: the park; False: the plain test-pattern world, which
+#: bench/bench_world.py sets to time the two side by side)
+DRESSING = True
+
+
 def scenario_world_spec(scn, *, quality: bool | None = None, markers: bool | None = None):
     """The scenario's world as an ``MjSpec`` (quality/markers: None takes the scenario's render settings)."""
     from longtake.sim.world import world_spec
@@ -27,7 +32,7 @@ def scenario_world_spec(scn, *, quality: bool | None = None, markers: bool | Non
     render = scn.render
     return world_spec(scn.plan.pois, quality=render.quality if quality is None else quality, seed=scn.seed,
                       keep_clear=[waypoint_polyline(scn)],
-                      markers=render.markers if markers is None else markers)
+                      markers=render.markers if markers is None else markers, dressing=DRESSING)
 
 
 def build_scenario_world(scn, *, quality: bool | None = None, markers: bool | None = None):

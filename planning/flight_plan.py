@@ -137,7 +137,9 @@ class Limits:
 
     speed_max: lateral speed bound [m/s]; climb_max / descent_max: vertical speed bounds [m/s];
     acc_max: a_max at zero airspeed [m/s^2]; drag: lambda [1/s]; jerk_max: j_max [m/s^3];
-    camera_rate_max: camera rotation speed bound [rad/s].
+    camera_rate_max: camera rotation speed bound [rad/s]; clearance_m: the least distance from
+    the planned trajectory (the vehicle's centre) to any solid geom of the world [m] (None: the
+    vehicle's radius plus a margin, ``longtake.plan_clearance``).
     """
 
     speed_max: float = 8.0
@@ -147,8 +149,11 @@ class Limits:
     drag: float = 0.25
     jerk_max: float = 4.0
     camera_rate_max: float = math.radians(30.0)
+    clearance_m: float | None = None
 
     def __post_init__(self) -> None:
+        if self.clearance_m is not None and not (math.isfinite(self.clearance_m) and self.clearance_m >= 0):
+            raise PlanError(f"limits.clearance_m must be >= 0 [m], got {self.clearance_m}")
         for name in ("speed_max", "climb_max", "descent_max", "acc_max", "jerk_max", "camera_rate_max"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):

@@ -80,7 +80,8 @@ def record_scenario(path: str | Path, scenario) -> Path:
     lim = plan.limits
     lines.append("limits: " + _flow({"speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
                                      "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
-                                     "camera_rate_max_deg": round(math.degrees(lim.camera_rate_max), 9)}))
+                                     "camera_rate_max_deg": round(math.degrees(lim.camera_rate_max), 9),
+                                     **({} if lim.clearance_m is None else {"clearance_m": lim.clearance_m})}))
     lines.append("wind: " + _flow([float(x) for x in plan.wind]))
     if plan.horizon is not None:
         lines.append(f"horizon: {int(plan.horizon)}")

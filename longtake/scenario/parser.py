@@ -35,7 +35,8 @@ TOP_KEYS = (
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
-LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg")
+LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg",
+              "clearance_m")
 WAYPOINT_KEYS = (
     "name", "position", "type", "radius", "speed", "corridor", "heading", "elevation",
     "heading_deg", "elevation_deg",
@@ -72,6 +73,8 @@ SPEED_RANGE = (0.01, 100.0)
 ACC_RANGE = (0.01, 100.0)
 #: jerk_max [m/s^3]
 JERK_RANGE = (0.01, 10_000.0)
+#: limits.clearance_m [m]
+CLEARANCE_MAX_M = 100.0
 #: drag lambda [1/s]
 DRAG_MAX = 10.0
 #: camera_rate_max_deg [deg/s]
@@ -139,6 +142,8 @@ class ScenarioParser:
                 kw[key] = self.r.number(v, path, ge=ACC_RANGE[0], le=ACC_RANGE[1], unit="m/s^2")
             elif key == "jerk_max":
                 kw[key] = self.r.number(v, path, ge=JERK_RANGE[0], le=JERK_RANGE[1], unit="m/s^3")
+            elif key == "clearance_m":
+                kw[key] = self.r.number(v, path, ge=0.0, le=CLEARANCE_MAX_M, unit="m")
             else:
                 kw[key] = self.r.number(v, path, ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
         return self._wrap("limits", Limits, **kw)
