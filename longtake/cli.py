@@ -184,6 +184,8 @@ def _run_plan(args: argparse.Namespace) -> int:
         print(f"clearance to the world {c['min_m']:.2f} m (limit {c['limit_m']:.2f} m) from {c['geom']!r} on leg "
               f"{c['leg']} at t = {c['t_s']:.2f} s")
     _warn_camera_rate(args.scenario, m)
+    for line in planned.occlusions[1]:
+        print(f"{args.scenario}: warning: {line}", file=sys.stderr)
     from .planning.camera_rate import format_steps
 
     for line in format_steps(args.scenario, list(planned.result.camera_steps)):

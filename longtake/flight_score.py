@@ -36,7 +36,8 @@ class FlightTargets:
     poi (N, 3): the framed POI, NaN rows where none (None: no POI leg); limits: the gimbal cone;
     fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame;
     hull: the vehicle's collision hull and ground_z_m: the ground plane's height [m], for the
-    clearance (``min_height_m``; None: not scored).
+    clearance (``min_height_m``; None: not scored); sight: the lines of sight to the subjects
+    (``longtake.sim.world.visibility.SightLines``; None: not scored).
     """
 
     controller: str
@@ -53,6 +54,34 @@ class FlightTargets:
     steps_per_frame: float
     hull: object = field(default=None, repr=False)
     ground_z_m: float | None = None
+    sight: object = field(default=None, repr=False)
+
+
+def subject_visibility(record: FlightRecord, targets: FlightTargets) -> dict:
+    """metrics.json ``flight``: ``subject_visible_fraction`` (the mean over the rows that frame
+    a POI of the fraction of its subject in view from the camera), ``occluded_s`` (how long the
+    line of sight was blocked: under half the subject in view) and ``occluded_spans`` (each
+    span's first and last row time [s] and the geom that blocked it first). Empty where no POI
+    is framed or no sight lines were given."""
+    if targets.sight is None or targets.poi is None or len(record) == 0:
+        return {}
+    from longtake.sim.world.visibility import BLOCKED_BELOW, occluded_spans
+
+    m = len(record)
+    frac, geom = targets.sight.along(record.cam_pos, targets.poi[:m])
+    framed = np.isfinite(frac)
+    if not framed.any():
+        return {}
+    blocked = framed & (frac < BLOCKED_BELOW)
+    t = np.asarray(record.t, dtype=float)
+    dt = float(np.median(np.diff(t))) if m > 1 else 0.0
+    spans = []
+    for t0, t1 in occluded_spans(t, blocked):
+        k = int(np.searchsorted(t, t0))
+        g = int(geom[k])
+        spans.append({"t0_s": t0, "t1_s": t1, "geom": targets.sight.model.geom(g).name if g >= 0 else None})
+    return {"subject_visible_fraction": float(np.mean(frac[framed])), "occluded_s": float(blocked.sum() * dt),
+            "occluded_spans": spans}
 
 
 @dataclass(frozen=True)
@@ -137,6 +166,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     out["yaw_tracking_rms_deg"] = float(np.degrees(np.sqrt(np.nanmean(yaw_err**2))))
     out["heading_ref_lag_rms_deg"] = float(np.degrees(np.sqrt(np.mean((record.heading_cmd - targets.heading[:m]) ** 2))))
     out.update(ground_clearance(record, targets.hull, targets.ground_z_m, failure))
+    out.update(subject_visibility(record, targets))
     out["real_time_factor"] = flown_s / wall_s if wall_s else None
     out["wall_s"] = wall_s
     frames = [] if camera is None else camera.frames

@@ -215,6 +215,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     from longtake.sim.clearance import ground_height, vehicle_hull
     from longtake.sim.gimbal import GimbalLimits
     from longtake.sim.renderer import FrameClock
+    from longtake.scenario_world import scenario_sight_lines
 
     scn = planned.scenario
     traj, cam = planned.result.trajectory, planned.camera
@@ -240,7 +241,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
                             elevation_cmd=elev_cmd, poi=pois, limits=limits,
                             fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
                             height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame,
-                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model))
+                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model),
+                            sight=None if pois is None else scenario_sight_lines(scn, model))
     psi0 = float(head_raw[0])
 
     hooks: list = []

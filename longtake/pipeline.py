@@ -33,6 +33,7 @@ class PlannedScenario:
     result: object  # planning.PlanResult
     camera: CameraReference
     clearance: object = None  # longtake.plan_clearance.PlanClearance (None: not measured, an online flight's)
+    occlusions: tuple = ([], [])  # longtake.plan_sight.plan_occlusions: (spans, warning lines)
 
 
 def check_scenario_budget(scenario: Scenario, run: RunShape | None = None) -> None:
@@ -126,12 +127,15 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     durations = np.asarray(result.trajectory.durations, dtype=float)
     check_budget(scenario, scenario_needs(scenario, float(result.trajectory.duration), run), legs=durations)
     cam = camera_reference(plan, result.trajectory)
-    from longtake.plan_clearance import plan_clearance, refuse
+    from longtake.plan_clearance import plan_clearance, refuse, scene_obstacles
+    from longtake.plan_sight import plan_occlusions
 
-    clearance = plan_clearance(scenario, result.trajectory)
+    obstacles = scene_obstacles(scenario)
+    clearance = plan_clearance(scenario, result.trajectory, obstacles)
     if not allow_violations:
         refuse(clearance, [w.name for w in plan.waypoints])
-    return PlannedScenario(scenario, result, cam, clearance)
+    occlusions = plan_occlusions(scenario, result.trajectory, obstacles.model)
+    return PlannedScenario(scenario, result, cam, clearance, occlusions)
 
 
 def plan_metrics(planned: PlannedScenario) -> dict:
@@ -158,6 +162,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "violations": list(getattr(r, "violations", ())) + list(clearance.violations if clearance else ()),
         "clearance_min_m": None if clearance is None or clearance.min_m == float("inf") else clearance.min_m,
         "clearance": None if clearance is None else clearance.metrics(),
+        "occlusions": list(planned.occlusions[0]),
         "camera_steps": [{"waypoint": st.name, "axis": st.axis, "jump_deg": float(np.degrees(st.jump))}
                          for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),

@@ -24,6 +24,7 @@ from .reader import show as _show
 from .reader import suggest as _suggest
 from .specs import (CONTROLLERS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario,
                     SimSpec, WindSpec)
+from .world_section import parse_world
 from .yaml_loader import load_yaml
 
 __all__ = ["ScenarioParser", "parse_scenario"]
@@ -31,7 +32,7 @@ __all__ = ["ScenarioParser", "parse_scenario"]
 
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
-    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "budget", "geo",
+    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "budget", "geo", "world",
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
@@ -489,6 +490,7 @@ class ScenarioParser:
             expect=self.expect(top.get("expect")),
             budget=self.budget(top.get("budget")),
             geo_home=self.geo(top.get("geo")),
+            world=parse_world(self.r, top.get("world"), self.base_dir, pois),
         )
 
 

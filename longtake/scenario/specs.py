@@ -297,6 +297,7 @@ class Scenario:
     expect: ExpectSpec
     budget: BudgetSpec = field(default_factory=BudgetSpec)
     geo_home: tuple[float, float, float] | None = None
+    world: object = None  # world_section.WorldSpec (None: the default park)
 
     @property
     def pois(self) -> dict[str, np.ndarray]:

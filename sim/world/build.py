@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from . import subject as _subject
+from .meshes import add_site_mesh
 from .textures import TEXTURES, add_texture
 
 __all__ = ["MODELS_DIR", "VEHICLE_XML", "SCENE_XML", "SCENE_LANDMARKS", "DRAG_ACTUATORS", "world_spec",
@@ -186,7 +187,7 @@ def building_mesh(spec: mujoco.MjSpec, name: str, half) -> mujoco.MjsMesh:
     return mesh
 
 
-def _add_dressing(world, rng, ground_size, clear, clearance, buildings, n_trees, n_benches, n_lamps) -> None:
+def _add_dressing(world, rng, ground_size, clear, clearance, buildings, n_trees, n_benches, n_lamps, n_paths) -> None:
     """Trees, benches, lamp posts and gravel paths (the park), seeded, kept clear."""
     taken = [(c[0], c[1], float(np.hypot(h[0], h[1]))) for h, c, _, _ in buildings]
     for i, c in enumerate(_placed(rng, n_trees, ground_size, clear, clearance, 3.0, taken)):
@@ -211,7 +212,7 @@ def _add_dressing(world, rng, ground_size, clear, clearance, buildings, n_trees,
                        pos=_r([c[0], c[1], 1.9]), material="iron")
         world.add_geom(name=f"lamp_{i}_light", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.22, 0, 0],
                        pos=_r([c[0], c[1], 3.95]), material="lamp")
-    for i in range(3):   # gravel paths across the park: flat, no contact (the ground is the contact)
+    for i in range(n_paths):   # gravel paths across the park: flat, no contact (the ground is the contact)
         yaw = rng.uniform(0, np.pi)
         c = rng.uniform(-0.3 * ground_size, 0.3 * ground_size, size=2)
         _box(world, f"path_{i}", [0.9 * ground_size, rng.uniform(1.0, 1.6), 0.005], [c[0], c[1], 0.005], yaw,
@@ -237,7 +238,8 @@ def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fal
                ground_size: float = 150.0, seed: int = 0, n_buildings: int = 24,
                keep_clear=None, clearance: float = 6.0, scene_xml: Path | str = SCENE_XML,
                markers: bool = False, subjects: dict[str, _subject.SubjectSpec] | bool = True,
-               dressing: bool = True, n_trees: int = 40, n_benches: int = 8, n_lamps: int = 10) -> mujoco.MjSpec:
+               dressing: bool = True, n_trees: int = 40, n_benches: int = 8, n_lamps: int = 10, n_paths: int = 3,
+               site_meshes=()) -> mujoco.MjSpec:
     """The world as an editable ``MjSpec`` (:func:`build_world` compiles it).
 
     Args:
@@ -256,7 +258,9 @@ def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fal
             POI name -> :class:`~.subject.SubjectSpec` (POIs not named get none).
         dressing: the park (generated textures on the ground and facades, trees, benches, lamps,
             paths); False gives the plain test-pattern world (checker ground, checker boxes).
-        n_trees, n_benches, n_lamps: how many of each the park gets.
+        n_trees, n_benches, n_lamps, n_paths: how many of each the park gets.
+        site_meshes: (name, vertices (V, 3) in the world [m], faces (F, 3), material) of each
+            site mesh (:func:`~.meshes.add_site_mesh`; read with :func:`~.meshes.read_mesh`).
 
     Raises:
         ValueError: a POI that is not a finite position (3,), ground_size <= 0, or a subject
@@ -316,7 +320,9 @@ def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fal
             _box(world, f"roof_{i}", [half[0] + 0.15, half[1] + 0.15, 0.15], [centre[0], centre[1], 2 * half[2] + 0.15],
                  yaw, "roof")
     if dressing:
-        _add_dressing(world, rng, ground_size, clear, clearance, buildings, n_trees, n_benches, n_lamps)
+        _add_dressing(world, rng, ground_size, clear, clearance, buildings, n_trees, n_benches, n_lamps, n_paths)
+    for name, V, F, material in site_meshes:
+        add_site_mesh(spec, name, V, F, material if dressing else "building")
     for name, sub in subjects.items():
         _subject.add_subject(world, name, pois[name], sub, dressing=dressing)
     if markers:
