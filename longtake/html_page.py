@@ -47,6 +47,7 @@ tr:hover td { background: #eef3fb; }
 .chart .gridline { stroke: #eceff4; stroke-width: 1; }
 .chart .knot { stroke: #c9cfda; stroke-width: 1; stroke-dasharray: 2 3; }
 .chart .limit { stroke: var(--bad); stroke-width: 1; stroke-dasharray: 5 4; fill: none; }
+.chart .occluded { fill: #e8a0a0; opacity: 0.35; }
 .chart .cursor { stroke: #111; stroke-width: 1.2; }
 .plots img { max-width: 100%; border: 1px solid var(--line); border-radius: 4px; margin: 4px 0 10px; }
 .scroll { overflow-x: auto; max-height: 560px; overflow-y: auto; }

@@ -362,8 +362,12 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
               "limits": [{"y": float(jerk_max), "label": "jerk_max"}]
               if (jerk_max := (plan.get("limits") or {}).get("jerk_max")) is not None else []}
         charts += [sc, jc]
+    # the spans where the subject was hidden (flown; else the plan's warnings), shaded on every curve
+    spans = (metrics.get("flight") or {}).get("occluded_spans") or plan.get("occlusions") or []
+    occluded = [[float(s["t0_s"]), float(s["t1_s"])] for s in spans if isinstance(s, dict) and "t0_s" in s]
     for c in charts:
         c["knots"] = knots
+        c["occluded"] = occluded
     return charts
 
 
@@ -517,6 +521,11 @@ _SCRIPT = r"""
     (c.knots || []).filter(k => k.t0 < tEnd).map(k => ({t0: k.t0, t1: Math.min(k.t1, tEnd), name: k.name})).forEach((k, i) => {
       if (i > 0) el('line', {x1: x(k.t0), x2: x(k.t0), y1: M.t - 18, y2: H - M.b, class: 'knot'}, svg);
       if (x(k.t1) - x(k.t0) > 28) el('text', {x: (x(k.t0) + x(k.t1)) / 2, y: M.t - 7, 'text-anchor': 'middle'}, svg).textContent = k.name;
+    });
+    (c.occluded || []).filter(o => o[0] < tEnd).forEach(o => {
+      const r = el('rect', {x: x(o[0]), y: M.t, width: Math.max(1.5, x(Math.min(o[1], tEnd)) - x(o[0])),
+                            height: H - M.t - M.b, class: 'occluded'}, svg);
+      el('title', {}, r).textContent = `subject hidden ${o[0].toFixed(2)}-${o[1].toFixed(2)} s`;
     });
     el('line', {x1: M.l, x2: M.l, y1: M.t, y2: H - M.b, class: 'axis'}, svg);
     el('line', {x1: M.l, x2: W - M.r, y1: H - M.b, y2: H - M.b, class: 'axis'}, svg);

@@ -11,8 +11,8 @@ pois:
 world:
   buildings: none
   meshes:
-    - {file: sites/hall.obj, position: [45.0, 27.0, 0.0], rotation_deg: [0, 0, 15], texture: facade_b}
-    - {file: sites/wall.stl, position: [20.0, 12.0, 0.0], texture: stone}
+    - {file: sites/hall.obj, position: [45.0, 27.0, 0.0], rotation_deg: [0, 0, 15], texture: brick}
+    - {file: sites/wall.stl, position: [20.0, 12.0, 0.0], texture: plaster}
     - {file: sites/kiosk.glb, position: [8.0, 22.0, 0.0], texture: wood}
   subjects:
     visitor: {model: person}
@@ -24,3 +24,10 @@ waypoints:
 seed: 3
 render: {width: 640, height: 360, fps: 30}
 camera_control: {controller: foh_mpc}
+# Bounds about twice what a flight measured (2026-12-24: framing RMS 0.43 deg, max 0.90 deg,
+# jolt 7.8 deg/s^3, tracking RMS < 1 mm: still air).
+expect:
+  framing_rms_deg: 0.9
+  framing_max_deg: 2.0
+  jolt_max: 16
+  tracking_rms_m: 0.015

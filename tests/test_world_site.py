@@ -162,6 +162,8 @@ def test_occluded_subject_span_matches_a_hand_computation(tmp_path):
     assert span["geom"] == "site_0_wall"
     assert span["t0_s"] == pytest.approx(h0, abs=0.2) and span["t1_s"] == pytest.approx(h1, abs=0.2)
     assert f["occluded_s"] == pytest.approx(h1 - h0, abs=0.2)
+    html = (tmp_path / "run" / "report.html").read_text()        # the curves shade the span
+    assert f'"occluded":[[{span["t0_s"]!r},{span["t1_s"]!r}]]' in html
     framed_s = traj.duration                                   # the one leg frames the statue throughout
     assert f["subject_visible_fraction"] == pytest.approx(1.0 - (h1 - h0) / framed_s, abs=0.05)
     assert math.isfinite(f["subject_visible_fraction"])

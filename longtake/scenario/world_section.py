@@ -4,7 +4,7 @@
       ground: {size_m: 150}            # half side of the square lawn [m]
       buildings: seeded                # seeded: the park's buildings, trees, benches, lamps, paths; none: the lawn alone
       meshes:                          # site meshes (OBJ, STL, glTF/GLB), paths relative to the scenario file
-        - {file: sites/hall.obj, position: [40, 10, 0], rotation_deg: [0, 0, 30], scale: 1.0, texture: facade_a}
+        - {file: sites/hall.obj, position: [40, 10, 0], rotation_deg: [0, 0, 30], scale: 1.0, texture: brick}
       subjects:                        # what stands at each POI (default: a statue)
         statue: {model: person, scale: 1.0}      # model: statue | person | none
 
@@ -26,8 +26,9 @@ GROUND_KEYS = ("size_m",)
 MESH_KEYS = ("file", "position", "rotation_deg", "scale", "texture")
 SUBJECT_KEYS = ("model", "scale")
 BUILDINGS = ("seeded", "none")
-#: the materials a site mesh can wear (sim/world/build.py's)
-MESH_TEXTURES = ("facade_a", "facade_b", "stone", "gravel", "lawn", "roof", "wood", "bark")
+#: the materials a site mesh can wear (sim/world/build.py's): plain colours (a mesh file's texture
+#: coordinates are not read, and a texture would be stretched over it)
+MESH_TEXTURES = ("plaster", "brick", "roof", "wood", "iron", "leaves")
 MESHES_MAX = 64
 GROUND_RANGE_M = (10.0, 5000.0)
 
@@ -41,7 +42,7 @@ class MeshSpec:
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rotation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    texture: str = "stone"
+    texture: str = "plaster"
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ def parse_world(r, node: Any, base_dir: Path, pois: dict) -> WorldSpec:
             vals = ([r.number(x, f"{path}.scale[{k}]", gt=0.0, le=1e4) for k, x in enumerate(s)]
                     if isinstance(s, list) and len(s) == 3 else [r.number(s, f"{path}.scale", gt=0.0, le=1e4)] * 3)
             scale = tuple(float(v) for v in vals)
-        tex = e.get("texture", "stone")
+        tex = e.get("texture", "plaster")
         if tex not in MESH_TEXTURES:
             raise r.error(f"{path}.texture", f"expected one of {', '.join(MESH_TEXTURES)}, got {tex!r}")
         meshes.append(MeshSpec(f, pos, rot, scale, tex))

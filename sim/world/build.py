@@ -54,6 +54,8 @@ _MATERIALS = {
     "facade_a": ("facade_a", (1, 1, 1, 1), (1.0, 1.0), False, 0.1),    # the meshes' texcoords count bays
     "facade_b": ("facade_b", (1, 1, 1, 1), (1.0, 1.0), False, 0.1),
     "roof": (None, (0.30, 0.30, 0.32, 1), None, False, 0.05),
+    "brick": (None, (0.62, 0.36, 0.30, 1), None, False, 0.05),     # plain colours for site meshes, which
+    "plaster": (None, (0.86, 0.83, 0.76, 1), None, False, 0.05),   # come without texture coordinates
     "bark": ("bark", (1, 1, 1, 1), (1.0, 1.0), True, 0.0),
     "leaves": (None, (0.22, 0.40, 0.16, 1), None, False, 0.05),
     "leaves_b": (None, (0.30, 0.46, 0.18, 1), None, False, 0.05),
