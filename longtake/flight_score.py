@@ -37,7 +37,9 @@ class FlightTargets:
     fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame;
     hull: the vehicle's collision hull and ground_z_m: the ground plane's height [m], for the
     clearance (``min_height_m``; None: not scored); sight: the lines of sight to the subjects
-    (``longtake.sim.world.visibility.SightLines``; None: not scored).
+    (``longtake.sim.world.visibility.SightLines``; None: not scored); frame (N, 2): the framed
+    POI's image point offsets (a, b) in focal lengths (``planning/composition.py``), NaN rows
+    where it is framed at the centre (None: everywhere).
     """
 
     controller: str
@@ -55,6 +57,7 @@ class FlightTargets:
     hull: object = field(default=None, repr=False)
     ground_z_m: float | None = None
     sight: object = field(default=None, repr=False)
+    frame: np.ndarray | None = field(default=None, repr=False)
 
 
 def subject_visibility(record: FlightRecord, targets: FlightTargets) -> dict:
@@ -107,6 +110,32 @@ class ScoredFlight:
     jolt_series: tuple[np.ndarray, np.ndarray] | None
 
 
+def target_px(targets: FlightTargets, m: int) -> np.ndarray:
+    """(m, 2) the image point [px] each row frames its POI at: the centre, or the leg's ``frame_at``."""
+    import math
+
+    out = np.tile([0.5 * targets.width, 0.5 * targets.height], (m, 1)).astype(float)
+    if targets.frame is not None:
+        f = 0.5 * targets.height / math.tan(0.5 * targets.fovy)
+        fr = np.asarray(targets.frame[:m], dtype=float)
+        ok = np.all(np.isfinite(fr), axis=1)
+        out[ok] += f * fr[ok]
+    return out
+
+
+def composed_desired(desired: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """The desired camera axes where a leg composes its shot (``frame`` rows (a, b), NaN where
+    centred): the axis that puts the POI, seen along ``desired``, at the leg's image point."""
+    from longtake.planning.composition import composed_axis
+
+    out = np.array(desired, dtype=float)
+    ok = np.all(np.isfinite(frame), axis=1)
+    for ab in np.unique(frame[ok], axis=0):
+        rows = ok & np.all(frame == ab, axis=1)
+        out[rows] = composed_axis(out[rows], float(ab[0]), float(ab[1]))
+    return out
+
+
 def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     """Camera orientation at every row, as the gimbal sets it, and its framing error."""
     from longtake.scoring import angles_from_axis, desired_axes, framing_error
@@ -126,6 +155,8 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     heading = head_ref + wrap_angle(heading - head_ref)
     pois = None if targets.poi is None else targets.poi[:m]
     desired = desired_axes(head_ref, targets.elevation[:m], record.cam_pos, pois)
+    if targets.frame is not None and pois is not None:
+        desired = composed_desired(desired, targets.frame[:m])
     return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired)
 
 
@@ -156,7 +187,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         pois = None if targets.poi is None else targets.poi[:m]
         sc = score_flight(record.t, track.R_world_cam, track.desired_axis, cam_pos=record.cam_pos, poi_world=pois,
                           fovy=targets.fovy, width=targets.width, height=targets.height, fps=targets.fps,
-                          clamped=track.clamped)
+                          clamped=track.clamped, target_px=target_px(targets, m))
         out.update(sc.summary())
         jolt_series = (sc.motion.t_jerk, np.degrees(np.linalg.norm(sc.motion.jerk, axis=1)))
     e = record.position_error
@@ -186,7 +217,8 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     if det:
         d = np.array(det)
         disc = np.hypot(d[:, 0] - d[:, 2], d[:, 1] - d[:, 3])
-        off = np.hypot(d[:, 0] - 0.5 * targets.width, d[:, 1] - 0.5 * targets.height)
+        tgt = target_px(targets, len(targets.heading))[[f.step for f in frames if f.marker_px is not None]]
+        off = np.hypot(d[:, 0] - tgt[:, 0], d[:, 1] - tgt[:, 1])
         n_poi = sum(1 for f in frames if targets.poi is not None and np.all(np.isfinite(targets.poi[f.step])))
         out["image"] = {
             "marker_frames": int(len(det)),

@@ -142,6 +142,21 @@ def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.nda
     return out if any_poi else None
 
 
+def frame_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
+    """(T, 2) the framed POI's image point offsets (a, b) in focal lengths on legs that compose
+    their shot (``frame_at``), NaN elsewhere; None where no leg does."""
+    plan = planned.scenario.plan
+    legs = (trajectory or planned.result.trajectory).segment_index(t)
+    out = np.full((t.size, 2), np.nan)
+    any_frame = False
+    for i, w in enumerate(plan.waypoints[1:]):
+        h = w.heading
+        if h is not None and h.mode is AngleMode.POI and getattr(h, "frame", None) is not None:
+            out[legs == i] = h.frame
+            any_frame = True
+    return out if any_frame else None
+
+
 def heading_chain(scenario, name: str):
     """The built-in heading reference generator ``name`` with the scenario's tuning, at T_S."""
     from longtake.control.heading import make_heading_controller
@@ -242,7 +257,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
                             fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
                             height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame,
                             hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model),
-                            sight=None if pois is None else scenario_sight_lines(scn, model))
+                            sight=None if pois is None else scenario_sight_lines(scn, model),
+                            frame=None if pois is None else frame_rows(planned, grid))
     psi0 = float(head_raw[0])
 
     hooks: list = []

@@ -286,7 +286,7 @@ class FlightScore:
 
 def score_flight(t, R_world_cam, desired_axis, *, cam_pos=None, poi_world=None,
                  fovy: float | None = None, width: int = 640, height: int = 360,
-                 fps: float = 30.0, clamped=None) -> FlightScore:
+                 fps: float = 30.0, clamped=None, target_px=None) -> FlightScore:
     """Score a flight from its camera orientations.
 
     Args:
@@ -299,6 +299,8 @@ def score_flight(t, R_world_cam, desired_axis, *, cam_pos=None, poi_world=None,
         width, height: image size [px] for the pixel offset.
         fps: the rate at which jolts are measured [1/s] (the video's).
         clamped: (T,) bools from the virtual gimbal, or None.
+        target_px: (T, 2) the image point [px] the POI is framed at (composed framing,
+            ``frame_at``); None: the centre. The pixel offsets are measured from it.
     """
     t = np.asarray(t, dtype=float)
     R = np.asarray(R_world_cam, dtype=float)
@@ -313,7 +315,7 @@ def score_flight(t, R_world_cam, desired_axis, *, cam_pos=None, poi_world=None,
         if cam_pos is None or fovy is None:
             raise ValueError("score_flight needs cam_pos and fovy when poi_world is given")
         uv = project_point(poi_world, cam_pos, R, fovy, width, height)
-        offset = uv - np.array([0.5 * width, 0.5 * height])
+        offset = uv - (np.array([0.5 * width, 0.5 * height]) if target_px is None else np.asarray(target_px, float))
         ok = np.all(np.isfinite(offset), axis=1)
         if np.any(ok):
             rms_px = float(np.sqrt(np.mean(np.sum(offset[ok] ** 2, axis=1))))

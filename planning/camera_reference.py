@@ -41,6 +41,7 @@ import numpy as np
 
 from longtake.angles import wrap_angle as _wrap_pi  # the one angle wrapping
 
+from .composition import elevation_terms, heading_terms
 from .flight_plan import AngleBehaviour, AngleMode, FlightPlan, PlanError, WaypointType
 from .polynomial import PiecewisePolynomial, extremum_candidates, poly_derivative, quintic_hermite_matrix
 from .polynomial import polyval as _polyval  # the one Horner evaluation
@@ -288,8 +289,11 @@ class _Direction:
         prev: tuple[float, float, float],
         wrap: bool,
         from_rest: bool = False,
+        frame: tuple[float, float] | None = None,
     ) -> None:
         self.t0, self.T, self.kind, self.axis, self.wrap = float(t0), float(T), kind, axis, wrap
+        # composed framing (planning/composition.py): the POI at an image point, not the centre
+        self.frame = None if frame is None or kind is not AngleMode.POI else (float(frame[0]), float(frame[1]))
         # u(tau) and its derivatives, each (3, K) lowest first
         if kind is AngleMode.TANGENT:
             u = [poly_derivative(coeffs, k) for k in (1, 2, 3)]
@@ -376,7 +380,21 @@ class _Direction:
         U = _polyval(self._U, tau[..., None, None])  # (..., 3, 3)
         u = [U[..., 0, :], U[..., 1, :], U[..., 2, :]]  # each (..., 3)
         if self.axis == "heading":
-            return _atan2_derivs((u[0][..., 0], u[1][..., 0], u[2][..., 0]), (u[0][..., 1], u[1][..., 1], u[2][..., 1]))
+            out = _atan2_derivs((u[0][..., 0], u[1][..., 0], u[2][..., 0]), (u[0][..., 1], u[1][..., 1], u[2][..., 1]))
+            if self.frame is None:
+                return out
+            al, al1, al2 = self._elevation(u)          # psi = beta + g(alpha), by the chain rule
+            g, g1, g2 = heading_terms(al, *self.frame)
+            return out[0] + g, out[1] + g1 * al1, out[2] + g2 * al1 * al1 + g1 * al2
+        al, al1, al2 = self._elevation(u)
+        if self.frame is None:
+            return al, al1, al2
+        h, h1, h2 = elevation_terms(al, *self.frame)     # theta = h(alpha)
+        return h, h1 * al1, h2 * al1 * al1 + h1 * al2
+
+    @staticmethod
+    def _elevation(u):
+        """The direction's elevation and its two derivatives from u and its derivatives."""
         # elevation: atan2(u_z, h), h = ||u_xy||
         xy0, xy1, xy2 = u[0][..., :2], u[1][..., :2], u[2][..., :2]
         h = np.sqrt(np.sum(xy0 * xy0, axis=-1))
@@ -389,7 +407,7 @@ class _Direction:
     def _held_angle(self, tau: np.ndarray) -> np.ndarray:
         """The first output of :meth:`_held` alone (the same values; no rates)."""
         u0 = _polyval(self._u[0], tau[..., None])
-        if self.axis == "heading":
+        if self.axis == "heading" and self.frame is None:
             f = np.array(np.arctan2(u0[..., 1], u0[..., 0]), dtype=float)
         else:
             f = np.array(self._raw(tau)[0], dtype=float)
@@ -441,10 +459,13 @@ class _Direction:
             free.append((x, self.T))
         if not free:
             return best
-        crit = _rate_critical_points(self._u[0], self.axis, self.T)
-        cands = [crit]
+        if self.frame is None:
+            cands = [_rate_critical_points(self._u[0], self.axis, self.T)]
+            per = 24
+        else:  # composed framing: the rate is no longer a ratio of polynomials; sampled every 5 ms
+            cands, per = [], None
         for a, b in free:
-            cands.append(np.linspace(a, b, 24))
+            cands.append(np.linspace(a, b, per or max(24, int(math.ceil((b - a) / 0.005)) + 1)))
         tau = np.concatenate(cands)
         inside = np.zeros(tau.shape, dtype=bool)
         for a, b in free:
@@ -580,7 +601,7 @@ def _build_axis(plan: FlightPlan, traj: PiecewisePolynomial, axis: str, first: i
             # step from the previous leg's end, if any, is the plan's: camera_rate.camera_steps)
             at_stop = first + i == 0 or plan.waypoints[first + i].type is WaypointType.STOP
             return _Direction(traj.coefficients[i], t0, T, b.mode, axis, b.poi_position, prev, wrap,
-                              from_rest or at_stop)
+                              from_rest or at_stop, frame=getattr(b, "frame", None))
         raise AssertionError(b.mode)
 
     def end_state(pc, t: float) -> tuple[float, float, float]:

@@ -59,7 +59,9 @@ class AngleBehaviour:
 
     constant: ``value``.  ramp: from ``start`` (None: continue from the previous leg's end) to
     ``end``; ``end - start`` is the signed excursion.  tangent: along the velocity (heading: its
-    azimuth; elevation: its climb angle).  poi: towards ``poi_position`` (named ``poi``).
+    azimuth; elevation: its climb angle).  poi: towards ``poi_position`` (named ``poi``), the POI
+    at the image point ``frame_at`` (u, v in 0..1; None: the centre), whose offsets from the
+    centre in focal lengths are ``frame`` (a, b) (``planning/composition.py``).
     smooth: cubic with angle and rate continuity from the previous leg's end to the next leg's
     start, or to ``end`` when given.
     """
@@ -70,9 +72,15 @@ class AngleBehaviour:
     end: float | None = None
     poi: str | None = None
     poi_position: np.ndarray | None = None
+    frame_at: tuple[float, float] | None = None
+    frame: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", AngleMode(self.mode))
+        if (self.frame_at is not None or self.frame is not None) and self.mode is not AngleMode.POI:
+            raise PlanError("frame_at is for mode poi only")
+        if self.frame is not None and not all(math.isfinite(x) for x in self.frame):
+            raise PlanError(f"poi angle: frame must be finite, got {self.frame}")
         for name in ("value", "start", "end"):
             v = getattr(self, name)
             if v is not None and not math.isfinite(v):

@@ -7,6 +7,7 @@ names the field path in every error), and pass it to the section's dataclass (``
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import LongtakeError, ScenarioError, printable_path
+from ..planning.composition import frame_offset
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
 from ..sim.sensors import SensorNoise
@@ -48,7 +50,7 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "constant": (("deg",), ("deg",)),
     "ramp": (("from_deg", "to_deg"), ("to_deg",)),
     "tangent": ((), ()),
-    "poi": (("poi",), ("poi",)),
+    "poi": (("poi", "frame_at"), ("poi",)),
     "smooth": (("to_deg",), ()),
 }
 WIND_KEYS = ("mean", "gusts")
@@ -97,6 +99,7 @@ class ScenarioParser:
         self.r = Reader(file)
         self.file = file
         self.base_dir = base_dir
+        self._render_spec = RenderSpec()
 
     # -- helpers ------------------------------------------------------------
     def _wrap(self, path: str, fn, *args, **kwargs):
@@ -242,7 +245,34 @@ class ScenarioParser:
             else:
                 defined = f"no POI is defined (add a top-level pois: {{{name}: [x, y, z]}})"
             raise self.r.error(p, f"no POI named {name!r}{_suggest(name, list(pois))}; {defined}")
-        return self._wrap(path, AngleBehaviour, AngleMode.POI, poi=name, poi_position=pois[name])
+        frame_at = frame = None
+        if node.get("frame_at") is not None:
+            fa = node["frame_at"]
+            fp = _join(path, "frame_at")
+            if not isinstance(fa, list) or len(fa) != 2:
+                raise self.r.error(fp, f"expected the image point [x, y] (0..1 from the top left), got {_show(fa)}")
+            u, v = (self.r.number(x, f"{fp}[{k}]", ge=0.05, le=0.95) for k, x in enumerate(fa))
+            frame_at = (u, v)
+            rs = self._render_spec
+            frame = frame_offset(u, v, rs.width, rs.height)
+        return self._wrap(path, AngleBehaviour, AngleMode.POI, poi=name, poi_position=pois[name], frame_at=frame_at,
+                          frame=frame)
+
+    def _composed(self, heading: AngleBehaviour, elevation: AngleBehaviour, path: str):
+        """A leg's frame_at (given on either axis) framing both: heading and elevation must aim
+        at the same POI, and the point is the leg's (both axes get it)."""
+        given = [(ax, b) for ax, b in (("heading", heading), ("elevation", elevation)) if b.frame_at is not None]
+        if not given:
+            return heading, elevation
+        ax, b = given[0]
+        if not (heading.mode is AngleMode.POI and elevation.mode is AngleMode.POI and heading.poi == elevation.poi):
+            raise self.r.error(f"{path}.{ax}.frame_at", "frame_at places the POI in the image: heading and elevation "
+                                                        "must both be {mode: poi} on the same POI")
+        if len(given) == 2 and heading.frame_at != elevation.frame_at:
+            raise self.r.error(f"{path}.elevation.frame_at", f"differs from heading's {list(heading.frame_at)}: the "
+                                                            "leg has one image point (give it on one axis)")
+        return (dataclasses.replace(heading, frame_at=b.frame_at, frame=b.frame),
+                dataclasses.replace(elevation, frame_at=b.frame_at, frame=b.frame))
 
     def waypoints(self, node: Any, pois: dict[str, np.ndarray]) -> tuple[list[Waypoint], float, float]:
         if node is None:
@@ -335,6 +365,7 @@ class ScenarioParser:
             elevation = (
                 self.angle(m["elevation"], f"{path}.elevation", "elevation", pois) if "elevation" in m else AngleBehaviour(AngleMode.SMOOTH)
             )
+            heading, elevation = self._composed(heading, elevation, path)
             out.append(
                 self._wrap(
                     path, Waypoint, name=name, position=pos, type=wtype, radius=radius, speed=speed,
@@ -466,6 +497,7 @@ class ScenarioParser:
                 raise self.r.error("smooth_transition", f"expected one of {', '.join(SMOOTH_TRANSITIONS)}, got {_show(st)}")
             smooth_order = SMOOTH_TRANSITIONS[st]
         pois = self.pois(top.get("pois"))
+        self._render_spec = render = self.render(top.get("render"))   # frame_at needs the image's shape
         wps, h0, e0 = self.waypoints(top.get("waypoints"), pois)
         for pname, ppos in pois.items():
             self._position(ppos.tolist(), f"pois.{pname}", wps[0].position)
@@ -484,7 +516,7 @@ class ScenarioParser:
             plan=plan,
             wind=wind,
             seed=seed,
-            render=self.render(top.get("render")),
+            render=render,
             sim=sim,
             camera=self.camera(top.get("camera_control")),
             expect=self.expect(top.get("expect")),
