@@ -1,7 +1,7 @@
 """The default world (the park) against the plain test-pattern world, side by side: ``run`` with
 video on the outdoor flight (issue 24, Part 7).
 
-Prints per world and image size the real-time factor of ``longtake run`` with video (flown
+Prints per world and image size (and headless) the real-time factor of ``longtake run`` with video (flown
 seconds / wall seconds of the flight loop: physics, control, render, encode, image checks) and
 the render+encode cost per frame; the runs alternate world by world (plain, park, plain, park,
 ...) so that the machine's drift hits both alike, and the best of ``--repeats`` is kept.
@@ -25,9 +25,9 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {(640, 360): 1.5, (1280, 720): 1.0}
 
 
-def _fly(scn, folder: Path, w: int, h: int, seconds: float | None, park: bool) -> dict:
+def _fly(scn, folder: Path, w: int, h: int, seconds: float | None, park: bool, video: bool = True) -> dict:
     scenario_world.DRESSING = park
-    opts = RunOptions(video=True, width=w, height=h, plots=False, progress=False, max_duration_s=seconds)
+    opts = RunOptions(video=video, width=w, height=h, plots=False, progress=False, max_duration_s=seconds)
     try:
         return run_scenario(scn, folder, opts).metrics["flight"]
     finally:
@@ -47,7 +47,12 @@ def main() -> None:
     print(f"scenario {scn.name}, {seconds or 'whole plan'} s flown per run, best of {args.repeats}; "
           f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     best: dict = {}
+    headless: dict = {False: 0.0, True: 0.0}
     with tempfile.TemporaryDirectory() as tmp:
+        for rep in range(args.repeats):       # the physics among the park's solid geoms, no video
+            for park in (False, True):
+                f = _fly(scn, Path(tmp) / f"headless_{park}_{rep}", 640, 360, seconds, park, video=False)
+                headless[park] = max(headless[park], f["real_time_factor"])
         for w, h in sizes:
             for rep in range(args.repeats):
                 for park in (False, True):
@@ -64,6 +69,7 @@ def main() -> None:
         target = TARGETS.get((w, h))
         print(f"{w:>5}x{h:<4} {rp:>10.2f} {rk:>9.2f} {rk / rp:>10.2f} {mp:>11.1f} {mk:>10.1f} "
               f"{'' if target is None else f'{target:.1f}':>7}")
+    print(f"{'headless':>10} {headless[False]:>10.2f} {headless[True]:>9.2f} {headless[True] / headless[False]:>10.2f}")
 
 
 if __name__ == "__main__":

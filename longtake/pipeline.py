@@ -133,7 +133,7 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     obstacles = scene_obstacles(scenario)
     clearance = plan_clearance(scenario, result.trajectory, obstacles)
     if not allow_violations:
-        refuse(clearance, [w.name for w in plan.waypoints])
+        refuse(clearance)
     occlusions = plan_occlusions(scenario, result.trajectory, obstacles.model)
     return PlannedScenario(scenario, result, cam, clearance, occlusions)
 

@@ -66,6 +66,7 @@ class PlanClearance:
     spacing_m: float
     legs: list = field(default_factory=list)
     violations: tuple[str, ...] = ()
+    first_violation: tuple[int, str] | None = None   # (leg 0-based, what), the line without its leg
 
     def metrics(self) -> dict:
         """metrics.json's ``plan.clearance`` object."""
@@ -99,7 +100,7 @@ def plan_clearance(scn, trajectory, obs=None) -> PlanClearance:
     seg = np.asarray(trajectory.segment_index(t), dtype=int)
     dist, where, geoms = nearest_per_group(obs, P, seg)
     names = [w.name for w in scn.plan.waypoints]
-    legs, lines = [], []
+    legs, lines, first = [], [], None
     for i, (d, j, g) in enumerate(zip(dist, where, geoms)):
         if j < 0:
             legs.append({"leg": i + 1, "min_m": None, "geom": None, "t_s": None})
@@ -108,22 +109,25 @@ def plan_clearance(scn, trajectory, obs=None) -> PlanClearance:
         legs.append({"leg": i + 1, "min_m": float(d), "geom": name, "t_s": float(t[j])})
         if d < limit:
             how = f"runs {-d:.2f} m deep into" if d < 0 else f"passes {d:.2f} m from"
-            lines.append(f"{leg_label(i, names)}: the trajectory {how} {name!r} at t = {t[j]:.2f} s "
-                         f"(position {_fmt(P[j])} m), closer than limits.clearance_m = {limit:.2f} m")
+            what = (f"the trajectory {how} {name!r} at t = {t[j]:.2f} s (position {_fmt(P[j])} m), closer than "
+                    f"limits.clearance_m = {limit:.2f} m")
+            first = first or (i, what)
+            lines.append(f"{leg_label(i, names)}: {what}")
     if not np.any(where >= 0):
-        return PlanClearance(limit, math.inf, None, None, None, None, SPACING_M, legs, tuple(lines))
+        return PlanClearance(limit, math.inf, None, None, None, None, SPACING_M, legs, tuple(lines), first)
     i = int(np.argmin(dist))
     j = int(where[i])
     return PlanClearance(limit, float(dist[i]), float(t[j]), i, obs.name(geoms[i]),
-                         tuple(float(x) for x in P[j]), SPACING_M, legs, tuple(lines))
+                         tuple(float(x) for x in P[j]), SPACING_M, legs, tuple(lines), first)
 
 
-def refuse(report: PlanClearance, names) -> None:
-    """Raise the PlanError of the first leg below the limit (``plan`` without ``--allow-violations``)."""
-    if report.violations:
-        first = next(leg for leg in report.legs if leg["min_m"] is not None and leg["min_m"] < report.limit_m)
-        raise PlanError(report.violations[0].split(": ", 1)[1] + "; move the waypoints or the site, or narrow "
-                        "the corridor; --allow-violations writes the plan anyway", leg=first["leg"] - 1)
+def refuse(report: PlanClearance) -> None:
+    """Raise the PlanError of the first leg below the limit (``plan`` without ``--allow-violations``);
+    the pipeline names the leg (``leg 2 (W1 -> W2)``) in front."""
+    if report.first_violation is not None:
+        leg, what = report.first_violation
+        raise PlanError(what + "; move the waypoints or the site, or narrow the corridor; --allow-violations "
+                        "writes the plan anyway", leg=leg)
 
 
 def _fmt(p) -> str:
@@ -142,11 +146,10 @@ def check_scene(scn, obs=None) -> None:
     c = clearance_of_points(obs, P)
     for i, d in enumerate(c.distance):
         if d < limit:
-            where = "inside" if d < 0 else f"{d:.2f} m from"
-            raise ScenarioError(f"waypoint {wps[i].name} is {where} {obs.name(c.geom[i])!r} (depth {-d:.2f} m)"
-                                if d < 0 else
-                                f"waypoint {wps[i].name} is {where} {obs.name(c.geom[i])!r}, closer than "
-                                f"limits.clearance_m = {limit:.2f} m", field=f"waypoints[{i}].position")
+            g = obs.name(c.geom[i])
+            what = f"inside {g!r} ({-d:.2f} m deep)" if d < 0 else f"{d:.2f} m from {g!r}"
+            raise ScenarioError(f"waypoint {wps[i].name} is {what}, closer than limits.clearance_m = {limit:.2f} m",
+                                field=f"waypoints[{i}].position")
     names = [w.name for w in wps]
     legs = [i for i in range(1, len(wps)) if wps[i].corridor is not None]
     if not legs:

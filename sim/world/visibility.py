@@ -18,7 +18,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .subject import SubjectSpec, subject_geom_names, subject_points
+from .subject import subject_geom_names, subject_points
 
 __all__ = ["BLOCKED_BELOW", "SightLines", "occluded_spans"]
 
@@ -120,7 +120,3 @@ def occluded_spans(t, blocked) -> list[tuple[float, float]]:
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     return [(float(t[s]), float(t[e])) for s, e in zip(starts, ends)]
 
-
-def default_subjects(pois: dict) -> dict:
-    """A statue at each POI (the world's default)."""
-    return {n: SubjectSpec() for n in pois}
