@@ -82,28 +82,36 @@ def rounded(x) -> list[float]:
 _r = rounded
 
 
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """Horizontal (x, y) distance from point ``p`` to segment ``a``-``b``."""
-    p, a, b = p[:2], a[:2], b[:2]
-    ab = b - a
-    L2 = float(ab @ ab)
-    s = 0.0 if L2 == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / L2))
-    return float(np.linalg.norm(p - (a + s * ab)))
-
-
-def _keep_clear_distance(p: np.ndarray, keep_clear) -> float:
-    d = np.inf
+def _segments(keep_clear) -> tuple[np.ndarray, np.ndarray]:
+    """The horizontal segments (S, 2) starts and ends of ``keep_clear`` (points: zero-length)."""
+    A, B = [], []
     for item in keep_clear:
         arr = np.asarray(item, dtype=float)
-        if arr.ndim == 1:
-            d = min(d, _segment_distance(p, arr, arr))
+        arr = arr.reshape(1, -1) if arr.ndim == 1 else arr
+        if len(arr) == 1:
+            A.append(arr[:, :2])
+            B.append(arr[:, :2])
         else:
-            for a, b in zip(arr[:-1], arr[1:]):
-                d = min(d, _segment_distance(p, a, b))
-    return d
+            A.append(arr[:-1, :2])
+            B.append(arr[1:, :2])
+    if not A:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    return np.concatenate(A), np.concatenate(B)
 
 
-def _buildings(rng: np.random.Generator, n_buildings: int, ground_size: float, clear: list, clearance: float):
+def _keep_clear_distance(p: np.ndarray, segments) -> float:
+    """Horizontal (x, y) distance from point ``p`` to the nearest of ``segments`` (:func:`_segments`)."""
+    A, B = segments
+    if len(A) == 0:
+        return np.inf
+    ab = B - A
+    L2 = np.einsum("ij,ij->i", ab, ab)
+    s = np.clip(np.einsum("ij,ij->i", p[:2] - A, ab) / np.where(L2 > 0.0, L2, 1.0), 0.0, 1.0)
+    s = np.where(L2 > 0.0, s, 0.0)
+    return float(np.min(np.hypot(*(p[:2] - (A + s[:, None] * ab)).T)))
+
+
+def _buildings(rng: np.random.Generator, n_buildings: int, ground_size: float, clear, clearance: float):
     """Seeded boxes (half sizes, centre, yaw [rad], material) kept clear of the flight region."""
     out, tries = [], 0
     while len(out) < n_buildings and tries < 50 * n_buildings:
@@ -111,7 +119,7 @@ def _buildings(rng: np.random.Generator, n_buildings: int, ground_size: float, c
         c = rng.uniform(-0.8 * ground_size, 0.8 * ground_size, size=2)
         half = rng.uniform([2.0, 2.0, 3.0], [6.0, 6.0, 15.0])
         centre = np.array([c[0], c[1], half[2]])
-        if clear and _keep_clear_distance(centre, clear) < clearance + float(np.hypot(half[0], half[1])):
+        if _keep_clear_distance(centre, clear) < clearance + float(np.hypot(half[0], half[1])):
             continue
         yaw = rng.uniform(0, np.pi)
         mat = "facade_a" if rng.random() < 0.7 else "facade_b"
@@ -127,10 +135,12 @@ def _placed(rng, n, ground_size, clear, clearance, reach, taken, spread=0.7):
         tries += 1
         c = rng.uniform(-spread * ground_size, spread * ground_size, size=2)
         p = np.array([c[0], c[1], 0.0])
-        if clear and _keep_clear_distance(p, clear) < clearance + reach:
+        if _keep_clear_distance(p, clear) < clearance + reach:
             continue
-        if any(np.hypot(*(c - t[:2])) < reach + t[2] for t in taken):
-            continue
+        if taken:
+            t = np.asarray(taken, dtype=float)
+            if np.any(np.hypot(c[0] - t[:, 0], c[1] - t[:, 1]) < reach + t[:, 2]):
+                continue
         taken.append((c[0], c[1], reach))
         out.append(c)
     return out
@@ -281,7 +291,7 @@ def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fal
     unknown = sorted(set(subjects) - set(pois))
     if unknown:
         raise ValueError(f"subjects for POIs that do not exist: {unknown} (POIs: {sorted(pois)})")
-    clear = list(keep_clear or []) + list(pois.values())
+    clear = _segments(list(keep_clear or []) + list(pois.values()))
     rng = np.random.default_rng(seed)
 
     spec = mujoco.MjSpec.from_file(str(scene_xml))
