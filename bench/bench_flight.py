@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from longtake.control.flight_controller import (FlightController, FlightControllerParams,  # noqa: E402
                                                 HeadingCommand, TrajectoryReference)
-from longtake.flight import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402

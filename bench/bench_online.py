@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     from longtake.online import fly_and_score_online
     from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions, flight_options, fly_and_score
-    from longtake.flight_setup import build_flight
+    from longtake.flight.run import RunOptions, flight_options, fly_and_score
+    from longtake.flight.setup import build_flight
     from longtake.scenario import load_scenario
 
     ap = argparse.ArgumentParser(description=__doc__)

@@ -3,7 +3,7 @@
 ``load(scenario_path, **overrides)`` plans the scenario and returns a :class:`FlightEnvironment`,
 a ``dm_control.rl.control.Environment``: dm_control's ``Task`` / ``Physics`` split fits what is
 here without translation. Its ``step`` is ``task.before_step(action)`` / ``physics.step(n)`` /
-``task.after_step()``, the shape of :class:`~longtake.flight.FlightLoop`, so the task forwards to
+``task.after_step()``, the shape of :class:`~longtake.flight.loop.FlightLoop`, so the task forwards to
 the loop's ``before_step`` / ``physics_step`` / ``after_step`` and the environment flies exactly
 what ``longtake run`` flies. :class:`FlightPhysics` is dm_control's MuJoCo ``Physics`` over the
 scenario's world (built with MjSpec, ``sim/world.py``); its ``step`` is the vehicle's (drag and
@@ -56,7 +56,7 @@ from dm_control.rl import control
 from dm_env import specs
 
 from longtake.errors import LongtakeError
-from longtake.flight_setup import CONTROLLER_VARIANTS, Flight, build_flight, heading_chain, heading_reference
+from longtake.flight.setup import CONTROLLER_VARIANTS, Flight, build_flight, heading_chain, heading_reference
 from longtake.sim.errors import FlightError
 
 __all__ = ["FlightPhysics", "FlightTask", "FlightEnvironment", "load", "controller_policy", "run_episode",
@@ -202,7 +202,7 @@ class FlightTask(control.Task):
 
 
 def _row_error(flight: Flight, step) -> float:
-    from longtake.flight_score import row_framing_error
+    from longtake.flight.score import row_framing_error
 
     vehicle = flight.vehicle
     cam_pos = vehicle.data.cam_xpos[flight.model.camera("onboard").id]
@@ -229,7 +229,7 @@ class FlightEnvironment(control.Environment):
         """The ``flight`` object of metrics.json for the episode so far (after a LAST time step:
         the whole episode). Its ``compute.heading_chain_s`` is what :func:`controller_policy`
         spent in the chain; ``wall_s`` is the episode's wall time, policy included."""
-        from longtake.flight_score import score_record
+        from longtake.flight.score import score_record
 
         task: FlightTask = self.task
         loop = self.flight.loop
@@ -246,7 +246,7 @@ class FlightEnvironment(control.Environment):
 
     def write_flight_csv(self, path: str | os.PathLike) -> Path:
         """Write the episode's flight.csv (the columns of ``longtake run``'s, README "Outputs")."""
-        from longtake.flight_score import camera_track, flight_csv
+        from longtake.flight.score import camera_track, flight_csv
         from longtake.outputs import write_csv
 
         record = self.flight.loop.record
@@ -273,7 +273,7 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
         LongtakeError: an unknown override or controller; ScenarioError: a bad scenario file.
     """
     from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions, flight_options
+    from longtake.flight.run import RunOptions, flight_options
     from longtake.scenario import load_scenario
 
     bad = sorted(set(overrides) - set(_OVERRIDES))

@@ -5,7 +5,7 @@ the constrained state P_i (p, v, a at the end of the piece kept so far), keeps i
 bounds that piece below by the planning time plus a margin (so that the next window is ready
 before it is flown), and interrupts the search of (2) to send a feasible trajectory when the
 waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flight loop
-(:mod:`longtake.flight`):
+(:mod:`longtake.flight.loop`):
 
 - window 0 is planned before take-off (no budget; its first piece bounded by the margin alone);
 - the window from W_n (n pieces kept so far) is started on the simulation clock at the
@@ -46,7 +46,7 @@ import numpy as np
 
 from longtake.control.flight_controller import TrajectoryReference
 from longtake.errors import LongtakeError
-from longtake.flight import Hook, Step
+from longtake.flight.step import Hook, Step
 
 __all__ = ["DEFAULT_ONLINE_HORIZON", "ONLINE_MARGIN_S", "OnlineReference", "OnlinePlanner", "fly_online",
            "online_targets", "online_planner", "fly_and_score_online"]
@@ -201,7 +201,7 @@ class OnlinePlanner(Hook):
     def _publish(self, ev, t: float) -> None:
         """Swap the loop's reference for the kept pieces known at ``t``, and the camera preview
         for those followed by ``ev``'s unkept legs."""
-        from longtake.flight_setup import heading_reference, poi_rows
+        from longtake.flight.setup import heading_reference, poi_rows
         from longtake.online_camera import PublishedCamera
         from longtake.planning.camera_reference import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
@@ -334,7 +334,7 @@ def online_targets(flight, planner: OnlinePlanner, n_rows: int):
     import dataclasses
 
     from longtake.control.elevation import zero_phase_lowpass
-    from longtake.flight_setup import poi_rows
+    from longtake.flight.setup import poi_rows
 
     traj = planner.trajectory()  # every leg, unless the flight was cut short (max_duration_s)
     cam = planner.camera
@@ -357,7 +357,7 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
     """``run.fly_and_score`` with the online planner in the loop (``planner``, default
     :func:`online_planner`): ``(record, ScoredFlight, failure, plan.online report)``;
     ``flight.targets`` becomes the online trajectory's (what is scored)."""
-    from longtake.flight_score import score_record
+    from longtake.flight.score import score_record
     from longtake.sim.errors import FlightError
 
     scn = flight.planned.scenario

@@ -1,7 +1,7 @@
 """The run pipeline: scenario -> plan -> (flight, render, score) -> files under the output folder.
 
 ``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan`` (:func:`plan_to` does both
-into an output set that appears whole or not at all); ``run_scenario`` (see ``longtake.run``)
+into an output set that appears whole or not at all); ``run_scenario`` (see ``longtake.flight.run``)
 serves ``longtake run``. ``plan_scenario`` checks the scenario's budget twice: on the
 straight-line lower bound of the duration before planning, and on the planned duration before
 anything is sampled.

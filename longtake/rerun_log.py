@@ -98,9 +98,9 @@ def write_rerun_recording(path: str | os.PathLike, planned, record, scored, targ
         path: the ``.rrd`` file to write (written beside, then moved into place).
         planned: the :class:`~longtake.pipeline.PlannedScenario` (after ``run --online``: the
             trajectory flown online, ``online.OnlinePlanner.as_planned``).
-        record: the :class:`~longtake.flight_record.FlightRecord` flown.
-        scored: its :class:`~longtake.flight_score.ScoredFlight` (camera track, jolt series).
-        targets: its :class:`~longtake.flight_score.FlightTargets` (camera: fovy, size, fps).
+        record: the :class:`~longtake.flight.record.FlightRecord` flown.
+        scored: its :class:`~longtake.flight.score.ScoredFlight` (camera track, jolt series).
+        targets: its :class:`~longtake.flight.score.FlightTargets` (camera: fovy, size, fps).
         video_path: the onboard mp4, or None (a headless run: no frames).
         label: the planned path's label (None: "planned").
         offline: the offline plan's trajectory, logged as ``world/plan/offline`` (or None).

@@ -22,7 +22,8 @@ def test_wrap_angle_maps_onto_minus_pi_to_pi_and_keeps_the_angle():
 
 def test_one_table_of_controller_names():
     """The scenario loader, the flight set-up and the controller factory read the same table."""
-    from longtake import flight_setup, scenario
+    from longtake import scenario
+    from longtake.flight import setup as flight_setup
     from longtake.control.controllers import CONTROLLERS
     from longtake.control.heading import make_heading_controller
 

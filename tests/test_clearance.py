@@ -10,8 +10,8 @@ import pytest
 
 from longtake.control.flight_controller import (FlightController, FlightControllerParams, HeadingCommand,
                                                 TrajectoryReference)
-from longtake.flight import FlightLoop, HeadingSchedule
-from longtake.flight_score import ground_clearance
+from longtake.flight.loop import FlightLoop, HeadingSchedule
+from longtake.flight.score import ground_clearance
 from longtake.sim.clearance import GROUND_GEOM, VehicleHull, ground_height, hull_lowest_z, vehicle_hull
 from longtake.sim.errors import FlightError
 from longtake.sim.vehicle import Vehicle

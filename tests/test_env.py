@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 
 from longtake.env import JOLT_WEIGHT, controller_policy, load, run_episode  # noqa: E402
 from longtake.errors import LongtakeError  # noqa: E402
-from longtake.run import RunOptions, run_scenario  # noqa: E402
+from longtake.flight.run import RunOptions, run_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,7 +91,7 @@ def test_specs_rates_reward_and_episode_end():
     assert ts1.observation["time"] == pytest.approx(scn.sim.control_dt)
     ts2 = env.step(np.array([psi0, 0.0, 0.2]))
     rec = env.flight.loop.record
-    from longtake.flight_score import camera_track
+    from longtake.flight.score import camera_track
 
     err = np.degrees(camera_track(rec, env.flight.targets).framing_error)
     assert ts1.reward == pytest.approx(-err[0], abs=1e-9)

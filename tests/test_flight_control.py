@@ -18,7 +18,7 @@ from longtake.control.flight_controller import (FlightController, FlightControll
 from longtake.control.mixer import MixerParams, allocation_matrix, mix, wrench  # noqa: E402
 from longtake.control.position import (PositionGains, body_rate_feedforward,  # noqa: E402
                                        desired_attitude)
-from longtake.flight import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402

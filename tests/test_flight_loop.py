@@ -15,10 +15,11 @@ import pytest  # noqa: E402
 from longtake.control.flight_controller import (FlightController, FlightControllerParams,  # noqa: E402
                                                 HeadingCommand, TrajectoryReference)
 from longtake.control.nmfc import NMFCYaw  # noqa: E402
-from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference  # noqa: E402
-from longtake.flight_hooks import HeadingChainHook, YawStage  # noqa: E402
-from longtake.flight_score import flight_csv, score_record  # noqa: E402
-from longtake.flight_setup import FlightOptions, build_flight, heading_chain  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference  # noqa: E402
+from longtake.flight.step import Hook  # noqa: E402
+from longtake.flight.hooks import HeadingChainHook, YawStage  # noqa: E402
+from longtake.flight.score import flight_csv, score_record  # noqa: E402
+from longtake.flight.setup import FlightOptions, build_flight, heading_chain  # noqa: E402
 from longtake.outputs import write_csv  # noqa: E402
 from longtake.pipeline import plan_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
@@ -102,7 +103,7 @@ def test_a_hook_can_swap_the_reference_mid_flight():
 def test_a_loop_without_a_heading_hook_says_so():
     import mujoco
 
-    from longtake.flight import FlightLoopError
+    from longtake.flight.loop import FlightLoopError
 
     model = build_world(seed=0, n_buildings=0)
     loop = FlightLoop(Vehicle(model, mujoco.MjData(model)), FlightController())

@@ -12,7 +12,7 @@ from longtake.missions import GeoHome, read_mission, scenario_yaml
 from longtake.missions.export import export_mission
 from longtake.pipeline import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
-from longtake.run import RunOptions, run_scenario
+from longtake.flight.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario, parse_scenario
 
 from test_missions_wpml import make_kmz

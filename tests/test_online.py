@@ -33,9 +33,9 @@ class TickClock:
 
 def _fly_online(slowdown: float, clock):
     from longtake import online
-    from longtake.flight_setup import FlightOptions, build_flight
+    from longtake.flight.setup import FlightOptions, build_flight
     from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions
+    from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)
@@ -253,10 +253,10 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     error starts at zero (it was 0.73 deg there, the flight's largest, against example1's
     expected 0.7); the offline start heading is the flight's own again afterwards."""
     from longtake import online
-    from longtake.flight_score import score_record
-    from longtake.flight_setup import FlightOptions, build_flight
+    from longtake.flight.score import score_record
+    from longtake.flight.setup import FlightOptions, build_flight
     from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions
+    from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)
@@ -280,7 +280,7 @@ def test_a_start_heading_set_for_the_next_reset_holds_for_that_reset_only():
     """``HeadingChainHook.start_next_at`` (what the online planner calls for its take-off heading)
     moves the next reset's start and no later one: an offline flight after an online one starts
     the virtual model at the plan's own psi0 again, with nothing to restore."""
-    from longtake.flight_hooks import HeadingChainHook
+    from longtake.flight.hooks import HeadingChainHook
 
     starts = []
 

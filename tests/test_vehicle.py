@@ -13,7 +13,8 @@ import pytest  # noqa: E402
 
 from longtake.control.flight_controller import (FlightController, HeadingCommand,  # noqa: E402
                                                 TrajectoryReference)
-from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.step import Hook  # noqa: E402
 from longtake.sim.errors import FlightError, RateError  # noqa: E402
 from longtake.sim.rates import compute_n_steps  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402

@@ -14,7 +14,8 @@ import pytest  # noqa: E402
 
 from longtake.control.flight_controller import FlightController, FlightControllerParams, HeadingCommand  # noqa: E402
 from longtake.control.wind_observer import WindObserver, WindObserverParams  # noqa: E402
-from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
+from longtake.flight.step import Hook  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
 from longtake.sim.world import build_world  # noqa: E402
@@ -192,7 +193,7 @@ def test_run_scenario_uses_the_wind_estimate_it_is_given(tmp_path):
     under a third of ``none``'s and within 5 mm of being told the true mean (``true_mean``)."""
     from pathlib import Path
 
-    from longtake.run import RunOptions, run_scenario
+    from longtake.flight.run import RunOptions, run_scenario
     from longtake.scenario import parse_scenario
 
     text = (Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml").read_text()

@@ -1,9 +1,9 @@
-"""The hooks of the flight loop (:mod:`longtake.flight`): sensors, the heading chain of Fig. 7,
+"""The hooks of the flight loop (:mod:`longtake.flight.loop`): sensors, the heading chain of Fig. 7,
 the NMFC yaw stage (Sec. IV-A), the virtual gimbal with the onboard camera, a progress bar.
 
 Each is a small object with ``reset(loop)``, ``before_step(step)``, ``after_step(step)`` and
 ``close(failed)``, run in the order the loop was given them; what one produces the next reads
-from the :class:`~longtake.flight.Step` (typed fields, no keys).
+from the :class:`~longtake.flight.step.Step` (typed fields, no keys).
 """
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ import numpy as np
 from longtake.control.flight_controller import HeadingCommand
 from longtake.angles import wrap_angle
 from longtake.control.nmfc import NMFCYaw
-from longtake.flight import FlightLoop, Hook, Step
+from longtake.flight.loop import FlightLoop
+from longtake.flight.step import Hook, Step
 
 __all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "FrameRecord", "CameraHook",
            "ProgressHook", "marker_near"]
@@ -129,7 +130,7 @@ def marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
     a blob cut by the window's or the image's edge is partly hidden, and its
     centroid would be biased, so it does not count.
     """
-    from longtake.scoring import find_marker
+    from longtake.flight.framing import find_marker
 
     h, w = frame.shape[:2]
     if not np.all(np.isfinite(proj)):
@@ -190,7 +191,7 @@ class CameraHook(Hook):
         k = step.k
         if not self.clock.is_due(k):
             return
-        from longtake.scoring import project_point
+        from longtake.flight.framing import project_point
 
         c0 = time.perf_counter()
         data = self._data

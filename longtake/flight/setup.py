@@ -1,7 +1,7 @@
 """Build the flight of a planned scenario: world, vehicle, controllers, references, hooks.
 
 :func:`build_flight` assembles, from a :class:`~longtake.pipeline.PlannedScenario`, the one
-:class:`~longtake.flight.FlightLoop` that ``longtake run`` and the dm_env environment fly:
+:class:`~longtake.flight.loop.FlightLoop` that ``longtake run`` and the dm_env environment fly:
 
 - the world (``sim/world.py``, seeded buildings kept clear of the path) and the vehicle with
   drag and wind; the flight controller believes the mass with the scenario's ``mass_error``
@@ -11,7 +11,7 @@
   zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
 - the hooks in their order: sensor noise (when enabled), the heading chain (or a
-  :class:`~longtake.flight_hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
+  :class:`~longtake.flight.hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
   virtual gimbal and onboard camera (with video), a progress bar.
 
 Rates are checked where they are built: T_S against the physics step (``FlightLoop``), the
@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.flight import FlightLoop, SampledReference
-from longtake.flight_hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
-from longtake.flight_score import FlightTargets
+from longtake.flight.loop import FlightLoop, SampledReference
+from longtake.flight.hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
+from longtake.flight.score import FlightTargets
 from longtake.pipeline import PlannedScenario
 from longtake.planning.flight_plan import AngleMode
 
@@ -258,7 +258,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     hooks.append(YawStage(NMFCYaw(dt=dt)))
     camera = None
     if options.video:
-        from longtake.jolts import ImageMotionMeter
+        from longtake.flight.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter

@@ -1,6 +1,6 @@
 """The one closed flight loop: flight controller at T_S, physics at its fixed step, hooks, a record.
 
-Every flight goes through :class:`FlightLoop`: ``longtake run`` (:mod:`longtake.run`), the dm_env
+Every flight goes through :class:`FlightLoop`: ``longtake run`` (:mod:`longtake.flight.run`), the dm_env
 environment (:mod:`longtake.env`), the tests and the benchmarks. One control step ``k`` at
 ``t = k T_S`` has dm_control's shape (``control.Environment.step``: ``task.before_step(action)``,
 ``physics.step(n_sub_steps)``, ``task.after_step()``):
@@ -36,56 +36,14 @@ from typing import Callable
 import numpy as np
 
 from longtake.control.flight_controller import FlightController, HeadingCommand, TrajectoryReference
-from longtake.flight_record import FlightRecord, FlightRecorder
+from longtake.flight.record import FlightRecord, FlightRecorder
+from longtake.flight.step import Hook, Step
 from longtake.sim.errors import FlightError, RateError
 from longtake.sim.rates import compute_n_steps
 from longtake.sim.vehicle import Vehicle, VehicleState
 
-__all__ = ["Step", "Hook", "HeadingSchedule", "FlightLoop", "FlightLoopError", "SampledReference", "demo_trajectory",
+__all__ = ["HeadingSchedule", "FlightLoop", "FlightLoopError", "SampledReference", "demo_trajectory",
            "DEMO_WAYPOINTS"]
-
-
-@dataclass(eq=False, slots=True)
-class Step:
-    """What the hooks of one control step share (the loop's typed blackboard).
-
-    k: control step index; t: its grid time ``k T_S`` [s]; state: the true vehicle state at its
-    start; measured: the state as the controllers see it (the true state unless a sensor hook
-    replaces it); reference: the trajectory reference at ``t``; heading_ref: the camera heading
-    reference (psi [rad], r [rad/s], r_dot [rad/s^2]) a heading hook produced (the chain's
-    oversampled virtual output z_S, Eq. (7)); heading: the command the flight controller gets
-    (psi, r, r_dot and the NMFC yaw torque); yaw: the measured yaw the yaw stage used [rad]
-    (unwrapped near psi); final: the last row of a flight (no command, no physics step follows);
-    rotor_cmd: the thrusts commanded for this step [N] (4,), set before the physics step.
-    """
-
-    k: int
-    t: float
-    state: VehicleState
-    measured: VehicleState
-    reference: TrajectoryReference
-    final: bool = False
-    heading_ref: tuple[float, float, float] | None = None
-    heading: HeadingCommand | None = None
-    yaw: float = math.nan
-    rotor_cmd: np.ndarray | None = field(default=None, repr=False)
-
-
-class Hook:
-    """A part of the loop with the controller shape: ``reset(loop)``, ``before_step(step)``,
-    ``after_step(step)``, ``close(failed)``; every method defaults to doing nothing."""
-
-    def reset(self, loop: "FlightLoop") -> None:
-        """Start of a flight (after the vehicle was reset)."""
-
-    def before_step(self, step: Step) -> None:
-        """Row ``step.k``: read or fill the step before the flight controller runs."""
-
-    def after_step(self, step: Step) -> None:
-        """After the physics step of ``step`` (``loop.state`` is the new state)."""
-
-    def close(self, failed: bool) -> None:
-        """End of a flight (``failed``: it stopped on a fault or an exception)."""
 
 
 class HeadingSchedule(Hook):

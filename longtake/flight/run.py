@@ -4,15 +4,15 @@
 
 1. plan the trajectory and camera references (:func:`~longtake.pipeline.plan_scenario`) and write
    the plan's files;
-2. build the flight (:func:`~longtake.flight_setup.build_flight`): world, vehicle, controllers
-   and the hooks of the one flight loop (:mod:`longtake.flight`);
+2. build the flight (:func:`~longtake.flight.setup.build_flight`): world, vehicle, controllers
+   and the hooks of the one flight loop (:mod:`longtake.flight.loop`);
 3. fly it: at every control step T_S the heading chain of Fig. 7 (MPC every T_MPC on model (8),
    FOH (6), oversampled virtual model (7)) gives psi_ref, r_ref, r_dot_ref, the NMFC stage the
    yaw torque (Sec. IV-A), the cascaded position/attitude controller and the mixer the rotor
    thrusts, and MuJoCo steps T_S / physics step times with drag and wind; on frame steps (video
    rate, on the simulation clock) the virtual gimbal points the camera and the onboard view is
    rendered and piped to ffmpeg;
-4. score the record (:func:`~longtake.flight_score.score_record`: the same numbers with and
+4. score the record (:func:`~longtake.flight.score.score_record`: the same numbers with and
    without video) and write flight.csv, the plots and metrics.json, each atomically.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from longtake.budget import RunShape
 from longtake.errors import EXIT_RUN_FAILED, LongtakeError
-from longtake.flight_setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
+from longtake.flight.setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
 from longtake.outputs import output_set, write_csv, write_metrics_json
 from longtake.pipeline import PlannedScenario, plan_scenario, write_plan_outputs
 from longtake.scenario import Scenario
@@ -129,7 +129,7 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
 def fly_and_score(flight: Flight):
     """Fly a built flight through its loop and score it: ``(record, ScoredFlight, failure)``,
     failure being the FlightError that stopped it or None."""
-    from longtake.flight_score import score_record
+    from longtake.flight.score import score_record
     from longtake.sim.errors import FlightError
 
     flight.reset()
@@ -170,7 +170,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
 
 def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape):
     """build -> fly -> score -> write into ``out_dir`` (the output set's temporary folder)."""
-    from longtake.flight_score import flight_csv
+    from longtake.flight.score import flight_csv
 
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from longtake.angles import wrap_angle
-from longtake.flight_record import FlightRecord
+from longtake.flight.record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
 __all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "ground_clearance", "flight_csv",
@@ -80,7 +80,7 @@ class ScoredFlight:
 
 def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     """Camera orientation at every row, as the gimbal sets it, and its framing error."""
-    from longtake.scoring import angles_from_axis, desired_axes, framing_error
+    from longtake.flight.framing import angles_from_axis, desired_axes, framing_error
     from longtake.sim.gimbal import camera_orientation
 
     m = len(record)
@@ -109,10 +109,10 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         targets: the references and camera the flight is scored against.
         heading_compute_s: time spent in the heading chain [s].
         wall_s: wall time of the flight [s] (None: unknown, real_time_factor None).
-        camera: the flight's :class:`~longtake.flight_hooks.CameraHook` (video), or None.
+        camera: the flight's :class:`~longtake.flight.hooks.CameraHook` (video), or None.
         failure: the fault that stopped the flight, or None.
     """
-    from longtake.scoring import score_flight
+    from longtake.flight.framing import score_flight
 
     track = camera_track(record, targets)
     m = len(record)
@@ -148,7 +148,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     }
     meter = None if camera is None else camera.meter
     if meter is not None and len(meter.shifts) > 3:
-        from longtake.jolts import image_jolt_score
+        from longtake.flight.jolts import image_jolt_score
 
         ij, _ = image_jolt_score(meter.motion(), targets.fps, 0.5 * targets.height / math.tan(0.5 * targets.fovy))
         out["image_jolt_score"] = ij

@@ -1,6 +1,6 @@
 """The typed record of a flight: one row per control step, at its start (world ENU, SI units).
 
-:class:`FlightRecorder` is the loop's logger hook (:mod:`longtake.flight`): it keeps row ``k``
+:class:`FlightRecorder` is the loop's logger hook (:mod:`longtake.flight.loop`): it keeps row ``k``
 in ``before_step`` (after the other hooks filled the step) and the command applied during the
 step in ``after_step``; the flight length need not be known ahead.
 """
@@ -8,13 +8,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-if TYPE_CHECKING:
-    from longtake.flight import FlightLoop, Step
+from longtake.flight.step import Step
 
 __all__ = ["FlightRecord", "FlightRecorder"]
 
@@ -109,12 +107,12 @@ class FlightRecorder:
         """Rows recorded so far."""
         return len(self._states)
 
-    def reset(self, loop: "FlightLoop") -> None:
+    def reset(self, loop) -> None:
         self._loop = loop
         self._cam_id = mujoco.mj_name2id(loop.vehicle.model, mujoco.mjtObj.mjOBJ_CAMERA, self.camera)
         self._clear()
 
-    def before_step(self, step: "Step") -> None:
+    def before_step(self, step: Step) -> None:
         vehicle = self._loop.vehicle
         self._states.append(step.state)
         self._refs.append(step.reference)
@@ -125,7 +123,7 @@ class FlightRecorder:
         self._cam.append(vehicle.data.cam_xpos[self._cam_id].tolist() if self._cam_id >= 0 else _NAN3)
         self._wind.append(vehicle.wind_velocity.tolist())
 
-    def after_step(self, step: "Step") -> None:
+    def after_step(self, step: Step) -> None:
         self._cmd.append(step.rotor_cmd.tolist())
 
     def close(self, failed: bool) -> None:
