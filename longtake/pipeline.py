@@ -129,7 +129,7 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
 def plan_metrics(planned: PlannedScenario) -> dict:
     """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report). The camera
     rates are exact on a plan's CameraReference; a camera with its own ``max_rates`` (the
-    references an online flight published, ``longtake.online_camera``) gives them itself."""
+    references an online flight published, ``longtake.online.camera``) gives them itself."""
     r = planned.result
     lim = planned.scenario.plan.limits
     own = getattr(planned.camera, "max_rates", None)

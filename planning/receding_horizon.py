@@ -14,7 +14,7 @@ Online option: the first piece of every window must last at least the measured p
 (the running mean of the window computation times so far; nothing is measured before the first
 window) plus ``margin_s``, so that the next window is ready before the piece is flown. The
 windows are a generator (:func:`receding_windows`): the planner in the flight loop
-(``longtake.online``, ``longtake run --online``) drives it one window per validated waypoint,
+(``longtake.online.planner``, ``longtake run --online``) drives it one window per validated waypoint,
 sending each window its first-piece bound and the budget (``stop``) of its search of (2).
 """
 from __future__ import annotations
@@ -196,7 +196,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     :class:`WindowPlanned` of the last one, and once more after the last window) and is sent a
     :class:`WindowControl` for the next window, or None (offline: with ``online``, the first piece is bounded by the mean planning
     time so far plus ``margin_s``); it returns the :class:`HorizonResult`. The online planner in
-    the loop (``longtake.online``) drives it window by window as the flight validates the
+    the loop (``longtake.online.planner``) drives it window by window as the flight validates the
     waypoints; a window that finds no times of flight from the constrained state then raises
     (the fallback re-plans the piece being flown) when a WindowControl was sent.
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake import online
+from longtake.online import planner as online
 from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
 from longtake.flight.run import FlightFailed, RunOptions, run_scenario
 from longtake.scenario import load_scenario

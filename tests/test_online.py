@@ -1,4 +1,4 @@
-"""Online planning in the loop (Sec. III-C, ``longtake.online``): the windows planned in flight."""
+"""Online planning in the loop (Sec. III-C, ``longtake.online.planner``): the windows planned in flight."""
 from __future__ import annotations
 
 import json
@@ -32,7 +32,7 @@ class TickClock:
 
 
 def _fly_online(slowdown: float, clock):
-    from longtake import online
+    from longtake.online import planner as online
     from longtake.flight.setup import FlightOptions, build_flight
     from longtake.pipeline import plan_scenario
     from longtake.flight.run import RunOptions
@@ -95,7 +95,7 @@ def test_interrupted_windows_give_a_c2_reference_within_every_limit():
                        rtol=0, atol=1e-9)
     assert report["deadline_misses"] == sum(w["cost_s"] > w["budget_s"] for w in inflight)
     # the camera references published at each window's switch are C2 there (angle, rate and
-    # acceleration of both axes equal on both sides; longtake.online_camera), one switch per
+    # acceleration of both axes equal on both sides; longtake.online.camera), one switch per
     # window after the first, and the heading chain's preview is those references
     cam = planner.camera
     assert len(cam.splices) == len(report["windows"]) == len(report["camera_switches"]) + 1
@@ -219,7 +219,7 @@ def test_a_first_piece_bound_that_leaves_no_feasible_window_is_dropped():
     within the limits, and the window's record says the bound was dropped (25 s asked, the
     camera rate's 9.07 s had). No flight: the planner is driven window by window, its budget
     never reached (K = 1e-9)."""
-    from longtake.online import OnlinePlanner
+    from longtake.online.planner import OnlinePlanner
     from longtake.pipeline import plan_scenario
     from longtake.scenario import load_scenario
 
@@ -252,7 +252,7 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     0's, the heading commanded at take-off is the published reference, and the flight's framing
     error starts at zero (it was 0.73 deg there, the flight's largest, against example1's
     expected 0.7); the offline start heading is the flight's own again afterwards."""
-    from longtake import online
+    from longtake.online import planner as online
     from longtake.flight.score import score_record
     from longtake.flight.setup import FlightOptions, build_flight
     from longtake.pipeline import plan_scenario

@@ -1,4 +1,4 @@
-"""The camera references an online flight publishes (``longtake.online_camera``): C2 at every switch."""
+"""The camera references an online flight publishes (``longtake.online.camera``): C2 at every switch."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake.online_camera import BLEND_MIN_S, PublishedCamera
+from longtake.online.camera import BLEND_MIN_S, PublishedCamera
 from longtake.planning.camera_rate import leg_min_durations
 from longtake.planning.camera_reference import camera_reference
 from longtake.planning.preprocess import clamp_leg_speeds
@@ -36,7 +36,7 @@ def _states(cam, t):
 def _within(plan, ref_new, delta: dict, t_s: float, T: float) -> bool:
     """Whether a correction of duration T from the differences ``delta`` at t_s to ``ref_new``
     keeps the camera rate within max(limit, ref_new's own rate there, the rate at the switch)."""
-    from longtake.online_camera import _correction
+    from longtake.online.camera import _correction
 
     tau = np.linspace(0.0, T, 4001)
     own = {a: np.asarray(getattr(ref_new, f"{a}_state")(t_s + tau))[:, 1] for a in delta}

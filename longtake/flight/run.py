@@ -53,7 +53,7 @@ class RunOptions:
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
     rerun: also write flight.rrd, the run as a Rerun recording (``longtake.rerun_log``).
     online: plan the receding windows in the loop as the flight goes (Sec. III-C,
-    ``longtake.online``); planner_slowdown: K, a window's simulated cost is its wall planning
+    ``longtake.online.planner``); planner_slowdown: K, a window's simulated cost is its wall planning
     time times K (an onboard CPU K times slower than this machine).
     """
 
@@ -179,7 +179,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     # online, the trajectory flown, i.e. the kept pieces published in flight, and their camera references
     shown, offline, label = planned, None, None
     if options.online:
-        from longtake.online import fly_and_score_online, online_planner
+        from longtake.online.planner import fly_and_score_online, online_planner
 
         planner = online_planner(flight, options)
         record, scored, failure, report = fly_and_score_online(flight, options, planner)

@@ -22,7 +22,7 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
   starting from the previous piece's end state exactly), and the heading chain's preview the
   camera reference (``planning.camera_reference.window_reference``) of the kept pieces followed
   by the newest window's unkept legs, joined C2 at the switch to what was published before,
-  which it never changes (``longtake.online_camera.PublishedCamera``: a smooth leg aims at the
+  which it never changes (``longtake.online.camera.PublishedCamera``: a smooth leg aims at the
   next leg's start, which the next window moves). The search is stopped when its next step would overrun
   the budget; a window whose cost still exceeds it (its first feasible point of (2) came too
   late) is a deadline miss: its pieces are published when the kept ones end all the same (the
@@ -202,7 +202,7 @@ class OnlinePlanner(Hook):
         """Swap the loop's reference for the kept pieces known at ``t``, and the camera preview
         for those followed by ``ev``'s unkept legs."""
         from longtake.flight.setup import heading_reference, poi_rows
-        from longtake.online_camera import PublishedCamera
+        from longtake.online.camera import PublishedCamera
         from longtake.planning.camera_reference import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
 
@@ -215,7 +215,7 @@ class OnlinePlanner(Hook):
         ref = window_reference(self.plan, preview, 0, None)
         if self.camera is None:
             self.camera = PublishedCamera(ref, self.plan.limits.camera_rate_max)
-        else:  # from t on, C2: what was published before t stands (longtake.online_camera)
+        else:  # from t on, C2: what was published before t stands (longtake.online.camera)
             self.camera.publish(t, ref)
         cam = self.camera
         t_end = preview.duration + self.planned.scenario.sim.duration_margin_s + 5.0

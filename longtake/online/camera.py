@@ -1,6 +1,6 @@
 """The camera reference an online flight publishes (Sec. III-C, with the references of Sec. II).
 
-Each window the online planner publishes (``longtake.online``) brings the camera references of
+Each window the online planner publishes (``longtake.online.planner``) brings the camera references of
 the kept pieces followed by its unkept legs (``planning.camera_reference.window_reference``:
 Sec. II's rules on that trajectory). Those rules make a smooth leg depend on the legs after it:
 it aims at the next leg's start (a tangent's angular acceleration there depends on the next
