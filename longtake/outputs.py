@@ -297,7 +297,7 @@ def write_csv_chunks(path, header: list[str], chunks: Iterable[list[np.ndarray]]
     streaming: only one chunk is held at a time. The file appears complete or not at all.
 
     read_back: a dict naming columns of ``header``; each is set to the column as a reader of the
-    file parses it (``read_csv_columns`` of longtake.run_report, to the bit), without reading it
+    file parses it (``read_csv_columns`` of longtake.reports.run_page, to the bit), without reading it
     (for a page built from the file beside it); or to None where a value of the file is not
     finite or too large (the text formatted by Python alone, then: read the file)."""
     wanted = None if read_back is None else {header.index(name): [] for name in read_back}

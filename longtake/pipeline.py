@@ -182,7 +182,7 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
                        plot_worker=None) -> dict:
     """trajectory.json, samples.csv, scenario.yaml (the scenario planned), plan.png, metrics.json
     (plan part) and, last, report.html (``report=False``: not, as when a flight follows); returns
-    the metrics. ``plot_worker``: a started :class:`~longtake.plot_worker.PlotWorker` that draws
+    the metrics. ``plot_worker``: a started :class:`~longtake.reports.plot_worker.PlotWorker` that draws
     plan.png while the other files are written (None: drawn here)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -191,7 +191,7 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     write_trajectory_json(out_dir / "trajectory.json", planned.result.trajectory)
     samples = None  # the columns report.html draws, as it would read them back from samples.csv
     if report:
-        from longtake.run_report import SAMPLES_COLUMNS
+        from longtake.reports.run_page import SAMPLES_COLUMNS
 
         samples = dict.fromkeys(SAMPLES_COLUMNS)
     write_samples_csv(out_dir / "samples.csv", iter_plan_samples(planned.result.trajectory, planned.camera, SAMPLES_RATE_HZ),
@@ -202,12 +202,12 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     metrics = {"scenario": scn.name, "description": scn.description, "expect": scn.expect.bounds(),
                "plan": plan_metrics(planned)}
     if plot and drawing is None:
-        from longtake.report import plot_plan
+        from longtake.reports.plots import plot_plan
 
         plot_plan(out_dir / "plan.png", planned.result, planned.camera)
     write_metrics_json(out_dir / "metrics.json", metrics)
     if report:
-        from longtake.run_report import write_run_report
+        from longtake.reports.run_page import write_run_report
 
         # written while the worker finishes plan.png (lock200: the figure was the last 0.1-0.2 s
         # of `longtake plan`); the output set appears once both are in, or not at all
@@ -232,7 +232,7 @@ def plan_to(out_dir: str | Path, scenario: Scenario, horizon: int | None = None,
     Returns:
         The plan and its metrics (the metrics.json object).
     """
-    from longtake.plot_worker import PlotWorker
+    from longtake.reports.plot_worker import PlotWorker
 
     worker = PlotWorker()
     with output_set(out_dir) as tmp, worker:

@@ -1,8 +1,8 @@
 """``longtake report DIR...``: rebuild report.html of run, plan and sweep folders from their files.
 
-A folder with a ``results.csv`` is a sweep (:mod:`longtake.sweep_report`; the reports of its runs
+A folder with a ``results.csv`` is a sweep (:mod:`longtake.reports.sweep_page`; the reports of its runs
 under ``runs/`` are rebuilt too); one with a ``metrics.json`` a run or plan folder
-(:mod:`longtake.run_report`). Anything else is a user error: one line, exit code 2.
+(:mod:`longtake.reports.run_page`). Anything else is a user error: one line, exit code 2.
 """
 from __future__ import annotations
 
@@ -25,8 +25,8 @@ def rebuild_report(folder: str | Path, *, runs: bool = True, progress: bool = Fa
     Raises:
         LongtakeError: ``folder`` is neither kind, or its files cannot be read.
     """
-    from longtake.run_report import write_run_report
-    from longtake.sweep_report import is_sweep_dir, write_sweep_report
+    from longtake.reports.run_page import write_run_report
+    from longtake.reports.sweep_page import is_sweep_dir, write_sweep_report
 
     folder = Path(folder)
     if not folder.is_dir():

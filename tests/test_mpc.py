@@ -256,7 +256,7 @@ def test_zero_phase_lowpass():
 
 
 def test_make_figures_writes_pngs(tmp_path):
-    from longtake.figures import make_figures
+    from longtake.reports.tune_figures import make_figures
     paths = make_figures(tmp_path)
     assert [p.name for p in paths] == ["fig8_foh_oversampling.png", "fig9_ramp_response.png"]
     for p in paths:

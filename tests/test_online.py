@@ -160,7 +160,7 @@ def test_run_online_writes_plan_online(tmp_path):
     assert [leg["duration_s"] for leg in plan["legs"]] == pytest.approx(o["leg_durations_s"], rel=1e-12)
     segs = json.loads((out / "trajectory.json").read_text())["segments"]
     assert [sg["duration"] for sg in segs] == pytest.approx(o["leg_durations_s"], rel=1e-12)
-    from longtake.run_report import read_csv_columns
+    from longtake.reports.run_page import read_csv_columns
 
     assert read_csv_columns(out / "samples.csv")["t"][-1] == pytest.approx(o["duration_s"], abs=1e-6)
     html = (out / "report.html").read_text()

@@ -150,7 +150,7 @@ def test_fixed_point_rows_are_the_text_of_printf_and_read_back_to_the_bit(tmp_pa
     a reader of the file parses, to the bit. A value it cannot vouch for (nan, inf, 1e300) sends
     the chunk through %-formatting, and the read-back is None (the report reads the file)."""
     from longtake.outputs import _printf_rows
-    from longtake.run_report import read_csv_columns
+    from longtake.reports.run_page import read_csv_columns
 
     rng = np.random.default_rng(7)
     n = 20_000

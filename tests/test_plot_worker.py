@@ -1,4 +1,4 @@
-"""plan.png drawn by a worker process beside the planning (longtake.plot_worker, issue 12 part
+"""plan.png drawn by a worker process beside the planning (longtake.reports.plot_worker, issue 12 part
 5): the same file, byte for byte, as drawn in the command's own process, whether the worker
 made the flight plan's figure before the plan was in or not; a single core (or no worker)
 draws it in-process as before; a worker that fails or dies fails the command with nothing
@@ -13,8 +13,9 @@ import numpy as np
 
 from longtake.errors import LongtakeError
 from longtake.pipeline import plan_scenario, plan_to
-from longtake.plot_worker import Drawing, PlotWorker
-from longtake.report import DETAIL_MAX_LEGS, PlanFigure, plan_curves, plan_sketch, plot_plan
+from longtake.reports.plot_worker import Drawing, PlotWorker
+from longtake.reports.plan_figure import DETAIL_MAX_LEGS, PlanFigure
+from longtake.reports.plots import plan_curves, plan_sketch, plot_plan
 from longtake.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -53,7 +54,7 @@ def test_the_worker_draws_the_plan_png_the_command_would(tmp_path, monkeypatch, 
     assert "plan.png" in (tmp_path / "worker" / "report.html").read_text()
     # report.html is written while the worker draws (plan.png linked as coming): the page the
     # finished folder gives, byte for byte
-    from longtake.run_report import build_run_report
+    from longtake.reports.run_page import build_run_report
 
     html = (tmp_path / "worker" / "report.html").read_text()
     assert html == build_run_report(tmp_path / "worker")
@@ -93,7 +94,7 @@ def test_a_figure_made_before_the_plan_is_in_saves_the_pixels_of_one_made_in_one
 
 
 def test_the_worker_gets_numbers_and_imports_no_planner():
-    """What the worker is sent pickles as numpy arrays, builtins and longtake.report_plan's
+    """What the worker is sent pickles as numpy arrays, builtins and longtake.reports.plan_figure's
     classes, and report_plan with the worker's module imports neither scipy nor the planner
     (0.3-0.4 s of the worker's start, competing with the planning on a loaded machine)."""
     import pickle
@@ -109,8 +110,8 @@ def test_the_worker_gets_numbers_and_imports_no_planner():
                    if op.name in ("SHORT_BINUNICODE", "BINUNICODE")]
         modules |= {m for m in strings if m.startswith(("longtake", "scipy"))}
         assert modules <= {"numpy", "numpy._core.multiarray", "numpy._core.numeric", "builtins",
-                           "longtake.report_plan"}, modules
-    code = ("import sys, longtake.plot_worker, longtake.report_plan; "
+                           "longtake.reports.plan_figure"}, modules
+    code = ("import sys, longtake.reports.plot_worker, longtake.reports.plan_figure; "
             "print(sorted(m for m in sys.modules if m.startswith(('scipy', 'longtake.planning', 'longtake.qp'))))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", (r.stdout, r.stderr)
@@ -148,7 +149,7 @@ def test_a_worker_that_dies_fails_the_command_in_one_line_with_nothing_written(t
     assert "\n" not in str(e.value)
     assert not (tmp_path / "out").exists() and list(tmp_path.iterdir()) == []
     # and through the command: one line on stderr, exit 2 (an OutputError), nothing written
-    code = ("import sys; from longtake.plot_worker import PlotWorker as W; s = W.submit\n"
+    code = ("import sys; from longtake.reports.plot_worker import PlotWorker as W; s = W.submit\n"
             "def die(self, *a):\n d = s(self, *a); self._proc.kill(); return d\n"
             "W.submit = die\nfrom longtake.cli import main; sys.exit(main(sys.argv[1:]))")
     r = subprocess.run([sys.executable, "-c", code, "plan", str(SCENARIO), "--out", str(tmp_path / "cli")],

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from longtake.report import LABELS_LISTED, format_leg_table, summarise_active
+from longtake.reports.plots import LABELS_LISTED, format_leg_table, summarise_active
 
 
 def test_labels_of_other_legs_are_listed_then_counted():

@@ -134,7 +134,7 @@ def check_run_report(browser, folder: Path, shot: Path) -> None:
 def test_sweep_report_in_chromium(browser, copied_run, tmp_path):
     """The sweep page loads without errors, its plots decode, a run's link opens that run's report
     and sorting by a column reorders the rows."""
-    from longtake.sweep_report import write_sweep_report
+    from longtake.reports.sweep_page import write_sweep_report
 
     d = make_sweep_dir(tmp_path, run_dirs={"d4e5f6": copied_run})
     write_sweep_report(d)

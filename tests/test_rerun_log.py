@@ -12,8 +12,8 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from longtake.rerun_log import ENTITIES, RRD_NAME
-from longtake.run_report import read_csv_columns
+from longtake.reports.rerun import ENTITIES, RRD_NAME
+from longtake.reports.run_page import read_csv_columns
 
 ROOT = Path(__file__).resolve().parents[1]
 

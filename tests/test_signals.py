@@ -24,7 +24,7 @@ def test_sigint_and_sigterm_during_a_video_run_leave_nothing(tmp_path):
 
 
 def test_sigint_and_sigterm_while_plan_draws_in_its_worker_leave_nothing(tmp_path):
-    # `longtake plan` draws plan.png in a spawned process (longtake.plot_worker): a signal to the
+    # `longtake plan` draws plan.png in a spawned process (longtake.reports.plot_worker): a signal to the
     # command's process group during planning still ends it in one line, exit 130, no output
     # set, and no process of the command left behind (the worker ignores Ctrl-C: no traceback)
     import os

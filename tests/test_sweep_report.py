@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from longtake.errors import LongtakeError
-from longtake.sweep_report import build_sweep_report, failed_rows, is_sweep_dir, read_results, write_sweep_report
+from longtake.reports.sweep_page import build_sweep_report, failed_rows, is_sweep_dir, read_results, write_sweep_report
 
 RESULTS_HEADER = ["run_id", "scenario", "camera_control.controller", "wind.mean", "repeat", "status", "error",
                   "wall_s", "plan.duration_s", "flight.framing_rms_deg", "flight.jolt_score"]

@@ -51,7 +51,7 @@ class RunOptions:
     progress: show progress bars (planning, then the flight) on stderr when it is a terminal;
     plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
-    rerun: also write flight.rrd, the run as a Rerun recording (``longtake.rerun_log``).
+    rerun: also write flight.rrd, the run as a Rerun recording (``longtake.reports.rerun``).
     online: plan the receding windows in the loop as the flight goes (Sec. III-C,
     ``longtake.online.planner``); planner_slowdown: K, a window's simulated cost is its wall planning
     time times K (an onboard CPU K times slower than this machine).
@@ -205,7 +205,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     if scored.jolt_series is not None:
         plot_log["jolt_t"], plot_log["jolt"] = scored.jolt_series
     if options.plots and m > 2:
-        from longtake.report import plot_flight, plot_plan
+        from longtake.reports.plots import plot_flight, plot_plan
 
         plot_flight(out_dir / "flight.png", plot_log)
         plot_plan(out_dir / "plan.png", shown.result, shown.camera,
@@ -213,12 +213,12 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
                          "cam_elevation": tr.elevation}, label=label, offline=offline)
     write_metrics_json(out_dir / "metrics.json", metrics)
     if options.rerun:
-        from longtake.rerun_log import RRD_NAME, write_rerun_recording
+        from longtake.reports.rerun import RRD_NAME, write_rerun_recording
 
         video = out_dir / "onboard.mp4" if scored.metrics.get("video") and failure is None else None
         write_rerun_recording(out_dir / RRD_NAME, shown, record, scored, flight.targets, video_path=video,
                               label=label, offline=offline)
-    from longtake.run_report import write_run_report
+    from longtake.reports.run_page import write_run_report
 
     write_run_report(out_dir)  # last: built from the files above
     return metrics, planned, plot_log, failure

@@ -10,7 +10,7 @@ scalar plan and flight metric of ``metrics.json`` flattened (``plan.duration_s``
 (median, 10-90 % band) per controller, one panel per scenario, a log scale where values span
 more than a factor 20.
 
-``report.html`` (:mod:`longtake.sweep_report`) shows them, with links to the runs' reports.
+``report.html`` (:mod:`longtake.reports.sweep_page`) shows them, with links to the runs' reports.
 
 ``summary.csv``: one row per scenario and combination of the axes (over the repeats): ``runs``,
 ``failures``, then ``<metric>.median``, ``<metric>.p90``, ``<metric>.max`` for each of
@@ -194,7 +194,7 @@ def _plots(out: Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
 
 def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) -> list[Path]:
     """Write results.csv, summary.csv, summary.md, plots/*.png and, last, report.html (built from
-    them: ``longtake.sweep_report``) under ``out_dir``; return the paths."""
+    them: ``longtake.reports.sweep_page``) under ``out_dir``; return the paths."""
     out = Path(out_dir)
     paths = [atomic_write_text(out / "results.csv", _csv(results_columns(spec, rows), rows))]
     summary = summarise(spec, rows)
@@ -203,7 +203,7 @@ def write_results(out_dir: str | Path, spec: SweepSpec, rows: Sequence[dict]) ->
     paths.append(atomic_write_text(out / "summary.csv", _csv(cols, summary)))
     paths.append(atomic_write_text(out / "summary.md", _md(spec, summary)))
     paths += _plots(out, spec, rows)
-    from longtake.sweep_report import write_sweep_report
+    from longtake.reports.sweep_page import write_sweep_report
 
     paths.append(write_sweep_report(out))
     return paths

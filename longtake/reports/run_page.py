@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from longtake.errors import LongtakeError
-from longtake.html_page import esc, fmt_value, json_script, page, table
+from longtake.reports.html import esc, fmt_value, json_script, page, table
 
 __all__ = ["REPORT_NAME", "write_run_report", "build_run_report", "check_metrics", "read_csv_columns", "decimate_minmax",
            "camera_jerk_series", "video_fps"]

@@ -19,8 +19,8 @@ from longtake.control.virtual_model import foh_interpolate
 
 
 def _finish(fig, ax, path: Path) -> Path:
-    """Legend, grid, layout, and an atomic PNG save (longtake.report's)."""
-    from longtake.report import save_figure
+    """Legend, grid, layout, and an atomic PNG save (longtake.reports.plots's)."""
+    from longtake.reports.plan_figure import save_figure
 
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)

@@ -1,15 +1,15 @@
 """plan.png drawn from plain numbers: what the flight plan fixes, then the curves of its plan.
 
-:func:`longtake.report.plot_plan` takes a plan's result and camera references; it turns them
+:func:`longtake.reports.plots.plot_plan` takes a plan's result and camera references; it turns them
 into a :class:`PlanSketch` (the flight plan's waypoints, names, corridors, POIs) and
 :class:`PlanCurves` (the trajectory and camera references sampled for the figure), and this
 module draws those. Arrays, strings and numbers only: ``longtake plan``'s worker process
-(:mod:`longtake.plot_worker`) receives them pickled and imports matplotlib, numpy and this
+(:mod:`longtake.reports.plot_worker`) receives them pickled and imports matplotlib, numpy and this
 module, not the planner (scipy and the planning modules: 0.3-0.4 s of its time).
 
 :class:`PlanFigure` makes the figure in two steps: the constructor draws what the sketch alone
 fixes (while the plan is computed, in the worker), :meth:`PlanFigure.finish` adds the curves and
-saves; :func:`longtake.report.plot_plan` does both at once, the same pixels.
+saves; :func:`longtake.reports.plots.plot_plan` does both at once, the same pixels.
 """
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
 
 @dataclass(frozen=True)
 class PlanSketch:
-    """What plan.png shows of a flight plan alone (``longtake.report.plan_sketch``).
+    """What plan.png shows of a flight plan alone (``longtake.reports.plots.plan_sketch``).
 
     Attributes:
         name: the plan's name.
@@ -112,7 +112,7 @@ class FlownCurves:
 
 @dataclass(frozen=True)
 class PlanCurves:
-    """What plan.png shows of a plan (``longtake.report.plan_curves``): at times ``t`` [s] the
+    """What plan.png shows of a plan (``longtake.reports.plots.plan_curves``): at times ``t`` [s] the
     positions ``p`` (n, 3) [m], the speed [m/s], the drag-aware acceleration [m/s^2] and jerk
     [m/s^3] norms, the clamped speed of each time's leg ``vlim`` [m/s] and the camera's heading
     and elevation references [deg]; the leg boundaries ``knots`` [s], the validation positions

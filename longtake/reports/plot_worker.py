@@ -4,9 +4,9 @@ Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) an
 (about 0.3 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
 core exists, a worker process is started once the planner is imported (started before, its
 import competed with the command's own on a loaded machine); while this process plans, it
-imports matplotlib and :mod:`longtake.report_plan` (not the planner: it is sent arrays and
+imports matplotlib and :mod:`longtake.reports.plan_figure` (not the planner: it is sent arrays and
 strings) and makes the figure of what the flight plan alone fixes
-(:class:`~longtake.report_plan.PlanFigure`: axes, labels, waypoints, names, corridors, tick
+(:class:`~longtake.reports.plan_figure.PlanFigure`: axes, labels, waypoints, names, corridors, tick
 objects); once the plan is in, it adds the curves and saves plan.png while this process writes
 the other outputs and report.html (which links plan.png as coming). The command waits for it
 before the output set is put in place, so nothing changes for the reader of the folder. With
@@ -37,7 +37,7 @@ _HEADER = struct.Struct("!Q")
 #: then the loop of :func:`_serve`
 _BOOT = ("import sys, pickle, struct; n, = struct.unpack('!Q', sys.stdin.buffer.read(8)); "
          "sys.path[:] = pickle.loads(sys.stdin.buffer.read(n)); "
-         "from longtake.plot_worker import _serve; _serve()")
+         "from longtake.reports.plot_worker import _serve; _serve()")
 
 
 def _frame(obj) -> bytes:
@@ -78,9 +78,9 @@ def _serve() -> None:
     """The worker: read requests on stdin, answer on (the original) stdout.
 
     Requests (arrays, strings and numbers: this process imports matplotlib and
-    :mod:`longtake.report_plan`, not the planner): ``("plan", sketch)`` (make the figure of what
-    the :class:`~longtake.report_plan.PlanSketch` fixes), ``("draw", path, curves, sketch)``
-    (finish it with the :class:`~longtake.report_plan.PlanCurves` and save it; ``sketch``: None
+    :mod:`longtake.reports.plan_figure`, not the planner): ``("plan", sketch)`` (make the figure of what
+    the :class:`~longtake.reports.plan_figure.PlanSketch` fixes), ``("draw", path, curves, sketch)``
+    (finish it with the :class:`~longtake.reports.plan_figure.PlanCurves` and save it; ``sketch``: None
     for the figure made, else the one to make first; answered with None or the error), None
     (end). Ctrl-C is the command's to handle (it stops this process): ignored here, so that it
     prints no traceback of its own. What the libraries print goes to stderr, never into the
@@ -91,7 +91,7 @@ def _serve() -> None:
     requests = sys.stdin.buffer
     answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    from longtake.report_plan import PlanFigure, pyplot
+    from longtake.reports.plan_figure import PlanFigure, pyplot
 
     pyplot()
     figure, failed = None, None
@@ -184,7 +184,7 @@ class PlotWorker:
         no worker runs, nothing)."""
         if self._proc is None or self._writer is not None:
             return self
-        from longtake.report import plan_sketch
+        from longtake.reports.plots import plan_sketch
 
         # pickled here, before the planning, not by the thread (which raced the planner filling
         # the plan's cached positions: "dictionary changed size during iteration")
@@ -211,7 +211,7 @@ class PlotWorker:
             return None
         if self._writer is not None:
             self._writer.join()
-        from longtake.report import plan_curves, plan_sketch
+        from longtake.reports.plots import plan_curves, plan_sketch
 
         curves = plan_curves(result, camera)
         sketch = None if self._sent and result.plan is self._plan else plan_sketch(result.plan)

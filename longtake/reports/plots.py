@@ -1,7 +1,7 @@
 """Plots a person would rather look at than read: the plan and the flight.
 
 matplotlib (Agg) writes PNGs; every figure is saved atomically next to the other outputs.
-plan.png is drawn by :mod:`longtake.report_plan` from plain numbers, which this module takes
+plan.png is drawn by :mod:`longtake.reports.plan_figure` from plain numbers, which this module takes
 from the planner's result (:func:`plan_sketch`, :func:`plan_curves`).
 """
 from __future__ import annotations
@@ -12,10 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.report_plan import (  # noqa: F401 - names of this module's before the split
-    DETAIL_MAX_LEGS,
+from longtake.reports.plan_figure import (
     PLOT_SAMPLES,
-    PNG_COMPRESS_LEVEL,
     FlownCurves,
     OfflineCurves,
     PlanCurves,
@@ -25,8 +23,7 @@ from longtake.report_plan import (  # noqa: F401 - names of this module's before
     save_figure,
 )
 
-__all__ = ["plot_plan", "plan_sketch", "plan_curves", "PlanFigure", "plot_flight", "format_leg_table",
-           "summarise_active", "save_figure", "pyplot"]
+__all__ = ["plot_plan", "plan_sketch", "plan_curves", "plot_flight", "format_leg_table", "summarise_active"]
 
 
 def plan_sketch(plan) -> PlanSketch:

@@ -2,7 +2,7 @@
 
 A page is one file with its CSS and scripts inline and nothing fetched from the network; images
 and the video are referenced by paths relative to the page, so a folder copied elsewhere still
-shows everything. Used by :mod:`longtake.run_report` and :mod:`longtake.sweep_report`.
+shows everything. Used by :mod:`longtake.reports.run_page` and :mod:`longtake.reports.sweep_page`.
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 
 from longtake.errors import LongtakeError
-from longtake.html_page import esc, json_script, page, table
+from longtake.reports.html import esc, json_script, page, table
 
 __all__ = ["RESULTS_NAME", "is_sweep_dir", "read_results", "failed_rows", "build_sweep_report", "write_sweep_report"]
 
