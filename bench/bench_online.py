@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     from longtake.online.planner import fly_and_score_online
-    from longtake.pipeline import plan_scenario
+    from longtake.planned import plan_scenario
     from longtake.flight.run import RunOptions, flight_options, fly_and_score
     from longtake.flight.setup import build_flight
     from longtake.scenario import load_scenario

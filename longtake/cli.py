@@ -100,7 +100,7 @@ def _load(path: str, budget_overrides: list[str] | None = None):
 
 
 def _run_check(args: argparse.Namespace) -> int:
-    from .pipeline import check_scenario_budget
+    from .planned import check_scenario_budget
 
     rc = EXIT_OK
     for f in args.files:
@@ -159,7 +159,7 @@ def _default_out(scenario_path: str) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
-    from .pipeline import plan_to
+    from .planned import plan_to
     from .report import format_leg_table
 
     scn = _load(args.scenario, args.budget)
@@ -567,7 +567,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def preload(argv: Sequence[str] | None = None) -> None:
     """Import what the command of ``argv`` runs on: numpy, scipy and the planner
-    (``longtake.pipeline``) and the command's own module. :mod:`longtake.entry` calls it under
+    (``longtake.planned``) and the command's own module. :mod:`longtake.entry` calls it under
     its Ctrl-C guard, as when this module imported them all: a Ctrl-C there is one line and exit
     130, where one landing in an extension module's initialisation inside a command marks the
     interpreter to end by SIGINT (-2) whatever the command returns."""
@@ -576,7 +576,7 @@ def preload(argv: Sequence[str] | None = None) -> None:
     command = _command_of(_join_signed_values(sys.argv[1:] if argv is None else list(argv)))
     if command is None:  # --version, --help, no or an unknown command: nothing of the planner runs
         return
-    importlib.import_module("longtake.pipeline")
+    importlib.import_module("longtake.planned")
     module = _COMMANDS.get(command, (None, None))[0]
     if module is not None:
         importlib.import_module(module)

@@ -272,7 +272,7 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
     Raises:
         LongtakeError: an unknown override or controller; ScenarioError: a bad scenario file.
     """
-    from longtake.pipeline import plan_scenario
+    from longtake.planned import plan_scenario
     from longtake.flight.run import RunOptions, flight_options
     from longtake.scenario import load_scenario
 

@@ -58,7 +58,7 @@ def test_leg_label_counts_as_the_user_does():
 def test_plan_errors_name_the_leg_of_the_plan_not_of_the_window(monkeypatch):
     """A window's leg index is offset by the window's first leg (plan_window), and the pipeline
     names it with the waypoints' names."""
-    from longtake import pipeline
+    from longtake import planned as pipeline
     from longtake.planning import receding_horizon
     from longtake.planning.flight_plan import PlanError
     from longtake.scenario import load_scenario

@@ -21,7 +21,7 @@ from longtake.flight.hooks import HeadingChainHook, YawStage  # noqa: E402
 from longtake.flight.score import flight_csv, score_record  # noqa: E402
 from longtake.flight.setup import FlightOptions, build_flight, heading_chain  # noqa: E402
 from longtake.outputs import write_csv  # noqa: E402
-from longtake.pipeline import plan_scenario  # noqa: E402
+from longtake.planned import plan_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind  # noqa: E402

@@ -33,7 +33,7 @@ def test_a_stand_in_imports_its_module_on_first_use():
 def test_the_receding_windows_plan_without_scipy_sparse_or_osqp_and_the_whole_plan_with_them():
     code = textwrap.dedent(f"""
         import sys
-        from longtake.pipeline import plan_scenario
+        from longtake.planned import plan_scenario
         from longtake.scenario import load_scenario
         deferred = {DEFERRED!r}
         assert not [m for m in deferred if m in sys.modules]
@@ -58,9 +58,9 @@ def test_preload_imports_the_planner_for_a_command_only():
         from longtake import cli
         for argv in (["--version"], ["--help"], [], ["bogus"]):
             cli.preload(argv)
-            assert "longtake.pipeline" not in sys.modules, argv
+            assert "longtake.planned" not in sys.modules, argv
         cli.preload(["check", "x.yaml"])
-        assert "longtake.pipeline" in sys.modules
+        assert "longtake.planned" in sys.modules
     """)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

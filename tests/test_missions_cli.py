@@ -10,7 +10,7 @@ import pytest
 
 from longtake.missions import GeoHome, read_mission, scenario_yaml
 from longtake.missions.export import export_mission
-from longtake.pipeline import plan_scenario, write_plan_outputs
+from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.flight.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario, parse_scenario

@@ -8,7 +8,7 @@ import pytest
 
 from longtake.missions import GeoHome, read_mission
 from longtake.missions.export import export_mission
-from longtake.pipeline import plan_scenario, write_plan_outputs
+from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.scenario import load_scenario
 

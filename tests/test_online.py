@@ -34,7 +34,7 @@ class TickClock:
 def _fly_online(slowdown: float, clock):
     from longtake.online import planner as online
     from longtake.flight.setup import FlightOptions, build_flight
-    from longtake.pipeline import plan_scenario
+    from longtake.planned import plan_scenario
     from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 
@@ -220,7 +220,7 @@ def test_a_first_piece_bound_that_leaves_no_feasible_window_is_dropped():
     camera rate's 9.07 s had). No flight: the planner is driven window by window, its budget
     never reached (K = 1e-9)."""
     from longtake.online.planner import OnlinePlanner
-    from longtake.pipeline import plan_scenario
+    from longtake.planned import plan_scenario
     from longtake.scenario import load_scenario
 
     planned = plan_scenario(load_scenario(EXAMPLE1))
@@ -255,7 +255,7 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     from longtake.online import planner as online
     from longtake.flight.score import score_record
     from longtake.flight.setup import FlightOptions, build_flight
-    from longtake.pipeline import plan_scenario
+    from longtake.planned import plan_scenario
     from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 

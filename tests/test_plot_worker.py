@@ -12,7 +12,7 @@ import pytest
 import numpy as np
 
 from longtake.errors import LongtakeError
-from longtake.pipeline import plan_scenario, plan_to
+from longtake.planned import plan_scenario, plan_to
 from longtake.reports.plot_worker import Drawing, PlotWorker
 from longtake.reports.plan_figure import DETAIL_MAX_LEGS, PlanFigure
 from longtake.reports.plots import plan_curves, plan_sketch, plot_plan
@@ -187,7 +187,7 @@ def test_a_plan_that_fails_after_its_worker_started_leaves_no_process(tmp_path):
     import subprocess
     import sys
 
-    code = ("import sys, longtake.pipeline as pl\n"
+    code = ("import sys, longtake.planned as pl\n"
             "from longtake.planning.flight_plan import PlanError\n"
             "def fail(*a, **k):\n"
             "    raise PlanError('no plan today')\n"

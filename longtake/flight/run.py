@@ -2,7 +2,7 @@
 
 ``run_scenario`` is build -> fly -> score -> write:
 
-1. plan the trajectory and camera references (:func:`~longtake.pipeline.plan_scenario`) and write
+1. plan the trajectory and camera references (:func:`~longtake.planned.plan_scenario`) and write
    the plan's files;
 2. build the flight (:func:`~longtake.flight.setup.build_flight`): world, vehicle, controllers
    and the hooks of the one flight loop (:mod:`longtake.flight.loop`);
@@ -26,7 +26,7 @@ from longtake.budget import RunShape
 from longtake.errors import EXIT_RUN_FAILED, LongtakeError
 from longtake.flight.setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
 from longtake.outputs import output_set, write_csv, write_metrics_json
-from longtake.pipeline import PlannedScenario, plan_scenario, write_plan_outputs
+from longtake.planned import PlannedScenario, plan_scenario, write_plan_outputs
 from longtake.scenario import Scenario
 
 __all__ = ["FlightFailed", "RunOptions", "RunResult", "run_scenario", "flight_options", "fly_and_score",
@@ -229,7 +229,7 @@ def _write_online_plan(out_dir: Path, online_plan: PlannedScenario, offline_metr
     and metrics.json's ``plan`` for it: ``source: online``, the offline plan's under ``offline``."""
     from longtake.outputs import iter_plan_samples, write_samples_csv, write_trajectory_json
     from longtake.budget import SAMPLES_RATE_HZ
-    from longtake.pipeline import plan_metrics
+    from longtake.planned import plan_metrics
 
     traj = online_plan.result.trajectory
     write_trajectory_json(out_dir / "trajectory.json", traj)

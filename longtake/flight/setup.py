@@ -1,6 +1,6 @@
 """Build the flight of a planned scenario: world, vehicle, controllers, references, hooks.
 
-:func:`build_flight` assembles, from a :class:`~longtake.pipeline.PlannedScenario`, the one
+:func:`build_flight` assembles, from a :class:`~longtake.planned.PlannedScenario`, the one
 :class:`~longtake.flight.loop.FlightLoop` that ``longtake run`` and the dm_env environment fly:
 
 - the world (``sim/world.py``, seeded buildings kept clear of the path) and the vehicle with
@@ -28,7 +28,7 @@ import numpy as np
 from longtake.flight.loop import FlightLoop, SampledReference
 from longtake.flight.hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
 from longtake.flight.score import FlightTargets
-from longtake.pipeline import PlannedScenario
+from longtake.planned import PlannedScenario
 from longtake.planning.flight_plan import AngleMode
 
 __all__ = ["CONTROLLER_VARIANTS", "FlightOptions", "Flight", "HeadingStateTable", "build_flight", "heading_chain",

@@ -263,13 +263,13 @@ class OnlinePlanner(Hook):
         return PiecewisePolynomial.concatenate(self.pieces)
 
     def as_planned(self):
-        """The online flight as a plan (``pipeline.PlannedScenario``): the kept pieces (the
+        """The online flight as a plan (``longtake.planned.PlannedScenario``): the kept pieces (the
         ``HorizonResult`` of the windows planned in flight, reported leg by leg as a plan is:
         ``planning.planner.horizon_plan_result``) and the published camera references; None
         while a window is still unplanned (a flight cut short)."""
         if self.result is None:
             return None
-        from longtake.pipeline import PlannedScenario
+        from longtake.planned import PlannedScenario
         from longtake.planning.planner import horizon_plan_result
 
         res = horizon_plan_result(self.plan, self.result, compute_s=float(sum(w["compute_s"] for w in self.windows)),

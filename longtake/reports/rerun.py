@@ -96,7 +96,7 @@ def write_rerun_recording(path: str | os.PathLike, planned, record, scored, targ
 
     Args:
         path: the ``.rrd`` file to write (written beside, then moved into place).
-        planned: the :class:`~longtake.pipeline.PlannedScenario` (after ``run --online``: the
+        planned: the :class:`~longtake.planned.PlannedScenario` (after ``run --online``: the
             trajectory flown online, ``online.OnlinePlanner.as_planned``).
         record: the :class:`~longtake.flight.record.FlightRecord` flown.
         scored: its :class:`~longtake.flight.score.ScoredFlight` (camera track, jolt series).

@@ -1,8 +1,9 @@
-"""The run pipeline: scenario -> plan -> (flight, render, score) -> files under the output folder.
+"""A scenario planned: the plan and the camera references (:class:`PlannedScenario`), their
+metrics and their files.
 
 ``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan`` (:func:`plan_to` does both
-into an output set that appears whole or not at all); ``run_scenario`` (see ``longtake.flight.run``)
-serves ``longtake run``. ``plan_scenario`` checks the scenario's budget twice: on the
+into an output set that appears whole or not at all); ``longtake run`` plans through
+``plan_scenario`` too, then flies (:mod:`longtake.flight.run`). ``plan_scenario`` checks the scenario's budget twice: on the
 straight-line lower bound of the duration before planning, and on the planned duration before
 anything is sampled.
 """
