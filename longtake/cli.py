@@ -160,7 +160,7 @@ def _default_out(scenario_path: str) -> str:
 
 def _run_plan(args: argparse.Namespace) -> int:
     from .planned import plan_to
-    from .report import format_leg_table
+    from .reports.plots import format_leg_table
 
     scn = _load(args.scenario, args.budget)
     out = args.out or _default_out(args.scenario)
@@ -228,7 +228,7 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
 
 # --------------------------------------------------------------------------- run
 def _run_run(args: argparse.Namespace) -> int:
-    from .run import RunOptions, run_scenario
+    from .flight.run import RunOptions, run_scenario
 
     scn = _load(args.scenario, args.budget)
     out = args.out or _default_out(args.scenario)
@@ -368,7 +368,7 @@ def _run_tune(args: argparse.Namespace) -> int:
     if res.out_path is not None:
         print(f"wrote {res.out_path}")
     if args.figures:
-        from .figures import make_figures
+        from .reports.tune_figures import make_figures
 
         for path in make_figures(args.figures, b):
             print(f"wrote {path}")
