@@ -502,7 +502,7 @@ def bench_horizon(quick: bool) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         scn = Path(tmp) / "lock200.yaml"
         _write_scenario(fp, scn, 5)
-        exe = [sys.executable, "-m", "longtake.cli", "plan", str(scn), "--out", str(Path(tmp) / "out")]
+        exe = [sys.executable, "-m", "longtake.commands.main", "plan", str(scn), "--out", str(Path(tmp) / "out")]
         t0 = time.perf_counter()
         r = subprocess.run(exe, capture_output=True, text=True)
         cli_wall = time.perf_counter() - t0

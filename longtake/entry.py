@@ -1,6 +1,6 @@
 """The ``longtake`` command's entry point (``[project.scripts]``, ``python -m longtake``).
 
-:mod:`longtake.cli` imports numpy, scipy and the planner (about 0.6 s here) before its ``main``
+:mod:`longtake.commands.main` imports numpy, scipy and the planner (about 0.6 s here) before its ``main``
 can catch anything: a Ctrl-C in that first second printed the import machinery's traceback.
 This module imports nothing heavy; it imports the CLI under the same one-line rule as the rest
 of the command (exit 130, nothing written: no command has started).
@@ -21,10 +21,10 @@ _exit = os._exit
 
 
 def main(argv=None) -> int:
-    """Import :mod:`longtake.cli` and run its ``main`` (a Ctrl-C during the import: one line, 130).
+    """Import :mod:`longtake.commands.main` and run its ``main`` (a Ctrl-C during the import: one line, 130).
 
     Called without ``argv`` (as the process's entry point) it ends the process by
-    :func:`longtake.cli.exit_process` with the command's code: the exit handlers run and the
+    :func:`longtake.commands.main.exit_process` with the command's code: the exit handlers run and the
     streams are flushed, then no teardown of numpy and scipy (0.07-0.12 s), and an interrupt
     that landed in an extension's Python code cannot turn the exit into death by SIGINT (-2,
     seen once the commands imported numpy lazily); with ``argv`` it returns the code.
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     interrupts: list[int] = []
     try:
         with sigints_counted(interrupts):
-            from longtake.cli import main as cli_main, preload
+            from longtake.commands.main import main as cli_main, preload
 
             preload(argv)  # numpy, scipy, the planner and the command's module: under this guard
         if interrupts:  # the interrupt's error swallowed on the way (an optional import's except ImportError)
@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         return EXIT_INTERRUPTED
     code = cli_main(argv)
     if argv is None:  # the process's own entry (the console script, python -m longtake): end it here
-        from longtake.cli import exit_process
+        from longtake.commands.main import exit_process
 
         exit_process(code)
     return code

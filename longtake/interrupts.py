@@ -1,5 +1,5 @@
 """Ctrl-C counted while a block runs (the command's start in :mod:`longtake.entry`, the command
-itself in :func:`longtake.cli.main`).
+itself in :func:`longtake.commands.main.main`).
 
 A Ctrl-C does not always come out as KeyboardInterrupt: one landing in an extension module's
 initialisation (numpy's, during an import) comes out as that import's ImportError ("PyCapsule_Import

@@ -12,7 +12,6 @@ to a temporary name and moved into place with ``os.replace`` once complete.
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import math
 import os

@@ -244,7 +244,7 @@ def mutations(n: int, seed: int) -> list[Mutation]:
 
 # --------------------------------------------------------------------------- the runner
 def longtake_cmd() -> list[str]:
-    return [sys.executable, "-m", "longtake.cli"]
+    return [sys.executable, "-m", "longtake.commands.main"]
 
 
 def _env() -> dict:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from longtake.cli import main
+from longtake.commands.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SCN = ROOT / "scenarios"
@@ -128,7 +128,7 @@ def test_a_mission_height_near_the_float_range_is_one_line(tmp_path):
     plan = tmp_path / "high.plan"
     plan.write_text('{"fileType": "Plan", "mission": {"version": 2, "plannedHomePosition": [47, 8, 400], "items": ['
                     + item % (47, 10) + ", " + item % (47.001, "1e308") + "]}}")
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(plan)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "check", str(plan)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2
     assert r.stderr.strip() == (f"{plan}: waypoints[2].position: lies 1e+308 m from the first waypoint; the world is "
@@ -176,7 +176,7 @@ def test_report_names_the_columns_a_samples_csv_lacks_in_one_line(text, missing,
     d = copy_of()
     (d / "samples.csv").write_text(text)
     (d / "report.html").unlink()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(d)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(d)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip() == (f"{d / 'samples.csv'}: header: expected the columns t, vx, vy, vz, jx, jy, jz; "

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake.cli import main
+from longtake.commands.main import main
 from longtake.planning.polynomial import PiecewisePolynomial
 
 SCN = Path(__file__).resolve().parents[1] / "scenarios"
@@ -105,7 +105,7 @@ def _cli(*argv):
     import subprocess
     import sys
 
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, argv)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, argv)], capture_output=True, text=True,
                           timeout=600)
 
 
@@ -169,7 +169,7 @@ def test_run_headless_writes_flight_outputs(tmp_path, capsys):
 def test_user_errors_are_one_line_exit_2(argv, expect, tmp_path):
     """Through a subprocess: an exception escaping ``main`` would show as a traceback there."""
     argv = argv + (["--out", str(tmp_path / "o")] if argv[0] != "tune" else [])
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", *argv], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", *argv], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     err = r.stderr.strip()
     assert expect in err
@@ -198,7 +198,7 @@ def test_a_command_line_builds_only_its_own_command_the_same_parser():
     """`longtake plan ...` registers the plan command alone (the other commands' modules are not
     imported); each command's own parser is the one of the full parser, help text for help
     text, and a line that does not start with a command's name gets the full parser."""
-    from longtake.cli import _COMMANDS, _command_of, build_parser
+    from longtake.commands.main import _COMMANDS, _command_of, build_parser
 
     def sub_help(parser, name):
         action = next(a for a in parser._actions if a.dest == "command")
@@ -211,9 +211,11 @@ def test_a_command_line_builds_only_its_own_command_the_same_parser():
     assert _command_of(["plan", "--help"]) == "plan"
     for argv in (["--help", "plan"], ["-h"], ["bogus", "plan"], [], ["x.yaml"]):
         assert _command_of(argv) is None, argv
-    code = ("import sys; from longtake.cli import main; rc = main(sys.argv[1:]); "
-            "print(sorted(m for m in sys.modules if m.startswith(('longtake.sweep', 'longtake.report_command', "
-            "'longtake.missions.cli', 'multiprocessing.pool')))); sys.exit(rc)")
+    code = ("import sys; from longtake.commands.main import main; rc = main(sys.argv[1:]); "
+            "print(sorted(m for m in sys.modules if m.startswith(('longtake.sweep', 'longtake.commands.report', "
+            "'longtake.commands.import_mission', 'longtake.commands.export_mission', 'longtake.commands.sweep', "
+            "'longtake.commands.plan', 'longtake.commands.run', 'longtake.commands.tune', 'multiprocessing.pool')))); "
+            "sys.exit(rc)")
     r = subprocess.run([sys.executable, "-c", code, "check", "-q", str(SCN / "example1.yaml")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "[]", (r.stdout, r.stderr)
@@ -222,7 +224,7 @@ def test_a_command_line_builds_only_its_own_command_the_same_parser():
 def test_the_command_ends_without_teardown_but_with_its_exit_handlers_and_output(tmp_path):
     """exit_process: the exit code, what was printed (not yet flushed into a pipe), the atexit
     handlers; a non-daemon thread still running is waited for, as by a normal exit."""
-    code = ("import atexit, sys, threading, time; from longtake.cli import exit_process\n"
+    code = ("import atexit, sys, threading, time; from longtake.commands.main import exit_process\n"
             "atexit.register(lambda: print('handler', flush=True))\n"
             "if sys.argv[1] == 'thread':\n"
             "    threading.Thread(target=lambda: (time.sleep(0.3), print('thread', flush=True))).start()\n"
@@ -230,8 +232,8 @@ def test_the_command_ends_without_teardown_but_with_its_exit_handlers_and_output
     for mode, expected in (("plain", "printed handler\n"), ("thread", "printed thread\nhandler\n")):
         r = subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True, timeout=60)
         assert (r.returncode, r.stdout, r.stderr) == (3, expected, ""), mode
-    # the command itself: its lines and exit code through `python -m longtake.cli`
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(SCN / "example1.yaml"),
+    # the command itself: its lines and exit code through `python -m longtake.commands.main`
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "check", str(SCN / "example1.yaml"),
                         str(tmp_path / "missing.yaml")], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stdout.startswith(f"{SCN / 'example1.yaml'}: ok")
     assert r.stderr.strip().endswith("missing.yaml: file not found") and len(r.stderr.splitlines()) == 1

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from longtake.cli import main
+from longtake.commands.main import main
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 ALL = sorted(SCENARIOS.glob("*.yaml"))
@@ -54,7 +54,7 @@ def test_check_bad_file_one_stderr_line_exit_2(tmp_path, text, expected):
     """Through a subprocess: an exception escaping ``main`` would show as a traceback there."""
     p = tmp_path / "bad.yaml"
     p.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(p)], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "check", str(p)], capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stdout == ""
     lines = r.stderr.splitlines()

@@ -15,7 +15,8 @@ EXAMPLE1 = Path(__file__).resolve().parents[1] / "scenarios" / "example1.yaml"
 
 
 def test_a_ctrl_c_whose_error_an_import_swallowed_still_ends_the_start(monkeypatch, capsys):
-    from longtake import cli, entry
+    from longtake import entry
+    from longtake.commands import main as cli
 
     def preload_swallowing(argv=None):  # the interrupt's ImportError caught by an optional import
         try:
@@ -36,7 +37,8 @@ def test_a_process_started_with_sigint_ignored_is_not_interrupted_while_it_start
     # the SIGINT arrives during the guarded imports (sent by the stand-in preload itself): ignored
     # by the process, the command runs to its end
     code = ("import os, signal, sys\n"
-            "from longtake import cli, entry\n"
+            "from longtake import entry\n"
+            "from longtake.commands import main as cli\n"
             "real = cli.preload\n"
             "def preload(argv=None):\n"
             "    os.kill(os.getpid(), signal.SIGINT)\n"

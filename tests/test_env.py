@@ -37,7 +37,7 @@ def _same_metrics(a: dict, b: dict) -> None:
 def test_episode_with_the_built_in_mpc_reproduces_longtake_run(tmp_path):
     """orbit_short: ``longtake run --no-video --controller foh_mpc`` (subprocess) and an episode
     of controller_policy(env, 'foh_mpc') give the same flight metrics and the same flight.csv."""
-    cli = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ORBIT), "--no-video", "--no-progress",
+    cli = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(ORBIT), "--no-video", "--no-progress",
                           "--controller", "foh_mpc", "--out", str(tmp_path / "cli")],
                          capture_output=True, text=True, env={**os.environ, "MUJOCO_GL": "egl"}, timeout=600)
     assert cli.returncode == 0, cli.stderr

@@ -19,7 +19,7 @@ SCN = ROOT / "scenarios"
 
 
 def _cli(*argv, cwd=None):
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, argv)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, argv)], capture_output=True, text=True,
                           cwd=cwd or ROOT)
 
 

@@ -37,7 +37,7 @@ def test_loop_driven_directly_writes_the_cli_flight_csv(tmp_path):
     NMFC stage), stepped by hand before_step / physics_step / after_step, write byte-identical
     flight.csv files."""
     env = {**os.environ, "MUJOCO_GL": "egl"}
-    cli = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ORBIT), "--no-video", "--no-progress",
+    cli = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(ORBIT), "--no-video", "--no-progress",
                           "--out", str(tmp_path / "cli")], capture_output=True, text=True, env=env, timeout=600)
     assert cli.returncode == 0, cli.stderr
 

@@ -55,7 +55,7 @@ def test_preload_imports_the_planner_for_a_command_only():
     # no command run nothing of the planner, and preloading it cost them 0.13 s
     code = textwrap.dedent("""
         import sys
-        from longtake import cli
+        from longtake.commands import main as cli
         for argv in (["--version"], ["--help"], [], ["bogus"]):
             cli.preload(argv)
             assert "longtake.planned" not in sys.modules, argv

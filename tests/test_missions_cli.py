@@ -22,7 +22,7 @@ ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
 def cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, args)], capture_output=True, text=True,
                           env=ENV, cwd=cwd, timeout=600)
 
 

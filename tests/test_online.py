@@ -127,7 +127,7 @@ def test_run_online_writes_plan_online(tmp_path):
     the trajectory flown online, labelled so: metrics.json's plan (the offline plan's under
     plan.offline), trajectory.json, samples.csv, report.html and flight.rrd's planned path."""
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online", "--no-video",
+    p = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(EXAMPLE1), "--online", "--no-video",
                         "--no-progress", "--planner-slowdown", "2", "--rerun", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
@@ -178,7 +178,7 @@ def test_run_online_writes_plan_online(tmp_path):
 
 
 def test_run_online_refuses_a_bad_slowdown():
-    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online",
+    p = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(EXAMPLE1), "--online",
                         "--planner-slowdown", "0"], capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and "--planner-slowdown" in p.stderr and "Traceback" not in p.stderr
 

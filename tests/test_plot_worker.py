@@ -151,7 +151,7 @@ def test_a_worker_that_dies_fails_the_command_in_one_line_with_nothing_written(t
     # and through the command: one line on stderr, exit 2 (an OutputError), nothing written
     code = ("import sys; from longtake.reports.plot_worker import PlotWorker as W; s = W.submit\n"
             "def die(self, *a):\n d = s(self, *a); self._proc.kill(); return d\n"
-            "W.submit = die\nfrom longtake.cli import main; sys.exit(main(sys.argv[1:]))")
+            "W.submit = die\nfrom longtake.commands.main import main; sys.exit(main(sys.argv[1:]))")
     r = subprocess.run([sys.executable, "-c", code, "plan", str(SCENARIO), "--out", str(tmp_path / "cli")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
@@ -169,7 +169,7 @@ def test_the_worker_started_before_the_scenario_is_read_ends_with_a_bad_scenario
 
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nwaypoints: [1, 2]\n")
-    p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "plan", str(bad), "--out", str(tmp_path / "out")],
+    p = subprocess.Popen([sys.executable, "-m", "longtake.commands.main", "plan", str(bad), "--out", str(tmp_path / "out")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 2 and len(err.strip().splitlines()) == 1 and str(bad) in err, err
@@ -192,7 +192,7 @@ def test_a_plan_that_fails_after_its_worker_started_leaves_no_process(tmp_path):
             "def fail(*a, **k):\n"
             "    raise PlanError('no plan today')\n"
             "pl.plan_scenario = fail\n"
-            "from longtake.cli import main; sys.exit(main(sys.argv[1:]))")
+            "from longtake.commands.main import main; sys.exit(main(sys.argv[1:]))")
     p = subprocess.Popen([sys.executable, "-c", code, "plan", str(SCENARIO), "--out", str(tmp_path / "out")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     _, err = p.communicate(timeout=120)

@@ -95,7 +95,7 @@ def test_rrd_entities_and_counts(rrd_run):
 def test_run_rerun_flag_headless(tmp_path):
     """`longtake run --rerun --no-video`: the recording holds everything but the frames."""
     out = tmp_path / "ex"
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ROOT / "scenarios" / "orbit_short.yaml"),
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(ROOT / "scenarios" / "orbit_short.yaml"),
                         "--out", str(out), "--no-video", "--no-progress", "--rerun"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

@@ -121,7 +121,7 @@ def test_plan_folder_report(tmp_path):
     """`longtake plan` writes a report with the legs and planned curves, no video, and the flight
     bounds marked as not flown (not as failures)."""
     out = tmp_path / "plan"
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "plan", str(SCN / "example1.yaml"), "--out", str(out),
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "plan", str(SCN / "example1.yaml"), "--out", str(out),
                         "--no-plot"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     html = (out / "report.html").read_text()
@@ -135,16 +135,16 @@ def test_report_command(headless_run, tmp_path):
     d = tmp_path / "copy"
     shutil.copytree(headless_run, d)
     (d / "report.html").unlink()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(d)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(d)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert (d / "report.html").read_text() == (headless_run / "report.html").read_text()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(tmp_path / "nothing")],
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(tmp_path / "nothing")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip() == f"{tmp_path / 'nothing'}: no such folder"
     (tmp_path / "empty").mkdir()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(tmp_path / "empty")],
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(tmp_path / "empty")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "metrics.json" in r.stderr
 

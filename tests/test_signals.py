@@ -37,7 +37,7 @@ def test_sigint_and_sigterm_while_plan_draws_in_its_worker_leave_nothing(tmp_pat
     scn = Path(__file__).resolve().parents[1] / "scenarios" / "long_plan.yaml"
     for sig in (signal.SIGINT, signal.SIGTERM):
         out = tmp_path / sig.name
-        p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "plan", str(scn), "--out", str(out)],
+        p = subprocess.Popen([sys.executable, "-m", "longtake.commands.main", "plan", str(scn), "--out", str(out)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         time.sleep(2.0)  # started, its worker spawned, the plan under way
@@ -70,13 +70,13 @@ def test_ctrl_c_while_the_command_imports_is_one_line(monkeypatch, capsys):
 
     class Interrupted(importlib.abc.MetaPathFinder):
         def find_spec(self, name, path=None, target=None):
-            if name == "longtake.cli":
+            if name == "longtake.commands.main":
                 raise KeyboardInterrupt
             return None
 
     exits = []
     monkeypatch.setattr(entry, "_exit", exits.append)
-    monkeypatch.delitem(sys.modules, "longtake.cli", raising=False)
+    monkeypatch.delitem(sys.modules, "longtake.commands.main", raising=False)
     monkeypatch.setattr(sys, "meta_path", [Interrupted()] + sys.meta_path)
     assert entry.main(["check", "x.yaml"]) == 130
     assert exits == [130]
@@ -146,7 +146,7 @@ def test_an_error_a_ctrl_c_caused_inside_a_command_is_the_interrupt(monkeypatch,
     the same error without a SIGINT is still the internal error it is."""
     import signal
 
-    from longtake import cli
+    from longtake.commands import main as cli
 
     def interrupted_import(args):
         try:

@@ -26,7 +26,7 @@ def _sweep(tmp_path: Path, body: str, name: str = "s.yaml") -> Path:
 
 def _cli(*args, cwd=None):
     env = {**os.environ, "MUJOCO_GL": "egl"}
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, args)], capture_output=True, text=True,
                           env=env, cwd=cwd, timeout=600)
 
 
@@ -422,7 +422,7 @@ def _interrupt_sweep(tmp_path: Path, name: str, wait_for_runs: bool) -> tuple[su
     sweep = _sweep(tmp_path, f"scenarios: [{ORBIT}]\naxes:\n  camera_control.controller: [foh_mpc, pd, zoh_mpc, "
                              "full_rate_mpc]\n", name=f"{name}.yaml")
     out = tmp_path / name
-    p = subprocess.Popen([sys.executable, "-m", "longtake.cli", "sweep", str(sweep), "--out", str(out), "--workers",
+    p = subprocess.Popen([sys.executable, "-m", "longtake.commands.main", "sweep", str(sweep), "--out", str(out), "--workers",
                           "2", "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          start_new_session=True, env={**os.environ, "MUJOCO_GL": "egl"})
     children = Path(f"/proc/{p.pid}/task/{p.pid}/children")

@@ -97,7 +97,7 @@ def test_sweep_report_errors(tmp_path):
 def test_report_command_on_a_sweep(tmp_path):
     """`longtake report DIR` on a sweep folder writes DIR/report.html (detected by results.csv)."""
     d = make_sweep_dir(tmp_path)
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(d)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(d)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == f"wrote {d / 'report.html'}"

@@ -30,7 +30,6 @@ hook may swap it mid-flight (online re-planning); the wind the controller believ
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np

@@ -4,7 +4,7 @@
 geodetic home, each waypoint naming the source item it came from); :func:`scenario_yaml`
 writes it as a scenario a person can edit; :func:`load_mission_scenario` is the loader the
 scenario package uses so that ``check``, ``plan`` and ``run`` take mission files directly;
-``longtake import`` and ``longtake export`` (:mod:`longtake.missions.cli`) are the command line.
+``longtake import`` and ``longtake export`` (:mod:`longtake.commands.import_mission`, :mod:`longtake.commands.export_mission`) are the command line.
 """
 from __future__ import annotations
 

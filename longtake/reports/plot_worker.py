@@ -15,7 +15,7 @@ drawing is raised here, as it would have been.
 
 The worker is a plain ``python -c`` child on two pipes, messages pickled with a length in front
 (not a :mod:`multiprocessing` process: a spawned process first imports the command's main
-module, ``longtake.cli`` and all it imports, 0.4-0.5 s of the worker's time, and importing
+module, ``longtake.commands.main`` and all it imports, 0.4-0.5 s of the worker's time, and importing
 :mod:`multiprocessing` costs the command 0.05 s). Once its figure is in, it is killed, not
 waited for.
 """

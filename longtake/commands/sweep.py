@@ -4,10 +4,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..cli_args import output_path
-from .engines import ENGINES
+from longtake.commands.args import output_path
+from longtake.sweep.engines import ENGINES
 
-__all__ = ["add_sweep_command", "add_engine_arguments"]
+__all__ = ["register", "run", "add_engine_arguments"]
 
 
 def _workers(text: str) -> int:
@@ -33,10 +33,10 @@ def add_engine_arguments(p: argparse.ArgumentParser, workers: bool = True) -> No
                         "without it --engine ray starts a local Ray")
 
 
-def _run_sweep_command(args: argparse.Namespace) -> int:
-    from .engines import make_engine
-    from .runner import RUN_MODULES, run_sweep
-    from .spec import expand_runs, load_sweep
+def run(args: argparse.Namespace) -> int:
+    from longtake.sweep.engines import make_engine
+    from longtake.sweep.runner import RUN_MODULES, run_sweep
+    from longtake.sweep.spec import expand_runs, load_sweep
 
     spec = load_sweep(args.file)
     if args.repeats is not None:
@@ -52,7 +52,7 @@ def _run_sweep_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_sweep_command(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep", help="fly a study: scenarios x axes of their fields x repeats, on a process pool or Ray",
         description="Expand a sweep file (scenarios, axes over scenario field paths, random fields, repeats) "
@@ -65,4 +65,4 @@ def add_sweep_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--repeats", type=_workers, default=None, metavar="K",
                    help="override the file's repeats (a reduced study: the first K repeats, the same runs and ids)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_run_sweep_command)
+    p.set_defaults(func=run)

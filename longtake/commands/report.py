@@ -11,7 +11,7 @@ from pathlib import Path
 
 from longtake.errors import LongtakeError
 
-__all__ = ["add_report_command", "rebuild_report"]
+__all__ = ["register", "run", "rebuild_report"]
 
 
 def rebuild_report(folder: str | Path, *, runs: bool = True, progress: bool = False) -> list[Path]:
@@ -48,14 +48,14 @@ def rebuild_report(folder: str | Path, *, runs: bool = True, progress: bool = Fa
     raise LongtakeError(f"{folder}: neither a run or plan folder (metrics.json) nor a sweep folder (results.csv)")
 
 
-def _run_report(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     for folder in args.folders:
         pages = rebuild_report(folder, runs=not args.no_runs, progress=not args.no_progress)
         print(f"wrote {pages[-1]}" + (f" (and {len(pages) - 1} run reports)" if len(pages) > 1 else ""))
     return 0
 
 
-def add_report_command(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Register ``longtake report`` on the CLI's subparsers."""
     p = sub.add_parser(
         "report", help="rebuild report.html of run, plan or sweep folders",
@@ -65,4 +65,4 @@ def add_report_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("folders", nargs="+", metavar="DIR", help="run, plan or sweep output folder(s)")
     p.add_argument("--no-runs", action="store_true", help="for a sweep, leave the runs' reports as they are")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_run_report)
+    p.set_defaults(func=run)
