@@ -1,4 +1,4 @@
-"""Online planning in the loop (Sec. III-C, ``longtake.online``): the windows planned in flight."""
+"""Online planning in the loop (Sec. III-C, ``longtake.online.planner``): the windows planned in flight."""
 from __future__ import annotations
 
 import json
@@ -32,10 +32,10 @@ class TickClock:
 
 
 def _fly_online(slowdown: float, clock):
-    from longtake import online
-    from longtake.flight_setup import FlightOptions, build_flight
-    from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions
+    from longtake.online import planner as online
+    from longtake.flight.setup import FlightOptions, build_flight
+    from longtake.planned import plan_scenario
+    from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)
@@ -95,7 +95,7 @@ def test_interrupted_windows_give_a_c2_reference_within_every_limit():
                        rtol=0, atol=1e-9)
     assert report["deadline_misses"] == sum(w["cost_s"] > w["budget_s"] for w in inflight)
     # the camera references published at each window's switch are C2 there (angle, rate and
-    # acceleration of both axes equal on both sides; longtake.online_camera), one switch per
+    # acceleration of both axes equal on both sides; longtake.online.camera), one switch per
     # window after the first, and the heading chain's preview is those references
     cam = planner.camera
     assert len(cam.splices) == len(report["windows"]) == len(report["camera_switches"]) + 1
@@ -127,7 +127,7 @@ def test_run_online_writes_plan_online(tmp_path):
     the trajectory flown online, labelled so: metrics.json's plan (the offline plan's under
     plan.offline), trajectory.json, samples.csv, report.html and flight.rrd's planned path."""
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online", "--no-video",
+    p = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(EXAMPLE1), "--online", "--no-video",
                         "--no-progress", "--planner-slowdown", "2", "--rerun", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
@@ -160,7 +160,7 @@ def test_run_online_writes_plan_online(tmp_path):
     assert [leg["duration_s"] for leg in plan["legs"]] == pytest.approx(o["leg_durations_s"], rel=1e-12)
     segs = json.loads((out / "trajectory.json").read_text())["segments"]
     assert [sg["duration"] for sg in segs] == pytest.approx(o["leg_durations_s"], rel=1e-12)
-    from longtake.run_report import read_csv_columns
+    from longtake.reports.run_page import read_csv_columns
 
     assert read_csv_columns(out / "samples.csv")["t"][-1] == pytest.approx(o["duration_s"], abs=1e-6)
     html = (out / "report.html").read_text()
@@ -178,7 +178,7 @@ def test_run_online_writes_plan_online(tmp_path):
 
 
 def test_run_online_refuses_a_bad_slowdown():
-    p = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(EXAMPLE1), "--online",
+    p = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(EXAMPLE1), "--online",
                         "--planner-slowdown", "0"], capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and "--planner-slowdown" in p.stderr and "Traceback" not in p.stderr
 
@@ -219,8 +219,8 @@ def test_a_first_piece_bound_that_leaves_no_feasible_window_is_dropped():
     within the limits, and the window's record says the bound was dropped (25 s asked, the
     camera rate's 9.07 s had). No flight: the planner is driven window by window, its budget
     never reached (K = 1e-9)."""
-    from longtake.online import OnlinePlanner
-    from longtake.pipeline import plan_scenario
+    from longtake.online.planner import OnlinePlanner
+    from longtake.planned import plan_scenario
     from longtake.scenario import load_scenario
 
     planned = plan_scenario(load_scenario(EXAMPLE1))
@@ -252,11 +252,11 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     0's, the heading commanded at take-off is the published reference, and the flight's framing
     error starts at zero (it was 0.73 deg there, the flight's largest, against example1's
     expected 0.7); the offline start heading is the flight's own again afterwards."""
-    from longtake import online
-    from longtake.flight_score import score_record
-    from longtake.flight_setup import FlightOptions, build_flight
-    from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions
+    from longtake.online import planner as online
+    from longtake.flight.score import score_record
+    from longtake.flight.setup import FlightOptions, build_flight
+    from longtake.planned import plan_scenario
+    from longtake.flight.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)
@@ -280,7 +280,7 @@ def test_a_start_heading_set_for_the_next_reset_holds_for_that_reset_only():
     """``HeadingChainHook.start_next_at`` (what the online planner calls for its take-off heading)
     moves the next reset's start and no later one: an offline flight after an online one starts
     the virtual model at the plan's own psi0 again, with nothing to restore."""
-    from longtake.flight_hooks import HeadingChainHook
+    from longtake.flight.hooks import HeadingChainHook
 
     starts = []
 

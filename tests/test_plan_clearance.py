@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from longtake.cli import main
+from longtake.commands.main import main
 from longtake.sim.world import world_spec
 from longtake.sim.world.build import building_mesh
 from longtake.sim.world.obstacles import (clearance_of_points, nearest_per_group, obstacle_model, obstacles,

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from longtake.cli import main
+from longtake.commands.main import main
 from longtake.scenario import load_scenario
 from longtake.scenario_world import build_scenario_world
 from longtake.sim.world import meshes as meshes_mod
@@ -137,8 +137,8 @@ def test_occluded_subject_span_matches_a_hand_computation(tmp_path):
     rays) against the span where at least three of the segments from the planned trajectory
     to those points cross the wall's box (slab test), within 0.2 s at both ends; and the plan
     warns about the same span."""
-    from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions, run_scenario
+    from longtake.planned import plan_scenario
+    from longtake.flight.run import RunOptions, run_scenario
 
     _box_file(tmp_path, "wall.obj")
     scn = load_scenario(_scenario(tmp_path, "wall.obj"))
