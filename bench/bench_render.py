@@ -34,7 +34,7 @@ from longtake.sim.video import VideoWriter  # noqa: E402
 def _model():
     try:
         from longtake.sim.world import build_world
-        return build_world({"statue": np.array([25.0, 12.0, 3.0])}), "project world (sim/world.py)"
+        return build_world({"statue": np.array([25.0, 12.0, 3.0])}), "project world (sim/world/)"
     except ImportError:
         from scene_fixture import scene_xml
         return mujoco.MjModel.from_xml_string(scene_xml()), "test fixture scene"

@@ -6,7 +6,7 @@ here without translation. Its ``step`` is ``task.before_step(action)`` / ``physi
 ``task.after_step()``, the shape of :class:`~longtake.flight.loop.FlightLoop`, so the task forwards to
 the loop's ``before_step`` / ``physics_step`` / ``after_step`` and the environment flies exactly
 what ``longtake run`` flies. :class:`FlightPhysics` is dm_control's MuJoCo ``Physics`` over the
-scenario's world (built with MjSpec, ``sim/world.py``); its ``step`` is the vehicle's (drag and
+scenario's world (built with MjSpec, ``sim/world/``); its ``step`` is the vehicle's (drag and
 wind once per control step, fault checks). Composer would have asked to rebuild the world as
 MJCF entities (PyMJCF: slow, names prefixed) for nothing this needs.
 

@@ -152,7 +152,7 @@ def test_frame_clock_rate_checks():
 
 @pytest.mark.parametrize("W, H", [(640, 360), (320, 180)])
 def test_world_model_marker_matches_projection(W, H):
-    """Integration with the project's world (models/bebop2.xml + sim/world.py)."""
+    """Integration with the project's world (models/bebop2.xml + sim/world/)."""
     from longtake.sim import world
 
     poi = np.array([25.0, 12.0, 3.0])
