@@ -13,7 +13,7 @@ trajectories are rebuilt in its classes. Nothing of the old code is kept in the 
    (each with its own per-window caches, in the recorded order), interleaved call by call (the
    order swapped every call, so that both see the same load); per-call median and mean, and
    the largest relative difference of the ratios.
-2. The camera-rate constraint (``camera_rate.camera_ratio_function``'s evaluations): every
+2. The camera-rate constraint (``camera.camera_ratio_function``'s evaluations): every
    evaluation of the planner on the shipped scenarios (``long_plan``: N = 55, N_H = 5) and on
    ``tests/test_camera_rate.random_camera_plan`` seeds 0-5 (12 legs, every camera mode),
    recorded and replayed the same way (per-leg ratios of each evaluation compared).
@@ -48,7 +48,8 @@ from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from test_camera_rate import random_camera_plan  # noqa: E402
 
-from longtake.planning import camera_rate, receding_horizon  # noqa: E402
+from longtake.planning import receding_horizon
+from longtake.planning.camera import rate as camera_rate  # noqa: E402
 from longtake.planning import times_of_flight as tof  # noqa: E402
 from longtake.planning.planner import plan_trajectory  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402

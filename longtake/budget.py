@@ -105,7 +105,7 @@ def duration_lower_bound(plan) -> np.ndarray:
     vertical speed limits together); the camera-rate bound (Sec. III-B) is a lower bound of its
     own. Computed from the waypoints alone, without allocating anything by duration.
     """
-    from longtake.planning.camera_reference import leg_min_durations
+    from longtake.planning.camera import leg_min_durations
 
     P = plan.positions
     wps = plan.waypoints

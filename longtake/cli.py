@@ -55,7 +55,7 @@ def _summary(scn) -> list[str]:
     """A few lines describing a valid scenario."""
     import numpy as np
 
-    from .planning.camera_rate import leg_min_durations
+    from .planning.camera import leg_min_durations
 
     plan = scn.plan
     P = plan.positions
@@ -120,7 +120,7 @@ def _run_check(args: argparse.Namespace) -> int:
             rc = EXIT_INTERNAL_ERROR
             continue
         if not args.quiet:
-            from .planning.camera_rate import format_steps, plan_camera_steps
+            from .planning.camera import format_steps, plan_camera_steps
 
             print(f"{f}: ok")
             for line in _summary(scn):
@@ -177,7 +177,7 @@ def _run_plan(args: argparse.Namespace) -> int:
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     _warn_camera_rate(args.scenario, m)
-    from .planning.camera_rate import format_steps
+    from .planning.camera import format_steps
 
     for line in format_steps(args.scenario, list(planned.result.camera_steps)):
         print(line, file=sys.stderr)

@@ -20,7 +20,7 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
 - the kept pieces are published on the simulation clock when the window's cost has elapsed:
   ``loop.reference`` becomes the concatenated kept pieces (C2 at every join, each window
   starting from the previous piece's end state exactly), and the heading chain's preview the
-  camera reference (``planning.camera_reference.window_reference``) of the kept pieces followed
+  camera reference (``planning.camera.window_reference``) of the kept pieces followed
   by the newest window's unkept legs, joined C2 at the switch to what was published before,
   which it never changes (``longtake.online_camera.PublishedCamera``: a smooth leg aims at the
   next leg's start, which the next window moves). The search is stopped when its next step would overrun
@@ -99,7 +99,7 @@ class OnlinePlanner(Hook):
 
     # ------------------------------------------------------------------ planning
     def reset(self, loop) -> None:
-        from longtake.planning.camera_rate import leg_min_durations
+        from longtake.planning.camera import leg_min_durations
         from longtake.planning.preprocess import clamp_leg_speeds
         from longtake.planning.receding_horizon import WindowControl, receding_windows
 
@@ -203,7 +203,7 @@ class OnlinePlanner(Hook):
         for those followed by ``ev``'s unkept legs."""
         from longtake.flight_setup import heading_reference, poi_rows
         from longtake.online_camera import PublishedCamera
-        from longtake.planning.camera_reference import window_reference
+        from longtake.planning.camera import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
 
         n_pub = ev.first + ev.keep
@@ -297,7 +297,7 @@ class OnlinePlanner(Hook):
         """The published camera references against Sec. II's rules applied afterwards to the
         whole flown trajectory (``window_reference`` on every kept piece), on the T_S grid of
         the flight: per axis RMS and max [deg]."""
-        from longtake.planning.camera_reference import window_reference
+        from longtake.planning.camera import window_reference
 
         rules = window_reference(self.plan, self.trajectory(), 0, None)
         return self.camera.deviation(rules, np.arange(int(self.end_s() / self.dt) + 1) * self.dt)

@@ -1,7 +1,7 @@
 """The camera reference an online flight publishes (Sec. III-C, with the references of Sec. II).
 
 Each window the online planner publishes (``longtake.online``) brings the camera references of
-the kept pieces followed by its unkept legs (``planning.camera_reference.window_reference``:
+the kept pieces followed by its unkept legs (``planning.camera.window_reference``:
 Sec. II's rules on that trajectory). Those rules make a smooth leg depend on the legs after it:
 it aims at the next leg's start (a tangent's angular acceleration there depends on the next
 leg's jerk; where the drone is slow at the knot, the tangent is held at the next leg's first
@@ -199,8 +199,8 @@ class PublishedCamera:
     def max_rates(self, rate_hz: float = RATE_SAMPLE_HZ) -> np.ndarray:
         """(N,) per leg (``knots``) the largest camera rate ``max(|psi'|, |theta'|)`` [rad/s],
         sampled at ``rate_hz`` and at the legs' ends (a correction added to a tangent or POI
-        reference has no exact maximum here; ``camera_rate.max_rates`` is exact on one window's)."""
-        from longtake.planning.camera_reference import camera_rate
+        reference has no exact maximum here; ``camera.max_rates`` is exact on one window's)."""
+        from longtake.planning.camera import camera_rate
 
         kn = np.asarray(self.knots, dtype=float)
         out = np.zeros(kn.size - 1)

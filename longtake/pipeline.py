@@ -19,8 +19,7 @@ from longtake.errors import LongtakeError, leg_label
 from longtake.outputs import iter_plan_samples, output_set, write_metrics_json, write_samples_csv, write_trajectory_json
 from longtake.missions.export import SCENARIO_FILE, record_scenario
 from longtake.planning import plan_trajectory
-from longtake.planning.camera_rate import max_rates
-from longtake.planning.camera_reference import CameraReference, camera_reference
+from longtake.planning.camera import CameraReference, camera_reference, max_rates
 from longtake.scenario import Scenario
 
 
@@ -133,7 +132,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
     r = planned.result
     lim = planned.scenario.plan.limits
     own = getattr(planned.camera, "max_rates", None)
-    cam_rates = np.asarray(own() if own is not None else max_rates(planned.camera, rate_hz=100.0))
+    cam_rates = np.asarray(own() if own is not None else max_rates(planned.camera))
     vz_max, vz_min = r.trajectory.axis_extrema(1, 2)  # exact vertical speed extrema per leg
     return {
         "duration_s": r.trajectory.duration,

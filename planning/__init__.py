@@ -6,8 +6,7 @@ __all__ = [
     "AngleBehaviour", "AngleMode", "FlightPlan", "Limits", "PlanError", "Waypoint", "WaypointType",
     "PiecewisePolynomial", "quintic_hermite",
 ]
-from .camera_reference import CameraReference, camera_reference  # noqa: E402
-from .camera_rate import leg_min_durations, max_rates  # noqa: E402
+from .camera import CameraReference, camera_reference, leg_min_durations, max_rates  # noqa: E402
 __all__ += ["CameraReference", "camera_reference", "leg_min_durations", "max_rates"]
 from .planner import LegReport, PlanResult, plan_trajectory  # noqa: E402
 __all__ += ["LegReport", "PlanResult", "plan_trajectory"]

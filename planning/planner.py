@@ -56,7 +56,7 @@ class PlanResult:
     horizon: the N_H used (None: the whole plan at once).  camera_replans: re-plans after which
     the actual camera rate was verified within its bound (0: the first plan already was).
     violations: the limits the plan breaks, one line each (only with ``allow_violations``;
-    empty: every limit is met).  camera_steps: ``camera_rate.CameraStep`` where the plan asks
+    empty: every limit is met).  camera_steps: ``camera.CameraStep`` where the plan asks
     for a jump of the camera reference between legs.  window_compute_s: the planning time of
     each receding window (of the kept pass) [s] (a whole plan in lockstep: one entry).
     evaluations: the points of (2) evaluated (one QP (1) solve and its exact maxima each) by
@@ -132,7 +132,7 @@ def plan_trajectory(
 
     horizon: N_H; ``...`` (default) takes ``plan.horizon``; None plans the whole plan at once (as
     does a plan of fewer than N_H + 2 waypoints).  camera_min_durations: (N,) camera-rate lower
-    bounds per leg [s]; None computes them with ``camera_rate.leg_min_durations(plan)``.
+    bounds per leg [s]; None computes them with ``camera.leg_min_durations(plan)``.
     online / margin_s: bound each window's first piece below by the planning time + margin [s].
     restarts: a second start of (2) where the first leaves a leg far longer than its first
     guess (``plan_receding_horizon``): shorter flights for more planning time.
@@ -142,7 +142,7 @@ def plan_trajectory(
     time on the reference the camera will follow (False: the lower bounds only, the paper's).
 
     Afterwards the camera reference is built on the planned trajectory and every leg's largest
-    rate is computed exactly (``camera_rate.max_rates``). A receding window evaluates a smooth
+    rate is computed exactly (``camera.max_rates``). A receding window evaluates a smooth
     transition running past its end as easing to rest there, so a leg may still exceed the
     limit (by more than ``CAMERA_RATE_SLACK``): its lower bound is raised to
     ``duration * rate / limit * 1.02`` and the plan re-planned, at most ``camera_rounds`` rounds
@@ -154,8 +154,7 @@ def plan_trajectory(
     guesses), the plan is made with the lower bounds and their rounds alone, and the exact check
     decides.
     """
-    from .camera_rate import leg_min_durations, max_rates
-    from .camera_reference import camera_reference
+    from .camera import camera_reference, leg_min_durations, max_rates
     from .receding_horizon import leg_label
     from .ground import GROUND_TOL_M, plan_floors
     from .times_of_flight import CORRIDOR_TOL_M, TimesOfFlightInfeasible
@@ -258,8 +257,7 @@ def horizon_plan_result(plan: FlightPlan, hr, *, compute_s: float, qp_solves: in
     or, online, the kept pieces of the windows planned in flight): per leg its exact maxima
     against the limits, and the camera steps of Sec. II's references on its trajectory.
     evaluations: the points of (2) evaluated over every pass (None: ``hr``'s own)."""
-    from .camera_rate import camera_steps
-    from .camera_reference import camera_reference
+    from .camera import camera_reference, camera_steps
 
     N = plan.n_legs
     vl = clamp_leg_speeds(plan)

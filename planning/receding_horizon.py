@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flight_plan import AngleMode, FlightPlan, PlanError, WaypointType
-from .camera_rate import camera_ratio_function, with_lead
-from .camera_reference import _build_axis
+from .camera.rate import camera_ratio_function, with_lead
+from .camera.reference import build_axis
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
 from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
@@ -89,7 +89,7 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
                 **problem_options) -> tuple[TimesOfFlight, MinJerkSolver]:
     """Times of flight (2) on waypoints first..last, the last forced to stop (plan legs first+1..last).
 
-    camera: the camera-rate constraint of (2) for these legs (``camera_rate.camera_ratio_function``).
+    camera: the camera-rate constraint of (2) for these legs (``camera.camera_ratio_function``).
     stop: interrupts the search of (2) at its best feasible point (``optimise_times_of_flight``).
     inherit: the previous window's solver: its corridor checkpoints, knot-speed cuts and active
     rows on the legs both windows share start this one's QP (1) (``MinJerkSolver.inherit_from``;
@@ -124,12 +124,12 @@ def _chain_starts(plan: FlightPlan) -> dict:
     """Per axis, (N,) per leg the first leg whose camera reference it depends on through a smooth
     transition (the transition's first leg, for its legs and for the leg right after it, which
     the transition aims at); the leg itself otherwise."""
-    from .camera_reference import _behaviours
+    from .camera.reference import behaviours
 
     N = plan.n_legs
     out = {}
     for axis in ("heading", "elevation"):
-        bs = _behaviours(plan, axis)
+        bs = behaviours(plan, axis)
         cs = np.arange(N)
         for k in range(1, N):
             if bs[k - 1].mode is AngleMode.SMOOTH and bs[k - 1].end is None:
@@ -214,7 +214,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     progress: called with the number of legs planned so far (their times of flight final), from
     0 to N, as the windows (or, in lockstep, the parts) are finished.
     camera: the camera-rate limit as a constraint of (2) in every mode, exact, on the reference
-    the camera will follow (``camera_rate.camera_ratio_function``): each window's reference
+    the camera will follow (``camera.camera_ratio_function``): each window's reference
     starts from the state of the reference kept so far, and a smooth transition that began on
     legs already kept is evaluated whole (those legs fixed). False: only the lower bounds
     ``camera_min_durations``.
@@ -302,7 +302,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
             lead = prefixes.get(axis, 0.0)
             full = with_lead(traj, lead) if lead else traj
             n_pre = 1 if lead else 0
-            ps = _build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
+            ps = build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
             for j in range(keep):
                 t = lead + float(traj.knots[j + 1])
                 f = ps[n_pre + j].eval_all(np.array([t]))

@@ -329,7 +329,7 @@ def optimise_times_of_flight(
     kept (0: none; :data:`RESTART_FACTOR` is what the planner's ``restarts=True`` uses).
     camera: the camera-rate constraint of (2) in every mode: a function of a QP (1) solution
     returning (S,) the largest camera rate of each leg over its bound, exact in continuous
-    time on the reference the camera will follow (``planning.camera_rate``); None: no such
+    time on the reference the camera will follow (``planning.camera.rate``); None: no such
     constraint beyond ``min_durations``.
     stop: asked before each further step once a feasible point is found; True interrupts the
     search, which returns its best feasible point so far (``interrupted``; the online planner's

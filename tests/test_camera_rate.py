@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from longtake.planning import AngleBehaviour, FlightPlan, Limits, PlanError, Waypoint, plan_trajectory
-from longtake.planning.camera_rate import camera_steps, max_rates, plan_camera_steps
-from longtake.planning.camera_reference import camera_reference
+from longtake.planning.camera import camera_reference, camera_steps, max_rates, plan_camera_steps
 from longtake.planning.polynomial_maxima import batch_poly_max, squared_norm_coeffs
 from longtake.planning.polynomial import poly_derivative
 
@@ -163,8 +162,8 @@ def test_window_ratios_skip_only_axes_that_do_not_move():
     # not built; with a start rate it moves, and the ratio is the window reference's exact one
     from types import SimpleNamespace
 
-    from longtake.planning.camera_rate import camera_ratio_function, joint_max_rates
-    from longtake.planning.camera_reference import window_reference
+    from longtake.planning.camera import camera_ratio_function, joint_max_rates
+    from longtake.planning.camera import window_reference
 
     plan = random_camera_plan(3)
     plan = FlightPlan(tuple(w if i == 0 else Waypoint(w.name, w.position, w.type, radius=w.radius, speed=w.speed)

@@ -8,12 +8,8 @@ import numpy as np
 import pytest
 
 from longtake.planning import AngleBehaviour, AngleMode, FlightPlan, Limits, PiecewisePolynomial, PlanError, Waypoint, quintic_hermite
-from longtake.planning.camera_reference import (
-    BLEND_SPEED as HOLD_SPEED,
-    BLEND_STEEP as HOLD_STEEP,
-    camera_reference,
-)
-from longtake.planning.camera_rate import leg_min_durations, max_rates
+from longtake.planning.camera import camera_reference, leg_min_durations, max_rates
+from longtake.planning.camera.direction import BLEND_SPEED as HOLD_SPEED, BLEND_STEEP as HOLD_STEEP
 
 D = math.radians
 Z3 = np.zeros(3)
@@ -222,7 +218,7 @@ def test_tangent_heading_blended_on_a_nearly_vertical_climb():
     # from the stop at W0 it starts at rest (where the drone departs, not W0's -60 deg: that
     # step is the plan's, reported by camera_steps)
     assert ref.heading(0.0, 1) == 0.0 and ref.heading(0.0, 2) == 0.0
-    from longtake.planning.camera_rate import camera_steps
+    from longtake.planning.camera import camera_steps
 
     steps = camera_steps(plan_of(P, [beh("tangent")] * 2, [beh("tangent")] * 2, h0=D(-60)), ref)
     assert [(st.name, st.axis) for st in steps if st.axis == "heading"] == [("W0", "heading")]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake.planning.camera_rate import leg_min_durations
+from longtake.planning.camera import leg_min_durations
 from longtake.planning.planner import _segment_maxima
 from longtake.planning.preprocess import clamp_leg_speeds
 from longtake.planning.receding_horizon import plan_receding_horizon

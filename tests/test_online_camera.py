@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from longtake.online_camera import BLEND_MIN_S, PublishedCamera
-from longtake.planning.camera_rate import leg_min_durations
-from longtake.planning.camera_reference import camera_reference
+from longtake.planning.camera import camera_reference, leg_min_durations
 from longtake.planning.preprocess import clamp_leg_speeds
 from longtake.planning.receding_horizon import plan_receding_horizon
 

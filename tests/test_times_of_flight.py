@@ -112,7 +112,7 @@ def test_panorama_lower_bound_from_camera_rate():
     assert res.legs[0].duration_s == pytest.approx(24.0, rel=1e-9)
     assert res.legs[0].active == ("camera_rate",)
     # and through the camera-reference module's own bound
-    from longtake.planning.camera_reference import leg_min_durations
+    from longtake.planning.camera import leg_min_durations
 
     assert leg_min_durations(plan)[0] == pytest.approx(24.0, rel=1e-9)
     res2 = plan_trajectory(plan)
@@ -219,10 +219,10 @@ def test_vertical_speed_bounds_hold_on_random_plans(seed):
 
 def test_camera_rate_verified_on_every_scenario(planned_scenarios):
     # the straight-line camera bounds are verified on the actual references and re-planned
-    from longtake.planning.camera_reference import camera_reference, max_rates
+    from longtake.planning.camera import camera_reference, max_rates
     from longtake.planning.planner import CAMERA_RATE_SLACK
     for name, (plan, res) in planned_scenarios.items():
-        rates = max_rates(camera_reference(plan, res.trajectory), rate_hz=100.0)
+        rates = max_rates(camera_reference(plan, res.trajectory))
         assert np.max(rates) <= plan.limits.camera_rate_max * (1 + CAMERA_RATE_SLACK), name
         if res.camera_replans:
             assert any("camera_rate" in leg.active for leg in res.legs), name
