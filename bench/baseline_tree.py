@@ -29,7 +29,7 @@ def baseline_packages(ref: str, packages: tuple[str, ...] = ("planning", "qp"),
     for name in packages:
         (tmp / name).rename(tmp / f"{name}_baseline")
     for name in packages:  # the baseline's imports of the packages taken point at their copies
-        for f in (tmp / f"{name}_baseline").glob("*.py"):
+        for f in (tmp / f"{name}_baseline").rglob("*.py"):
             text = f.read_text()
             for other in packages:
                 text = text.replace(f"longtake.{other}", f"longtake.{other}_baseline")

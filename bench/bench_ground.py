@@ -109,7 +109,8 @@ def main() -> None:
         sys.path.insert(0, str(Path(__file__).resolve().parent))
         from bench_planning import random_plan
 
-        from longtake.planning import min_jerk_problem, plan_trajectory
+        from longtake.planning import plan_trajectory
+        from longtake.planning.min_jerk import problem as min_jerk_problem
         plan = random_plan(200, seed=0, mixed=False)
         real = min_jerk_problem.leg_floors
         for horizon in (None, 5):

@@ -34,7 +34,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planning import random_plan  # noqa: E402
 
-from longtake.planning import min_jerk, plan_trajectory  # noqa: E402
+from longtake.planning import plan_trajectory
+from longtake.planning.min_jerk import solver as min_jerk  # noqa: E402
 from longtake.planning.min_jerk import MinJerkError, MinJerkSolver  # noqa: E402
 
 

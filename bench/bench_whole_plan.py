@@ -43,7 +43,7 @@ from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from bench_ratios import to_baseline  # noqa: E402
 
-from longtake.planning import min_jerk, min_jerk_banded  # noqa: E402
+from longtake.planning.min_jerk import banded as min_jerk_banded, solver as min_jerk  # noqa: E402
 from longtake.planning.planner import plan_trajectory  # noqa: E402
 from longtake.qp import BandedKKT, InterleavedKKT, dual_active_set, dual_active_set_banded  # noqa: E402
 

@@ -195,7 +195,7 @@ class _count_work:
     structures built (``Layout.rows`` calls that did not return the kept one) while active."""
 
     def __init__(self, base) -> None:
-        from longtake.planning import min_jerk_assembly as mja
+        from longtake.planning.min_jerk import assembly as mja
         from longtake.qp import kkt
         self.mods = {"old": (importlib.import_module("longtake.qp_baseline.kkt"),
                              importlib.import_module("longtake.planning_baseline.min_jerk_assembly")),

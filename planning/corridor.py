@@ -123,7 +123,7 @@ def corridor_excursions(problem, coef: np.ndarray, durations: np.ndarray,
     """Exact (excursion_m (S,), argmax_tau (S,)) of the distance to each corridor's axis minus its radius.
 
     problem: anything with ``n_segments``, ``corridor_radii`` (S,) [m] (nan: no corridor) and
-    ``corridor_axes`` (S, 2, 3) (two points on each axis), as :class:`.min_jerk_problem.MinJerkProblem`.
+    ``corridor_axes`` (S, 2, 3) (two points on each axis), as :class:`.min_jerk.problem.MinJerkProblem`.
     coef: (S, 3, K) the segments' power coefficients; durations: (S,) [s].
     segments: (S,) bool, only these segments are checked (the others get 0).
     geometry: ``corridor_geometry(problem)`` when the caller keeps it (the same numbers).

@@ -46,7 +46,7 @@ GROUND_TOL_M = 1e-6
 #: 1512 QP (1) solves where 933 were needed without the ground; 972 with the margin)
 GROUND_CUT_MARGIN_M = 1e-3
 #: the most ground cuts (and corridor checkpoints) a segment holds: a cut's index is a field of
-#: its row key of this many values (``min_jerk_assembly.GROUND_KEY``, ``CORRIDOR_KEY``); one more
+#: its row key of this many values (``min_jerk.assembly.GROUND_KEY``, ``CORRIDOR_KEY``); one more
 #: would take the key of the next segment's first cut
 CUTS_PER_SEGMENT_MAX = 4096
 
@@ -69,7 +69,7 @@ def plan_floors(plan: FlightPlan) -> np.ndarray:
 
 def ground_cut_levels(problem) -> np.ndarray:
     """(S,) the height [m] a ground cut holds on each segment of ``problem`` (a
-    :class:`.min_jerk_problem.MinJerkProblem`): its floor plus :data:`GROUND_CUT_MARGIN_M`, or
+    :class:`.min_jerk.problem.MinJerkProblem`): its floor plus :data:`GROUND_CUT_MARGIN_M`, or
     plus half the gap between the floor and the lower of the heights that bound the leg (its
     knots' waypoints, a constrained start's) where that is less; nan where there is no floor.
 

@@ -26,7 +26,7 @@ def _cli(*argv, cwd=None):
 def test_every_error_class_derives_from_the_root():
     from longtake.control.virtual_model import HeadingControlError
     from longtake.planning.flight_plan import PlanError
-    from longtake.planning.min_jerk_problem import MinJerkError
+    from longtake.planning.min_jerk.problem import MinJerkError
     from longtake.qp.errors import InfeasibleError, QPError
     from longtake.run import FlightFailed
     from longtake.sim.errors import FlightError, RateError

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from longtake.planning import FlightPlan, PlanError, Waypoint, WaypointType, plan_trajectory
-from longtake.planning import min_jerk_problem
+from longtake.planning.min_jerk import problem as min_jerk_problem
 from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
 from longtake.planning.ground import (CUTS_PER_SEGMENT_MAX, GROUND_CUT_MARGIN_M, GROUND_CUT_TOL_M, GROUND_TOL_M,
                                       add_ground_cuts, ground_cut_levels, ground_depths, leg_floors, plan_floors)
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
-from longtake.planning.min_jerk_assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
+from longtake.planning.min_jerk.assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
 from longtake.planning.polynomial_maxima import batch_poly_max
 from longtake.planning.times_of_flight import all_ratios
 from longtake.scenario import load_scenario

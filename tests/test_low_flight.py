@@ -103,7 +103,7 @@ def test_without_the_ground_rows_the_same_flight_touches_the_ground(tmp_path, mo
     import functools
 
     from longtake import run
-    from longtake.planning import min_jerk_problem
+    from longtake.planning.min_jerk import problem as min_jerk_problem
 
     monkeypatch.setattr(min_jerk_problem, "leg_floors", lambda za, zb: np.full(np.shape(za), np.nan))
     monkeypatch.setattr(run, "plan_scenario", functools.partial(run.plan_scenario, allow_violations=True))

@@ -1,4 +1,4 @@
-"""A sparse QP (1) by the banded dual active set (planning/min_jerk_banded.py) against the path
+"""A sparse QP (1) by the banded dual active set (planning/min_jerk/banded.py) against the path
 before it (OSQP, the polish and sparse LU factorisations: ``banded_qp=False``), solve after solve.
 
 Tolerance: knot states within 1e-9 of the larger one (both exact methods on the same QP; the
@@ -7,7 +7,7 @@ measured differences are 1e-13 to 1e-11, the rounding of two factorisations).
 import numpy as np
 import pytest
 
-import longtake.planning.min_jerk_banded as mjb
+import longtake.planning.min_jerk.banded as mjb
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
 
 from test_min_jerk_dense import _random_plan

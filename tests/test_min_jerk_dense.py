@@ -6,7 +6,7 @@ import pytest
 from longtake.planning.corridor import corridor_excursions
 from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
-from longtake.planning.min_jerk_assembly import DenseQP, Layout, assemble_qp, assemble_qp_dense
+from longtake.planning.min_jerk.assembly import DenseQP, Layout, assemble_qp, assemble_qp_dense
 
 SPARSE = dict(dense_max_vars=0, banded_qp=False)  # the path before the dense one
 
@@ -143,10 +143,10 @@ def test_inherit_from_takes_the_shared_legs_rows():
 
 def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_values():
     # the receding windows of a plan: the Hessian pattern of a 5-leg problem is built once per
-    # fixed-variable pattern (min_jerk_assembly._hessian_pattern) and shared, read only; what
+    # fixed-variable pattern (min_jerk.assembly._hessian_pattern) and shared, read only; what
     # depends on the problem's values (q, the fixed cost) stays its own: a layout made after
     # the cache holds its pattern assembles the same QP, bit for bit, as one made from scratch
-    from longtake.planning import min_jerk_assembly as mja
+    from longtake.planning.min_jerk import assembly as mja
     rng = np.random.default_rng(3)
     probs = []
     for _ in range(2):
@@ -173,9 +173,9 @@ def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_value
 def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed, monkeypatch):
     # a later round of the same durations (checkpoints added) polishes from the working set the
     # last round ended on: its KKT system is the same, so its first solve is the kept solution
-    # (min_jerk_warm.RoundStart). Solved with and without it, over a search-like sequence of
+    # (min_jerk.warm.RoundStart). Solved with and without it, over a search-like sequence of
     # durations, every solution is the same bit for bit, with fewer KKT factorisations
-    from longtake.planning import min_jerk_warm
+    from longtake.planning.min_jerk import warm as min_jerk_warm
     from longtake.qp import kkt
     rng = np.random.default_rng(100 + seed)  # the plans of test_dense_path_gives_the_sparse_solutions
     plan = _random_plan(rng, 5)

@@ -7,9 +7,9 @@ growing with checkpoints, speed and ground cuts as the search of (2) makes them 
 import numpy as np
 import pytest
 
-import longtake.planning.min_jerk as mj
+import longtake.planning.min_jerk.solver as mj
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
-from longtake.planning.min_jerk_assembly import Layout, assemble_qp
+from longtake.planning.min_jerk.assembly import Layout, assemble_qp
 from longtake.qp import InterleavedKKT, KKTWorkingSet
 from longtake.qp.interleaved_kkt import band_upper_entries, csr_row_spans
 
@@ -153,14 +153,14 @@ def test_g_x_by_the_kernel_equals_the_matrix_product():
 
 @pytest.mark.parametrize("seed", range(5))
 def test_member_equals_isin(seed):
-    from longtake.planning.min_jerk_joint import _member
+    from longtake.planning.min_jerk.joint import member
 
     rng = np.random.default_rng(seed)
     keys = np.unique(rng.integers(0, 1 << 42, 900)).astype(np.int64)
     rng.shuffle(keys)
     for act in (rng.choice(keys, 170, replace=False), np.concatenate([rng.choice(keys, 60), rng.integers(0, 1 << 42, 40)]),
                 keys[:3], np.array([keys.max() + 1, keys.min() - 1])):
-        np.testing.assert_array_equal(_member(keys, act.astype(np.int64)), np.isin(keys, act))
+        np.testing.assert_array_equal(member(keys, act.astype(np.int64)), np.isin(keys, act))
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -13,8 +13,8 @@ and acceleration ``(p, v, a)`` at every knot; segment ``s`` is the quintic Hermi
   cutting plane tangent to the corridor's cylinder at the radial direction where the exact check
   found the excursion (or, for checkpoints given in advance, the regular polygon inscribed in
   the circle). A checkpoint position is linear in the knot variables, so these rows are linear;
-* the ground (beyond the paper, :mod:`.ground`): at a cut's local time on a segment,
-  ``z(tau) >= level``, a little above its leg's floor (:func:`.ground.ground_cut_levels`), one
+* the ground (beyond the paper, :mod:`..ground`): at a cut's local time on a segment,
+  ``z(tau) >= level``, a little above its leg's floor (:func:`..ground.ground_cut_levels`), one
   row, scaled to unit norm over its free variables (a cut next to a fixed state has tiny
   weights, which the QP's tolerance would otherwise not hold).
 
@@ -36,10 +36,10 @@ sp = lazy_module("scipy.sparse")
 from longtake.qp import QuadraticProgram
 from longtake.qp.interleaved_kkt import csr_row_spans
 
-from .corridor import ball_polyhedron, corridor_geometry, orthonormal_pair
-from .ground import ground_cut_levels
-from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem
-from .polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
+from ..corridor import ball_polyhedron, corridor_geometry, orthonormal_pair
+from ..ground import ground_cut_levels
+from ..polynomial import PiecewisePolynomial, hermite_matrices, quintic_hermite_matrix
+from .problem import KnotKind, MinJerkError, MinJerkProblem
 
 __all__ = [
     "CORRIDOR_KEY", "GROUND_KEY", "SPEED_CUT_MARGIN", "SPEED_CUT_TRIGGER", "SPEED_KEY", "DenseQP", "Layout", "QPData",
@@ -523,7 +523,7 @@ def assemble_qp(problem: MinJerkProblem, durations: np.ndarray, checkpoints: lis
     speed_cuts[k]: (C, 3) unit normals n of cuts ``n . v_k <= (1 - SPEED_CUT_MARGIN) knot_speed_max[k]``
     on the velocity of knot k.
     ground_cuts[s]: (C,) fractions of segment s where ``z(fraction * T_s) >= level`` (the leg's
-    floor and a margin, :func:`.ground.ground_cut_levels`; none where the floor is nan).
+    floor and a margin, :func:`..ground.ground_cut_levels`; none where the floor is nan).
     layout: the problem's :class:`Layout` (kept by the solver across assemblies).
     rows_key: a key for the checkpoint, speed-cut and ground-cut set that changes whenever they
     change (the solver's count of changes), instead of comparing their bytes (None: compared).

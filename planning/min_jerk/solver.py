@@ -1,7 +1,7 @@
 """The cutting-plane solver of the minimum-jerk QP (1) for given times of flight (Sec. III-A).
 
-The problem is :class:`~.min_jerk_problem.MinJerkProblem`, its QP in the knot variables is
-assembled by :func:`~.min_jerk_assembly.assemble_qp` (fixed variables eliminated, so the
+The problem is :class:`~.problem.MinJerkProblem`, its QP in the knot variables is
+assembled by :func:`~.assembly.assemble_qp` (fixed variables eliminated, so the
 equalities hold exactly): ``min 1/2 x_f^T P x_f + q^T x_f`` s.t. ``G x_f <= h``. Without
 inequalities, or when the equality-constrained optimum already satisfies them, it is one banded
 Cholesky solve (knot-major ordering: P is block-tridiagonal, bandwidth <= 17), cost linear in N.
@@ -35,16 +35,15 @@ from longtake.qp import BandedKKT, InfeasibleError, OsqpWorkspace, QPError, dual
 from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
 from longtake.qp.lapack import PBSV
 
-from .corridor import corridor_excursions
-from .ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
-from .min_jerk_banded import solve_banded
-from .min_jerk_joint import JointBlocks, _member
-from .min_jerk_assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, DenseQP, Layout, QPData,
-                                assemble_qp, assemble_qp_dense, hermite_position_weights, hessian_values,
-                                infeasible_error, trajectory_from_knots, var_index)
-from .min_jerk_problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
-from .min_jerk_warm import RoundStart
-from .polynomial import PiecewisePolynomial
+from ..corridor import corridor_excursions
+from ..ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
+from ..polynomial import PiecewisePolynomial
+from .assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, DenseQP, Layout, QPData, assemble_qp, assemble_qp_dense,
+                       hermite_position_weights, hessian_values, infeasible_error, trajectory_from_knots, var_index)
+from .banded import solve_banded
+from .joint import JointBlocks, member
+from .problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
+from .warm import OsqpState, RoundStart
 
 __all__ = [
     "DENSE_MAX_VARS", "KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "MinJerkSolver", "QPData",
@@ -52,24 +51,16 @@ __all__ = [
 ]
 
 # A problem (or stop-separated block) with at most this many free variables is assembled into
-# dense arrays (:func:`~.min_jerk_assembly.assemble_qp_dense`) and solved on them: a receding
+# dense arrays (:func:`~.assembly.assemble_qp_dense`) and solved on them: a receding
 # window of 5 legs has 24-45; below a few hundred, numpy and LAPACK on dense arrays cost less
 # than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). The default of
 # ``MinJerkSolver(dense_max_vars=None)``; 0 keeps every problem sparse (the path before).
 DENSE_MAX_VARS = 150
 # A sparse problem (above dense_max_vars) with a banded P goes from its warm start to the dual
-# active-set method on its KKT systems banded in knot order (.min_jerk_banded), and only should
+# active-set method on its KKT systems banded in knot order (.banded), and only should
 # that fail to the polish, OSQP and the method's Schur-complement form, their active-set steps
 # through the banded Cholesky factor of P (the default of ``MinJerkSolver(banded_qp=None)``).
 BANDED_QP = True
-
-
-class _OsqpState:
-    """An OSQP workspace and its warm start (one per block solved alone)."""
-
-    def __init__(self) -> None:
-        self.workspace: OsqpWorkspace | None = None
-        self.warm: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class MinJerkSolver(JointBlocks):
@@ -173,8 +164,8 @@ class MinJerkSolver(JointBlocks):
         self.ground_cuts = [np.zeros(0) for _ in range(S)]  # per segment: fractions where z >= its floor
         # bumped whenever the checkpoints or speed cuts change (the rows' key; never back to a used value)
         self._cuts_gen = getattr(self, "_cuts_gen", -1) + 1
-        self._osqp = _OsqpState()
-        self._block_osqp: dict[int, _OsqpState] = {}
+        self._osqp = OsqpState()
+        self._block_osqp: dict[int, OsqpState] = {}
         self._block_active: dict[int, np.ndarray] = {}
         self._block_cache: dict[int, tuple] = {}
         self._ex_key = None
@@ -182,7 +173,7 @@ class MinJerkSolver(JointBlocks):
         self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
         self._active_keys = np.zeros(0, dtype=np.int64)
         self._banded_ws = None  # (factor, rows generation, row keys, KKTWorkingSet) of the last banded solve
-        self._round_start = RoundStart()  # the last dense polish's KKT solution (min_jerk_warm)
+        self._round_start = RoundStart()  # the last dense polish's KKT solution (.warm)
         self.total_active_set = 0
         self.refused_checkpoints = 0
         self.refused_ground_cuts = 0
@@ -322,7 +313,7 @@ class MinJerkSolver(JointBlocks):
 
         0. A sparse problem with a banded P (``banded_qp``): the dual active-set method from
            the previous solve's active set, its KKT systems banded in knot order
-           (:func:`.min_jerk_banded.solve_banded`: exact, finite); steps 1-3 only should it fail.
+           (:func:`.banded.solve_banded`: exact, finite); steps 1-3 only should it fail.
         1. The active set of the previous solve (the outer iterations of (2) change the
            durations a little, so it is usually still right) is tried by an exact KKT solve
            (:func:`polish_active_set`: sparse direct solve, feasibility and multiplier check,
@@ -345,7 +336,7 @@ class MinJerkSolver(JointBlocks):
 
     def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None") -> np.ndarray:
         ak = self._active_keys
-        W0 = _member(qp.row_keys, ak) if ak.size else None
+        W0 = member(qp.row_keys, ak) if ak.size else None
         x, W = self._solve_reduced(qp, x0, factor, W0, None)
         self._active_keys = qp.row_keys[W]
         return x

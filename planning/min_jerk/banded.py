@@ -15,7 +15,7 @@ import numpy as np
 from longtake.qp import BandedKKT, InterleavedKKT, KKTWorkingSet, dual_active_set_banded
 from longtake.qp.interleaved_kkt import band_upper_entries
 
-from .min_jerk_assembly import QPData
+from .assembly import QPData
 
 __all__ = ["solve_banded"]
 

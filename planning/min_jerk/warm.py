@@ -1,4 +1,4 @@
-"""The start of a later round's polish of QP (1) (:class:`.min_jerk.MinJerkSolver`, the dense path).
+"""The start of a later round's polish of QP (1) (:class:`.solver.MinJerkSolver`, the dense path).
 
 A later round of the same durations only adds rows (corridor checkpoints, knot-speed and ground
 cuts), and its polish starts from the working set the last round ended on, whose KKT system is
@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["RoundStart"]
+from longtake.qp import OsqpWorkspace
+
+__all__ = ["OsqpState", "RoundStart"]
 
 
 class RoundStart:
@@ -37,3 +39,11 @@ class RoundStart:
         failed or none ran: nothing is kept)."""
         self._kept = None if working is None or "x" not in last else (
             qp.p_values(), rows_gen, qp.row_keys[working], (last["x"], last["lam"]))
+
+
+class OsqpState:
+    """An OSQP workspace and its warm start (one per block solved alone)."""
+
+    def __init__(self) -> None:
+        self.workspace: OsqpWorkspace | None = None
+        self.warm: tuple[np.ndarray, np.ndarray] | None = None

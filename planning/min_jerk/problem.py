@@ -3,8 +3,8 @@
 Knot ``k`` is the validation of waypoint ``k`` of the problem; segment ``s`` joins knot ``s`` to
 knot ``s + 1`` in ``durations[s]`` seconds. A knot's kind says which of its position, velocity and
 acceleration are fixed (stop, lock, constrained) or bounded (autonext: the ball of the
-waypoint's radius); a leg may have a corridor. :mod:`.min_jerk_assembly` builds the QP,
-:mod:`.min_jerk` solves it.
+waypoint's radius); a leg may have a corridor. :mod:`.assembly` builds the QP,
+:mod:`.solver` solves it.
 """
 from __future__ import annotations
 
@@ -13,10 +13,10 @@ from enum import Enum
 
 import numpy as np
 
-from .corridor import ball_polyhedron
-from .flight_plan import FlightPlan, PlanError, WaypointType
-from .ground import leg_floors
-from .polynomial import PiecewisePolynomial
+from ..corridor import ball_polyhedron
+from ..flight_plan import FlightPlan, PlanError, WaypointType
+from ..ground import leg_floors
+from ..polynomial import PiecewisePolynomial
 
 __all__ = ["KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "problem_from_plan"]
 
@@ -59,8 +59,8 @@ class MinJerkProblem:
     "junction_speed").
     ground_floor_m: (K-1,) the lowest z each segment may reach [m], nan for none (the default):
     beyond the paper, held by cutting planes ``z(tau) >= floor`` that :class:`MinJerkSolver` adds
-    at the exact minimum of z(t) where it dips below (:mod:`.ground`; ``problem_from_plan`` sets
-    :func:`.ground.leg_floors`).
+    at the exact minimum of z(t) where it dips below (:mod:`..ground`; ``problem_from_plan`` sets
+    :func:`..ground.leg_floors`).
     """
 
     positions: np.ndarray
@@ -155,7 +155,7 @@ def problem_from_plan(
     waypoint was replaced by a constrained state.
     speed_limits: (last - first,) the clamped reference speeds of the window's legs [m/s]; each
     interior knot's speed is then bounded by the smaller of its two legs' (``knot_speed_max``).
-    Each leg's floor is :func:`.ground.leg_floors` of its waypoints (``ground_floor_m``), the first
+    Each leg's floor is :func:`..ground.leg_floors` of its waypoints (``ground_floor_m``), the first
     leg's no higher than a ``start_state``'s height (a start the ground rows cannot move).
     """
     wps = plan.waypoints

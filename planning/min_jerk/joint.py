@@ -3,7 +3,7 @@
 A problem solved as one QP (``MinJerkSolver(split_at_stops=False)``, what the lockstep parts of
 (2) use) still separates at its interior stops: a stop fixes every state of its knot, so the
 blocks between stops share no variable. :class:`JointBlocks` (a part of
-:class:`~.min_jerk.MinJerkSolver`) finishes each block the equality-constrained minimum violates
+:class:`~.solver.MinJerkSolver`) finishes each block the equality-constrained minimum violates
 alone, on its dense matrices, and keeps the solutions of blocks whose durations and rows did not
 change.
 """
@@ -17,16 +17,17 @@ from typing import TYPE_CHECKING
 
 from longtake.qp import QPError, dual_active_set
 
-from .min_jerk_assembly import DenseQP, QPData, row_segments
-from .min_jerk_problem import MinJerkError
+from .assembly import DenseQP, QPData, row_segments
+from .problem import MinJerkError
+from .warm import OsqpState
 
 if TYPE_CHECKING:
     from longtake.qp import BandedKKT
 
-__all__ = ["JointBlocks"]
+__all__ = ["JointBlocks", "member"]
 
 
-def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
+def member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
     """(len(keys),) bool: which row keys are in ``active`` (the warm-start working set, int64
     keys); on small arrays a broadcast comparison, on large ones a binary search in the sorted
     keys of ``active`` (``np.isin``'s answer, without its sort of both arrays together)."""
@@ -39,7 +40,7 @@ def _member(keys: np.ndarray, active: np.ndarray) -> np.ndarray:
 
 
 class JointBlocks:
-    """The block-by-block finish of :class:`~.min_jerk.MinJerkSolver` (its state: ``_seg_block``,
+    """The block-by-block finish of :class:`~.solver.MinJerkSolver` (its state: ``_seg_block``,
     ``_var_block``, ``_block_nf``, ``_block_v0``, ``_p_off``, ``_p_flat``, ``_p_size``,
     ``_block_segs``, and the per-block caches set by its ``reset``)."""
 
@@ -84,19 +85,17 @@ class JointBlocks:
             Ab = Abuf[ex["a_off"][b] : ex["a_off"][b] + rows.size * n_b].reshape(rows.size, n_b)
             qb, ub = qp.q[a_:e_], qp.h[rows]
             act = self._block_active.get(b)
-            W0 = _member(keys_b, act) if act is not None and act.size else np.zeros(rows.size, dtype=bool)
+            W0 = member(keys_b, act) if act is not None and act.size else np.zeros(rows.size, dtype=bool)
             try:
                 xb, Wb, ok, _ = dual_active_set(Pb, qb, Ab, ub, W0, max_iter=20 * rows.size + 100)
             except (QPError, np.linalg.LinAlgError):
                 ok = False
             self.total_active_set += 1
             if not ok:
-                from .min_jerk import _OsqpState  # noqa: PLC0415 (min_jerk imports this module)
-
                 Pc = sp.csc_matrix(Pb)
                 sub = QPData(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), ub, qp.free[a_:e_], qp.x_fixed,
                              keys_b)
-                xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, _OsqpState()),
+                xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, OsqpState()),
                                              polish_first=False)
             x[a_:e_] = xb
             self._block_active[b] = keys_b[Wb]
