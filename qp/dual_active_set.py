@@ -4,13 +4,13 @@
 (the unconstrained minimum, or the minimum on a warm-start working set with every negative
 multiplier dropped), the most violated row is added, primal and dual variables moving along the
 KKT directions with partial steps that drop a row whose multiplier reaches zero. Finite (no
-cycling), exact, and it certifies infeasibility. P is factorised once (dense Cholesky, or sparse
-LU); the KKT systems of the working set W go through the Schur complement ``G_W P^-1 G_W^T``,
-whose Cholesky factor grows by one row per added constraint.
+cycling), exact, and it certifies infeasibility. The method's loop is :mod:`.goldfarb_idnani`'s;
+here P is factorised once (dense Cholesky, or sparse LU) and the KKT systems of the working set W
+go through the Schur complement ``G_W P^-1 G_W^T``, whose Cholesky factor grows by one row per
+added constraint (:class:`SchurWorkingSet`), or, for a banded P and local rows, through the KKT
+matrix banded in knot order (:func:`dual_active_set_banded`).
 """
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import scipy.linalg as sla
@@ -19,29 +19,39 @@ sp = lazy_module("scipy.sparse")
 spla = lazy_module("scipy.sparse.linalg")
 
 from .errors import InfeasibleError, SolverError
-from .interleaved_kkt import InterleavedKKT, KKTWorkingSet
+from .goldfarb_idnani import goldfarb_idnani
+from .interleaved_kkt import BandedWorkingSet, InterleavedKKT, KKTWorkingSet
 from .lapack import cho_factor, cho_solve, tri_lower_solve
 from .problem import QuadraticProgram, Solution
 
-__all__ = ["dual_active_set", "dual_active_set_banded", "solve_dual_active_set"]
+__all__ = ["SchurWorkingSet", "dual_active_set", "dual_active_set_banded", "solve_dual_active_set"]
 
 
-class _WorkingSet:
-    """Rows G_W, columns P^-1 G_W^T and the Cholesky factor of S = G_W P^-1 G_W^T of a working set.
+class SchurWorkingSet:
+    """The working set of :func:`~.goldfarb_idnani.goldfarb_idnani` through the Schur complement:
+    rows G_W, columns P^-1 G_W^T and the Cholesky factor of S = G_W P^-1 G_W^T.
 
     Preallocated buffers; a row is added with a rank-one extension of the factor (O(w^2)) and
-    deleted by moving the last row into its place and refactoring (O(w^3) / 3).
+    deleted by moving the last row into its place and refactoring (O(w^3) / 3). ``psolve``:
+    ``b -> P^-1 b``; ``row``, ``gmul``: row j of G and ``G x``; ``x0``: the unconstrained minimum
+    ``-P^-1 q``.
     """
 
-    def __init__(self, n: int) -> None:
+    ok = True  # a singular S is met by least squares, or by the empty set at the start
+
+    def __init__(self, n: int, psolve, row, gmul, x0: np.ndarray) -> None:
         self.n = n
         self.cap = 16
-        self.w = 0
         self.active: list[int] = []
         self._Aw = np.zeros((self.cap, n))
         self._Zw = np.zeros((n, self.cap))
         self._S = np.zeros((self.cap, self.cap))
         self._L = None
+        self._psolve, self._row, self.gx, self._x0 = psolve, row, gmul, x0
+
+    @property
+    def w(self) -> int:
+        return len(self.active)
 
     @property
     def Aw(self):
@@ -70,9 +80,8 @@ class _WorkingSet:
     def reset(self, active, Aw, Zw, S=None) -> None:
         """Start from the rows ``active`` (Aw dense, Zw = P^-1 Aw^T; S = Aw Zw when the caller
         has it cheaper, from sparse rows)."""
-        self.w = 0
+        self.active = []
         self._grow(len(active))
-        self.w = len(active)
         self.active = [int(j) for j in active]
         self._Aw[: self.w], self._Zw[:, : self.w] = Aw, Zw
         self._S[: self.w, : self.w] = Aw @ Zw if S is None else S
@@ -83,7 +92,43 @@ class _WorkingSet:
             return np.linalg.lstsq(self._S[: self.w, : self.w], b, rcond=None)[0]
         return cho_solve(self._L, b) if self.w else np.zeros(0)
 
-    def add(self, j: int, aj: np.ndarray, zj: np.ndarray) -> None:
+    def minimum(self, q: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The minimum on W. A set of dependent rows (S singular: a warm start) has no such
+        minimum in general (its equalities may contradict each other: least squares gave a
+        point off them, which the method then returned as converged while violating a row of
+        the set); the set is then emptied, the unconstrained minimum, from which the method is
+        exact."""
+        if self.w and self._L is None:
+            self.reset([], np.zeros((0, self.n)), np.zeros((self.n, 0)))
+        x0 = self._x0
+        if self.w:
+            lam = self.solve(self.Aw @ x0 - h[self.active])
+            return x0 - self.Zw @ lam, lam
+        return x0.copy(), np.zeros(0)
+
+    def drop_rows(self, ks: list[int]) -> None:
+        for k in ks:
+            self.drop(k, refactor=False)
+        self.factor()  # once for all the rows dropped
+
+    def row(self, p: int) -> tuple[tuple[np.ndarray, np.ndarray], float]:
+        ap = self._row(p)
+        zp = self._psolve(ap)
+        return (ap, zp), float(ap @ zp)
+
+    @staticmethod
+    def row_dot(row, v: np.ndarray) -> float:
+        return row[0] @ v
+
+    def direction(self, row) -> tuple[np.ndarray, np.ndarray]:
+        zp = row[1]
+        if self.w:
+            rr = self.solve(self.Aw @ zp)
+            return -zp + self.Zw @ rr, rr
+        return -zp, np.zeros(0)
+
+    def add(self, j: int, row) -> None:
+        aj, zj = row
         w = self.w
         self._grow(w + 1)
         c = self.Aw @ zj
@@ -92,7 +137,6 @@ class _WorkingSet:
         self._S[:w, w] = c
         self._S[w, :w] = c
         self._S[w, w] = d
-        self.w = w + 1
         self.active.append(int(j))
         if self._L is not None:
             l = tri_lower_solve(self._L, c) if w else np.zeros(0)
@@ -118,9 +162,12 @@ class _WorkingSet:
             self._S[k, k] = self._S[last, last]
             self.active[k] = self.active[last]
         self.active.pop()
-        self.w = last
         if refactor:
             self.factor()
+
+    @staticmethod
+    def optimum(x: np.ndarray, q: np.ndarray, h: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
+        return x, True
 
 
 def _operators(P, G, psolve=None):
@@ -139,33 +186,10 @@ def _operators(P, G, psolve=None):
     return lu.solve, (lambda j: Gc[j].toarray().ravel()), (lambda x: Gc @ x), (lambda idx: Gc[idx].toarray())
 
 
-def _dual_feasible_start(ws: _WorkingSet, x0: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """The minimum on the warm-start set, its negative multipliers dropped: (x, lambda, solves).
-
-    A warm-start set of dependent rows (S singular) has no such minimum in general (its
-    equalities may contradict each other: least squares gave a point off them, which the method
-    then returned as converged while violating a row of the set); the start is then the empty
-    set, the unconstrained minimum, from which the method is exact."""
-    steps = 0
-    while True:
-        steps += 1
-        if ws.w and ws._L is None:
-            ws.reset([], np.zeros((0, ws.n)), np.zeros((ws.n, 0)))
-        if ws.w:
-            lam = ws.solve(ws.Aw @ x0 - h[ws.active])
-            x = x0 - ws.Zw @ lam
-        else:
-            lam, x = np.zeros(0), x0.copy()
-        if not ws.w or np.min(lam) >= 0.0:
-            return x, np.maximum(lam, 0.0), steps
-        for k in sorted(np.flatnonzero(lam < 0.0), reverse=True):  # any dual-feasible start will do
-            ws.drop(int(k), refactor=False)
-        ws.factor()  # once for all the rows dropped
-
-
 def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, max_iter: int = 0,
                     tol: float = 1e-9, psolve=None) -> tuple[np.ndarray, np.ndarray, bool, int]:
-    """Exact solution of ``min 1/2 x^T P x + q^T x s.t. G x <= h`` (P positive definite).
+    """Exact solution of ``min 1/2 x^T P x + q^T x s.t. G x <= h`` (P positive definite): the
+    method of :mod:`.goldfarb_idnani` on a :class:`SchurWorkingSet`.
 
     Args:
         P: (n, n) Hessian, dense (Cholesky) or sparse (LU).
@@ -189,78 +213,27 @@ def dual_active_set(P, q: np.ndarray, G, h: np.ndarray, working: np.ndarray, *, 
     m = G.shape[0]
     psolve, row, Gmul, rows = _operators(P, G, psolve)
     limit = max_iter if max_iter > 0 else 10 * m + 50
-    x0 = psolve(-q)
+    ws = SchurWorkingSet(n, psolve, row, Gmul, psolve(-q))
     active = [int(j) for j in np.flatnonzero(np.asarray(working, dtype=bool))]
-    ws = _WorkingSet(n)
     if active:
         Gw0 = rows(active)
         Z0 = psolve(np.ascontiguousarray(Gw0.T)).reshape(n, len(active))
         # G_W P^-1 G_W^T from the sparse rows of a sparse G: O(nnz w) instead of O(n w^2)
         ws.reset(active, Gw0, Z0, None if isinstance(G, np.ndarray) else np.asarray(sp.csr_matrix(G)[active] @ Z0))
-    x, lam, steps = _dual_feasible_start(ws, x0, h)
-    active = ws.active
-    while steps < limit:
-        slack = h - Gmul(x)
-        if active:
-            slack[np.asarray(active)] = np.inf
-        p = int(np.argmin(slack)) if m else 0
-        if m == 0 or slack[p] >= -tol * (1.0 + abs(h[p])):
-            W = np.zeros(m, dtype=bool)
-            W[np.asarray(active, dtype=int)] = True
-            return x, W, True, steps
-        ap = row(p)
-        zp = psolve(ap)
-        lam_p = 0.0
-        while steps < limit:
-            steps += 1
-            if active:
-                rr = ws.solve(ws.Aw @ zp)
-                z = -zp + ws.Zw @ rr
-            else:
-                rr = np.zeros(0)
-                z = -zp
-            zn = -float(ap @ z)
-            t2 = -float(h[p] - ap @ x) / zn if zn > 1e-10 * float(ap @ zp) else np.inf
-            t1, k = np.inf, -1
-            if active:
-                pos = rr > 1e-12 * max(1.0, float(np.max(np.abs(rr))))
-                if np.any(pos):
-                    ratios = np.where(pos, lam / np.where(pos, rr, 1.0), np.inf)
-                    k = int(np.argmin(ratios))
-                    t1 = float(ratios[k])
-            if not np.isfinite(t1) and not np.isfinite(t2):
-                raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set",
-                                      row=p, rows=tuple(active))
-            t = min(t1, t2)
-            if np.isfinite(t2):
-                x = x + t * z
-            if active:
-                lam = lam - t * rr
-            lam_p += t
-            if t2 <= t1:
-                ws.add(p, ap, zp)
-                lam = np.append(np.maximum(lam, 0.0), lam_p)
-                break
-            ws.drop(k)
-            lam[k] = lam[-1]  # the working set deletes by moving its last row into k
-            lam = np.maximum(lam[:-1], 0.0)
-    W = np.zeros(m, dtype=bool)
-    W[np.asarray(active, dtype=int)] = True
-    return x, W, False, steps
+    return goldfarb_idnani(ws, q, h, limit=limit, tol=tol)
 
 
 def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, working: np.ndarray, *,
                            quad, max_iter: int = 0, tol: float = 1e-9, kmax: int = 32,
                            ws: KKTWorkingSet | None = None) -> tuple[np.ndarray, np.ndarray, bool, int]:
-    """:func:`dual_active_set` with its KKT systems solved in knot order (:mod:`.interleaved_kkt`).
+    """:func:`dual_active_set` with its KKT systems solved in knot order (:mod:`.interleaved_kkt`):
+    the method of :mod:`.goldfarb_idnani` on a :class:`~.interleaved_kkt.BandedWorkingSet`.
 
-    The same method, the same steps and tests: the minimum on the warm-start set with its
-    negative multipliers dropped, then the most violated row added, with partial steps that drop
-    the row whose multiplier reaches zero. Each step's directions (``z = -P^-1 a_p + Z_W r``,
-    ``r = S^-1 G_W P^-1 a_p``) are one solve of the KKT system ``[[P, G_W^T], [G_W, 0]] [z; -r]
-    = [-a_p; 0]`` through the banded LU of the interleaved KKT matrix (updated by one bordered
-    column per row added or dropped), so nothing of order n w (the columns ``P^-1 G_W^T``) or w^3
-    is formed; the result is the minimum on the final working set, solved and refined again.
+    The same method, the same steps and tests. Each step's directions are one solve of the KKT
+    system ``[[P, G_W^T], [G_W, 0]] [z; -r] = [-a_p; 0]`` through the banded LU of the
+    interleaved KKT matrix (updated by one bordered column per row added or dropped), so nothing
+    of order n w (the columns ``P^-1 G_W^T``) or w^3 is formed; the result is the minimum on the
+    final working set, solved and refined again.
 
     Args:
         kkt: the QP's P (banded) and G (local rows).
@@ -288,83 +261,8 @@ def dual_active_set_banded(kkt: InterleavedKKT, q: np.ndarray, h: np.ndarray, wo
     limit = max_iter if max_iter > 0 else 10 * m + 50
     if ws is None:
         ws = KKTWorkingSet(kkt, np.flatnonzero(np.asarray(working, dtype=bool)), kmax=kmax)
-    fail = (np.zeros(n), np.asarray(working, dtype=bool), False, 0)
-    steps = 0
-    while True:  # the minimum on the warm-start set, its negative multipliers dropped
-        steps += 1
-        if not ws.ok:
-            return fail
-        x, lam = ws.solve(-q, h[ws.active])
-        if not (np.isfinite(x).all() and np.isfinite(lam).all()):
-            return fail
-        if not ws.w or np.min(lam) >= 0.0:
-            lam = np.maximum(lam, 0.0)
-            break
-        neg = np.flatnonzero(lam < 0.0)
-        if neg.size > kmax // 2:  # factorised anew: the drops' bordered columns would be discarded
-            ws.drop_and_refactor(neg[::-1].tolist())
-        else:
-            for k in neg[::-1].tolist():
-                ws.drop(k)
-    e = np.zeros(n)
-    while steps < limit:
-        slack = h - kkt.gx(x)
-        active = ws.active
-        if active:
-            slack[np.asarray(active)] = np.inf
-        p = int(slack.argmin()) if m else 0
-        if m == 0 or slack[p] >= -tol * (1.0 + abs(h[p])):
-            # the minimum on the final set, solved and refined; returned as converged only with
-            # its certificate: the KKT residual at rounding level, every row held, every
-            # multiplier non-negative (a working set made singular by rounding fails here)
-            x, lam, ok = ws.solve_refined(-q, h[ws.active])
-            ok = ok and bool(np.all(kkt.gx(x) - h <= tol * (1.0 + np.abs(h)))) and (
-                not lam.size or float(lam.min()) >= -1e-7 * max(1.0, float(np.abs(lam).max())))
-            W = np.zeros(m, dtype=bool)
-            W[np.asarray(ws.active, dtype=int)] = True
-            return x, W, ok, steps
-        cols, vals = kkt.row(p)
-        e[cols] = vals
-        apzp = quad(e)
-        e[cols] = 0.0
-        lam_p = 0.0
-        while steps < limit:
-            steps += 1
-            if not ws.ok:  # a refactorisation of the set met a singular KKT matrix
-                return fail
-            z, rneg = ws.solve_row(p)
-            rr = -rneg
-            zn = -float(z[cols] @ vals)
-            t2 = -float(h[p] - x[cols] @ vals) / zn if zn > 1e-10 * apzp else np.inf
-            t1, k = np.inf, -1
-            if ws.w:  # (array methods and math on scalars: the numbers of np.max, np.any, np.argmin, np.isfinite)
-                pos = rr > 1e-12 * max(1.0, float(np.abs(rr).max()))
-                if pos.any():
-                    ratios = np.where(pos, lam / np.where(pos, rr, 1.0), np.inf)
-                    k = int(ratios.argmin())
-                    t1 = float(ratios[k])
-            finite2 = math.isfinite(t2)
-            if not finite2 and not math.isfinite(t1):
-                raise InfeasibleError(f"the QP is infeasible: row {p} cannot hold with the rows of the working set",
-                                      row=p, rows=tuple(ws.active))
-            t = min(t1, t2)
-            if finite2:
-                x = x + t * z
-            if ws.w:
-                lam = lam - t * rr
-            lam_p += t
-            if t2 <= t1:
-                ws.add(p)
-                lam = np.append(np.maximum(lam, 0.0), lam_p)
-                break
-            ws.drop(k)
-            lam[k] = lam[-1]  # the working set deletes by moving its last row into k
-            lam = np.maximum(lam[:-1], 0.0)
-        if not ws.ok:
-            return fail
-    W = np.zeros(m, dtype=bool)
-    W[np.asarray(ws.active, dtype=int)] = True
-    return x, W, False, steps
+    out = goldfarb_idnani(BandedWorkingSet(ws, quad, kmax), q, h, limit=limit, tol=tol)
+    return (np.zeros(n), np.asarray(working, dtype=bool), False, 0) if out is None else out
 
 
 def solve_dual_active_set(problem: QuadraticProgram, working: np.ndarray | None = None, *, max_iter: int = 0,

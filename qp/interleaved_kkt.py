@@ -31,7 +31,7 @@ sp = lazy_module("scipy.sparse")
 
 from .lapack import GETRF, GETRS
 
-__all__ = ["InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spans"]
+__all__ = ["BandedWorkingSet", "InterleavedKKT", "KKTWorkingSet", "band_upper_entries", "csr_row_spans"]
 
 GBTRF, GBTRS = sla.get_lapack_funcs(("gbtrf", "gbtrs"), (np.zeros((1, 1)),))
 #: a factor whose smallest |pivot| is below this fraction of its largest counts as singular
@@ -209,7 +209,7 @@ class KKTWorkingSet:
     solves on it: ``[[P, G_W^T], [G_W, -delta I]] [x; lambda] = [r1; r2]``.
 
     Rows join with :meth:`add` and leave with :meth:`drop` (the last row takes the place of the
-    one dropped, as :class:`~.dual_active_set._WorkingSet` keeps them); each change costs one
+    one dropped, as :class:`~.dual_active_set.SchurWorkingSet` keeps them); each change costs one
     banded solve, and after ``kmax`` changes the set is factorised anew.
     """
 
@@ -423,3 +423,77 @@ class KKTWorkingSet:
             dx, dl = self.solve(e1, e2)
             x, lam = x + dx, lam + dl
         return x, lam, bool(err <= rtol * scale)
+
+
+class BandedWorkingSet:
+    """The working set of :func:`~.goldfarb_idnani.goldfarb_idnani` on a :class:`KKTWorkingSet`:
+    each step's directions one solve of ``[[P, G_W^T], [G_W, 0]] [z; -r] = [-a_p; 0]``
+    (:meth:`KKTWorkingSet.solve_row`), the result solved and refined on the final set and
+    certified. ``quad``: ``b -> b^T P^-1 b`` (a banded Cholesky factor of P); ``kmax``: more
+    rows than half of it dropped at once refactorise the set instead of bordering each drop.
+    """
+
+    def __init__(self, ws: KKTWorkingSet, quad, kmax: int) -> None:
+        self.ws, self.kkt, self._quad, self._kmax = ws, ws.kkt, quad, int(kmax)
+        self.gx = ws.kkt.gx
+        self._e = np.zeros(ws.kkt.n)
+
+    @property
+    def active(self) -> list[int]:
+        return self.ws.active
+
+    @property
+    def w(self) -> int:
+        return len(self.ws.active)
+
+    @property
+    def ok(self) -> bool:
+        return self.ws.base.ok
+
+    def minimum(self, q: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        ws = self.ws
+        if not ws.ok:
+            return None
+        x, lam = ws.solve(-q, h[ws.active])
+        if not (np.isfinite(x).all() and np.isfinite(lam).all()):
+            return None
+        return x, lam
+
+    def drop_rows(self, ks: list[int]) -> None:
+        if len(ks) > self._kmax // 2:  # factorised anew: the drops' bordered columns would be discarded
+            self.ws.drop_and_refactor(ks)
+        else:
+            for k in ks:
+                self.ws.drop(k)
+
+    def row(self, p: int) -> tuple[tuple[int, np.ndarray, np.ndarray], float]:
+        cols, vals = self.kkt.row(p)
+        e = self._e
+        e[cols] = vals
+        apzp = self._quad(e)
+        e[cols] = 0.0
+        return (p, cols, vals), apzp
+
+    @staticmethod
+    def row_dot(row, v: np.ndarray) -> float:
+        return v[row[1]] @ row[2]
+
+    def direction(self, row) -> tuple[np.ndarray, np.ndarray]:
+        z, rneg = self.ws.solve_row(row[0])
+        return z, -rneg
+
+    def add(self, p: int, row) -> None:
+        self.ws.add(p)
+
+    def drop(self, k: int) -> None:
+        self.ws.drop(k)
+
+    def optimum(self, x: np.ndarray, q: np.ndarray, h: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
+        """The minimum on the final set, solved and refined; certified only where the KKT
+        residual is at rounding level, every row holds and every multiplier is non-negative (a
+        working set made singular by rounding fails here)."""
+        ws = self.ws
+        x, lam, ok = ws.solve_refined(-q, h[ws.active])
+        ok = ok and bool(np.all(self.kkt.gx(x) - h <= tol * (1.0 + np.abs(h)))) and (
+            not lam.size or float(lam.min()) >= -1e-7 * max(1.0, float(np.abs(lam).max())))
+        return x, ok
