@@ -6,7 +6,7 @@ The sequence of solves the planner evaluates is recorded on the bench plan of is
 (``random_plan(200, seed=0, mixed=False)``, all lock, corridors on about 30 % of the legs), with
 a receding horizon N_H = 5 (204 windows of 5 legs) and as one whole-plan problem: each solver
 the planner makes (its problem and options) and, in order, the durations it is asked for. Both
-are then replayed through the old path (``dense_max_vars=0``: the scipy.sparse assembly, every
+are then replayed through the old path (``solver_paths.PATH_BEFORE``: the scipy.sparse assembly, every
 QP object sparse) and the new one (the default: dense arrays for problems of at most
 ``DENSE_MAX_VARS`` free variables), the two alternating solver by solver in one process, and the
 script prints the time per solve (median, mean), the ratio new / old, and the largest
@@ -35,11 +35,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planning import random_plan  # noqa: E402
 
 from longtake.planning import plan_trajectory
-from longtake.planning.min_jerk import solver as min_jerk  # noqa: E402
 from longtake.planning.min_jerk import MinJerkError, MinJerkSolver  # noqa: E402
 
 
-OLD = {"dense_max_vars": 0, "banded_qp": False}  # the path before (issue 12 part 4's starting point)
+from solver_paths import PATH_BEFORE as OLD, solver_path  # noqa: E402  (the path before: issue 12 part 4's start)
 
 
 def record(fp, horizon):
@@ -77,7 +76,7 @@ def record(fp, horizon):
 
 
 def replay(solvers, calls, **override):
-    """Replay the recorded solves, solver by solver, old (dense_max_vars=0) and new alternating.
+    """Replay the recorded solves, solver by solver, old (solver_paths.PATH_BEFORE) and new alternating.
 
     Returns {path: (per-solve times [s], knot states)} in call order."""
     by_solver: dict[int, list[int]] = {}
@@ -87,8 +86,8 @@ def replay(solvers, calls, **override):
     for i, (problem, opts) in enumerate(solvers):
         order = ("old", "new") if i % 2 == 0 else ("new", "old")
         for name in order:
-            o = dict(opts) | override | (OLD if name == "old" else {})
-            s = MinJerkSolver(problem, **o)
+            with solver_path(**(OLD if name == "old" else {})):
+                s = MinJerkSolver(problem, **(dict(opts) | override))
             times, knots = out[name]
             for c in by_solver.get(i, []):
                 t0 = time.process_time()
@@ -125,16 +124,12 @@ def end_to_end(fp, horizon, repeats: int) -> None:
     label = "whole" if horizon is None else f"N_H={horizon}"
     times = {"old": [], "new": []}
     flights = {}
-    default = min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP
     for r in range(repeats):
         for name in (("old", "new") if r % 2 == 0 else ("new", "old")):
-            min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = (0, False) if name == "old" else default
-            try:
+            with solver_path(**(OLD if name == "old" else {})):
                 t0 = time.process_time()
                 res = plan_trajectory(fp, horizon=horizon, camera_min_durations=np.zeros(fp.n_legs))
                 times[name].append(time.process_time() - t0)
-            finally:
-                min_jerk.DENSE_MAX_VARS, min_jerk.BANDED_QP = default
             flights[name] = float(np.sum(res.trajectory.durations))
     to, tn = min(times["old"]), min(times["new"])
     print(f"plan_trajectory {label} (best of {repeats}): old {to:.2f} s, new {tn:.2f} s, ratio new / old "

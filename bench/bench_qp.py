@@ -37,7 +37,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import daqp  # noqa: E402
 
-import longtake.planning.min_jerk.solver as mj  # noqa: E402
+import longtake.qp.workspace as mj  # noqa: E402  (the dense dual active-set calls of QP (1))
 from longtake.qp import DaqpWorkspace, QPError, dual_active_set  # noqa: E402
 from longtake.qp.osqp_backend import OsqpWorkspace  # noqa: E402
 

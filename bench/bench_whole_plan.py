@@ -43,9 +43,8 @@ from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from bench_ratios import to_baseline  # noqa: E402
 
-from longtake.planning.min_jerk import banded as min_jerk_banded, solver as min_jerk  # noqa: E402
 from longtake.planning.planner import plan_trajectory  # noqa: E402
-from longtake.qp import BandedKKT, InterleavedKKT, dual_active_set, dual_active_set_banded  # noqa: E402
+from longtake.qp import BandedKKT, InterleavedKKT, QPWorkspace, dual_active_set, dual_active_set_banded  # noqa: E402
 
 BASELINE = "8704769"  # main before this work (session 7)
 PLANS = {"lock200": (200, 0, False), "mixed200": (200, 0, True), "mixed100": (100, 5, True),
@@ -89,18 +88,18 @@ def record_qps(name: str = "lock200") -> list[tuple]:
     """(qp, warm start) of every banded QP (1) solve of the plan's whole planning, in order."""
     n, seed, mixed = PLANS[name]
     out = []
-    solve0 = min_jerk_banded.solve_banded
+    solve0 = QPWorkspace._banded_solve
 
-    def solve(qp, factor, W0, last, rows_gen):
+    def solve(self, qp, factor, W0):
         out.append((qp, np.zeros(qp.h.size, dtype=bool) if W0 is None else W0.copy()))
-        return solve0(qp, factor, W0, last, rows_gen)
+        return solve0(self, qp, factor, W0)
 
-    min_jerk.solve_banded = solve
+    QPWorkspace._banded_solve = solve
     try:
         plan_trajectory(random_plan(n, seed=seed, mixed=mixed), horizon=None,
                         camera_min_durations=np.zeros(n))
     finally:
-        min_jerk.solve_banded = solve0
+        QPWorkspace._banded_solve = solve0
     return out
 
 

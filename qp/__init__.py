@@ -12,6 +12,9 @@ checked on construction); each backend is a module of its own:
   (:class:`~.interleaved_kkt.BandedWorkingSet`);
 * :mod:`.interleaved_kkt`: KKT systems of changing working sets for a banded P and local rows,
   the multipliers interleaved with the variables (one banded LU, updated by bordering);
+* :mod:`.workspace`: :class:`QPWorkspace`, the cascade of these methods for a QP solved again
+  and again (banded dual active set, warm polish, dense dual active set or OSQP and polish, the
+  Schur-complement form) and its warm starts under one key;
 * :mod:`.daqp_backend`: DAQP, a dual active-set solver in C, set up once and warm-started;
 * :mod:`.osqp_backend`: OSQP set up once, updated and warm-started;
 * :mod:`.lapack`: the LAPACK routines they call directly.
@@ -20,15 +23,16 @@ The layer knows nothing of planning or control: ``longtake.qp <- planning <- con
 """
 from .daqp_backend import DaqpResult, DaqpWorkspace, solve_daqp
 from .dual_active_set import SchurWorkingSet, dual_active_set, dual_active_set_banded, solve_dual_active_set
-from .errors import InfeasibleError, ProblemError, QPError, SolverError
+from .errors import InfeasibleError, NotConvergedError, ProblemError, QPError, SolverError
 from .goldfarb_idnani import DualWorkingSet, goldfarb_idnani
 from .interleaved_kkt import BandedWorkingSet, InterleavedKKT, KKTWorkingSet
 from .kkt import BandedKKT, bandwidth, kkt_on_active_set, polish_active_set, solve_kkt
 from .osqp_backend import OsqpResult, OsqpWorkspace, solve_osqp
 from .problem import QuadraticProgram, Solution
+from .workspace import OsqpState, QPWorkspace
 
 __all__ = [
-    "BandedKKT", "BandedWorkingSet", "DaqpResult", "DualWorkingSet", "SchurWorkingSet", "goldfarb_idnani", "DaqpWorkspace", "InfeasibleError", "InterleavedKKT", "KKTWorkingSet", "OsqpResult", "OsqpWorkspace", "ProblemError", "QPError", "QuadraticProgram",
+    "BandedKKT", "BandedWorkingSet", "DaqpResult", "DualWorkingSet", "SchurWorkingSet", "goldfarb_idnani", "DaqpWorkspace", "InfeasibleError", "InterleavedKKT", "KKTWorkingSet", "NotConvergedError", "OsqpResult", "OsqpState", "OsqpWorkspace", "ProblemError", "QPWorkspace", "QPError", "QuadraticProgram",
     "Solution", "SolverError", "bandwidth", "dual_active_set", "dual_active_set_banded", "kkt_on_active_set", "polish_active_set",
     "solve_daqp", "solve_dual_active_set", "solve_kkt", "solve_osqp",
 ]

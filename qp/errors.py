@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ..errors import LongtakeError
 
-__all__ = ["InfeasibleError", "ProblemError", "QPError", "SolverError"]
+__all__ = ["InfeasibleError", "NotConvergedError", "ProblemError", "QPError", "SolverError"]
 
 
 class QPError(LongtakeError, ValueError):
@@ -31,3 +31,7 @@ class InfeasibleError(QPError):
 
 class SolverError(QPError):
     """A backend stopped without a solution (iteration limit, failed factorisation)."""
+
+
+class NotConvergedError(SolverError):
+    """An exact method reached its step limit without the optimum."""

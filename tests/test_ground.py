@@ -102,7 +102,7 @@ def _fixture_problem():
     return plan, pr, T
 
 
-def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse():
+def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse(monkeypatch):
     # the fixture's minimum-jerk trajectory at 3 m/s dips below the ground without the rows;
     # with them every leg's exact minimum is at its floor or above, in the dense and the
     # sparse assembly alike (the same rows, the same solution), at a higher jerk cost
@@ -110,8 +110,13 @@ def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse():
     free = MinJerkSolver(dataclasses.replace(pr, ground_floor_m=None)).solve(T)
     assert np.min(_leg_minima(free.trajectory)) < -0.1
     sols = []
+    from longtake.planning.min_jerk import solver as mjs
+
     for dmax in (None, 0):
-        solver = MinJerkSolver(pr, dense_max_vars=dmax)
+        with monkeypatch.context() as m:
+            if dmax is not None:
+                m.setattr(mjs, "DENSE_MAX_VARS", dmax)  # the sparse assembly
+            solver = MinJerkSolver(pr)
         assert solver.dense == (dmax is None)
         so = solver.solve(T)
         zmin = _leg_minima(so.trajectory)

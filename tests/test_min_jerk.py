@@ -233,13 +233,16 @@ def test_bad_inputs_raise_typed_errors():
         solve_min_jerk(problem_from_plan(plan), [0.0])
 
 
-def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact():
+def test_osqp_solves_an_inequality_constrained_qp_and_the_polish_is_exact(monkeypatch):
     # small autonext balls: the equality-constrained optimum leaves them, so the balls bind
     pts = [[0, 0, 2], [10, 2, 3], [18, 10, 4], [20, 20, 5], [10, 26, 4]]
     plan = _plan(pts, ["autonext", "autonext", "autonext", "stop"], radius=0.5)
     pr = problem_from_plan(plan)
     T = np.array([3.0, 2.5, 4.0, 3.5])
-    solver = MinJerkSolver(pr, dense_max_vars=0)  # the sparse path (a dense one has no OSQP step)
+    from longtake.planning.min_jerk import solver as mjs
+
+    monkeypatch.setattr(mjs, "DENSE_MAX_VARS", 0)  # the sparse path (a dense one has no OSQP step)
+    solver = MinJerkSolver(pr)
     sol = solver.solve(T)
     # a fresh solver has no previous active set: OSQP found it, the polish finished, no fallback
     assert sol.osqp_calls == 1 and solver.total_osqp_polish == 1 and solver.total_active_set == 0

@@ -1,5 +1,5 @@
-"""A sparse QP (1) by the banded dual active set (planning/min_jerk/banded.py) against the path
-before it (OSQP, the polish and sparse LU factorisations: ``banded_qp=False``), solve after solve.
+"""A sparse QP (1) by the banded dual active set (step 0 of longtake.qp.QPWorkspace) against the
+path before it (OSQP, the polish and sparse LU factorisations: ``BANDED_QP = False``), solve after solve.
 
 Tolerance: knot states within 1e-9 of the larger one (both exact methods on the same QP; the
 measured differences are 1e-13 to 1e-11, the rounding of two factorisations).
@@ -7,8 +7,9 @@ measured differences are 1e-13 to 1e-11, the rounding of two factorisations).
 import numpy as np
 import pytest
 
-import longtake.planning.min_jerk.banded as mjb
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+from longtake.planning.min_jerk import solver as mjs
+from longtake.qp import QPWorkspace
 
 from test_min_jerk_dense import _random_plan
 
@@ -26,7 +27,7 @@ def test_banded_path_gives_the_solutions_of_the_path_before(seed, autonext, monk
     plan = _plan(rng, n, autonext)
     pr = problem_from_plan(plan, speed_limits=np.full(n, 4.0))
     calls = {"solves": 0, "rebound": 0}
-    next0 = mjb._next_round
+    next0 = QPWorkspace._kept_set
 
     def counted(*a):
         ws = next0(*a)
@@ -34,8 +35,11 @@ def test_banded_path_gives_the_solutions_of_the_path_before(seed, autonext, monk
         calls["solves"] += 1
         return ws
 
-    monkeypatch.setattr(mjb, "_next_round", counted)
-    old, new = MinJerkSolver(pr, banded_qp=False), MinJerkSolver(pr)
+    monkeypatch.setattr(QPWorkspace, "_kept_set", counted)
+    with monkeypatch.context() as m:
+        m.setattr(mjs, "BANDED_QP", False)
+        old = MinJerkSolver(pr)
+    new = MinJerkSolver(pr)
     assert new._layout.nf > 150 and not new.dense  # the sparse path
     L = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1)
     T = L / 4.0 * rng.uniform(0.8, 1.3, n)

@@ -6,9 +6,18 @@ import pytest
 from longtake.planning.corridor import corridor_excursions
 from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
+from longtake.planning.min_jerk import solver as mjs
 from longtake.planning.min_jerk.assembly import DenseQP, Layout, assemble_qp, assemble_qp_dense
 
-SPARSE = dict(dense_max_vars=0, banded_qp=False)  # the path before the dense one
+SPARSE = dict(DENSE_MAX_VARS=0, BANDED_QP=False)  # the path before the dense one
+
+
+def _built(pr, monkeypatch, **constants):
+    """A MinJerkSolver of ``pr`` built with these module constants (read when a solver is built)."""
+    with monkeypatch.context() as m:
+        for name, value in constants.items():
+            m.setattr(mjs, name, value)
+        return MinJerkSolver(pr)
 
 
 def _random_plan(rng, n_legs, *, corridor_every=2, autonext=0.5, z0=5.0, z_min=None):
@@ -61,7 +70,7 @@ def test_dense_assembly_has_the_entries_of_the_sparse_one():
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_dense_path_gives_the_sparse_solutions(seed):
+def test_dense_path_gives_the_sparse_solutions(seed, monkeypatch):
     # random windows of 5 legs (autonext balls, tight corridors the direct solution leaves,
     # a constrained start in half of them), each solved over a sequence of durations as the
     # search of (2) asks: the rows, checkpoints and active sets evolve in both solvers; the
@@ -72,7 +81,7 @@ def test_dense_path_gives_the_sparse_solutions(seed):
     if seed % 2:
         start = np.array([[0.1, 0.2, 5.0], rng.normal(size=3), 0.3 * rng.normal(size=3)])
     pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 4.0))
-    dense, sparse = MinJerkSolver(pr), MinJerkSolver(pr, **SPARSE)
+    dense, sparse = MinJerkSolver(pr), _built(pr, monkeypatch, **SPARSE)
     assert dense.dense and not sparse.dense
     T = _durations(pr, rng)
     # the equality-constrained optimum (no rows) leaves a corridor: checkpoints are needed
@@ -95,16 +104,16 @@ def test_dense_path_gives_the_sparse_solutions(seed):
         np.testing.assert_allclose(cb, ca, rtol=0, atol=1e-9)
 
 
-def test_banded_active_set_of_a_large_problem_gives_the_sparse_solutions():
+def test_banded_active_set_of_a_large_problem_gives_the_sparse_solutions(monkeypatch):
     # a problem treated as large (no OSQP: the warm polish, then the dual active-set method):
     # through the banded factor of P instead of sparse LU factorisations, the same solutions
     rng = np.random.default_rng(7)
     plan = _random_plan(rng, 16)
     pr = problem_from_plan(plan, speed_limits=np.full(16, 4.0))
-    a_s, b_s = MinJerkSolver(pr, **SPARSE), MinJerkSolver(pr, dense_max_vars=0)
+    a_s, b_s = _built(pr, monkeypatch, **SPARSE), _built(pr, monkeypatch, DENSE_MAX_VARS=0)
     for s in (a_s, b_s):
-        s.osqp_max_vars = 10
-    assert b_s._layout.nf > 60 and b_s.banded_qp and not a_s.banded_qp
+        s.workspace.osqp_max_vars = 10
+    assert b_s._layout.nf > 60 and b_s.workspace.banded and not a_s.workspace.banded
     T = _durations(pr, rng)
     for i in range(5):
         Ti = T * rng.uniform(0.85, 1.15, T.size) if i else T
@@ -173,9 +182,9 @@ def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_value
 def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed, monkeypatch):
     # a later round of the same durations (checkpoints added) polishes from the working set the
     # last round ended on: its KKT system is the same, so its first solve is the kept solution
-    # (min_jerk.warm.RoundStart). Solved with and without it, over a search-like sequence of
+    # (QPWorkspace._kept_solution). Solved with and without it, over a search-like sequence of
     # durations, every solution is the same bit for bit, with fewer KKT factorisations
-    from longtake.planning.min_jerk import warm as min_jerk_warm
+    from longtake.qp import QPWorkspace
     from longtake.qp import kkt
     rng = np.random.default_rng(100 + seed)  # the plans of test_dense_path_gives_the_sparse_solutions
     plan = _random_plan(rng, 5)
@@ -194,7 +203,7 @@ def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed
     runs = {}
     for reuse in (True, False):
         if not reuse:
-            monkeypatch.setattr(min_jerk_warm.RoundStart, "start", lambda self, qp, w, g: None)
+            monkeypatch.setattr(QPWorkspace, "_kept_solution", lambda self, qp, w: None)
         n[0] = 0
         solver = MinJerkSolver(pr)
         sols = [solver.solve(Ti) for Ti in seq]

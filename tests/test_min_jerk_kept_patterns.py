@@ -70,7 +70,7 @@ def test_kept_rows_and_patterns_equal_fresh_ones_bit_for_bit(seed, autonext, mon
 
 
 def test_p_band_entries_kept_per_durations():
-    # the band entries solve_banded keeps in the durations' dict are those of that P
+    # the band entries the workspace's banded solve keeps in the durations' dict are those of that P
     rng = np.random.default_rng(3)
     n = 30
     pr = problem_from_plan(_plan(rng, n, 0.0), speed_limits=np.full(n, 4.0))

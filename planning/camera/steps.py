@@ -33,7 +33,7 @@ class CameraStep:
     after: str
 
     def line(self) -> str:
-        where = (f"at the start of leg 1" if self.waypoint == 0 else
+        where = ("at the start of leg 1" if self.waypoint == 0 else
                  f"between legs {self.waypoint} and {self.waypoint + 1}")
         return (f"{self.name}: the {self.axis} reference steps by {math.degrees(self.jump):+.1f} deg {where} "
                 f"({self.before}, then {self.after}): the plan asks for it; "

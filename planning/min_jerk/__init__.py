@@ -4,9 +4,9 @@
   floors) and :class:`MinJerkSolution`, and :func:`problem_from_plan`;
 - :mod:`.assembly`: the QP in the knot variables (fixed variables eliminated), dense or sparse;
 - :mod:`.solver`: :class:`MinJerkSolver`, the cutting-plane rounds (corridor checkpoints,
-  knot-speed and ground cuts) over the QP and its fallbacks;
-- :mod:`.banded`, :mod:`.joint`, :mod:`.warm`: the banded dual active set, the block-by-block
-  finish of a problem that separates at stops, and the warm starts of later rounds.
+  knot-speed and ground cuts), each QP solved by a :class:`longtake.qp.QPWorkspace`;
+- :mod:`.joint`: the block-by-block finish of a problem solved as one QP that separates at its
+  interior stops.
 """
 from .problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 from .solver import DENSE_MAX_VARS, MinJerkSolver, solve_min_jerk

@@ -15,11 +15,8 @@ sp = lazy_module("scipy.sparse")
 
 from typing import TYPE_CHECKING
 
-from longtake.qp import QPError, dual_active_set
-
 from .assembly import DenseQP, QPData, row_segments
 from .problem import MinJerkError
-from .warm import OsqpState
 
 if TYPE_CHECKING:
     from longtake.qp import BandedKKT
@@ -70,7 +67,7 @@ class JointBlocks:
             rows = ex["rows"][b]
             keys_b = qp.row_keys[rows]
             a_, e_ = v0[b], v0[b] + nf_b[b]
-            sig = (None if T is None else T[self._block_segs[b]].tobytes(), keys_b.tobytes(), self._rows_gen)
+            sig = (None if T is None else T[self._block_segs[b]].tobytes(), keys_b.tobytes(), self.workspace.generation)
             hit = self._block_cache.get(b)
             if hit is not None and hit[0] == sig:
                 x[a_:e_] = hit[1]
@@ -86,17 +83,12 @@ class JointBlocks:
             qb, ub = qp.q[a_:e_], qp.h[rows]
             act = self._block_active.get(b)
             W0 = member(keys_b, act) if act is not None and act.size else np.zeros(rows.size, dtype=bool)
-            try:
-                xb, Wb, ok, _ = dual_active_set(Pb, qb, Ab, ub, W0, max_iter=20 * rows.size + 100)
-            except (QPError, np.linalg.LinAlgError):
-                ok = False
-            self.total_active_set += 1
+            xb, Wb, ok = self.workspace.active_set(Pb, qb, Ab, ub, W0, certify=False)
             if not ok:
                 Pc = sp.csc_matrix(Pb)
                 sub = QPData(Pc, sp.triu(Pc, format="csc"), qb, sp.csc_matrix(Ab), ub, qp.free[a_:e_], qp.x_fixed,
                              keys_b)
-                xb, Wb = self._solve_reduced(sub, x0[a_:e_], None, W0, self._block_osqp.setdefault(b, OsqpState()),
-                                             polish_first=False)
+                xb, Wb = self._finish(sub, x0[a_:e_], None, W0, osqp=self.workspace.osqp_for(b), polish_first=False)
             x[a_:e_] = xb
             self._block_active[b] = keys_b[Wb]
             self._block_cache[b] = (sig, xb.copy())

@@ -31,8 +31,8 @@ import scipy.linalg as sla
 from longtake.qp.lazy import lazy_module
 spla = lazy_module("scipy.sparse.linalg")
 
-from longtake.qp import BandedKKT, InfeasibleError, OsqpWorkspace, QPError, dual_active_set, polish_active_set
-from longtake.qp.kkt import BANDED_KKT_MIN, DENSE_KKT_MAX
+from longtake.qp import BandedKKT, InfeasibleError, NotConvergedError, QPWorkspace
+from longtake.qp.kkt import BANDED_KKT_MIN
 from longtake.qp.lapack import PBSV
 
 from ..corridor import corridor_excursions
@@ -40,10 +40,8 @@ from ..ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
 from ..polynomial import PiecewisePolynomial
 from .assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, DenseQP, Layout, QPData, assemble_qp, assemble_qp_dense,
                        hermite_position_weights, hessian_values, infeasible_error, trajectory_from_knots, var_index)
-from .banded import solve_banded
 from .joint import JointBlocks, member
 from .problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
-from .warm import OsqpState, RoundStart
 
 __all__ = [
     "DENSE_MAX_VARS", "KnotKind", "MinJerkError", "MinJerkProblem", "MinJerkSolution", "MinJerkSolver", "QPData",
@@ -53,18 +51,30 @@ __all__ = [
 # A problem (or stop-separated block) with at most this many free variables is assembled into
 # dense arrays (:func:`~.assembly.assemble_qp_dense`) and solved on them: a receding
 # window of 5 legs has 24-45; below a few hundred, numpy and LAPACK on dense arrays cost less
-# than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). The default of
-# ``MinJerkSolver(dense_max_vars=None)``; 0 keeps every problem sparse (the path before).
+# than building scipy.sparse matrices (bench/bench_min_jerk_solve.py). Read when a solver is
+# built (bench/solver_paths.py sets 0 for the sparse path before the dense one).
 DENSE_MAX_VARS = 150
-# A sparse problem (above dense_max_vars) with a banded P goes from its warm start to the dual
-# active-set method on its KKT systems banded in knot order (.banded), and only should
-# that fail to the polish, OSQP and the method's Schur-complement form, their active-set steps
-# through the banded Cholesky factor of P (the default of ``MinJerkSolver(banded_qp=None)``).
+# A sparse problem (above DENSE_MAX_VARS) with a banded P goes from its warm start to the dual
+# active-set method on its KKT systems banded in knot order, and only should that fail to the
+# polish, OSQP and the method's Schur-complement form, their active-set steps through the banded
+# Cholesky factor of P (``QPWorkspace(banded=True)``; read when a solver is built:
+# bench/solver_paths.py sets False for the path before).
 BANDED_QP = True
 
 
+def _qp_counter(name: str) -> property:
+    def get(self) -> int:
+        if self._blocks:
+            return sum(getattr(blk, name) for _, _, blk in self._blocks)
+        return getattr(self.workspace, name)
+
+    return property(get, doc=f"The workspace's ``{name}`` (summed over the blocks of a split problem).")
+
+
 class MinJerkSolver(JointBlocks):
-    """Stateful solver of QP (1) for one problem: OSQP set up once, updated and warm-started.
+    """Stateful solver of QP (1) for one problem: the problem's rows (balls, corridor checkpoints,
+    knot-speed and ground cuts) are kept here, the QPs are solved by one
+    :class:`~longtake.qp.QPWorkspace` (the cascade of methods and their warm starts).
 
     The corridor checkpoints it adds are kept (as fractions of their segment) for later calls
     with other durations, which keeps the QP's sparsity, so OSQP is only updated.
@@ -79,28 +89,22 @@ class MinJerkSolver(JointBlocks):
     stop-to-stop block (True: a block whose durations did not change is not touched), or as one
     QP whose array work spans every block and whose violated blocks are finished alone (False:
     what the lockstep parts of (2) use, one solve per round for all parts; the same solutions).
-    dense_max_vars: a problem of at most this many free variables is assembled and solved on
-    dense arrays (the same numbers, the same steps; None: :data:`DENSE_MAX_VARS`, 0: never).
-    banded_qp: a sparse problem by the dual active-set method on its banded KKT systems, its
-    fallbacks' steps through the banded factor of P (None: :data:`BANDED_QP`; False: OSQP, the
-    polish and sparse LU factorisations, the path before).
+    A problem of at most :data:`DENSE_MAX_VARS` free variables is assembled and solved on dense
+    arrays (the same numbers, the same steps).
     """
+
+    total_active_set = _qp_counter("total_active_set")
+    total_osqp = _qp_counter("total_osqp")
+    total_polish = _qp_counter("total_polish")
+    total_warm_polish = _qp_counter("total_warm_polish")
+    total_osqp_polish = _qp_counter("total_osqp_polish")
 
     def __init__(self, problem: MinJerkProblem, *, corridor_tol_m: float = 1e-6, max_rounds: int = 30,
                  eps: float = 1e-4, initial_checkpoints: int = 0, corridor_margin: float = 0.01,
-                 split_at_stops: bool = True, dense_max_vars: int | None = None,
-                 banded_qp: bool | None = None) -> None:
+                 split_at_stops: bool = True) -> None:
         self.problem = problem
         self.corridor_tol_m = float(corridor_tol_m)
         self.max_rounds = int(max_rounds)
-        self.osqp_max_iter = 400
-        self.polish_iter = 6
-        self.warm_polish_iter = 12
-        # above this many free variables OSQP's ADMM was measured to stall on QP (1) (a long
-        # chain of quintics is ill-conditioned: at ~1300 variables 4000 iterations did not reach
-        # the active set), so large problems go from the previous active set to the exact
-        # dual active-set method directly
-        self.osqp_max_vars = 600
         self.eps = float(eps)
         if not 0.0 <= corridor_margin < 0.5:
             raise MinJerkError(f"corridor_margin must be in [0, 0.5), got {corridor_margin}")
@@ -114,15 +118,13 @@ class MinJerkSolver(JointBlocks):
         self._blocks: list[tuple[int, int, MinJerkSolver]] = []
         if cuts:
             opts = dict(corridor_tol_m=corridor_tol_m, max_rounds=max_rounds, eps=eps,
-                        initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin,
-                        dense_max_vars=dense_max_vars, banded_qp=banded_qp)
+                        initial_checkpoints=initial_checkpoints, corridor_margin=corridor_margin)
             for a, b in zip([0] + cuts, cuts + [K - 1]):
                 self._blocks.append((a, b, MinJerkSolver(problem.part(a, b), **opts)))
         else:
             self._layout = Layout(problem)
-            dmax = DENSE_MAX_VARS if dense_max_vars is None else int(dense_max_vars)
-            self.dense = self._layout.nf <= dmax
-            self.banded_qp = BANDED_QP if banded_qp is None else bool(banded_qp)
+            self.dense = self._layout.nf <= DENSE_MAX_VARS
+            self.workspace = QPWorkspace(eps=self.eps, banded=BANDED_QP)
             # solved jointly (split_at_stops=False), the QP still separates at interior stops:
             # the block of each segment and free variable, so that only the blocks the direct
             # solution violates are finished, each alone (_qp_solve_joint)
@@ -148,7 +150,7 @@ class MinJerkSolver(JointBlocks):
         self.reset()
 
     def reset(self) -> None:
-        """Forget checkpoints, the OSQP set-up and its warm start."""
+        """Forget checkpoints, cuts and every warm start (the workspace's too)."""
         if self._blocks:
             for _, _, blk in self._blocks:
                 blk.reset()
@@ -164,24 +166,15 @@ class MinJerkSolver(JointBlocks):
         self.ground_cuts = [np.zeros(0) for _ in range(S)]  # per segment: fractions where z >= its floor
         # bumped whenever the checkpoints or speed cuts change (the rows' key; never back to a used value)
         self._cuts_gen = getattr(self, "_cuts_gen", -1) + 1
-        self._osqp = OsqpState()
-        self._block_osqp: dict[int, OsqpState] = {}
+        self.workspace.reset()
         self._block_active: dict[int, np.ndarray] = {}
         self._block_cache: dict[int, tuple] = {}
         self._ex_key = None
         self._ex = None
-        self._rows_gen = 0  # bumped when rows change under the same keys (the block cache's key)
-        self._active_keys = np.zeros(0, dtype=np.int64)
-        self._banded_ws = None  # (factor, rows generation, row keys, KKTWorkingSet) of the last banded solve
-        self._round_start = RoundStart()  # the last dense polish's KKT solution (.warm)
-        self.total_active_set = 0
+        self._active_keys = np.zeros(0, dtype=np.int64)  # the last solve's active rows: the next one's warm start
         self.refused_checkpoints = 0
         self.refused_ground_cuts = 0
         self.total_solves = 0
-        self.total_osqp = 0
-        self.total_polish = 0
-        self.total_warm_polish = 0
-        self.total_osqp_polish = 0
 
     def inherit_from(self, prev: "MinJerkSolver") -> int:
         """Start from what ``prev``, a solver of an overlapping problem of the same plan (the
@@ -278,57 +271,16 @@ class MinJerkSolver(JointBlocks):
             return np.linalg.solve(qp.P_full, -qp.q)
         return spla.spsolve(qp.P_full, -qp.q)
 
-    def _osqp_solve(self, qp: QPData, x0: np.ndarray, state=None):
-        """OSQP on the reduced QP, shifted to the equality-constrained minimum ``x0``.
-
-        In ``d = x - x0`` the QP is ``min 1/2 d^T P d`` s.t. ``G d <= h - G x0`` (``P x0 + q = 0``):
-        its data are of the size of the correction, not of the waypoints' coordinates, which
-        OSQP's relative tolerances need. Set up once per sparsity pattern, then updated and
-        warm-started (x and y of the last solve). Returns ``(x, y, status)``, x None on failure.
-        state: where the OSQP object, its pattern and warm start are kept (default: this solver;
-        a block solved alone keeps its own).
-        """
-        st = self._osqp if state is None else state
-        if isinstance(qp, DenseQP):
-            qp = qp.sparse()
-        if st.workspace is None:
-            st.workspace = OsqpWorkspace(eps_abs=self.eps, eps_rel=self.eps, polishing=False,
-                                         max_iter=self.osqp_max_iter, scaling=10)
-        warm = st.warm if st.warm is not None and st.warm[0].size == qp.free.size else None
-        res = st.workspace.solve_data(qp.P, np.zeros(qp.q.size), qp.G, np.full(qp.h.size, -np.inf), qp.h - qp.G @ x0,
-                                      warm_x=None if warm is None else warm[0] - x0,
-                                      warm_y=None if warm is None else warm[1])
-        self.total_osqp += 1
-        if res.x is not None and not res.infeasible:
-            x = res.x + x0
-            st.warm = (x.copy(), res.y.copy())
-            return x, res.y, res.status
-        st.warm = None
-        return None, None, res.status
-
     # -- main entry
     def _qp_solve(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None" = None,
                   T: np.ndarray | None = None) -> np.ndarray:
-        """Exact QP solution when the equality-constrained minimum ``x0`` violates a row.
-
-        0. A sparse problem with a banded P (``banded_qp``): the dual active-set method from
-           the previous solve's active set, its KKT systems banded in knot order
-           (:func:`.banded.solve_banded`: exact, finite); steps 1-3 only should it fail.
-        1. The active set of the previous solve (the outer iterations of (2) change the
-           durations a little, so it is usually still right) is tried by an exact KKT solve
-           (:func:`polish_active_set`: sparse direct solve, feasibility and multiplier check,
-           a few set corrections).
-        2. Otherwise OSQP (moderate accuracy, warm-started) identifies the active set (rows with
-           a positive multiplier) and the same exact polish finishes (problems of at most
-           ``osqp_max_vars`` free variables). A dense problem (``dense_max_vars``) gets its
-           active set from the dual active-set method instead (exact, no set-up: an OSQP set-up
-           per receding window cost more than the solve), and the same polish finishes on it.
-        3. Should both fail, or OSQP stop without a solution, the dual active-set method
-           (:func:`~longtake.qp.dual_active_set`), warm-started from OSQP's set, finishes exactly (and
-           certifies infeasibility).
-
-        A joint QP of several stop-separated blocks (``split_at_stops=False``) is finished block
-        by block instead (:meth:`_qp_solve_joint`).
+        """Exact QP solution when the equality-constrained minimum ``x0`` violates a row: the
+        workspace's cascade (:class:`~longtake.qp.QPWorkspace`: the banded dual active set, the
+        polish of the previous solve's active set, the dense dual active set or OSQP and the
+        polish, the dual active set in its Schur-complement form), warm-started from the active
+        rows of the previous solve (the outer iterations of (2) change the durations a little,
+        so it is usually still right). A joint QP of several stop-separated blocks
+        (``split_at_stops=False``) is finished block by block instead (:meth:`_qp_solve_joint`).
         """
         if self._blocks or self.n_blocks == 1:
             return self._qp_solve_one(qp, x0, factor)
@@ -337,88 +289,26 @@ class MinJerkSolver(JointBlocks):
     def _qp_solve_one(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None") -> np.ndarray:
         ak = self._active_keys
         W0 = member(qp.row_keys, ak) if ak.size else None
-        x, W = self._solve_reduced(qp, x0, factor, W0, None)
+        x, W = self._finish(qp, x0, factor, W0)
         self._active_keys = qp.row_keys[W]
         return x
 
-    def _solve_reduced(self, qp: QPData, x0: np.ndarray, factor: "BandedKKT | None",
-                       W0: np.ndarray | None, state, *, polish_first: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Steps 1-3 of :meth:`_qp_solve` from the warm-start set ``W0`` (None: none): ``(x, W)``.
+    def _finish(self, qp: "QPData | DenseQP", x0: np.ndarray, factor: "BandedKKT | None", W0: np.ndarray | None,
+                **options) -> tuple[np.ndarray, np.ndarray]:
+        """The workspace's cascade on ``qp`` from the warm-start set ``W0`` (None: none): ``(x, W)``
+        (options: :meth:`~longtake.qp.QPWorkspace.solve`'s ``osqp`` and ``polish_first``).
 
-        polish_first: False skips step 1 (a block the warm active-set method did not finish)."""
-        groups = qp.row_keys // 64
-        dense = isinstance(qp, DenseQP)
-        big = qp.free.size > self.osqp_max_vars
-        if not dense and self.banded_qp and factor is not None and factor.ok and polish_first:
-            try:
-                x, W, ok, self._banded_ws = solve_banded(qp, factor, W0, self._banded_ws, self._rows_gen)
-            except InfeasibleError:  # certified again below by the Schur-complement form (steps 1-3)
-                ok, self._banded_ws = False, None
-            self.total_active_set += 1
-            if ok:
-                return x, W
-        last: dict = {}  # a dense polish's final KKT solution, kept for the next round (RoundStart)
-        if W0 is not None and polish_first:
-            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, W0, groups=groups, factor=factor, keys=qp.row_keys,
-                                         max_iter=2 if big else self.warm_polish_iter, factor_large=self.banded_qp,
-                                         start=self._round_start.start(qp, W0, self._rows_gen) if dense else None,
-                                         last=last if dense else None)
-            self.total_polish += 1
-            self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
-            if ok:
-                self.total_warm_polish += 1
-                return x, W
-        xo = None
-        if dense:
-            # a small dense problem: the dual active-set method (exact, finite, no set-up) finds
-            # the active set where OSQP would guess it (an OSQP set-up per new window cost more
-            # than the whole solve), and the same polish finishes on it
-            try:
-                xd, Wd, okd, _ = dual_active_set(qp.P_full, qp.q, qp.G, qp.h,
-                                                 W0 if W0 is not None else np.zeros(qp.h.size, dtype=bool),
-                                                 max_iter=20 * qp.h.size + 100)
-            except InfeasibleError as err:
-                raise infeasible_error(qp, err) from err
-            except (QPError, np.linalg.LinAlgError):
-                okd = False
-            self.total_active_set += 1
-            if okd:
-                x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, Wd, groups=groups, max_iter=self.polish_iter,
-                                             factor=factor, keys=qp.row_keys, last=last)
-                self.total_polish += 1
-                self._round_start.keep(qp, W if ok else None, self._rows_gen, last)
-                return (x, W) if ok else (xd, Wd)
-        if not big:
-            xo, yo, status = self._osqp_solve(qp, x0, state)
-        if xo is not None:
-            ymax = float(np.max(yo)) if yo.size else 0.0
-            guess = yo > 1e-6 * max(ymax, 1e-12)
-            x, W, ok = polish_active_set(qp.P_full, qp.q, qp.G, qp.h, guess, groups=groups, max_iter=self.polish_iter,
-                                         factor=factor, keys=qp.row_keys)
-            self.total_polish += 1
-            if ok:
-                self.total_osqp_polish += 1
-                return x, W
-        if W0 is not None:
-            guess = W0  # a dual-feasible start from it is cheaper
-        elif xo is None:
-            guess = np.zeros(qp.row_keys.size, dtype=bool)
-        small = qp.free.size <= DENSE_KKT_MAX  # dense factorisations: less overhead
+        Raises:
+            MinJerkError: the QP is infeasible (naming the rows), or the exact method did not converge.
+        """
         try:
-            x, W, ok, _ = dual_active_set(qp.P_full.toarray() if small and not dense else qp.P_full, qp.q,
-                                          qp.G.toarray() if small and not dense else qp.G, qp.h, guess,
-                                          psolve=factor.psolve if big and self.banded_qp and factor is not None
-                                          and factor.ok else None,
-                                          max_iter=20 * qp.G.shape[0] + 100)
+            return self.workspace.solve(qp, x0, factor, W0, qp.row_keys // 64, **options)
         except InfeasibleError as err:
             raise infeasible_error(qp, err) from err
-        self.total_active_set += 1
-        if not ok:
-            raise MinJerkError("minimum-jerk QP: the active-set method did not converge")
-        return x, W
+        except NotConvergedError as err:
+            raise MinJerkError(f"minimum-jerk QP: {err}") from err
 
-    _COUNTERS = ("total_active_set", "refused_checkpoints", "refused_ground_cuts", "total_solves", "total_osqp",
-                 "total_polish", "total_warm_polish", "total_osqp_polish")
+    _COUNTERS = ("refused_checkpoints", "refused_ground_cuts", "total_solves")
 
     def _aggregate(self) -> None:
         for name in self._COUNTERS:
@@ -461,12 +351,6 @@ class MinJerkSolver(JointBlocks):
         if qp.G.shape[0] and (qp.G @ x0 > qp.h + 1e-9 * (1 + np.abs(qp.h))).any():
             return self._qp_solve(qp, x0, factor, T)
         return x0
-
-    def _rows_changed(self, factor: "BandedKKT | None") -> None:
-        """Rows kept their keys but not their data: forget what was cached by key."""
-        self._rows_gen += 1
-        if factor is not None:
-            factor.forget_columns()
 
     def _add_corridor_cuts(self, traj: PiecewisePolynomial, T: np.ndarray, exc: np.ndarray,
                            taus: np.ndarray) -> list[tuple[int, np.ndarray]]:
@@ -526,6 +410,7 @@ class MinJerkSolver(JointBlocks):
         if self._blocks:
             return self._solve_blocks(T)
         L = self._layout
+        self.workspace.new_epoch()  # new durations: P and q change
         solves = 0
         osqp_calls0 = self.total_osqp
         new_cps: list = []
@@ -557,7 +442,7 @@ class MinJerkSolver(JointBlocks):
                     for s_, nrm_ in new_cps:
                         self.checkpoints[s_][-1, 1:] = nrm_
                     self._cuts_gen += 1
-                    self._rows_changed(factor)
+                    self.workspace.rows_changed(factor)
                     cut_retry = True
                     continue
                 # still infeasible: drop them, keep the previous solution, report its excursion and depth
@@ -566,7 +451,7 @@ class MinJerkSolver(JointBlocks):
                 for s_ in new_g:
                     self.ground_cuts[s_] = self.ground_cuts[s_][:-1]
                 self._cuts_gen += 1
-                self._rows_changed(factor)
+                self.workspace.rows_changed(factor)
                 self.refused_checkpoints += len(new_cps)
                 self.refused_ground_cuts += len(new_g)
                 qp, x, traj, exc, gd = last_ok
