@@ -149,10 +149,6 @@ class SegmentMaxima:
     def max(self) -> float:
         return float(np.max(self.values)) if self.values.size else 0.0
 
-    @property
-    def argmax_segment(self) -> int:
-        return int(np.argmax(self.values))
-
 
 @dataclass(frozen=True)
 class PiecewisePolynomial:

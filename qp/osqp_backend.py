@@ -53,10 +53,6 @@ class OsqpWorkspace:
         self._pattern: tuple | None = None
         self.calls = 0
 
-    @property
-    def is_set_up(self) -> bool:
-        return self._solver is not None
-
     @staticmethod
     def pattern(P_upper: sp.csc_matrix, A: sp.csc_matrix) -> tuple:
         """The sparsity pattern an OSQP set-up is bound to."""
