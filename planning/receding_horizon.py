@@ -30,7 +30,7 @@ from .camera.rate import camera_ratio_function, with_lead
 from .camera.reference import build_axis
 from .min_jerk import MinJerkSolver, problem_from_plan
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import (RESTART_FACTOR, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
+from .times_of_flight import (RESTART_FACTOR, SearchSettings, TimesOfFlight, TimesOfFlightInfeasible, first_guess,
                               optimise_times_of_flight)
 from .times_of_flight_parts import optimise_times_of_flight_parts
 
@@ -106,8 +106,8 @@ def plan_window(plan: FlightPlan, first: int, last: int, speed_limits: np.ndarra
         tof = optimise_times_of_flight(
             pr, speed_limits[sl], plan.limits, wind=plan.wind, min_durations=min_durations[sl],
             camera_durations=None if camera_durations is None else camera_durations[sl],
-            initial=initial, solver=solver, slp_max_legs=slp_max_legs, restart_factor=restart_factor, camera=camera,
-            stop=stop, focus=focus)
+            initial=initial, solver=solver, camera=camera, stop=stop,
+            settings=SearchSettings(slp_max_legs=slp_max_legs, restart_factor=restart_factor, focus=focus))
     except PlanError as e:  # the window's leg index -> the plan's
         if e.leg is not None:
             e.leg += first
@@ -450,7 +450,8 @@ def _plan_parts_lockstep(plan: FlightPlan, vl: np.ndarray, cam: np.ndarray, next
         report(done[0])
 
     tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, min_durations=cam,
-                                          camera_durations=cam, solver=solver, restart_factor=restart_factor,
+                                          camera_durations=cam, solver=solver,
+                                          settings=SearchSettings(restart_factor=restart_factor),
                                           on_part_done=part_done, camera=camera)
     pieces, active = [], []
     knots = np.zeros((N + 1, 3, 3))

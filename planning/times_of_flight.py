@@ -21,8 +21,9 @@ break this). Deterministic phases, each step one QP (1) solve and exact maxima:
    a leg that starts or ends moving wanders further the longer it lasts, so durations are also
    capped at a few times the leg's rest-to-rest time); a problem of more than
    ``LOCAL_MIN_LEGS`` legs first moves its violated legs alone (phase 2a,
-   :func:`_local_feasibility`), then grows the neighbours of the legs still violated (phase
-   2b, :func:`_neighbours_grown`), since a common factor stretches every leg for the worst one;
+   :func:`.times_of_flight_search.local_feasibility`), then grows the neighbours of the legs
+   still violated (phase 2b, :func:`.times_of_flight_search.neighbours_grown`), since a common
+   factor stretches every leg for the worst one;
 3. feasible descent: legs that are not tight shrink by the law's factor, damped where a
    shrink violates a constraint (their own, or through the QP's coupling another leg's,
    recorded as "name@j"), until every leg is tight (a constraint within ``tol`` = 1 %) or
@@ -48,6 +49,7 @@ is sent their exact ratios, so that it does not care who evaluates them:
 and evaluates the next point of every part in one QP (1) of the whole plan and one batched
 computation of the maxima per round (the parts in lockstep; each part's result is the one it
 gets alone). Beyond the paper's method, for speed only (bench/README.md, 1c, has the figures).
+The phases are :mod:`.times_of_flight_search`'s, how the search runs a :class:`SearchSettings`.
 Optionally (``restart_factor``, the planner's ``restarts``), a problem whose
 result keeps a leg far longer than its first guess is searched a second time
 (:func:`search_with_restarts`).
@@ -64,14 +66,12 @@ from .ground import GROUND_TOL_M
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial_maxima import kinematic_maxima
 from .slp_polish import slp_polish
+from .times_of_flight_search import (CONSTRAINT_NAMES, NC, Bounds, Evaluations, Stopper, active_names, feasible_point,
+                                     jacobi, shrink)
 
-__all__ = ["TimesOfFlight", "optimise_times_of_flight", "constraint_ratios",
+__all__ = ["TimesOfFlight", "SearchSettings", "optimise_times_of_flight", "constraint_ratios",
            "all_ratios", "CONSTRAINT_NAMES", "TimesOfFlightInfeasible"]
 
-CONSTRAINT_NAMES = ("speed", "junction_speed", "acc", "jerk", "climb", "descent", "camera_rate", "corridor", "ground")
-# value ~ duration^-e under a common time scaling (the corridor and the ground have no such law: never tight)
-LAW_EXPONENTS = np.array([1.0, 1.0, 2.0, 3.0, 1.0, 1.0, 1.0, 1.0, 1.0])
-NC = len(CONSTRAINT_NAMES)
 #: a leg whose trajectory leaves its corridor by more than this [m] (QP (1) refused the
 #: checkpoint that would keep it in: no trajectory of these durations can, e.g. from a
 #: receding window's moving start) violates the corridor constraint of (2)
@@ -80,22 +80,6 @@ CORRIDOR_TOL_M = 1e-3
 #: this many times its first guess is searched again, those legs back at their guess
 RESTART_FACTOR = 2.0
 FLOOR_S = 1e-2  # the absolute lower bound on any time of flight [s]
-#: a leg held by the camera rate alone may last up to this many times its first guess (others:
-#: ``hi_factor``, 6)
-CAMERA_HI_FACTOR = 60.0
-#: problems of more legs than this look for a feasible point leg by leg first (phase 2a)
-LOCAL_MIN_LEGS = 12
-LOCAL_ROUNDS = 10
-#: phase 2b (:func:`_neighbours_grown`): the first reach [legs each side] of a violated leg's
-#: neighbourhood (one more leg each time the worst violation does not fall), and the rounds, or
-#: the rounds without a fall, after which the common factor takes over from where 2b began
-LOCAL_REACH = 1
-LOCAL_GROWTH_ROUNDS = 15
-LOCAL_STALLS = 3
-#: phase 3 of a long problem ends after two accepted steps in a row that each shorten the flight
-#: by less than this fraction (lock200 whole: 82 -> 66 evaluations of (2) for 1364.9 -> 1365.6 s;
-#: windows and other problems of at most LOCAL_MIN_LEGS legs go on until every leg is tight)
-LONG_STOP_GAIN = 1e-3
 
 
 class TimesOfFlightInfeasible(PlanError):
@@ -229,67 +213,49 @@ def _lower_bounds(min_durations: np.ndarray | None, S: int, floor_s: float) -> t
     return lo, np.maximum(lo, floor_s)
 
 
-def _unchanged(new: np.ndarray, dt: np.ndarray) -> bool:
-    """``np.allclose(new, dt, rtol=1e-9)`` for finite durations (the same test, without its wrappers)."""
-    return bool((np.abs(new - dt) <= 1e-8 + 1e-9 * np.abs(dt)).all())
+@dataclass(frozen=True)
+class SearchSettings:
+    """How the search of (2) runs (the same for every problem it is given).
+
+    tol: a leg within this fraction of a bound (in time of flight) is tight.  target: the
+    ratio the scaling-law steps aim at (just below 1).  max_iter: phase 3's steps at most.
+    floor_s: the absolute lower bound on any time of flight [s].  jacobi_steps: phase 1's steps.
+    hi_factor: every duration stays below this many times its first guess (a leg held by the
+    camera rate alone: up to ``CAMERA_HI_FACTOR``).  slp_max_legs: problems of at most this many
+    legs get the SLP polish (phase 4; S + 1 QP solves per iteration), which trades a little
+    growth of one leg for more shrinking elsewhere.  restart_factor: a result with a leg longer
+    than this many times its first guess gets a second search, from the result with those legs
+    back at their guess, and the shorter is kept (0: none; :data:`RESTART_FACTOR` is what the
+    planner's ``restarts=True`` uses).  focus: phase 3 shrinks only the first ``focus`` legs
+    (None: all). A receding window keeps its first piece only, and its later legs are searched
+    again by the windows that keep them (from this window's durations, the warm start):
+    shrinking them here as well repeats work, which dominated the cost of a window (about 11 of
+    17 evaluations, bench/README.md).
+    """
+
+    tol: float = 0.01
+    target: float = 0.996
+    max_iter: int = 60
+    floor_s: float = FLOOR_S
+    jacobi_steps: int = 3
+    hi_factor: float = 6.0
+    slp_max_legs: int = 0
+    restart_factor: float = 0.0
+    focus: int | None = None
+
+    def __post_init__(self) -> None:
+        checks = (("tol", 0.0 < self.tol < 1.0, "in (0, 1)"), ("target", 0.0 < self.target <= 1.0, "in (0, 1]"),
+                  ("max_iter", self.max_iter >= 0, ">= 0"), ("floor_s", self.floor_s > 0.0, "> 0"),
+                  ("jacobi_steps", self.jacobi_steps >= 0, ">= 0"), ("hi_factor", self.hi_factor >= 1.0, ">= 1"),
+                  ("slp_max_legs", self.slp_max_legs >= 0, ">= 0"), ("restart_factor", self.restart_factor >= 0.0, ">= 0"),
+                  ("focus", self.focus is None or self.focus >= 0, "None or >= 0"))
+        for name, ok, expected in checks:
+            if not ok:
+                raise PlanError(f"SearchSettings.{name} must be {expected}, got {getattr(self, name)!r}")
 
 
-def _leg_factor(r: np.ndarray, target: float) -> np.ndarray:
-    """Per-leg duration factor from the time-scaling law (v, v_z ~ 1/k, a ~ 1/k^2, j ~ 1/k^3); the
-    corridor and the ground (columns 7, 8) have no such law (a leg from a moving start wanders
-    further the longer it lasts) and ask for no factor: their violations are left to the searches
-    over durations."""
-    f = r[:, :7] / target
-    np.sqrt(f[:, 2], out=f[:, 2])
-    np.cbrt(f[:, 3], out=f[:, 3])
-    return f.max(axis=1)
-
-
-def _local_feasibility(dt, sol, r, rmax, evaluate, clip, target):
-    """Phase 2a of the search (a generator, as :func:`_search`): each violated leg moves by the
-    factor its worst ratio asks for under the scaling law, its neighbours growing with it (a
-    short leg whose own growth only widens its loop needs slower neighbours); a leg whose ratio
-    rose as it grew shrinks instead (a slow leg between fast ones: its interior speed bulges more
-    the longer it lasts). At most ``LOCAL_ROUNDS`` evaluations; returns the last point."""
-    direction = np.ones(dt.size)
-    for _ in range(LOCAL_ROUNDS):
-        viol = rmax > 1.0
-        if not np.any(viol):
-            break
-        fv = np.where(viol, np.clip(_leg_factor(r, target), 1.0 + 1e-3, 2.0) ** direction, 1.0)
-        g = np.where(viol & (direction > 0), fv, 1.0)
-        f = fv.copy()
-        f[1:] = np.where(viol[1:], f[1:], np.maximum(f[1:], g[:-1]))
-        f[:-1] = np.where(viol[:-1], f[:-1], np.maximum(f[:-1], g[1:]))
-        new = clip(dt * f)
-        if np.allclose(new, dt, rtol=1e-9):
-            break
-        nsol, nr, nrmax = yield from evaluate(new)
-        direction = np.where(viol & (nrmax > rmax), -direction, direction)
-        dt, sol, r, rmax = new, nsol, nr, nrmax
-    return dt, sol, r, rmax
-
-
-def _neighbours_grown(dt, r, rmax, reach, clip, target):
-    """Phase 2b of the search of a long problem: the durations with the legs within
-    ``reach`` of a violated leg, not the violated legs themselves, slower by the square of the
-    largest factor the violated legs ask for under the scaling law (1.02-1.5).
-
-    What phase 2a leaves violated on a long plan is a slow leg between fast ones whose speed
-    bulges under the knot velocities its neighbours bring (random all-lock plans, 100-200 legs:
-    a leg of 19 s at 1.05 of its speed bound whose own duration, from half to twice, cannot bring
-    it below 1.05): its neighbours must slow down, not the leg, nor every leg of the plan. The
-    common factor that did it before stretched 200 legs from 1381 to 2856 s of flight for two
-    such legs, and phase 3 gave back only part of it (bench/README.md, 4d). None where no
-    neighbour can grow (all at their upper bound): the common factor takes over."""
-    viol = rmax > 1.0
-    near = viol.copy()
-    for _ in range(reach):
-        near[1:] |= near[:-1].copy()
-        near[:-1] |= near[1:].copy()
-    k = float(np.clip(np.max(_leg_factor(r, target)[viol]) ** 2, 1.02, 1.5))
-    new = clip(np.where(near & ~viol, dt * k, dt))
-    return None if np.allclose(new, dt, rtol=1e-9) else new
+#: the search's defaults
+DEFAULT_SETTINGS = SearchSettings()
 
 
 def optimise_times_of_flight(
@@ -302,31 +268,18 @@ def optimise_times_of_flight(
     camera_durations: np.ndarray | None = None,
     initial: np.ndarray | None = None,
     solver: MinJerkSolver | None = None,
-    tol: float = 0.01,
-    target: float = 0.996,
-    max_iter: int = 60,
-    floor_s: float = FLOOR_S,
-    jacobi_steps: int = 3,
-    hi_factor: float = 6.0,
-    slp_max_legs: int = 0,
-    restart_factor: float = 0.0,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
     stop: Callable[[], bool] | None = None,
-    focus: int | None = None,
+    settings: SearchSettings = DEFAULT_SETTINGS,
 ) -> TimesOfFlight:
     """Solve (2) for ``problem``; deterministic (unless ``stop`` depends on the clock).
 
     speed_limits: (S,) clamped v~_i [m/s].  min_durations: (S,) lower bounds dt_i,min [s] (the
-    camera-rate bound, possibly raised by the online margin); ``floor_s`` is an absolute floor.
-    camera_durations: (S,) the camera part of min_durations, only used to name an active lower
-    bound "camera_rate" (else "min_time"); defaults to min_durations.
+    camera-rate bound, possibly raised by the online margin); ``settings.floor_s`` is an
+    absolute floor.  camera_durations: (S,) the camera part of min_durations, only used to name
+    an active lower bound "camera_rate" (else "min_time"); defaults to min_durations.
     initial: (S,) first guess [s]; default from the leg lengths and the limits.
-    solver: a MinJerkSolver for ``problem`` to reuse (its checkpoints and OSQP warm start).
-    slp_max_legs: problems of at most this many legs get a final SLP polish (phase 4; S + 1 QP
-    solves per iteration), which trades a little growth of one leg for more shrinking elsewhere.
-    restart_factor: a result with a leg longer than this many times its first guess gets a
-    second search, from the result with those legs back at their guess, and the shorter is
-    kept (0: none; :data:`RESTART_FACTOR` is what the planner's ``restarts=True`` uses).
+    solver: a MinJerkSolver for ``problem`` to reuse (its checkpoints and warm starts).
     camera: the camera-rate constraint of (2) in every mode: a function of a QP (1) solution
     returning (S,) the largest camera rate of each leg over its bound, exact in continuous
     time on the reference the camera will follow (``planning.camera.rate``); None: no such
@@ -334,10 +287,7 @@ def optimise_times_of_flight(
     stop: asked before each further step once a feasible point is found; True interrupts the
     search, which returns its best feasible point so far (``interrupted``; the online planner's
     compute budget, Sec. III-C). The first feasible point is always reached (phases 1-2).
-    focus: phase 3 shrinks only the first ``focus`` legs (None: all). A receding window keeps
-    its first piece only, and its later legs are searched again by the windows that keep them
-    (from this window's durations, the warm start): shrinking them here as well repeats work,
-    which dominated the cost of a window (about 11 of 17 evaluations, bench/README.md).
+    settings: how the search runs (:class:`SearchSettings`).
     """
     solver = solver or MinJerkSolver(problem)
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
@@ -346,10 +296,7 @@ def optimise_times_of_flight(
     # interior stop has such legs (a block of unchanged durations); elsewhere the QP couples them all
     cache = {} if any(k is KnotKind.STOP for k in problem.kinds[1:-1]) else None
     search = search_with_restarts(problem, vlim, limits, wind=wind, min_durations=min_durations,
-                              camera_durations=camera_durations, initial=initial, tol=tol, target=target,
-                              max_iter=max_iter, floor_s=floor_s, jacobi_steps=jacobi_steps,
-                              hi_factor=hi_factor, slp_max_legs=slp_max_legs, restart_factor=restart_factor,
-                              stop=stop, focus=focus)
+                                  camera_durations=camera_durations, initial=initial, stop=stop, settings=settings)
     try:
         request = next(search)
         while True:
@@ -364,10 +311,11 @@ def optimise_times_of_flight(
 
 
 def search_with_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *,
-                     restart_factor: float = 0.0, **options):
-    """:func:`_search`, and where its result has a leg longer than ``restart_factor`` times its
-    first guess (not held by its lower bound), a second search from the first result with those
-    legs back at their first guess; the shorter result is kept (a generator, as :func:`_search`).
+                         settings: SearchSettings = DEFAULT_SETTINGS, initial: np.ndarray | None = None, **data):
+    """:func:`_search`, and where its result has a leg longer than ``settings.restart_factor``
+    times its first guess (not held by its lower bound), a second search from the first result
+    with those legs back at their first guess; the shorter result is kept (a generator, as
+    :func:`_search`; ``data``: its ``wind``, ``min_durations``, ``camera_durations`` and ``stop``).
     Over the 27 such parts of five random plans (N = 50, 200): 2295.8 s of flight from the first
     searches, 2048.6 s kept, with 552 more evaluations (639 for the first searches); a second
     start from twice every guess kept 2078.6 s for 630.
@@ -377,20 +325,20 @@ def search_with_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limi
     its duration (measured on one 10-leg part: 1.11 of its bound at 30.6 s, 0.99 at 45 s,
     1.03 at 60 s), so the search can stop at a long local point.
     """
-    first = yield from _search(problem, speed_limits, limits, **options)
+    first = yield from _search(problem, speed_limits, limits, initial=initial, settings=settings, **data)
+    restart_factor = settings.restart_factor
     if not restart_factor > 0 or first.interrupted:
         return first
     vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
     guess = _problem_guess(problem, vlim, limits)
-    _, lo = _lower_bounds(options.get("min_durations"), vlim.size, options.get("floor_s", FLOOR_S))
+    _, lo = _lower_bounds(data.get("min_durations"), vlim.size, settings.floor_s)
     d = first.durations
     long_ = (d > restart_factor * guess) & (d > lo * (1 + 1e-6))
     if not np.any(long_):
         return first
-    opts = {k: v for k, v in options.items() if k != "initial"}
     try:
         second = yield from _search(problem, speed_limits, limits, initial=np.maximum(np.where(long_, guess, d), lo),
-                                    **opts)
+                                    settings=settings, **data)
     except PlanError:
         return first
     best = second if second.total_s < first.total_s - 1e-9 else first
@@ -398,54 +346,10 @@ def search_with_restarts(problem: MinJerkProblem, speed_limits: np.ndarray, limi
                          best.ratios, best.converged)
 
 
-def _search(
-    problem: MinJerkProblem,
-    speed_limits: np.ndarray,
-    limits: Limits,
-    *,
-    wind: np.ndarray | None = None,
-    min_durations: np.ndarray | None = None,
-    camera_durations: np.ndarray | None = None,
-    initial: np.ndarray | None = None,
-    tol: float = 0.01,
-    target: float = 0.996,
-    max_iter: int = 60,
-    floor_s: float = FLOOR_S,
-    jacobi_steps: int = 3,
-    hi_factor: float = 6.0,
-    slp_max_legs: int = 0,
-    stop: Callable[[], bool] | None = None,
-    focus: int | None = None,
-):
-    """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
-    for each, ``(solution, ratios (S, 9), interior speed ratios (S,))`` of
-    :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
-    was sent for its durations). Deterministic: the same answers give the same search.
-    ``stop()`` is asked at each step once the current point is feasible: True ends the search
-    there (``TimesOfFlight.interrupted``; every accepted point of phases 3-4 is feasible)."""
-    S = problem.n_segments
-    vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
-    if vlim.size != S or np.any(~(vlim > 0)):
-        raise PlanError(f"need {S} speed limits > 0, got {vlim}")
-    w = np.zeros(3) if wind is None else np.asarray(wind, dtype=float).reshape(3)
-    if limits.drag * np.linalg.norm(w) >= limits.acc_max:
-        raise PlanError(f"wind {np.linalg.norm(w):.2f} m/s needs drag * wind < acc_max: no feasible times of flight")
-    given, lo = _lower_bounds(min_durations, S, floor_s)
-    cam = given if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
-    guess = _problem_guess(problem, vlim, limits)
-    # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
-    # further the longer it lasts (its speed can grow with its duration), so no search may
-    # run off to long durations; a few times the leg's rest-to-rest time is never binding
-    hi = np.maximum(lo, hi_factor * guess)
-
-    def clip(d):
-        return np.minimum(np.maximum(d, lo), hi)
-
-    dt = clip(guess if initial is None else np.asarray(initial, dtype=float).reshape(S).copy())
-    it = 0
-
-    # a constrained start state (receding horizon) is fixed: what it already uses of the speed
-    # and acceleration bounds cannot be changed by any duration, so leg 0 is held to at least that
+def _start_use(problem: MinJerkProblem, vlim: np.ndarray, limits: Limits, w: np.ndarray) -> np.ndarray:
+    """(NC,): what a constrained start state (receding horizon), fixed whatever the durations,
+    already uses of the speed, acceleration, climb and descent bounds (at least 1 each): leg 0
+    is held to at least that."""
     start_use = np.ones(NC)
     if problem.start_state is not None:
         v0, a0 = problem.start_state[1], problem.start_state[2]
@@ -453,221 +357,76 @@ def _search(
         start_use[2] = max(1.0, float(np.linalg.norm(a0 + limits.drag * (v0 - w))) / limits.acc_max) * (1 + 1e-9)
         start_use[4] = max(1.0, float(v0[2]) / limits.climb_max) * (1 + 1e-9)
         start_use[5] = max(1.0, -float(v0[2]) / limits.descent_max) * (1 + 1e-9)
+    return start_use
 
-    # where QP (1) bounds the speed of every interior knot (knot_speed_max), a leg whose speed
-    # peaks at a knot is not held by it: shrinking the leg cannot raise that knot's speed past
-    # the bound, which the QP keeps. Whether a leg is tight (phases 1 and 3) is then judged by
-    # its interior speed maximum and the other constraints (phase 3); feasibility always by every ratio.
+
+def _knot_speeds_capped(problem: MinJerkProblem) -> bool:
+    """QP (1) bounds the speed of every interior knot (``knot_speed_max``): a leg whose speed peaks
+    at a knot is then not held by it (shrinking the leg cannot raise that knot's speed past the
+    bound, which the QP keeps), and whether a leg is tight (phases 1 and 3) is judged by its
+    interior speed maximum and the other constraints; feasibility always by every ratio."""
     K = problem.n_knots
     free_v = [k for k in range(1, K - 1) if problem.kinds[k] in (KnotKind.LOCK, KnotKind.AUTONEXT)]
-    capped = bool(free_v) and bool(np.all(np.isfinite(problem.knot_speed_max[free_v])))
-    seen: dict = {}  # durations already evaluated (the searches revisit points): no second solve
-    tight_of: dict = {}  # durations -> the ratios that decide tightness
+    return bool(free_v) and bool(np.all(np.isfinite(problem.knot_speed_max[free_v])))
 
-    def evaluate_many(ds):
-        """(solution, ratios, worst ratio per leg) for each of ``ds``; new points are yielded."""
-        nonlocal it
-        keys = [np.asarray(d, dtype=float).tobytes() for d in ds]
-        ask, asked = [], set()
-        for d, key in zip(ds, keys):
-            if key not in seen and key not in asked:
-                ask.append(np.asarray(d, dtype=float).copy())
-                asked.add(key)
-        if ask:
-            answers = yield ask
-            for d, (so, rr, inner) in zip(ask, answers):
-                it += 1
-                rr = np.array(rr, dtype=float)
-                rr[0] /= start_use
-                rt = rr.copy()
-                if capped:
-                    rt[:, 0] = inner
-                    rt[0, 0] /= start_use[0]
-                    rt[:, 1] = 0.0
-                key = d.tobytes()
-                seen[key] = (so, rr)
-                tight_of[key] = rt
-        out = []
-        for key in keys:
-            so, rr = seen[key]
-            out.append((so, rr.copy(), rr.max(axis=1)))
-        return out
 
-    def evaluate(d):
-        return (yield from evaluate_many([d]))[0]
-
-    def tightness(d):
-        return tight_of[np.asarray(d, dtype=float).tobytes()]
-
-    # phase 1 (Jacobi): every leg follows the scaling law of its own worst ratio, a few damped
-    # steps from the first guess; the QP couples the legs, so this only brings them near.
-    interrupted = False
-
-    def stopped(rmax_now) -> bool:
-        nonlocal interrupted
-        if not interrupted and stop is not None and bool(np.all(rmax_now <= 1.0)) and stop():
-            interrupted = True
-        return interrupted
-
-    sol, r, rmax = yield from evaluate(dt)
-    for _ in range(jacobi_steps):
-        if stopped(rmax):
-            break
-        f = np.minimum(np.maximum(_leg_factor(r, target), 0.7), 1.5)  # np.clip's numbers
-        if (np.abs(f - 1.0) < tol / 2).all():
-            break
-        dt = clip(dt * f)
-        sol, r, rmax = yield from evaluate(dt)
-    # phase 2: a feasible point, by a common factor (exact for min jerk from rest without drag).
-    # A long problem first moves its violated legs alone (phase 2a): a common factor stretches
-    # every leg for the worst one (200 legs: 2.4 times, which phase 3 only partly undid)
-    if S > LOCAL_MIN_LEGS:
-        dt, sol, r, rmax = yield from _local_feasibility(dt, sol, r, rmax, evaluate, clip, target)
-    searches = 0
-    # a long problem still infeasible after phase 2a: its violated legs' neighbours grow first
-    # (phase 2b, :func:`_neighbours_grown`), the common factor only if that does not settle it
-    local = S > LOCAL_MIN_LEGS
-    local_rounds = stalls = 0
-    before_2b = (dt, sol, r, rmax)
-    hi_camera = np.maximum(hi, CAMERA_HI_FACTOR * guess)
-    for _ in range(60):
-        if (rmax <= 1.0).all():
-            break
-        # a camera turn scales as 1 / duration (a rest-to-rest path keeps its shape): a leg held
-        # at its upper bound by the camera rate alone may grow up to CAMERA_HI_FACTOR guesses
-        # (a turn spans the knots, so every leg at its bound grows with it: the path keeps its shape)
-        at_hi = (dt >= hi * (1 - 1e-9)) & (hi < hi_camera)
-        if np.any(at_hi & (r[:, 6] > 1.0)):
-            grow = max(1.1, 1.05 * float(np.max(r[at_hi, 6])))
-            hi = np.where(at_hi, np.minimum(hi * grow, hi_camera), hi)
-        k = float(_leg_factor(r, target).max())
-        new = clip(dt * min(max(k, 1.0 + 1e-6), 4.0))
-        if local:
-            grown = _neighbours_grown(dt, r, rmax, LOCAL_REACH + stalls, clip, target)
-            local_rounds += 1
-            if grown is None:  # no neighbour can grow: the common factor, from where phase 2b began
-                local = False
-                dt, sol, r, rmax = before_2b
-                continue
-            new = grown
-        if _unchanged(new, dt) and searches < 2:
-            # growing no longer helps (at the upper bound, or the ratios grow with the
-            # durations): search a common factor downwards for the least violation
-            searches += 1
-            cands = [clip(dt * f) for f in np.geomspace(0.2, 1.0, 9)]
-            evals = yield from evaluate_many(cands)
-            best = min(range(len(cands)), key=lambda i: float(np.max(evals[i][2])))
-            dt = cands[best]
-            sol, r, rmax = evals[best]
-            continue
-        if _unchanged(new, dt):
-            break
-        dt = new
-        worst_before = float(rmax.max())
-        sol, r, rmax = yield from evaluate(dt)
-        if local:
-            # where the worst violation did not fall, the neighbourhood grows by a leg on each
-            # side; after LOCAL_GROWTH_ROUNDS rounds, or LOCAL_STALLS without a fall, the common
-            # factor takes over from where phase 2b began (it ends feasible or at its bounds; the
-            # neighbours grown for nothing are undone)
-            stalls += int(float(np.max(rmax)) >= worst_before)
-            if (local_rounds >= LOCAL_GROWTH_ROUNDS or stalls >= LOCAL_STALLS) and not np.all(rmax <= 1.0):
-                local = False
-                dt, sol, r, rmax = before_2b
+def _search(problem: MinJerkProblem, speed_limits: np.ndarray, limits: Limits, *, wind: np.ndarray | None = None,
+            min_durations: np.ndarray | None = None, camera_durations: np.ndarray | None = None,
+            initial: np.ndarray | None = None, stop: Callable[[], bool] | None = None,
+            settings: SearchSettings = DEFAULT_SETTINGS):
+    """The search of (2) as a generator: it yields lists of durations to evaluate and is sent,
+    for each, ``(solution, ratios (S, 9), interior speed ratios (S,))`` of
+    :func:`constraint_ratios`; it returns the :class:`TimesOfFlight` (whose ``solution`` is what
+    was sent for its durations). Deterministic: the same answers give the same search.
+    ``stop()`` is asked at each step once the current point is feasible: True ends the search
+    there (``TimesOfFlight.interrupted``; every accepted point of phases 3-4 is feasible). The
+    phases are :mod:`.times_of_flight_search`'s."""
+    st = settings
+    S = problem.n_segments
+    vlim = np.asarray(speed_limits, dtype=float).reshape(-1)
+    if vlim.size != S or np.any(~(vlim > 0)):
+        raise PlanError(f"need {S} speed limits > 0, got {vlim}")
+    w = np.zeros(3) if wind is None else np.asarray(wind, dtype=float).reshape(3)
+    if limits.drag * np.linalg.norm(w) >= limits.acc_max:
+        raise PlanError(f"wind {np.linalg.norm(w):.2f} m/s needs drag * wind < acc_max: no feasible times of flight")
+    given, lo = _lower_bounds(min_durations, S, st.floor_s)
+    cam = given if camera_durations is None else np.asarray(camera_durations, dtype=float).reshape(S)
+    guess = _problem_guess(problem, vlim, limits)
+    # an upper bound on every duration: a minimum-jerk leg that starts or ends moving wanders
+    # further the longer it lasts (its speed can grow with its duration), so no search may
+    # run off to long durations; a few times the leg's rest-to-rest time is never binding
+    bounds = Bounds(lo, np.maximum(lo, st.hi_factor * guess))
+    dt = bounds.clip(guess if initial is None else np.asarray(initial, dtype=float).reshape(S).copy())
+    ev = Evaluations(_start_use(problem, vlim, limits, w), _knot_speeds_capped(problem))
+    stopped = Stopper(stop)
+    point = yield from jacobi(ev, dt, bounds, stopped, st.jacobi_steps, st.target, st.tol)  # phase 1
+    dt, sol, r, rmax = point = yield from feasible_point(ev, point, bounds, guess, st.target)  # phase 2
     if not np.all(rmax <= 1.0):
         worst = int(np.argmax(rmax))
         # ``leg`` is the problem's own index: plan_window and the lockstep parts add their first
         # leg, and the glue names it as the user counts it (``leg 4 (W3 -> W4)``)
         raise TimesOfFlightInfeasible(worst, CONSTRAINT_NAMES[int(np.argmax(r[worst]))], float(rmax[worst]))
-    # phase 3: shrink the legs that are not tight, from feasible point to feasible point; a leg
-    # whose shrinking keeps violating a constraint (its own or, through the coupling of the QP,
-    # another leg's) is damped until it cannot shrink by 1 %: that constraint blocks it.
-    alpha = np.ones(S)
-    in_focus = np.arange(S) < (S if focus is None else int(focus))
-    blocked_by = [set() for _ in range(S)]
-    converged = False
-    small = 0
-    for _ in range(0 if interrupted else max_iter):
-        if stopped(rmax):
-            break
-        at_lo = dt <= lo * (1 + 1e-9)
-        rt = tightness(dt)
-        tight = (rt.max(axis=1) >= 1.0 - tol) | at_lo
-        f = np.minimum(np.maximum(_leg_factor(rt, target), 0.8), 1.0)  # np.clip's numbers
-        step = np.where(~tight, f**alpha, 1.0)
-        movable = (step < 1.0 - tol / 2) & in_focus
-        if not movable.any():
-            converged = bool(np.all(tight))
-            break
-        prop = clip(dt * np.where(movable, step, 1.0))
-        accepted = False
-        for attempt in range(3 if S <= LOCAL_MIN_LEGS else 5):
-            psol, pr_, prmax = yield from evaluate(prop)
-            viol = prmax > 1.0
-            moved = prop < dt
-            if not viol.any():
-                accepted = True
-                break
-            names = {f"{CONSTRAINT_NAMES[k]}@{j}" for j, k in zip(*(x.tolist() for x in (pr_ > 1.0).nonzero()))}
-            near = viol.copy()
-            for _k in range(attempt + 1):
-                near[1:] |= near[:-1].copy()
-                near[:-1] |= near[1:].copy()
-            for j in np.flatnonzero(near & moved):
-                blocked_by[j] |= names
-            alpha = np.where(near & moved, alpha * 0.4, alpha)
-            prop = np.where(near, dt, prop)
-            if not (prop < dt).any():
-                break
-        if not accepted:
-            if S > LOCAL_MIN_LEGS:
-                continue  # a long problem: the legs near the violations are damped, the others try again
-            # the coupling reaches further than the neighbours: damp every leg that moved
-            for j in np.flatnonzero(moved):
-                blocked_by[j] |= names
-            alpha = np.where(moved, alpha * 0.4, alpha)
-            continue
-        alpha = np.where(moved, np.minimum(alpha * 1.5, 1.0), alpha)
-        gain = float(dt.sum() - prop.sum()) / float(dt.sum())
-        dt, sol, r, rmax = prop, psol, pr_, prmax
-        if S > LOCAL_MIN_LEGS:
-            small = small + 1 if gain < LONG_STOP_GAIN else 0
-            if small >= 2:
-                break
+    (dt, sol, r, rmax), blocked_by, converged = yield from shrink(
+        ev, point, bounds, stopped, max_iter=st.max_iter, focus=st.focus, target=st.target, tol=st.tol)  # phase 3
     # phase 4 (small problems): sequential linear programming on log-durations with a
     # finite-difference Jacobian of every ratio, a trust region, and only feasible steps
     # accepted. It trades one constraint's growth for other legs' shrinking, which the
     # shrink-only phase 3 cannot do.
-    if S <= slp_max_legs and not stopped(rmax):
-        dt, sol, r, J = yield from slp_polish(dt, sol, r, evaluate, evaluate_many, lo, hi, target, tol)
+    if S <= st.slp_max_legs and not stopped(rmax):
+        dt, sol, r, J = yield from slp_polish(dt, sol, r, ev.evaluate, ev.evaluate_many, lo, bounds.hi, st.target,
+                                              st.tol)
         rmax = np.max(r, axis=1)
         blocked_by = [set() for _ in range(S)]
         if J is not None:
             # shrinking leg s raises the active constraints c with dr_c / dlog dt_s < 0
-            act = np.flatnonzero(r.reshape(-1) >= 1.0 - tol)
+            act = np.flatnonzero(r.reshape(-1) >= 1.0 - st.tol)
             for s_ in range(S):
                 for c in act:
                     if J[c, s_] < -1e-6:
                         blocked_by[s_].add(f"{CONSTRAINT_NAMES[c % NC]}@{c // NC}")
-        converged = bool(np.all((rmax >= 1.0 - tol) | (dt <= lo * (1 + 1e-9))))
-    # active within the tolerance in time of flight, the quantity (2) minimises: by the scaling
-    # law, shrinking a leg by tol reaches a speed bound from r >= 1 - tol, an acceleration bound
-    # from r >= (1 - tol)^2 and a jerk bound from r >= (1 - tol)^3 (a leg at 0.986 of its jerk
-    # bound is 0.5 % of its duration from it, and phase 3 stops moving it)
-    close = r >= (1.0 - tol) ** LAW_EXPONENTS[None, :]
-    own = [[CONSTRAINT_NAMES[k] for k in range(NC) if close[s_, k]] for s_ in range(S)]
-    converged = bool(np.all(np.any(close, axis=1) | (dt <= lo * (1 + 1e-9)))) or converged
-    active = []
-    for s_ in range(S):
-        names = list(own[s_])
-        if dt[s_] <= lo[s_] * (1 + 1e-9) + 1e-12:
-            bound = "camera_rate" if cam[s_] >= lo[s_] * (1 - 1e-9) and cam[s_] > 0 else "min_time"
-            if bound not in names:
-                names.append(bound)
-        if not names:
-            # shrinking this leg by 1 % violated these constraints (name@segment) during phase 3
-            names += sorted(n for n in blocked_by[s_] if not n.endswith(f"@{s_}")) or sorted(blocked_by[s_])
-        active.append(tuple(names))
+        converged = bool(np.all((rmax >= 1.0 - st.tol) | (dt <= lo * (1 + 1e-9))))
+    active, held = active_names(dt, r, lo, cam, blocked_by, st.tol)
+    converged = held or converged
     dt = dt.copy()
     dt.setflags(write=False)
-    return TimesOfFlight(dt, tuple(active), sol, it, r, converged and not interrupted, interrupted)
+    return TimesOfFlight(dt, tuple(active), sol, ev.it, r, converged and not stopped.interrupted, stopped.interrupted)

@@ -15,7 +15,7 @@ import numpy as np
 from .flight_plan import Limits, PlanError
 from .min_jerk import KnotKind, MinJerkProblem, MinJerkSolution, MinJerkSolver
 from .polynomial import PiecewisePolynomial
-from .times_of_flight import TimesOfFlight, all_ratios, constraint_ratios, search_with_restarts
+from .times_of_flight import DEFAULT_SETTINGS, SearchSettings, TimesOfFlight, all_ratios, constraint_ratios, search_with_restarts
 
 __all__ = ["optimise_times_of_flight_parts"]
 
@@ -32,7 +32,7 @@ def optimise_times_of_flight_parts(
     solver: MinJerkSolver | None = None,
     on_part_done: Callable[[int], None] | None = None,
     camera: Callable[[MinJerkSolution], np.ndarray] | None = None,
-    **options,
+    settings: SearchSettings = DEFAULT_SETTINGS,
 ) -> list[TimesOfFlight]:
     """(2) on every stop-to-stop part of ``problem`` at once: one result per part.
 
@@ -47,7 +47,7 @@ def optimise_times_of_flight_parts(
     one per part. A part
     with nothing to evaluate keeps its last durations (its block of the QP is unchanged).
     on_part_done: called with a part's index when its search has ended (progress reports).
-    options: as for :func:`optimise_times_of_flight` (not ``initial``, ``solver``).
+    settings: how each part's search runs, as for :func:`optimise_times_of_flight`.
     """
     S = problem.n_segments
     if not parts or parts[0][0] != 0 or parts[-1][1] != S or any(b != c for (_, b), (c, _) in zip(parts, parts[1:])):
@@ -65,7 +65,7 @@ def optimise_times_of_flight_parts(
     for p, (a, b) in enumerate(parts):
         sub = problem.part(a, b)
         g = search_with_restarts(sub, vlim[a:b], limits, wind=wind, min_durations=lo[a:b],
-                             camera_durations=None if cam is None else cam[a:b], **options)
+                             camera_durations=None if cam is None else cam[a:b], settings=settings)
         searches.append(g)
         requests.append(list(next(g)))
         results.append([])

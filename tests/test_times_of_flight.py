@@ -8,7 +8,7 @@ from longtake.planning import plan_trajectory
 from longtake.planning.flight_plan import AngleBehaviour, FlightPlan, Limits, Waypoint
 from longtake.planning.min_jerk import problem_from_plan
 from longtake.planning.preprocess import clamp_leg_speeds
-from longtake.planning.times_of_flight import optimise_times_of_flight
+from longtake.planning.times_of_flight import SearchSettings, optimise_times_of_flight
 
 LIMIT_REL = 1e-6  # limits hold in continuous time up to this relative tolerance (exact maxima)
 
@@ -303,10 +303,10 @@ def test_lockstep_parts_equal_each_part_planned_alone(wind, restart):
     solve = solver.solve
     solver.solve = lambda T: calls.append(1) or solve(T)
     tofs = optimise_times_of_flight_parts(pr, parts, vl, plan.limits, wind=plan.wind, solver=solver,
-                                          restart_factor=restart)
+                                          settings=SearchSettings(restart_factor=restart))
     for (a, b), tof in zip(parts, tofs):
         alone = optimise_times_of_flight(problem_from_plan(plan, a, b, speed_limits=vl[a:b]), vl[a:b], plan.limits,
-                                         wind=plan.wind, restart_factor=restart)
+                                         wind=plan.wind, settings=SearchSettings(restart_factor=restart))
         np.testing.assert_allclose(tof.durations, alone.durations, rtol=1e-7)
         assert tof.active == alone.active and tof.iterations == alone.iterations
         np.testing.assert_allclose(tof.solution.knot_states, alone.solution.knot_states, rtol=0, atol=1e-6)
@@ -347,7 +347,7 @@ def test_restart_with_long_legs_back_at_their_guess_shortens_the_flight():
     first = optimise_times_of_flight(pr, vl, plan.limits)
     g = first_guess(np.linalg.norm(np.diff(plan.positions, axis=0), axis=1), vl, plan.limits)
     assert np.any(first.durations > RESTART_FACTOR * g)  # the case the restart is for
-    both = optimise_times_of_flight(pr, vl, plan.limits, restart_factor=RESTART_FACTOR)
+    both = optimise_times_of_flight(pr, vl, plan.limits, settings=SearchSettings(restart_factor=RESTART_FACTOR))
     assert both.total_s < 0.95 * first.total_s
     assert both.iterations > first.iterations  # the second search's evaluations are counted too
     assert np.all(both.ratios <= 1.0 + LIMIT_REL) and all(both.active)
@@ -355,7 +355,8 @@ def test_restart_with_long_legs_back_at_their_guess_shortens_the_flight():
     calm = _zigzag(6, stops=set(), seed=1, corridor=None)
     vc = clamp_leg_speeds(calm)
     pc = problem_from_plan(calm, speed_limits=vc)
-    a, b = optimise_times_of_flight(pc, vc, calm.limits), optimise_times_of_flight(pc, vc, calm.limits, restart_factor=2.0)
+    a = optimise_times_of_flight(pc, vc, calm.limits)
+    b = optimise_times_of_flight(pc, vc, calm.limits, settings=SearchSettings(restart_factor=2.0))
     gc = first_guess(np.linalg.norm(np.diff(calm.positions, axis=0), axis=1), vc, calm.limits)
     assert np.all(a.durations <= 2.0 * gc)
     np.testing.assert_array_equal(a.durations, b.durations)
@@ -366,22 +367,22 @@ def test_phase_2b_grows_only_the_neighbours_of_a_violated_leg():
     """Phase 2b of (2) on a long problem: the legs within ``reach`` of a violated leg, not the
     leg itself, slow down by the square of the factor it asks for under the scaling law
     (clipped to 1.02-1.5); nothing to grow (every neighbour at its bound) gives None."""
-    from longtake.planning.times_of_flight import NC, _leg_factor, _neighbours_grown
+    from longtake.planning.times_of_flight_search import NC, leg_factor, neighbours_grown
 
     S = 7
     r = np.full((S, NC), 0.5)
     r[3, 0] = 1.05  # leg 3's speed: factor 1.05 / 0.996 under the law (speed ~ 1 / duration)
     rmax = r.max(axis=1)
     dt = np.arange(1.0, S + 1.0)
-    k = float(_leg_factor(r, 0.996)[3]) ** 2
+    k = float(leg_factor(r, 0.996)[3]) ** 2
     ident = lambda d: d  # noqa: E731 - no bounds
-    np.testing.assert_allclose(_neighbours_grown(dt, r, rmax, 1, ident, 0.996),
+    np.testing.assert_allclose(neighbours_grown(dt, r, rmax, 1, ident, 0.996),
                                dt * np.array([1, 1, k, 1, k, 1, 1]), rtol=1e-15)
-    np.testing.assert_allclose(_neighbours_grown(dt, r, rmax, 2, ident, 0.996),
+    np.testing.assert_allclose(neighbours_grown(dt, r, rmax, 2, ident, 0.996),
                                dt * np.array([1, k, k, 1, k, k, 1]), rtol=1e-15)
     r[3, 0] = 1.001  # a small violation still grows them by 2 %
-    np.testing.assert_allclose(_neighbours_grown(dt, r, r.max(axis=1), 1, ident, 0.996)[[2, 4]], dt[[2, 4]] * 1.02)
-    assert _neighbours_grown(dt, r, r.max(axis=1), 1, lambda d: np.minimum(d, dt), 0.996) is None
+    np.testing.assert_allclose(neighbours_grown(dt, r, r.max(axis=1), 1, ident, 0.996)[[2, 4]], dt[[2, 4]] * 1.02)
+    assert neighbours_grown(dt, r, r.max(axis=1), 1, lambda d: np.minimum(d, dt), 0.996) is None
 
 
 def _bench_planning():
@@ -418,7 +419,7 @@ def test_a_long_search_stops_when_its_steps_gain_less_than_a_tenth_of_a_percent(
     that each shorten the flight by less than LONG_STOP_GAIN: fewer evaluations of (2), and a
     flight within a few of those steps of the search run to the end (a 60-leg all-lock plan:
     48 against 58 evaluations, 441.81 against 441.73 s)."""
-    from longtake.planning import times_of_flight as tof
+    from longtake.planning import times_of_flight_search as tof
 
     bench = _bench_planning()
     fp = bench.random_plan(60, 3, mixed=False)
@@ -428,3 +429,14 @@ def test_a_long_search_stops_when_its_steps_gain_less_than_a_tenth_of_a_percent(
     full = plan_trajectory(fp, horizon=None, camera_min_durations=np.zeros(fp.n_legs))
     assert short.evaluations < full.evaluations
     assert full.trajectory.duration <= short.trajectory.duration < full.trajectory.duration * (1 + 4 * gain)
+
+
+@pytest.mark.parametrize("field,value", [("tol", 0.0), ("tol", 1.0), ("target", 1.5), ("max_iter", -1),
+                                         ("floor_s", 0.0), ("hi_factor", 0.5), ("restart_factor", -1.0),
+                                         ("focus", -1)])
+def test_search_settings_refuse_a_value_out_of_range_naming_the_field(field, value):
+    from longtake.planning.flight_plan import PlanError
+
+    with pytest.raises(PlanError, match=f"SearchSettings.{field} must be"):
+        SearchSettings(**{field: value})
+    assert SearchSettings().tol == 0.01 and SearchSettings(restart_factor=2.0).restart_factor == 2.0
