@@ -155,9 +155,7 @@ def plan_trajectory(
     decides.
     """
     from .camera import camera_reference, leg_min_durations, max_rates
-    from .receding_horizon import leg_label
-    from .ground import GROUND_TOL_M, plan_floors
-    from .times_of_flight import CORRIDOR_TOL_M, TimesOfFlightInfeasible
+    from .times_of_flight import TimesOfFlightInfeasible
 
     t0 = time.perf_counter()
     N = plan.n_legs
@@ -169,7 +167,6 @@ def plan_trajectory(
     if cam.shape != (N,) or not np.all(np.isfinite(cam)) or np.any(cam < 0):
         raise PlanError(f"camera_min_durations must be {N} finite values >= 0 [s], got {cam}")
     vl = clamp_leg_speeds(plan)
-    violations: list[str] = []
 
     def run(bounds, k, with_camera=camera):
         return plan_receding_horizon(plan, nh, vl, bounds, online=online, margin_s=margin_s, restarts=restarts,
@@ -213,6 +210,25 @@ def plan_trajectory(
         evaluations += hr.iterations
         replans += 1
 
+    violations = _limit_violations(plan, hr, rates, allow_violations)
+    whole = nh is None or N + 1 < int(nh) + 2
+    return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
+                               horizon=None if whole else int(nh), camera_replans=replans,
+                               violations=tuple(violations), evaluations=evaluations)
+
+
+def _limit_violations(plan: FlightPlan, hr, rates: np.ndarray, allow_violations: bool) -> list[str]:
+    """The limits the planned ``hr`` breaks, checked exactly on what is returned: the camera rate
+    (``rates``, each leg's largest), the corridors and the ground. The worst leg of a broken
+    limit raises :class:`PlanError` naming it, or, with ``allow_violations``, gives a line of
+    the returned list."""
+    from .ground import GROUND_TOL_M, plan_floors
+    from .receding_horizon import leg_label
+    from .times_of_flight import CORRIDOR_TOL_M
+
+    violations: list[str] = []
+    lim_rate = plan.limits.camera_rate_max
+
     def broken(values: np.ndarray, bound: float, what, why: str, fix: str) -> None:
         """Legs whose ``values`` exceed ``bound``: PlanError naming the worst (``what(k)``, how
         many more, ``why``), or, with ``allow_violations``, a line in ``violations``."""
@@ -244,10 +260,7 @@ def plan_trajectory(
                      f"floor of {floors[k]:.3g} m (the lower of {TRAJECTORY_CLEARANCE_M:g} m above the ground and its "
                      f"waypoints' heights)",
            ", and no times of flight keep it above", "raise the waypoints near the ground or lower the reference speeds")
-    whole = nh is None or N + 1 < int(nh) + 2
-    return horizon_plan_result(plan, hr, compute_s=time.perf_counter() - t0, qp_solves=qp_solves,
-                               horizon=None if whole else int(nh), camera_replans=replans,
-                               violations=tuple(violations), evaluations=evaluations)
+    return violations
 
 
 def horizon_plan_result(plan: FlightPlan, hr, *, compute_s: float, qp_solves: int, horizon: int | None,

@@ -187,6 +187,190 @@ def plan_receding_horizon(plan: FlightPlan, horizon: int | None, speed_limits: n
         return done.value
 
 
+def _check_windows(horizon: int | None, focus: int | None, online: bool, margin_s: float) -> None:
+    """:func:`receding_windows`' options in range (PlanError naming the one that is not)."""
+    if horizon is not None and int(horizon) < 1:
+        raise PlanError(f"horizon must be >= 1, got {horizon}")
+    if focus is not None and int(focus) < 1:
+        raise PlanError(f"focus must be >= 1 (legs a window shrinks) or None, got {focus}")
+    if online and not (np.isfinite(margin_s) and margin_s >= 0):
+        raise PlanError(f"margin_s must be >= 0, got {margin_s}")
+
+
+def _next_stops(is_stop: list[bool]) -> np.ndarray:
+    """(N + 1,) the first stop (or the end, N) after each waypoint."""
+    N = len(is_stop) - 1
+    next_stop = np.full(N + 1, N)
+    for j in range(N - 1, 0, -1):
+        next_stop[j - 1] = j if is_stop[j] else next_stop[j]
+    return next_stop
+
+
+def _plan_bounded(plan: FlightPlan, i: int, last: int, vl: np.ndarray, lo: np.ndarray, bounds: np.ndarray,
+                  cam: np.ndarray, ctl, problem_options: dict, *, inherit, **window):
+    """The window from waypoint ``i`` under its first piece's bound ``lo[i]``: ``(tof, solver,
+    dropped)``. Online (``ctl``), a first piece held long from a moving state can wander out of
+    its corridor; where the bound is above the camera's, the window is then planned without it
+    rather than not at all (``dropped``; ``lo[i]`` and ``bounds[i]`` set back: the window record
+    shows the bound it had, its first piece may then be shorter)."""
+    try:
+        tof, solver = plan_window(plan, i, last, vl, lo, camera_durations=cam, stop=None if ctl is None else ctl.stop,
+                                  inherit=inherit, **window, **problem_options)
+        return tof, solver, False
+    except PlanError:
+        if ctl is None or not lo[i] > cam[i]:
+            raise
+        lo[i] = bounds[i] = cam[i]
+        tof, solver = plan_window(plan, i, last, vl, lo, camera_durations=cam, stop=ctl.stop, **window,
+                                  **problem_options)
+        return tof, solver, True
+
+
+def _first_piece_bound(cam: np.ndarray, i: int, ctl, online_s: float | None) -> np.ndarray:
+    """The window's lower bounds: the camera's, the first piece's raised to the online planner's
+    ``ctl.min_first_s`` (in the loop) or, planning offline as online, to ``online_s`` (the mean
+    planning time so far plus the margin; None: not online)."""
+    lo = cam.copy()
+    if ctl is not None:
+        lo[i] = max(lo[i], float(ctl.min_first_s))
+    elif online_s is not None:
+        lo[i] = max(lo[i], online_s)
+    return lo
+
+
+class _Kept:
+    """What the receding windows kept so far (Sec. III-C): the pieces, their durations, active
+    constraints and corridor excursions, the knot states and autonext distances, and the QP (1)
+    solves and evaluations of (2) it took."""
+
+    def __init__(self, plan: FlightPlan) -> None:
+        N = plan.n_legs
+        self.pieces: list[PiecewisePolynomial] = []
+        self.durations: list[float] = []
+        self.active: list[tuple[str, ...]] = []
+        self.exc: list[float] = []
+        self.dist = np.full(N + 1, np.nan)
+        self.knots = np.zeros((N + 1, 3, 3))
+        self.knots[0, 0] = plan.positions[0]
+        self.qp_solves = self.iterations = 0
+
+    def count(self, tof: TimesOfFlight, solver: MinJerkSolver) -> None:
+        self.qp_solves += solver.total_solves
+        self.iterations += tof.iterations
+
+    def keep(self, tof: TimesOfFlight, i: int, keep: int) -> None:
+        """The first ``keep`` legs of a window from waypoint ``i``."""
+        sol = tof.solution
+        for j in range(keep):
+            self.pieces.append(sol.trajectory.segment(j))
+            self.durations.append(float(tof.durations[j]))
+            self.active.append(_relabel(tof.active[j], i))
+            self.exc.append(float(sol.corridor_excursion_m[j]))
+            self.knots[i + j + 1] = sol.knot_states[j + 1]
+            self.dist[i + j + 1] = sol.autonext_distance_m[j + 1]
+
+    def replace_last(self, tof1: TimesOfFlight, i: int) -> None:
+        """The piece kept last (leg i - 1) replaced by the one-leg window ``tof1`` ending at rest
+        on W_i (the fallback)."""
+        s1 = tof1.solution
+        self.pieces[-1] = s1.trajectory.segment(0)
+        self.durations[-1] = float(tof1.durations[0])
+        self.active[-1] = _relabel(tof1.active[0], i - 1)
+        self.exc[-1] = float(s1.corridor_excursion_m[0])
+        self.knots[i] = s1.knot_states[1]
+        self.dist[i] = np.nan
+
+
+def _second_start(plan: FlightPlan, i: int, last: int, vl: np.ndarray, lo: np.ndarray, cam: np.ndarray, slp: int,
+                  cam_fn, kept: _Kept, tof: TimesOfFlight, solver: MinJerkSolver, problem_options: dict):
+    """(2) is not convex: a second start of the whole plan from the legs' rest-to-rest times (each
+    leg alone, from rest to rest: what a horizon of 1 would fly); the shorter flight is kept:
+    ``(tof, solver)``."""
+    rest = []
+    for k in range(i, last):
+        tk, sk = plan_window(plan, k, k + 1, vl, lo, camera_durations=cam, **problem_options)
+        rest.append(float(tk.durations[0]))
+        kept.count(tk, sk)
+    try:
+        tof2, solver2 = plan_window(plan, i, last, vl, lo, camera_durations=cam, initial=np.array(rest),
+                                    slp_max_legs=slp, camera=cam_fn, **problem_options)
+    except PlanError:
+        return tof, solver
+    kept.count(tof2, solver2)
+    if float(np.sum(tof2.durations)) < float(np.sum(tof.durations)) - 1e-9:
+        return tof2, solver2
+    return tof, solver
+
+
+class _CameraStates:
+    """The camera reference kept so far by the receding windows (Sec. III-C): per kept knot, per
+    axis its state (angle, rate, acceleration), from which each window's reference starts, and
+    the kept legs that share a smooth transition with a window's first leg (evaluated whole,
+    those legs fixed). ``durations``: the kept legs' durations (the windows' list, appended to)."""
+
+    def __init__(self, plan: FlightPlan, durations: list[float]) -> None:
+        self.plan, self.durations = plan, durations
+        self.chain0 = _chain_starts(plan)
+        self.states: dict = {0: {}}  # W0: at rest
+
+    def window(self, first: int) -> tuple[dict, dict]:
+        """Per axis (the kept prefix sharing a smooth transition with leg ``first``, the state at
+        its first knot)."""
+        prefixes, starts = {}, {}
+        for axis, cs in self.chain0.items():
+            c0 = int(cs[first])
+            if c0 < first:
+                prefixes[axis] = float(np.sum(self.durations[c0:first]))
+            if axis in self.states[c0]:
+                starts[axis] = self.states[c0][axis]
+        return prefixes, starts
+
+    def ratio_function(self, first: int, legs: int):
+        """The camera constraint of (2) for a window of ``legs`` legs from ``first`` (None where no
+        camera axis moves on those legs)."""
+        prefixes, starts = self.window(first)
+        return camera_ratio_function(self.plan, first, starts, prefixes, legs=legs)
+
+    def keep(self, first: int, traj: PiecewisePolynomial, keep: int) -> None:
+        """The reference's state at the knots just kept (the next windows start from them)."""
+        prefixes, starts = self.window(first)
+        for j in range(keep):
+            self.states.setdefault(first + j + 1, {})
+        for axis in self.chain0:
+            lead = prefixes.get(axis, 0.0)
+            full = with_lead(traj, lead) if lead else traj
+            n_pre = 1 if lead else 0
+            ps = build_axis(self.plan, full, axis, first, starts.get(axis), lead_s=lead)
+            for j in range(keep):
+                t = lead + float(traj.knots[j + 1])
+                f = ps[n_pre + j].eval_all(np.array([t]))
+                self.states[first + j + 1][axis] = tuple(float(x[0]) for x in f)
+
+
+def _warm_start(plan: FlightPlan, tof: TimesOfFlight, vl: np.ndarray, i: int, keep: int, last: int, nlast: int,
+                moving: bool, is_stop: list[bool]) -> np.ndarray | None:
+    """The next window's first guess (legs i..nlast, after ``keep`` legs kept from a window that
+    ended at ``last``; ``moving``: it starts from a constrained state, not at rest): the
+    window's remaining durations, and for new legs the first guess that (2) makes without one; a
+    window from a stop has no warm start at all, as a part planned alone (the speed alone, L / v,
+    used before for new legs, made the parts of a whole plan after its first stop 2-7 % longer
+    on random plans of 50-1000 legs; under N_H = 3, 5 the change is neutral: 3338 -> 3346 s over
+    four plans)."""
+    N = plan.n_legs
+    prev = np.asarray(tof.durations[keep:], dtype=float)[: nlast - i]
+    Lnew = np.linalg.norm(plan.positions[i + prev.size + 1 : nlast + 1] - plan.positions[i + prev.size : nlast],
+                          axis=1)
+    guess_new = first_guess(Lnew, vl[i + prev.size : nlast], plan.limits)
+    if prev.size and moving and last < N and not is_stop[last]:
+        # a new leg ends the window at a forced stop, as the last leg of this window did:
+        # it starts with the stretch that leg needed over its rest-to-rest guess (from a
+        # moving state a leg needs more time to stop; the guess alone was 1.5 times too short)
+        Lp = float(np.linalg.norm(plan.positions[last] - plan.positions[last - 1]))
+        stretch = float(tof.durations[-1]) / float(first_guess(np.array([Lp]), vl[last - 1 : last], plan.limits)[0])
+        guess_new = guess_new * min(max(stretch, 1.0), 3.0)
+    return None if prev.size == 0 and not moving else np.concatenate([prev, guess_new])
+
+
 def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.ndarray,
                      camera_min_durations: np.ndarray, *, online: bool = False,
                      margin_s: float = 0.5, slp_max_legs: int = 12, lockstep: bool = True,
@@ -226,12 +410,7 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     N = plan.n_legs
     vl = np.asarray(speed_limits, dtype=float).reshape(N)
     cam = np.asarray(camera_min_durations, dtype=float).reshape(N)
-    if horizon is not None and int(horizon) < 1:
-        raise PlanError(f"horizon must be >= 1, got {horizon}")
-    if focus is not None and int(focus) < 1:
-        raise PlanError(f"focus must be >= 1 (legs a window shrinks) or None, got {focus}")
-    if online and not (np.isfinite(margin_s) and margin_s >= 0):
-        raise PlanError(f"margin_s must be >= 0, got {margin_s}")
+    _check_windows(horizon, focus, online, margin_s)
     whole = horizon is None or N + 1 < int(horizon) + 2
     nh = N if whole else int(horizon)
     # a stop waypoint separates the problem: nothing after it changes (1) or (2) before it (the
@@ -243,161 +422,62 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
     # (_plan_parts_lockstep: one QP (1) of the whole plan per round), unless the plan is small
     # enough for the SLP polish and second start, or online (whose bound is per window).
     is_stop = [w.type is WaypointType.STOP for w in plan.waypoints]
-    next_stop = np.full(N + 1, N)  # the first stop (or the end) after each waypoint
-    for j in range(N - 1, 0, -1):
-        next_stop[j - 1] = j if is_stop[j] else next_stop[j]
+    next_stop = _next_stops(is_stop)
     slp = slp_max_legs if (whole and N <= slp_max_legs) else 0
-    pieces: list[PiecewisePolynomial] = []
-    durations, active, exc = [], [], []
-    dist = np.full(N + 1, np.nan)
-    knots = np.zeros((N + 1, 3, 3))
-    knots[0, 0] = plan.positions[0]
+    kept = _Kept(plan)
     bounds = np.zeros(N)
     times: list[float] = []
-    qp_solves = iterations = 0
-    start_state = prev_start = None
-    prev_solver = None
+    start_state = prev_start = prev_solver = initial = None
     prev_lo = cam
-    initial = None
-    fallbacks = 0
-    i = 0
-    rf = RESTART_FACTOR if restarts else 0.0
-    problem_options = dict(problem_options, restart_factor=rf)
+    fallbacks = i = 0
+    problem_options = dict(problem_options, restart_factor=RESTART_FACTOR if restarts else 0.0)
     report = progress or (lambda done: None)
     report(0)
     if lockstep and whole and not slp and not online and int(next_stop[0]) < N:
         return _plan_parts_lockstep(plan, vl, cam, next_stop, report,
                                     camera=camera_ratio_function(plan) if camera else None, **problem_options)
-    chain0 = _chain_starts(plan)
-    cam_states: dict = {0: {}}  # per kept knot, per axis the camera reference's state (W0: at rest)
-
-    def camera_window(first: int):
-        """Per axis (the kept prefix sharing a smooth transition with leg ``first``, the state at
-        its first knot)."""
-        prefixes, starts = {}, {}
-        for axis, cs in chain0.items():
-            c0 = int(cs[first])
-            if c0 < first:
-                prefixes[axis] = float(np.sum(durations[c0:first]))
-            if axis in cam_states[c0]:
-                starts[axis] = cam_states[c0][axis]
-        return prefixes, starts
-
-    def camera_for(first: int, legs: int):
-        """The camera constraint of (2) for a window of ``legs`` legs from ``first`` (None without
-        it, or where no camera axis moves on those legs)."""
-        if not camera:
-            return None
-        prefixes, starts = camera_window(first)
-        return camera_ratio_function(plan, first, starts, prefixes, legs=legs)
-
-    def keep_camera_states(first: int, traj: PiecewisePolynomial, keep: int) -> None:
-        """The reference's state at the knots just kept (the next windows start from them)."""
-        if not camera:
-            return
-        prefixes, starts = camera_window(first)
-        for j in range(keep):
-            cam_states.setdefault(first + j + 1, {})
-        for axis in chain0:
-            lead = prefixes.get(axis, 0.0)
-            full = with_lead(traj, lead) if lead else traj
-            n_pre = 1 if lead else 0
-            ps = build_axis(plan, full, axis, first, starts.get(axis), lead_s=lead)
-            for j in range(keep):
-                t = lead + float(traj.knots[j + 1])
-                f = ps[n_pre + j].eval_all(np.array([t]))
-                cam_states[first + j + 1][axis] = tuple(float(x[0]) for x in f)
-
+    cams = _CameraStates(plan, kept.durations) if camera else None
+    camera_for = cams.ratio_function if camera else (lambda first, legs: None)
+    keep_camera_states = cams.keep if camera else (lambda first, traj, keep: None)
     event = None
     while True:
         ctl = yield event
         last = int(next_stop[i]) if whole else min(i + nh, int(next_stop[i]))
-        lo = cam.copy()
-        if ctl is not None:
-            lo[i] = max(lo[i], float(ctl.min_first_s))
-        elif online:
-            lo[i] = max(lo[i], (float(np.mean(times)) if times else 0.0) + margin_s)
+        lo = _first_piece_bound(cam, i, ctl, (float(np.mean(times)) if times else 0.0) + margin_s if online else None)
         bounds[i] = lo[i]
         keep = last - i if (whole or last == N or is_stop[last]) else 1
         wfocus = None if (focus is None or keep > 1) else int(focus)  # a window kept whole is searched whole
         t0 = time.perf_counter()
         cam_fn = camera_for(i, last - i)
-        dropped = False
         try:
-            try:
-                tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                          initial=initial, slp_max_legs=slp, camera=cam_fn,
-                                          stop=None if ctl is None else ctl.stop, focus=wfocus,
-                                          inherit=prev_solver, **problem_options)
-            except PlanError:
-                if ctl is None or not lo[i] > cam[i]:
-                    raise
-                # online: a first piece held long from a moving state can wander out of its
-                # corridor; plan without the online bound rather than not at all (the window
-                # record shows the bound it had: its first piece may then be shorter)
-                lo[i] = bounds[i] = cam[i]
-                dropped = True
-                tof, solver = plan_window(plan, i, last, vl, lo, start_state=start_state, camera_durations=cam,
-                                          initial=initial, slp_max_legs=slp, camera=cam_fn, stop=ctl.stop,
-                                          focus=wfocus, **problem_options)
+            tof, solver, dropped = _plan_bounded(plan, i, last, vl, lo, bounds, cam, ctl, problem_options,
+                                                 start_state=start_state, initial=initial, slp_max_legs=slp,
+                                                 camera=cam_fn, focus=wfocus, inherit=prev_solver)
         except PlanError:
             if i == 0 or start_state is None or ctl is not None:
                 raise
             # fallback: no times of flight found from the constrained state P_i. Re-plan the
             # piece kept last as a one-leg window ending at rest on W_i (always feasible), and
             # go on from there as from a stop (reported in ``fallback_stops``).
-            pieces.pop()
             tof1, solver1 = plan_window(plan, i - 1, i, vl, prev_lo, start_state=prev_start,
                                         camera_durations=cam, camera=camera_for(i - 1, 1), **problem_options)
             keep_camera_states(i - 1, tof1.solution.trajectory, 1)
-            pieces.append(None)
-            qp_solves += solver1.total_solves
-            iterations += tof1.iterations
-            s1 = tof1.solution
-            pieces[-1] = s1.trajectory.segment(0)
-            durations[-1] = float(tof1.durations[0])
-            active[-1] = _relabel(tof1.active[0], i - 1)
-            exc[-1] = float(s1.corridor_excursion_m[0])
-            knots[i] = s1.knot_states[1]
-            dist[i] = np.nan
+            kept.count(tof1, solver1)
+            kept.replace_last(tof1, i)
             fallbacks += 1
             start_state = None
             initial = None
             continue
         if whole and slp:
-            # (2) is not convex: a second start from the legs' rest-to-rest times (each leg alone,
-            # from rest to rest: what a horizon of 1 would fly) and keep the shorter flight
-            rest = []
-            for k in range(i, last):
-                tk, sk = plan_window(plan, k, k + 1, vl, lo, camera_durations=cam, **problem_options)
-                rest.append(float(tk.durations[0]))
-                qp_solves += sk.total_solves
-                iterations += tk.iterations
-            try:
-                tof2, solver2 = plan_window(plan, i, last, vl, lo, camera_durations=cam, initial=np.array(rest),
-                                            slp_max_legs=slp, camera=cam_fn, **problem_options)
-            except PlanError:
-                tof2 = None
-            if tof2 is not None:
-                qp_solves += solver2.total_solves
-                iterations += tof2.iterations
-                if float(np.sum(tof2.durations)) < float(np.sum(tof.durations)) - 1e-9:
-                    tof, solver = tof2, solver2
+            tof, solver = _second_start(plan, i, last, vl, lo, cam, slp, cam_fn, kept, tof, solver, problem_options)
         times.append(time.perf_counter() - t0)
         prev_solver = solver
-        qp_solves += solver.total_solves
-        iterations += tof.iterations
+        kept.count(tof, solver)
         sol = tof.solution
         keep_camera_states(i, sol.trajectory, keep)
-        for j in range(keep):
-            pieces.append(sol.trajectory.segment(j))
-            durations.append(float(tof.durations[j]))
-            active.append(_relabel(tof.active[j], i))
-            exc.append(float(sol.corridor_excursion_m[j]))
-            knots[i + j + 1] = sol.knot_states[j + 1]
-            dist[i + j + 1] = sol.autonext_distance_m[j + 1]
-        event = WindowPlanned(i, keep, tuple(pieces[-keep:]), sol.trajectory, times[-1], tof.interrupted, float(lo[i]),
-                              dropped)
+        kept.keep(tof, i, keep)
+        event = WindowPlanned(i, keep, tuple(kept.pieces[-keep:]), sol.trajectory, times[-1], tof.interrupted,
+                              float(lo[i]), dropped)
         report(i + keep)
         if i + keep == N:
             yield event  # the last window (what is sent back is not used)
@@ -406,27 +486,10 @@ def receding_windows(plan: FlightPlan, horizon: int | None, speed_limits: np.nda
         i += keep
         # from a stop the next window starts at rest; else from the constrained state P_i
         start_state = None if is_stop[i] else sol.knot_states[keep].copy()
-        # warm start: the window's remaining durations, and for new legs the first guess that
-        # (2) makes without one; a window from a stop has no warm start at all, as a part
-        # planned alone (the speed alone, L / v, used before for new legs, made the parts of a
-        # whole plan after its first stop 2-7 % longer on random plans of 50-1000 legs; under
-        # N_H = 3, 5 the change is neutral: 3338 -> 3346 s over four plans)
-        nlast = min(i + nh, int(next_stop[i]))
-        prev = np.asarray(tof.durations[keep:], dtype=float)[: nlast - i]
-        Lnew = np.linalg.norm(plan.positions[i + prev.size + 1 : nlast + 1] - plan.positions[i + prev.size : nlast],
-                              axis=1)
-        guess_new = first_guess(Lnew, vl[i + prev.size : nlast], plan.limits)
-        if prev.size and start_state is not None and last < N and not is_stop[last]:
-            # a new leg ends the window at a forced stop, as the last leg of this window did:
-            # it starts with the stretch that leg needed over its rest-to-rest guess (from a
-            # moving state a leg needs more time to stop; the guess alone was 1.5 times too short)
-            Lp = float(np.linalg.norm(plan.positions[last] - plan.positions[last - 1]))
-            stretch = float(tof.durations[-1]) / float(first_guess(np.array([Lp]), vl[last - 1 : last], plan.limits)[0])
-            guess_new = guess_new * min(max(stretch, 1.0), 3.0)
-        initial = None if prev.size == 0 and start_state is None else np.concatenate([prev, guess_new])
-    traj = PiecewisePolynomial.concatenate(pieces)
-    d = np.array(durations)
-    return HorizonResult(traj, d, tuple(active), np.array(exc), dist, knots, len(times), qp_solves, iterations,
+        initial = _warm_start(plan, tof, vl, i, keep, last, min(i + nh, int(next_stop[i])), start_state is not None,
+                              is_stop)
+    return HorizonResult(PiecewisePolynomial.concatenate(kept.pieces), np.array(kept.durations), tuple(kept.active),
+                         np.array(kept.exc), kept.dist, kept.knots, len(times), kept.qp_solves, kept.iterations,
                          bounds, tuple(times), fallbacks)
 
 

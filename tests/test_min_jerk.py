@@ -6,7 +6,8 @@ import scipy.sparse as sp
 from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.corridor import ball_polyhedron, corridor_excursions
 from longtake.planning.min_jerk import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolver, problem_from_plan, solve_min_jerk
-from longtake.planning.min_jerk.assembly import assemble_qp, hermite_jerk_hessians, hermite_position_weights
+from longtake.planning.min_jerk.assembly import assemble_qp
+from longtake.planning.min_jerk.hermite import hermite_jerk_hessians, hermite_position_weights
 from longtake.planning.polynomial_maxima import batch_poly_max, bernstein_matrix, squared_norm_coeffs
 from longtake.qp import dual_active_set, kkt_on_active_set
 from longtake.planning.polynomial import PiecewisePolynomial, poly_max_on_interval, quintic_hermite

@@ -2,6 +2,7 @@
 
 - :mod:`.problem`: :class:`MinJerkProblem` (knots, fixed states, corridors, speed bounds,
   floors) and :class:`MinJerkSolution`, and :func:`problem_from_plan`;
+- :mod:`.hermite`: the quintic Hermite basis of the knot variables (jerk cost, positions);
 - :mod:`.assembly`: the QP in the knot variables (fixed variables eliminated), dense or sparse;
 - :mod:`.solver`: :class:`MinJerkSolver`, the cutting-plane rounds (corridor checkpoints,
   knot-speed and ground cuts), each QP solved by a :class:`longtake.qp.QPWorkspace`;

@@ -39,7 +39,8 @@ from ..corridor import corridor_excursions
 from ..ground import CUTS_PER_SEGMENT_MAX, add_ground_cuts, ground_depths
 from ..polynomial import PiecewisePolynomial
 from .assembly import (CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, DenseQP, Layout, QPData, assemble_qp, assemble_qp_dense,
-                       hermite_position_weights, hessian_values, infeasible_error, trajectory_from_knots, var_index)
+                       hessian_values, infeasible_error, var_index)
+from .hermite import hermite_position_weights, trajectory_from_knots
 from .joint import JointBlocks, member
 from .problem import KnotKind, MinJerkError, MinJerkProblem, MinJerkSolution, problem_from_plan
 
