@@ -11,7 +11,8 @@ seed 7 all lock; on request mixed1000 = 1000 legs seed 0 mixed, bench_planning's
 the current tree alternately, ``rounds`` times each (the order swapped every round). Printed per
 plan: the best wall time of each tree, the ratio new / old of the bests and the median of each
 round's ratio (the two runs of a round are one after the other), the evaluations of (2), the flight
-time of each tree and the largest relative difference of the durations (``--cpu``: the times are
+time of each tree and the largest relative difference of the durations, then each tree's durations'
+sha256 and flight time to full precision (``--cpu``: the times are
 this process's CPU time, which a loaded machine inflates less than the wall). ``--horizon`` adds the
 same for a receding horizon N_H = 5. ``--qp`` first records the QP (1) solves of lock200's
 whole plan (the current tree's warm starts) and replays each through the dual active-set
@@ -31,6 +32,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import one_blas_thread  # noqa: E402,F401  (one BLAS thread, before numpy loads)
 
 import argparse  # noqa: E402
+import hashlib  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -81,6 +83,8 @@ def compare(name: str, base, horizon: int | None, rounds: int) -> dict:
     return dict(name=name, horizon=horizon, old=min(wall["old"]), new=min(wall["new"]), med=float(np.median(paired)),
                 ev_old=int(np.sum(out["old"].evaluations)), ev_new=int(np.sum(out["new"].evaluations)),
                 flight_old=float(do.sum()), flight_new=float(dn.sum()), rel=rel,
+                digest_old=hashlib.sha256(do.tobytes()).hexdigest()[:16],
+                digest_new=hashlib.sha256(dn.tobytes()).hexdigest()[:16],
                 bits=bool(do.shape == dn.shape and np.array_equal(do, dn)))
 
 
@@ -166,6 +170,8 @@ def main(argv=None) -> int:
             print(f"{name:>9s} {'whole' if horizon is None else horizon:>5} {x['old']:8.3f} {x['new']:8.3f} "
                   f"{x['new'] / x['old']:7.3f} {x['med']:6.3f} {x['ev_old']:>5d}/{x['ev_new']:<5d} {x['flight_old']:15.9f} "
                   f"{x['flight_new']:15.9f} {same:>10s}", flush=True)
+            print(f"{'':>15s} durations' sha256 old {x['digest_old']} new {x['digest_new']}; flight old "
+                  f"{x['flight_old']!r} s, new {x['flight_new']!r} s", flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     return 0
 
