@@ -5,10 +5,13 @@ assembled by :func:`~.assembly.assemble_qp` (fixed variables eliminated, so the
 equalities hold exactly): ``min 1/2 x_f^T P x_f + q^T x_f`` s.t. ``G x_f <= h``. Without
 inequalities, or when the equality-constrained optimum already satisfies them, it is one banded
 Cholesky solve (knot-major ordering: P is block-tridiagonal, bandwidth <= 17), cost linear in N.
-Otherwise the active set comes from the previous solve or from OSQP (set up once per sparsity
-pattern, then updated and warm-started), and an exact polish solves the KKT system on it
-(feasibility and multiplier signs checked, a few set corrections); the dual active-set method of
-Goldfarb and Idnani is the exact fallback (the backends are :mod:`longtake.qp`'s). An interior
+Otherwise one :class:`longtake.qp.QPWorkspace` per solver finishes it: the dual active-set
+method of Goldfarb and Idnani on the banded KKT systems from the previous solve's active set, or
+an exact polish of that set (feasibility and multiplier signs checked, a few set corrections),
+or a set found by the dense dual active set or by OSQP (set up once per sparsity pattern, then
+updated and warm-started) and polished, the method's Schur-complement form the exact fallback;
+the solver keeps the problem's rows and what identifies them (row keys, the generation of rows
+changed under their keys, a new epoch per durations). An interior
 stop fixes its knot's whole state, so the QP separates there into independent blocks, each
 solved alone.
 
