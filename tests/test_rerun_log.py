@@ -12,8 +12,8 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from longtake.rerun_log import ENTITIES, RRD_NAME
-from longtake.run_report import read_csv_columns
+from longtake.reports.rerun import ENTITIES, RRD_NAME
+from longtake.reports.run_page import read_csv_columns
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def rrd_run(tmp_path_factory):
     """orbit_short flown 3 s with video at 160 x 90, 10 fps, through `longtake run --rerun`."""
-    from longtake.run import RunOptions, run_scenario
+    from longtake.flight.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("rrd") / "orbit"
@@ -95,7 +95,7 @@ def test_rrd_entities_and_counts(rrd_run):
 def test_run_rerun_flag_headless(tmp_path):
     """`longtake run --rerun --no-video`: the recording holds everything but the frames."""
     out = tmp_path / "ex"
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ROOT / "scenarios" / "orbit_short.yaml"),
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(ROOT / "scenarios" / "orbit_short.yaml"),
                         "--out", str(out), "--no-video", "--no-progress", "--rerun"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

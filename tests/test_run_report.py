@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from longtake.errors import LongtakeError
-from longtake.run_report import (MAX_POINTS, build_run_report, camera_jerk_series, decimate_minmax,
+from longtake.reports.run_page import (MAX_POINTS, build_run_report, camera_jerk_series, decimate_minmax,
                                  read_csv_columns, write_run_report)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,7 +29,7 @@ def _data(html: str) -> dict:
 @pytest.fixture(scope="module")
 def headless_run(tmp_path_factory):
     """orbit_short flown headless for 5 s (the flight part of a run folder without video)."""
-    from longtake.run import RunOptions, run_scenario
+    from longtake.flight.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("run") / "orbit"
@@ -60,7 +60,7 @@ def test_decimate_minmax_keeps_every_bucket_extreme():
 
 def test_camera_jerk_from_the_csv_is_the_jolt_score(headless_run):
     """The page's jerk curve, rebuilt from flight.csv, has the RMS that metrics.json reports as
-    jolt_score (same definition, longtake/jolts.py; the CSV's 6 decimals of a degree cost < 0.1 %)."""
+    jolt_score (same definition, longtake/flight/jolts.py; the CSV's 6 decimals of a degree cost < 0.1 %)."""
     flight = read_csv_columns(headless_run / "flight.csv")
     metrics = json.loads((headless_run / "metrics.json").read_text())
     fps = metrics["flight"]["fps"]
@@ -121,7 +121,7 @@ def test_plan_folder_report(tmp_path):
     """`longtake plan` writes a report with the legs and planned curves, no video, and the flight
     bounds marked as not flown (not as failures)."""
     out = tmp_path / "plan"
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "plan", str(SCN / "example1.yaml"), "--out", str(out),
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "plan", str(SCN / "example1.yaml"), "--out", str(out),
                         "--no-plot"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     html = (out / "report.html").read_text()
@@ -135,16 +135,16 @@ def test_report_command(headless_run, tmp_path):
     d = tmp_path / "copy"
     shutil.copytree(headless_run, d)
     (d / "report.html").unlink()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(d)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(d)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert (d / "report.html").read_text() == (headless_run / "report.html").read_text()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(tmp_path / "nothing")],
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(tmp_path / "nothing")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip() == f"{tmp_path / 'nothing'}: no such folder"
     (tmp_path / "empty").mkdir()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(tmp_path / "empty")],
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(tmp_path / "empty")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "metrics.json" in r.stderr
 
