@@ -32,6 +32,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import one_blas_thread  # noqa: E402,F401  (one BLAS thread, before numpy loads)
 
 import argparse  # noqa: E402
+import importlib  # noqa: E402
 import dataclasses  # noqa: E402
 import enum  # noqa: E402
 import time  # noqa: E402
@@ -48,7 +49,7 @@ from baseline_tree import baseline_packages  # noqa: E402
 from bench_planning import random_plan  # noqa: E402
 from test_camera_rate import random_camera_plan  # noqa: E402
 
-from longtake.planning import receding_horizon
+from longtake.planning import receding_horizon  # noqa: E402
 from longtake.planning.camera import rate as camera_rate  # noqa: E402
 from longtake.planning import times_of_flight as tof  # noqa: E402
 from longtake.planning.planner import plan_trajectory  # noqa: E402
@@ -63,8 +64,7 @@ def to_baseline(obj, pkg):
     does not have is left out: a baseline from before it, e.g. ``MinJerkProblem.ground_floor_m``)."""
     cls = type(obj)
     if cls.__module__.startswith("longtake.planning."):
-        mod = sys.modules[pkg.__name__ + cls.__module__[len("longtake.planning"):]]
-        base_cls = getattr(mod, cls.__name__)
+        base_cls = _baseline_class(cls, pkg)
         if isinstance(obj, enum.Enum):
             return base_cls(obj.value)
         known = {f.name for f in dataclasses.fields(base_cls)}
@@ -78,6 +78,18 @@ def to_baseline(obj, pkg):
     if isinstance(obj, dict):
         return {k: to_baseline(v, pkg) for k, v in obj.items()}
     return obj
+
+
+def _baseline_class(cls, pkg):
+    """The baseline's class of ``cls``: in the module of the same path, or, where the baseline
+    lays its modules out otherwise (``min_jerk.problem`` was ``min_jerk_problem``), the class of
+    that name in the baseline module whose path, flattened, is this one's."""
+    tail = cls.__module__[len("longtake.planning"):]
+    mod = sys.modules.get(pkg.__name__ + tail)
+    if mod is None:
+        flat = pkg.__name__ + tail.replace(".", "_").replace("_", ".", 1)
+        mod = sys.modules.get(flat) or importlib.import_module(flat)
+    return getattr(mod, cls.__name__)
 
 
 def _stats(times: list[float]) -> tuple[float, float]:
