@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from longtake.planning import FlightPlan, PlanError, Waypoint, WaypointType, plan_trajectory
-from longtake.planning import min_jerk_problem
+from longtake.planning.min_jerk import problem as min_jerk_problem
 from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
 from longtake.planning.ground import (CUTS_PER_SEGMENT_MAX, GROUND_CUT_MARGIN_M, GROUND_CUT_TOL_M, GROUND_TOL_M,
                                       add_ground_cuts, ground_cut_levels, ground_depths, leg_floors, plan_floors)
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
-from longtake.planning.min_jerk_assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
+from longtake.planning.min_jerk.assembly import CORRIDOR_KEY, GROUND_KEY, SPEED_KEY, row_segments
 from longtake.planning.polynomial_maxima import batch_poly_max
 from longtake.planning.times_of_flight import all_ratios
 from longtake.scenario import load_scenario
@@ -102,7 +102,7 @@ def _fixture_problem():
     return plan, pr, T
 
 
-def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse():
+def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse(monkeypatch):
     # the fixture's minimum-jerk trajectory at 3 m/s dips below the ground without the rows;
     # with them every leg's exact minimum is at its floor or above, in the dense and the
     # sparse assembly alike (the same rows, the same solution), at a higher jerk cost
@@ -110,8 +110,13 @@ def test_qp1_ground_cuts_hold_the_floor_exactly_dense_and_sparse():
     free = MinJerkSolver(dataclasses.replace(pr, ground_floor_m=None)).solve(T)
     assert np.min(_leg_minima(free.trajectory)) < -0.1
     sols = []
+    from longtake.planning.min_jerk import solver as mjs
+
     for dmax in (None, 0):
-        solver = MinJerkSolver(pr, dense_max_vars=dmax)
+        with monkeypatch.context() as m:
+            if dmax is not None:
+                m.setattr(mjs, "DENSE_MAX_VARS", dmax)  # the sparse assembly
+            solver = MinJerkSolver(pr)
         assert solver.dense == (dmax is None)
         so = solver.solve(T)
         zmin = _leg_minima(so.trajectory)

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     warn_violations(args.scenario, m)
     for line in planned.occlusions[1]:
         print(f"{args.scenario}: warning: {line}", file=sys.stderr)
-    from longtake.planning.camera_rate import format_steps
+    from longtake.planning.camera import format_steps
 
     for line in format_steps(args.scenario, list(planned.result.camera_steps)):
         print(line, file=sys.stderr)
