@@ -4,6 +4,15 @@ One ``step`` per control period T_S: the position loop (:mod:`.position`) turns 
 reference (p, v, a, j) into a desired force and body-rate feedforward; the heading command
 (the reference heading, or the NMFC stage's yaw torque, Sec. IV-A) closes the yaw channel of the
 attitude law (:mod:`.attitude`); the mixer (:mod:`.mixer`) allocates rotor thrusts.
+
+Tilt before heading: the desired attitude is built at a heading at most ``yaw_error_max`` from
+the measured yaw (the commanded one when it is that close, bit for bit). Lee's attitude error
+for a yaw offset theta and a tilt error delta is e_R,xy = ((1 + cos theta) delta - sin theta
+delta^perp) / 2: at 90 deg the roll/pitch stiffness halves and turns by 45 deg, near 180 deg it
+vanishes, and a heading step of that size left the vehicle without tilt control. PX4's
+attitude controller keeps the same priority (the reduced, tilt-only attitude first, the yaw
+added with a lower weight: AttitudeControl.cpp, MC_YAW_WEIGHT); here the yaw channel is the
+NMFC stage's torque, so the heading only needs to stay close.
 """
 from __future__ import annotations
 
@@ -11,6 +20,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from longtake.angles import wrap_angle
 
 from .attitude import AttitudeGains, attitude_torque
 from .mixer import MixerParams, mix
@@ -60,7 +71,9 @@ class FlightControllerParams:
     mass [kg], inertia (Jxx, Jyy, Jzz) [kg m^2], drag lambda [1/s], gravity [m/s^2],
     dt: control period T_S [s]; mixer: rotor layout, yaw moment coefficient [m], thrust range [N];
     position, attitude: gains; wind_observer_s: time constant [s] of the online wind estimate
-    (:class:`~longtake.control.wind_observer.WindObserver`), None: the wind is given to ``step``.
+    (:class:`~longtake.control.wind_observer.WindObserver`), None: the wind is given to ``step``;
+    yaw_error_max: the largest heading offset [rad] of the desired attitude from the measured
+    yaw (module docstring; None: the commanded heading as it is).
     """
 
     mass: float = 0.5
@@ -72,6 +85,7 @@ class FlightControllerParams:
     position: PositionGains = field(default_factory=PositionGains)
     attitude: AttitudeGains = field(default_factory=AttitudeGains)
     wind_observer_s: float | None = None
+    yaw_error_max: float | None = math.radians(30.0)
 
     def __post_init__(self) -> None:
         if not (self.mass > 0 and math.isfinite(self.mass)):
@@ -88,6 +102,9 @@ class FlightControllerParams:
             raise ValueError(f"FlightControllerParams.dt must be > 0 [s], got {self.dt!r}")
         if 4 * self.mixer.thrust_max <= self.mass * self.gravity:
             raise ValueError("FlightControllerParams: 4 * thrust_max cannot lift the believed weight")
+        if self.yaw_error_max is not None and not (0.0 < self.yaw_error_max <= math.pi):
+            raise ValueError(f"FlightControllerParams.yaw_error_max must be in (0, pi] [rad] or None, "
+                             f"got {self.yaw_error_max!r}")
         if self.wind_observer_s is not None:
             try:
                 self.observer_params()  # validates tau against dt and needs drag > 0
@@ -152,7 +169,13 @@ class FlightController:
         self.wind_used = vw
         F, jf = self.position.step(state.position.tolist(), state.velocity.tolist(),
                                    ref.p.tolist(), ref.v.tolist(), ref.a.tolist(), ref.j.tolist(), vw)
-        b1, b2, b3, fn = desired_attitude(F, heading.psi)
+        psi = heading.psi
+        if P.yaw_error_max is not None:
+            yaw = math.atan2(R[1][0], R[0][0])
+            d = wrap_angle(psi - yaw)
+            if abs(d) > P.yaw_error_max:
+                psi = yaw + math.copysign(P.yaw_error_max, d)
+        b1, b2, b3, fn = desired_attitude(F, psi)
         pd, qd, rd, rdd = body_rate_feedforward(b1, b2, b3, fn, P.mass, jf, heading.r, heading.r_dot)
         tau = attitude_torque(R, state.omega_body.tolist(), b1, b2, b3, (pd, qd, rd), (0.0, 0.0, rdd),
                               P.attitude, P.inertia, heading.tau_z)

@@ -21,6 +21,16 @@ tau_m < (k_r - k_i / k_psi) / k_psi = 44 ms (Routh-Hurwitz). Measured on the MuJ
 omega_fb = 25 and 30 rad/s ring (settling 0.66 s and 2 s) because of the motor lag, though on a
 lag-free rigid axis they are faster. The NMFC-controlled simulated yaw identifies as the nominal
 model (omega_n 6.03 rad/s, zeta 1.005 for 6, 1).
+
+The vehicle's yaw limits (``limits``, :class:`~longtake.control.yaw_limits.YawLimits`) bound
+what the stage asks. The law above is the rate loop
+``r_dot = r_dot_ref + k_r (r_sp - r)`` around the rate set-point
+``r_sp = r_ref + (k_psi e + k_i int e) / k_r``; ``r_sp`` is clipped to +-rate_max (and the
+feedforward r_dot_ref dropped where it pushes further out), then the acceleration to
++-acc_max, and the integral is held while either limit acts (anti-windup). Within the limits
+the torque is the law above, bit for bit. Without them a heading error of 90 deg asked 6 N m,
+the rotors gave their whole yaw authority and the body spun up to 30 rad/s (3.7 s into a
+flight the vehicle hit the ground: the roll/pitch loop does not hold at that spin).
 """
 from __future__ import annotations
 
@@ -30,6 +40,7 @@ import numpy as np
 
 from longtake.angles import wrap_angle
 from longtake.control.virtual_model import HeadingControlError
+from longtake.control.yaw_limits import YawLimits
 
 I_ZZ_BEBOP2 = 3.34e-3
 """Yaw inertia of the Bebop 2 [kg m^2] (DESIGN.md)."""
@@ -86,17 +97,24 @@ class NMFCGains:
 
 
 class NMFCYaw:
-    """The feedback stage; step(ref, psi, r) -> tau_z [N m], once per control step dt [s]."""
+    """The feedback stage; step(ref, psi, r) -> tau_z [N m], once per control step dt [s].
 
-    def __init__(self, gains: NMFCGains = NMFCGains(), dt: float = 0.005) -> None:
+    limits: the vehicle's yaw rate and acceleration limits (None: unlimited, the law alone);
+    ``limited`` tells whether they acted on the last step.
+    """
+
+    def __init__(self, gains: NMFCGains = NMFCGains(), dt: float = 0.005,
+                 limits: YawLimits | None = YawLimits()) -> None:
         if not (np.isfinite(dt) and dt > 0.0):
             raise HeadingControlError(f"NMFC step must be positive [s], got {dt}")
         self.gains = gains
         self.dt = float(dt)
+        self.limits = limits
         self.reset()
 
     def reset(self) -> None:
         self._integral = 0.0
+        self.limited = False
 
     def step(self, psi_ref: float, r_ref: float, r_dot_ref: float, psi: float, r: float) -> float:
         """Yaw torque [N m] from the reference (rad, rad/s, rad/s^2) and the measured psi, r.
@@ -106,6 +124,21 @@ class NMFCYaw:
         g = self.gains
         e = wrap_angle(psi_ref - psi)   # psi_ref is unwrapped, a measured yaw may be wrapped
         acc = r_dot_ref + g.k_r * (r_ref - r) + g.k_psi * e + g.k_i * (self._integral + e * self.dt)
+        lim = self.limits
+        self.limited = False
+        if lim is not None:
+            r_sp = r_ref + (g.k_psi * e + g.k_i * (self._integral + e * self.dt)) / g.k_r
+            if abs(r_sp) > lim.rate_max or abs(acc) > lim.acc_max:
+                self.limited = True
+                if r_sp > lim.rate_max:
+                    acc = min(r_dot_ref, 0.0) + g.k_r * (lim.rate_max - r)
+                elif r_sp < -lim.rate_max:
+                    acc = max(r_dot_ref, 0.0) + g.k_r * (-lim.rate_max - r)
+                acc = min(max(acc, -lim.acc_max), lim.acc_max)
+                tau = g.i_zz * acc            # the integral held
+                if g.tau_max is not None:
+                    tau = min(max(tau, -g.tau_max), g.tau_max)
+                return float(tau)
         tau = g.i_zz * acc
         if g.tau_max is not None and abs(tau) > g.tau_max:
             tau = float(np.clip(tau, -g.tau_max, g.tau_max))   # anti-windup: hold the integral

@@ -94,17 +94,32 @@ class HeadingInput(Hook):
 
 
 class YawStage(Hook):
-    """The NMFC feedback stage (Sec. IV-A): the measured yaw and rate and ``step.heading_ref``
-    give the yaw torque; sets ``step.yaw`` and ``step.heading`` (no torque on the final row)."""
+    """The NMFC feedback stage (Sec. IV-A): the measured yaw and rate and the heading reference
+    give the yaw torque; sets ``step.yaw`` and ``step.heading`` (no torque on the final row).
 
-    def __init__(self, nmfc: NMFCYaw) -> None:
+    With a ``limiter`` (:class:`~longtake.control.yaw_limits.HeadingLimiter`, started at the
+    vehicle's yaw) the command is ``step.heading_ref`` kept within the vehicle's yaw rate and
+    acceleration (unchanged where it already is); ``limited_steps`` counts the steps where it
+    was not.
+    """
+
+    def __init__(self, nmfc: NMFCYaw, limiter=None) -> None:
         self.nmfc = nmfc
+        self.limiter = limiter
+        self.limited_steps = 0
 
     def reset(self, loop: FlightLoop) -> None:
         self.nmfc.reset()
+        self.limited_steps = 0
+        if self.limiter is not None:
+            R = loop.state.R_world_body
+            self.limiter.reset(math.atan2(R[1, 0], R[0, 0]), float(loop.state.omega_body[2]))
 
     def before_step(self, step: Step) -> None:
         psi, r, r_dot = step.heading_ref
+        if self.limiter is not None and not step.final:
+            psi, r, r_dot = self.limiter.step(psi, r, r_dot)
+            self.limited_steps += self.limiter.limited
         R = step.measured.R_world_body
         yaw = psi + wrap_angle(math.atan2(R[1, 0], R[0, 0]) - psi)
         step.yaw = yaw

@@ -255,7 +255,10 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     else:
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
-    hooks.append(YawStage(NMFCYaw(dt=dt)))
+    from longtake.control.yaw_limits import HeadingLimiter
+
+    yaw_limits = scn.sim.yaw_limits
+    hooks.append(YawStage(NMFCYaw(dt=dt, limits=yaw_limits), HeadingLimiter(yaw_limits, dt)))
     camera = None
     if options.video:
         from longtake.jolts import ImageMotionMeter

@@ -7,6 +7,7 @@ names the field path in every error), and pass it to the section's dataclass (``
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -17,6 +18,7 @@ import numpy as np
 from ..errors import LongtakeError, ScenarioError, printable_path
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
+from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
 from .reader import Reader
 from .reader import join as _join
@@ -53,7 +55,7 @@ WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
 RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
-            "wind_observer_s")
+            "wind_observer_s", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
@@ -357,7 +359,18 @@ class ScenarioParser:
             return SimSpec()
         m = self.r.mapping(node, "sim", SIM_KEYS)
         kw = {}
+        yaw = YawLimits()
+        if "yaw_rate_max_deg_s" in m:
+            yaw = dataclasses.replace(yaw, rate_max=math.radians(
+                self.r.number(m["yaw_rate_max_deg_s"], "sim.yaw_rate_max_deg_s", ge=1.0, le=3600.0, unit="deg/s")))
+        if "yaw_acc_max_deg_s2" in m:
+            yaw = dataclasses.replace(yaw, acc_max=math.radians(
+                self.r.number(m["yaw_acc_max_deg_s2"], "sim.yaw_acc_max_deg_s2", ge=1.0, le=100_000.0,
+                              unit="deg/s^2")))
+        kw["yaw_limits"] = yaw
         for key, v in m.items():
+            if key in ("yaw_rate_max_deg_s", "yaw_acc_max_deg_s2"):
+                continue
             if key == "mass_error":
                 kw[key] = self.r.number(v, f"sim.{key}", gt=-0.5, le=0.49)
             elif key == "sensor_noise":

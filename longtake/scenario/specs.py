@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..planning.flight_plan import FlightPlan
+from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
 
 __all__ = [
@@ -117,7 +118,9 @@ class SimSpec:
     ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
     control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
     the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
-    observer's time constant [s].
+    observer's time constant [s]; yaw_limits: the vehicle's yaw rate [rad/s] and acceleration
+    [rad/s^2] limits (YAML ``yaw_rate_max_deg_s``, default 100, the Bebop 2's max rotation speed
+    setting, 10-200; ``yaw_acc_max_deg_s2``, default 1000; control/yaw_limits.py).
     """
 
     physics_dt: float = 0.001
@@ -128,6 +131,7 @@ class SimSpec:
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
     wind_estimate: str = "observer"
     wind_observer_s: float = 0.3
+    yaw_limits: YawLimits = field(default_factory=YawLimits)
 
     def __post_init__(self) -> None:
         if self.wind_estimate not in WIND_ESTIMATES:
