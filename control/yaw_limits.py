@@ -23,9 +23,14 @@ import math
 from dataclasses import dataclass
 
 from longtake.angles import wrap_angle
-from longtake.control.virtual_model import HeadingControlError
+from longtake.errors import LongtakeError
 
-__all__ = ["YawLimits", "HeadingLimiter", "BEBOP2_YAW_RATE_MAX_DEG_S", "BEBOP2_YAW_ACC_MAX_DEG_S2"]
+__all__ = ["YawLimits", "YawLimitsError", "HeadingLimiter", "BEBOP2_YAW_RATE_MAX_DEG_S", "BEBOP2_YAW_ACC_MAX_DEG_S2"]
+
+
+class YawLimitsError(LongtakeError, ValueError):
+    """Bad yaw limits or limiter step (a light module: the scenario loader imports it, and
+    the heading model's scipy must not come with it)."""
 
 #: the Bebop 2's max rotation speed setting, default of this model [deg/s] (its range 10-200)
 BEBOP2_YAW_RATE_MAX_DEG_S = 100.0
@@ -44,7 +49,7 @@ class YawLimits:
         for name in ("rate_max", "acc_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise HeadingControlError(f"YawLimits.{name} must be a positive number, got {v!r}")
+                raise YawLimitsError(f"YawLimits.{name} must be a positive number, got {v!r}")
         object.__setattr__(self, "rate_max", float(self.rate_max))
         object.__setattr__(self, "acc_max", float(self.acc_max))
 
@@ -63,7 +68,7 @@ class HeadingLimiter:
 
     def __init__(self, limits: YawLimits = YawLimits(), dt: float = 0.005) -> None:
         if not (math.isfinite(dt) and dt > 0.0):
-            raise HeadingControlError(f"HeadingLimiter step must be positive [s], got {dt!r}")
+            raise YawLimitsError(f"HeadingLimiter step must be positive [s], got {dt!r}")
         self.limits = limits
         self.dt = float(dt)
         # linear gain of the braking law near the target [1/s] (k dt = 1/2: a step closes half

@@ -11,8 +11,7 @@ from longtake.angles import wrap_angle
 from longtake.control.flight_controller import FlightController, FlightControllerParams, HeadingCommand, \
     TrajectoryReference
 from longtake.control.nmfc import NMFCGains, NMFCYaw
-from longtake.control.virtual_model import HeadingControlError
-from longtake.control.yaw_limits import HeadingLimiter, YawLimits
+from longtake.control.yaw_limits import HeadingLimiter, YawLimits, YawLimitsError
 from longtake.errors import ScenarioError
 
 T_S = 0.005
@@ -24,11 +23,11 @@ def test_defaults_are_the_bebop_settings_and_validate():
     assert math.degrees(LIM.acc_max) == pytest.approx(1000.0)
     assert YawLimits.from_deg(50.0, 200.0) == YawLimits(math.radians(50.0), math.radians(200.0))
     for bad in (0.0, -1.0, math.inf, math.nan):
-        with pytest.raises(HeadingControlError, match="rate_max"):
+        with pytest.raises(YawLimitsError, match="rate_max"):
             YawLimits(rate_max=bad)
-        with pytest.raises(HeadingControlError, match="acc_max"):
+        with pytest.raises(YawLimitsError, match="acc_max"):
             YawLimits(acc_max=bad)
-    with pytest.raises(HeadingControlError, match="positive"):
+    with pytest.raises(YawLimitsError, match="positive"):
         HeadingLimiter(LIM, 0.0)
 
 
