@@ -113,7 +113,8 @@ def test_saturation_and_validation():
 
 
 def test_wrapped_measurement_gives_the_same_torque():
-    a, b = NMFCYaw(), NMFCYaw()
+    # the law alone (no yaw limits: 0.05 rad of error asks 60 rad/s^2, beyond the vehicle's 17.5)
+    a, b = NMFCYaw(limits=None), NMFCYaw(limits=None)
     psi_ref = 2 * np.pi + 0.3          # unwrapped reference after a full turn
     tau_a = a.step(psi_ref, 0.1, 0.0, 2 * np.pi + 0.25, 0.1)
     tau_b = b.step(psi_ref, 0.1, 0.0, 0.25, 0.1)   # the same yaw, wrapped
