@@ -15,12 +15,13 @@ import pytest  # noqa: E402
 from longtake.control.flight_controller import (FlightController, FlightControllerParams,  # noqa: E402
                                                 HeadingCommand, TrajectoryReference)
 from longtake.control.nmfc import NMFCYaw  # noqa: E402
-from longtake.flight import FlightLoop, HeadingSchedule, Hook, SampledReference  # noqa: E402
-from longtake.flight_hooks import HeadingChainHook, YawStage  # noqa: E402
-from longtake.flight_score import flight_csv, score_record  # noqa: E402
-from longtake.flight_setup import FlightOptions, build_flight, heading_chain  # noqa: E402
+from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference  # noqa: E402
+from longtake.flight.step import Hook  # noqa: E402
+from longtake.flight.hooks import HeadingChainHook, YawStage  # noqa: E402
+from longtake.flight.score import flight_csv, score_record  # noqa: E402
+from longtake.flight.setup import FlightOptions, build_flight, heading_chain  # noqa: E402
 from longtake.outputs import write_csv  # noqa: E402
-from longtake.pipeline import plan_scenario  # noqa: E402
+from longtake.planned import plan_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind  # noqa: E402
@@ -36,7 +37,7 @@ def test_loop_driven_directly_writes_the_cli_flight_csv(tmp_path):
     NMFC stage), stepped by hand before_step / physics_step / after_step, write byte-identical
     flight.csv files."""
     env = {**os.environ, "MUJOCO_GL": "egl"}
-    cli = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ORBIT), "--no-video", "--no-progress",
+    cli = subprocess.run([sys.executable, "-m", "longtake.commands.main", "run", str(ORBIT), "--no-video", "--no-progress",
                           "--out", str(tmp_path / "cli")], capture_output=True, text=True, env=env, timeout=600)
     assert cli.returncode == 0, cli.stderr
 
@@ -102,7 +103,7 @@ def test_a_hook_can_swap_the_reference_mid_flight():
 def test_a_loop_without_a_heading_hook_says_so():
     import mujoco
 
-    from longtake.flight import FlightLoopError
+    from longtake.flight.loop import FlightLoopError
 
     model = build_world(seed=0, n_buildings=0)
     loop = FlightLoop(Vehicle(model, mujoco.MjData(model)), FlightController())

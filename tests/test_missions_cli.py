@@ -10,9 +10,9 @@ import pytest
 
 from longtake.missions import GeoHome, read_mission, scenario_yaml
 from longtake.missions.export import export_mission
-from longtake.pipeline import plan_scenario, write_plan_outputs
+from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
-from longtake.run import RunOptions, run_scenario
+from longtake.flight.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario, parse_scenario
 
 from test_missions_wpml import make_kmz
@@ -22,7 +22,7 @@ ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
 def cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, args)], capture_output=True, text=True,
                           env=ENV, cwd=cwd, timeout=600)
 
 

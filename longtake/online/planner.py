@@ -5,7 +5,7 @@ the constrained state P_i (p, v, a at the end of the piece kept so far), keeps i
 bounds that piece below by the planning time plus a margin (so that the next window is ready
 before it is flown), and interrupts the search of (2) to send a feasible trajectory when the
 waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flight loop
-(:mod:`longtake.flight`):
+(:mod:`longtake.flight.loop`):
 
 - window 0 is planned before take-off (no budget; its first piece bounded by the margin alone);
 - the window from W_n (n pieces kept so far) is started on the simulation clock at the
@@ -22,7 +22,7 @@ waypoint comes first. :class:`OnlinePlanner` does this as a hook of the one flig
   starting from the previous piece's end state exactly), and the heading chain's preview the
   camera reference (``planning.camera_reference.window_reference``) of the kept pieces followed
   by the newest window's unkept legs, joined C2 at the switch to what was published before,
-  which it never changes (``longtake.online_camera.PublishedCamera``: a smooth leg aims at the
+  which it never changes (``longtake.online.camera.PublishedCamera``: a smooth leg aims at the
   next leg's start, which the next window moves). The search is stopped when its next step would overrun
   the budget; a window whose cost still exceeds it (its first feasible point of (2) came too
   late) is a deadline miss: its pieces are published when the kept ones end all the same (the
@@ -46,7 +46,7 @@ import numpy as np
 
 from longtake.control.flight_controller import TrajectoryReference
 from longtake.errors import LongtakeError
-from longtake.flight import Hook, Step
+from longtake.flight.step import Hook, Step
 
 __all__ = ["DEFAULT_ONLINE_HORIZON", "ONLINE_MARGIN_S", "OnlineReference", "OnlinePlanner", "fly_online",
            "online_targets", "online_planner", "fly_and_score_online"]
@@ -201,8 +201,8 @@ class OnlinePlanner(Hook):
     def _publish(self, ev, t: float) -> None:
         """Swap the loop's reference for the kept pieces known at ``t``, and the camera preview
         for those followed by ``ev``'s unkept legs."""
-        from longtake.flight_setup import heading_reference, poi_rows
-        from longtake.online_camera import PublishedCamera
+        from longtake.flight.setup import heading_reference, poi_rows
+        from longtake.online.camera import PublishedCamera
         from longtake.planning.camera_reference import window_reference
         from longtake.planning.polynomial import PiecewisePolynomial
 
@@ -215,7 +215,7 @@ class OnlinePlanner(Hook):
         ref = window_reference(self.plan, preview, 0, None)
         if self.camera is None:
             self.camera = PublishedCamera(ref, self.plan.limits.camera_rate_max)
-        else:  # from t on, C2: what was published before t stands (longtake.online_camera)
+        else:  # from t on, C2: what was published before t stands (longtake.online.camera)
             self.camera.publish(t, ref)
         cam = self.camera
         t_end = preview.duration + self.planned.scenario.sim.duration_margin_s + 5.0
@@ -263,13 +263,13 @@ class OnlinePlanner(Hook):
         return PiecewisePolynomial.concatenate(self.pieces)
 
     def as_planned(self):
-        """The online flight as a plan (``pipeline.PlannedScenario``): the kept pieces (the
+        """The online flight as a plan (``longtake.planned.PlannedScenario``): the kept pieces (the
         ``HorizonResult`` of the windows planned in flight, reported leg by leg as a plan is:
         ``planning.planner.horizon_plan_result``) and the published camera references; None
         while a window is still unplanned (a flight cut short)."""
         if self.result is None:
             return None
-        from longtake.pipeline import PlannedScenario
+        from longtake.planned import PlannedScenario
         from longtake.planning.planner import horizon_plan_result
 
         res = horizon_plan_result(self.plan, self.result, compute_s=float(sum(w["compute_s"] for w in self.windows)),
@@ -334,7 +334,7 @@ def online_targets(flight, planner: OnlinePlanner, n_rows: int):
     import dataclasses
 
     from longtake.control.elevation import zero_phase_lowpass
-    from longtake.flight_setup import poi_rows
+    from longtake.flight.setup import poi_rows
 
     traj = planner.trajectory()  # every leg, unless the flight was cut short (max_duration_s)
     cam = planner.camera
@@ -357,7 +357,7 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
     """``run.fly_and_score`` with the online planner in the loop (``planner``, default
     :func:`online_planner`): ``(record, ScoredFlight, failure, plan.online report)``;
     ``flight.targets`` becomes the online trajectory's (what is scored)."""
-    from longtake.flight_score import score_record
+    from longtake.flight.score import score_record
     from longtake.sim.errors import FlightError
 
     scn = flight.planned.scenario
