@@ -235,7 +235,8 @@ class FlightEnvironment(control.Environment):
         loop = self.flight.loop
         wall = task.wall_s if task.wall_s is not None else time.perf_counter() - task._wall0
         return score_record(loop.record, self.flight.targets, heading_compute_s=task.heading_compute_s,
-                            wall_s=wall, camera=self.flight.camera, failure=self.physics.fault).metrics
+                            wall_s=wall, camera=self.flight.camera, failure=self.physics.fault,
+                            estimator=self.flight.estimator).metrics
 
 
     def close(self) -> None:
@@ -250,7 +251,8 @@ class FlightEnvironment(control.Environment):
         from longtake.outputs import write_csv
 
         record = self.flight.loop.record
-        header, cols = flight_csv(record, self.flight.targets, camera_track(record, self.flight.targets))
+        header, cols = flight_csv(record, self.flight.targets, camera_track(record, self.flight.targets),
+                                  self.flight.estimator)
         return write_csv(path, header, cols)
 
 

@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from longtake.env import load  # noqa: E402
-from longtake.run import RunOptions, run_scenario  # noqa: E402
+from longtake.flight.run import RunOptions, run_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

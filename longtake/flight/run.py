@@ -141,7 +141,7 @@ def fly_and_score(flight: Flight):
         failure, record = err, err.log
     wall = time.perf_counter() - wall0
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,
-                          camera=flight.camera, failure=failure)
+                          camera=flight.camera, failure=failure, estimator=flight.estimator)
     return record, scored, failure
 
 
@@ -194,7 +194,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
         record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
 
-    header, cols = flight_csv(record, flight.targets, scored.track)
+    header, cols = flight_csv(record, flight.targets, scored.track, flight.estimator)
     write_csv(out_dir / "flight.csv", header, cols)
     m, tr, tg = len(record), scored.track, flight.targets
     plot_log = {

@@ -101,7 +101,8 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
 
 
 def score_record(record: FlightRecord, targets: FlightTargets, *, heading_compute_s: float = 0.0,
-                 wall_s: float | None = None, camera=None, failure: BaseException | None = None) -> ScoredFlight:
+                 wall_s: float | None = None, camera=None, failure: BaseException | None = None,
+                 estimator=None) -> ScoredFlight:
     """The ``flight`` object of metrics.json for a record.
 
     Args:
@@ -111,6 +112,8 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         wall_s: wall time of the flight [s] (None: unknown, real_time_factor None).
         camera: the flight's :class:`~longtake.flight.hooks.CameraHook` (video), or None.
         failure: the fault that stopped the flight, or None.
+        estimator: the flight's :class:`~longtake.flight.estimator.EstimatorHook`, or None
+            (then no ``estimation``).
     """
     from longtake.flight.framing import score_flight
 
@@ -165,6 +168,8 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
             "marker_vs_projection_max_px": float(np.max(disc)),
             "framing_rms_px_measured": float(np.sqrt(np.mean(off**2))),
         }
+    if estimator is not None:
+        out["estimation"] = estimator.summary()
     if failure is not None:
         out["error"] = str(failure)
     return ScoredFlight(out, track, jolt_series)
@@ -200,14 +205,20 @@ def ground_clearance(record: FlightRecord, hull, ground_z_m: float | None,
     return out
 
 
-def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack) -> tuple[list[str], list]:
-    """Header and columns of flight.csv (degrees at this edge; README "Outputs")."""
+def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack,
+               estimator=None) -> tuple[list[str], list]:
+    """Header and columns of flight.csv (degrees at this edge; README "Outputs"); with an
+    ``estimator`` (``EstimatorHook``) its estimate of each row follows (``ESTIMATE_COLUMNS``)."""
     m = len(record)
     cols = [record.t, *record.position.T, *record.velocity.T, *record.quat.T, *record.omega.T,
             np.degrees(track.heading), np.degrees(track.elevation), np.degrees(targets.heading[:m]),
             np.degrees(targets.elevation[:m]), np.degrees(track.framing_error), np.degrees(record.heading_cmd),
             np.degrees(record.yaw_measured), np.degrees(targets.elevation_cmd[:m]), track.clamped.astype(int),
             *record.ref_position.T, *record.wind.T]
+    if estimator is not None:
+        from longtake.flight.estimator import ESTIMATE_COLUMNS
+
+        return [*FLIGHT_CSV_HEADER, *ESTIMATE_COLUMNS], [*cols, *estimator.estimate_rows()[:m].T]
     return FLIGHT_CSV_HEADER, cols
 
 

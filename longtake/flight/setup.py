@@ -10,7 +10,8 @@
   camera heading state (psi, r, r_dot) the heading chain previews (:class:`HeadingStateTable`,
   zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
-- the hooks in their order: sensor noise (when enabled), the heading chain (or a
+- the hooks in their order: the estimator (``sim.estimator``: the sensors and the EKF, or white
+  noise on the state), the heading chain (or a
   :class:`~longtake.flight.hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
   virtual gimbal and onboard camera (with video), a progress bar.
 
@@ -70,7 +71,8 @@ class Flight:
     for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
     camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
-    planned trajectory reference on the T_S grid.
+    planned trajectory reference on the T_S grid, ``estimator`` the sensors-and-EKF hook
+    (``sim.estimator: ekf``) or None.
     """
 
     options: FlightOptions
@@ -89,6 +91,7 @@ class Flight:
     duration_s: float
     psi0: float
     reference: SampledReference
+    estimator: object = None
 
     def reset(self):
         """Reset the loop at the trajectory's start, heading psi0 (the planned reference restored,
@@ -244,10 +247,20 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     psi0 = float(head_raw[0])
 
     hooks: list = []
-    if scn.sim.sensor_noise.enabled:
+    estimator = None
+    if scn.sim.estimator_used == "noisy_state":
         from longtake.sim.sensors import NoisySensor
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
+    elif scn.sim.estimator_used == "ekf":
+        from longtake.control.ekf import EkfParams, ErrorStateEkf
+        from longtake.flight.estimator import EstimatorHook
+        from longtake.sim.sensors.suite import SensorSuite
+
+        sensors = scn.sim.sensors
+        estimator = EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed),
+                                  ErrorStateEkf(EkfParams.from_sensors(sensors), dt), ground_height(model))
+        hooks.append(estimator)
     chain_hook = heading_input = None
     if options.external_heading:
         heading_input = HeadingInput(psi0)
@@ -283,4 +296,4 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0, reference)
+                  camera, targets, n_steps, duration, psi0, reference, estimator)

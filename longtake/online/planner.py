@@ -377,5 +377,5 @@ def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):
     wall = time.perf_counter() - wall0
     flight.targets = online_targets(flight, planner, len(record))
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,
-                          camera=flight.camera, failure=failure)
+                          camera=flight.camera, failure=failure, estimator=flight.estimator)
     return record, scored, failure, planner.report()

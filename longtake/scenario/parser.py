@@ -20,11 +20,12 @@ from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, Fligh
                                     WaypointType)
 from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
+from ..sim.sensors.suite import SENSOR_NAMES, SensorsParams
 from .reader import Reader
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
-from .specs import (CONTROLLERS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario,
+from .specs import (CONTROLLERS, ESTIMATORS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario,
                     SimSpec, WindSpec)
 from .yaml_loader import load_yaml
 
@@ -55,7 +56,7 @@ WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
 RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
-            "wind_observer_s", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2")
+            "wind_observer_s", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2", "sensors", "estimator")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
@@ -383,6 +384,13 @@ class ScenarioParser:
                 kw[key] = SensorNoise(**nk)  # each value checked >= 0 just above
             elif key == "duration_margin_s":
                 kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, le=3600.0, unit="s")
+            elif key == "sensors":
+                kw[key] = self.sensors(v)
+            elif key == "estimator":
+                if not isinstance(v, str) or v not in ESTIMATORS:
+                    sug = _suggest(v, ESTIMATORS) if isinstance(v, str) else ""
+                    raise self.r.error("sim.estimator", f"expected one of {', '.join(ESTIMATORS)}{sug}, got {_show(v)}")
+                kw[key] = v
             elif key == "wind_estimate":
                 if not isinstance(v, str) or v not in WIND_ESTIMATES:
                     sug = _suggest(v, WIND_ESTIMATES) if isinstance(v, str) else ""
@@ -393,6 +401,38 @@ class ScenarioParser:
                 lo = 1e-5 if key == "physics_dt" else 1e-4
                 kw[key] = self.r.number(v, f"sim.{key}", ge=lo, le=10.0, unit="s")
         return self._wrap("sim", SimSpec, **kw)
+
+    def sensors(self, node: Any) -> SensorsParams | None:
+        """``sim.sensors``: ``none`` (no sensors) or a mapping of sensor name -> its parameters
+        (each a mapping of its dataclass's fields, or ``none`` for a sensor the vehicle lacks;
+        an unnamed sensor keeps its defaults)."""
+        if node is None or node == "none":
+            return None
+        m = self.r.mapping(node, "sim.sensors", tuple(SENSOR_NAMES))
+        out = {}
+        for name, cls in SENSOR_NAMES.items():
+            if name not in m:
+                continue
+            path = f"sim.sensors.{name}"
+            v = m[name]
+            if v is None or v == "none":
+                if name == "imu":
+                    raise self.r.error(path, "the IMU is required (the estimator propagates with it)")
+                out[name] = None
+                continue
+            names = tuple(f.name for f in fields(cls))
+            sub = self.r.mapping(v, path, names)
+            kw: dict[str, Any] = {}
+            for f, x in sub.items():
+                if f == "field_world":
+                    kw[f] = tuple(self.r.vec3(x, f"{path}.{f}").tolist())
+                else:
+                    kw[f] = self.r.number(x, f"{path}.{f}")
+            try:
+                out[name] = cls(**kw)
+            except ValueError as e:
+                raise self.r.error(path, str(e)) from None
+        return SensorsParams(**out)
 
     def camera(self, node: Any) -> CameraControlSpec:
         if node is None:

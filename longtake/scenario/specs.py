@@ -22,6 +22,7 @@ from ..errors import ScenarioError
 from ..planning.flight_plan import FlightPlan
 from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
+from ..sim.sensors.suite import SensorsParams
 
 __all__ = [
     "Scenario",
@@ -101,6 +102,10 @@ def _is_multiple(a: float, b: float) -> bool:
     return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
 
 
+#: what the controllers see of the vehicle's state (``sim.estimator``): the EKF's estimate from the
+#: sensors, the true state, or the true state with white noise (``sim.sensor_noise``)
+ESTIMATORS = ("ekf", "truth", "noisy_state")
+
 #: what the position loop knows of the wind (``sim.wind_estimate``)
 WIND_ESTIMATES = ("observer", "true_mean", "none")
 
@@ -120,7 +125,10 @@ class SimSpec:
     the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
     observer's time constant [s]; yaw_limits: the vehicle's yaw rate [rad/s] and acceleration
     [rad/s^2] limits (YAML ``yaw_rate_max_deg_s``, default 100, the Bebop 2's max rotation speed
-    setting, 10-200; ``yaw_acc_max_deg_s2``, default 1000; control/yaw_limits.py).
+    setting, 10-200; ``yaw_acc_max_deg_s2``, default 1000; control/yaw_limits.py); sensors:
+    the vehicle's sensors (``SensorsParams``; None: ``sensors: none``, no sensors); estimator: one
+    of ``ESTIMATORS`` or None (unset: ``noisy_state`` when ``sensor_noise`` is set, else
+    ``truth``; :attr:`estimator_used`).
     """
 
     physics_dt: float = 0.001
@@ -132,8 +140,34 @@ class SimSpec:
     wind_estimate: str = "observer"
     wind_observer_s: float = 0.3
     yaw_limits: YawLimits = field(default_factory=YawLimits)
+    sensors: SensorsParams | None = field(default_factory=SensorsParams)
+    estimator: str | None = None
+
+    @property
+    def estimator_used(self) -> str:
+        """The estimator the flight uses (``estimator``, or what its absence means)."""
+        if self.estimator is not None:
+            return self.estimator
+        return "noisy_state" if self.sensor_noise.enabled else "truth"
 
     def __post_init__(self) -> None:
+        if self.estimator is not None and self.estimator not in ESTIMATORS:
+            raise ScenarioError(f"expected one of {', '.join(ESTIMATORS)}, got {self.estimator!r}",
+                                field="sim.estimator")
+        if self.estimator == "ekf" and self.sensors is None:
+            raise ScenarioError("ekf needs sensors to fuse, and sim.sensors is none", field="sim.estimator")
+        if self.sensors is not None:
+            for name in ("imu", "gps", "barometer", "magnetometer", "range_finder", "optical_flow"):
+                sp = getattr(self.sensors, name)
+                rate = None if sp is None else sp.rate_hz
+                if rate is None:
+                    continue
+                if name == "imu" and abs(rate * self.control_dt - 1.0) > 1e-9:
+                    raise ScenarioError(f"the IMU samples at the control rate ({1.0 / self.control_dt:g} Hz), got "
+                                        f"{rate:g} Hz", field="sim.sensors.imu.rate_hz")
+                if not _is_multiple(1.0 / rate, self.control_dt):
+                    raise ScenarioError(f"its period must be a whole multiple of sim.control_dt "
+                                        f"({self.control_dt:g} s), got {rate:g} Hz", field=f"sim.sensors.{name}.rate_hz")
         if self.wind_estimate not in WIND_ESTIMATES:
             raise ScenarioError(f"expected one of {', '.join(WIND_ESTIMATES)}, got {self.wind_estimate!r}",
                                 field="sim.wind_estimate")

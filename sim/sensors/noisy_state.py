@@ -1,5 +1,6 @@
-"""Measurement noise on the vehicle state the controllers see (DESIGN.md: "the controller sees
-the true state (optionally noisy)").
+"""White noise on the vehicle state the controllers see: the ``noisy_state`` estimator
+(``sim.estimator``), kept bit for bit to reproduce earlier results (the realistic chain is the
+sensors of this package fused by control/ekf.py).
 
 White Gaussian noise, seeded: position and velocity get independent per-axis noise, the
 attitude a random rotation (rotation vector with per-axis standard deviation ``attitude``,
