@@ -37,9 +37,11 @@ def test_scenario_fields():
     assert sim.sensors.gps.sigma_h_m == 0.5 and sim.sensors.gps.rate_hz == 10.0
     assert sim.sensors.magnetometer.field_world == (0.0, 0.2, -0.4)
     assert parse_scenario(BASE + "sim: {sensors: none}\n", file="s.yaml").sim.sensors is None
+    # the sensors' rates count when they fly (any control period flies the truth)
+    assert parse_scenario(BASE + "sim: {control_dt: 0.004}\n", file="s.yaml").sim.control_dt == 0.004
     for bad, where in (("{estimator: ekf, sensors: none}", r"sim\.estimator: ekf needs sensors"),
                        ("{estimator: kalman}", r"sim\.estimator: expected one of ekf, truth, noisy_state"),
-                       ("{sensors: {gps: {rate_hz: 3}}}", r"sim\.sensors\.gps\.rate_hz: its period"),
+                       ("{estimator: ekf, sensors: {gps: {rate_hz: 3}}}", r"sim\.sensors\.gps\.rate_hz: its period"),
                        ("{sensors: {gps: {sigma_h_m: -1}}}", r"sim\.sensors\.gps"),
                        ("{sensors: {gps: {speed: 1}}}", r"sim\.sensors\.gps"),
                        ("{sensors: {imu: none}}", r"sim\.sensors\.imu: the IMU is required"),

@@ -156,18 +156,6 @@ class SimSpec:
                                 field="sim.estimator")
         if self.estimator == "ekf" and self.sensors is None:
             raise ScenarioError("ekf needs sensors to fuse, and sim.sensors is none", field="sim.estimator")
-        if self.sensors is not None:
-            for name in ("imu", "gps", "barometer", "magnetometer", "range_finder", "optical_flow"):
-                sp = getattr(self.sensors, name)
-                rate = None if sp is None else sp.rate_hz
-                if rate is None:
-                    continue
-                if name == "imu" and abs(rate * self.control_dt - 1.0) > 1e-9:
-                    raise ScenarioError(f"the IMU samples at the control rate ({1.0 / self.control_dt:g} Hz), got "
-                                        f"{rate:g} Hz", field="sim.sensors.imu.rate_hz")
-                if not _is_multiple(1.0 / rate, self.control_dt):
-                    raise ScenarioError(f"its period must be a whole multiple of sim.control_dt "
-                                        f"({self.control_dt:g} s), got {rate:g} Hz", field=f"sim.sensors.{name}.rate_hz")
         if self.wind_estimate not in WIND_ESTIMATES:
             raise ScenarioError(f"expected one of {', '.join(WIND_ESTIMATES)}, got {self.wind_estimate!r}",
                                 field="sim.wind_estimate")
@@ -194,6 +182,18 @@ class SimSpec:
             raise ScenarioError(f"must be a relative error in (-0.5, 0.5), got {self.mass_error}", field="sim.mass_error")
         if not (math.isfinite(self.duration_margin_s) and self.duration_margin_s >= 0):
             raise ScenarioError(f"must be >= 0 s, got {self.duration_margin_s}", field="sim.duration_margin_s")
+        if self.sensors is not None and self.estimator_used == "ekf":   # the sensors fly: their rates
+            for name in ("imu", "gps", "barometer", "magnetometer", "range_finder", "optical_flow"):
+                sp = getattr(self.sensors, name)
+                rate = None if sp is None else sp.rate_hz
+                if rate is None:
+                    continue
+                if name == "imu" and abs(rate * self.control_dt - 1.0) > 1e-9:
+                    raise ScenarioError(f"the IMU samples at the control rate ({1.0 / self.control_dt:g} Hz), got "
+                                        f"{rate:g} Hz", field="sim.sensors.imu.rate_hz")
+                if not _is_multiple(1.0 / rate, self.control_dt):
+                    raise ScenarioError(f"its period must be a whole multiple of sim.control_dt "
+                                        f"({self.control_dt:g} s), got {rate:g} Hz", field=f"sim.sensors.{name}.rate_hz")
 
     @property
     def physics_steps_per_control(self) -> int:
