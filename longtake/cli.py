@@ -426,6 +426,7 @@ _COMMANDS = {
     "import": ("longtake.missions.cli", "add_import_command"),
     "export": ("longtake.missions.cli", "add_export_command"),
     "report": ("longtake.report_command", "add_report_command"),
+    "score": ("longtake.score_command", "add_score_command"),
 }
 
 

@@ -25,6 +25,7 @@ from longtake.video_score.metrics import (StabilityWindows, itf_db, orientation_
 from longtake.video_score.video_file import VideoError  # noqa: E402
 
 W, H = 320, 180
+N_PAN = 72  # frames of the pan: 2.4 s at 30 fps on average, over one stability window (64 samples at 30 Hz)
 HFOV = math.radians(60.0)
 
 
@@ -135,31 +136,6 @@ def test_the_tracker_recovers_a_known_rotation_per_pair():
     assert np.sqrt(np.mean(err ** 2)) < 0.01, err  # 0.01 deg per pair: 0.3 deg/s at 30 fps
 
 
-def test_a_variable_frame_rate_pan_written_by_ffmpeg_scores_its_known_rates(tmp_path):
-    times = vfr_times(90)
-    frames, truth = synthetic_frames(times)
-    video = tmp_path / "pan.mp4"
-    write_vfr_video(video, frames, times)
-    with open_video(video) as v:
-        t_read = np.array([t for t, _ in v.frames()])
-    np.testing.assert_allclose(t_read - t_read[0], times, atol=1.5e-3)  # the VFR timestamps, to the ms
-    sc = score_video(video, hfov=HFOV)
-    s = sc.summary
-    assert s["frames"] == 90 and s["frames_failed"] == 0
-    rates = sc.rates
-    true_rates = truth / np.diff(times)[:, None]
-    err = np.degrees(rates - true_rates)
-    rms = np.sqrt(np.mean(err ** 2, axis=0))
-    assert np.all(rms < 0.6), rms
-    span = np.degrees(true_rates.max(axis=0) - true_rates.min(axis=0))
-    assert np.all(rms < 0.05 * span)
-    # smooth motion: almost all of the path's energy below 2.3 Hz; ITF finite and positive
-    assert s["stability_score"] is not None and s["stability_score"] > 0.85
-    assert 10 < s["itf_db"] < 60
-    # the path's acceleration: the true rates' derivative is at most ~25 deg/s^2 RMS
-    assert s["image_angular_acc_rms_deg_s2"] < 60
-
-
 def test_shake_lowers_the_stability_score_and_raises_the_jerk():
     t = np.arange(200) / 30.0
     pan = np.radians(np.stack([np.full(199, 15.0), np.zeros(199), np.zeros(199)], axis=1)) / 30.0
@@ -233,3 +209,111 @@ def test_not_a_video_one_frame_and_over_budget_are_refused_in_one_line(tmp_path)
     with pytest.raises(VideoError, match="frame budget of 5") as e:
         score_video(ten, hfov=HFOV, max_frames=5)
     assert "\n" not in str(e.value) and str(ten) in str(e.value)
+
+
+def _cli(capsys, *args):
+    """``longtake ARGS`` in this process: (exit code, stdout, stderr)."""
+    from longtake.cli import main
+
+    capsys.readouterr()
+    rc = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+@pytest.fixture(scope="module")
+def pan_video(tmp_path_factory):
+    """A VFR pan of N_PAN frames (the synthetic camera above), its frame times and true per-pair angles."""
+    d = tmp_path_factory.mktemp("pan")
+    times = vfr_times(N_PAN)
+    frames, truth = synthetic_frames(times)
+    video = d / "pan.mp4"
+    write_vfr_video(video, frames, times)
+    return video, times, truth
+
+
+def test_a_variable_frame_rate_pan_written_by_ffmpeg_scores_its_known_rates(pan_video):
+    video, times, truth = pan_video
+    with open_video(video) as v:
+        t_read = np.array([t for t, _ in v.frames()])
+    np.testing.assert_allclose(t_read - t_read[0], times, atol=1.5e-3)  # the VFR timestamps, to the ms
+    sc = score_video(video, hfov=HFOV)
+    s = sc.summary
+    assert s["frames"] == N_PAN and s["frames_failed"] == 0
+    rates = sc.rates
+    true_rates = truth / np.diff(times)[:, None]
+    err = np.degrees(rates - true_rates)
+    rms = np.sqrt(np.mean(err ** 2, axis=0))
+    assert np.all(rms < 0.6), rms
+    span = np.degrees(true_rates.max(axis=0) - true_rates.min(axis=0))
+    assert np.all(rms < 0.05 * span)
+    # smooth motion: almost all of the path's energy below 2.3 Hz; ITF finite and positive
+    assert s["stability_score"] is not None and s["stability_score"] > 0.85
+    assert 10 < s["itf_db"] < 60
+    # the path's acceleration: the true rates' derivative is at most ~25 deg/s^2 RMS
+    assert s["image_angular_acc_rms_deg_s2"] < 60
+
+
+def test_score_command_writes_the_motion_the_scores_the_plot_and_the_page(pan_video, tmp_path, capsys):
+    import csv
+    import json
+
+    video, times, truth = pan_video
+    out = tmp_path / "scored"
+    rc, stdout, stderr = _cli(capsys, "score", video, "--out", out, "--hfov-deg", 60, "--no-progress")
+    assert rc == 0, stderr
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == \
+        ["motion.csv", "rates.png", "report.html", "score.json"]
+    doc = json.loads((out / "score.json").read_text())
+    assert doc["frames"] == N_PAN and doc["frames_failed"] == 0
+    assert doc["settings"]["intrinsics"]["hfov_deg"] == pytest.approx(60.0)
+    assert doc["settings"]["intrinsics"]["assumed"] is False
+    assert doc["settings"]["stability"]["window_samples"] == 64
+    rows = list(csv.DictReader((out / "motion.csv").open()))
+    assert list(rows[0]) == ["frame", "t", "yaw_rate_deg_s", "pitch_rate_deg_s", "roll_rate_deg_s", "tx_px", "ty_px",
+                             "inliers"]
+    assert len(rows) == N_PAN - 1
+    yaw = np.array([float(x["yaw_rate_deg_s"]) for x in rows])
+    true_yaw = np.degrees(truth[:, 0] / np.diff(times))
+    assert np.sqrt(np.mean((yaw - true_yaw) ** 2)) < 0.6
+    t = np.array([float(x["t"]) for x in rows])
+    np.testing.assert_allclose(t, 0.5 * (times[1:] + times[:-1]) + (t[0] - 0.5 * (times[0] + times[1])), atol=2e-3)
+    # yaw left: the content moves right (tx > 0) at the image centre
+    assert np.median([float(x["tx_px"]) for x in rows]) > 1
+    html = (out / "report.html").read_text()
+    assert "stability_score" in html and 'src="rates.png"' in html and "pan.mp4" in html
+    assert "wrote" in stdout and "stability" in stdout
+
+
+def test_score_command_refuses_bad_input_in_one_line(pan_video, tmp_path, capsys):
+    video, _, _ = pan_video
+    notes = tmp_path / "notes.txt"
+    notes.write_text("hello\n")
+    for args, expect in (((notes, "--out", tmp_path / "a"), "not a video"),
+                         ((video, "--out", tmp_path / "b", "--max-frames", 10), "frame budget of 10"),
+                         ((tmp_path / "missing.mp4", "--out", tmp_path / "c"), "no such file")):
+        rc, _, stderr = _cli(capsys, "score", *args, "--no-progress")
+        assert rc == 2, (args, stderr)
+        lines = stderr.strip().splitlines()
+        assert len(lines) == 1 and expect in lines[0], stderr
+        assert not (tmp_path / str(args[2]).rsplit("/", 1)[-1]).exists()  # nothing half-written
+    bad = tmp_path / "k.json"
+    bad.write_text('{"fx": 300, "fy": -1, "cx": 160, "cy": 90}')
+    rc, _, stderr = _cli(capsys, "score", video, "--out", tmp_path / "d", "--intrinsics", bad, "--no-progress")
+    assert rc == 2 and "fy" in stderr and str(bad) in stderr and len(stderr.strip().splitlines()) == 1
+
+
+def test_intrinsics_file_gives_the_same_camera_as_the_field_of_view(tmp_path):
+    import json
+
+    from longtake.video_score import intrinsics_from_file
+
+    K = Intrinsics.from_hfov(HFOV, W, H)
+    f = tmp_path / "k.yaml"
+    f.write_text(json.dumps({"fx": K.fx, "fy": K.fy, "cx": K.cx, "cy": K.cy, "width": W, "height": H}))
+    assert intrinsics_from_file(f, W, H) == K
+    assert K.hfov == pytest.approx(HFOV, rel=1e-12)
+    from longtake.errors import LongtakeError
+
+    with pytest.raises(LongtakeError, match="height"):
+        intrinsics_from_file(f, W, H + 2)

@@ -34,7 +34,8 @@ import numpy as np
 from longtake.video_score.intrinsics import Intrinsics
 
 __all__ = ["TrackerSettings", "PairMotion", "InterFrameTracker", "rotation_from_homography",
-           "homography_from_rotation", "angles_from_cv_rotation", "cv_rotation_from_angles"]
+           "homography_from_rotation", "angles_from_cv_rotation", "cv_rotation_from_angles",
+           "plane_decompositions"]
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,9 @@ class PairMotion:
     t0, t1: the frames' times [s]; angles: (yaw, pitch, roll) turned over the interval [rad]
     (NaN when failed); tx_px, ty_px: the principal point's image motion [px] (NaN when failed);
     inliers: RANSAC inliers; tracked: corners tracked; ok: enough inliers for a homography.
+    planes: the homography's decompositions with the inliers in front of the camera, each
+    ``(angles (3,), normal (3,), t_over_d (3,))`` (OpenCV camera frame; :mod:`.parallax`
+    chooses one), empty when failed.
     """
 
     t0: float
@@ -82,6 +86,7 @@ class PairMotion:
     inliers: int
     tracked: int
     ok: bool
+    planes: tuple = ()
 
     @property
     def rates(self) -> np.ndarray:
@@ -121,6 +126,68 @@ def cv_rotation_from_angles(angles) -> np.ndarray:
 
     yaw, pitch, roll = (float(a) for a in angles)
     return Rotation.from_rotvec([-pitch, yaw, -roll]).as_matrix()
+
+
+def bearings(x: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Unit directions (N, 3) of pixels ``x`` (N, 2) [px] in the OpenCV camera frame."""
+    b = np.column_stack([x, np.ones(len(x))]) @ np.linalg.inv(K).T
+    return b / np.linalg.norm(b, axis=1, keepdims=True)
+
+
+def wahba_rotation(b0: np.ndarray, b1: np.ndarray) -> np.ndarray:
+    """The rotation ``R`` minimising ``sum |b1_i - R b0_i|^2`` (Wahba's problem, by SVD; Markley
+    1988): ``b0, b1`` (..., N, 3) unit directions, batched over leading axes."""
+    B = np.swapaxes(b1, -1, -2) @ b0
+    U, _, Vt = np.linalg.svd(B)
+    d = np.sign(np.linalg.det(U @ Vt))
+    D = np.zeros(B.shape)
+    D[..., 0, 0] = 1.0
+    D[..., 1, 1] = 1.0
+    D[..., 2, 2] = d
+    return U @ D @ Vt
+
+
+def rotation_ransac(b0: np.ndarray, b1: np.ndarray, threshold_rad: float, rng: np.random.Generator,
+                    hypotheses: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """A rotation fitted robustly to direction pairs ``b0 -> b1`` (N, 3): hypotheses from random
+    pairs of correspondences (two directions fix a rotation), the one with the most pairs within
+    ``threshold_rad`` of their image kept and refitted on its inliers (twice). Returns (R, inliers)."""
+    n = len(b0)
+    i = rng.integers(n, size=hypotheses)
+    j = (i + rng.integers(1, n, size=hypotheses)) % n           # a second, different correspondence
+    idx = np.stack([i, j], axis=1)
+    Rh = wahba_rotation(b0[idx], b1[idx])                        # (M, 3, 3)
+    pred = np.matmul(b0[None], np.swapaxes(Rh, 1, 2))           # (M, N, 3): R b0 for each hypothesis
+    err2 = np.sum((pred - b1[None]) ** 2, axis=2)               # chord^2 ~ angle^2 [rad^2]
+    inl = err2 < threshold_rad ** 2
+    best = inl[int(np.argmax(inl.sum(axis=1)))]
+    R = wahba_rotation(b0[best], b1[best])
+    for _ in range(2):
+        best = np.linalg.norm(b0 @ R.T - b1, axis=1) < threshold_rad
+        if best.sum() < 3:
+            break
+        R = wahba_rotation(b0[best], b1[best])
+    return R, best
+
+
+def plane_decompositions(H: np.ndarray, K: np.ndarray, x0: np.ndarray, x1: np.ndarray) -> tuple:
+    """The decompositions ``H ~ K (R + t n^T / d) K^-1`` (Malis and Vargas 2007, through
+    ``cv2.decomposeHomographyMat``) that keep the points ``x0 -> x1`` [px] in front of the camera
+    (``cv2.filterHomographyDecompByVisibleRefpoints`` on normalised coordinates): usually two,
+    each ``(angles, n, t/d)`` with ``angles`` the (yaw, pitch, roll) of its ``R``."""
+    import cv2
+
+    try:
+        _, Rs, ts, ns = cv2.decomposeHomographyMat(H, K)
+        Kinv = np.linalg.inv(K)
+        a = (np.column_stack([x0, np.ones(len(x0))]) @ Kinv.T)[:, None, :2].astype(np.float32)
+        b = (np.column_stack([x1, np.ones(len(x1))]) @ Kinv.T)[:, None, :2].astype(np.float32)
+        keep = cv2.filterHomographyDecompByVisibleRefpoints(Rs, ns, a, b)
+    except cv2.error:
+        return ()
+    idx = [] if keep is None else [int(i) for i in np.asarray(keep).ravel()]
+    return tuple((angles_from_cv_rotation(np.asarray(Rs[i])), np.asarray(ns[i]).ravel(), np.asarray(ts[i]).ravel())
+                 for i in idx)
 
 
 class InterFrameTracker:
@@ -191,11 +258,13 @@ class InterFrameTracker:
         H2, _ = cv2.findHomography(x0[inl], x1[inl], 0)  # least squares on the inliers
         if H2 is not None:
             H = H2
-        try:
-            R = rotation_from_homography(H, self.K)
-        except ValueError:
+        b0, b1 = bearings(x0, self.K), bearings(x1, self.K)
+        R, rin = rotation_ransac(b0, b1, s.ransac_px / self.intrinsics.fx, np.random.default_rng(s.seed))
+        ni = int(np.count_nonzero(rin))
+        if ni < s.min_inliers:
             return PairMotion(t0, t1, np.full(3, np.nan), math.nan, math.nan, ni, n, False)
         c = np.array([self.intrinsics.cx, self.intrinsics.cy, 1.0])
         hc = H @ c
         return PairMotion(t0, t1, angles_from_cv_rotation(R), float(hc[0] / hc[2] - c[0]),
-                          float(hc[1] / hc[2] - c[1]), ni, n, True)
+                          float(hc[1] / hc[2] - c[1]), ni, n, True,
+                          plane_decompositions(H, self.K, x0[inl], x1[inl]))

@@ -32,11 +32,13 @@ DEFAULT_HFOV_DEG = 70.0
 class ScoreSettings:
     """tracker: the inter-frame tracker's settings; windows: the stability score's windows;
     jolt_fps: the rate the image's acceleration and jerk are measured at [1/s] (None: the
-    video's median frame rate)."""
+    video's median frame rate); parallax: take the translation's parallax out of the rotations
+    (:mod:`.parallax`; False: the pure-rotation estimate of every pair)."""
 
     tracker: TrackerSettings = TrackerSettings()
     windows: StabilityWindows = StabilityWindows()
     jolt_fps: float | None = None
+    parallax: bool = True
 
     def __post_init__(self) -> None:
         if self.jolt_fps is not None and not (math.isfinite(self.jolt_fps) and self.jolt_fps > 0):
@@ -45,11 +47,13 @@ class ScoreSettings:
 
 @dataclass
 class VideoScore:
-    """t_frames (N,) [s]; pairs: the N-1 :class:`PairMotion`; psnr (N-1,) [dB]; the scores
+    """t_frames (N,) [s]; pairs: the N-1 :class:`PairMotion`; angles (N-1, 3): each pair's
+    (yaw, pitch, roll) [rad] as scored (parallax removed where measured), NaN rows failed; psnr (N-1,) [dB]; the scores
     (module docstring of :mod:`.metrics`); settings: what they were measured with."""
 
     t_frames: np.ndarray
     pairs: list[PairMotion] = field(repr=False)
+    angles: np.ndarray = field(repr=False)
     psnr: np.ndarray = field(repr=False)
     intrinsics: Intrinsics
     summary: dict
@@ -61,7 +65,7 @@ class VideoScore:
     @property
     def rates(self) -> np.ndarray:
         """(N-1, 3) (yaw, pitch, roll) rates [rad/s], NaN rows for failed pairs."""
-        return np.array([p.rates for p in self.pairs]).reshape(-1, 3)
+        return self.angles / np.diff(self.t_frames)[:, None]
 
     @property
     def ok(self) -> np.ndarray:
@@ -103,7 +107,12 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
     if len(times) < 2:
         raise ValueError(f"a video needs at least 2 frames to be scored, got {len(times)}")
     t = np.asarray(times)
-    angles = np.array([p.angles for p in pairs]).reshape(-1, 3)
+    if settings.parallax:
+        from longtake.video_score.parallax import resolve_parallax
+
+        angles, decomposed = resolve_parallax(pairs)
+    else:
+        angles, decomposed = np.array([p.angles for p in pairs]).reshape(-1, 3), np.zeros(len(pairs), bool)
     ok = np.array([p.ok for p in pairs], dtype=bool)
     dt = np.diff(t)
     t_mid = 0.5 * (t[1:] + t[:-1])
@@ -124,6 +133,7 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
         "frames_failed": int(np.count_nonzero(~ok)),
         "duration_s": float(t[-1] - t[0]),
         "fps_median": 1.0 / float(np.median(dt)),
+        "pairs_decomposed": int(np.count_nonzero(decomposed)),
         "inliers_median": float(np.median([p.inliers for p in pairs])),
         "settings": {
             "intrinsics": {"fx": intrinsics.fx, "fy": intrinsics.fy, "cx": intrinsics.cx, "cy": intrinsics.cy,
@@ -133,10 +143,12 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
             "stability": settings.windows.as_dict(),
             "jolt_fps": fps_jolt,
             "mask": mask is not None,
-            "model": "pinhole without distortion; inter-frame rotation nearest to K^-1 H K (pure rotation)",
+            "model": ("pinhole without distortion; inter-frame rotation from the homography of the dominant plane, "
+                      + ("decomposed where the translation is measurable (parallax removed)" if settings.parallax
+                         else "nearest to K^-1 H K (pure rotation)")),
         },
     }
-    return VideoScore(t, pairs, np.asarray(psnrs), intrinsics, summary)
+    return VideoScore(t, pairs, angles, np.asarray(psnrs), intrinsics, summary)
 
 
 def score_video(path, *, hfov: float | None = None, intrinsics_file=None, mask_file=None, fps: float | None = None,

@@ -1,0 +1,89 @@
+"""``longtake score VIDEO --out DIR``: score any video from its pixels (:mod:`longtake.video_score`).
+
+Writes DIR/motion.csv (the camera's inter-frame rates), DIR/score.json (stability score, ITF,
+the image's angular acceleration and jerk, frames, failed pairs, the settings), DIR/rates.png
+and DIR/report.html, as one output set (all or nothing). A file that is not a video, has fewer
+than 2 frames or more than the frame budget is refused in one line (exit code 2).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+from longtake.cli_args import output_path, positive_float
+
+__all__ = ["add_score_command", "score_to"]
+
+
+def score_to(video, out_dir, *, hfov_deg: float | None = None, intrinsics=None, mask=None, fps: float | None = None,
+             max_frames: int | None = None, progress: bool = False) -> dict:
+    """Score ``video`` and write the outputs into ``out_dir``; return score.json's content.
+
+    Raises:
+        LongtakeError: the video, the intrinsics or the mask cannot be used; the folder cannot be written.
+    """
+    from longtake.outputs import check_writable, output_set
+    from longtake.video_score import score_video
+    from longtake.video_score.outputs import write_score_outputs
+
+    check_writable(out_dir, folder=True, option="--out")
+    sc = score_video(video, hfov=None if hfov_deg is None else math.radians(hfov_deg), intrinsics_file=intrinsics,
+                     mask_file=mask, fps=fps, max_frames=max_frames, progress=progress)
+    with output_set(out_dir) as tmp:
+        return write_score_outputs(tmp, sc)
+
+
+def _hfov_deg(text: str) -> float:
+    v = positive_float(text)
+    if not v < 180:
+        raise argparse.ArgumentTypeError(f"expected a field of view in (0, 180) deg, got {text!r}")
+    return v
+
+
+def _frames(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 2:
+        raise argparse.ArgumentTypeError(f"expected a whole number of frames >= 2, got {text!r}")
+    return v
+
+
+def _run_score(args: argparse.Namespace) -> int:
+    doc = score_to(args.video, args.out, hfov_deg=args.hfov_deg, intrinsics=args.intrinsics, mask=args.mask,
+                   fps=args.fps, max_frames=args.max_frames, progress=not args.no_progress)
+    from longtake.html_page import fmt_value
+
+    print(f"{args.video}: {doc['frames']} frames, {doc['frames_failed']} failed pairs; stability "
+          f"{fmt_value(doc['stability_score'])}, ITF {fmt_value(doc['itf_db'])} dB, image angular jerk RMS "
+          f"{fmt_value(doc['image_angular_jerk_rms_deg_s3'])} deg/s^3, acceleration RMS "
+          f"{fmt_value(doc['image_angular_acc_rms_deg_s2'])} deg/s^2")
+    print(f"wrote {args.out}/report.html (motion.csv, score.json, rates.png)")
+    return 0
+
+
+def add_score_command(sub: argparse._SubParsersAction) -> None:
+    """Register ``longtake score`` on the CLI's subparsers."""
+    from longtake.video_score.video_file import DEFAULT_MAX_FRAMES
+    from longtake.video_score.video_scorer import DEFAULT_HFOV_DEG
+
+    p = sub.add_parser(
+        "score", help="score any video from its pixels (camera rates, stability, ITF, image jerk)",
+        description="Measure the camera's inter-frame rotation from the pixels of any video (tracked corners, a "
+        "RANSAC fit per frame pair; pinhole intrinsics from --hfov-deg or --intrinsics) and score the shot: "
+        "stability score (Liu et al. 2013 on fixed 2.1 s windows), ITF (mean PSNR of consecutive frames), "
+        "the image's angular acceleration and jerk RMS (as flight.jolt_score defines them).")
+    p.add_argument("video", metavar="VIDEO", help="the video file (any FFmpeg reads; variable frame rate kept)")
+    p.add_argument("--out", required=True, type=output_path, metavar="DIR", help="output folder")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--hfov-deg", type=_hfov_deg, metavar="D",
+                   help=f"horizontal field of view of a centred pinhole with square pixels [deg] "
+                        f"(default: {DEFAULT_HFOV_DEG:g}, assumed)")
+    g.add_argument("--intrinsics", metavar="FILE", help="JSON/YAML with fx, fy, cx, cy [px] (optionally width, height)")
+    p.add_argument("--mask", metavar="FILE", help="image of the video's size: corners are taken where it is not black")
+    p.add_argument("--fps", type=positive_float, metavar="F", help="time frames at F per second, not by their timestamps")
+    p.add_argument("--max-frames", type=_frames, default=None, metavar="N",
+                   help=f"the frame budget: a longer video is refused (default {DEFAULT_MAX_FRAMES})")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_score)
