@@ -9,12 +9,16 @@ they started, and a homography ``H`` (``u_{k+1} ~ H u_k``) is fitted by RANSAC
 squares on its inliers. A pair with fewer than ``min_inliers`` inliers has failed (no rates).
 
 Rotation. A camera that only rotates maps directions as ``x_{k+1} = R x_k`` (OpenCV camera
-frame: x right, y down, z forwards), so ``H = K R K^-1`` up to scale; ``R`` is taken as the
-rotation nearest (Frobenius, by SVD) to ``K^-1 H K`` scaled to unit determinant. A camera that
-also moves adds the parallax of the plane RANSAC found (``H = K (R + t n^T / d) K^-1``) to it:
-the error is of the order of the translation over the distance to that plane per frame, small
-for the far-away scenes of aerial shots and validated against the simulator's truth
-(bench/results/image_rates.md).
+frame: x right, y down, z forwards), so ``H = K R K^-1`` up to scale. ``R`` is fitted to the
+homography's inliers directly, as directions ``b = K^-1 u / |K^-1 u|``: a RANSAC over pairs of
+correspondences (two directions fix a rotation; seeded) keeps those within ``ransac_px / fx`` rad
+of the best hypothesis, and Wahba's problem (``min sum |b1 - R b0|^2``, by SVD) is solved on
+them. The rotation nearest to ``K^-1 H K`` would do under pure rotation too, but the 8-DOF
+homography of corners bunched in a band of the image (a horizon, a ground) trades rotation for
+its perspective terms: on the rendered panorama it gave pitch rates off by 3.5 deg/s RMS where
+the 3-DOF fit is off by 0.04. A camera that also moves adds the parallax of its translation:
+the error is of the order of the translation over the distance to the scene per frame
+(:mod:`.parallax`; bench/results/image_rates.md).
 
 With ``r = rotvec(R)`` (OpenCV camera frame) the camera's own rotation over the interval is
 ``Q = S R^T S`` in MuJoCo's camera frame (x right, y up, z backwards; ``S = diag(1, -1, -1)``),

@@ -32,13 +32,14 @@ DEFAULT_HFOV_DEG = 70.0
 class ScoreSettings:
     """tracker: the inter-frame tracker's settings; windows: the stability score's windows;
     jolt_fps: the rate the image's acceleration and jerk are measured at [1/s] (None: the
-    video's median frame rate); parallax: take the translation's parallax out of the rotations
-    (:mod:`.parallax`; False: the pure-rotation estimate of every pair)."""
+    video's median frame rate); parallax: take the translation's parallax out of the rotations by
+    the dominant plane's decomposition (:mod:`.parallax`; off by default: on the rendered flights
+    it is noisier than the pure-rotation fit, bench/results/image_rates.md)."""
 
     tracker: TrackerSettings = TrackerSettings()
     windows: StabilityWindows = StabilityWindows()
     jolt_fps: float | None = None
-    parallax: bool = True
+    parallax: bool = False
 
     def __post_init__(self) -> None:
         if self.jolt_fps is not None and not (math.isfinite(self.jolt_fps) and self.jolt_fps > 0):
@@ -143,9 +144,10 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
             "stability": settings.windows.as_dict(),
             "jolt_fps": fps_jolt,
             "mask": mask is not None,
-            "model": ("pinhole without distortion; inter-frame rotation from the homography of the dominant plane, "
-                      + ("decomposed where the translation is measurable (parallax removed)" if settings.parallax
-                         else "nearest to K^-1 H K (pure rotation)")),
+            "model": ("pinhole without distortion; inter-frame rotation "
+                      + ("from the dominant plane's homography, decomposed where the translation is measurable"
+                         if settings.parallax else "fitted to the tracked corners' directions (pure rotation, "
+                         "2-point RANSAC and Wahba's SVD)")),
         },
     }
     return VideoScore(t, pairs, angles, np.asarray(psnrs), intrinsics, summary)
