@@ -79,7 +79,8 @@ class PairMotion:
     inliers: RANSAC inliers; tracked: corners tracked; ok: enough inliers for a homography.
     planes: the homography's decompositions with the inliers in front of the camera, each
     ``(angles (3,), normal (3,), t_over_d (3,))`` (OpenCV camera frame; :mod:`.parallax`
-    chooses one), empty when failed.
+    chooses one), empty when failed; plane_points: the homography's inliers ``(x0, x1)`` (n, 2)
+    float32 [px] in the two frames (None when failed).
     """
 
     t0: float
@@ -91,6 +92,7 @@ class PairMotion:
     tracked: int
     ok: bool
     planes: tuple = ()
+    plane_points: tuple | None = None
 
     @property
     def rates(self) -> np.ndarray:
@@ -174,24 +176,27 @@ def rotation_ransac(b0: np.ndarray, b1: np.ndarray, threshold_rad: float, rng: n
     return R, best
 
 
-def plane_decompositions(H: np.ndarray, K: np.ndarray, x0: np.ndarray, x1: np.ndarray) -> tuple:
+def plane_decompositions(H: np.ndarray, K: np.ndarray, x0: np.ndarray, x1: np.ndarray,
+                         in_front: float = 0.8) -> tuple:
     """The decompositions ``H ~ K (R + t n^T / d) K^-1`` (Malis and Vargas 2007, through
-    ``cv2.decomposeHomographyMat``) that keep the points ``x0 -> x1`` [px] in front of the camera
-    (``cv2.filterHomographyDecompByVisibleRefpoints`` on normalised coordinates): usually two,
-    each ``(angles, n, t/d)`` with ``angles`` the (yaw, pitch, roll) of its ``R``."""
+    ``cv2.decomposeHomographyMat``) that keep most of the points ``x0 -> x1`` [px] in front of
+    the camera: ``n^T b0 > 0`` and ``(R n)^T b1 > 0`` for at least ``in_front`` of them (the test of
+    ``cv2.filterHomographyDecompByVisibleRefpoints``, which wants all: a few inliers off the
+    plane, a tower above the horizon, would drop the true solution). Usually two, each
+    ``(angles, n, t/d)`` with ``angles`` the (yaw, pitch, roll) of its ``R``."""
     import cv2
 
     try:
         _, Rs, ts, ns = cv2.decomposeHomographyMat(H, K)
-        Kinv = np.linalg.inv(K)
-        a = (np.column_stack([x0, np.ones(len(x0))]) @ Kinv.T)[:, None, :2].astype(np.float32)
-        b = (np.column_stack([x1, np.ones(len(x1))]) @ Kinv.T)[:, None, :2].astype(np.float32)
-        keep = cv2.filterHomographyDecompByVisibleRefpoints(Rs, ns, a, b)
     except cv2.error:
         return ()
-    idx = [] if keep is None else [int(i) for i in np.asarray(keep).ravel()]
-    return tuple((angles_from_cv_rotation(np.asarray(Rs[i])), np.asarray(ns[i]).ravel(), np.asarray(ts[i]).ravel())
-                 for i in idx)
+    b0, b1 = bearings(x0, K), bearings(x1, K)
+    out = []
+    for R, t, n in zip(Rs, ts, ns):
+        R, n = np.asarray(R), np.asarray(n).ravel()
+        if np.mean(b0 @ n > 0) >= in_front and np.mean(b1 @ (R @ n) > 0) >= in_front:
+            out.append((angles_from_cv_rotation(R), n, np.asarray(t).ravel()))
+    return tuple(out)
 
 
 class InterFrameTracker:
@@ -271,4 +276,5 @@ class InterFrameTracker:
         hc = H @ c
         return PairMotion(t0, t1, angles_from_cv_rotation(R), float(hc[0] / hc[2] - c[0]),
                           float(hc[1] / hc[2] - c[1]), ni, n, True,
-                          plane_decompositions(H, self.K, x0[inl], x1[inl]))
+                          plane_decompositions(H, self.K, x0[inl], x1[inl]),
+                          (x0[inl].astype(np.float32), x1[inl].astype(np.float32)))

@@ -32,14 +32,14 @@ DEFAULT_HFOV_DEG = 70.0
 class ScoreSettings:
     """tracker: the inter-frame tracker's settings; windows: the stability score's windows;
     jolt_fps: the rate the image's acceleration and jerk are measured at [1/s] (None: the
-    video's median frame rate); parallax: take the translation's parallax out of the rotations by
-    the dominant plane's decomposition (:mod:`.parallax`; off by default: on the rendered flights
-    it is noisier than the pure-rotation fit, bench/results/image_rates.md)."""
+    video's median frame rate); parallax: take the translation's parallax out of the rotations
+    where the ground below the camera shows it (:mod:`.parallax`; False: the pure-rotation fit
+    of every pair)."""
 
     tracker: TrackerSettings = TrackerSettings()
     windows: StabilityWindows = StabilityWindows()
     jolt_fps: float | None = None
-    parallax: bool = False
+    parallax: bool = True
 
     def __post_init__(self) -> None:
         if self.jolt_fps is not None and not (math.isfinite(self.jolt_fps) and self.jolt_fps > 0):
@@ -111,7 +111,7 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
     if settings.parallax:
         from longtake.video_score.parallax import resolve_parallax
 
-        angles, decomposed = resolve_parallax(pairs)
+        angles, decomposed = resolve_parallax(pairs, intrinsics.K)
     else:
         angles, decomposed = np.array([p.angles for p in pairs]).reshape(-1, 3), np.zeros(len(pairs), bool)
     ok = np.array([p.ok for p in pairs], dtype=bool)
