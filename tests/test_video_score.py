@@ -213,7 +213,7 @@ def test_not_a_video_one_frame_and_over_budget_are_refused_in_one_line(tmp_path)
 
 def _cli(capsys, *args):
     """``longtake ARGS`` in this process: (exit code, stdout, stderr)."""
-    from longtake.cli import main
+    from longtake.commands.main import main
 
     capsys.readouterr()
     rc = main([str(a) for a in args])

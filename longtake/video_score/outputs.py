@@ -1,6 +1,6 @@
 """What ``longtake score`` writes: motion.csv, score.json, rates.png and report.html.
 
-The page is one self-contained file like the other commands' (:mod:`longtake.html_page`): the
+The page is one self-contained file like the other commands' (:mod:`longtake.reports.html`): the
 scores, the settings they were measured with, the plot of the image's angular rates, the video
 (linked by its path relative to the folder) and, for a run folder, the image-measured rates
 beside the simulator's.
@@ -30,7 +30,7 @@ _COLOURS = ("#2f62c8", "#17803d", "#c62828")
 def plot_rates(path, score: VideoScore, truth: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
     """rates.png: the image's yaw, pitch and roll rates [deg/s] against time, failed pairs marked;
     with ``truth`` ``(t (M,), rates_deg_s (M, 3))``, the simulator's rates dashed beside them."""
-    from longtake.report_plan import pyplot, save_figure
+    from longtake.reports.plan_figure import pyplot, save_figure
 
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(9, 6.2), sharex=True)
@@ -66,7 +66,7 @@ def _rows(d: dict, prefix: str = "") -> list[tuple[str, object]]:
 
 def score_page(out_dir: Path, summary: dict, video_path: str | None, comparison: dict | None = None) -> str:
     """The HTML text of report.html."""
-    from longtake.html_page import esc, fmt_value, page, table
+    from longtake.reports.html import esc, fmt_value, page, table
 
     name = Path(video_path).name if video_path else "video"
     head = [f"<header><h1>{esc(name)} <span class=\"badge none\">scored from the pixels</span></h1>",

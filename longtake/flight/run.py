@@ -2,17 +2,17 @@
 
 ``run_scenario`` is build -> fly -> score -> write:
 
-1. plan the trajectory and camera references (:func:`~longtake.pipeline.plan_scenario`) and write
+1. plan the trajectory and camera references (:func:`~longtake.planned.plan_scenario`) and write
    the plan's files;
-2. build the flight (:func:`~longtake.flight_setup.build_flight`): world, vehicle, controllers
-   and the hooks of the one flight loop (:mod:`longtake.flight`);
+2. build the flight (:func:`~longtake.flight.setup.build_flight`): world, vehicle, controllers
+   and the hooks of the one flight loop (:mod:`longtake.flight.loop`);
 3. fly it: at every control step T_S the heading chain of Fig. 7 (MPC every T_MPC on model (8),
    FOH (6), oversampled virtual model (7)) gives psi_ref, r_ref, r_dot_ref, the NMFC stage the
    yaw torque (Sec. IV-A), the cascaded position/attitude controller and the mixer the rotor
    thrusts, and MuJoCo steps T_S / physics step times with drag and wind; on frame steps (video
    rate, on the simulation clock) the virtual gimbal points the camera and the onboard view is
    rendered and piped to ffmpeg;
-4. score the record (:func:`~longtake.flight_score.score_record`: the same numbers with and
+4. score the record (:func:`~longtake.flight.score.score_record`: the same numbers with and
    without video) and write flight.csv, the plots and metrics.json, each atomically.
 """
 from __future__ import annotations
@@ -24,9 +24,9 @@ from pathlib import Path
 
 from longtake.budget import RunShape
 from longtake.errors import EXIT_RUN_FAILED, LongtakeError
-from longtake.flight_setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
+from longtake.flight.setup import CONTROLLER_VARIANTS, Flight, FlightOptions, build_flight
 from longtake.outputs import output_set, write_csv, write_metrics_json
-from longtake.pipeline import PlannedScenario, plan_scenario, write_plan_outputs
+from longtake.planned import PlannedScenario, plan_scenario, write_plan_outputs
 from longtake.scenario import Scenario
 
 __all__ = ["FlightFailed", "RunOptions", "RunResult", "run_scenario", "flight_options", "fly_and_score",
@@ -51,9 +51,9 @@ class RunOptions:
     progress: show progress bars (planning, then the flight) on stderr when it is a terminal;
     plots: write the PNG plots.
     max_duration_s: stop the flight early (tests); None flies the whole plan plus its margin.
-    rerun: also write flight.rrd, the run as a Rerun recording (``longtake.rerun_log``).
+    rerun: also write flight.rrd, the run as a Rerun recording (``longtake.reports.rerun``).
     online: plan the receding windows in the loop as the flight goes (Sec. III-C,
-    ``longtake.online``); planner_slowdown: K, a window's simulated cost is its wall planning
+    ``longtake.online.planner``); planner_slowdown: K, a window's simulated cost is its wall planning
     time times K (an onboard CPU K times slower than this machine).
     """
 
@@ -129,7 +129,7 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
 def fly_and_score(flight: Flight):
     """Fly a built flight through its loop and score it: ``(record, ScoredFlight, failure)``,
     failure being the FlightError that stopped it or None."""
-    from longtake.flight_score import score_record
+    from longtake.flight.score import score_record
     from longtake.sim.errors import FlightError
 
     flight.reset()
@@ -170,7 +170,7 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
 
 def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape):
     """build -> fly -> score -> write into ``out_dir`` (the output set's temporary folder)."""
-    from longtake.flight_score import flight_csv
+    from longtake.flight.score import flight_csv
 
     planned = plan_scenario(scn, options.horizon, restarts=options.restarts, progress=options.progress, run=shape)
     metrics = write_plan_outputs(out_dir, planned, plot=options.plots, report=False)
@@ -179,7 +179,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     # online, the trajectory flown, i.e. the kept pieces published in flight, and their camera references
     shown, offline, label = planned, None, None
     if options.online:
-        from longtake.online import fly_and_score_online, online_planner
+        from longtake.online.planner import fly_and_score_online, online_planner
 
         planner = online_planner(flight, options)
         record, scored, failure, report = fly_and_score_online(flight, options, planner)
@@ -205,7 +205,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
     if scored.jolt_series is not None:
         plot_log["jolt_t"], plot_log["jolt"] = scored.jolt_series
     if options.plots and m > 2:
-        from longtake.report import plot_flight, plot_plan
+        from longtake.reports.plots import plot_flight, plot_plan
 
         plot_flight(out_dir / "flight.png", plot_log)
         plot_plan(out_dir / "plan.png", shown.result, shown.camera,
@@ -213,12 +213,12 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
                          "cam_elevation": tr.elevation}, label=label, offline=offline)
     write_metrics_json(out_dir / "metrics.json", metrics)
     if options.rerun:
-        from longtake.rerun_log import RRD_NAME, write_rerun_recording
+        from longtake.reports.rerun import RRD_NAME, write_rerun_recording
 
         video = out_dir / "onboard.mp4" if scored.metrics.get("video") and failure is None else None
         write_rerun_recording(out_dir / RRD_NAME, shown, record, scored, flight.targets, video_path=video,
                               label=label, offline=offline)
-    from longtake.run_report import write_run_report
+    from longtake.reports.run_page import write_run_report
 
     write_run_report(out_dir)  # last: built from the files above
     return metrics, planned, plot_log, failure
@@ -229,7 +229,7 @@ def _write_online_plan(out_dir: Path, online_plan: PlannedScenario, offline_metr
     and metrics.json's ``plan`` for it: ``source: online``, the offline plan's under ``offline``."""
     from longtake.outputs import iter_plan_samples, write_samples_csv, write_trajectory_json
     from longtake.budget import SAMPLES_RATE_HZ
-    from longtake.pipeline import plan_metrics
+    from longtake.planned import plan_metrics
 
     traj = online_plan.result.trajectory
     write_trajectory_json(out_dir / "trajectory.json", traj)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import math
 
-from longtake.cli_args import output_path, positive_float
+from longtake.commands.args import output_path, positive_float
 
-__all__ = ["add_score_command", "score_to"]
+__all__ = ["register", "run", "score_to"]
 
 
 def score_to(video, out_dir, *, hfov_deg: float | None = None, intrinsics=None, mask=None, fps: float | None = None,
@@ -50,10 +50,10 @@ def _frames(text: str) -> int:
     return v
 
 
-def _run_score(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     doc = score_to(args.video, args.out, hfov_deg=args.hfov_deg, intrinsics=args.intrinsics, mask=args.mask,
                    fps=args.fps, max_frames=args.max_frames, progress=not args.no_progress)
-    from longtake.html_page import fmt_value
+    from longtake.reports.html import fmt_value
 
     print(f"{args.video}: {doc['frames']} frames, {doc['frames_failed']} failed pairs; stability "
           f"{fmt_value(doc['stability_score'])}, ITF {fmt_value(doc['itf_db'])} dB, image angular jerk RMS "
@@ -63,7 +63,7 @@ def _run_score(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_score_command(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Register ``longtake score`` on the CLI's subparsers."""
     from longtake.video_score.video_file import DEFAULT_MAX_FRAMES
     from longtake.video_score.video_scorer import DEFAULT_HFOV_DEG
@@ -86,4 +86,4 @@ def add_score_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-frames", type=_frames, default=None, metavar="N",
                    help=f"the frame budget: a longer video is refused (default {DEFAULT_MAX_FRAMES})")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_run_score)
+    p.set_defaults(func=run)
