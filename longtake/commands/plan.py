@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
           f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     warn_violations(args.scenario, m)
-    from longtake.planning.camera_rate import format_steps
+    from longtake.planning.camera import format_steps
 
     for line in format_steps(args.scenario, list(planned.result.camera_steps)):
         print(line, file=sys.stderr)
