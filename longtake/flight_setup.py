@@ -127,7 +127,11 @@ class HeadingStateTable:
 
 def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
     """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere
-    (legs timed by ``trajectory``, default the planned one; the online planner's flown one)."""
+    (legs timed by ``trajectory``, default the planned one; the online planner's flown one).
+    A camera that knows what it frames (an app's, ``missions.apps``) gives its own rows."""
+    own = getattr(planned.camera, "poi_rows", None)
+    if own is not None and trajectory is None:
+        return own(t)
     plan = planned.scenario.plan
     legs = (trajectory or planned.result.trajectory).segment_index(t)
     out = np.full((t.size, 3), np.nan)
@@ -199,7 +203,7 @@ def wind_told(scn) -> tuple[float, float, float]:
 
 
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
-                 data_factory=None) -> Flight:
+                 data_factory=None, heading_hook=None) -> Flight:
     """The flight of ``planned`` (see the module docstring); nothing is flown yet.
 
     Args:
@@ -207,6 +211,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+        heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
+            app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
     """
     import mujoco
 
@@ -249,7 +255,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
     chain_hook = heading_input = None
-    if options.external_heading:
+    if heading_hook is not None:
+        hooks.append(heading_hook)
+    elif options.external_heading:
         heading_input = HeadingInput(psi0)
         hooks.append(heading_input)
     else:

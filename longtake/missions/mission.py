@@ -62,6 +62,8 @@ class MissionWaypoint:
     position: ENU [m] about the home.  source: the source item it came from (a comment in the
     scenario).  radius: autonext radius [m].  speed: reference speed of the leg [m/s].
     heading / elevation: camera behaviours of the leg (None: smooth).
+    heading_rule: the source's own name for how the heading goes over the leg, where the
+    behaviour alone does not tell (WPML ``fixed`` or ``smoothTransition``), else None.
     """
 
     name: str
@@ -72,6 +74,7 @@ class MissionWaypoint:
     speed: float | None = None
     heading: AngleBehaviour | None = None
     elevation: AngleBehaviour | None = None
+    heading_rule: str | None = None
 
 
 @dataclass(frozen=True)

@@ -324,7 +324,7 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
                 eb = elevation.leg(("const", pitch), b.pois)
             spd = prev["speed"] if prev["speed"] and prev["speed"] > 0 else speed_default
             b.add(MissionWaypoint(name_k, pos, wtype, src + (f", radius {radius:g} m" if radius else ""),
-                                  radius=radius, speed=spd, heading=hb, elevation=eb))
+                                  radius=radius, speed=spd, heading=hb, elevation=eb, heading_rule=hm))
         else:
             if w["hmode"] in ("fixed", "smoothTransition") and w["hangle"] is not None:
                 b.initial_heading = compass_to_enu(w["hangle"])
