@@ -52,7 +52,7 @@ def profile_pieces(path: Path, leg_speed: np.ndarray, stops: np.ndarray, turn_sp
     ``stops[i]``; the turn at waypoint i at ``turn_speed[i]``."""
     out = []
     n = len(path.waypoints)
-    for pc in path.pieces:
+    for k, pc in enumerate(path.pieces):
         if pc.turn:
             out.append(ProfilePiece(pc.length, float(turn_speed[pc.waypoint]), turn=True))
             continue
@@ -62,7 +62,11 @@ def profile_pieces(path: Path, leg_speed: np.ndarray, stops: np.ndarray, turn_sp
         if not ends_at:  # a line ending where a turn starts: its leg is the turn's waypoint
             i = _leg_of_line(path, pc)
         i = max(1, min(i, n - 1))
-        stop = bool(ends_at and stops[i])
+        nxt = path.pieces[k + 1] if k + 1 < len(path.pieces) else None
+        # legs meeting at an angle with no turn between them: the velocity turns only at rest
+        corner = nxt is not None and not nxt.turn and \
+            float(np.dot(pc.p1 - pc.p0, nxt.p1 - nxt.p0)) < (1.0 - 1e-9) * pc.length * nxt.length
+        stop = bool(ends_at and (stops[i] or corner))
         out.append(ProfilePiece(pc.length, float(leg_speed[i]), stop_after=stop, dwell_s=dwell_s if stop and i < n - 1 else 0.0))
     return out
 
