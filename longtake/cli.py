@@ -228,6 +228,10 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
 
 # --------------------------------------------------------------------------- run
 def _run_run(args: argparse.Namespace) -> int:
+    if args.as_app:  # the mission as its app would fly it (longtake/missions/apps)
+        from .missions.apps.command import run_as
+
+        return run_as(args)
     from .run import RunOptions, run_scenario
 
     scn = _load(args.scenario, args.budget)
@@ -324,6 +328,8 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
                         "N_H: --horizon, else the scenario's, else 3)")
     p.add_argument("--planner-slowdown", type=positive_float, default=1.0, metavar="K",
                    help="online: a window costs its wall planning time times K in simulated time (default 1)")
+    p.add_argument("--as", dest="as_app", choices=("litchi", "px4", "dji"), metavar="APP",
+                   help="fly a mission file as that app would (litchi, px4, dji; docs/app_flight_models.md)")
     _add_budget_arg(p)
     p.set_defaults(func=_run_run)
 
@@ -426,6 +432,7 @@ _COMMANDS = {
     "import": ("longtake.missions.cli", "add_import_command"),
     "export": ("longtake.missions.cli", "add_export_command"),
     "report": ("longtake.report_command", "add_report_command"),
+    "compare": ("longtake.missions.apps.command", "add_compare_command"),
 }
 
 

@@ -20,6 +20,7 @@ from longtake.flight_record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
 __all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "ground_clearance", "flight_csv",
+           "poi_framing",
            "row_framing_error",
            "FLIGHT_CSV_HEADER"]
 
@@ -130,6 +131,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
                           clamped=track.clamped)
         out.update(sc.summary())
         jolt_series = (sc.motion.t_jerk, np.degrees(np.linalg.norm(sc.motion.jerk, axis=1)))
+    out.update(poi_framing(record, track, targets))
     e = record.position_error
     out["tracking_rms_m"] = float(np.sqrt(np.mean(e**2))) if e.size else None
     out["tracking_max_m"] = float(np.max(e)) if e.size else None
@@ -168,6 +170,25 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     if failure is not None:
         out["error"] = str(failure)
     return ScoredFlight(out, track, jolt_series)
+
+
+def poi_framing(record: FlightRecord, track: CameraTrack, targets: FlightTargets) -> dict:
+    """How the POI was framed over the rows where the flight frames one (metrics.json ``flight``):
+    ``framing_rms_deg_poi``, the RMS angle between the camera axis and the direction to the POI
+    [deg], and ``poi_in_frame_fraction``, the share of those rows where the POI projects inside
+    the image (both None without a POI row)."""
+    from longtake.scoring import project_point
+
+    m = len(record)
+    pois = None if targets.poi is None else targets.poi[:m]
+    ok = np.zeros(m, dtype=bool) if pois is None else np.all(np.isfinite(pois), axis=1)
+    if not np.any(ok):
+        return {"framing_rms_deg_poi": None, "poi_in_frame_fraction": None}
+    err = np.degrees(track.framing_error[ok])
+    uv = project_point(pois[ok], record.cam_pos[ok], track.R_world_cam[ok], targets.fovy, targets.width, targets.height)
+    inside = np.all(np.isfinite(uv), axis=1) & (uv[:, 0] >= 0) & (uv[:, 0] <= targets.width) & \
+        (uv[:, 1] >= 0) & (uv[:, 1] <= targets.height)
+    return {"framing_rms_deg_poi": float(np.sqrt(np.mean(err**2))), "poi_in_frame_fraction": float(np.mean(inside))}
 
 
 def ground_clearance(record: FlightRecord, hull, ground_z_m: float | None,

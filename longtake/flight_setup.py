@@ -47,7 +47,8 @@ class FlightOptions:
     [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
-    the built-in chain.
+    the built-in chain; keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
+    clear of, beside the flight's own (``longtake compare``: every flight on the same world).
     """
 
     controller: str = "foh_mpc"
@@ -60,6 +61,7 @@ class FlightOptions:
     max_duration_s: float | None = None
     progress: bool = False
     external_heading: bool = False
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
 
 @dataclasses.dataclass
@@ -172,14 +174,14 @@ def heading_reference(planned: PlannedScenario, name: str, t_end: float, camera=
     return table
 
 
-def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
+def _world(scn, planned: PlannedScenario, quality: bool, data_factory, keep_clear=()):
     from longtake.control.flight_controller import FlightController, FlightControllerParams
     from longtake.sim.vehicle import Vehicle, VehicleParams
     from longtake.sim.wind import Wind, WindParams
     from longtake.sim.world import build_world
 
     path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))
-    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path])
+    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path, *keep_clear])
     model.opt.timestep = scn.sim.physics_dt
     data = data_factory(model)
     w = scn.wind
@@ -232,7 +234,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     n_steps = int(math.ceil(duration / dt - 1e-9))
     clock = FrameClock(options.fps, dt)
 
-    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData)
+    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData, options.keep_clear)
     chain = heading_chain(scn, name)
     heading_ref = heading_reference(planned, name, duration + 5.0)
     grid = np.arange(n_steps + 1) * dt

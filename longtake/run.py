@@ -55,6 +55,7 @@ class RunOptions:
     online: plan the receding windows in the loop as the flight goes (Sec. III-C,
     ``longtake.online``); planner_slowdown: K, a window's simulated cost is its wall planning
     time times K (an onboard CPU K times slower than this machine).
+    keep_clear: more paths the world's buildings keep clear of (``FlightOptions.keep_clear``).
     """
 
     video: bool | None = None
@@ -71,6 +72,7 @@ class RunOptions:
     rerun: bool = False
     online: bool = False
     planner_slowdown: float = 1.0
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         import math
@@ -123,6 +125,7 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         quality=render.quality if options.quality is None else options.quality,
         max_duration_s=options.max_duration_s,
         progress=options.progress,
+        keep_clear=tuple(options.keep_clear),
     ), **overrides)
 
 

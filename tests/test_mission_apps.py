@@ -265,3 +265,35 @@ def test_fixture_flown_both_ways_briefly(tmp_path, name):
     fl = build_flight(lt, flight_options(scn, RunOptions(video=False, progress=False, max_duration_s=3.0)))
     _, sc2, fail2 = fly_and_score(fl)
     assert fail2 is None and sc2.metrics["tracking_rms_m"] < 0.1
+
+
+# --------------------------------------------------------------------------- the command line
+def test_run_as_writes_a_run_folder_saying_which_model_flew(tmp_path, capsys):
+    import json
+
+    from longtake.cli import main
+
+    mission = tmp_path / "short.csv"
+    lines = (FIX / "poi_orbit.csv").read_text().splitlines()
+    mission.write_text("\n".join(lines[:3]) + "\n")  # the header and two rows: one 22 m leg
+    out = tmp_path / "run"
+    assert main(["run", str(mission), "--as", "litchi", "--no-video", "--no-progress", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "[app:litchi]" in text and "flown as" in text and "litchi" in text
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["plan"]["source"] == "app" and m["plan"]["app"] == "litchi" and m["flight"]["controller"] == "app:litchi"
+    assert m["flight"]["framing_rms_deg_poi"] is not None and m["flight"]["tracking_rms_m"] < 0.1
+    assert (out / "report.html").exists() and (out / "flight.csv").exists() and (out / "samples.csv").exists()
+
+
+def test_run_as_refuses_a_scenario_and_options_that_do_not_apply(tmp_path, capsys):
+    from longtake.cli import main
+
+    root = Path(__file__).resolve().parents[1]
+    assert main(["run", str(root / "scenarios" / "example1.yaml"), "--as", "px4", "--no-video",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--as flies a mission file" in err[0]
+    assert main(["run", str(FIX / "poi_orbit.csv"), "--as", "litchi", "--controller", "pd", "--out", str(tmp_path / "y")]) == 2
+    assert "--controller: does not apply with --as" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()

@@ -108,7 +108,7 @@ def app_plan_metrics(planned, mission) -> dict:
     }
 
 
-def run_app(path, app: str | None, out_dir, options=None, params=None) -> dict:
+def run_app(path, app: str | None, out_dir, options=None, params=None, *, mission=None, scenario=None) -> dict:
     """``longtake run MISSION --as APP``: fly the mission as the app would, write the run folder
     ``out_dir`` as one set (nothing under it after an error), return its metrics.
 
@@ -121,7 +121,7 @@ def run_app(path, app: str | None, out_dir, options=None, params=None) -> dict:
 
     options = options or RunOptions()
     out_dir = Path(out_dir)
-    planned, mission = app_planned(path, app, params)
+    planned, mission = app_planned(path, app, params, mission=mission, scenario=scenario)
     fo = flight_options(planned.scenario, options)
     _check_budget(planned, RunShape(video=fo.video, fps=fo.fps, width=fo.width, height=fo.height))
     with output_set(out_dir) as tmp:
