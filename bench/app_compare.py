@@ -119,7 +119,7 @@ def main() -> int:
             print(f"wrote {p}")
         return 0
     from longtake.missions.apps.compare import compare_mission
-    from longtake.run import RunOptions
+    from longtake.flight.run import RunOptions
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -246,12 +246,12 @@ def test_every_fixture_by_every_model_is_a_sound_reference(tmp_path):
 def test_fixture_flown_both_ways_briefly(tmp_path, name):
     """The app's model and longtake's plan of the same mission through the one flight loop (3 s,
     no video): both follow their reference, the app's yaw (not the MPC) drives the heading."""
-    from longtake.flight_setup import FlightOptions
+    from longtake.flight.setup import FlightOptions
     from longtake.missions import load_mission_scenario
     from longtake.missions.apps.flight import app_planned, fly_app
-    from longtake.pipeline import plan_scenario
-    from longtake.run import flight_options, fly_and_score, RunOptions
-    from longtake.flight_setup import build_flight
+    from longtake.planned import plan_scenario
+    from longtake.flight.run import flight_options, fly_and_score, RunOptions
+    from longtake.flight.setup import build_flight
 
     f = FIX / name if not (FIX / name).is_dir() else _kmz(FIX / name, tmp_path / f"{name}.kmz")
     planned, mission = app_planned(f)
@@ -271,7 +271,7 @@ def test_fixture_flown_both_ways_briefly(tmp_path, name):
 def test_run_as_writes_a_run_folder_saying_which_model_flew(tmp_path, capsys):
     import json
 
-    from longtake.cli import main
+    from longtake.commands.main import main
 
     mission = tmp_path / "short.csv"
     lines = (FIX / "poi_orbit.csv").read_text().splitlines()
@@ -287,7 +287,7 @@ def test_run_as_writes_a_run_folder_saying_which_model_flew(tmp_path, capsys):
 
 
 def test_run_as_refuses_a_scenario_and_options_that_do_not_apply(tmp_path, capsys):
-    from longtake.cli import main
+    from longtake.commands.main import main
 
     root = Path(__file__).resolve().parents[1]
     assert main(["run", str(root / "scenarios" / "example1.yaml"), "--as", "px4", "--no-video",

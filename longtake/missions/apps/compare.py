@@ -53,14 +53,14 @@ def compare_mission(path, out_dir, apps=None, options=None, params: dict | None 
         path: a QGroundControl, Litchi or WPML mission file.
         out_dir: the folder to write (replaced as a whole).
         apps: app names (``missions.apps.APPS``), or None.
-        options: :class:`~longtake.run.RunOptions` of every flight (video, size, duration).
+        options: :class:`~longtake.flight.run.RunOptions` of every flight (video, size, duration).
         params: app name -> its parameter dataclass (default: the app's defaults).
     """
     from longtake.errors import LongtakeError
     from longtake.missions import read_mission, scenario_yaml
     from longtake.outputs import atomic_write_text, output_set
-    from longtake.pipeline import plan_scenario
-    from longtake.run import RunOptions, run_scenario
+    from longtake.planned import plan_scenario
+    from longtake.flight.run import RunOptions, run_scenario
     from longtake.scenario.parser import parse_scenario
 
     from . import APP_FORMATS, APPS

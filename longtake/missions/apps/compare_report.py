@@ -1,6 +1,6 @@
 """``DIR/report.html`` of ``longtake compare``: the flights side by side, on one clock.
 
-One self-contained page (the bones of :mod:`longtake.html_page`): the table of compare.json;
+One self-contained page (the bones of :mod:`longtake.reports.html`): the table of compare.json;
 every flight's onboard video side by side, played, paused and sought together (one clock: the
 first video leads, the others are put back on it whenever they drift by more than 0.08 s; a
 video shorter than the clock holds its last frame); the framing error and the camera's
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.html_page import esc, fmt_value, json_script, page, table
+from longtake.reports.html import esc, fmt_value, json_script, page, table
 
 __all__ = ["build_compare_report", "write_compare_report", "COLOURS"]
 
@@ -31,7 +31,7 @@ def _thin(t: np.ndarray, *ys: np.ndarray) -> list:
 
 def build_compare_report(out_dir: Path, doc: dict, mission) -> str:
     """The page's HTML for the compare folder ``out_dir`` (its run folders already written)."""
-    from longtake.run_report import FLIGHT_COLUMNS, camera_jerk_series, read_csv_columns
+    from longtake.reports.run_page import FLIGHT_COLUMNS, camera_jerk_series, read_csv_columns
 
     out_dir = Path(out_dir)
     names = list(doc["flights"])

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from longtake.flight import Hook, Step
+from longtake.flight.step import Hook, Step
 
 from .reference import AppReference
 
@@ -54,7 +54,7 @@ def app_planned(path, app: str | None = None, params=None, *, mission=None, scen
     """``(PlannedScenario, mission)`` for flying the mission file ``path`` as ``app`` (default:
     the app of its format) with ``params`` (default the app's defaults)."""
     from longtake.missions import read_mission, scenario_yaml
-    from longtake.pipeline import PlannedScenario
+    from longtake.planned import PlannedScenario
     from longtake.scenario.parser import parse_scenario
 
     from . import app_reference
@@ -69,8 +69,8 @@ def app_planned(path, app: str | None = None, params=None, *, mission=None, scen
 
 def fly_app(planned, options=None):
     """Build, fly and score an app's flight: ``(flight, record, scored, failure)``."""
-    from longtake.flight_setup import FlightOptions, build_flight
-    from longtake.run import fly_and_score
+    from longtake.flight.setup import FlightOptions, build_flight
+    from longtake.flight.run import fly_and_score
 
     ref = planned.result.reference
     options = options or FlightOptions()
@@ -117,7 +117,7 @@ def run_app(path, app: str | None, out_dir, options=None, params=None, *, missio
     """
     from longtake.budget import RunShape
     from longtake.outputs import output_set
-    from longtake.run import FlightFailed, RunOptions, flight_options
+    from longtake.flight.run import FlightFailed, RunOptions, flight_options
 
     options = options or RunOptions()
     out_dir = Path(out_dir)
@@ -142,10 +142,10 @@ def _check_budget(planned, shape) -> None:
 
 def _write_run(out_dir: Path, planned, mission, options):
     from longtake.budget import SAMPLES_RATE_HZ
-    from longtake.flight_score import flight_csv
+    from longtake.flight.score import flight_csv
     from longtake.outputs import iter_plan_samples, write_csv, write_metrics_json, write_samples_csv
-    from longtake.run import flight_options
-    from longtake.run_report import write_run_report
+    from longtake.flight.run import flight_options
+    from longtake.reports.run_page import write_run_report
 
     scn = planned.scenario
     ref = planned.result.reference
@@ -158,7 +158,7 @@ def _write_run(out_dir: Path, planned, mission, options):
     write_csv(out_dir / "flight.csv", header, cols)
     m, tr, tg = len(record), scored.track, flight.targets
     if options.plots and m > 2:
-        from longtake.report import plot_flight
+        from longtake.reports.plots import plot_flight
 
         log = {"t": record.t, "position": record.position, "ref_position": record.ref_position,
                "cam_heading": tr.heading, "heading_ref": tg.heading[:m], "cam_elevation": tr.elevation,
