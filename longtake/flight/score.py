@@ -177,7 +177,7 @@ def poi_framing(record: FlightRecord, track: CameraTrack, targets: FlightTargets
     ``framing_rms_deg_poi``, the RMS angle between the camera axis and the direction to the POI
     [deg], and ``poi_in_frame_fraction``, the share of those rows where the POI projects inside
     the image (both None without a POI row)."""
-    from longtake.scoring import project_point
+    from longtake.flight.framing import project_point
 
     m = len(record)
     pois = None if targets.poi is None else targets.poi[:m]
