@@ -12,6 +12,10 @@ __all__ = ["register", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.as_app:  # the mission as its app would fly it (longtake/missions/apps)
+        from longtake.commands.run_as import run_as
+
+        return run_as(args)
     from longtake.flight.run import RunOptions, run_scenario
 
     scn = load_scenario_arg(args.scenario, args.budget)
@@ -108,5 +112,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "N_H: --horizon, else the scenario's, else 3)")
     p.add_argument("--planner-slowdown", type=positive_float, default=1.0, metavar="K",
                    help="online: a window costs its wall planning time times K in simulated time (default 1)")
+    p.add_argument("--as", dest="as_app", choices=("litchi", "px4", "dji"), metavar="APP",
+                   help="fly a mission file as that app would (litchi, px4, dji; docs/app_flight_models.md)")
     add_budget_argument(p)
     p.set_defaults(func=run)
