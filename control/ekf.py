@@ -30,7 +30,7 @@ squared above the chi-square 99.9 % point of its dimension: rejected, counted):
 - magnetometer: h = R^T m_world, H_theta = [R^T m_world]_x;
 - optical flow: h = (R^T v)_xy / (p_z - z_ground).
 
-The update is Joseph's form; the correction is injected into the nominal state (and the
+The covariance update is (I - K H) P, symmetrised; the correction is injected into the nominal state (and the
 position/velocity history), the error reset to zero.
 """
 from __future__ import annotations
@@ -234,8 +234,7 @@ class ErrorStateEkf:
             return False
         K = PHt @ Si
         dx = K @ y
-        IKH = self._eye - K @ H
-        P = IKH @ P @ IKH.T + K @ Rm @ K.T
+        P = P - K @ PHt.T                    # (I - K H) P, symmetric up to rounding
         self.P = 0.5 * (P + P.T)
         self._inject(dx)
         self.fused[kind] += 1

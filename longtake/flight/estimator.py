@@ -33,11 +33,6 @@ def _quat_of(R: np.ndarray) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
-def _ypr(R) -> tuple[float, float, float]:
-    """Z-Y-X Euler angles (yaw, pitch, roll) [rad] of a world-from-body rotation."""
-    return (math.atan2(R[1, 0], R[0, 0]), math.asin(max(-1.0, min(1.0, -R[2, 0]))), math.atan2(R[2, 1], R[2, 2]))
-
-
 class EstimatorHook(Hook):
     """Sensors and the EKF: ``step.measured`` is the estimate.
 
@@ -51,7 +46,6 @@ class EstimatorHook(Hook):
     def __init__(self, suite, ekf, ground_z: float = 0.0) -> None:
         self.suite, self.ekf, self.ground_z = suite, ekf, float(ground_z)
         self._rows: list = []
-        self._err: list = []
 
     def reset(self, loop: FlightLoop) -> None:
         from longtake.sim.vehicle import VehicleState  # noqa: F401  (MuJoCo is loaded by now)
@@ -63,7 +57,6 @@ class EstimatorHook(Hook):
         self._v_prev = np.array(s.velocity, dtype=float)
         self._gyro = np.array(s.omega_body, dtype=float)
         self._rows = []
-        self._err = []
 
     def before_step(self, step: Step) -> None:
         from longtake.sim.sensors.truth import Truth
@@ -82,24 +75,36 @@ class EstimatorHook(Hook):
             self._v_prev = np.array(s.velocity, dtype=float)
         R = ekf.R
         step.measured = VehicleState(step.t, ekf.p.copy(), ekf.v.copy(), _quat_of(R), self._gyro - ekf.b_g, R.copy())
-        yaw, pitch, roll = _ypr(R)
-        self._rows.append((*ekf.p, *ekf.v, math.degrees(yaw), math.degrees(pitch), math.degrees(roll)))
-        e = ekf.errors(s.position, s.velocity, s.R_world_body)
-        yaw_err = (math.atan2(s.R_world_body[1, 0], s.R_world_body[0, 0]) - yaw + math.pi) % (2 * math.pi) - math.pi
-        self._err.append((math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2), math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2),
-                          math.sqrt(e[6] ** 2 + e[7] ** 2 + e[8] ** 2), abs(yaw_err)))
+        self._rows.append((step.measured, s))
+
+    def _arrays(self):
+        m = self._rows
+        est = [np.array([x[0].position for x in m]).reshape(-1, 3), np.array([x[0].velocity for x in m]).reshape(-1, 3),
+               np.array([x[0].R_world_body for x in m]).reshape(-1, 3, 3)]
+        true = [np.array([x[1].position for x in m]).reshape(-1, 3), np.array([x[1].velocity for x in m]).reshape(-1, 3),
+                np.array([x[1].R_world_body for x in m]).reshape(-1, 3, 3)]
+        return est, true
 
     def estimate_rows(self) -> np.ndarray:
         """(N, 9) the estimate of each row (ESTIMATE_COLUMNS)."""
-        return np.array(self._rows, dtype=float).reshape(-1, len(ESTIMATE_COLUMNS))
+        (p, v, R), _ = self._arrays()
+        ypr = np.degrees(_ypr_all(R))
+        return np.concatenate([p, v, ypr], axis=1)
 
     def summary(self) -> dict:
         """metrics.json ``flight.estimation``: RMS and max error of the estimate over the rows
         (position [m], velocity [m/s], attitude and yaw [deg]) and the measurements the
         innovation gate rejected, by sensor."""
-        E = np.array(self._err, dtype=float).reshape(-1, 4)
-        if E.size == 0:
+        if not self._rows:
             return {}
+        (p, v, R), (pt, vt, Rt) = self._arrays()
+        ep = np.linalg.norm(pt - p, axis=1)
+        ev = np.linalg.norm(vt - v, axis=1)
+        # attitude error: the angle of R_hat^T R
+        c = np.clip(0.5 * (np.einsum("nij,nij->n", R, Rt) - 1.0), -1.0, 1.0)
+        ea = np.arccos(c)
+        ey = np.abs((_ypr_all(Rt)[:, 0] - _ypr_all(R)[:, 0] + np.pi) % (2 * np.pi) - np.pi)
+        E = np.stack([ep, ev, ea, ey], axis=1)
         rms = np.sqrt(np.mean(E * E, axis=0))
         mx = np.max(E, axis=0)
         deg = math.degrees(1.0)
@@ -108,3 +113,9 @@ class EstimatorHook(Hook):
                 "attitude_rms_deg": float(rms[2] * deg), "attitude_max_deg": float(mx[2] * deg),
                 "yaw_rms_deg": float(rms[3] * deg), "yaw_max_deg": float(mx[3] * deg),
                 "fused": dict(self.ekf.fused), "rejected": dict(self.ekf.rejected)}
+
+
+def _ypr_all(R: np.ndarray) -> np.ndarray:
+    """(N, 3) Z-Y-X Euler angles (yaw, pitch, roll) [rad] of (N, 3, 3) world-from-body rotations."""
+    return np.stack([np.arctan2(R[:, 1, 0], R[:, 0, 0]), np.arcsin(np.clip(-R[:, 2, 0], -1.0, 1.0)),
+                     np.arctan2(R[:, 2, 1], R[:, 2, 2])], axis=1)

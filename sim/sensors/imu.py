@@ -74,14 +74,26 @@ class Imu:
         self._walk = np.array([p.gyro_random_walk] * 3 + [p.accel_random_walk] * 3) * math.sqrt(self.dt)
         self.reset()
 
+    _BLOCK = 512
+
     def reset(self) -> None:
         p = self.params
         self._rng = seeded(self.seed, self.TAG)
         self.bias = self._rng.standard_normal(6) * np.repeat([p.gyro_turn_on_bias, p.accel_turn_on_bias], 3)
+        self._block = np.empty((0, 12))
+        self._i = 0
 
     def sample(self, s: Truth) -> ImuReading:
-        n = self._rng.standard_normal(12)
+        if self._i >= self._block.shape[0]:        # draws in blocks: one call per 512 samples
+            self._block = self._rng.standard_normal((self._BLOCK, 12))
+            self._i = 0
+        n = self._block[self._i]
+        self._i += 1
         self.bias = self.bias + self._walk * n[6:]
         e = self.bias + self._sig * n[:6]
-        f = s.R_world_body.T @ (s.accel_world - GRAVITY)
+        a = s.accel_world
+        R = s.R_world_body
+        f0, f1, f2 = a[0] - GRAVITY[0], a[1] - GRAVITY[1], a[2] - GRAVITY[2]
+        f = np.array([R[0, 0] * f0 + R[1, 0] * f1 + R[2, 0] * f2, R[0, 1] * f0 + R[1, 1] * f1 + R[2, 1] * f2,
+                      R[0, 2] * f0 + R[1, 2] * f1 + R[2, 2] * f2])
         return ImuReading(s.t, s.omega_body + e[:3], f + e[3:])
