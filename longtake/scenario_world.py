@@ -52,8 +52,10 @@ def site_meshes(scn) -> list:
 DRESSING = True
 
 
-def scenario_world_spec(scn, *, quality: bool | None = None, markers: bool | None = None):
-    """The scenario's world as an ``MjSpec`` (quality/markers: None takes the scenario's render settings)."""
+def scenario_world_spec(scn, *, quality: bool | None = None, markers: bool | None = None, keep_clear=()):
+    """The scenario's world as an ``MjSpec`` (quality/markers: None takes the scenario's render
+    settings; keep_clear: more (K, 3) polylines [m] the seeded objects keep clear of, such as the
+    path another app's flight model flies: ``run --as``)."""
     from longtake.sim.world import world_spec
 
     render = scn.render
@@ -61,15 +63,15 @@ def scenario_world_spec(scn, *, quality: bool | None = None, markers: bool | Non
     seeded = w is None or w.buildings == "seeded"
     counts = {} if seeded else {"n_buildings": 0, "n_trees": 0, "n_benches": 0, "n_lamps": 0, "n_paths": 0}
     return world_spec(scn.plan.pois, quality=render.quality if quality is None else quality, seed=scn.seed,
-                      keep_clear=[waypoint_polyline(scn)],
+                      keep_clear=[waypoint_polyline(scn), *keep_clear],
                       markers=render.markers if markers is None else markers, dressing=DRESSING,
                       subjects=scenario_subjects(scn), ground_size=150.0 if w is None else w.ground_size_m,
                       site_meshes=site_meshes(scn), **counts)
 
 
-def build_scenario_world(scn, *, quality: bool | None = None, markers: bool | None = None):
+def build_scenario_world(scn, *, quality: bool | None = None, markers: bool | None = None, keep_clear=()):
     """The scenario's world compiled (``MjModel``); see :func:`scenario_world_spec`."""
-    return scenario_world_spec(scn, quality=quality, markers=markers).compile()
+    return scenario_world_spec(scn, quality=quality, markers=markers, keep_clear=keep_clear).compile()
 
 
 def scenario_sight_lines(scn, model):

@@ -20,6 +20,7 @@ from longtake.flight.record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
 __all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "ground_clearance", "flight_csv",
+           "poi_framing",
            "row_framing_error",
            "FLIGHT_CSV_HEADER"]
 
@@ -161,7 +162,8 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
 
 
 def score_record(record: FlightRecord, targets: FlightTargets, *, heading_compute_s: float = 0.0,
-                 wall_s: float | None = None, camera=None, failure: BaseException | None = None) -> ScoredFlight:
+                 wall_s: float | None = None, camera=None, failure: BaseException | None = None,
+                 estimator=None) -> ScoredFlight:
     """The ``flight`` object of metrics.json for a record.
 
     Args:
@@ -171,6 +173,8 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         wall_s: wall time of the flight [s] (None: unknown, real_time_factor None).
         camera: the flight's :class:`~longtake.flight.hooks.CameraHook` (video), or None.
         failure: the fault that stopped the flight, or None.
+        estimator: the flight's :class:`~longtake.flight.estimator.EstimatorHook`, or None
+            (then no ``estimation``).
     """
     from longtake.flight.framing import score_flight
 
@@ -190,6 +194,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
                           clamped=track.clamped, target_px=target_px(targets, m))
         out.update(sc.summary())
         jolt_series = (sc.motion.t_jerk, np.degrees(np.linalg.norm(sc.motion.jerk, axis=1)))
+    out.update(poi_framing(record, track, targets))
     e = record.position_error
     out["tracking_rms_m"] = float(np.sqrt(np.mean(e**2))) if e.size else None
     out["tracking_max_m"] = float(np.max(e)) if e.size else None
@@ -227,9 +232,30 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
             "marker_vs_projection_max_px": float(np.max(disc)),
             "framing_rms_px_measured": float(np.sqrt(np.mean(off**2))),
         }
+    if estimator is not None:
+        out["estimation"] = estimator.summary()
     if failure is not None:
         out["error"] = str(failure)
     return ScoredFlight(out, track, jolt_series)
+
+
+def poi_framing(record: FlightRecord, track: CameraTrack, targets: FlightTargets) -> dict:
+    """How the POI was framed over the rows where the flight frames one (metrics.json ``flight``):
+    ``framing_rms_deg_poi``, the RMS angle between the camera axis and the direction to the POI
+    [deg], and ``poi_in_frame_fraction``, the share of those rows where the POI projects inside
+    the image (both None without a POI row)."""
+    from longtake.flight.framing import project_point
+
+    m = len(record)
+    pois = None if targets.poi is None else targets.poi[:m]
+    ok = np.zeros(m, dtype=bool) if pois is None else np.all(np.isfinite(pois), axis=1)
+    if not np.any(ok):
+        return {"framing_rms_deg_poi": None, "poi_in_frame_fraction": None}
+    err = np.degrees(track.framing_error[ok])
+    uv = project_point(pois[ok], record.cam_pos[ok], track.R_world_cam[ok], targets.fovy, targets.width, targets.height)
+    inside = np.all(np.isfinite(uv), axis=1) & (uv[:, 0] >= 0) & (uv[:, 0] <= targets.width) & \
+        (uv[:, 1] >= 0) & (uv[:, 1] <= targets.height)
+    return {"framing_rms_deg_poi": float(np.sqrt(np.mean(err**2))), "poi_in_frame_fraction": float(np.mean(inside))}
 
 
 def ground_clearance(record: FlightRecord, hull, ground_z_m: float | None,
@@ -262,14 +288,20 @@ def ground_clearance(record: FlightRecord, hull, ground_z_m: float | None,
     return out
 
 
-def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack) -> tuple[list[str], list]:
-    """Header and columns of flight.csv (degrees at this edge; README "Outputs")."""
+def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack,
+               estimator=None) -> tuple[list[str], list]:
+    """Header and columns of flight.csv (degrees at this edge; README "Outputs"); with an
+    ``estimator`` (``EstimatorHook``) its estimate of each row follows (``ESTIMATE_COLUMNS``)."""
     m = len(record)
     cols = [record.t, *record.position.T, *record.velocity.T, *record.quat.T, *record.omega.T,
             np.degrees(track.heading), np.degrees(track.elevation), np.degrees(targets.heading[:m]),
             np.degrees(targets.elevation[:m]), np.degrees(track.framing_error), np.degrees(record.heading_cmd),
             np.degrees(record.yaw_measured), np.degrees(targets.elevation_cmd[:m]), track.clamped.astype(int),
             *record.ref_position.T, *record.wind.T]
+    if estimator is not None:
+        from longtake.flight.estimator import ESTIMATE_COLUMNS
+
+        return [*FLIGHT_CSV_HEADER, *ESTIMATE_COLUMNS], [*cols, *estimator.estimate_rows()[:m].T]
     return FLIGHT_CSV_HEADER, cols
 
 

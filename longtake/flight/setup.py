@@ -11,7 +11,8 @@
   camera heading state (psi, r, r_dot) the heading chain previews (:class:`HeadingStateTable`,
   zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
-- the hooks in their order: sensor noise (when enabled), the heading chain (or a
+- the hooks in their order: the estimator (``sim.estimator``: the sensors and the EKF, or white
+  noise on the state), the heading chain (or a
   :class:`~longtake.flight.hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
   virtual gimbal and onboard camera (with video), a progress bar.
 
@@ -48,7 +49,8 @@ class FlightOptions:
     [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
-    the built-in chain.
+    the built-in chain; keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
+    clear of, beside the flight's own (``longtake compare``: every flight on the same world).
     """
 
     controller: str = "foh_mpc"
@@ -61,6 +63,7 @@ class FlightOptions:
     max_duration_s: float | None = None
     progress: bool = False
     external_heading: bool = False
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
 
 @dataclasses.dataclass
@@ -71,7 +74,8 @@ class Flight:
     for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
     camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
-    planned trajectory reference on the T_S grid.
+    planned trajectory reference on the T_S grid, ``estimator`` the sensors-and-EKF hook
+    (``sim.estimator: ekf``) or None.
     """
 
     options: FlightOptions
@@ -90,6 +94,7 @@ class Flight:
     duration_s: float
     psi0: float
     reference: SampledReference
+    estimator: object = None
 
     def reset(self):
         """Reset the loop at the trajectory's start, heading psi0 (the planned reference restored,
@@ -128,7 +133,11 @@ class HeadingStateTable:
 
 def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
     """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere
-    (legs timed by ``trajectory``, default the planned one; the online planner's flown one)."""
+    (legs timed by ``trajectory``, default the planned one; the online planner's flown one).
+    A camera that knows what it frames (an app's, ``missions.apps``) gives its own rows."""
+    own = getattr(planned.camera, "poi_rows", None)
+    if own is not None and trajectory is None:
+        return own(t)
     plan = planned.scenario.plan
     legs = (trajectory or planned.result.trajectory).segment_index(t)
     out = np.full((t.size, 3), np.nan)
@@ -184,13 +193,13 @@ def heading_reference(planned: PlannedScenario, name: str, t_end: float, camera=
     return table
 
 
-def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
+def _world(scn, planned: PlannedScenario, quality: bool, data_factory, keep_clear=()):
     from longtake.control.flight_controller import FlightController, FlightControllerParams
     from longtake.sim.vehicle import Vehicle, VehicleParams
     from longtake.sim.wind import Wind, WindParams
     from longtake.scenario_world import build_scenario_world
 
-    model = build_scenario_world(scn, quality=quality)
+    model = build_scenario_world(scn, quality=quality, keep_clear=keep_clear)
     model.opt.timestep = scn.sim.physics_dt
     data = data_factory(model)
     w = scn.wind
@@ -214,7 +223,7 @@ def wind_told(scn) -> tuple[float, float, float]:
 
 
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
-                 data_factory=None) -> Flight:
+                 data_factory=None, heading_hook=None) -> Flight:
     """The flight of ``planned`` (see the module docstring); nothing is flown yet.
 
     Args:
@@ -222,6 +231,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+        heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
+            app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
     """
     import mujoco
 
@@ -242,7 +253,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     n_steps = int(math.ceil(duration / dt - 1e-9))
     clock = FrameClock(options.fps, dt)
 
-    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData)
+    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData, options.keep_clear)
     chain = heading_chain(scn, name)
     heading_ref = heading_reference(planned, name, duration + 5.0)
     grid = np.arange(n_steps + 1) * dt
@@ -262,18 +273,33 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     psi0 = float(head_raw[0])
 
     hooks: list = []
-    if scn.sim.sensor_noise.enabled:
+    estimator = None
+    if scn.sim.estimator_used == "noisy_state":
         from longtake.sim.sensors import NoisySensor
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
+    elif scn.sim.estimator_used == "ekf":
+        from longtake.control.ekf import EkfParams, ErrorStateEkf
+        from longtake.flight.estimator import EstimatorHook
+        from longtake.sim.sensors.suite import SensorSuite
+
+        sensors = scn.sim.sensors
+        estimator = EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed),
+                                  ErrorStateEkf(EkfParams.from_sensors(sensors), dt), ground_height(model))
+        hooks.append(estimator)
     chain_hook = heading_input = None
-    if options.external_heading:
+    if heading_hook is not None:
+        hooks.append(heading_hook)
+    elif options.external_heading:
         heading_input = HeadingInput(psi0)
         hooks.append(heading_input)
     else:
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
-    hooks.append(YawStage(NMFCYaw(dt=dt)))
+    from longtake.control.yaw_limits import HeadingLimiter
+
+    yaw_limits = scn.sim.yaw_limits
+    hooks.append(YawStage(NMFCYaw(dt=dt, limits=yaw_limits), HeadingLimiter(yaw_limits, dt)))
     camera = None
     if options.video:
         from longtake.flight.jolts import ImageMotionMeter
@@ -298,4 +324,4 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0, reference)
+                  camera, targets, n_steps, duration, psi0, reference, estimator)
