@@ -235,7 +235,7 @@ def _run_run(args: argparse.Namespace) -> int:
     opts = RunOptions(video=False if args.no_video else None, controller=args.controller, horizon=args.horizon,
                       restarts=args.restarts, width=args.width, height=args.height, fps=args.fps, quality=True if args.quality else None,
                       progress=not args.no_progress, rerun=args.rerun, online=args.online,
-                      planner_slowdown=args.planner_slowdown)
+                      planner_slowdown=args.planner_slowdown, camera=args.camera)
     res = run_scenario(scn, out, opts)
     _print_summary(scn, res.metrics, out)
     if args.rerun:
@@ -310,6 +310,11 @@ def add_run_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-video", action="store_true", help="fly headless (geometric scores only)")
     p.add_argument("--controller", choices=list(CONTROLLER_VARIANTS),
                    help="heading controller (default: the scenario's, else foh_mpc)")
+    from .sim.camera import CAMERA_MODELS
+
+    p.add_argument("--camera", choices=list(CAMERA_MODELS),
+                   help="camera model (default: the scenario's camera.model, else eis; ideal: the paper's "
+                        "virtual gimbal)")
     p.add_argument("--horizon", type=_horizon_arg, metavar="N", help="receding horizon override (0: whole plan)")
     p.add_argument("--restarts", action="store_true", help=_RESTARTS_HELP)
     p.add_argument("--width", type=int, help="video width [px] (even)")

@@ -206,7 +206,9 @@ def _row_error(flight: Flight, step) -> float:
 
     vehicle = flight.vehicle
     cam_pos = vehicle.data.cam_xpos[flight.model.camera("onboard").id]
-    return row_framing_error(flight.targets, step.k, step.state.R_world_body, step.heading_ref[0], cam_pos)
+    pose = step.camera
+    return row_framing_error(flight.targets, step.k, step.state.R_world_body, step.heading_ref[0], cam_pos,
+                             None if pose is None else pose.R_world_cam)
 
 
 class FlightEnvironment(control.Environment):
@@ -255,7 +257,7 @@ class FlightEnvironment(control.Environment):
 
 
 _OVERRIDES = ("controller", "horizon", "restarts", "max_duration_s", "frames", "width", "height", "fps",
-              "quality", "jolt_weight")
+              "quality", "jolt_weight", "camera")
 
 
 def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
@@ -267,7 +269,8 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
             default the scenario's), ``horizon`` (receding horizon, 0: whole plan), ``restarts``,
             ``max_duration_s`` (shorter episodes), ``frames`` (add the onboard frame to the
             observation), ``width``, ``height``, ``fps``, ``quality`` (the onboard camera),
-            ``jolt_weight`` (reward weight [s^3]).
+            ``jolt_weight`` (reward weight [s^3]), ``camera`` (the camera model: ``ideal`` for the
+            paper's setting, ``eis``, ``gimbal``; default the scenario's).
 
     Raises:
         LongtakeError: an unknown override or controller; ScenarioError: a bad scenario file.

@@ -56,7 +56,9 @@ class Step:
     oversampled virtual output z_S, Eq. (7)); heading: the command the flight controller gets
     (psi, r, r_dot and the NMFC yaw torque); yaw: the measured yaw the yaw stage used [rad]
     (unwrapped near psi); final: the last row of a flight (no command, no physics step follows);
-    rotor_cmd: the thrusts commanded for this step [N] (4,), set before the physics step.
+    rotor_cmd: the thrusts commanded for this step [N] (4,), set before the physics step;
+    camera: the rendered camera's pose (:class:`~longtake.sim.camera.CameraPose`) a camera model
+    hook produced (None: the ideal camera, rebuilt from the record when scored).
     """
 
     k: int
@@ -69,6 +71,7 @@ class Step:
     heading: HeadingCommand | None = None
     yaw: float = math.nan
     rotor_cmd: np.ndarray | None = field(default=None, repr=False)
+    camera: object | None = field(default=None, repr=False)
 
 
 class Hook:

@@ -18,7 +18,7 @@ from longtake.angles import wrap_angle
 from longtake.control.nmfc import NMFCYaw
 from longtake.flight import FlightLoop, Hook, Step
 
-__all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "FrameRecord", "CameraHook",
+__all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "CameraModelHook", "FrameRecord", "CameraHook",
            "ProgressHook", "marker_near"]
 
 
@@ -112,6 +112,26 @@ class YawStage(Hook):
         step.heading = HeadingCommand(psi, r, r_dot, tau)
 
 
+class CameraModelHook(Hook):
+    """The camera model (``eis`` or ``gimbal``, :mod:`longtake.sim.camera`) at every control step:
+    ``step.camera = model.step(true attitude, measured attitude, heading_ref psi,
+    elevation_cmd[k])``, the pose the onboard camera is rendered with and the flight is scored on
+    (the ideal camera needs no hook: it is the virtual gimbal itself)."""
+
+    def __init__(self, model, elevation_cmd) -> None:
+        self.model = model
+        self.elevation_cmd = np.asarray(elevation_cmd, dtype=float)
+        self._n = self.elevation_cmd.size
+
+    def reset(self, loop: FlightLoop) -> None:
+        self.model.reset()
+
+    def before_step(self, step: Step) -> None:
+        k = min(step.k, self._n - 1)
+        step.camera = self.model.step(step.state.R_world_body, step.measured.R_world_body, step.heading_ref[0],
+                                      float(self.elevation_cmd[k]))
+
+
 @dataclass(frozen=True)
 class FrameRecord:
     """One onboard frame: the control step it was taken on; the POI marker found in it (u, v)
@@ -148,10 +168,12 @@ def marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
 class CameraHook(Hook):
     """The virtual gimbal and the onboard camera on frame steps (video rate, simulation clock).
 
-    On a step where ``clock`` has a frame due, the gimbal points the camera (heading: the
+    On a step where ``clock`` has a frame due, the camera is pointed: at the pose a camera model
+    hook put in ``step.camera`` (eis, gimbal) or, without one, by the virtual gimbal (heading: the
     heading reference's psi, which the drone's yaw follows, the pan limited to the cone;
-    elevation: ``elevation_cmd[k]``), the view is rendered, written to ``writer`` (if any), fed
-    to ``meter`` (if any) and searched for the POI marker where ``poi_rows[k]`` is finite.
+    elevation: ``elevation_cmd[k]``). The view is rendered (an EIS crop's pixels outside the
+    fisheye's circle black), written to ``writer`` (if any), fed to ``meter`` (if any) and
+    searched for the POI marker where ``poi_rows[k]`` is finite.
 
     Args:
         clock: the frame clock (``FrameClock``).
@@ -175,7 +197,31 @@ class CameraHook(Hook):
         self.last_frame: np.ndarray | None = None
         self.compute_s = 0.0
         self.keep_renderer = False
+        self.circle = None
         self._data = None
+        self._rays_cam = None
+
+    def _point(self, data, R_world_cam: np.ndarray) -> None:
+        """Set the camera to ``R_world_cam`` relative to its parent body, now."""
+        import mujoco
+
+        from longtake.sim.gimbal import mat_to_quat_wxyz
+
+        g = self.gimbal
+        R_wp = data.xmat[g.parent_id].reshape(3, 3)
+        g.model.cam_quat[g.cam_id] = mat_to_quat_wxyz(R_wp.T @ R_world_cam)
+        mujoco.mj_camlight(g.model, data)
+
+    def _rays(self) -> np.ndarray:
+        """(H, W, 3) unit rays of the pixels in the camera frame (MuJoCo: -z forward, y up)."""
+        if self._rays_cam is None:
+            r = self.renderer
+            f = r.focal_px
+            u = (np.arange(r.width) + 0.5 - 0.5 * r.width) / f
+            v = -(np.arange(r.height) + 0.5 - 0.5 * r.height) / f
+            rays = np.stack(np.broadcast_arrays(u[None, :], v[:, None], -np.ones((1, 1))), axis=-1)
+            self._rays_cam = (rays / np.linalg.norm(rays, axis=-1, keepdims=True)).astype(np.float32)
+        return self._rays_cam
 
     def reset(self, loop: FlightLoop) -> None:
         self._data = loop.vehicle.data
@@ -194,8 +240,14 @@ class CameraHook(Hook):
 
         c0 = time.perf_counter()
         data = self._data
-        self.gimbal.apply(data, step.heading_ref[0], float(self.elevation_cmd[k]))
+        pose = step.camera
+        if pose is None:
+            self.gimbal.apply(data, step.heading_ref[0], float(self.elevation_cmd[k]))
+        else:
+            self._point(data, pose.R_world_cam)
         frame = self.renderer.render(data)
+        if pose is not None and pose.out_of_image and self.circle is not None:
+            frame[self.circle(self._rays())] = 0
         self.last_frame = frame
         if self.writer is not None:
             self.writer.write(frame)

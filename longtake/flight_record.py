@@ -30,7 +30,9 @@ class FlightRecord:
     the measured yaw the yaw stage used, unwrapped near psi [rad] (NaN without a yaw stage);
     tau_z (N,): the NMFC yaw torque [N m] (NaN on the final row or without NMFC); rotor_cmd (N, 4):
     the thrusts applied from that row on [N] (NaN on the final row); cam_pos (N, 3): the onboard
-    camera's position [m] (NaN without one); wind (N, 3): the wind velocity then [m/s].
+    camera's position [m] (NaN without one); wind (N, 3): the wind velocity then [m/s];
+    cam_R (N, 3, 3), cam_clamped, cam_out_of_image (N,): the rendered camera's orientation and
+    flags from a camera model (None: the ideal camera, whose orientation the scoring rebuilds).
     """
 
     t: np.ndarray
@@ -48,6 +50,9 @@ class FlightRecord:
     rotor_cmd: np.ndarray
     cam_pos: np.ndarray
     wind: np.ndarray
+    cam_R: np.ndarray | None = None
+    cam_clamped: np.ndarray | None = None
+    cam_out_of_image: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -75,7 +80,8 @@ class FlightRecord:
 
     def head(self, n: int) -> "FlightRecord":
         """The first ``n`` rows."""
-        return FlightRecord(**{f.name: getattr(self, f.name)[:n] for f in fields(self)})
+        return FlightRecord(**{f.name: None if getattr(self, f.name) is None else getattr(self, f.name)[:n]
+                               for f in fields(self)})
 
 
 class FlightRecorder:
@@ -103,6 +109,7 @@ class FlightRecorder:
         self._cam: list = []
         self._wind: list = []
         self._cmd: list = []
+        self._poses: list = []
 
     @property
     def n(self) -> int:
@@ -124,6 +131,7 @@ class FlightRecorder:
         self._tau.append(math.nan if h is None or h.tau_z is None else h.tau_z)
         self._cam.append(vehicle.data.cam_xpos[self._cam_id].tolist() if self._cam_id >= 0 else _NAN3)
         self._wind.append(vehicle.wind_velocity.tolist())
+        self._poses.append(step.camera)
 
     def after_step(self, step: "Step") -> None:
         self._cmd.append(step.rotor_cmd.tolist())
@@ -155,7 +163,20 @@ class FlightRecorder:
             rotor_cmd=cmd,
             cam_pos=np.array(self._cam, dtype=float).reshape(n, 3),
             wind=np.array(self._wind, dtype=float).reshape(n, 3),
+            **self._camera_columns(n),
         )
+
+    def _camera_columns(self, n: int) -> dict:
+        poses = self._poses
+        if n == 0 or all(p is None for p in poses):
+            return {}
+        R = np.full((n, 3, 3), np.nan)
+        clamped = np.zeros(n, dtype=bool)
+        out = np.zeros(n, dtype=bool)
+        for i, p in enumerate(poses):
+            if p is not None:
+                R[i], clamped[i], out[i] = p.R_world_cam, p.clamped, p.out_of_image
+        return {"cam_R": R, "cam_clamped": clamped, "cam_out_of_image": out}
 
 
 _NAN3 = (math.nan, math.nan, math.nan)

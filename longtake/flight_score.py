@@ -20,11 +20,11 @@ from longtake.flight_record import FlightRecord
 from longtake.outputs import FLIGHT_HEADER
 
 __all__ = ["FlightTargets", "CameraTrack", "ScoredFlight", "camera_track", "score_record", "ground_clearance", "flight_csv",
-           "row_framing_error",
+           "row_framing_error", "rotation_angle", "stabilisation",
            "FLIGHT_CSV_HEADER"]
 
 FLIGHT_CSV_HEADER = FLIGHT_HEADER + ["heading_cmd_deg", "yaw_deg", "elevation_cmd_deg", "gimbal_clamped",
-                                     "x_ref", "y_ref", "z_ref", "wind_x", "wind_y", "wind_z"]
+                                     "x_ref", "y_ref", "z_ref", "wind_x", "wind_y", "wind_z", "cam_roll_deg"]
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,8 @@ class FlightTargets:
     poi (N, 3): the framed POI, NaN rows where none (None: no POI leg); limits: the gimbal cone;
     fovy [rad], width, height [px], fps [1/s]: the onboard camera; steps_per_frame: T_S per frame;
     hull: the vehicle's collision hull and ground_z_m: the ground plane's height [m], for the
-    clearance (``min_height_m``; None: not scored).
+    clearance (``min_height_m``; None: not scored); camera_model: the camera model flown
+    (``ideal``, ``eis``, ``gimbal``).
     """
 
     controller: str
@@ -53,12 +54,15 @@ class FlightTargets:
     steps_per_frame: float
     hull: object = field(default=None, repr=False)
     ground_z_m: float | None = None
+    camera_model: str = "ideal"
 
 
 @dataclass(frozen=True)
 class CameraTrack:
-    """The camera over the recorded rows: R_world_cam (m, 3, 3), gimbal clamped (m,), the axis'
-    heading (unwrapped near the reference) and elevation [rad], framing error [rad] (m,)."""
+    """The rendered camera over the recorded rows: R_world_cam (m, 3, 3), clamped (m,), the axis'
+    heading (unwrapped near the reference) and elevation [rad], framing error [rad] (m,);
+    residual (m,): the angle between the rendered camera's orientation and the commanded, level
+    one (the ideal camera's) [rad]; out_of_image (m,): the view left the lens' image."""
 
     R_world_cam: np.ndarray
     clamped: np.ndarray
@@ -66,6 +70,21 @@ class CameraTrack:
     elevation: np.ndarray
     framing_error: np.ndarray
     desired_axis: np.ndarray
+    residual: np.ndarray | None = None
+    out_of_image: np.ndarray | None = None
+
+    @property
+    def roll(self) -> np.ndarray:
+        """The rendered image's roll [rad]: the right axis' angle above the horizontal, signed
+        (positive: the camera's right edge above its left; 0: level)."""
+        R = self.R_world_cam
+        return np.arctan2(R[:, 2, 0], R[:, 2, 1])
+
+
+def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> np.ndarray:
+    """Angle [rad] of ``Ra^T Rb`` for stacks of rotations (m, 3, 3): how far apart they are."""
+    tr = np.einsum("nij,nij->n", Ra, Rb)
+    return np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
 
 
 @dataclass
@@ -79,7 +98,8 @@ class ScoredFlight:
 
 
 def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
-    """Camera orientation at every row, as the gimbal sets it, and its framing error."""
+    """The rendered camera at every row and its framing error: the camera model's orientation
+    where the record has it (``record.cam_R``: eis, gimbal), else the virtual gimbal's (ideal)."""
     from longtake.scoring import angles_from_axis, desired_axes, framing_error
     from longtake.sim.gimbal import camera_orientation
 
@@ -91,13 +111,38 @@ def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
                                targets.limits)
         R_cam[i] = g.R_world_cam
         clamped[i] = g.clamped
+    residual = np.zeros(m)
+    out_of_image = np.zeros(m, dtype=bool)
+    if record.cam_R is not None:
+        commanded = R_cam
+        R_cam, clamped = record.cam_R.copy(), record.cam_clamped.copy()
+        out_of_image = record.cam_out_of_image.copy()
+        residual = rotation_angle(commanded, R_cam)
     axis = -R_cam[:, :, 2]
     heading, elevation = angles_from_axis(axis)
     head_ref = targets.heading[:m]
     heading = head_ref + wrap_angle(heading - head_ref)
     pois = None if targets.poi is None else targets.poi[:m]
     desired = desired_axes(head_ref, targets.elevation[:m], record.cam_pos, pois)
-    return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired)
+    return CameraTrack(R_cam, clamped, heading, elevation, framing_error(axis, desired), desired, residual,
+                       out_of_image)
+
+
+def stabilisation(track: CameraTrack, targets: FlightTargets) -> dict:
+    """metrics.json ``flight.stabilisation``: the camera model, the residual's RMS and largest
+    value over the rows [deg] (0 for the ideal camera), and the video frames (on the frame clock's
+    rows, with or without video) whose view left the lens' image."""
+    m = track.R_world_cam.shape[0]
+    r = np.degrees(track.residual) if track.residual is not None and m else np.zeros(0)
+    frames = 0
+    if track.out_of_image is not None and m:
+        rows = np.floor(np.arange(0.0, m / targets.steps_per_frame) * targets.steps_per_frame + 0.5).astype(int)
+        frames = int(track.out_of_image[rows[rows < m]].sum())
+    return {"model": targets.camera_model,
+            "residual_rms_deg": float(np.sqrt(np.mean(r**2))) if r.size else 0.0,
+            "residual_max_deg": float(r.max()) if r.size else 0.0,
+            "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(track.roll**2)))) if m else 0.0,
+            "out_of_image_frames": frames}
 
 
 def score_record(record: FlightRecord, targets: FlightTargets, *, heading_compute_s: float = 0.0,
@@ -137,6 +182,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     out["yaw_tracking_rms_deg"] = float(np.degrees(np.sqrt(np.nanmean(yaw_err**2))))
     out["heading_ref_lag_rms_deg"] = float(np.degrees(np.sqrt(np.mean((record.heading_cmd - targets.heading[:m]) ** 2))))
     out.update(ground_clearance(record, targets.hull, targets.ground_z_m, failure))
+    out["stabilisation"] = stabilisation(track, targets)
     out["real_time_factor"] = flown_s / wall_s if wall_s else None
     out["wall_s"] = wall_s
     frames = [] if camera is None else camera.frames
@@ -207,26 +253,30 @@ def flight_csv(record: FlightRecord, targets: FlightTargets, track: CameraTrack)
             np.degrees(track.heading), np.degrees(track.elevation), np.degrees(targets.heading[:m]),
             np.degrees(targets.elevation[:m]), np.degrees(track.framing_error), np.degrees(record.heading_cmd),
             np.degrees(record.yaw_measured), np.degrees(targets.elevation_cmd[:m]), track.clamped.astype(int),
-            *record.ref_position.T, *record.wind.T]
+            *record.ref_position.T, *record.wind.T, np.degrees(track.roll)]
     return FLIGHT_CSV_HEADER, cols
 
 
 def row_framing_error(targets: FlightTargets, k: int, R_world_body: np.ndarray, heading_cmd: float,
-                      cam_pos) -> float:
+                      cam_pos, R_world_cam: np.ndarray | None = None) -> float:
     """Framing error [rad] of row ``k`` alone, for a per-step reward: the same geometry as
-    :func:`camera_track` (the gimbal's clamped axis against the desired one; equal to rounding),
-    written with scalars (cheaper than small-array numpy; bench/README.md)."""
-    lim = targets.limits
-    R = R_world_body.tolist()
-    h, e = float(heading_cmd), float(targets.elevation_cmd[k])
-    ce = math.cos(e)
-    d = (ce * math.cos(h), ce * math.sin(h), math.sin(e))
-    db = [R[0][i] * d[0] + R[1][i] * d[1] + R[2][i] * d[2] for i in range(3)]      # R^T d
-    pan = min(max(math.atan2(db[1], db[0]), -lim.pan_max), lim.pan_max)
-    tilt = min(max(math.atan2(db[2], math.hypot(db[0], db[1])), lim.tilt_min), lim.tilt_max)
-    ct = math.cos(tilt)
-    b = (ct * math.cos(pan), ct * math.sin(pan), math.sin(tilt))
-    a = [R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2] for i in range(3)]        # R b
+    :func:`camera_track` (the gimbal's clamped axis, or the rendered camera's ``R_world_cam`` of a
+    camera model, against the desired one; equal to rounding), written with scalars (cheaper than
+    small-array numpy; bench/README.md)."""
+    if R_world_cam is not None:
+        a = [-float(x) for x in R_world_cam[:, 2]]
+    else:
+        lim = targets.limits
+        R = R_world_body.tolist()
+        h, e = float(heading_cmd), float(targets.elevation_cmd[k])
+        ce = math.cos(e)
+        d = (ce * math.cos(h), ce * math.sin(h), math.sin(e))
+        db = [R[0][i] * d[0] + R[1][i] * d[1] + R[2][i] * d[2] for i in range(3)]      # R^T d
+        pan = min(max(math.atan2(db[1], db[0]), -lim.pan_max), lim.pan_max)
+        tilt = min(max(math.atan2(db[2], math.hypot(db[0], db[1])), lim.tilt_min), lim.tilt_max)
+        ct = math.cos(tilt)
+        b = (ct * math.cos(pan), ct * math.sin(pan), math.sin(tilt))
+        a = [R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2] for i in range(3)]        # R b
     poi = None if targets.poi is None else targets.poi[k]
     if poi is not None and all(math.isfinite(x) for x in poi):
         w = [float(poi[i]) - float(cam_pos[i]) for i in range(3)]

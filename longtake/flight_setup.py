@@ -12,7 +12,8 @@
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
 - the hooks in their order: sensor noise (when enabled), the heading chain (or a
   :class:`~longtake.flight_hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
-  virtual gimbal and onboard camera (with video), a progress bar.
+  camera model (``eis``, ``gimbal``; the ``ideal`` camera needs none), the onboard camera
+  (with video), a progress bar.
 
 Rates are checked where they are built: T_S against the physics step (``FlightLoop``), the
 video rate against T_S (``FrameClock``), T_MPC against T_S (``HeadingMPC``).
@@ -26,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from longtake.flight import FlightLoop, SampledReference
-from longtake.flight_hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
+from longtake.flight_hooks import (CameraHook, CameraModelHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook,
+                                   YawStage)
 from longtake.flight_score import FlightTargets
 from longtake.pipeline import PlannedScenario
 from longtake.planning.flight_plan import AngleMode
@@ -47,7 +49,8 @@ class FlightOptions:
     [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
-    the built-in chain.
+    the built-in chain; camera: the camera model (``ideal``, ``eis``, ``gimbal``; None: the
+    scenario's ``camera.model``).
     """
 
     controller: str = "foh_mpc"
@@ -60,6 +63,7 @@ class FlightOptions:
     max_duration_s: float | None = None
     progress: bool = False
     external_heading: bool = False
+    camera: str | None = None
 
 
 @dataclasses.dataclass
@@ -236,11 +240,14 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     pois = poi_rows(planned, grid)
     limits = GimbalLimits()
     cam_id = model.camera("onboard").id
+    fovy = math.radians(float(model.cam_fovy[cam_id]))
+    cam_spec = scn.camera_model
+    cam_name = cam_spec.model if options.camera is None else options.camera
     targets = FlightTargets(controller=name, video=bool(options.video), heading=head_raw, elevation=elev_raw,
-                            elevation_cmd=elev_cmd, poi=pois, limits=limits,
-                            fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
+                            elevation_cmd=elev_cmd, poi=pois, limits=limits, fovy=fovy, width=options.width,
                             height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame,
-                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model))
+                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model),
+                            camera_model=cam_name)
     psi0 = float(head_raw[0])
 
     hooks: list = []
@@ -256,6 +263,13 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
     hooks.append(YawStage(NMFCYaw(dt=dt)))
+    cam_model = None
+    if cam_name != "ideal":   # the ideal camera is the virtual gimbal itself: no hook
+        from longtake.sim.camera import make_camera_model
+
+        cam_model = make_camera_model(cam_name, eis=cam_spec.eis, gimbal=cam_spec.gimbal, dt=dt, limits=limits,
+                                      fovy=fovy, aspect=options.width / options.height)
+        hooks.append(CameraModelHook(cam_model, elev_cmd))
     camera = None
     if options.video:
         from longtake.jolts import ImageMotionMeter
@@ -272,6 +286,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             raise
         camera = CameraHook(clock, VirtualGimbal(model, "onboard", limits=limits), renderer, elev_cmd, pois,
                             writer=writer, meter=ImageMotionMeter(factor=max(2, options.width // 160)))
+        camera.circle = getattr(cam_model, "outside_circle", None)
         hooks.append(camera)
     if options.progress:
         video = ", video" if options.video else ""

@@ -71,6 +71,7 @@ class RunOptions:
     rerun: bool = False
     online: bool = False
     planner_slowdown: float = 1.0
+    camera: str | None = None
 
     def __post_init__(self) -> None:
         import math
@@ -81,6 +82,11 @@ class RunOptions:
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
             raise LongtakeError(f"unknown controller {self.controller!r}: choose one of "
                                 f"{', '.join(CONTROLLER_VARIANTS)}", field="--controller")
+        from longtake.sim.camera import CAMERA_MODELS
+
+        if self.camera is not None and self.camera not in CAMERA_MODELS:
+            raise LongtakeError(f"unknown camera model {self.camera!r}: choose one of {', '.join(CAMERA_MODELS)}",
+                                field="--camera")
         if self.rerun:  # before the flight, not after it
             import importlib.util
 
@@ -123,6 +129,7 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         quality=render.quality if options.quality is None else options.quality,
         max_duration_s=options.max_duration_s,
         progress=options.progress,
+        camera=options.camera,
     ), **overrides)
 
 

@@ -20,6 +20,8 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..planning.flight_plan import FlightPlan
+from ..sim.camera import CAMERA_MODELS
+from ..sim.camera.params import EISParams, MechanicalGimbalParams
 from ..sim.sensors import SensorNoise
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "RenderSpec",
     "SimSpec",
     "CameraControlSpec",
+    "CameraModelSpec",
     "ExpectSpec",
     "BudgetSpec",
     "CONTROLLERS",
@@ -194,6 +197,22 @@ class CameraControlSpec:
             object.__setattr__(self, "tuning", Path(self.tuning))
 
 
+@dataclass(frozen=True)
+class CameraModelSpec:
+    """The onboard camera's model (YAML ``camera:``; docs/camera.md): ``model`` one of
+    ``CAMERA_MODELS`` (``eis``, the Bebop 2's digital stabilisation, by default; ``ideal``, the
+    paper's virtual gimbal; ``gimbal``, a mechanical three-axis gimbal) and the parameters of the
+    ``eis`` and ``gimbal`` models (each used only by its model)."""
+
+    model: str = "eis"
+    eis: EISParams = field(default_factory=EISParams)
+    gimbal: MechanicalGimbalParams = field(default_factory=MechanicalGimbalParams)
+
+    def __post_init__(self) -> None:
+        if self.model not in CAMERA_MODELS:
+            raise ScenarioError(f"expected one of {', '.join(CAMERA_MODELS)}, got {self.model!r}", field="camera.model")
+
+
 #: each ``expect:`` key -> (metrics.json path, "max" or "min"): the metric must stay below
 #: (``max``) or above (``min``) the bound.
 EXPECT_METRICS: dict[str, tuple[str, str]] = {
@@ -281,6 +300,8 @@ class Scenario:
 
     geo_home: the WGS-84 origin of the ENU frame, (lat_deg, lon_deg, alt_m), from ``geo: {home:
     [..]}`` (written by ``longtake import``; ``longtake export`` needs it); None: not given.
+    camera: the camera *controller* (YAML ``camera_control:``); camera_model: the camera itself
+    (YAML ``camera:``).
     """
 
     name: str
@@ -295,6 +316,7 @@ class Scenario:
     expect: ExpectSpec
     budget: BudgetSpec = field(default_factory=BudgetSpec)
     geo_home: tuple[float, float, float] | None = None
+    camera_model: CameraModelSpec = field(default_factory=CameraModelSpec)
 
     @property
     def pois(self) -> dict[str, np.ndarray]:
