@@ -200,6 +200,42 @@ class CameraHook(Hook):
         self.circle = None
         self._data = None
         self._rays_cam = None
+        self.history = None
+        self.rolling_shutter_s = self.exposure_s = 0.0
+        self._pixel_rays_cache = None
+
+    def set_effects(self, rolling_shutter_s: float, exposure_s: float, dt: float) -> None:
+        """Render with a rolling shutter of readout ``rolling_shutter_s`` and a motion blur of
+        exposure ``exposure_s`` [s] (``sim/camera/effects.py``; needs ``step.camera`` at every
+        step, from a camera model hook); ``dt``: the control period [s]."""
+        from longtake.sim.camera.effects import OrientationHistory
+
+        self.rolling_shutter_s, self.exposure_s = float(rolling_shutter_s), float(exposure_s)
+        self.history = OrientationHistory(self.rolling_shutter_s + self.exposure_s, dt)
+
+    def _effects(self, frame: np.ndarray, t: float, R_ref: np.ndarray) -> np.ndarray:
+        from longtake.sim.camera.effects import motion_blur, rolling_shutter, row_times
+
+        r = self.renderer
+        rows = row_times(t, r.height, self.rolling_shutter_s)
+        rays = self._pixel_rays()
+        if self.exposure_s > 0:
+            n = min(16, max(2, int(math.ceil(self.exposure_s / 0.002))))
+            offs = -self.exposure_s * (1.0 - (np.arange(n) + 0.5) / n)
+            if self.rolling_shutter_s > 0:
+                R_sub = self.history.at((rows[None, :] + offs[:, None]).ravel()).reshape(n, r.height, 3, 3)
+            else:
+                R_sub = self.history.at(t + offs)
+            return motion_blur(frame, r.focal_px, R_ref, R_sub, rays)
+        return rolling_shutter(frame, r.focal_px, R_ref, self.history.at(rows), rays)
+
+    def _pixel_rays(self) -> np.ndarray:
+        if self._pixel_rays_cache is None:
+            from longtake.sim.camera.effects import pixel_rays
+
+            r = self.renderer
+            self._pixel_rays_cache = pixel_rays(r.width, r.height, r.focal_px)
+        return self._pixel_rays_cache
 
     def _point(self, data, R_world_cam: np.ndarray) -> None:
         """Set the camera to ``R_world_cam`` relative to its parent body, now."""
@@ -229,11 +265,15 @@ class CameraHook(Hook):
         self.last_frame = None
         self.compute_s = 0.0
         self.gimbal.reset()
+        if self.history is not None:
+            self.history.reset()
         if self.meter is not None:
             self.meter.reset()
 
     def before_step(self, step: Step) -> None:
         k = step.k
+        if self.history is not None:
+            self.history.push(step.t, step.camera.R_world_cam)
         if not self.clock.is_due(k):
             return
         from longtake.scoring import project_point
@@ -246,6 +286,8 @@ class CameraHook(Hook):
         else:
             self._point(data, pose.R_world_cam)
         frame = self.renderer.render(data)
+        if self.history is not None:
+            frame = self._effects(frame, step.t, pose.R_world_cam)
         if pose is not None and pose.out_of_image and self.circle is not None:
             frame[self.circle(self._rays())] = 0
         self.last_frame = frame

@@ -50,7 +50,8 @@ class FlightOptions:
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
     the built-in chain; camera: the camera model (``ideal``, ``eis``, ``gimbal``; None: the
-    scenario's ``camera.model``).
+    scenario's ``camera.model``); rolling_shutter_s, exposure_s: the readout and exposure times of
+    the rendering effects [s] (0: off).
     """
 
     controller: str = "foh_mpc"
@@ -64,6 +65,8 @@ class FlightOptions:
     progress: bool = False
     external_heading: bool = False
     camera: str | None = None
+    rolling_shutter_s: float = 0.0
+    exposure_s: float = 0.0
 
 
 @dataclasses.dataclass
@@ -264,7 +267,10 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         hooks.append(chain_hook)
     hooks.append(YawStage(NMFCYaw(dt=dt)))
     cam_model = None
-    if cam_name != "ideal":   # the ideal camera is the virtual gimbal itself: no hook
+    effects = bool(options.video) and (options.rolling_shutter_s > 0 or options.exposure_s > 0)
+    # the ideal camera is the virtual gimbal itself: no hook, unless the effects need its pose at
+    # every step (the same function, so the same orientation)
+    if cam_name != "ideal" or effects:
         from longtake.sim.camera import make_camera_model
 
         cam_model = make_camera_model(cam_name, eis=cam_spec.eis, gimbal=cam_spec.gimbal, dt=dt, limits=limits,
@@ -287,6 +293,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         camera = CameraHook(clock, VirtualGimbal(model, "onboard", limits=limits), renderer, elev_cmd, pois,
                             writer=writer, meter=ImageMotionMeter(factor=max(2, options.width // 160)))
         camera.circle = getattr(cam_model, "outside_circle", None)
+        if effects:
+            camera.set_effects(options.rolling_shutter_s, options.exposure_s, dt)
         hooks.append(camera)
     if options.progress:
         video = ", video" if options.video else ""

@@ -130,6 +130,8 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         max_duration_s=options.max_duration_s,
         progress=options.progress,
         camera=options.camera,
+        rolling_shutter_s=render.rolling_shutter_s,
+        exposure_s=render.exposure_s,
     ), **overrides)
 
 

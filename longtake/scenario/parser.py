@@ -51,7 +51,7 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
-RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
+RENDER_KEYS = ("width", "height", "fps", "quality", "enabled", "rolling_shutter_s", "exposure_s")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
             "wind_observer_s")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
@@ -353,6 +353,9 @@ class ScenarioParser:
         for key in ("quality", "enabled"):
             if key in m:
                 kw[key] = self.r.boolean(m[key], f"render.{key}")
+        for key in ("rolling_shutter_s", "exposure_s"):
+            if key in m:
+                kw[key] = self.r.number(m[key], f"render.{key}", ge=0.0, le=1.0, unit="s")
         return self._wrap("render", RenderSpec, **kw)
 
     def sim(self, node: Any) -> SimSpec:

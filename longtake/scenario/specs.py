@@ -81,13 +81,18 @@ class WindSpec:
 @dataclass(frozen=True)
 class RenderSpec:
     """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
-    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
+    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all;
+    rolling_shutter_s: the sensor's readout time, top row to bottom (0: a global shutter);
+    exposure_s: the exposure time of the motion blur (0: none); both warps of the one render
+    (``sim/camera/effects.py``), off by default (their cost: bench/results/camera.md)."""
 
     width: int = 640
     height: int = 360
     fps: int = 30
     quality: bool = False
     enabled: bool = True
+    rolling_shutter_s: float = 0.0
+    exposure_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -96,6 +101,11 @@ class RenderSpec:
                 raise ScenarioError(f"must be an even whole number of pixels in [16, 7680], got {v!r}", field=f"render.{name}")
         if not (isinstance(self.fps, int) and 1 <= self.fps <= 240):
             raise ScenarioError(f"must be a whole number of frames per second in [1, 240], got {self.fps!r}", field="render.fps")
+        for name in ("rolling_shutter_s", "exposure_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 1.0 / self.fps):
+                raise ScenarioError(f"must lie in [0, 1 / fps] = [0, {1.0 / self.fps:.4g}] s, got {v!r}",
+                                    field=f"render.{name}")
 
 
 def _is_multiple(a: float, b: float) -> bool:

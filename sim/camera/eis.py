@@ -74,7 +74,8 @@ class EISCamera:
         limits: the cone the crop's tilt is clamped to.
         fovy: the crop's vertical field of view [rad]; aspect: its width / height.
 
-    ``last_crop_body``: the crop's frame relative to the body, ``C``, of the last step.
+    ``last_crop_body``: the crop's frame relative to the body, ``C``, of the last step (3 x 3 nested
+    lists).
     """
 
     name = "eis"
@@ -90,6 +91,8 @@ class EISCamera:
         self._frac = 0.0 if abs(d - round(d)) < 1e-9 else d - self._lag
         self._corners = crop_corners(fovy, aspect)
         self.lens_axis_body = np.array([math.cos(params.lens_tilt), 0.0, math.sin(params.lens_tilt)])
+        self._lens = self.lens_axis_body.tolist()
+        self._corner_list = self._corners.tolist()
         self._cos_half = math.cos(0.5 * params.fisheye_fov)
         self.reset()
 
@@ -97,36 +100,76 @@ class EISCamera:
         self._hist: deque = deque(maxlen=self._lag + 2)
         self.last_crop_body: np.ndarray | None = None
 
-    def _delayed(self, R_est: np.ndarray) -> np.ndarray:
+    def _delayed(self, R_est: np.ndarray) -> list:
+        """The estimate of ``latency_s`` ago as a row-major list of 9 (the oldest kept at the start)."""
         h = self._hist
-        h.append(np.array(R_est, dtype=float))
-        if self._frac == 0.0:
-            return h[max(0, len(h) - 1 - self._lag)]
+        h.append(R_est.ravel().tolist())
         i = len(h) - 1 - self._lag
-        if i <= 0:
-            return h[0]
-        return _quat_to_mat(_nlerp(mat_to_quat_wxyz(h[i]), mat_to_quat_wxyz(h[i - 1]), self._frac))
+        if self._frac == 0.0 or i <= 0:
+            return h[max(0, i)]
+        q = _nlerp(mat_to_quat_wxyz(np.reshape(h[i], (3, 3))), mat_to_quat_wxyz(np.reshape(h[i - 1], (3, 3))),
+                   self._frac)
+        return _quat_to_mat(q).ravel().tolist()
 
     def step(self, R_true: np.ndarray, R_est: np.ndarray, heading_cmd: float, elevation_cmd: float) -> CameraPose:
-        R_e = self._delayed(R_est)
-        psi, theta, phi = euler_zyx(R_e)
+        # Scalar arithmetic (this runs at every control step; 3 x 3 numpy products cost more).
+        e00, e01, e02, e10, e11, e12, e20, e21, e22 = self._delayed(np.asarray(R_est, dtype=float))
+        psi = math.atan2(e10, e00)
         if self.roll_on and self.pitch_on:
-            R_s = R_e
+            s = (e00, e01, e02, e10, e11, e12, e20, e21, e22)
         else:
-            R_s = rot_z(psi)
-            if self.pitch_on:
-                R_s = R_s @ rot_y(theta)
-            if self.roll_on:
-                R_s = R_s @ rot_x(phi)
-        w = camera_orientation(R_s, psi, elevation_cmd, self.limits)
-        C = R_s.T @ w.R_world_cam
+            cz, sz = math.cos(psi), math.sin(psi)
+            th = math.asin(max(-1.0, min(1.0, -e20))) if self.pitch_on else 0.0
+            ph = math.atan2(e21, e22) if self.roll_on else 0.0
+            cy, sy, cx, sx = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+            # Rz(psi) Ry(th) Rx(ph)
+            s = (cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
+                 sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
+                 -sy, cy * sx, cy * cx)
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = s
+        # the level crop W the stabiliser believes in: camera_orientation(R_s, psi, elevation) written out
+        lim = self.limits
+        ce = math.cos(elevation_cmd)
+        d0, d1, d2 = ce * math.cos(psi), ce * math.sin(psi), math.sin(elevation_cmd)
+        b0 = s00 * d0 + s10 * d1 + s20 * d2          # R_s^T d
+        b1 = s01 * d0 + s11 * d1 + s21 * d2
+        b2 = s02 * d0 + s12 * d1 + s22 * d2
+        pan_des, tilt_des = math.atan2(b1, b0), math.atan2(b2, math.hypot(b0, b1))
+        pan = min(max(pan_des, -lim.pan_max), lim.pan_max)
+        tilt = min(max(tilt_des, lim.tilt_min), lim.tilt_max)
+        clamped = pan != pan_des or tilt != tilt_des
+        if clamped:
+            ct = math.cos(tilt)
+            b0, b1, b2 = ct * math.cos(pan), ct * math.sin(pan), math.sin(tilt)
+        n = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+        b0, b1, b2 = b0 / n, b1 / n, b2 / n
+        a0 = s00 * b0 + s01 * b1 + s02 * b2          # the axis in the world, R_s b
+        a1 = s10 * b0 + s11 * b1 + s12 * b2
+        a2 = s20 * b0 + s21 * b1 + s22 * b2
+        r0, r1 = a1, -a0                             # right = a x e_z, horizontal
+        rn = math.hypot(r0, r1)
+        if rn < 1e-9:                                # looking straight up or down: the body's right
+            r0, r1 = s01 * -1.0, s11 * -1.0
+            rn = math.hypot(r0, r1) or 1.0
+        r0, r1 = r0 / rn, r1 / rn
+        k0, k1, k2 = -a0, -a1, -a2                   # back
+        u0, u1, u2 = k1 * 0.0 - k2 * r1, k2 * r0 - k0 * 0.0, k0 * r1 - k1 * r0   # up = back x right
+        # C = R_s^T W, W = [right, up, back] (columns)
+        W = ((r0, u0, k0), (r1, u1, k1), (0.0, u2, k2))
+        C = [[s00 * W[0][j] + s10 * W[1][j] + s20 * W[2][j] for j in range(3)],
+             [s01 * W[0][j] + s11 * W[1][j] + s21 * W[2][j] for j in range(3)],
+             [s02 * W[0][j] + s12 * W[1][j] + s22 * W[2][j] for j in range(3)]]
+        L = self._lens
+        ax = [C[0][j] * L[0] + C[1][j] * L[1] + C[2][j] * L[2] for j in range(3)]   # C^T lens axis
+        out = min(c[0] * ax[0] + c[1] * ax[1] + c[2] * ax[2] for c in self._corner_list) < self._cos_half
+        T = R_true.tolist() if isinstance(R_true, np.ndarray) else R_true
+        Rwc = np.array([[T[i][0] * C[0][j] + T[i][1] * C[1][j] + T[i][2] * C[2][j] for j in range(3)]
+                        for i in range(3)])
         self.last_crop_body = C
-        axis_cam = C.T @ self.lens_axis_body
-        out = bool((self._corners @ axis_cam).min() < self._cos_half)
-        return CameraPose(np.asarray(R_true, dtype=float) @ C, w.clamped, out)
+        return CameraPose(Rwc, bool(clamped), bool(out))
 
     def outside_circle(self, rays_cam: np.ndarray) -> np.ndarray:
         """(H, W) True for the pixels of the last crop (rays ``rays_cam`` (H, W, 3)) outside the
         fisheye's image circle (rendered black)."""
-        axis_cam = self.last_crop_body.T @ self.lens_axis_body
+        axis_cam = np.asarray(self.last_crop_body).T @ self.lens_axis_body
         return image_circle_mask(rays_cam, axis_cam, self.params.fisheye_fov)

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from . import FLU_TO_CAM, CameraModelError, CameraPose, rot_x, rot_y, rot_z
+from . import CameraModelError, CameraPose
 from .params import GimbalAxisParams, MechanicalGimbalParams
 
 __all__ = ["GimbalAxisParams", "MechanicalGimbalParams", "MechanicalGimbal", "euler_zxy"]
@@ -60,11 +60,15 @@ class MechanicalGimbal:
         self.params, self.dt = params, float(dt)
         self.n_sub = max(1, int(round(self.dt / params.substep_s)))
         self.h = self.dt / self.n_sub
-        self._axes = (params.yaw, params.roll, params.pitch)
+        self._axes = tuple((a.kp, a.ki, a.kd, a.inertia, a.torque_max, a.coupling, a.lower, a.upper)
+                           for a in (params.yaw, params.roll, params.pitch))
+        self._sigma = [params.imu_angle_noise] * 3 + [params.imu_rate_noise] * 3
         self.reset()
 
     def reset(self) -> None:
         self._rng = np.random.default_rng([self.params.seed, 0x61B])
+        self._noise = np.empty((0, 6))
+        self._noise_i = 0
         self._started = False
         self.angles = [0.0, 0.0, 0.0]
         self.joint = [0.0, 0.0, 0.0]
@@ -83,25 +87,34 @@ class MechanicalGimbal:
 
     def _sample(self) -> None:
         p = self.params
-        n = self._rng.standard_normal(6)
-        self._imu.append(([self.th[i] + p.imu_angle_noise * n[i] for i in range(3)],
-                          [self.w[i] + p.imu_rate_noise * n[3 + i] for i in range(3)]))
+        if self._noise_i >= self._noise.shape[0]:
+            self._noise = self._rng.standard_normal((256, 6)) * self._sigma
+            self._noise_i = 0
+        n = self._noise[self._noise_i].tolist()
+        self._noise_i += 1
+        th, w = self.th, self.w
+        self._imu.append(((th[0] + n[0], th[1] + n[1], th[2] + n[2]), (w[0] + n[3], w[1] + n[4], w[2] + n[5])))
         if len(self._imu) > p.imu_delay_samples + 1:
             del self._imu[0]
 
     def step(self, R_true: np.ndarray, R_est: np.ndarray, heading_cmd: float, elevation_cmd: float) -> CameraPose:
+        # Scalar arithmetic on lists: this runs n_sub x 3 times per control step.
         p = self.params
         a, b, c = euler_zxy(np.asarray(R_true, dtype=float))
-        ref = [float(heading_cmd), 0.0, -float(elevation_cmd)]
+        ref = (float(heading_cmd), 0.0, -float(elevation_cmd))
         if not self._started:
             a = ref[0] + math.remainder(a - ref[0], 2 * math.pi)
-            self._start([a, b, c], ref)
+            self._start([a, b, c], list(ref))
         prev = self.body_prev
         a = prev[0] + math.remainder(a - prev[0], 2 * math.pi)
-        body = [a, b, c]
-        wb = [(body[i] - prev[i]) / self.dt for i in range(3)]
+        body = (a, b, c)
+        inv_dt = 1.0 / self.dt
+        wb = [(body[i] - prev[i]) * inv_dt for i in range(3)]
         h, n = self.h, self.n_sub
         period = 1.0 / p.imu_rate_hz
+        rate_max, acc_h, two_acc = p.rate_max, p.acc_max * h, 2.0 * p.acc_max
+        th, w, r, rv, integ = self.th, self.w, self.r, self.rv, self.integ
+        axes = self._axes
         clamped = False
         for j in range(1, n + 1):
             self.t += h
@@ -111,31 +124,39 @@ class MechanicalGimbal:
             th_m, w_m = self._imu[0]
             f = j / n
             for i in range(3):
-                ax = self._axes[i]
+                kp, ki, kd, inertia, tmax, bc, lower, upper = axes[i]
                 # the reference: towards its target within the rate limit and the braking curve
-                d = ref[i] - self.r[i]
-                v_des = math.copysign(min(p.rate_max, math.sqrt(2.0 * p.acc_max * abs(d))), d)
-                v = self.rv[i]
-                v = min(max(v_des, v - p.acc_max * h), v + p.acc_max * h)
-                self.rv[i] = v
-                self.r[i] += v * h
-                e = self.r[i] - th_m[i]
-                u = ax.kp * e + ax.ki * self.integ[i] + ax.kd * (v - w_m[i])
-                if abs(u) < ax.torque_max:
-                    self.integ[i] += e * h          # no wind-up while saturated
-                tau = min(max(u, -ax.torque_max), ax.torque_max)
-                k = h / ax.inertia
-                w = (self.w[i] + k * (tau + ax.coupling * wb[i])) / (1.0 + k * ax.coupling)
-                th = self.th[i] + h * w
+                d = ref[i] - r[i]
+                v_des = math.copysign(min(rate_max, math.sqrt(two_acc * abs(d))), d)
+                v = rv[i]
+                v = min(max(v_des, v - acc_h), v + acc_h)
+                rv[i] = v
+                r[i] += v * h
+                e = r[i] - th_m[i]
+                u = kp * e + ki * integ[i] + kd * (v - w_m[i])
+                if -tmax < u < tmax:
+                    integ[i] += e * h          # no wind-up while saturated
+                else:
+                    u = tmax if u > 0 else -tmax
+                k = h / inertia
+                wi = (w[i] + k * (u + bc * wb[i])) / (1.0 + k * bc)
+                ti = th[i] + h * wi
                 tb = prev[i] + f * (body[i] - prev[i])
-                q = th - tb
-                if q > ax.upper or q < ax.lower:
-                    q = min(max(q, ax.lower), ax.upper)
-                    th, w = tb + q, wb[i]
+                q = ti - tb
+                if q > upper or q < lower:
+                    q = upper if q > upper else lower
+                    ti, wi = tb + q, wb[i]
                     clamped = True
-                self.th[i], self.w[i] = th, w
-        self.body_prev = body
-        self.angles = list(self.th)
-        self.joint = [self.th[i] - body[i] for i in range(3)]
-        R = rot_z(self.th[0]) @ rot_x(self.th[1]) @ rot_y(self.th[2]) @ FLU_TO_CAM
+                th[i], w[i] = ti, wi
+        self.body_prev = list(body)
+        self.angles = list(th)
+        self.joint = [th[i] - body[i] for i in range(3)]
+        ca, sa = math.cos(th[0]), math.sin(th[0])
+        cb, sb = math.cos(th[1]), math.sin(th[1])
+        cc, sc = math.cos(th[2]), math.sin(th[2])
+        # M = Rz(yaw) Rx(roll) Ry(pitch) (FLU); the camera frame is M @ FLU_TO_CAM: (-M_y, M_z, -M_x)
+        m0 = (ca * cc - sa * sb * sc, sa * cc + ca * sb * sc, -cb * sc)
+        m1 = (-sa * cb, ca * cb, sb)
+        m2 = (ca * sc + sa * sb * cc, sa * sc - ca * sb * cc, cb * cc)
+        R = np.array([[-m1[0], m2[0], -m0[0]], [-m1[1], m2[1], -m0[1]], [-m1[2], m2[2], -m0[2]]])
         return CameraPose(R, clamped, False)

@@ -102,8 +102,8 @@ class MechanicalGimbalParams:
     acc_max: float = math.radians(700.0)
     imu_rate_hz: float = 250.0
     imu_delay_samples: int = 1
-    imu_angle_noise: float = math.radians(0.02)
-    imu_rate_noise: float = math.radians(0.2)
+    imu_angle_noise: float = math.radians(0.01)
+    imu_rate_noise: float = math.radians(0.08)
     substep_s: float = 0.001
     seed: int = 0
 
