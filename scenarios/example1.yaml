@@ -32,8 +32,11 @@ seed: 11
 # Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
 # 2026-12-15): framing RMS 0.158 deg, max 0.307 deg, jolt 5.5 deg/s^3, tracking RMS 0.30 mm
 # (told the true mean wind instead, sim.wind_estimate: true_mean: 0.33 mm).
+# Re-measured under the default camera, eis (the Bebop 2's digital stabilisation, 2026-12-24):
+# framing RMS 0.159 deg, max 0.308 deg, jolt 48.9 deg/s^3, tracking RMS 0.30 mm (ideal camera:
+# 0.158, 0.307, 5.8).
 expect:
   framing_rms_deg: 0.35
   framing_max_deg: 0.7
-  jolt_max: 20
+  jolt_max: 100
   tracking_rms_m: 0.01

@@ -29,8 +29,11 @@ seed: 12
 # Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
 # 2026-12-15): framing RMS 0.123 deg, max 0.299 deg, jolt 10.7 deg/s^3, tracking RMS 0.57 mm
 # (told the true mean wind instead, sim.wind_estimate: true_mean: 0.63 mm).
+# Re-measured under the default camera, eis (the Bebop 2's digital stabilisation, 2026-12-24):
+# framing RMS 0.122 deg, max 0.309 deg, jolt 112 deg/s^3, tracking RMS 0.48 mm (ideal camera: 0.121,
+# 0.314, 10.4).
 expect:
   framing_rms_deg: 0.25
   framing_max_deg: 0.65
-  jolt_max: 25
+  jolt_max: 250
   tracking_rms_m: 0.01

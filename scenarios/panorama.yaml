@@ -20,8 +20,11 @@ seed: 3
 # Re-measured with the online wind estimate (sim.wind_estimate: observer, the default;
 # 2026-12-15): framing RMS 0.087 deg, max 0.677 deg, jolt 15.1 deg/s^3, tracking RMS 0.003 mm
 # (told the true mean wind instead, sim.wind_estimate: true_mean: 0.003 mm).
+# Re-measured under the default camera, eis (the Bebop 2's digital stabilisation, 2026-12-24):
+# framing RMS 0.087 deg, max 0.675 deg, jolt 22.6 deg/s^3, tracking RMS 0.003 mm (ideal camera:
+# 0.087, 0.677, 15.1).
 expect:
   framing_rms_deg: 0.2
   framing_max_deg: 1.4
-  jolt_max: 30
+  jolt_max: 45
   tracking_rms_m: 0.01

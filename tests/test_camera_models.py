@@ -180,3 +180,34 @@ def test_gimbal_tracks_heading_and_its_imu_noise_is_seeded():
         GimbalAxisParams(1.0, 0.0, 0.0, inertia=0.0)
     with pytest.raises(CameraModelError, match="camera.model"):
         make_camera_model("steadicam")
+
+
+SCN = """
+waypoints:
+  - {name: a, position: [0, 0, 2], heading_deg: 0, elevation_deg: 0}
+  - {name: b, position: [10, 0, 2], speed: 2}
+"""
+
+
+def test_the_scenario_reads_the_camera_model_and_refuses_bad_values():
+    from longtake.errors import ScenarioError
+    from longtake.scenario.parser import parse_scenario
+
+    s = parse_scenario(SCN)
+    assert s.camera_model.model == "eis" and s.camera_model.eis == EISParams()
+    s = parse_scenario(SCN + "camera: {model: gimbal, latency_s: 0.01, mode: pitch, gimbal: {rate_max_deg_s: 60, "
+                             "torque_max_n_m: 0.2, imu_delay_samples: 2}}\nrender: {rolling_shutter_s: 0.03, "
+                             "exposure_s: 0.01}\n")
+    assert s.camera_model.model == "gimbal" and s.camera_model.eis.latency_s == 0.01
+    assert s.camera_model.eis.mode == "pitch"
+    g = s.camera_model.gimbal
+    assert g.rate_max == pytest.approx(math.radians(60)) and g.roll.torque_max == 0.2 and g.imu_delay_samples == 2
+    assert g.roll.kp == 0.8                                     # the rest of the axis kept
+    assert s.render.rolling_shutter_s == 0.03 and s.render.exposure_s == 0.01
+    for bad, where in (("camera: {model: steadicam}", "camera.model"), ("camera: {mode: yaw}", "camera.mode"),
+                       ("camera: {latency_s: 2}", "camera.latency_s"), ("camera: {zoom: 2}", "camera"),
+                       ("camera: {gimbal: {imu_rate_hz: 0}}", "camera.gimbal.imu_rate_hz"),
+                       ("render: {exposure_s: 0.05}", "render.exposure_s")):
+        with pytest.raises(ScenarioError) as err:
+            parse_scenario(SCN + bad + "\n", file="s.yaml")
+        assert where in str(err.value) and "s.yaml" in str(err.value), str(err.value)

@@ -33,7 +33,7 @@ ORBIT = ROOT / "scenarios" / "orbit_short.yaml"
 def test_loop_driven_directly_writes_the_cli_flight_csv(tmp_path):
     """orbit_short: the CLI (subprocess, --no-video) and a loop assembled here from the same
     pieces (vehicle in the scenario's world, flight controller, reference table, heading chain,
-    NMFC stage), stepped by hand before_step / physics_step / after_step, write byte-identical
+    NMFC stage, the camera model), stepped by hand before_step / physics_step / after_step, write byte-identical
     flight.csv files."""
     env = {**os.environ, "MUJOCO_GL": "egl"}
     cli = subprocess.run([sys.executable, "-m", "longtake.cli", "run", str(ORBIT), "--no-video", "--no-progress",
@@ -50,7 +50,13 @@ def test_loop_driven_directly_writes_the_cli_flight_csv(tmp_path):
     fc = FlightController(FlightControllerParams(mass=vehicle.mass * (1 + scn.sim.mass_error),
                                                  drag=scn.plan.limits.drag, dt=dt,
                                                  wind_observer_s=scn.sim.wind_observer_s))
-    hooks = [HeadingChainHook(heading_chain(scn, "foh_mpc"), built.heading_ref, built.psi0), YawStage(NMFCYaw(dt=dt))]
+    from longtake.flight_hooks import CameraModelHook
+    from longtake.sim.camera import make_camera_model
+
+    camera = make_camera_model(scn.camera_model.model, eis=scn.camera_model.eis, dt=dt, fovy=built.targets.fovy,
+                               aspect=built.targets.width / built.targets.height)   # the default: eis
+    hooks = [HeadingChainHook(heading_chain(scn, "foh_mpc"), built.heading_ref, built.psi0), YawStage(NMFCYaw(dt=dt)),
+             CameraModelHook(camera, built.targets.elevation_cmd)]
     reference = SampledReference(planned.result.trajectory, dt, built.duration_s)
     loop = FlightLoop(vehicle, fc, control_dt=dt, reference=reference, hooks=hooks)
     loop.reset(position=reference(0.0).p, yaw=built.psi0)
