@@ -120,6 +120,10 @@ class CameraModelHook(Hook):
 
     def __init__(self, model, elevation_cmd) -> None:
         self.model = model
+        self.set_elevation(elevation_cmd)
+
+    def set_elevation(self, elevation_cmd) -> None:
+        """The elevation command (N,) on the T_S grid [rad] from now on (the online planner's)."""
         self.elevation_cmd = np.asarray(elevation_cmd, dtype=float)
         self._n = self.elevation_cmd.size
 

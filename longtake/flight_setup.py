@@ -77,7 +77,8 @@ class Flight:
     for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
     camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
-    planned trajectory reference on the T_S grid.
+    planned trajectory reference on the T_S grid, ``camera_model`` the camera model's hook (eis,
+    gimbal; None for the ideal camera).
     """
 
     options: FlightOptions
@@ -96,6 +97,7 @@ class Flight:
     duration_s: float
     psi0: float
     reference: SampledReference
+    camera_model: CameraModelHook | None = None
 
     def reset(self):
         """Reset the loop at the trajectory's start, heading psi0 (the planned reference restored,
@@ -266,7 +268,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
     hooks.append(YawStage(NMFCYaw(dt=dt)))
-    cam_model = None
+    cam_model = model_hook = None
     effects = bool(options.video) and (options.rolling_shutter_s > 0 or options.exposure_s > 0)
     # the ideal camera is the virtual gimbal itself: no hook, unless the effects need its pose at
     # every step (the same function, so the same orientation)
@@ -275,7 +277,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
 
         cam_model = make_camera_model(cam_name, eis=cam_spec.eis, gimbal=cam_spec.gimbal, dt=dt, limits=limits,
                                       fovy=fovy, aspect=options.width / options.height)
-        hooks.append(CameraModelHook(cam_model, elev_cmd))
+        model_hook = CameraModelHook(cam_model, elev_cmd)
+        hooks.append(model_hook)
     camera = None
     if options.video:
         from longtake.jolts import ImageMotionMeter
@@ -303,4 +306,4 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0, reference)
+                  camera, targets, n_steps, duration, psi0, reference, model_hook)

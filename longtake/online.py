@@ -85,7 +85,7 @@ class OnlinePlanner(Hook):
 
     def __init__(self, planned, horizon: int | None = None, slowdown: float = 1.0,
                  margin_s: float = ONLINE_MARGIN_S, chain_hook=None, camera_hook=None, controller: str = "foh_mpc",
-                 clock=time.perf_counter) -> None:
+                 clock=time.perf_counter, model_hook=None) -> None:
         if not (math.isfinite(slowdown) and slowdown > 0):
             raise LongtakeError(f"the planner slowdown must be > 0, got {slowdown}", field="--planner-slowdown")
         self.planned = planned
@@ -94,6 +94,7 @@ class OnlinePlanner(Hook):
         self.slowdown = float(slowdown)
         self.margin_s = float(margin_s)
         self.chain_hook, self.camera_hook, self.controller = chain_hook, camera_hook, controller
+        self.model_hook = model_hook  # the camera model's hook (eis, gimbal), whose elevation follows too
         self.clock = clock
         self.dt = planned.scenario.sim.control_dt
 
@@ -221,14 +222,18 @@ class OnlinePlanner(Hook):
         t_end = preview.duration + self.planned.scenario.sim.duration_margin_s + 5.0
         if self.chain_hook is not None:
             self.chain_hook.ref_fn = heading_reference(self.planned, self.controller, t_end, camera=cam)
-        if self.camera_hook is not None:
+        if self.camera_hook is not None or self.model_hook is not None:
             from longtake.control.elevation import zero_phase_lowpass
 
             grid = np.arange(int(math.ceil(t_end / self.dt)) + 1) * self.dt
             elev = np.asarray(cam.elevation(grid), dtype=float)
-            self.camera_hook.elevation_cmd = zero_phase_lowpass(grid, elev) if grid.size > 20 else elev
-            # legs past the preview count as its last one (its POI, if any)
-            self.camera_hook.poi_rows = poi_rows(self.planned, grid, trajectory=preview)
+            elev_cmd = zero_phase_lowpass(grid, elev) if grid.size > 20 else elev
+            if self.model_hook is not None:
+                self.model_hook.set_elevation(elev_cmd)
+            if self.camera_hook is not None:
+                self.camera_hook.elevation_cmd = elev_cmd
+                # legs past the preview count as its last one (its POI, if any)
+                self.camera_hook.poi_rows = poi_rows(self.planned, grid, trajectory=preview)
 
     def before_step(self, step: Step) -> None:
         t = step.t
@@ -350,7 +355,8 @@ def online_planner(flight, options) -> OnlinePlanner:
     the scenario's; K ``--planner-slowdown``; the flight's heading chain and camera hooks."""
     horizon = options.horizon if options.horizon is not None else flight.planned.scenario.plan.horizon
     return OnlinePlanner(flight.planned, horizon, options.planner_slowdown, chain_hook=flight.chain_hook,
-                         camera_hook=flight.camera, controller=flight.options.controller)
+                         camera_hook=flight.camera, controller=flight.options.controller,
+                         model_hook=flight.camera_model)
 
 
 def fly_and_score_online(flight, options, planner: OnlinePlanner | None = None):

@@ -135,7 +135,8 @@ def camera_jerk_series(flight: dict[str, np.ndarray], fps: float) -> tuple[np.nd
     """Per-frame norm of the camera's angular jerk [deg/s^3] at ``fps`` (``jolt_score``'s integrand).
 
     Args:
-        flight: flight.csv columns (``t``, ``cam_heading_deg``, ``cam_elevation_deg``, ``qw..qz``).
+        flight: flight.csv columns (``t``, ``cam_heading_deg``, ``cam_elevation_deg``, ``qw..qz``,
+            and ``cam_roll_deg``, the rendered horizon's roll, where the file has it).
         fps: the video rate the jolts are measured at [1/s].
 
     Returns:
@@ -155,6 +156,12 @@ def camera_jerk_series(flight: dict[str, np.ndarray], fps: float) -> tuple[np.nd
     qw, qx, qy, qz = (flight[k][ok] for k in ("qw", "qx", "qy", "qz"))
     left = np.column_stack([2 * (qx * qy - qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qw * qx)])
     R = np.stack([look_rotation(a, right_hint=-l) for a, l in zip(axes, left)])
+    if "cam_roll_deg" in flight:   # the image turned about its axis (a camera model's horizon)
+        rho = np.radians(flight["cam_roll_deg"][ok])
+        c, s_ = np.cos(rho), np.sin(rho)
+        Rz = np.zeros((rho.size, 3, 3))
+        Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1], Rz[:, 2, 2] = c, -s_, s_, c, 1.0
+        R = R @ Rz
     ts, Rs = resample_rotations(t, R, fps)
     if Rs.shape[0] < 4:
         return np.zeros(0), np.zeros(0)

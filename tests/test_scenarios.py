@@ -63,7 +63,9 @@ def test_rendered_framing_matches_geometry(tmp_path):
 
 
 def test_foh_mpc_frames_better_and_smoother_than_baselines(tmp_path):
-    """Outdoor flight. FOH-MPC against ZOH-MPC: better framing and at least 3x fewer jolts.
+    """Outdoor flight, the paper's ideal camera (under the default eis camera the crop follows the
+    outdoor flight's noisy attitude estimate, and those jolts, ~14,600 deg/s^3, swamp every
+    controller's). FOH-MPC against ZOH-MPC: better framing and at least 3x fewer jolts.
     Against the PD tracker (no preview): at least 2x lower framing error (issue 4's target).
 
     Jolts against PD: the PD tracker lags the reference by ~3 deg and so low-passes it; the
@@ -73,7 +75,7 @@ def test_foh_mpc_frames_better_and_smoother_than_baselines(tmp_path):
     FOH-MPC has fewer jolts than the PD tracker while framing still 20x better; without it, its
     jolts stay within 10 % of PD's."""
     path = next(p for p in SCENARIOS if p.stem == "outdoor_flight")
-    res = {c: _fly(path, tmp_path / c, controller=c)["flight"] for c in ("foh_mpc", "zoh_mpc", "pd")}
+    res = {c: _fly(path, tmp_path / c, controller=c, camera="ideal")["flight"] for c in ("foh_mpc", "zoh_mpc", "pd")}
     foh, zoh, pd = res["foh_mpc"], res["zoh_mpc"], res["pd"]
     assert foh["framing_rms_deg"] * 2 <= pd["framing_rms_deg"]
     assert foh["framing_rms_deg"] <= zoh["framing_rms_deg"]
@@ -81,12 +83,13 @@ def test_foh_mpc_frames_better_and_smoother_than_baselines(tmp_path):
     assert foh["jolt_score"] <= 1.1 * pd["jolt_score"]
     scn = load_scenario(path)
     filtered = dataclasses.replace(scn, camera=dataclasses.replace(scn.camera, reference_filter_hz=0.3))
-    ff = run_scenario(filtered, tmp_path / "foh_filtered", HEADLESS).metrics["flight"]
+    ideal = RunOptions(**{**HEADLESS.__dict__, "camera": "ideal"})
+    ff = run_scenario(filtered, tmp_path / "foh_filtered", ideal).metrics["flight"]
     assert ff["jolt_score"] < pd["jolt_score"]
     assert ff["framing_rms_deg"] * 10 <= pd["framing_rms_deg"]
     assert ff["framing_rms_deg"] <= zoh["framing_rms_deg"]
     # the PD tracker previews nothing, so the filter option leaves it unchanged
-    pf = run_scenario(filtered, tmp_path / "pd_filtered", RunOptions(**{**HEADLESS.__dict__, "controller": "pd"}))
+    pf = run_scenario(filtered, tmp_path / "pd_filtered", RunOptions(**{**ideal.__dict__, "controller": "pd"}))
     assert pf.metrics["flight"]["jolt_score"] == pd["jolt_score"]
 
 
