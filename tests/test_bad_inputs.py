@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from longtake.cli import main
+from longtake.commands.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SCN = ROOT / "scenarios"
@@ -128,7 +128,7 @@ def test_a_mission_height_near_the_float_range_is_one_line(tmp_path):
     plan = tmp_path / "high.plan"
     plan.write_text('{"fileType": "Plan", "mission": {"version": 2, "plannedHomePosition": [47, 8, 400], "items": ['
                     + item % (47, 10) + ", " + item % (47.001, "1e308") + "]}}")
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "check", str(plan)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "check", str(plan)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2
     assert r.stderr.strip() == (f"{plan}: waypoints[2].position: lies 1e+308 m from the first waypoint; the world is "
@@ -176,7 +176,7 @@ def test_report_names_the_columns_a_samples_csv_lacks_in_one_line(text, missing,
     d = copy_of()
     (d / "samples.csv").write_text(text)
     (d / "report.html").unlink()
-    r = subprocess.run([sys.executable, "-m", "longtake.cli", "report", str(d)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "longtake.commands.main", "report", str(d)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip() == (f"{d / 'samples.csv'}: header: expected the columns t, vx, vy, vz, jx, jy, jz; "
@@ -286,9 +286,9 @@ def test_a_sweep_of_a_binary_file_a_folder_or_a_mission_file_is_one_line(tmp_pat
 
 def test_run_rerun_without_rerun_sdk_is_refused_before_the_flight(monkeypatch, tmp_path, capsys):
     """The missing extra was found only when flight.rrd was written, after the whole flight."""
-    import longtake.run
+    import longtake.flight.run
     from longtake.errors import LongtakeError
-    from longtake.run import RunOptions
+    from longtake.flight.run import RunOptions
 
     monkeypatch.setitem(sys.modules, "rerun", None)   # `import rerun` fails, find_spec finds none
     with pytest.raises(LongtakeError, match="needs rerun-sdk"):
@@ -297,7 +297,7 @@ def test_run_rerun_without_rerun_sdk_is_refused_before_the_flight(monkeypatch, t
     def no_planning(*a, **k):
         raise AssertionError("planned although --rerun cannot be honoured")
 
-    monkeypatch.setattr(longtake.run, "plan_scenario", no_planning)
+    monkeypatch.setattr(longtake.flight.run, "plan_scenario", no_planning)
     _refused(capsys, ["run", SCN / "example1.yaml", "--no-video", "--rerun", "--out", tmp_path / "o"],
              "--rerun: needs rerun-sdk: pip install 'longtake[rerun]'", absent=[tmp_path / "o"])
 

@@ -19,7 +19,7 @@ SCN = ROOT / "scenarios"
 
 
 def _cli(*argv, cwd=None):
-    return subprocess.run([sys.executable, "-m", "longtake.cli", *map(str, argv)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "longtake.commands.main", *map(str, argv)], capture_output=True, text=True,
                           cwd=cwd or ROOT)
 
 
@@ -28,7 +28,7 @@ def test_every_error_class_derives_from_the_root():
     from longtake.planning.flight_plan import PlanError
     from longtake.planning.min_jerk_problem import MinJerkError
     from longtake.qp.errors import InfeasibleError, QPError
-    from longtake.run import FlightFailed
+    from longtake.flight.run import FlightFailed
     from longtake.sim.errors import FlightError, RateError
     from longtake.sim.gimbal import GimbalError
     from longtake.sim.renderer import RenderBackendError
@@ -58,7 +58,7 @@ def test_leg_label_counts_as_the_user_does():
 def test_plan_errors_name_the_leg_of_the_plan_not_of_the_window(monkeypatch):
     """A window's leg index is offset by the window's first leg (plan_window), and the pipeline
     names it with the waypoints' names."""
-    from longtake import pipeline
+    from longtake import planned as pipeline
     from longtake.planning import receding_horizon
     from longtake.planning.flight_plan import PlanError
     from longtake.scenario import load_scenario
