@@ -62,6 +62,8 @@ _COMMANDS = {
     "import": "longtake.commands.import_mission",
     "export": "longtake.commands.export_mission",
     "report": "longtake.commands.report",
+    "compare": "longtake.commands.compare",
+    "score": "longtake.commands.score",
 }
 
 

@@ -55,6 +55,7 @@ class RunOptions:
     online: plan the receding windows in the loop as the flight goes (Sec. III-C,
     ``longtake.online.planner``); planner_slowdown: K, a window's simulated cost is its wall planning
     time times K (an onboard CPU K times slower than this machine).
+    keep_clear: more paths the world's buildings keep clear of (``FlightOptions.keep_clear``).
     """
 
     video: bool | None = None
@@ -72,6 +73,7 @@ class RunOptions:
     online: bool = False
     planner_slowdown: float = 1.0
     camera: str | None = None
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         import math
@@ -132,6 +134,7 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         camera=options.camera,
         rolling_shutter_s=render.rolling_shutter_s,
         exposure_s=render.exposure_s,
+        keep_clear=tuple(options.keep_clear),
     ), **overrides)
 
 
@@ -150,7 +153,7 @@ def fly_and_score(flight: Flight):
         failure, record = err, err.log
     wall = time.perf_counter() - wall0
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,
-                          camera=flight.camera, failure=failure)
+                          camera=flight.camera, failure=failure, estimator=flight.estimator)
     return record, scored, failure
 
 
@@ -203,7 +206,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
         record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
 
-    header, cols = flight_csv(record, flight.targets, scored.track)
+    header, cols = flight_csv(record, flight.targets, scored.track, flight.estimator)
     write_csv(out_dir / "flight.csv", header, cols)
     m, tr, tg = len(record), scored.track, flight.targets
     plot_log = {

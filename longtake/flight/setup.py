@@ -10,7 +10,8 @@
   camera heading state (psi, r, r_dot) the heading chain previews (:class:`HeadingStateTable`,
   zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
-- the hooks in their order: sensor noise (when enabled), the heading chain (or a
+- the hooks in their order: the estimator (``sim.estimator``: the sensors and the EKF, or white
+  noise on the state), the heading chain (or a
   :class:`~longtake.flight.hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
   camera model (``eis``, ``gimbal``; the ``ideal`` camera needs none), the onboard camera
   (with video), a progress bar.
@@ -51,7 +52,8 @@ class FlightOptions:
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
     the built-in chain; camera: the camera model (``ideal``, ``eis``, ``gimbal``; None: the
     scenario's ``camera.model``); rolling_shutter_s, exposure_s: the readout and exposure times of
-    the rendering effects [s] (0: off).
+    the rendering effects [s] (0: off); keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
+    clear of, beside the flight's own (``longtake compare``: every flight on the same world).
     """
 
     controller: str = "foh_mpc"
@@ -67,6 +69,7 @@ class FlightOptions:
     camera: str | None = None
     rolling_shutter_s: float = 0.0
     exposure_s: float = 0.0
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
 
 @dataclasses.dataclass
@@ -78,7 +81,9 @@ class Flight:
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
     camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
     planned trajectory reference on the T_S grid, ``camera_model`` the camera model's hook (eis,
-    gimbal; None for the ideal camera).
+    gimbal; None for the ideal camera);
+    planned trajectory reference on the T_S grid, ``estimator`` the sensors-and-EKF hook
+    (``sim.estimator: ekf``) or None.
     """
 
     options: FlightOptions
@@ -97,6 +102,7 @@ class Flight:
     duration_s: float
     psi0: float
     reference: SampledReference
+    estimator: object = None
     camera_model: CameraModelHook | None = None
 
     def reset(self):
@@ -136,7 +142,11 @@ class HeadingStateTable:
 
 def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
     """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere
-    (legs timed by ``trajectory``, default the planned one; the online planner's flown one)."""
+    (legs timed by ``trajectory``, default the planned one; the online planner's flown one).
+    A camera that knows what it frames (an app's, ``missions.apps``) gives its own rows."""
+    own = getattr(planned.camera, "poi_rows", None)
+    if own is not None and trajectory is None:
+        return own(t)
     plan = planned.scenario.plan
     legs = (trajectory or planned.result.trajectory).segment_index(t)
     out = np.full((t.size, 3), np.nan)
@@ -177,14 +187,14 @@ def heading_reference(planned: PlannedScenario, name: str, t_end: float, camera=
     return table
 
 
-def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
+def _world(scn, planned: PlannedScenario, quality: bool, data_factory, keep_clear=()):
     from longtake.control.flight_controller import FlightController, FlightControllerParams
     from longtake.sim.vehicle import Vehicle, VehicleParams
     from longtake.sim.wind import Wind, WindParams
     from longtake.sim.world import build_world
 
     path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))
-    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path])
+    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path, *keep_clear])
     model.opt.timestep = scn.sim.physics_dt
     data = data_factory(model)
     w = scn.wind
@@ -208,7 +218,7 @@ def wind_told(scn) -> tuple[float, float, float]:
 
 
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
-                 data_factory=None) -> Flight:
+                 data_factory=None, heading_hook=None) -> Flight:
     """The flight of ``planned`` (see the module docstring); nothing is flown yet.
 
     Args:
@@ -216,6 +226,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+        heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
+            app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
     """
     import mujoco
 
@@ -235,7 +247,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     n_steps = int(math.ceil(duration / dt - 1e-9))
     clock = FrameClock(options.fps, dt)
 
-    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData)
+    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData, options.keep_clear)
     chain = heading_chain(scn, name)
     heading_ref = heading_reference(planned, name, duration + 5.0)
     grid = np.arange(n_steps + 1) * dt
@@ -256,18 +268,33 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     psi0 = float(head_raw[0])
 
     hooks: list = []
-    if scn.sim.sensor_noise.enabled:
+    estimator = None
+    if scn.sim.estimator_used == "noisy_state":
         from longtake.sim.sensors import NoisySensor
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
+    elif scn.sim.estimator_used == "ekf":
+        from longtake.control.ekf import EkfParams, ErrorStateEkf
+        from longtake.flight.estimator import EstimatorHook
+        from longtake.sim.sensors.suite import SensorSuite
+
+        sensors = scn.sim.sensors
+        estimator = EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed),
+                                  ErrorStateEkf(EkfParams.from_sensors(sensors), dt), ground_height(model))
+        hooks.append(estimator)
     chain_hook = heading_input = None
-    if options.external_heading:
+    if heading_hook is not None:
+        hooks.append(heading_hook)
+    elif options.external_heading:
         heading_input = HeadingInput(psi0)
         hooks.append(heading_input)
     else:
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
-    hooks.append(YawStage(NMFCYaw(dt=dt)))
+    from longtake.control.yaw_limits import HeadingLimiter
+
+    yaw_limits = scn.sim.yaw_limits
+    hooks.append(YawStage(NMFCYaw(dt=dt, limits=yaw_limits), HeadingLimiter(yaw_limits, dt)))
     cam_model = model_hook = None
     effects = bool(options.video) and (options.rolling_shutter_s > 0 or options.exposure_s > 0)
     # the ideal camera is the virtual gimbal itself: no hook, unless the effects need its pose at
@@ -306,4 +333,4 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0, reference, model_hook)
+                  camera, targets, n_steps, duration, psi0, reference, estimator, model_hook)
