@@ -6,6 +6,7 @@
 - :mod:`.assembly`: the QP in the knot variables (fixed variables eliminated), dense or sparse;
 - :mod:`.solver`: :class:`MinJerkSolver`, the cutting-plane rounds (corridor checkpoints,
   knot-speed and ground cuts), each QP solved by a :class:`longtake.qp.QPWorkspace`;
+- :mod:`.cuts`: the cutting planes it adds (corridor checkpoints, knot-speed cuts) and inherits;
 - :mod:`.joint`: the block-by-block finish of a problem solved as one QP that separates at its
   interior stops.
 """
