@@ -63,6 +63,7 @@ _COMMANDS = {
     "export": "longtake.commands.export_mission",
     "report": "longtake.commands.report",
     "compare": "longtake.commands.compare",
+    "score": "longtake.commands.score",
 }
 
 
