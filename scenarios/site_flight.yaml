@@ -25,9 +25,10 @@ seed: 3
 render: {width: 640, height: 360, fps: 30}
 camera_control: {controller: foh_mpc}
 # Bounds about twice what a flight measured (2026-12-24: framing RMS 0.43 deg, max 0.90 deg,
-# jolt 7.8 deg/s^3, tracking RMS < 1 mm: still air).
+# jolt 7.8 deg/s^3, 17.7 after the camera models and sensors of issues 23 and 26, tracking RMS
+# < 1 mm: still air).
 expect:
   framing_rms_deg: 0.9
   framing_max_deg: 2.0
-  jolt_max: 16
+  jolt_max: 30
   tracking_rms_m: 0.015
