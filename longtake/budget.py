@@ -17,8 +17,10 @@ import numpy as np
 from longtake.errors import BudgetError, leg_label
 
 __all__ = ["Needs", "RunShape", "plan_needs", "scenario_needs", "duration_lower_bound", "check_budget", "parse_budget_overrides",
-           "SAMPLES_RATE_HZ"]
+           "SAMPLES_RATE_HZ", "WAYPOINTS_MAX"]
 
+#: most waypoints in one plan: a scenario's ``waypoints``, the waypoint items of a mission file
+WAYPOINTS_MAX = 10_000
 #: rate of samples.csv [1/s]
 SAMPLES_RATE_HZ = 50.0
 # estimated bytes per row or frame (measured on the shipped scenarios' outputs, rounded up)

@@ -18,11 +18,11 @@ import numpy as np
 from longtake.budget import SAMPLES_RATE_HZ, RunShape, check_budget, duration_lower_bound, scenario_needs
 from longtake.errors import LongtakeError, leg_label
 from longtake.outputs import iter_plan_samples, output_set, write_metrics_json, write_samples_csv, write_trajectory_json
-from longtake.missions.export import SCENARIO_FILE, record_scenario
 from longtake.planning import plan_trajectory
 from longtake.planning.camera_rate import max_rates
 from longtake.planning.camera_reference import CameraReference, camera_reference
 from longtake.scenario import Scenario
+from longtake.scenario.writer import SCENARIO_FILE, record_scenario
 
 
 __all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs", "plan_to", "check_scenario_budget"]

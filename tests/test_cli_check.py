@@ -104,3 +104,12 @@ def test_the_scenario_loader_does_not_import_mujoco():
     # `longtake check` validates files without the simulator (MuJoCo costs ~0.3 s to import)
     code = "import sys, longtake.scenario; sys.exit(1 if 'mujoco' in sys.modules else 0)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_check_on_a_sweep_file_says_so_in_one_line_and_points_to_sweep(capsys):
+    """A study is not a scenario: `check` (and `plan`, `run`) say so and name `longtake sweep`,
+    where they listed the scenario keys its keys are not."""
+    study = Path(__file__).resolve().parents[1] / "scenarios" / "studies" / "wind_robustness.yaml"
+    assert main(["check", str(study)]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"{study}: a sweep file (a study of scenarios: x axes:), not a scenario: fly it with longtake sweep FILE --out DIR"]

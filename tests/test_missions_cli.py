@@ -10,6 +10,7 @@ import pytest
 
 from longtake.missions import GeoHome, read_mission, scenario_yaml
 from longtake.missions.export import export_mission
+from longtake.scenario.writer import recorded_scenario
 from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.flight.run import RunOptions, run_scenario
@@ -105,7 +106,7 @@ def test_export_and_import_back_gives_the_same_path(tmp_path, fmt):
     write_plan_outputs(out, planned, plot=False)
     tol = 0.3
     ext = {"qgc": ".plan", "litchi": ".csv"}[fmt]
-    legs = export_mission(out, fmt, tmp_path / f"back{ext}", tolerance=tol)
+    legs = export_mission(out, fmt, tmp_path / f"back{ext}", recorded_scenario(out), tolerance=tol)
     assert len(legs) > len(scn.plan.waypoints)  # densified along the curves
     back = read_mission(tmp_path / f"back{ext}", home=GeoHome(*scn.geo_home))
     scn2 = parse_scenario(scenario_yaml(back), "back.yaml")

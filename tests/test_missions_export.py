@@ -8,6 +8,7 @@ import pytest
 
 from longtake.missions import GeoHome, read_mission
 from longtake.missions.export import export_mission
+from longtake.scenario.writer import recorded_scenario
 from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.scenario import load_scenario
@@ -28,7 +29,7 @@ def planned_example1(tmp_path_factory):
 def test_waypoints_on_the_trajectory_and_chords_within_tolerance(planned_example1, tmp_path):
     out, planned = planned_example1
     traj = planned.result.trajectory
-    legs = export_mission(out, "qgc", tmp_path / "m.plan", home=GeoHome(45.5, 6.0, 300.0), tolerance=0.2)
+    legs = export_mission(out, "qgc", tmp_path / "m.plan", recorded_scenario(out), home=GeoHome(45.5, 6.0, 300.0), tolerance=0.2)
     P = np.array([w.position for w in legs])
     np.testing.assert_allclose(P, np.asarray(traj.evaluate(np.array([w.t for w in legs]))), atol=1e-12)
     dense = _dense(traj, 0.01)
@@ -58,7 +59,7 @@ def test_tolerance_at_most_half_the_narrowest_corridor(tmp_path):
     out = tmp_path / "o"
     planned = plan_scenario(load_scenario(src))
     write_plan_outputs(out, planned, plot=False)
-    legs = export_mission(out, "litchi", tmp_path / "m.csv", home=GeoHome(45.5, 6.0), tolerance=1.0)
+    legs = export_mission(out, "litchi", tmp_path / "m.csv", recorded_scenario(out), home=GeoHome(45.5, 6.0), tolerance=1.0)
     assert all(w.radius == pytest.approx(0.15) for w in legs)
     P = np.array([w.position for w in legs])
     assert _dist_to_polyline(_dense(planned.result.trajectory, 0.01), P).max() <= 0.15 + 1e-9

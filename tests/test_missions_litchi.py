@@ -112,3 +112,17 @@ def test_not_a_litchi_header(tmp_path):
     with pytest.raises(MissionError) as e:
         read_mission(p)
     assert e.value.field == "line 1" and "curvesize" in e.value.message
+
+
+def test_rows_over_the_waypoint_budget_are_refused_before_their_values_are_read(tmp_path):
+    """One row more than the waypoint budget: one line naming the budget and the count (the
+    rows' values, here not even numbers, are not read)."""
+    from longtake.budget import WAYPOINTS_MAX
+
+    p = tmp_path / "big.csv"
+    p.write_text(",".join(LITCHI_HEADER) + "\n" + "x\n" * (WAYPOINTS_MAX + 1))
+    with pytest.raises(MissionError) as e:
+        read_mission(p)
+    assert e.value.field == f"line {WAYPOINTS_MAX + 2}"
+    assert e.value.message == (f"{WAYPOINTS_MAX + 1:,} waypoint rows, over the budget of {WAYPOINTS_MAX:,} "
+                               "waypoints in one plan; split the mission into several")

@@ -134,3 +134,42 @@ def test_json_syntax_error_names_the_line(tmp_path):
     with pytest.raises(MissionError) as e:
         read_mission(p)
     assert e.value.field == "line 2" and "JSON syntax error" in e.value.message
+
+
+def test_a_plan_over_the_waypoint_budget_is_refused_before_its_items_are_read(tmp_path, monkeypatch):
+    """10,001 NAV_WAYPOINT items (and as many DO_ items, which are not waypoints): refused in one
+    line naming the budget and the count before any item is walked (a 200,000-item plan took
+    24 s to read and then failed on the size of the scenario written from it); 10,000 waypoint
+    items pass the count."""
+    from longtake.budget import WAYPOINTS_MAX
+    from longtake.missions import qgc
+
+    def plan(n):
+        wp = {"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True,
+              "params": [0, 2, 0, None, 47.3977, 8.5456, 10]}
+        speed = {"type": "SimpleItem", "command": 178, "frame": 2, "params": [1, 5, -1, 0, 0, 0, 0]}
+        doc = {"fileType": "Plan", "version": 1,
+               "mission": {"version": 2, "plannedHomePosition": [47.3977, 8.5456, 488.0],
+                           "items": [wp, speed] * n}}
+        p = tmp_path / f"n{n}.plan"
+        p.write_text(json.dumps(doc))
+        return p
+
+    walked = []
+    monkeypatch.setattr(qgc, "_Walk", lambda *a: walked.append(a) or pytest.fail("walked"))
+    with pytest.raises(MissionError) as e:
+        read_mission(plan(WAYPOINTS_MAX + 1))
+    assert e.value.field == "mission.items" and walked == []
+    assert e.value.message == (f"{WAYPOINTS_MAX + 1:,} waypoint items (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LOITER_TIME, "
+                               f"NAV_RTL, NAV_LAND), over the budget of {WAYPOINTS_MAX:,} waypoints in one plan; "
+                               "split the mission into several")
+
+    class Walked(Exception):
+        pass
+
+    def walk(*a):
+        raise Walked
+
+    monkeypatch.setattr(qgc, "_Walk", walk)
+    with pytest.raises(Walked):  # at the budget: counted, then read
+        read_mission(plan(WAYPOINTS_MAX))

@@ -343,3 +343,19 @@ def test_registered_input_format_is_tried_before_yaml(tmp_path, monkeypatch):
     assert [w.name for w in a.plan.waypoints] == ["w0", "w1", "w2", "w3"]
     assert [w.name for w in b.plan.waypoints] == ["W0", "W1", "W2", "W3"]
     assert [f.name for f in formats.input_formats()] == ["upper-case YAML"]
+
+
+def test_a_document_too_large_says_so_and_blames_aliases_only_where_there_are_some(monkeypatch):
+    """Past the values a document may expand to (here lowered to 50), a file without aliases is
+    said to be too large for a plan of the waypoint budget, one with them to expand through its
+    aliases (it was the alias line for both, about a plan that has none)."""
+    from longtake.budget import WAYPOINTS_MAX
+    from longtake.scenario import yaml_loader
+
+    monkeypatch.setattr(yaml_loader, "MAX_NODES", 50)
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario("waypoints: [" + ", ".join(["0"] * 60) + "]\n", file="x.yaml")
+    assert e.value.message == (f"holds more than 50 values, far more than a scenario of {WAYPOINTS_MAX:,} waypoints "
+                               "(the most in one plan) needs")
+    with pytest.raises(ScenarioError, match="aliases repeat what their anchor holds"):
+        parse_scenario("a: &a [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\nb: [*a, *a, *a, *a, *a, *a]\n", file="x.yaml")

@@ -181,9 +181,45 @@ def test_scenario_field_wind_estimate_is_validated():
         parse_scenario(text + "sim: {wind_estimate: nne}\n", file="x.yaml")
     with pytest.raises(ScenarioError, match=r"^x.yaml: sim.wind_observer_s: must be at least 2 sim.control_dt"):
         parse_scenario(text + "sim: {wind_observer_s: 0.004}\n", file="x.yaml")
+
+
+
+def test_with_no_drag_the_default_wind_estimate_is_none_and_only_a_flight_refuses_the_observer(tmp_path, capsys):
+    """limits.drag: 0 (the wind does not act on the model): the default estimate is none, which
+    `check` says; the observer asked for is refused by `check` and `run` in one line naming
+    sim.wind_estimate, while `plan`, which flies nothing, plans it."""
+    from pathlib import Path
+
+    from longtake.commands.main import main
+    from longtake.errors import ScenarioError
+    from longtake.scenario import parse_scenario
+
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml").read_text()
+    assert "limits:\n" in text and "sim:" not in text
+    no_drag = text.replace("limits:\n", "limits:\n  drag: 0.0\n", 1)
+    scn = parse_scenario(no_drag, file="x.yaml")
+    assert scn.plan.limits.drag == 0.0 and scn.sim.wind_estimate == "none"
+    scn.check_flight()  # flies
+    assert parse_scenario(no_drag + "sim: {wind_estimate: true_mean}\n").sim.wind_estimate == "true_mean"
+    asked = parse_scenario(no_drag + "sim: {wind_estimate: observer}\n", file="x.yaml")
+    assert asked.sim.wind_estimate == "observer"
     with pytest.raises(ScenarioError, match=r"^x.yaml: sim.wind_estimate: the wind observer needs limits.drag > 0"):
-        parse_scenario(text.replace("limits:\n", "limits:\n  drag: 0.0\n", 1) if "limits:\n" in text
-                       else text + "limits: {drag: 0.0}\n", file="x.yaml")
+        asked.check_flight()
+    (tmp_path / "none.yaml").write_text(no_drag)
+    (tmp_path / "observer.yaml").write_text(no_drag + "sim: {wind_estimate: observer}\n")
+    assert main(["check", str(tmp_path / "none.yaml")]) == 0
+    assert "wind estimate: none (limits.drag is 0: the wind does not act on the model" in capsys.readouterr().out
+    assert main(["check", str(tmp_path / "observer.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{tmp_path / 'observer.yaml'}: sim.wind_estimate: the wind observer needs limits.drag > 0 (with no "
+                   "drag the wind does not act on the model, so there is nothing to observe); leave "
+                   "sim.wind_estimate out or set it to none or true_mean"]
+    assert main(["run", str(tmp_path / "observer.yaml"), "--no-video", "--no-progress", "--out",
+                 str(tmp_path / "run")]) == 2
+    assert "sim.wind_estimate: the wind observer needs" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+    assert main(["plan", str(tmp_path / "observer.yaml"), "--no-plot", "--out", str(tmp_path / "plan")]) == 0
+    assert (tmp_path / "plan" / "trajectory.json").is_file()
 
 
 def test_run_scenario_uses_the_wind_estimate_it_is_given(tmp_path):

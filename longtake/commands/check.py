@@ -40,6 +40,9 @@ def _summary(scn) -> list[str]:
     ]
     if len(modes) <= 8:
         lines.append(f"  camera (heading/elevation) per leg: {', '.join(modes)}")
+    if not plan.limits.drag > 0 and scn.sim.wind_estimate == "none":
+        lines.append("  wind estimate: none (limits.drag is 0: the wind does not act on the model, so there is "
+                     "nothing to observe)")
     bounds = scn.expect.bounds()
     if bounds:
         lines.append("  expect: " + ", ".join(f"{k} {v:g}" for k, v in bounds.items()))
@@ -54,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             scn = load_scenario_arg(f, args.budget)
             check_scenario_budget(scn)
+            scn.check_flight()
         except LongtakeError as e:
             print(error_line(e.located(file=f)), file=sys.stderr)
             rc = max(rc, e.exit_code)

@@ -11,9 +11,10 @@ __all__ = ["register", "run"]
 
 def run(args: argparse.Namespace) -> int:
     from longtake.missions.export import export_mission
+    from longtake.scenario.writer import recorded_scenario
 
-    legs = export_mission(args.outdir, args.format, args.out, home=args.home, scenario_file=args.scenario,
-                          tolerance=args.tolerance)
+    scenario = recorded_scenario(args.outdir, args.scenario)
+    legs = export_mission(args.outdir, args.format, args.out, scenario, home=args.home, tolerance=args.tolerance)
     stops = sum(1 for w in legs if w.stop)
     print(f"wrote {args.out}: {len(legs)} waypoints ({stops} stops) within {args.tolerance:g} m of the planned "
           f"trajectory")

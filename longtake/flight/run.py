@@ -156,7 +156,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
         FlightFailed: the flight crashed or diverged (flight.csv and metrics.json of what was
             flown are still written, as a whole set).
         BudgetError: the run needs more samples, steps, frames or bytes than the budget allows.
+        ScenarioError: a setting of the flight that cannot be flown (``Scenario.check_flight``).
     """
+    scn.check_flight()  # before anything is planned
     out_dir = Path(out_dir)
     fo = flight_options(scn, options)
     shape = RunShape(video=fo.video, fps=fo.fps, width=fo.width, height=fo.height)

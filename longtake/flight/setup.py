@@ -207,7 +207,11 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+
+    Raises:
+        ScenarioError: a setting of the flight that cannot be flown (``Scenario.check_flight``).
     """
+    planned.scenario.check_flight()
     import mujoco
 
     from longtake.control.elevation import zero_phase_lowpass

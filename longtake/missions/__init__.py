@@ -2,9 +2,11 @@
 
 :func:`read_mission` reads any of the three into a :class:`Mission` (local ENU metres about a
 geodetic home, each waypoint naming the source item it came from); :func:`scenario_yaml`
-writes it as a scenario a person can edit; :func:`load_mission_scenario` is the loader the
-scenario package uses so that ``check``, ``plan`` and ``run`` take mission files directly;
-``longtake import`` and ``longtake export`` (:mod:`longtake.commands.import_mission`, :mod:`longtake.commands.export_mission`) are the command line.
+writes it as a scenario a person can edit. The scenario package reads mission files through
+them (:mod:`longtake.scenario.mission_files`), so that ``check``, ``plan`` and ``run`` take them
+directly; this package never imports the scenario package. ``longtake import`` and ``longtake
+export`` (:mod:`longtake.commands.import_mission`, :mod:`longtake.commands.export_mission`) are the
+command line.
 """
 from __future__ import annotations
 
@@ -34,8 +36,8 @@ __all__ = [
     "MissionWaypoint",
     "detect_format",
     "read_mission",
+    "log_warnings",
     "scenario_yaml",
-    "load_mission_scenario",
     "parse_home",
     "to_enu",
     "to_geodetic",
@@ -99,13 +101,3 @@ def read_mission(path: str | Path, fmt: str | None = None, *, home: GeoHome | No
     if fmt == "wpml":
         return read_wpml(data, file, home=home, limits=limits, name=name)
     raise MissionError(f"unknown mission format {fmt!r}; expected qgc, litchi or wpml", file=file)
-
-
-def load_mission_scenario(path: Path, data: bytes):
-    """The scenario of a mission file (``load(path, data)`` of the scenario package's format
-    registry): read, converted to scenario YAML and validated; warnings are logged."""
-    from ..scenario.parser import parse_scenario
-
-    mission = read_mission(path, data=data)
-    log_warnings(mission)
-    return parse_scenario(scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)

@@ -2,7 +2,7 @@
 
 The output folder of ``longtake plan`` / ``run`` holds ``trajectory.json`` (the minimum-jerk
 trajectory), ``samples.csv`` (its camera references at 50 Hz) and ``scenario.yaml`` (the flight
-plan as planned, recorded by :func:`record_scenario`). The export places waypoints along the
+plan as planned, recorded by :func:`longtake.scenario.writer.record_scenario`). The export places waypoints along the
 trajectory, greedily as far apart as the chord between two of them stays within ``tolerance``
 of the trajectory (so within its corridors when the tolerance is below them), with a stop
 wherever the plan stops and a waypoint wherever the leg's POI changes; each exported leg gets
@@ -25,10 +25,8 @@ from ..planning.polynomial import PiecewisePolynomial
 from .geodesy import GeoHome
 from .mission import MissionError, read_limited
 
-__all__ = ["ExportWaypoint", "export_waypoints", "export_mission", "record_scenario", "SCENARIO_FILE"]
+__all__ = ["ExportWaypoint", "export_waypoints", "export_mission"]
 
-#: the scenario copy a plan's output folder holds
-SCENARIO_FILE = "scenario.yaml"
 SAMPLE_DT_S = 0.02
 #: the least chord tolerance [m]: the formats write heights and acceptance radii to the millimetre
 #: (a tolerance under 0.5 mm was written as radius 0), waypoints within 1 mm of the last are
@@ -57,56 +55,6 @@ class ExportWaypoint:
     pitch_deg: float
     poi_position: np.ndarray | None
     t: float
-
-
-def record_scenario(path: str | Path, scenario) -> Path:
-    """Write the flight plan of ``scenario`` beside its outputs (``scenario.yaml``), as it was
-    planned (a sweep's variant, a mission file's conversion): name, ``geo``, limits, mean wind,
-    horizon, POIs and waypoints; what a run adds around the plan (render, sim, camera control,
-    expect) stays in the source file, named in the first line."""
-    from ..outputs import atomic_write_text
-    from ..errors import printable_path
-    from .mission import _angle, _flow
-
-    plan = scenario.plan
-    src = getattr(scenario, "path", None)
-    lines = [f"{_FROM}{printable_path(Path(src).resolve()) if src is not None else '(not a file)'}",
-             "# the flight plan as planned (longtake export reads it)",
-             _flow({"name": scenario.name}).strip("{}")]
-    if scenario.description:
-        lines.append(_flow({"description": scenario.description}).strip("{}"))
-    if scenario.geo_home is not None:
-        lines += ["geo:", f"  home: {_flow([float(x) for x in scenario.geo_home])}"]
-    lim = plan.limits
-    lines.append("limits: " + _flow({"speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
-                                     "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
-                                     "camera_rate_max_deg": round(math.degrees(lim.camera_rate_max), 9)}))
-    lines.append("wind: " + _flow([float(x) for x in plan.wind]))
-    if plan.horizon is not None:
-        lines.append(f"horizon: {int(plan.horizon)}")
-    lines.append(f"smooth_transition: {'cubic' if plan.smooth_order == 3 else 'quintic'}")
-    if plan.pois:
-        lines.append("pois:")
-        lines += [f"  {_flow({k: [float(x) for x in v]}).strip('{}')}" for k, v in plan.pois.items()]
-    lines.append("waypoints:")
-    for i, w in enumerate(plan.waypoints):
-        d: dict = {"name": w.name, "position": [float(x) for x in w.position], "type": w.type.value}
-        if i == 0:
-            d.update(heading_deg=round(math.degrees(plan.initial_heading), 9),
-                         elevation_deg=round(math.degrees(plan.initial_elevation), 9))
-        else:
-            if w.radius is not None:
-                d["radius"] = float(w.radius)
-            d["speed"] = float(w.speed)
-            if w.corridor is not None:
-                d["corridor"] = float(w.corridor)
-            d["heading"], d["elevation"] = _angle(w.heading), _angle(w.elevation)
-        lines.append(f"  - {_flow(d)}")
-    return atomic_write_text(path, "\n".join(lines) + "\n")
-
-
-#: the first line of a recorded scenario: the file it was planned from
-_FROM = "# longtake: planned from "
 
 
 def _chord_dist(P: np.ndarray, a: int, b: int) -> float:
@@ -247,16 +195,17 @@ def _read_samples(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return vals[:, 0], vals[:, 1], vals[:, 2]
 
 
-def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home: GeoHome | None = None,
-                   scenario_file: str | Path | None = None, tolerance: float = 0.3) -> list[ExportWaypoint]:
+def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, scenario, *, home: GeoHome | None = None,
+                   tolerance: float = 0.3) -> list[ExportWaypoint]:
     """Write the flight planned in ``out_dir`` as a ``qgc`` or ``litchi`` mission.
 
     Args:
         out_dir: the output folder of ``longtake plan`` or ``run``.
         fmt: ``qgc`` or ``litchi``.
         out_file: the mission file to write (atomically).
+        scenario: the scenario planned there (a :class:`longtake.scenario.Scenario`; the folder
+            records it: :func:`longtake.scenario.writer.recorded_scenario`).
         home: the geodetic home (None: the scenario's ``geo.home``).
-        scenario_file: the scenario (None: ``out_dir/scenario.yaml``).
         tolerance: chord tolerance and acceptance radius [m].
 
     Returns:
@@ -274,13 +223,7 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
     d = Path(out_dir)
     if not d.is_dir():
         raise MissionError("not a folder (expected the output folder of longtake plan or run)", file=str(out_dir))
-    sf = Path(scenario_file) if scenario_file is not None else d / SCENARIO_FILE
-    if not sf.is_file():
-        raise MissionError(f"no scenario recorded here: plan it again with this version of longtake, or pass "
-                           f"--scenario FILE", file=str(sf))
-    from ..scenario import load_scenario
-
-    scn = load_scenario(sf)
+    scn = scenario
     tj = d / "trajectory.json"
     try:
         doc = json.loads(read_limited(tj).decode("utf-8"))
@@ -299,7 +242,7 @@ def export_mission(out_dir: str | Path, fmt: str, out_file: str | Path, *, home:
     if home is None:
         if scn.geo_home is None:
             raise MissionError("the scenario has no geo: {home: [lat, lon, alt]}; pass --home LAT,LON,ALT",
-                               file=str(sf), field="geo.home")
+                               file=str(scn.path) if getattr(scn, "path", None) else None, field="geo.home")
         home = GeoHome(*scn.geo_home)
     legs = export_waypoints(scn, traj, t, hd, el, tolerance)
     if fmt == "qgc":

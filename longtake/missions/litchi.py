@@ -111,6 +111,53 @@ class _Columns:
         return v * self.scale.get(name, 1.0)
 
 
+def _read_rows(data: bytes, file: str) -> tuple[list[tuple[int, list[str]]], list[dict]]:
+    """The non-empty rows of a Litchi CSV (with their line numbers) and each row's values, every
+    value checked against its range."""
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise MissionError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
+    reader = csv.reader(io.StringIO(text))
+    probe = MissionBuilder(file, "litchi", GeoHome(0.0, 0.0))
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise MissionError("the file is empty; expected a Litchi CSV header", file=file) from None
+    except csv.Error as e:
+        raise probe.error("line 1", f"CSV error: {e}") from None
+    cols = _Columns(header, probe)
+    rows: list[tuple[int, list[str]]] = []
+    try:
+        for row in reader:
+            if any(c.strip() for c in row):
+                rows.append((reader.line_num, row))
+    except csv.Error as e:
+        raise probe.error(f"line {reader.line_num}", f"CSV error: {e}") from None
+    if not rows:
+        raise MissionError("no waypoint rows after the header", file=file)
+    probe.check_count(len(rows), f"line {rows[-1][0]}", "waypoint rows")
+    vals = []
+    for line, row in rows:
+        v = {k: cols.get(row, k, line) for k in ("latitude", "longitude", "altitude", "heading", "curvesize",
+                                                  "rotationdir", "gimbalmode", "gimbalpitchangle", "altitudemode",
+                                                  "speed", "poi_latitude", "poi_longitude", "poi_altitude")}
+        for k, lo, hi in (("latitude", -90, 90), ("longitude", -180, 180), ("gimbalpitchangle", -90, 90)):
+            if not lo <= v[k] <= hi:
+                raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})", f"must be in [{lo}, {hi}], got {v[k]:g}")
+        for k, allowed in (("gimbalmode", (0, 1, 2)), ("rotationdir", (0, 1)), ("altitudemode", (0, 1))):
+            if v[k] not in allowed:
+                raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})",
+                                  f"expected one of {', '.join(map(str, allowed))}, got {v[k]:g}")
+        if v["curvesize"] < 0 or v["speed"] < 0:
+            k = "curvesize" if v["curvesize"] < 0 else "speed"
+            raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})", f"must be >= 0, got {v[k]:g}")
+        v["actions"] = [(int(cols.get(row, f"actiontype{k}", line, default=-1)), cols.get(row, f"actionparam{k}", line, default=0))
+                        for k in range(1, 16)]
+        vals.append(v)
+    return rows, vals
+
+
 def read_litchi(data: bytes, file: str, *, home: GeoHome | None = None, limits: Limits = Limits(),
                 name: str = "mission", heading: str = "interpolate", cruise_speed: float = DEFAULT_SPEED_M_S) -> Mission:
     """Read a Litchi CSV mission.
@@ -134,46 +181,7 @@ def read_litchi(data: bytes, file: str, *, home: GeoHome | None = None, limits: 
         raise MissionError(f"--heading: expected interpolate or tangent, got {heading!r}", file=file)
     if not (math.isfinite(cruise_speed) and cruise_speed > 0):
         raise MissionError(f"--cruise-speed: expected a speed > 0 m/s, got {cruise_speed!r}", file=file)
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise MissionError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
-    reader = csv.reader(io.StringIO(text))
-    probe = MissionBuilder(file, "litchi", GeoHome(0.0, 0.0))
-    try:
-        header = next(reader)
-    except StopIteration:
-        raise MissionError("the file is empty; expected a Litchi CSV header", file=file) from None
-    except csv.Error as e:
-        raise probe.error("line 1", f"CSV error: {e}") from None
-    cols = _Columns(header, probe)
-    rows: list[tuple[int, list[str]]] = []
-    try:
-        for row in reader:
-            if any(c.strip() for c in row):
-                rows.append((reader.line_num, row))
-    except csv.Error as e:
-        raise probe.error(f"line {reader.line_num}", f"CSV error: {e}") from None
-    if not rows:
-        raise MissionError("no waypoint rows after the header", file=file)
-    vals = []
-    for line, row in rows:
-        v = {k: cols.get(row, k, line) for k in ("latitude", "longitude", "altitude", "heading", "curvesize",
-                                                  "rotationdir", "gimbalmode", "gimbalpitchangle", "altitudemode",
-                                                  "speed", "poi_latitude", "poi_longitude", "poi_altitude")}
-        for k, lo, hi in (("latitude", -90, 90), ("longitude", -180, 180), ("gimbalpitchangle", -90, 90)):
-            if not lo <= v[k] <= hi:
-                raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})", f"must be in [{lo}, {hi}], got {v[k]:g}")
-        for k, allowed in (("gimbalmode", (0, 1, 2)), ("rotationdir", (0, 1)), ("altitudemode", (0, 1))):
-            if v[k] not in allowed:
-                raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})",
-                                  f"expected one of {', '.join(map(str, allowed))}, got {v[k]:g}")
-        if v["curvesize"] < 0 or v["speed"] < 0:
-            k = "curvesize" if v["curvesize"] < 0 else "speed"
-            raise probe.error(f"line {line}, column {cols.index[k] + 1} ({k})", f"must be >= 0, got {v[k]:g}")
-        v["actions"] = [(int(cols.get(row, f"actiontype{k}", line, default=-1)), cols.get(row, f"actionparam{k}", line, default=0))
-                        for k in range(1, 16)]
-        vals.append(v)
+    rows, vals = _read_rows(data, file)
     if home is None:
         home = GeoHome(vals[0]["latitude"], vals[0]["longitude"], 0.0)
     b = MissionBuilder(file, "litchi", home, limits)

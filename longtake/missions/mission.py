@@ -15,10 +15,11 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import yaml
 
+from ..budget import WAYPOINTS_MAX
 from ..errors import ScenarioError, printable_path
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
+from ..yaml_flow import angle_entry, flow, rounded, rounded_deg
 from .geodesy import GeoHome
 
 __all__ = [
@@ -156,6 +157,13 @@ class MissionBuilder:
         self.poi_sources[name] = source
         return name
 
+    def check_count(self, n: int, where: str, what: str) -> None:
+        """Refuse a mission of ``n`` waypoint ``what`` (items, rows, placemarks) over the waypoint
+        budget before any of them is read."""
+        if n > WAYPOINTS_MAX:
+            raise self.error(where, f"{n:,} {what}, over the budget of {WAYPOINTS_MAX:,} waypoints in one plan; "
+                                    f"split the mission into several")
+
     def add(self, wp: MissionWaypoint) -> None:
         """Append a waypoint; one at the place of the previous merges into it (a stop wins)."""
         p = np.asarray(wp.position, float).copy()
@@ -284,43 +292,6 @@ class AngleTrack:
 
 
 # --------------------------------------------------------------------------- scenario text
-def _num(x: float, nd: int = 4) -> float:
-    v = round(float(x), nd)
-    return 0.0 if v == 0 else v
-
-
-def _deg(x: float) -> float:
-    return _num(math.degrees(x), 3)
-
-
-def _angle(b: AngleBehaviour | None):
-    if b is None or (b.mode is AngleMode.SMOOTH and b.end is None):
-        return "smooth"
-    if b.mode is AngleMode.TANGENT:
-        return "tangent"
-    if b.mode is AngleMode.CONSTANT:
-        return {"mode": "constant", "deg": _deg(b.value)}
-    if b.mode is AngleMode.SMOOTH:
-        return {"mode": "smooth", "to_deg": _deg(b.end)}
-    if b.mode is AngleMode.RAMP:
-        d = {"mode": "ramp"}
-        if b.start is not None:
-            d["from_deg"] = _deg(b.start)
-        d["to_deg"] = _deg(b.end)
-        return d
-    return {"mode": "poi", "poi": b.poi}
-
-
-#: libyaml's emitter where PyYAML has it (the same text as the Python one, faster: the
-#: scenario.yaml that ``longtake plan`` records of lock200, 200 waypoints (``export.record_scenario``),
-#: in 0.010-0.025 s instead of 0.053-0.066 s, load average 2.5; ``longtake import``'s lines alike)
-_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-
-
-def _flow(d) -> str:
-    return yaml.dump(d, Dumper=_DUMPER, default_flow_style=True, sort_keys=False, width=10**6).strip()
-
-
 _FORMAT_NAMES = {"qgc": "QGroundControl plan", "litchi": "Litchi CSV", "wpml": "DJI WPML (KMZ)"}
 
 
@@ -336,10 +307,10 @@ def scenario_yaml(mission: Mission) -> str:
     lines += [f"# {c}" for c in mission.header]
     lines += [f"# {w.split(': warning: ', 1)[-1]}" if ": warning: " in w else f"# {w}" for w in mission.warnings]
     lines += [
-        _flow({"name": mission.name}).strip("{}"),
-        _flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {printable_path(mission.file)}"}).strip("{}"),
+        flow({"name": mission.name}).strip("{}"),
+        flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {printable_path(mission.file)}"}).strip("{}"),
         "geo:",
-        f"  home: {_flow([_num(h.lat_deg, 9), _num(h.lon_deg, 9), _num(h.alt_m, 3)])}   # lat_deg, lon_deg, alt_m",
+        f"  home: {flow([rounded(h.lat_deg, 9), rounded(h.lon_deg, 9), rounded(h.alt_m, 3)])}   # lat_deg, lon_deg, alt_m",
         "limits:",
     ]
     lim = mission.limits
@@ -349,18 +320,18 @@ def scenario_yaml(mission: Mission) -> str:
     if mission.pois:
         lines.append("pois:")
         for k, v in mission.pois.items():
-            lines.append(f"  {_flow({k: [_num(x) for x in v]}).strip('{}')}   # {mission.poi_sources.get(k, '')}")
+            lines.append(f"  {flow({k: [rounded(x) for x in v]}).strip('{}')}   # {mission.poi_sources.get(k, '')}")
     lines.append("waypoints:")
     for i, w in enumerate(mission.waypoints):
-        d: dict = {"name": w.name, "position": [_num(x) for x in w.position], "type": w.type.value}
+        d: dict = {"name": w.name, "position": [rounded(x) for x in w.position], "type": w.type.value}
         if i == 0:
-            d["heading_deg"] = _deg(mission.initial_heading)
-            d["elevation_deg"] = _deg(mission.initial_elevation)
+            d["heading_deg"] = rounded_deg(mission.initial_heading)
+            d["elevation_deg"] = rounded_deg(mission.initial_elevation)
         else:
             if w.type is WaypointType.AUTONEXT:
-                d["radius"] = _num(w.radius, 3)
-            d["speed"] = _num(w.speed, 3)
-            d["heading"] = _angle(w.heading)
-            d["elevation"] = _angle(w.elevation)
-        lines.append(f"  - {_flow(d)}   # {w.source}")
+                d["radius"] = rounded(w.radius, 3)
+            d["speed"] = rounded(w.speed, 3)
+            d["heading"] = angle_entry(w.heading)
+            d["elevation"] = angle_entry(w.elevation)
+        lines.append(f"  - {flow(d)}   # {w.source}")
     return "\n".join(lines) + "\n"

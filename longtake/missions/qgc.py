@@ -43,6 +43,8 @@ from .mission import (
 __all__ = ["read_qgc", "looks_like_qgc", "write_qgc", "MAV_CMD_NAMES"]
 
 NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RTL, NAV_LAND, NAV_TAKEOFF = 16, 19, 20, 21, 22
+#: the items that fly to a place, each a waypoint
+_NAV_COMMANDS = frozenset((NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RTL, NAV_LAND, NAV_TAKEOFF))
 CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_ROI_LOCATION, DO_SET_ROI_NONE = 115, 178, 195, 197
 DO_SET_ROI, DO_MOUNT_CONTROL, DO_GIMBAL_PITCHYAW = 201, 205, 1000
 
@@ -188,21 +190,33 @@ def read_qgc(data: bytes, file: str, *, home: GeoHome | None = None, limits: Lim
     items = mission.get("items")
     if not isinstance(items, list):
         raise b.error(f"{pre}items", f"expected a list of mission items, got {items!r}")
+    b.check_count(sum(1 for it in items if isinstance(it, dict) and it.get("command") in _NAV_COMMANDS),
+                  f"{pre}items", "waypoint items (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LOITER_TIME, NAV_RTL, NAV_LAND)")
     _walk(items, f"{pre}items", b, r, speed)
     return b.build(name)
 
 
 def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) -> None:
-    home = b.home
-    heading = AngleTrack(("tangent",))
-    elevation = AngleTrack(("const", 0.0))
-    roi: str | None = None
-    yaw_cmd: float | None = None   # CONDITION_YAW, until changed
-    pitch = 0.0
-    started = ended = False
-    last_yaw: float | None = None
+    """The mission items at ``path``, in order, into ``b``'s waypoints."""
+    _Walk(b, r, speed).items(items, path)
 
-    def position(p: list[float], frame: int, ipath: str, *, ground: bool = False) -> np.ndarray:
+
+class _Walk:
+    """The state a walk through the items carries: the camera's ROI, yaw command and pitch so
+    far, the leg speed, whether the flight has started or ended."""
+
+    def __init__(self, b: MissionBuilder, r: _Items, speed: float) -> None:
+        self.b, self.r, self.speed = b, r, speed
+        self.heading = AngleTrack(("tangent",))
+        self.elevation = AngleTrack(("const", 0.0))
+        self.roi: str | None = None
+        self.yaw_cmd: float | None = None   # CONDITION_YAW, until changed
+        self.pitch = 0.0
+        self.started = self.ended = False
+        self.last_yaw: float | None = None
+
+    def position(self, p: list[float], frame: int, ipath: str, *, ground: bool = False) -> np.ndarray:
+        b = self.b
         if frame in _TERRAIN_FRAMES:
             raise b.error(f"{ipath}.frame", f"frame {frame} (altitude above terrain) is not supported: longtake has "
                           "no terrain model; use frame 3 (relative to home) or 0 (AMSL)")
@@ -215,127 +229,142 @@ def _walk(items: list, path: str, b: MissionBuilder, r: _Items, speed: float) ->
         elif not math.isfinite(alt):
             z = float(here[2])
         else:
-            z = alt if frame in _RELATIVE_FRAMES else alt - home.alt_m
+            z = alt if frame in _RELATIVE_FRAMES else alt - b.home.alt_m
         if not (math.isfinite(lat) and math.isfinite(lon)) or (lat == 0.0 and lon == 0.0):
             return np.array([here[0], here[1], z])  # "current position"
-        pos = to_enu(home, lat, lon, z)
+        pos = to_enu(b.home, lat, lon, z)
         if ground:
             pos[2] = z
         return pos
 
-    def add(name: str, src: str, pos: np.ndarray, wtype: WaypointType, radius: float | None, yaw: float) -> None:
-        nonlocal started, last_yaw
-        if not started:
-            started = True
-            if yaw_cmd is not None or math.isfinite(yaw):
-                b.initial_heading = yaw if math.isfinite(yaw) else yaw_cmd
-                heading.prev = ("const", b.initial_heading)
+    def add(self, name: str, src: str, pos: np.ndarray, wtype: WaypointType, radius: float | None, yaw: float) -> None:
+        b = self.b
+        if not self.started:
+            self.started = True
+            if self.yaw_cmd is not None or math.isfinite(yaw):
+                b.initial_heading = yaw if math.isfinite(yaw) else self.yaw_cmd
+                self.heading.prev = ("const", b.initial_heading)
             b.add(MissionWaypoint(name, pos, WaypointType.STOP, src))
             return
-        if roi is not None:
-            h_int = ("poi", roi)
+        if self.roi is not None:
+            h_int = ("poi", self.roi)
         elif math.isfinite(yaw):
             h_int = ("const", yaw)
-        elif yaw_cmd is not None:
-            h_int = ("const", yaw_cmd)
+        elif self.yaw_cmd is not None:
+            h_int = ("const", self.yaw_cmd)
         else:
             h_int = ("tangent",)
-        e_int = ("poi", roi) if roi is not None else ("const", pitch)
+        e_int = ("poi", self.roi) if self.roi is not None else ("const", self.pitch)
         if distance_m(b.waypoints[-1].position, pos) >= 1e-3:
-            hb, eb = heading.leg(h_int, b.pois), elevation.leg(e_int, b.pois)
+            hb, eb = self.heading.leg(h_int, b.pois), self.elevation.leg(e_int, b.pois)
         else:  # merges into the previous waypoint (MissionBuilder.add): no leg, no camera change
             hb = eb = None
         b.add(MissionWaypoint(name, pos, wtype, src, radius=radius if wtype is WaypointType.AUTONEXT else None,
-                              speed=speed, heading=hb, elevation=eb))
+                              speed=self.speed, heading=hb, elevation=eb))
         if math.isfinite(yaw):
-            last_yaw = yaw
+            self.last_yaw = yaw
 
-    for i, item in enumerate(items):
-        ipath = f"{path}[{i}]"
-        if not isinstance(item, dict):
-            raise b.error(ipath, f"expected a mission item object, got {item!r}")
-        itype = item.get("type", "SimpleItem")
-        if itype == "ComplexItem":
-            b.skip(f"ComplexItem {item.get('complexItemType', '')}".strip(), f"items[{i}]")
-            continue
-        if itype not in ("SimpleItem", "missionItem"):
-            raise b.error(f"{ipath}.type", f"expected SimpleItem or ComplexItem, got {itype!r}")
-        if "command" not in item:
-            raise b.error(f"{ipath}.command", "required, missing")
-        cmd = r.integer(item["command"], f"{ipath}.command")
-        jid = r.integer(item["doJumpId"], f"{ipath}.doJumpId") if "doJumpId" in item else i + 1
-        frame = r.integer(item.get("frame", 3), f"{ipath}.frame")
-        p = r.params(item, ipath)
-        auto = item.get("autoContinue", True)
-        if not isinstance(auto, bool):
-            raise b.error(f"{ipath}.autoContinue", f"expected true or false, got {auto!r}")
-        name, src = f"J{jid}", f"items[{i}] {_cmd_name(cmd)}, doJumpId {jid}"
-        if ended:
-            b.skip("after the mission's end (RTL or land)", name)
-            continue
+    def items(self, items: list, path: str) -> None:
+        b, r = self.b, self.r
+        for i, item in enumerate(items):
+            ipath = f"{path}[{i}]"
+            if not isinstance(item, dict):
+                raise b.error(ipath, f"expected a mission item object, got {item!r}")
+            itype = item.get("type", "SimpleItem")
+            if itype == "ComplexItem":
+                b.skip(f"ComplexItem {item.get('complexItemType', '')}".strip(), f"items[{i}]")
+                continue
+            if itype not in ("SimpleItem", "missionItem"):
+                raise b.error(f"{ipath}.type", f"expected SimpleItem or ComplexItem, got {itype!r}")
+            if "command" not in item:
+                raise b.error(f"{ipath}.command", "required, missing")
+            cmd = r.integer(item["command"], f"{ipath}.command")
+            jid = r.integer(item["doJumpId"], f"{ipath}.doJumpId") if "doJumpId" in item else i + 1
+            frame = r.integer(item.get("frame", 3), f"{ipath}.frame")
+            p = r.params(item, ipath)
+            auto = item.get("autoContinue", True)
+            if not isinstance(auto, bool):
+                raise b.error(f"{ipath}.autoContinue", f"expected true or false, got {auto!r}")
+            name, src = f"J{jid}", f"items[{i}] {_cmd_name(cmd)}, doJumpId {jid}"
+            if self.ended:
+                b.skip("after the mission's end (RTL or land)", name)
+                continue
+            if cmd in (NAV_TAKEOFF, NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RTL, NAV_LAND):
+                self.navigate(cmd, p, frame, ipath, name, src, auto)
+            else:
+                self.command(cmd, p, frame, ipath, name, src, jid)
+
+    def navigate(self, cmd: int, p: list[float], frame: int, ipath: str, name: str, src: str, auto: bool) -> None:
+        """A NAV_ item: a waypoint to fly to."""
+        b = self.b
         yaw = compass_to_enu(p[3]) if math.isfinite(p[3]) else math.nan
         if cmd == NAV_TAKEOFF:
-            pos = position(p, frame, ipath)
+            pos = self.position(p, frame, ipath)
             if not b.waypoints:
                 lat_unset = not (math.isfinite(p[4]) and math.isfinite(p[5])) or (p[4] == 0.0 and p[5] == 0.0)
                 if lat_unset:
                     pos[:2] = 0.0  # straight up from home
-            add(name, src, pos, WaypointType.STOP, None, yaw)
+            self.add(name, src, pos, WaypointType.STOP, None, yaw)
         elif cmd == NAV_WAYPOINT:
-            if not started:  # no take-off: start on the ground at home
-                add("home", "synthesised: the plannedHomePosition, on the ground",
-                    np.array([0.0, 0.0, GROUND_CLEARANCE_M]), WaypointType.STOP, None, math.nan)
+            if not self.started:  # no take-off: start on the ground at home
+                self.add("home", "synthesised: the plannedHomePosition, on the ground",
+                         np.array([0.0, 0.0, GROUND_CLEARANCE_M]), WaypointType.STOP, None, math.nan)
             stop = p[0] > 0 or not auto
             radius = p[1] if p[1] > 0 else DEFAULT_RADIUS_M
-            add(name, src + (f", radius {radius:g} m" if not stop else f", hold {p[0]:g} s" if p[0] > 0 else ", autoContinue false"),
-                position(p, frame, ipath), WaypointType.STOP if stop else WaypointType.AUTONEXT, radius, yaw)
+            self.add(name, src + (f", radius {radius:g} m" if not stop else f", hold {p[0]:g} s" if p[0] > 0
+                                  else ", autoContinue false"),
+                     self.position(p, frame, ipath), WaypointType.STOP if stop else WaypointType.AUTONEXT, radius, yaw)
         elif cmd == NAV_LOITER_TIME:
-            pos = position(p, frame, ipath)
+            pos = self.position(p, frame, ipath)
             if b.waypoints and distance_m(b.waypoints[-1].position, pos) < 1e-3:
                 b.make_stop()
             else:
-                add(name, src + f", {p[0]:g} s", pos, WaypointType.STOP, None, math.nan)
-        elif cmd in (NAV_RTL, NAV_LAND):
+                self.add(name, src + f", {p[0]:g} s", pos, WaypointType.STOP, None, math.nan)
+        else:  # NAV_RTL, NAV_LAND
             if not b.waypoints:
                 raise b.error(ipath, f"{_cmd_name(cmd)} before any waypoint: nothing to fly")
             if cmd == NAV_RTL:
                 pos = np.array([0.0, 0.0, max(b.waypoints[-1].position[2], GROUND_CLEARANCE_M)])
                 src += ", a stop above home"
             else:
-                pos = position(p, frame if frame in _RELATIVE_FRAMES + _AMSL_FRAMES else 3, ipath, ground=True)
+                pos = self.position(p, frame if frame in _RELATIVE_FRAMES + _AMSL_FRAMES else 3, ipath, ground=True)
                 src += f", on the ground ({GROUND_CLEARANCE_M:g} m above it)"
-            add(name, src, pos, WaypointType.STOP, None, math.nan)
-            ended = True
-        elif cmd == DO_CHANGE_SPEED:
+            self.add(name, src, pos, WaypointType.STOP, None, math.nan)
+            self.ended = True
+
+    def command(self, cmd: int, p: list[float], frame: int, ipath: str, name: str, src: str, jid: int) -> None:
+        """A DO_ or CONDITION_ item: speed, ROI, yaw, gimbal pitch for the legs that follow."""
+        b = self.b
+        if cmd == DO_CHANGE_SPEED:
             if p[0] in (2.0, 3.0):
                 b.skip("DO_CHANGE_SPEED (178) climb/descent speed", name)
             elif math.isfinite(p[1]) and p[1] > 0:
-                speed = p[1]
+                self.speed = p[1]
         elif cmd in (DO_SET_ROI_LOCATION, DO_SET_ROI):
             if cmd == DO_SET_ROI and p[0] == 0.0:
-                roi = None
+                self.roi = None
             elif cmd == DO_SET_ROI and p[0] != 3.0:
                 b.skip(f"DO_SET_ROI (201) mode {p[0]:g} (only 3, a location, is framed)", name)
             else:
                 if not (math.isfinite(p[4]) and math.isfinite(p[5])):
                     raise b.error(f"{ipath}.params[4]", "the ROI needs a latitude and longitude")
                 alt_frame = frame if frame in _RELATIVE_FRAMES + _AMSL_FRAMES + _TERRAIN_FRAMES else 3
-                pos = position(p[:6] + [p[6] if math.isfinite(p[6]) else 0.0], alt_frame, ipath)
-                roi = b.add_poi(f"roi_J{jid}", pos, src)
+                pos = self.position(p[:6] + [p[6] if math.isfinite(p[6]) else 0.0], alt_frame, ipath)
+                self.roi = b.add_poi(f"roi_J{jid}", pos, src)
         elif cmd == DO_SET_ROI_NONE:
-            roi = None
+            self.roi = None
         elif cmd == CONDITION_YAW:
             if p[3] == 1.0:  # relative to the current heading
-                base = yaw_cmd if yaw_cmd is not None else last_yaw
+                base = self.yaw_cmd if self.yaw_cmd is not None else self.last_yaw
                 if base is None:
                     base = _leg_heading(b)
                 direction = -1.0 if p[2] == -1.0 else 1.0  # -1 counter-clockwise, 1 clockwise (compass)
-                yaw_cmd = base - direction * math.radians(p[0])
+                self.yaw_cmd = base - direction * math.radians(p[0])
             else:
-                yaw_cmd = compass_to_enu(p[0])
+                self.yaw_cmd = compass_to_enu(p[0])
         elif cmd in (DO_MOUNT_CONTROL, DO_GIMBAL_PITCHYAW):
             if math.isfinite(p[0]):
-                pitch = math.radians(max(-90.0, min(90.0, p[0])))
+                self.pitch = math.radians(max(-90.0, min(90.0, p[0])))
         else:
             b.skip(_cmd_name(cmd), name)
 

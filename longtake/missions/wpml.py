@@ -197,139 +197,190 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
     folder = _child(doc, "Folder")
     if folder is None:
         raise probe.error(f"{WAYLINES}: Document/Folder", "required, missing: the wayline")
+    hmode = _height_mode(x, folder, template)
+    placemarks = _children(folder, "Placemark")
+    if not placemarks:
+        raise probe.error(f"{WAYLINES}: Folder/Placemark", "no waypoints")
+    probe.check_count(len(placemarks), f"{WAYLINES}: Folder/Placemark", "placemarks (waypoints)")
+    ref = _take_off_point(x, config, template)
+    if home is None:
+        home = _take_off_home(x, ref, hmode)
+    b = MissionBuilder(file, "wpml", GeoHome(0.0, 0.0) if home is None else home, limits)
+    x.b = b
+    speed_default = x.number(folder, "autoFlightSpeed", "Folder",
+                             default=x.number(config, "globalTransitionalSpeed", "missionConfig", default=DEFAULT_SPEED_M_S))
+    b.header.append(f"executeHeightMode {hmode}; default speed {speed_default:g} m/s")
+    wps = [_placemark(x, j, pm, folder, speed_default) for j, pm in enumerate(placemarks)]
+    if home is None:  # the coordinates were range-checked above
+        home = GeoHome(wps[0]["lat"], wps[0]["lon"], 0.0)
+        b.home = home
+    _Legs(x, b, home, hmode, speed_default).add(wps)
+    _finish(x, b, config, speed_default)
+    return b.build(name)
+
+
+def _height_mode(x: _Xml, folder: ET.Element, template: ET.Element | None) -> str:
+    """The wayline's ``executeHeightMode`` (else the template's), refused where longtake cannot fly it."""
     hmode = x.text(folder, "executeHeightMode", "Folder", default=None)
     if hmode is None and template is not None:
         tf = _child(_child(template, "Document"), "Folder")
         hmode = x.text(_child(tf, "waylineCoordinateSysParam"), "heightMode", "Folder", default=None)
     hmode = hmode or "relativeToStartPoint"
     if hmode in ("realTimeFollowSurface", "relativeToGround", "aboveGroundLevel"):
-        raise probe.error(f"{WAYLINES}: Folder/wpml:executeHeightMode", f"{hmode!r} (heights above terrain) is not "
-                          "supported: longtake has no terrain model; use relativeToStartPoint or WGS84")
+        raise x.b.error(f"{WAYLINES}: Folder/wpml:executeHeightMode", f"{hmode!r} (heights above terrain) is not "
+                        "supported: longtake has no terrain model; use relativeToStartPoint or WGS84")
     if hmode not in ("relativeToStartPoint", "WGS84", "EGM96"):
-        raise probe.error(f"{WAYLINES}: Folder/wpml:executeHeightMode", f"expected relativeToStartPoint or WGS84, got {hmode!r}")
-    placemarks = _children(folder, "Placemark")
-    if not placemarks:
-        raise probe.error(f"{WAYLINES}: Folder/Placemark", "no waypoints")
-    ref = None
+        raise x.b.error(f"{WAYLINES}: Folder/wpml:executeHeightMode", f"expected relativeToStartPoint or WGS84, got {hmode!r}")
+    return hmode
+
+
+def _take_off_point(x: _Xml, config: ET.Element | None, template: ET.Element | None) -> list[float] | None:
+    """The ``takeOffRefPoint`` (lat, lon[, height]) of the wayline's or the template's missionConfig."""
     for cfg in (config, _child(_child(template, "Document"), "missionConfig") if template is not None else None):
         t = x.text(cfg, "takeOffRefPoint", "missionConfig")
         if t is not None:
-            ref = x.numbers(t, "missionConfig/wpml:takeOffRefPoint", (2, 3))
-            break
-    if home is None:
-        if ref is not None:
-            try:
-                home = GeoHome(ref[0], ref[1], ref[2] if len(ref) > 2 else 0.0)
-            except LongtakeError as e:
-                raise probe.error("missionConfig/wpml:takeOffRefPoint", f"expected lat,lon,height: {e.message}") from None
-        elif hmode != "relativeToStartPoint":
-            raise probe.error(f"{WAYLINES}: missionConfig/wpml:takeOffRefPoint", f"executeHeightMode {hmode} needs the "
-                              "take-off point's height: pass --home LAT,LON,ALT (or give the KMZ a takeOffRefPoint)")
-    b = MissionBuilder(file, "wpml", GeoHome(0.0, 0.0) if home is None else home, limits)
-    x.b = b
-    speed_default = x.number(folder, "autoFlightSpeed", "Folder",
-                             default=x.number(config, "globalTransitionalSpeed", "missionConfig", default=DEFAULT_SPEED_M_S))
-    g_heading = _child(folder, "globalWaypointHeadingParam")
-    g_turn = x.text(folder, "globalWaypointTurnMode", "Folder", default="toPointAndStopWithDiscontinuityCurvature")
-    b.header.append(f"executeHeightMode {hmode}; default speed {speed_default:g} m/s")
+            return x.numbers(t, "missionConfig/wpml:takeOffRefPoint", (2, 3))
+    return None
 
-    wps = []
-    for j, pm in enumerate(placemarks):
-        where = f"Folder/Placemark[{j + 1}]"
-        idx_t = x.text(pm, "index", where)
+
+def _take_off_home(x: _Xml, ref: list[float] | None, hmode: str) -> GeoHome | None:
+    """The home at the take-off reference point ``ref`` (None: none, and the heights need none)."""
+    if ref is not None:
         try:
-            idx = int(idx_t) if idx_t is not None else j
-        except ValueError:
-            raise b.error(f"{WAYLINES}: {where}/wpml:index", f"expected an integer, got {idx_t!r}") from None
-        coords = x.text(_child(pm, "Point"), "coordinates", where)
-        if coords is None:
-            raise b.error(f"{WAYLINES}: {where}/Point/coordinates", "required, missing (lon,lat)")
-        lonlat = x.numbers(coords, f"{where}/Point/coordinates", (2, 3))
-        lon, lat = lonlat[0], lonlat[1]
-        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-            raise b.error(f"{WAYLINES}: {where}/Point/coordinates", f"expected lon,lat in degrees, got {coords!r}")
-        h = x.number(pm, "executeHeight", where, default=x.number(pm, "height", where))
-        if h is None:
-            raise b.error(f"{WAYLINES}: {where}/wpml:executeHeight", "required, missing")
-        hp = _child(pm, "waypointHeadingParam")
-        hp = g_heading if hp is None else hp
-        turn = _child(pm, "waypointTurnParam")
-        actions = []
-        for g in _children(pm, "actionGroup"):
-            for a in _children(g, "action"):
-                func = x.text(a, "actionActuatorFunc", f"{where}/wpml:actionGroup/wpml:action") or "?"
-                actions.append((func, _child(a, "actionActuatorFuncParam")))
-        wps.append({"idx": idx, "lat": lat, "lon": lon, "h": h, "where": where,
-                    "speed": x.number(pm, "waypointSpeed", where, default=speed_default),
-                    "hmode": x.text(hp, "waypointHeadingMode", where, default="followWayline"),
-                    "hangle": x.number(hp, "waypointHeadingAngle", where, default=None),
-                    "poi": x.text(hp, "waypointPoiPoint", where),
-                    "turn": x.text(turn, "waypointTurnMode", where, default=g_turn) if turn is not None else g_turn,
-                    "damp": x.number(turn, "waypointTurnDampingDist", where, default=0.0) if turn is not None else 0.0,
-                    "actions": actions})
-    if home is None:  # the coordinates were range-checked above
-        home = GeoHome(wps[0]["lat"], wps[0]["lon"], 0.0)
-        b.home = home
+            return GeoHome(ref[0], ref[1], ref[2] if len(ref) > 2 else 0.0)
+        except LongtakeError as e:
+            raise x.b.error("missionConfig/wpml:takeOffRefPoint", f"expected lat,lon,height: {e.message}") from None
+    if hmode != "relativeToStartPoint":
+        raise x.b.error(f"{WAYLINES}: missionConfig/wpml:takeOffRefPoint", f"executeHeightMode {hmode} needs the "
+                        "take-off point's height: pass --home LAT,LON,ALT (or give the KMZ a takeOffRefPoint)")
+    return None
 
-    def height_rel(hv: float) -> float:
-        return hv if hmode == "relativeToStartPoint" else hv - home.alt_m
 
-    heading = AngleTrack(("tangent",))
-    elevation = AngleTrack(("const", 0.0))
-    pitch = 0.0
-    ramp_next: float | None = None
-    for k, w in enumerate(wps):
-        name_k, src = f"I{w['idx']}", f"{w['where']} (wpml:index {w['idx']})"
-        pos = to_enu(home, w["lat"], w["lon"], height_rel(w["h"]))
-        turn = w["turn"]
-        if turn.startswith("toPointAndStop"):
-            wtype, radius = WaypointType.STOP, None
-        elif "Pass" in turn:
-            wtype, radius = (WaypointType.AUTONEXT, w["damp"]) if w["damp"] > 0 else (WaypointType.LOCK, None)
-        elif turn == "coordinateTurn":
-            wtype, radius = WaypointType.AUTONEXT, w["damp"] if w["damp"] > 0 else DEFAULT_RADIUS_M
-        else:
-            raise b.error(f"{WAYLINES}: {w['where']}/wpml:waypointTurnParam/wpml:waypointTurnMode",
-                          f"unknown turn mode {turn!r}; expected coordinateTurn, toPointAndStop..., toPointAndPass...")
-        if k > 0:
-            prev = wps[k - 1]
-            hm = prev["hmode"]
-            if hm == "followWayline":
-                h_int = ("tangent",)
-            elif hm == "fixed":
-                h_int = ("const", compass_to_enu(prev["hangle"] or 0.0))
-            elif hm == "smoothTransition" and w["hangle"] is not None:
-                h_int = ("const", compass_to_enu(w["hangle"]))
-            elif hm == "towardPOI":
-                if prev["poi"] is None:
-                    raise b.error(f"{WAYLINES}: {prev['where']}/wpml:waypointHeadingParam/wpml:waypointPoiPoint",
-                                  "towardPOI needs a waypointPoiPoint (lat,lon,height)")
-                p = x.numbers(prev["poi"], f"{prev['where']}/wpml:waypointHeadingParam/wpml:waypointPoiPoint", (2, 3))
-                poi = b.add_poi(f"poi_I{prev['idx']}", to_enu(home, p[0], p[1], height_rel(p[2] if len(p) > 2 else 0.0)),
-                                f"the waypointPoiPoint of I{prev['idx']}")
-                h_int = ("poi", poi)
-            elif hm in ("manually", "smoothTransition"):
-                h_int = ("smooth",)
+def _placemark(x: _Xml, j: int, pm: ET.Element, folder: ET.Element, speed_default: float) -> dict:
+    """What one ``Placemark`` (a waypoint) states, its coordinates checked."""
+    where = f"Folder/Placemark[{j + 1}]"
+    idx_t = x.text(pm, "index", where)
+    try:
+        idx = int(idx_t) if idx_t is not None else j
+    except ValueError:
+        raise x.b.error(f"{WAYLINES}: {where}/wpml:index", f"expected an integer, got {idx_t!r}") from None
+    coords = x.text(_child(pm, "Point"), "coordinates", where)
+    if coords is None:
+        raise x.b.error(f"{WAYLINES}: {where}/Point/coordinates", "required, missing (lon,lat)")
+    lonlat = x.numbers(coords, f"{where}/Point/coordinates", (2, 3))
+    lon, lat = lonlat[0], lonlat[1]
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise x.b.error(f"{WAYLINES}: {where}/Point/coordinates", f"expected lon,lat in degrees, got {coords!r}")
+    h = x.number(pm, "executeHeight", where, default=x.number(pm, "height", where))
+    if h is None:
+        raise x.b.error(f"{WAYLINES}: {where}/wpml:executeHeight", "required, missing")
+    hp = _child(pm, "waypointHeadingParam")
+    hp = _child(folder, "globalWaypointHeadingParam") if hp is None else hp
+    g_turn = x.text(folder, "globalWaypointTurnMode", "Folder", default="toPointAndStopWithDiscontinuityCurvature")
+    turn = _child(pm, "waypointTurnParam")
+    actions = []
+    for g in _children(pm, "actionGroup"):
+        for a in _children(g, "action"):
+            func = x.text(a, "actionActuatorFunc", f"{where}/wpml:actionGroup/wpml:action") or "?"
+            actions.append((func, _child(a, "actionActuatorFuncParam")))
+    return {"idx": idx, "lat": lat, "lon": lon, "h": h, "where": where,
+            "speed": x.number(pm, "waypointSpeed", where, default=speed_default),
+            "hmode": x.text(hp, "waypointHeadingMode", where, default="followWayline"),
+            "hangle": x.number(hp, "waypointHeadingAngle", where, default=None),
+            "poi": x.text(hp, "waypointPoiPoint", where),
+            "turn": x.text(turn, "waypointTurnMode", where, default=g_turn) if turn is not None else g_turn,
+            "damp": x.number(turn, "waypointTurnDampingDist", where, default=0.0) if turn is not None else 0.0,
+            "actions": actions}
+
+
+def _waypoint_type(x: _Xml, w: dict) -> tuple[WaypointType, float | None]:
+    """The waypoint type and autonext radius [m] of a placemark's turn mode."""
+    turn = w["turn"]
+    if turn.startswith("toPointAndStop"):
+        return WaypointType.STOP, None
+    if "Pass" in turn:
+        return (WaypointType.AUTONEXT, w["damp"]) if w["damp"] > 0 else (WaypointType.LOCK, None)
+    if turn == "coordinateTurn":
+        return WaypointType.AUTONEXT, w["damp"] if w["damp"] > 0 else DEFAULT_RADIUS_M
+    raise x.b.error(f"{WAYLINES}: {w['where']}/wpml:waypointTurnParam/wpml:waypointTurnMode",
+                    f"unknown turn mode {turn!r}; expected coordinateTurn, toPointAndStop..., toPointAndPass...")
+
+
+class _Legs:
+    """The placemarks as waypoints, in order: each leg's heading from the previous placemark's
+    heading mode, its elevation from the gimbal actions flown so far."""
+
+    def __init__(self, x: _Xml, b: MissionBuilder, home: GeoHome, hmode: str, speed_default: float) -> None:
+        self.x, self.b, self.home, self.hmode, self.speed_default = x, b, home, hmode, speed_default
+        self.heading = AngleTrack(("tangent",))
+        self.elevation = AngleTrack(("const", 0.0))
+        self.pitch = 0.0
+        self.ramp_next: float | None = None
+
+    def height_rel(self, hv: float) -> float:
+        return hv if self.hmode == "relativeToStartPoint" else hv - self.home.alt_m
+
+    def add(self, wps: list[dict]) -> None:
+        b = self.b
+        for k, w in enumerate(wps):
+            name_k, src = f"I{w['idx']}", f"{w['where']} (wpml:index {w['idx']})"
+            pos = to_enu(self.home, w["lat"], w["lon"], self.height_rel(w["h"]))
+            wtype, radius = _waypoint_type(self.x, w)
+            if k > 0:
+                prev = wps[k - 1]
+                hb = self._heading(prev, w)
+                eb = self._elevation()
+                spd = prev["speed"] if prev["speed"] and prev["speed"] > 0 else self.speed_default
+                b.add(MissionWaypoint(name_k, pos, wtype, src + (f", radius {radius:g} m" if radius else ""),
+                                      radius=radius, speed=spd, heading=hb, elevation=eb))
             else:
-                raise b.error(f"{WAYLINES}: {prev['where']}/wpml:waypointHeadingParam/wpml:waypointHeadingMode",
-                              f"unknown heading mode {hm!r}; expected followWayline, fixed, smoothTransition, towardPOI")
-            hb = AngleBehaviour(AngleMode.SMOOTH) if h_int[0] == "smooth" else heading.leg(h_int, b.pois)
-            if h_int[0] == "smooth":
-                heading.prev = ("smooth",)
-            if ramp_next is not None:
-                eb = AngleBehaviour(AngleMode.RAMP, end=ramp_next)
-                elevation.prev = ("const", ramp_next)
-                pitch, ramp_next = ramp_next, None
-            else:
-                eb = elevation.leg(("const", pitch), b.pois)
-            spd = prev["speed"] if prev["speed"] and prev["speed"] > 0 else speed_default
-            b.add(MissionWaypoint(name_k, pos, wtype, src + (f", radius {radius:g} m" if radius else ""),
-                                  radius=radius, speed=spd, heading=hb, elevation=eb))
+                if w["hmode"] in ("fixed", "smoothTransition") and w["hangle"] is not None:
+                    b.initial_heading = compass_to_enu(w["hangle"])
+                    self.heading.prev = ("const", b.initial_heading)
+                b.add(MissionWaypoint(name_k, pos, WaypointType.STOP, src))
+            self._actions(k, w, name_k)
+
+    def _heading(self, prev: dict, w: dict) -> AngleBehaviour:
+        """The heading of the leg from ``prev`` to ``w``: the heading mode of ``prev``."""
+        b, x = self.b, self.x
+        hm = prev["hmode"]
+        if hm == "followWayline":
+            h_int = ("tangent",)
+        elif hm == "fixed":
+            h_int = ("const", compass_to_enu(prev["hangle"] or 0.0))
+        elif hm == "smoothTransition" and w["hangle"] is not None:
+            h_int = ("const", compass_to_enu(w["hangle"]))
+        elif hm == "towardPOI":
+            if prev["poi"] is None:
+                raise b.error(f"{WAYLINES}: {prev['where']}/wpml:waypointHeadingParam/wpml:waypointPoiPoint",
+                              "towardPOI needs a waypointPoiPoint (lat,lon,height)")
+            p = x.numbers(prev["poi"], f"{prev['where']}/wpml:waypointHeadingParam/wpml:waypointPoiPoint", (2, 3))
+            poi = b.add_poi(f"poi_I{prev['idx']}",
+                            to_enu(self.home, p[0], p[1], self.height_rel(p[2] if len(p) > 2 else 0.0)),
+                            f"the waypointPoiPoint of I{prev['idx']}")
+            h_int = ("poi", poi)
+        elif hm in ("manually", "smoothTransition"):
+            h_int = ("smooth",)
         else:
-            if w["hmode"] in ("fixed", "smoothTransition") and w["hangle"] is not None:
-                b.initial_heading = compass_to_enu(w["hangle"])
-                heading.prev = ("const", b.initial_heading)
-            b.add(MissionWaypoint(name_k, pos, WaypointType.STOP, src))
+            raise b.error(f"{WAYLINES}: {prev['where']}/wpml:waypointHeadingParam/wpml:waypointHeadingMode",
+                          f"unknown heading mode {hm!r}; expected followWayline, fixed, smoothTransition, towardPOI")
+        if h_int[0] == "smooth":
+            self.heading.prev = ("smooth",)
+            return AngleBehaviour(AngleMode.SMOOTH)
+        return self.heading.leg(h_int, b.pois)
+
+    def _elevation(self) -> AngleBehaviour:
+        """The elevation of the next leg: a ramp to a gimbalEvenlyRotate's angle, else the pitch held."""
+        if self.ramp_next is not None:
+            eb = AngleBehaviour(AngleMode.RAMP, end=self.ramp_next)
+            self.elevation.prev = ("const", self.ramp_next)
+            self.pitch, self.ramp_next = self.ramp_next, None
+            return eb
+        return self.elevation.leg(("const", self.pitch), self.b.pois)
+
+    def _actions(self, k: int, w: dict, name_k: str) -> None:
+        """A placemark's actions: gimbal pitch (at once or over the next leg), hover (a stop)."""
+        b, x = self.b, self.x
         for func, param in w["actions"]:
             awhere = f"{w['where']}/wpml:actionGroup/wpml:action/wpml:actionActuatorFuncParam"
             if func in ("gimbalRotate", "gimbalEvenlyRotate"):
@@ -341,14 +392,18 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
                 if func == "gimbalRotate":
                     if k == 0:
                         b.initial_elevation = angle
-                        elevation.prev = ("const", angle)
-                    pitch = angle
+                        self.elevation.prev = ("const", angle)
+                    self.pitch = angle
                 else:
-                    ramp_next = angle
+                    self.ramp_next = angle
             elif func == "hover":
                 b.make_stop()
             else:
                 b.skip(f"WPML action {func}", name_k)
+
+
+def _finish(x: _Xml, b: MissionBuilder, config: ET.Element | None, speed_default: float) -> None:
+    """The mission's ``finishAction``: a stop above home (goHome), a landing (autoLand), else a warning."""
     finish = x.text(config, "finishAction", "missionConfig", default="noAction")
     last = b.waypoints[-1]
     if finish == "goHome":
@@ -366,4 +421,3 @@ def read_wpml(data: bytes, file: str, *, home: GeoHome | None = None, limits: Li
         b.warn(f"missionConfig finishAction {finish!r} not flown")
     elif finish == "gotoFirstWaypoint":
         b.warn("missionConfig finishAction gotoFirstWaypoint not flown")
-    return b.build(name)

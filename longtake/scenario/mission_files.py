@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .formats import register_format
 
-__all__: list[str] = []
+__all__ = ["load_mission_scenario"]
 
 
 def _detector(fmt: str):
@@ -22,11 +22,16 @@ def _detector(fmt: str):
     return detect
 
 
-def _load(path: Path, data: bytes):
-    from ..missions import load_mission_scenario
+def load_mission_scenario(path: Path, data: bytes):
+    """The scenario of a mission file (the format registry's ``load(path, data)``): read,
+    converted to scenario YAML and validated; the reader's warnings are logged."""
+    from ..missions import log_warnings, read_mission, scenario_yaml
+    from .parser import parse_scenario
 
-    return load_mission_scenario(path, data)
+    mission = read_mission(path, data=data)
+    log_warnings(mission)
+    return parse_scenario(scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
 
 
 for _fmt, _name in (("qgc", "QGroundControl .plan"), ("litchi", "Litchi CSV"), ("wpml", "DJI WPML (KMZ)")):
-    register_format(_name, _detector(_fmt), _load)
+    register_format(_name, _detector(_fmt), load_mission_scenario)

@@ -7,6 +7,8 @@ names the field path in every error), and pass it to the section's dataclass (``
 """
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -14,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..budget import WAYPOINTS_MAX
 from ..errors import LongtakeError, ScenarioError, printable_path
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
@@ -82,8 +85,6 @@ ANGLE_MAX_DEG = 3600.0
 RADIUS_RANGE_M = (0.01, WORLD_RADIUS_M)
 #: mean wind and gust intensity [m/s]
 WIND_MAX = 50.0
-#: most waypoints in one plan
-WAYPOINTS_MAX = 10_000
 #: seeds: what a numpy Generator takes without a second thought
 SEED_MAX = 2**63 - 1
 
@@ -435,6 +436,9 @@ class ScenarioParser:
         if doc is None:
             raise ScenarioError("the file is empty; expected a mapping with at least waypoints", file=self.file,
                                 field="line 1")
+        if isinstance(doc, dict) and "scenarios" in doc and "waypoints" not in doc:
+            raise ScenarioError("a sweep file (a study of scenarios: x axes:), not a scenario: fly it with "
+                                "longtake sweep FILE --out DIR", file=self.file)
         top = self.r.mapping(doc, "", TOP_KEYS, required=())
         name = self.r.string(top["name"], "name") if "name" in top else default_name
         description = "" if top.get("description") is None else str(top["description"])
@@ -468,9 +472,10 @@ class ScenarioParser:
             pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
         )
         sim = self.sim(top.get("sim"))
-        if sim.wind_estimate == "observer" and not limits.drag > 0:
-            raise self.r.error("sim.wind_estimate", "the wind observer needs limits.drag > 0 (with no drag the wind "
-                                                    "cannot be observed); set sim.wind_estimate: true_mean or none")
+        if not limits.drag > 0 and "wind_estimate" not in (top.get("sim") or {}):
+            # with no drag the wind does not act on the model: there is nothing to observe, and the
+            # feedforward of any estimate is zero; the default observer becomes none
+            sim = dataclasses.replace(sim, wind_estimate="none")
         return Scenario(
             name=name,
             description=description,

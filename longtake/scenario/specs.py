@@ -115,7 +115,8 @@ class SimSpec:
     the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
     rate_deg_s}``); wind_estimate: the wind the position loop's drag feedforward uses, one of
     ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
-    control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
+    control/wind_observer.py; the default, but with ``limits.drag: 0``, where the wind does not
+    act on the model and the default is ``none``), ``true_mean`` (told the scenario's true mean wind:
     the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
     observer's time constant [s].
     """
@@ -299,3 +300,16 @@ class Scenario:
     @property
     def pois(self) -> dict[str, np.ndarray]:
         return dict(self.plan.pois)
+
+    def check_flight(self) -> None:
+        """Refuse the settings only a flight reads that cannot be flown (``run`` and ``check``
+        call it; ``plan`` flies nothing and does not).
+
+        Raises:
+            ScenarioError: ``sim.wind_estimate: observer`` asked for with ``limits.drag: 0``.
+        """
+        if self.sim.wind_estimate == "observer" and not self.plan.limits.drag > 0:
+            raise ScenarioError("the wind observer needs limits.drag > 0 (with no drag the wind does not act on the "
+                                "model, so there is nothing to observe); leave sim.wind_estimate out or set it to none "
+                                "or true_mean", file=None if self.path is None else str(self.path),
+                                field="sim.wind_estimate")

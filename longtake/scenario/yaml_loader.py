@@ -14,6 +14,7 @@ from typing import Any
 
 import yaml
 
+from ..budget import WAYPOINTS_MAX
 from ..errors import ScenarioError
 
 __all__ = ["load_yaml", "HugeInteger", "MAX_DEPTH", "MAX_NODES", "MAX_BYTES"]
@@ -103,6 +104,7 @@ def _scan(text: str, file: str) -> None:
     docs = 0
     stack: list[list] = [[0, None]]  # per open collection: [expanded size, anchor]
     sizes: dict[str, int] = {}
+    aliased = False
     for ev in yaml.parse(text, Loader=_Loader):
         if isinstance(ev, yaml.DocumentStartEvent):
             docs += 1
@@ -124,6 +126,7 @@ def _scan(text: str, file: str) -> None:
         elif isinstance(ev, (yaml.ScalarEvent, yaml.AliasEvent)):
             if isinstance(ev, yaml.AliasEvent):
                 size = sizes.get(ev.anchor, 1)
+                aliased = True
             else:
                 size = 1
                 if ev.anchor is not None:
@@ -132,9 +135,13 @@ def _scan(text: str, file: str) -> None:
         else:
             continue
         if sum(s for s, _ in stack) > MAX_NODES:
-            raise ScenarioError(f"expands to more than {MAX_NODES:,} values (aliases repeat what their "
-                                f"anchor holds); write the scenario without nested aliases",
-                                file=file, field=_mark_locus(ev.start_mark))
+            if aliased:
+                raise ScenarioError(f"expands to more than {MAX_NODES:,} values (aliases repeat what their "
+                                    f"anchor holds); write the scenario without nested aliases",
+                                    file=file, field=_mark_locus(ev.start_mark))
+            raise ScenarioError(f"holds more than {MAX_NODES:,} values, far more than a scenario of "
+                                f"{WAYPOINTS_MAX:,} waypoints (the most in one plan) needs", file=file,
+                                field=_mark_locus(ev.start_mark))
 
 
 def _yaml_error(file: str, exc: yaml.YAMLError) -> ScenarioError:

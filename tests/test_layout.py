@@ -1,0 +1,124 @@
+"""The shape of the code: no import circles among longtake's modules (deferred imports, the ones
+inside functions, included), no module over 600 lines and no function over 120 in the glue
+(longtake/). Read from the source with ``ast``; nothing is imported."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the import package's folders (pyproject's package-dir map)
+FOLDERS = {"longtake": ROOT / "longtake", "longtake.qp": ROOT / "qp", "longtake.planning": ROOT / "planning",
+           "longtake.control": ROOT / "control", "longtake.sim": ROOT / "sim"}
+MODULE_LINES_MAX = 600
+FUNCTION_LINES_MAX = 120
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg, folder in FOLDERS.items():
+        for p in folder.rglob("*.py"):
+            rel = p.relative_to(folder).with_suffix("")
+            parts = [x for x in rel.parts if x != "__init__"]
+            out[".".join([pkg, *parts])] = p
+    return out
+
+
+def _is_glue(name: str) -> bool:
+    """A module of longtake/ (not of the folders mapped into the package)."""
+    return not any(name == pkg or name.startswith(pkg + ".") for pkg in FOLDERS if pkg != "longtake")
+
+
+def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The longtake modules ``name`` imports, at any depth of its code."""
+    is_pkg = path.name == "__init__.py"
+    base = name.split(".") if is_pkg else name.split(".")[:-1]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        targets: list[str] = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if node.level:
+                mod = ".".join(base[: len(base) - node.level + 1] + ([mod] if mod else []))
+            targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        for t in targets:
+            while t and t not in modules:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                found.add(t)
+    return found
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = _modules()
+    graph = {}
+    for name, path in modules.items():
+        # a package's __init__ is imported by each of its modules: an edge to it is not a circle
+        # of the code's own (``longtake.flight.loop`` -> ``longtake.flight``)
+        graph[name] = {m for m in _imports(name, path, modules) if not name.startswith(m + ".")}
+    return graph
+
+
+def test_the_checker_finds_a_circle_and_follows_relative_and_deferred_imports():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    modules = _modules()
+    # longtake.scenario.mission_files reads missions inside functions (``from ..missions import``)
+    assert "longtake.missions" in _imports("longtake.scenario.mission_files",
+                                           modules["longtake.scenario.mission_files"], modules)
+
+
+def test_no_import_circles_in_the_glue():
+    assert [c for c in _cycles(_graph()) if any(_is_glue(m) for m in c)] == []
+
+
+def test_no_module_of_the_glue_over_600_lines_nor_a_function_over_120():
+    long_modules, long_functions = [], []
+    for name, path in _modules().items():
+        if not _is_glue(name):
+            continue
+        text = path.read_text()
+        if text.count("\n") > MODULE_LINES_MAX:
+            long_modules.append((name, text.count("\n")))
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > FUNCTION_LINES_MAX:
+                    long_functions.append((f"{name}.{node.name}", n))
+    assert long_modules == [] and long_functions == []
