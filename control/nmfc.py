@@ -32,7 +32,7 @@ from longtake.angles import wrap_angle
 from longtake.control.virtual_model import HeadingControlError
 
 I_ZZ_BEBOP2 = 3.34e-3
-"""Yaw inertia of the Bebop 2 [kg m^2] (DESIGN.md)."""
+"""Yaw inertia of the Bebop 2 [kg m^2] (docs/design.md)."""
 
 
 @dataclass(frozen=True)

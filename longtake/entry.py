@@ -1,9 +1,9 @@
 """The ``longtake`` command's entry point (``[project.scripts]``, ``python -m longtake``).
 
-:mod:`longtake.commands.main` imports numpy, scipy and the planner (about 0.6 s here) before its ``main``
-can catch anything: a Ctrl-C in that first second printed the import machinery's traceback.
-This module imports nothing heavy; it imports the CLI under the same one-line rule as the rest
-of the command (exit 130, nothing written: no command has started).
+A command imports numpy, scipy and the planner before :mod:`longtake.commands.main`'s ``main``
+can catch anything, and a Ctrl-C then would print the import machinery's traceback. This module
+imports nothing heavy; it imports the command line under the same one-line rule as the rest of
+the command (exit 130, nothing written: no command has started).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from .interrupts import sigints_counted
 #: how the process ends after a Ctrl-C during the CLI's import (tests replace it). Not
 #: ``sys.exit``: an interrupt that lands in C code running Python source (some extension
 #: modules' initialisation does) marks the interpreter, which then ends itself by SIGINT
-#: whatever the exit status (-2 in one start of three, 0.25 s in); nothing is open yet to clean up.
+#: whatever the exit status (-2); nothing is open yet to clean up.
 _exit = os._exit
 
 
@@ -25,9 +25,9 @@ def main(argv=None) -> int:
 
     Called without ``argv`` (as the process's entry point) it ends the process by
     :func:`longtake.commands.main.exit_process` with the command's code: the exit handlers run and the
-    streams are flushed, then no teardown of numpy and scipy (0.07-0.12 s), and an interrupt
-    that landed in an extension's Python code cannot turn the exit into death by SIGINT (-2,
-    seen once the commands imported numpy lazily); with ``argv`` it returns the code.
+    streams are flushed, then no teardown of numpy and scipy, and an interrupt that landed in
+    an extension's Python code cannot turn the exit into death by SIGINT (-2); with ``argv`` it
+    returns the code.
 
     A Ctrl-C during the import is whatever error the import then raises, not only
     KeyboardInterrupt: one landing in numpy's extension initialisation comes out as numpy's

@@ -103,7 +103,7 @@ def leg_label(index: int, names) -> str:
 
 
 class ScenarioError(LongtakeError):
-    """A scenario file that cannot be read or does not follow the schema (DESIGN.md)."""
+    """A scenario file that cannot be read or does not follow the schema (docs/design.md)."""
 
 
 class BudgetError(LongtakeError):

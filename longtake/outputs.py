@@ -1,4 +1,4 @@
-"""Writers for the files other programs read (DESIGN.md, "Outputs other programs read"), and the
+"""Writers for the files other programs read (docs/design.md, "Outputs other programs read"), and the
 output set they go into.
 
 A command's outputs appear whole or not at all: :func:`output_set` gives the command a hidden
@@ -245,9 +245,9 @@ def _field_bytes(a: np.ndarray, neg: np.ndarray, decimals: int, sep: int) -> np.
 def _fixed_point_rows(cols: list[np.ndarray], decimals: list[int], read_back: dict[int, list] | None = None
                       ) -> str | None:
     """The text of :func:`_printf_rows` for formats ``%.Nf`` and ``%d`` (``decimals``: N, 0 for
-    ``%d``), built from integer digits in numpy: the same bytes in about a quarter of the time
-    (samples.csv of a 200-leg plan: 63 000 rows, 0.21 s of %-formatting). None where a value
-    cannot go this way (not finite, too large): the caller formats it as before.
+    ``%d``), built from integer digits in numpy: the same bytes as %-formatting, without a Python
+    call per value (bench/results/ measures it on samples.csv). None where a value cannot go this
+    way (not finite, too large): the caller %-formats it.
 
     read_back: {column index: list} to which each column is appended as a CSV reader parses the
     text back (the nearest doubles of the decimals written: ``n / 10**N`` divided exactly once,

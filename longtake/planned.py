@@ -97,8 +97,8 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None
-    # the bar shows on a terminal only (tqdm's disable=None): elsewhere tqdm is not imported
-    # (0.01-0.04 s before the planning)
+    # the bar shows on a terminal only (tqdm's disable=None): elsewhere tqdm is not imported,
+    # which would delay the planning
     if progress and _on_terminal(sys.stderr):
         from tqdm import tqdm
 
@@ -128,7 +128,7 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
 
 
 def plan_metrics(planned: PlannedScenario) -> dict:
-    """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report). The camera
+    """The ``plan`` object of metrics.json (docs/design.md keys, plus the per-leg report). The camera
     rates are exact on a plan's CameraReference; a camera with its own ``max_rates`` (the
     references an online flight published, ``longtake.online.camera``) gives them itself."""
     r = planned.result
@@ -210,8 +210,8 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     if report:
         from longtake.reports.run_page import write_run_report
 
-        # written while the worker finishes plan.png (lock200: the figure was the last 0.1-0.2 s
-        # of `longtake plan`); the output set appears once both are in, or not at all
+        # written while the worker finishes plan.png (the figure of a long plan is the last thing
+        # `longtake plan` waits for); the output set appears once both are in, or not at all
         write_run_report(out_dir, coming=("plan.png",) if drawing is not None else (),
                          samples=samples if all(v is not None for v in samples.values()) else None)
     if drawing is not None:

@@ -1,6 +1,6 @@
 """Assembly of the min-jerk QP (1) in the knot variables (pure functions of the problem and durations).
 
-Parametrisation (DESIGN.md, after the paper's ref. [2]): the unknowns are the position, velocity
+Parametrisation (docs/design.md, after the paper's ref. [2]): the unknowns are the position, velocity
 and acceleration ``(p, v, a)`` at every knot; segment ``s`` is the quintic Hermite joining knot
 ``s`` to knot ``s + 1``. Continuity up to the acceleration holds by construction, and
 

@@ -6,7 +6,7 @@ in the *local* time ``tau`` in ``[0, durations[i]]``, power basis, lowest order 
 
     p_axis(tau) = c[0] + c[1] tau + c[2] tau^2 + ...
 
-Limit checks are exact in continuous time (DESIGN.md, "Key decisions"): a norm such as
+Limit checks are exact in continuous time (docs/design.md, "Key decisions"): a norm such as
 ``||a(t) + lambda (v(t) - v_wind)||^2`` is itself a polynomial on each segment, so its maximum is
 attained at a segment end or at a real root of its derivative.
 """
@@ -100,7 +100,7 @@ _HERMITE_POW = np.array([[3, 2, 1, 3, 2, 1], [4, 3, 2, 4, 3, 2], [5, 4, 3, 5, 4,
 def hermite_matrices(durations) -> np.ndarray:
     """(S, 6, 6) matrices M with coefficients = M @ (p0, v0, a0, p1, v1, a1) of a quintic on [0, T_s].
 
-    The quintic Hermite parametrisation (DESIGN.md, after the paper's ref. [2]): fixing position,
+    The quintic Hermite parametrisation (docs/design.md, after the paper's ref. [2]): fixing position,
     velocity and acceleration at both ends determines the quintic, so continuity up to the
     acceleration at every knot holds by construction. Vectorised over the durations; the one
     home of the Hermite constants (:func:`quintic_hermite_matrix` is its single-segment form).
@@ -318,7 +318,7 @@ class PiecewisePolynomial:
         return t
 
     def to_json(self) -> dict:
-        """The trajectory.json layout of DESIGN.md."""
+        """The trajectory.json layout of docs/design.md."""
         return {
             "segments": [
                 {"duration": float(d), "coefficients": [[float(x) for x in ax] for ax in c]}

@@ -1,6 +1,6 @@
 """Exact maxima of batches of polynomials on intervals (beside :mod:`.polynomial`, the trajectory type).
 
-Limits are checked in continuous time (DESIGN.md, "Key decisions"): ``||v(t)||^2``,
+Limits are checked in continuous time (docs/design.md, "Key decisions"): ``||v(t)||^2``,
 ``||a(t) + lambda (v(t) - v_wind)||^2``, ``||j(t)||^2`` and a corridor's squared distance are
 polynomials on each segment, so their maxima are at a segment end or at a real root of the
 derivative. :func:`batch_poly_max` finds them for many segments at once (companion-matrix

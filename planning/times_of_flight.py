@@ -11,7 +11,7 @@ where the trajectory is the minimum-jerk solution of QP (1) for ``dt`` (:mod:`.m
 constraints are checked exactly in continuous time (maxima of polynomials from the roots of their
 derivatives).
 
-Strategy (DESIGN.md). Pure minimum jerk with fixed positions scales exactly with a common time
+Strategy (docs/design.md). Pure minimum jerk with fixed positions scales exactly with a common time
 factor k: v as 1/k, a as 1/k^2, j as 1/k^3 (the drag and wind terms, and a moving start state,
 break this). Deterministic phases, each step one QP (1) solve and exact maxima:
 

@@ -7,7 +7,7 @@ own ``mujoco.Renderer`` reads the variable once, when ``mujoco`` is first import
 still runs at the import of this module and sets ``MUJOCO_GL`` when unset.
 
 On a CPU (Mesa's software rasteriser) shadows, reflections and multisampling cost about ten times
-the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
+the frame time (docs/design.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
 ``quality=True`` turns them on.
 
 The loop shape (frames on the simulation clock, rendering overlapped with encoding)::

@@ -1,4 +1,4 @@
-"""Measurement noise on the vehicle state the controllers see (DESIGN.md: "the controller sees
+"""Measurement noise on the vehicle state the controllers see (docs/design.md: "the controller sees
 the true state (optionally noisy)").
 
 White Gaussian noise, seeded: position and velocity get independent per-axis noise, the

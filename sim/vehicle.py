@@ -1,6 +1,6 @@
 """The Bebop 2 in MuJoCo: reset, state read-out, rotor commands, drag and wind, fault detection.
 
-External forces (DESIGN.md, "Simulation"): the paper's first-order friction
+External forces (docs/design.md, "Simulation"): the paper's first-order friction
 ``f_drag = -m lambda (v - v_wind)`` acts at the centre of mass at every physics step. In worlds
 built by :func:`longtake.sim.world.build_world` MuJoCo computes it with three Cartesian drag
 actuators (force ``c (ctrl - v)``, ``c = m lambda``, ``ctrl = v_wind``), so ``step(n)`` is one
@@ -34,7 +34,7 @@ ROTOR_NAMES = ("fl", "fr", "rl", "rr")
 class VehicleParams:
     """Simulator-side vehicle parameters (the truth; the controller has its own beliefs).
 
-    drag: lambda, first-order friction coefficient [1/s] (DESIGN.md default 0.25).
+    drag: lambda, first-order friction coefficient [1/s] (docs/design.md default 0.25).
     tilt_limit_rad: attitude beyond which the flight is stopped [rad] (angle between body z and
         world z; pi/2 is "beyond 90 deg").
     check_contact: stop the flight on any contact of a vehicle geom.

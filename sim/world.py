@@ -7,7 +7,7 @@ the seeded buildings, the POI markers on their posts, the drag reference site an
 actuators are added as spec elements before compiling. Values are rounded to 6 significant
 digits, as the MJCF text that built the world before did, so a seed gives the very same world.
 
-Rendering-speed defaults (DESIGN.md; the speed-up is in bench/README.md): no shadows, no
+Rendering-speed defaults (docs/design.md; the speed-up is in bench/README.md): no shadows, no
 multisampling, no reflections; ``quality=True`` turns them on.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The command line: `plan`, `run`, `tune` write the files other programs read (DESIGN.md
+"""The command line: `plan`, `run`, `tune` write the files other programs read (docs/design.md
 "Outputs"), and user mistakes give one line on stderr and exit code 2."""
 from __future__ import annotations
 

@@ -1,9 +1,11 @@
 """The shape of the code: no import circles among longtake's modules (deferred imports, the ones
 inside functions, included), no module over 600 lines and no function over 120 in the glue
-(longtake/). Read from the source with ``ast``; nothing is imported."""
+(longtake/), nothing that points outside the repository. Read from the source with ``ast``;
+nothing is imported."""
 from __future__ import annotations
 
 import ast
+import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -122,3 +124,22 @@ def test_no_module_of_the_glue_over_600_lines_nor_a_function_over_120():
                 if n > FUNCTION_LINES_MAX:
                     long_functions.append((f"{name}.{node.name}", n))
     assert long_modules == [] and long_functions == []
+
+
+def test_nothing_points_outside_the_repository():
+    """The design lives in docs/design.md: no file of the repository cites a document beside it
+    (the design map the project was started from, ``../shared``)."""
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    outside = "../" + "shared"
+    design = "DESIGN" + ".md"
+    hits = []
+    for f in files:
+        p = ROOT / f
+        if p.suffix not in (".py", ".md", ".toml", ".txt", ".yaml", ".cfg", "") or not p.is_file():
+            continue
+        try:
+            text = p.read_text()
+        except UnicodeDecodeError:
+            continue
+        hits += [f"{f}:{i}" for i, line in enumerate(text.splitlines(), 1) if outside in line or design in line]
+    assert hits == []

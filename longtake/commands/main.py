@@ -51,8 +51,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USER_ERROR, f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n")
 
 
-#: every subcommand, in the order of ``--help``, and its module. A command's module is imported when its parser is built: ``longtake plan`` builds
-#: only its own (the sweep's engines import multiprocessing: about 0.05 s of the command's start).
+#: every subcommand, in the order of ``--help``, and its module. A command's module is imported
+#: when its parser is built: ``longtake plan`` builds only its own (the sweep's engines, for one,
+#: import multiprocessing).
 _COMMANDS = {
     "check": "longtake.commands.check",
     "plan": "longtake.commands.plan",
@@ -217,7 +218,7 @@ def preload(argv: Sequence[str] | None = None) -> None:
 
 def exit_process(code: int) -> None:
     """End the process with ``code`` once its command has returned, without the interpreter's
-    teardown of every module (0.07-0.12 s of ``longtake plan`` after numpy and scipy): the exit
+    teardown of every module (numpy's and scipy's are long): the exit
     handlers (``atexit``) run and the standard streams are flushed first, as at a normal exit.
     Where a thread other than the main one (and not a daemon) still runs, the usual exit, which
     waits for it."""

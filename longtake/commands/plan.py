@@ -18,7 +18,7 @@ def run(args: argparse.Namespace) -> int:
     scn = load_scenario_arg(args.scenario, args.budget)
     out = args.out or default_out(args.scenario)
     # (plan_to starts the plot worker once the planner is imported: started before, its import
-    # competed with this process's on a loaded machine, 0.1-0.2 s more before the planning)
+    # would compete with this process's on a loaded machine)
     planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot, progress=True,
                                allow_violations=args.allow_violations, camera_rounds=args.camera_rounds)
     m = metrics["plan"]

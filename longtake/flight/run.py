@@ -1,4 +1,4 @@
-"""``longtake run``: plan, fly, film and score one scenario (DESIGN.md "Data flow").
+"""``longtake run``: plan, fly, film and score one scenario (docs/design.md "Data flow").
 
 ``run_scenario`` is build -> fly -> score -> write:
 

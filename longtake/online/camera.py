@@ -7,11 +7,11 @@ it aims at the next leg's start (a tangent's angular acceleration there depends 
 leg's jerk; where the drone is slow at the knot, the tangent is held at the next leg's first
 well-defined direction), and a chain of smooth legs depends on every duration in it. The next
 window replaces those legs, so the reference of the leg being flown, and of legs already flown,
-changes when it is published: swapped as it is, the heading chain saw its reference jump at
-the switch (up to 37 deg on long_plan at K = 100, where the first-piece bound holds smooth legs
-40-75 s long and the quintic's middle moves with the end acceleration times T^2), and the flight
-was scored against references recomputed afterwards on the flown legs, which the camera was
-never given (up to 54 deg from what it had; bench/README.md).
+changes when it is published: swapped as it is, the heading chain would see its reference
+jump at the switch (tens of degrees on long plans flown with a slow planner, where the
+first-piece bound holds smooth legs long and the quintic's middle moves with the end
+acceleration times T^2), and scoring against references recomputed afterwards on the flown legs
+would score the camera against what it was never given (bench/README.md measures both).
 
 :class:`PublishedCamera` publishes instead, from the switch time t_k on, the new window's
 references plus a correction Delta_k(t), per axis a quintic in t - t_k that starts at the

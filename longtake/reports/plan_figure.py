@@ -5,7 +5,7 @@ into a :class:`PlanSketch` (the flight plan's waypoints, names, corridors, POIs)
 :class:`PlanCurves` (the trajectory and camera references sampled for the figure), and this
 module draws those. Arrays, strings and numbers only: ``longtake plan``'s worker process
 (:mod:`longtake.reports.plot_worker`) receives them pickled and imports matplotlib, numpy and this
-module, not the planner (scipy and the planning modules: 0.3-0.4 s of its time).
+module, not the planner (scipy and the planning modules).
 
 :class:`PlanFigure` makes the figure in two steps: the constructor draws what the sketch alone
 fixes (while the plan is computed, in the worker), :meth:`PlanFigure.finish` adds the curves and
@@ -34,8 +34,8 @@ DETAIL_MAX_LEGS = 40
 PLOT_SAMPLES = 4000
 #: plan.png's resolution [dots per inch]: 1540 x 990 pixels
 PLAN_DPI = 110
-#: zlib level of the PNGs: 1 rather than Pillow's 6 (the same pixels; plan.png of a 200-leg plan
-#: 0.41 MB instead of 0.38 MB, encoded in 0.03 s instead of 0.05 s)
+#: zlib level of the PNGs: 1 rather than Pillow's 6 (the same pixels, a slightly larger file,
+#: encoded faster)
 PNG_COMPRESS_LEVEL = 1
 
 
@@ -181,9 +181,7 @@ class PlanFigure:
     limits, titles and legends in the order plan.png always had them, and saves;
     :meth:`make_ticks` makes the tick objects beforehand. The figure is not drawn before it is
     finished: a 3-D axis drawn once keeps its tick labels' places, and the ``tight_layout`` of
-    other limits reads them (the figure lost its top half). (Drawing a throwaway figure first,
-    for the process's fonts and caches, gained nothing measurable: 0.36 s either way for
-    lock200's first figure.)
+    other limits reads them (the figure would lose its top half).
     """
 
     def __init__(self, sketch: PlanSketch) -> None:
@@ -191,7 +189,7 @@ class PlanFigure:
         self.sketch = sketch
         detail = sketch.detail
         # made at the dpi it is saved at: laid out (tight_layout) and drawn with one renderer, whose
-        # text metrics it reuses (0.02 s of 0.25; the layout then moves by less than a pixel)
+        # text metrics it reuses (the layout moves by less than a pixel against another dpi)
         self.fig = fig = plt.figure(figsize=(14, 9), dpi=PLAN_DPI)
         self.ax3 = ax3 = fig.add_subplot(2, 2, 1, projection="3d")
         # (the trajectory's line, added by finish, draws under these whatever the order: a 3-D
@@ -224,8 +222,8 @@ class PlanFigure:
             ax.set_xlabel("t [s]")
 
     def make_ticks(self, n: int = 12) -> "PlanFigure":
-        """Make ``n`` tick objects on each axis now (about 1 ms each, made while the figure is
-        first laid out otherwise; the layout uses as many as it needs, the others are not drawn)."""
+        """Make ``n`` tick objects on each axis now (else made while the figure is first laid out,
+        after the plan is in; the layout uses as many as it needs, the others are not drawn)."""
         for ax in self.fig.axes:
             for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
                 if axis is not None:

@@ -1,23 +1,21 @@
-"""plan.png drawn in a process of its own, beside the planning (``longtake plan``, issue 12 part 5).
+"""plan.png drawn in a process of its own, beside the planning (``longtake plan``).
 
-Outside the planner, matplotlib's import (about 0.5 s on this 2-core machine) and the figure
-(about 0.3 s for 200 legs) are the largest part of ``longtake plan``'s wall time. Where a second
-core exists, a worker process is started once the planner is imported (started before, its
+Outside the planner, matplotlib's import and the figure are the largest part of ``longtake
+plan``'s wall time (bench/results/horizon.md). Where a second core exists, a worker process is started once the planner is imported (started before, its
 import competed with the command's own on a loaded machine); while this process plans, it
 imports matplotlib and :mod:`longtake.reports.plan_figure` (not the planner: it is sent arrays and
 strings) and makes the figure of what the flight plan alone fixes
 (:class:`~longtake.reports.plan_figure.PlanFigure`: axes, labels, waypoints, names, corridors, tick
 objects); once the plan is in, it adds the curves and saves plan.png while this process writes
 the other outputs and report.html (which links plan.png as coming). The command waits for it
-before the output set is put in place, so nothing changes for the reader of the folder. With
-one core, or where no process can be started, plan.png is drawn here, as before. An error while
-drawing is raised here, as it would have been.
+before the output set is put in place, so the folder is the same either way. With one core,
+or where no process can be started, plan.png is drawn in this process. An error while drawing
+is raised in this process too.
 
 The worker is a plain ``python -c`` child on two pipes, messages pickled with a length in front
 (not a :mod:`multiprocessing` process: a spawned process first imports the command's main
-module, ``longtake.commands.main`` and all it imports, 0.4-0.5 s of the worker's time, and importing
-:mod:`multiprocessing` costs the command 0.05 s). Once its figure is in, it is killed, not
-waited for.
+module, ``longtake.commands.main`` and all it imports, and the command would import
+:mod:`multiprocessing` too). Once its figure is in, it is killed, not waited for.
 """
 from __future__ import annotations
 
@@ -161,8 +159,8 @@ class PlotWorker:
             return self
         env = dict(os.environ)
         env.setdefault("MPLBACKEND", "Agg")
-        # one BLAS thread: the figure needs none, and numpy's OpenBLAS starting a pool of its own
-        # costs the worker 0.05 s of its start (beside the command's own pools)
+        # one BLAS thread: the figure needs none, and numpy's OpenBLAS would start a pool of its
+        # own beside the command's
         env.setdefault("OPENBLAS_NUM_THREADS", "1")
         try:
             proc = subprocess.Popen([sys.executable, *subprocess._args_from_interpreter_flags(), "-c", _BOOT],

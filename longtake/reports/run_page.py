@@ -376,7 +376,7 @@ def build_run_report(out_dir: str | os.PathLike, coming: tuple[str, ...] = (),
     it is in, or not at all).
     samples: the columns ``SAMPLES_COLUMNS`` of the folder's samples.csv as
     :func:`read_csv_columns` reads them, from its writer (``read_back`` of
-    ``longtake.outputs.write_samples_csv``: 63 000 rows are 0.05 s to parse), else read here.
+    ``longtake.outputs.write_samples_csv``, which spares parsing the file again), else read here.
 
     Raises:
         LongtakeError: ``out_dir`` has no readable metrics.json.

@@ -77,7 +77,7 @@ def _number(text: str | None):
 
 
 def _axis_columns(header: list[str]) -> list[str]:
-    """The axis columns: between ``scenario`` and ``repeat`` (issue 13's column order)."""
+    """The axis columns: between ``scenario`` and ``repeat`` (the column order of results.csv)."""
     if "scenario" in header and "repeat" in header:
         return header[header.index("scenario") + 1: header.index("repeat")]
     fixed = {"run_id", "scenario", "repeat", "status", "error", "wall_s"}

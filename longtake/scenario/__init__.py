@@ -1,4 +1,4 @@
-"""Scenario files (YAML, DESIGN.md "Scenario file"): load and validate into typed, frozen objects.
+"""Scenario files (YAML, docs/design.md "Scenario file"): load and validate into typed, frozen objects.
 
 A scenario is a flight plan (waypoints, legs, camera behaviours, limits, POIs, mean wind, the
 receding horizon) plus what a run needs around it: gusts and their seed, render settings, the

@@ -85,7 +85,7 @@ def decode_text(data: bytes, file: str) -> str:
 
 
 def load_yaml_scenario(path: Path, data: bytes) -> Scenario:
-    """The scenario format (DESIGN.md "Scenario file"): UTF-8 YAML."""
+    """The scenario format (docs/design.md "Scenario file"): UTF-8 YAML."""
     file = str(path)
     return parse_scenario(decode_text(data, file), file=file, base_dir=Path(path).parent)
 

@@ -1,4 +1,4 @@
-"""The validated scenario's typed, frozen parts (DESIGN.md "Scenario file").
+"""The validated scenario's typed, frozen parts (docs/design.md "Scenario file").
 
 The flight plan itself is a :class:`longtake.planning.FlightPlan`; this module holds what a run
 needs around it: wind and gusts, render settings, simulation rates, the camera controller, the
@@ -34,7 +34,7 @@ __all__ = [
     "EXPECT_METRICS",
 ]
 
-#: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
+#: camera controllers selectable by name: undersampled MPC with first-order hold (the
 #: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
 from ..control.controllers import CONTROLLERS  # noqa: E402  (the one table of the names)
 
@@ -51,7 +51,7 @@ def _vec3_or_raise(x, what: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WindSpec:
-    """Wind: a mean plus optional seeded gusts (issue 3), world frame ENU.
+    """Wind: a mean plus optional seeded gusts, world frame ENU.
 
     mean: (3,) mean wind [m/s].  gust_intensity: RMS of each gust component [m/s] (0: none).
     gust_time_constant: correlation time of the first-order (Dryden-like) gust filter [s].
@@ -77,7 +77,7 @@ class WindSpec:
 
 @dataclass(frozen=True)
 class RenderSpec:
-    """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
+    """Onboard video settings. width, height [px] (even, for H.264); fps [1/s];
     quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
 
     width: int = 640
@@ -106,7 +106,7 @@ WIND_ESTIMATES = ("observer", "true_mean", "none")
 
 @dataclass(frozen=True)
 class SimSpec:
-    """Simulation rates and model error (issues 3, 4).
+    """Simulation rates and model error.
 
     physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
     physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative

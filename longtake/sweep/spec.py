@@ -47,8 +47,8 @@ SWEEP_KEYS = ("name", "description", "scenarios", "axes", "random", "repeats", "
 DISTRIBUTIONS = ("uniform", "normal")
 #: fields each repeat sets (from base_seed + k): not axes
 SEED_FIELDS = ("seed", "wind.gusts.seed")
-#: the most runs a sweep expands into: each resolved scenario is validated before any run flies
-#: (about 2 ms each), and 100,000 flights of 15 s take about three days on two cores
+#: the most runs a sweep expands into: each resolved scenario is validated before any run flies,
+#: and a study this large of 15 s flights is days of two cores' time
 RUNS_MAX = 100_000
 #: the largest scenario seed (a numpy seed of 64 bits, signed)
 SEED_MAX = 2**63 - 1
