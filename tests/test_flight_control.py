@@ -21,7 +21,6 @@ from longtake.control.position import (PositionGains, body_rate_feedforward,  # 
 from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, demo_trajectory  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
-from longtake.sim.world import build_world  # noqa: E402
 
 MP = MixerParams()
 
@@ -38,11 +37,6 @@ class _Hold:
         if derivative == 0:
             out[...] = self.position
         return out
-
-
-@pytest.fixture(scope="module")
-def world():
-    return build_world(seed=0)
 
 
 def _fly(model, traj, *, wind=WindParams(), wind_estimate=(0, 0, 0), params=None, heading=None,

@@ -10,20 +10,14 @@ import pytest
 import longtake.planning.min_jerk_banded as mjb
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
 
-from test_min_jerk_dense import _random_plan
-
-
-def _plan(rng, n_legs, autonext):
-    """A seeded random walk of 6-14 m legs, autonext or lock waypoints, tight corridors on every
-    second leg, low enough in places for ground rows (from 3 m up, at 1 m or above)."""
-    return _random_plan(rng, n_legs, corridor_every=2, autonext=autonext, z0=3.0, z_min=1.0)
+from support import low_walk_plan
 
 
 @pytest.mark.parametrize("seed,autonext", [(0, 0.0), (1, 0.5), (2, 0.3)])
 def test_banded_path_gives_the_solutions_of_the_path_before(seed, autonext, monkeypatch):
     rng = np.random.default_rng(seed)
     n = 40
-    plan = _plan(rng, n, autonext)
+    plan = low_walk_plan(rng, n, autonext)
     pr = problem_from_plan(plan, speed_limits=np.full(n, 4.0))
     calls = {"solves": 0, "rebound": 0}
     next0 = mjb._next_round

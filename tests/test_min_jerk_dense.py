@@ -4,29 +4,15 @@ import numpy as np
 import pytest
 
 from longtake.planning.corridor import corridor_excursions
-from longtake.planning.flight_plan import FlightPlan, Waypoint
 from longtake.planning.min_jerk import MinJerkSolver, problem_from_plan
 from longtake.planning.min_jerk_assembly import DenseQP, Layout, assemble_qp, assemble_qp_dense
+
+from support import random_walk_plan
 
 SPARSE = dict(dense_max_vars=0, banded_qp=False)  # the path before the dense one
 
 
-def _random_plan(rng, n_legs, *, corridor_every=2, autonext=0.5, z0=5.0, z_min=None):
-    """A seeded random walk: legs 6-14 m, autonext or lock waypoints, tight corridors on some legs;
-    from ``z0`` up, kept at ``z_min`` or above where given."""
-    p = np.array([0.0, 0.0, z0])
-    wps = [Waypoint("W0", p.copy())]
-    heading = 0.0
-    for i in range(1, n_legs + 1):
-        heading += rng.uniform(-2.0, 2.0)
-        p = p + rng.uniform(6.0, 14.0) * np.array([np.cos(heading), np.sin(heading), rng.uniform(-0.2, 0.2)])
-        if z_min is not None:
-            p[2] = max(p[2], z_min)
-        last = i == n_legs
-        kind = "stop" if last else ("autonext" if rng.uniform() < autonext else "lock")
-        wps.append(Waypoint(f"W{i}", p.copy(), kind, radius=rng.uniform(0.8, 2.0) if kind == "autonext" else None,
-                            speed=rng.uniform(3.0, 7.0), corridor=0.6 if i % corridor_every == 0 else None))
-    return FlightPlan(tuple(wps))
+
 
 
 def _durations(pr, rng):
@@ -38,7 +24,7 @@ def test_dense_assembly_has_the_entries_of_the_sparse_one():
     # the same P, q, G, h, keys and band, bit for bit (the same sums in the same order), with
     # ball rows, corridor checkpoints (cuts and an inscribed polygon) and knot-speed cuts
     rng = np.random.default_rng(0)
-    plan = _random_plan(rng, 5, corridor_every=1)
+    plan = random_walk_plan(rng, 5, corridor_every=1)
     start = np.array([[0.2, -0.1, 5.1], [1.0, 0.4, 0.1], [0.3, 0.0, -0.2]])
     pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0))
     T = _durations(pr, rng)
@@ -67,7 +53,7 @@ def test_dense_path_gives_the_sparse_solutions(seed):
     # search of (2) asks: the rows, checkpoints and active sets evolve in both solvers; the
     # knot states agree to 1e-9 of their size, the checkpoints are the same
     rng = np.random.default_rng(100 + seed)
-    plan = _random_plan(rng, 5)
+    plan = random_walk_plan(rng, 5)
     start = None
     if seed % 2:
         start = np.array([[0.1, 0.2, 5.0], rng.normal(size=3), 0.3 * rng.normal(size=3)])
@@ -99,7 +85,7 @@ def test_banded_active_set_of_a_large_problem_gives_the_sparse_solutions():
     # a problem treated as large (no OSQP: the warm polish, then the dual active-set method):
     # through the banded factor of P instead of sparse LU factorisations, the same solutions
     rng = np.random.default_rng(7)
-    plan = _random_plan(rng, 16)
+    plan = random_walk_plan(rng, 16)
     pr = problem_from_plan(plan, speed_limits=np.full(16, 4.0))
     a_s, b_s = MinJerkSolver(pr, **SPARSE), MinJerkSolver(pr, dense_max_vars=0)
     for s in (a_s, b_s):
@@ -119,7 +105,7 @@ def test_inherit_from_takes_the_shared_legs_rows():
     # legs both hold, at their new segment index; its first QP holds them, and its solution
     # stays inside the corridors
     rng = np.random.default_rng(3)
-    plan = _random_plan(rng, 7, corridor_every=1, autonext=0.0)
+    plan = random_walk_plan(rng, 7, corridor_every=1, autonext=0.0)
     vl = np.full(7, 4.0)
     prev_pr = problem_from_plan(plan, 0, 5, speed_limits=vl[0:5])
     prev = MinJerkSolver(prev_pr)
@@ -150,7 +136,7 @@ def test_layouts_of_the_same_knot_kinds_share_a_pattern_and_keep_their_own_value
     rng = np.random.default_rng(3)
     probs = []
     for _ in range(2):
-        plan = _random_plan(rng, 5, corridor_every=1, autonext=0.0)  # all lock: the same kinds
+        plan = random_walk_plan(rng, 5, corridor_every=1, autonext=0.0)  # all lock: the same kinds
         start = np.array([[0.2, -0.1, 5.1], rng.uniform(-1, 1, 3), rng.uniform(-0.3, 0.3, 3)])
         probs.append(problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0)))
     assert probs[0].kinds == probs[1].kinds and not np.array_equal(probs[0].positions, probs[1].positions)
@@ -178,7 +164,7 @@ def test_a_later_round_starts_from_the_last_rounds_kkt_solution_bit_for_bit(seed
     from longtake.planning import min_jerk_warm
     from longtake.qp import kkt
     rng = np.random.default_rng(100 + seed)  # the plans of test_dense_path_gives_the_sparse_solutions
-    plan = _random_plan(rng, 5)
+    plan = random_walk_plan(rng, 5)
     start = np.array([[0.1, 0.2, 5.0], rng.normal(size=3), 0.3 * rng.normal(size=3)])
     pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 4.0))
     T = _durations(pr, rng)
@@ -212,7 +198,7 @@ def test_rows_of_a_changed_set_equal_the_rows_built_from_scratch():
     # (a checkpoint added, a speed cut added, a checkpoint changed in place under a new key,
     # both changed) are those of a fresh layout, bit for bit
     rng = np.random.default_rng(0)
-    plan = _random_plan(rng, 5, corridor_every=1)
+    plan = random_walk_plan(rng, 5, corridor_every=1)
     start = np.array([[0.2, -0.1, 5.1], [1.0, 0.4, 0.1], [0.3, 0.0, -0.2]])
     pr = problem_from_plan(plan, start_state=start, speed_limits=np.full(5, 5.0))
     T = _durations(pr, rng)

@@ -13,7 +13,7 @@ from longtake.planning.min_jerk_assembly import Layout, assemble_qp
 from longtake.qp import InterleavedKKT, KKTWorkingSet
 from longtake.qp.interleaved_kkt import band_upper_entries, csr_row_spans
 
-from test_min_jerk_banded import _plan  # the same seeded random walks
+from support import low_walk_plan  # the same seeded random walks as test_min_jerk_banded
 
 
 def _same_sparse(a, b):
@@ -28,7 +28,7 @@ def _same_sparse(a, b):
 def test_kept_rows_and_patterns_equal_fresh_ones_bit_for_bit(seed, autonext, monkeypatch):
     rng = np.random.default_rng(seed)
     n = 40
-    pr = problem_from_plan(_plan(rng, n, autonext), speed_limits=np.full(n, 4.0))
+    pr = problem_from_plan(low_walk_plan(rng, n, autonext), speed_limits=np.full(n, 4.0))
     seen = {"qps": 0, "rows_sizes": set()}
     assemble0 = mj.assemble_qp
 
@@ -73,7 +73,7 @@ def test_p_band_entries_kept_per_durations():
     # the band entries solve_banded keeps in the durations' dict are those of that P
     rng = np.random.default_rng(3)
     n = 30
-    pr = problem_from_plan(_plan(rng, n, 0.0), speed_limits=np.full(n, 4.0))
+    pr = problem_from_plan(low_walk_plan(rng, n, 0.0), speed_limits=np.full(n, 4.0))
     L = Layout(pr)
     T = np.linalg.norm(np.diff(pr.positions, axis=0), axis=1) / 4.0
     a = assemble_qp(pr, T, None, layout=L)

@@ -16,7 +16,7 @@ from longtake.planning.flight_plan import WaypointType
 from longtake.flight.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario, parse_scenario
 
-from test_missions_wpml import make_kmz
+from support import dense_path, dist_to_polyline, make_kmz
 
 FIX = Path(__file__).parent / "fixtures" / "missions"
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
@@ -79,21 +79,7 @@ def test_each_format_flies(tmp_path, kmz, src):
     assert f["tracking_rms_m"] < 0.1 and f["framing_rms_deg"] < 5.0
 
 
-def _dense(traj, dt=0.02):
-    t = np.arange(0.0, traj.duration, dt)
-    return np.asarray(traj.evaluate(np.append(t, traj.duration)))
 
-
-def _dist_to_polyline(P, Q):
-    """For each point of P, its distance to the polyline Q."""
-    a, b = Q[:-1], Q[1:]
-    d = b - a
-    L2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
-    out = np.empty(len(P))
-    for k, p in enumerate(P):
-        s = np.clip(np.einsum("ij,ij->i", p - a, d) / L2, 0, 1)
-        out[k] = np.min(np.linalg.norm(a + s[:, None] * d - p, axis=1))
-    return out
 
 
 @pytest.mark.parametrize("fmt", ["qgc", "litchi"])
@@ -111,10 +97,10 @@ def test_export_and_import_back_gives_the_same_path(tmp_path, fmt):
     back = read_mission(tmp_path / f"back{ext}", home=GeoHome(*scn.geo_home))
     scn2 = parse_scenario(scenario_yaml(back), "back.yaml")
     traj2 = plan_scenario(scn2).result.trajectory
-    P1, P2 = _dense(planned.result.trajectory), _dense(traj2)
+    P1, P2 = dense_path(planned.result.trajectory), dense_path(traj2)
     bound = tol + tol + 0.05  # waypoint radius + chord tolerance + the planner's own slack
-    assert _dist_to_polyline(P2[::5], P1).max() < bound
-    assert _dist_to_polyline(P1[::5], P2).max() < bound
+    assert dist_to_polyline(P2[::5], P1).max() < bound
+    assert dist_to_polyline(P1[::5], P2).max() < bound
     stops1 = [w.position for w in scn.plan.waypoints if w.type is WaypointType.STOP]
     stops2 = [w.position for w in scn2.plan.waypoints if w.type is WaypointType.STOP]
     assert len(stops1) == len(stops2)

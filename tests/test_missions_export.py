@@ -13,7 +13,7 @@ from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.scenario import load_scenario
 
-from test_missions_cli import _dense, _dist_to_polyline
+from support import dense_path, dist_to_polyline
 
 ROOT = Path(__file__).parents[1]
 
@@ -32,8 +32,8 @@ def test_waypoints_on_the_trajectory_and_chords_within_tolerance(planned_example
     legs = export_mission(out, "qgc", tmp_path / "m.plan", recorded_scenario(out), home=GeoHome(45.5, 6.0, 300.0), tolerance=0.2)
     P = np.array([w.position for w in legs])
     np.testing.assert_allclose(P, np.asarray(traj.evaluate(np.array([w.t for w in legs]))), atol=1e-12)
-    dense = _dense(traj, 0.01)
-    assert _dist_to_polyline(dense, P).max() <= 0.2 + 1e-9
+    dense = dense_path(traj, 0.01)
+    assert dist_to_polyline(dense, P).max() <= 0.2 + 1e-9
     # the plan's stops (W0 and W5) are the export's only stops, at the same places
     assert [w.stop for w in legs].count(True) == 2 and legs[0].stop and legs[-1].stop
     np.testing.assert_allclose(legs[-1].position, planned.scenario.plan.waypoints[-1].position, atol=1e-6)
@@ -62,6 +62,6 @@ def test_tolerance_at_most_half_the_narrowest_corridor(tmp_path):
     legs = export_mission(out, "litchi", tmp_path / "m.csv", recorded_scenario(out), home=GeoHome(45.5, 6.0), tolerance=1.0)
     assert all(w.radius == pytest.approx(0.15) for w in legs)
     P = np.array([w.position for w in legs])
-    assert _dist_to_polyline(_dense(planned.result.trajectory, 0.01), P).max() <= 0.15 + 1e-9
+    assert dist_to_polyline(dense_path(planned.result.trajectory, 0.01), P).max() <= 0.15 + 1e-9
     rows = (tmp_path / "m.csv").read_text().splitlines()
     assert len(rows) == len(legs) + 1 and len(rows[0].split(",")) == 46

@@ -13,21 +13,12 @@ from longtake.missions.geodesy import to_enu
 from longtake.missions.mission import DEFAULT_RADIUS_M, GROUND_CLEARANCE_M
 from longtake.planning.flight_plan import AngleMode, WaypointType
 
+from support import make_kmz
+
 FIX = Path(__file__).parent / "fixtures" / "missions"
 
 
-def make_kmz(src: Path, out: Path, **replace: str) -> Path:
-    """Zip a fixture folder (wpmz/...) into a KMZ; ``replace`` edits text in waylines.wpml."""
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        for f in sorted(src.rglob("*")):
-            if f.is_file():
-                text = f.read_text()
-                if f.name == "waylines.wpml":
-                    for a, b in replace.items():
-                        assert a in text
-                        text = text.replace(a, b)
-                z.writestr(f.relative_to(src).as_posix(), text)
-    return out
+
 
 
 def test_relative_heights_turns_headings_gimbal(tmp_path):

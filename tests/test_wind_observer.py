@@ -18,7 +18,6 @@ from longtake.flight.loop import FlightLoop, HeadingSchedule, SampledReference, 
 from longtake.flight.step import Hook  # noqa: E402
 from longtake.sim.vehicle import Vehicle, VehicleParams  # noqa: E402
 from longtake.sim.wind import Wind, WindParams  # noqa: E402
-from longtake.sim.world import build_world  # noqa: E402
 
 G = 9.81
 
@@ -122,11 +121,6 @@ def test_reset_forgets():
     assert obs.wind == [0.0, 0.0, 0.0]
     obs.reset(wind=(1.0, 2.0, 0.0))
     assert obs.wind == pytest.approx([1.0, 2.0, 0.0])
-
-
-@pytest.fixture(scope="module")
-def world():
-    return build_world(seed=0)
 
 
 def _fly(model, *, wind, observer_s, wind_estimate=(0.0, 0.0, 0.0), mass_error=0.0):
