@@ -46,7 +46,6 @@ __all__ = [
     "write_csv_chunks",
     "plan_samples",
     "iter_plan_samples",
-    "sample_count",
 ]
 
 SAMPLES_HEADER = (
@@ -339,12 +338,6 @@ def _samples_at(trajectory: PiecewisePolynomial, camera, t: np.ndarray) -> dict[
     out["elevation_ref_deg"] = np.degrees(camera.elevation(t))
     out["segment"] = trajectory.segment_index(t).astype(int)
     return out
-
-
-def sample_count(duration_s: float, rate_hz: float) -> int:
-    """Rows of a fixed-rate sampling of ``[0, duration_s]`` at ``rate_hz`` (both ends included)."""
-    n = int(math.floor(duration_s * rate_hz + 1e-9))
-    return n + 1 + (1 if n / rate_hz < duration_s - 1e-12 else 0)
 
 
 def iter_plan_samples(trajectory: PiecewisePolynomial, camera, rate_hz: float = 50.0,

@@ -313,10 +313,6 @@ class FrameClock:
         """True when a frame is due on control step ``step`` (step 0 is t = 0)."""
         return self.frame_index(step) is not None
 
-    def frame_time(self, i: int) -> float:
-        """Nominal time of frame ``i`` [s]."""
-        return i / self.fps
-
     def n_frames(self, n_steps: int) -> int:
         """Number of frames due on control steps 0 .. n_steps - 1."""
         if n_steps <= 0:
