@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake.missions import GeoHome, read_mission, scenario_yaml
+from longtake.missions import GeoHome, read_mission
 from longtake.missions.export import export_mission
 from longtake.scenario.writer import recorded_scenario
 from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
 from longtake.flight.run import RunOptions, run_scenario
+from longtake.scenario.writer import mission_scenario_yaml
 from longtake.scenario import load_scenario, parse_scenario
 
 from support import dense_path, dist_to_polyline, make_kmz
@@ -95,7 +96,7 @@ def test_export_and_import_back_gives_the_same_path(tmp_path, fmt):
     legs = export_mission(out, fmt, tmp_path / f"back{ext}", recorded_scenario(out), tolerance=tol)
     assert len(legs) > len(scn.plan.waypoints)  # densified along the curves
     back = read_mission(tmp_path / f"back{ext}", home=GeoHome(*scn.geo_home))
-    scn2 = parse_scenario(scenario_yaml(back), "back.yaml")
+    scn2 = parse_scenario(mission_scenario_yaml(back), "back.yaml")
     traj2 = plan_scenario(scn2).result.trajectory
     P1, P2 = dense_path(planned.result.trajectory), dense_path(traj2)
     bound = tol + tol + 0.05  # waypoint radius + chord tolerance + the planner's own slack

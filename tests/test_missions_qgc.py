@@ -6,10 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from longtake.missions import GeoHome, MissionError, read_mission, scenario_yaml
+from longtake.missions import GeoHome, MissionError, read_mission
 from longtake.missions.geodesy import to_enu
 from longtake.missions.mission import DEFAULT_RADIUS_M, GROUND_CLEARANCE_M
 from longtake.planning.flight_plan import AngleMode, WaypointType
+from longtake.scenario.writer import mission_scenario_yaml
 from longtake.scenario import parse_scenario
 
 FIX = Path(__file__).parent / "fixtures" / "missions"
@@ -50,13 +51,13 @@ def test_orbit_roi_plan():
     assert len(m.warnings) == 2
     assert any("DO_SET_CAM_TRIGG_DIST (206)" in x and "J5" in x for x in m.warnings)
     assert any("ComplexItem survey" in x and "items[10]" in x for x in m.warnings)
-    scn = parse_scenario(scenario_yaml(m), "orbit.yaml")
+    scn = parse_scenario(mission_scenario_yaml(m), "orbit.yaml")
     assert scn.geo_home == (47.397742, 8.545594, 488.0)
     assert [x.name for x in scn.plan.waypoints] == [w.name for w in m.waypoints]
 
 
 def test_scenario_yaml_comments_name_each_source_item():
-    text = scenario_yaml(read_mission(FIX / "orbit_roi.plan"))
+    text = mission_scenario_yaml(read_mission(FIX / "orbit_roi.plan"))
     lines = [ln for ln in text.splitlines() if ln.lstrip().startswith("- {name:")]
     assert len(lines) == 6
     assert "# items[0] NAV_TAKEOFF (22), doJumpId 1" in lines[0]

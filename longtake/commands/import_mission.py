@@ -15,11 +15,12 @@ def run(args: argparse.Namespace) -> int:
 
     from longtake.outputs import atomic_write_text
     from longtake.scenario import parse_scenario
-    from longtake.missions import read_mission, scenario_yaml
+    from longtake.missions import read_mission
+    from longtake.scenario.writer import mission_scenario_yaml
 
     mission = read_mission(args.file, args.format, home=args.home, heading=args.heading,
                            cruise_speed=args.cruise_speed)
-    text = scenario_yaml(mission)
+    text = mission_scenario_yaml(mission)
     scn = parse_scenario(text, file=args.out, base_dir=Path(args.out).parent)  # validated before it is written
     for w in mission.warnings:
         print(w, file=sys.stderr)

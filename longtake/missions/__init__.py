@@ -1,7 +1,7 @@
 """Missions made in other tools, in and out: QGroundControl ``.plan``, Litchi CSV, DJI WPML (KMZ).
 
 :func:`read_mission` reads any of the three into a :class:`Mission` (local ENU metres about a
-geodetic home, each waypoint naming the source item it came from); :func:`scenario_yaml`
+geodetic home, each waypoint naming the source item it came from); :func:`longtake.scenario.writer.mission_scenario_yaml`
 writes it as a scenario a person can edit. The scenario package reads mission files through
 them (:mod:`longtake.scenario.mission_files`), so that ``check``, ``plan`` and ``run`` take them
 directly; this package never imports the scenario package. ``longtake import`` and ``longtake
@@ -23,7 +23,6 @@ from .mission import (
     MissionWaypoint,
     log_warnings,
     read_limited,
-    scenario_yaml,
 )
 from .qgc import looks_like_qgc, read_qgc
 from .wpml import looks_like_wpml, read_wpml
@@ -37,7 +36,6 @@ __all__ = [
     "detect_format",
     "read_mission",
     "log_warnings",
-    "scenario_yaml",
     "parse_home",
     "to_enu",
     "to_geodetic",

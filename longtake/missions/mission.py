@@ -4,7 +4,7 @@ source item it came from, the camera behaviour of each leg, POIs, the geodetic h
 Readers (``qgc``, ``litchi``, ``wpml``) feed a :class:`MissionBuilder`, which applies the rules
 common to every format: consecutive waypoints at the same place merge (a stop wins), the last
 waypoint is a stop, waypoints below the ground clearance are raised to it, leg speeds above the
-scenario's ``limits.speed_max`` are clamped (one warning line each). :func:`scenario_yaml` then
+scenario's ``limits.speed_max`` are clamped (one warning line each). :func:`longtake.scenario.writer.mission_scenario_yaml` then
 writes a scenario a person can read and edit, one line per waypoint with a comment naming its
 source item.
 """
@@ -17,9 +17,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..budget import WAYPOINTS_MAX
-from ..errors import ScenarioError, printable_path
+from ..errors import ScenarioError
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
-from ..yaml_flow import angle_entry, flow, rounded, rounded_deg
 from .geodesy import GeoHome
 
 __all__ = [
@@ -28,7 +27,6 @@ __all__ = [
     "MissionWaypoint",
     "Mission",
     "MissionBuilder",
-    "scenario_yaml",
     "GROUND_CLEARANCE_M",
     "DEFAULT_RADIUS_M",
     "log_warnings",
@@ -289,49 +287,3 @@ class AngleTrack:
         if prev[0] == "tangent":
             return AngleBehaviour(AngleMode.TANGENT)
         return AngleBehaviour(AngleMode.SMOOTH)
-
-
-# --------------------------------------------------------------------------- scenario text
-_FORMAT_NAMES = {"qgc": "QGroundControl plan", "litchi": "Litchi CSV", "wpml": "DJI WPML (KMZ)"}
-
-
-def scenario_yaml(mission: Mission) -> str:
-    """The scenario YAML of ``mission``: limits, the geodetic home (``geo.home``), POIs and one
-    line per waypoint with a comment naming the source item it came from."""
-    h = mission.home
-    lines = [
-        f"# Imported by `longtake import` from {printable_path(mission.file)} ({_FORMAT_NAMES.get(mission.format, mission.format)}).",
-        f"# Local ENU frame about the home, lat {h.lat_deg:.8f}, lon {h.lon_deg:.8f} (WGS-84), heights relative",
-        "# to home; the waypoint comments name the source item each came from.",
-    ]
-    lines += [f"# {c}" for c in mission.header]
-    lines += [f"# {w.split(': warning: ', 1)[-1]}" if ": warning: " in w else f"# {w}" for w in mission.warnings]
-    lines += [
-        flow({"name": mission.name}).strip("{}"),
-        flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {printable_path(mission.file)}"}).strip("{}"),
-        "geo:",
-        f"  home: {flow([rounded(h.lat_deg, 9), rounded(h.lon_deg, 9), rounded(h.alt_m, 3)])}   # lat_deg, lon_deg, alt_m",
-        "limits:",
-    ]
-    lim = mission.limits
-    for k in ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max"):
-        lines.append(f"  {k}: {getattr(lim, k):g}")
-    lines.append(f"  camera_rate_max_deg: {math.degrees(lim.camera_rate_max):g}")
-    if mission.pois:
-        lines.append("pois:")
-        for k, v in mission.pois.items():
-            lines.append(f"  {flow({k: [rounded(x) for x in v]}).strip('{}')}   # {mission.poi_sources.get(k, '')}")
-    lines.append("waypoints:")
-    for i, w in enumerate(mission.waypoints):
-        d: dict = {"name": w.name, "position": [rounded(x) for x in w.position], "type": w.type.value}
-        if i == 0:
-            d["heading_deg"] = rounded_deg(mission.initial_heading)
-            d["elevation_deg"] = rounded_deg(mission.initial_elevation)
-        else:
-            if w.type is WaypointType.AUTONEXT:
-                d["radius"] = rounded(w.radius, 3)
-            d["speed"] = rounded(w.speed, 3)
-            d["heading"] = angle_entry(w.heading)
-            d["elevation"] = angle_entry(w.elevation)
-        lines.append(f"  - {flow(d)}   # {w.source}")
-    return "\n".join(lines) + "\n"

@@ -25,12 +25,13 @@ def _detector(fmt: str):
 def load_mission_scenario(path: Path, data: bytes):
     """The scenario of a mission file (the format registry's ``load(path, data)``): read,
     converted to scenario YAML and validated; the reader's warnings are logged."""
-    from ..missions import log_warnings, read_mission, scenario_yaml
+    from ..missions import log_warnings, read_mission
     from .parser import parse_scenario
+    from .writer import mission_scenario_yaml
 
     mission = read_mission(path, data=data)
     log_warnings(mission)
-    return parse_scenario(scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
+    return parse_scenario(mission_scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
 
 
 for _fmt, _name in (("qgc", "QGroundControl .plan"), ("litchi", "Litchi CSV"), ("wpml", "DJI WPML (KMZ)")):

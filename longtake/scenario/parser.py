@@ -22,6 +22,7 @@ from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, Fligh
                                     WaypointType)
 from ..sim.sensors import SensorNoise
 from .reader import Reader
+from .schema import LIMIT_KEYS, LIMITS, SPEED_RANGE
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
@@ -38,7 +39,6 @@ TOP_KEYS = (
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
-LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg")
 WAYPOINT_KEYS = (
     "name", "position", "type", "radius", "speed", "corridor", "heading", "elevation",
     "heading_deg", "elevation_deg",
@@ -69,16 +69,6 @@ BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
 #: every waypoint and POI lies within this distance of the first waypoint, and the first within
 #: it of the origin [m]
 WORLD_RADIUS_M = 100_000.0
-#: speeds (reference speeds, speed/climb/descent limits) [m/s]
-SPEED_RANGE = (0.01, 100.0)
-#: acc_max [m/s^2]
-ACC_RANGE = (0.01, 100.0)
-#: jerk_max [m/s^3]
-JERK_RANGE = (0.01, 10_000.0)
-#: drag lambda [1/s]
-DRAG_MAX = 10.0
-#: camera_rate_max_deg [deg/s]
-CAMERA_RATE_RANGE_DEG = (1e-3, 3600.0)
 #: camera angles (heading, ramps' ends, the start's heading) [deg]: ten turns either way
 ANGLE_MAX_DEG = 3600.0
 #: autonext radius and corridor radius [m]
@@ -129,19 +119,9 @@ class ScenarioParser:
             return Limits()
         m = self.r.mapping(node, "limits", LIMIT_KEYS)
         kw: dict[str, float] = {}
-        for key, v in m.items():
-            path = f"limits.{key}"
-            if key == "drag":
-                kw["drag"] = self.r.number(v, path, ge=0.0, le=DRAG_MAX, unit="1/s")
-            elif key == "camera_rate_max_deg":
-                lo, hi = CAMERA_RATE_RANGE_DEG
-                kw["camera_rate_max"] = math.radians(self.r.number(v, path, ge=lo, le=hi, unit="deg/s"))
-            elif key == "acc_max":
-                kw[key] = self.r.number(v, path, ge=ACC_RANGE[0], le=ACC_RANGE[1], unit="m/s^2")
-            elif key == "jerk_max":
-                kw[key] = self.r.number(v, path, ge=JERK_RANGE[0], le=JERK_RANGE[1], unit="m/s^3")
-            else:
-                kw[key] = self.r.number(v, path, ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
+        for f in LIMITS:
+            if f.key in m:
+                kw[f.attr] = f.from_file(self.r.number(m[f.key], f"limits.{f.key}", ge=f.low, le=f.high, unit=f.unit))
         return self._wrap("limits", Limits, **kw)
 
     def wind(self, node: Any, seed: int) -> WindSpec:
