@@ -20,7 +20,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from longtake.env import controller_policy, load, run_episode  # noqa: E402
 from longtake.flight.setup import build_flight  # noqa: E402
-from longtake.flight.run import RunOptions, flight_options, fly_and_score  # noqa: E402
+from longtake.run import RunOptions, flight_options, fly_and_score  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     from longtake.online.planner import fly_and_score_online
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, flight_options, fly_and_score
+    from longtake.run import RunOptions, flight_options, fly_and_score
     from longtake.flight.setup import build_flight
     from longtake.scenario import load_scenario
 

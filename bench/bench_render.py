@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from longtake.sim.renderer import OnboardRenderer  # noqa: E402  (chooses MUJOCO_GL first)
 import mujoco  # noqa: E402
 
-from longtake.flight.jolts import ImageMotionMeter  # noqa: E402
+from longtake.scoring.jolts import ImageMotionMeter  # noqa: E402
 from longtake.sim.gimbal import VirtualGimbal  # noqa: E402
 from longtake.sim.video import VideoWriter  # noqa: E402
 

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 
-from longtake.flight.run import RunOptions, run_scenario
+from longtake.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

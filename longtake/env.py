@@ -273,7 +273,7 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
         LongtakeError: an unknown override or controller; ScenarioError: a bad scenario file.
     """
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, flight_options
+    from longtake.run import RunOptions, flight_options
     from longtake.scenario import load_scenario
 
     bad = sorted(set(overrides) - set(_OVERRIDES))

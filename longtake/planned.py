@@ -3,7 +3,7 @@ metrics and their files.
 
 ``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan`` (:func:`plan_to` does both
 into an output set that appears whole or not at all); ``longtake run`` plans through
-``plan_scenario`` too, then flies (:mod:`longtake.flight.run`). ``plan_scenario`` checks the scenario's budget twice: on the
+``plan_scenario`` too, then flies (:mod:`longtake.run`). ``plan_scenario`` checks the scenario's budget twice: on the
 straight-line lower bound of the duration before planning, and on the planned duration before
 anything is sampled.
 """

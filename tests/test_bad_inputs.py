@@ -286,9 +286,9 @@ def test_a_sweep_of_a_binary_file_a_folder_or_a_mission_file_is_one_line(tmp_pat
 
 def test_run_rerun_without_rerun_sdk_is_refused_before_the_flight(monkeypatch, tmp_path, capsys):
     """The missing extra was found only when flight.rrd was written, after the whole flight."""
-    import longtake.flight.run
+    import longtake.run
     from longtake.errors import LongtakeError
-    from longtake.flight.run import RunOptions
+    from longtake.run import RunOptions
 
     monkeypatch.setitem(sys.modules, "rerun", None)   # `import rerun` fails, find_spec finds none
     with pytest.raises(LongtakeError, match="needs rerun-sdk"):
@@ -297,7 +297,7 @@ def test_run_rerun_without_rerun_sdk_is_refused_before_the_flight(monkeypatch, t
     def no_planning(*a, **k):
         raise AssertionError("planned although --rerun cannot be honoured")
 
-    monkeypatch.setattr(longtake.flight.run, "plan_scenario", no_planning)
+    monkeypatch.setattr(longtake.run, "plan_scenario", no_planning)
     _refused(capsys, ["run", SCN / "example1.yaml", "--no-video", "--rerun", "--out", tmp_path / "o"],
              "--rerun: needs rerun-sdk: pip install 'longtake[rerun]'", absent=[tmp_path / "o"])
 

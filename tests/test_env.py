@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 
 from longtake.env import JOLT_WEIGHT, controller_policy, load, run_episode  # noqa: E402
 from longtake.errors import LongtakeError  # noqa: E402
-from longtake.flight.run import RunOptions, run_scenario  # noqa: E402
+from longtake.run import RunOptions, run_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

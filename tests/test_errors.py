@@ -28,7 +28,7 @@ def test_every_error_class_derives_from_the_root():
     from longtake.planning.flight_plan import PlanError
     from longtake.planning.min_jerk_problem import MinJerkError
     from longtake.qp.errors import InfeasibleError, QPError
-    from longtake.flight.run import FlightFailed
+    from longtake.run import FlightFailed
     from longtake.sim.errors import FlightError, RateError
     from longtake.sim.gimbal import GimbalError
     from longtake.sim.renderer import RenderBackendError

@@ -110,6 +110,24 @@ def test_no_import_circles_in_the_glue():
     assert [c for c in _cycles(_graph()) if any(_is_glue(m) for m in c)] == []
 
 
+def test_the_glue_packages_depend_one_way():
+    """Between the glue's packages and top-level modules (``longtake.flight``, ``longtake.reports``,
+    ``longtake.planned``, ...) too: ``scenario`` reads ``missions`` and never the other way, the
+    reports draw from ``scoring`` and not from ``flight``, ``run`` is above the online planner."""
+    graph: dict[str, set[str]] = {}
+    for name, deps in _graph().items():
+        if not _is_glue(name) or name == "longtake":
+            continue
+        top = ".".join(name.split(".")[:2])
+        graph.setdefault(top, set()).update(".".join(d.split(".")[:2]) for d in deps
+                                            if _is_glue(d) and d != "longtake" and not d.startswith(top + ".") and d != top)
+    for deps in list(graph.values()):
+        for d in deps:
+            graph.setdefault(d, set())
+    assert _cycles(graph) == []
+    assert "longtake.scenario" not in graph["longtake.missions"] and "longtake.flight" not in graph["longtake.reports"]
+
+
 def test_no_module_of_the_glue_over_600_lines_nor_a_function_over_120():
     long_modules, long_functions = [], []
     for name, path in _modules().items():

@@ -16,7 +16,7 @@ import pytest
 
 from longtake.online import planner as online
 from longtake.planning.flight_plan import TRAJECTORY_CLEARANCE_M
-from longtake.flight.run import FlightFailed, RunOptions, run_scenario
+from longtake.run import FlightFailed, RunOptions, run_scenario
 from longtake.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,7 +102,7 @@ def test_without_the_ground_rows_the_same_flight_touches_the_ground(tmp_path, mo
     written for what was flown, says so."""
     import functools
 
-    from longtake.flight import run
+    from longtake import run
     from longtake.planning import min_jerk_problem
 
     monkeypatch.setattr(min_jerk_problem, "leg_floors", lambda za, zb: np.full(np.shape(za), np.nan))

@@ -13,7 +13,7 @@ from longtake.missions.export import export_mission
 from longtake.scenario.writer import recorded_scenario
 from longtake.planned import plan_scenario, write_plan_outputs
 from longtake.planning.flight_plan import WaypointType
-from longtake.flight.run import RunOptions, run_scenario
+from longtake.run import RunOptions, run_scenario
 from longtake.scenario.writer import mission_scenario_yaml
 from longtake.scenario import load_scenario, parse_scenario
 

@@ -35,7 +35,7 @@ def _fly_online(slowdown: float, clock):
     from longtake.online import planner as online
     from longtake.flight.setup import FlightOptions, build_flight
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions
+    from longtake.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)
@@ -256,7 +256,7 @@ def test_the_drone_takes_off_facing_the_first_windows_camera_heading():
     from longtake.flight.score import score_record
     from longtake.flight.setup import FlightOptions, build_flight
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions
+    from longtake.run import RunOptions
     from longtake.scenario import load_scenario
 
     scn = load_scenario(EXAMPLE1)

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from longtake.sim.renderer import FrameClock, OnboardRenderer, ensure_gl_backend
 import mujoco  # noqa: E402  (after the renderer module chose MUJOCO_GL)
 
-from longtake.flight.framing import check_marker, find_marker, project_point
+from longtake.scoring.framing import check_marker, find_marker, project_point
 from longtake.sim.errors import RateError
 from longtake.sim.gimbal import VirtualGimbal
 from scene_fixture import MARKER_POS, scene_xml, set_pose

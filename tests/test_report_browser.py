@@ -33,7 +33,7 @@ def browser():
 @pytest.fixture(scope="module")
 def copied_run(tmp_path_factory):
     """orbit_short flown 4 s with video (320 x 180, 15 fps), its folder moved elsewhere."""
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     base = tmp_path_factory.mktemp("browser")

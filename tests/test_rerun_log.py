@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def rrd_run(tmp_path_factory):
     """orbit_short flown 3 s with video at 160 x 90, 10 fps, through `longtake run --rerun`."""
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("rrd") / "orbit"

@@ -29,7 +29,7 @@ def _data(html: str) -> dict:
 @pytest.fixture(scope="module")
 def headless_run(tmp_path_factory):
     """orbit_short flown headless for 5 s (the flight part of a run folder without video)."""
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("run") / "orbit"
@@ -60,7 +60,7 @@ def test_decimate_minmax_keeps_every_bucket_extreme():
 
 def test_camera_jerk_from_the_csv_is_the_jolt_score(headless_run):
     """The page's jerk curve, rebuilt from flight.csv, has the RMS that metrics.json reports as
-    jolt_score (same definition, longtake/flight/jolts.py; the CSV's 6 decimals of a degree cost < 0.1 %)."""
+    jolt_score (same definition, longtake/scoring/jolts.py; the CSV's 6 decimals of a degree cost < 0.1 %)."""
     flight = read_csv_columns(headless_run / "flight.csv")
     metrics = json.loads((headless_run / "metrics.json").read_text())
     fps = metrics["flight"]["fps"]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from longtake.flight.run import RunOptions, run_scenario
+from longtake.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
@@ -103,7 +103,7 @@ def test_crash_keeps_the_log_and_says_when(tmp_path):
     """A plan through the ground (W1 locked 1 m below the lawn): the flight hits the ground and
     stops with FlightFailed saying when; flight.csv and metrics.json of what was flown are on
     disk, no video is left half-written."""
-    from longtake.flight.run import FlightFailed
+    from longtake.run import FlightFailed
 
     text = (SCENARIOS[0].parent / "orbit_short.yaml").read_text()
     text = text.replace("position: [10, 0, 5]\n    type: autonext\n    radius: 2.5", "position: [10, 0, 0]\n    type: lock")

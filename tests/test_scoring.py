@@ -8,9 +8,9 @@ import pytest
 from scipy import ndimage
 from scipy.spatial.transform import Rotation
 
-from longtake.flight.jolts import (angular_motion, image_jolt_score, image_motion, jolt_score,
+from longtake.scoring.jolts import (angular_motion, image_jolt_score, image_motion, jolt_score,
                             phase_correlation, resample_rotations)
-from longtake.flight.framing import (angles_from_axis, axis_from_angles, camera_axis, desired_axes,
+from longtake.scoring.framing import (angles_from_axis, axis_from_angles, camera_axis, desired_axes,
                               detect_markers, find_marker, focal_length_px, framing_error,
                               project_point, score_flight)
 from longtake.sim.gimbal import look_rotation

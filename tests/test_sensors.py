@@ -71,7 +71,7 @@ def test_noisy_flight_tracks_and_is_reproducible(tmp_path):
     tracking degrades but stays within 10 cm RMS; the same seed gives the same flight."""
     from pathlib import Path
 
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     text = (Path(__file__).resolve().parents[1] / "scenarios" / "outdoor_flight.yaml").read_text()

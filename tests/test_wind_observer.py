@@ -223,7 +223,7 @@ def test_run_scenario_uses_the_wind_estimate_it_is_given(tmp_path):
     under a third of ``none``'s and within 5 mm of being told the true mean (``true_mean``)."""
     from pathlib import Path
 
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import parse_scenario
 
     text = (Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml").read_text()

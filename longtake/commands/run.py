@@ -12,7 +12,7 @@ __all__ = ["register", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
 
     scn = load_scenario_arg(args.scenario, args.budget)
     out = args.out or default_out(args.scenario)

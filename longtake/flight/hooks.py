@@ -130,7 +130,7 @@ def marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
     a blob cut by the window's or the image's edge is partly hidden, and its
     centroid would be biased, so it does not count.
     """
-    from longtake.flight.framing import find_marker
+    from longtake.scoring.framing import find_marker
 
     h, w = frame.shape[:2]
     if not np.all(np.isfinite(proj)):
@@ -191,7 +191,7 @@ class CameraHook(Hook):
         k = step.k
         if not self.clock.is_due(k):
             return
-        from longtake.flight.framing import project_point
+        from longtake.scoring.framing import project_point
 
         c0 = time.perf_counter()
         data = self._data

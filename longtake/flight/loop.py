@@ -1,6 +1,6 @@
 """The one closed flight loop: flight controller at T_S, physics at its fixed step, hooks, a record.
 
-Every flight goes through :class:`FlightLoop`: ``longtake run`` (:mod:`longtake.flight.run`), the dm_env
+Every flight goes through :class:`FlightLoop`: ``longtake run`` (:mod:`longtake.run`), the dm_env
 environment (:mod:`longtake.env`), the tests and the benchmarks. One control step ``k`` at
 ``t = k T_S`` has dm_control's shape (``control.Environment.step``: ``task.before_step(action)``,
 ``physics.step(n_sub_steps)``, ``task.after_step()``):

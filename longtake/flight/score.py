@@ -80,7 +80,7 @@ class ScoredFlight:
 
 def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     """Camera orientation at every row, as the gimbal sets it, and its framing error."""
-    from longtake.flight.framing import angles_from_axis, desired_axes, framing_error
+    from longtake.scoring.framing import angles_from_axis, desired_axes, framing_error
     from longtake.sim.gimbal import camera_orientation
 
     m = len(record)
@@ -112,7 +112,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         camera: the flight's :class:`~longtake.flight.hooks.CameraHook` (video), or None.
         failure: the fault that stopped the flight, or None.
     """
-    from longtake.flight.framing import score_flight
+    from longtake.scoring.framing import score_flight
 
     track = camera_track(record, targets)
     m = len(record)
@@ -148,7 +148,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     }
     meter = None if camera is None else camera.meter
     if meter is not None and len(meter.shifts) > 3:
-        from longtake.flight.jolts import image_jolt_score
+        from longtake.scoring.jolts import image_jolt_score
 
         ij, _ = image_jolt_score(meter.motion(), targets.fps, 0.5 * targets.height / math.tan(0.5 * targets.fovy))
         out["image_jolt_score"] = ij

@@ -262,7 +262,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     hooks.append(YawStage(NMFCYaw(dt=dt)))
     camera = None
     if options.video:
-        from longtake.flight.jolts import ImageMotionMeter
+        from longtake.scoring.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter

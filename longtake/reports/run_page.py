@@ -9,7 +9,7 @@ video's clock: a cursor follows playback and a click on a curve seeks the video 
 time is simulation time: frame k is taken on the control step at ``k / fps`` (``FrameClock``).
 
 The camera's angular jerk is recomputed from ``flight.csv`` exactly as ``jolt_score`` defines it
-(:mod:`longtake.flight.jolts`): the camera frame rebuilt from its logged heading and elevation (the
+(:mod:`longtake.scoring.jolts`): the camera frame rebuilt from its logged heading and elevation (the
 virtual gimbal keeps the horizon level), resampled at the video rate, differenced three times.
 """
 from __future__ import annotations
@@ -141,8 +141,8 @@ def camera_jerk_series(flight: dict[str, np.ndarray], fps: float) -> tuple[np.nd
     Returns:
         (t_jerk, jerk_deg_s3), empty when the flight is shorter than four frames.
     """
-    from longtake.flight.jolts import angular_motion, resample_rotations
-    from longtake.flight.framing import axis_from_angles
+    from longtake.scoring.jolts import angular_motion, resample_rotations
+    from longtake.scoring.framing import axis_from_angles
     from longtake.sim.gimbal import look_rotation
 
     t = flight["t"]

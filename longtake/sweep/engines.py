@@ -183,7 +183,7 @@ class LocalEngine(Engine):
 
     Args:
         workers: processes (None: ``os.cpu_count()``).
-        preload: modules every worker imports as it starts (e.g. ``("longtake.flight.run",)`` for a
+        preload: modules every worker imports as it starts (e.g. ``("longtake.run",)`` for a
             sweep), so that the first item of each worker does not pay for them.
     """
 

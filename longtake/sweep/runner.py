@@ -64,14 +64,14 @@ def flatten_metrics(metrics: dict) -> dict[str, Any]:
 
 
 #: what a worker imports before its first run (LocalEngine's ``preload``)
-RUN_MODULES = ("longtake.flight.run", "longtake.scenario")
+RUN_MODULES = ("longtake.run", "longtake.scenario")
 
 
 def execute_run(task: tuple[RunSpec, str]) -> dict:
     """Fly one run (in a worker): parse its resolved scenario, ``run_scenario`` into
     ``out/<id>/``, and return its row: ``run_id``, ``status`` (``ok`` or ``failed``), ``error``,
     ``wall_s`` and ``metrics`` (flattened; after a failed flight, what was flown)."""
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import parse_scenario
 
     run, out = task

@@ -14,7 +14,7 @@ Framing error (per frame)
     heading and elevation (:func:`desired_axes`). ``framing_rms_px`` is the RMS distance of the
     POI's projection from the image centre, over the frames where a POI is framed.
 
-Jolts: see :mod:`longtake.flight.jolts` for ``jolt_score`` [deg/s^3] and ``image_jolt_score`` [deg/s^2].
+Jolts: see :mod:`longtake.scoring.jolts` for ``jolt_score`` [deg/s^3] and ``image_jolt_score`` [deg/s^2].
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from longtake.flight.jolts import AngularMotion, jolt_score
+from longtake.scoring.jolts import AngularMotion, jolt_score
 
 __all__ = [
     "axis_from_angles",
@@ -251,7 +251,7 @@ class FlightScore:
     framing_rms_deg, framing_max_deg: RMS and max of the framing error [deg].
     framing_rms_px: RMS distance of the POI's projection from the image centre [px] over the
         samples with a POI in front of the camera; None when no POI is framed.
-    jolt_score: RMS angular jerk of the camera at the video rate [deg/s^3] (longtake.flight.jolts).
+    jolt_score: RMS angular jerk of the camera at the video rate [deg/s^3] (longtake.scoring.jolts).
     jolt_peak: its largest sample [deg/s^3].
     angular_acc_rms_deg_s2: RMS angular acceleration at the video rate [deg/s^2].
     clamped_fraction: fraction of samples where the virtual gimbal clamped (None if unknown).

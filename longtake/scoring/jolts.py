@@ -1,6 +1,6 @@
 """Jolts of the onboard video: from the camera's angular motion, and from the image itself.
 
-Definitions (used by :mod:`longtake.flight.framing` and ``metrics.json``):
+Definitions (used by :mod:`longtake.scoring.framing` and ``metrics.json``):
 
 ``jolt_score`` [deg/s^3]
     The RMS over the flight of the norm of the camera's angular jerk (third time derivative of
