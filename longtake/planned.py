@@ -22,6 +22,7 @@ from longtake.planning import plan_trajectory
 from longtake.planning.camera_rate import max_rates
 from longtake.planning.camera_reference import CameraReference, camera_reference
 from longtake.scenario import Scenario
+from longtake.scenario.schema import limits_in_file_units
 from longtake.scenario.writer import SCENARIO_FILE, record_scenario
 
 
@@ -146,17 +147,13 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "qp_solves": r.qp_solves,
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
-        "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "max_camera_rate_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
         "violations": list(getattr(r, "violations", ())),
         "camera_steps": [{"waypoint": st.name, "axis": st.axis, "jump_deg": float(np.degrees(st.jump))}
                          for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),
         "max_descent": float(-np.min(vz_min)),
-        "limits": {
-            "speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
-            "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
-            "camera_rate_max_deg": float(np.degrees(lim.camera_rate_max)),
-        },
+        "limits": limits_in_file_units(lim),
         "margins": {
             "acc": lim.acc_max - r.max_acc,
             "jerk": lim.jerk_max - r.max_jerk,

@@ -81,8 +81,8 @@ def test_camera_rate_through_a_sharp_corner_is_met_by_the_times_of_flight(tmp_pa
     m = json.loads((out / "metrics.json").read_text())["plan"]
     assert m["duration_s"] < 60.0  # session 1 stretched it to 330 s
     rates = [leg["camera_rate_deg_s"] for leg in m["legs"]]
-    assert max(rates) == pytest.approx(m["camera_rate_max_deg_s"])
-    assert m["camera_rate_max_deg_s"] <= 30.0 * (1 + 1e-6) and m["violations"] == []
+    assert max(rates) == pytest.approx(m["max_camera_rate_deg_s"])
+    assert m["max_camera_rate_deg_s"] <= 30.0 * (1 + 1e-6) and m["violations"] == []
 
 
 CORNER = """name: corner
@@ -128,7 +128,7 @@ def test_no_times_of_flight_exit_2_naming_the_leg_or_allow_violations(tmp_path):
     warn = [ln for ln in r.stderr.splitlines() if "warning" in ln]
     assert len(warn) == 1 and f"leg {k} (W{k - 1} -> W{k})" in warn[0]
     m = json.loads((out / "metrics.json").read_text())["plan"]
-    assert len(m["violations"]) == 1 and m["camera_rate_max_deg_s"] > 0.2
+    assert len(m["violations"]) == 1 and m["max_camera_rate_deg_s"] > 0.2
 
 
 def test_check_and_plan_name_a_step_the_plan_asks_for(tmp_path):

@@ -161,3 +161,21 @@ def test_nothing_points_outside_the_repository():
             continue
         hits += [f"{f}:{i}" for i, line in enumerate(text.splitlines(), 1) if outside in line or design in line]
     assert hits == []
+
+
+def test_every_metric_the_report_shows_is_documented_with_its_unit():
+    """docs/metrics.md is the one place metrics.json's keys are explained: each key the report
+    gives a unit (``METRIC_UNITS``) is there with that unit, in its table row or beside it."""
+    import re
+
+    from longtake.reports.run_page import METRIC_UNITS
+
+    text = (ROOT / "docs" / "metrics.md").read_text()
+    rows = {m.group(1): m.group(2).strip() for m in re.finditer(r"^\| `([\w.\[\]*]+)` \| ([^|]*) \|", text, re.M)}
+    missing = []
+    for key, unit in METRIC_UNITS.items():
+        row = next((u for k, u in rows.items() if k == key or k.endswith("." + key)), None)
+        inline = f"`{key}` ({unit}" in text if unit else f"`{key}`" in text
+        if not (row == unit or inline):
+            missing.append((key, unit, row))
+    assert missing == []

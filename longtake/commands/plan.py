@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_leg_table(planned.result))
     print(f"max |v| {m['max_speed']:.2f} m/s, max drag-aware acc {m['max_acc']:.2f} m/s^2 (limit "
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
-          f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
+          f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['max_camera_rate_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     warn_violations(args.scenario, m)
     from longtake.planning.camera_rate import format_steps

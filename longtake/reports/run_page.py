@@ -26,7 +26,7 @@ from longtake.errors import LongtakeError
 from longtake.reports.html import esc, fmt_value, json_script, page, table
 
 __all__ = ["REPORT_NAME", "write_run_report", "build_run_report", "check_metrics", "read_csv_columns", "decimate_minmax",
-           "camera_jerk_series", "video_fps"]
+           "camera_jerk_series", "video_fps", "METRIC_UNITS"]
 
 REPORT_NAME = "report.html"
 VIDEO_NAME = "onboard.mp4"
@@ -36,9 +36,10 @@ DEFAULT_FPS = 30.0
 #: the folder's files the page links to, when present
 _FILES = ("onboard.mp4", "flight.csv", "samples.csv", "trajectory.json", "metrics.json", "scenario.yaml", "flight.rrd")
 
-_UNITS = {
+#: the unit of each number of metrics.json the page shows, by its key (docs/metrics.md lists them)
+METRIC_UNITS = {
     "duration_s": "s", "max_speed": "m/s", "max_acc": "m/s²", "max_jerk": "m/s³", "corridor_excursion_m": "m",
-    "compute_s": "s", "camera_rate_max_deg_s": "deg/s", "max_climb": "m/s", "max_descent": "m/s",
+    "compute_s": "s", "max_camera_rate_deg_s": "deg/s", "max_climb": "m/s", "max_descent": "m/s",
     "flown_s": "s", "framing_rms_deg": "deg", "framing_max_deg": "deg", "framing_rms_px": "px",
     "jolt_score": "deg/s³", "jolt_peak": "deg/s³", "angular_acc_rms_deg_s2": "deg/s²", "tracking_rms_m": "m",
     "tracking_max_m": "m", "yaw_tracking_rms_deg": "deg", "heading_ref_lag_rms_deg": "deg",
@@ -225,7 +226,6 @@ def _flat(d: dict, prefix: str = "", skip=("legs", "limits", "margins")) -> list
 
 _LEG_NUMBERS = ("duration_s", "speed_limit", "max_speed", "max_acc", "max_jerk", "camera_rate_deg_s",
                 "corridor_excursion_m", "autonext_distance_m")
-_LIMIT_NUMBERS = ("acc_max", "jerk_max", "camera_rate_max_deg")
 
 
 def check_metrics(metrics: Any, path: str | os.PathLike) -> None:
@@ -271,7 +271,8 @@ def check_metrics(metrics: Any, path: str | os.PathLike) -> None:
         active = leg.get("active")
         if active is not None and not (isinstance(active, list) and all(isinstance(a, str) for a in active)):
             raise bad(f"plan.legs[{i}].active", "a list of constraint names", active)
-    numbers(mapping(plan.get("limits"), "plan.limits"), _LIMIT_NUMBERS, "plan.limits")
+    limits = mapping(plan.get("limits"), "plan.limits")
+    numbers(limits, list(limits), "plan.limits")
     online = plan.get("online")
     if isinstance(online, dict) and not isinstance(online.get("windows") or [], list):
         raise bad("plan.online.windows", "a list of windows", online.get("windows"))
@@ -281,7 +282,7 @@ def check_metrics(metrics: Any, path: str | os.PathLike) -> None:
 
 
 def _metrics_table(d: dict) -> str:
-    rows = [(k, v, _UNITS.get(k.rsplit(".", 1)[-1], "")) for k, v in _flat(d)]
+    rows = [(k, v, METRIC_UNITS.get(k.rsplit(".", 1)[-1], "")) for k, v in _flat(d)]
     return table(["metric", "value", "unit"], rows, left=(0, 2))
 
 

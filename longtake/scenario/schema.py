@@ -12,8 +12,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from longtake.planning.flight_plan import Limits
-
 __all__ = ["Field", "LIMITS", "LIMIT_KEYS", "SPEED_RANGE", "limits_in_file_units"]
 
 #: speeds (reference speeds, speed/climb/descent limits) [m/s]
@@ -46,7 +44,9 @@ class Field:
         return math.degrees(si) if self.to_si == _DEG else float(si) / self.to_si
 
     def default(self) -> float:
-        """The value when the file leaves the field out, in the file's unit."""
+        """The value when the file leaves the field out, in the file's unit (the dataclass's)."""
+        from longtake.planning.flight_plan import Limits
+
         return self.to_file(getattr(Limits(), self.attr))
 
 
@@ -63,6 +63,6 @@ LIMITS = (
 LIMIT_KEYS = tuple(f.key for f in LIMITS)
 
 
-def limits_in_file_units(limits: Limits) -> dict[str, float]:
+def limits_in_file_units(limits) -> dict[str, float]:
     """``limits`` keyed and valued as the file states them (``camera_rate_max_deg`` in deg/s)."""
     return {f.key: f.to_file(getattr(limits, f.attr)) for f in LIMITS}
