@@ -146,6 +146,7 @@ def test_an_error_a_ctrl_c_caused_inside_a_command_is_the_interrupt(monkeypatch,
     the same error without a SIGINT is still the internal error it is."""
     import signal
 
+    from longtake.commands import check
     from longtake.commands import main as cli
 
     def interrupted_import(args):
@@ -161,7 +162,7 @@ def test_an_error_a_ctrl_c_caused_inside_a_command_is_the_interrupt(monkeypatch,
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     for func, rc, words in ((interrupted_import, 130, "interrupted; nothing was written"),
                             (broken_import, 70, "internal error: ImportError: a real import error")):
-        monkeypatch.setattr(cli, "_run_check", func)  # the parser main builds takes it
+        monkeypatch.setattr(check, "run", func)  # the parser main builds takes it
         assert cli.main(["check", "x.yaml"]) == rc
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
