@@ -207,7 +207,11 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+
+    Raises:
+        ScenarioError: a setting of the flight that cannot be flown (``Scenario.check_flight``).
     """
+    planned.scenario.check_flight()
     import mujoco
 
     from longtake.control.elevation import zero_phase_lowpass
@@ -258,7 +262,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     hooks.append(YawStage(NMFCYaw(dt=dt)))
     camera = None
     if options.video:
-        from longtake.flight.jolts import ImageMotionMeter
+        from longtake.scoring.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter

@@ -4,7 +4,7 @@ source item it came from, the camera behaviour of each leg, POIs, the geodetic h
 Readers (``qgc``, ``litchi``, ``wpml``) feed a :class:`MissionBuilder`, which applies the rules
 common to every format: consecutive waypoints at the same place merge (a stop wins), the last
 waypoint is a stop, waypoints below the ground clearance are raised to it, leg speeds above the
-scenario's ``limits.speed_max`` are clamped (one warning line each). :func:`scenario_yaml` then
+scenario's ``limits.speed_max`` are clamped (one warning line each). :func:`longtake.scenario.writer.mission_scenario_yaml` then
 writes a scenario a person can read and edit, one line per waypoint with a comment naming its
 source item.
 """
@@ -15,9 +15,9 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import yaml
 
-from ..errors import ScenarioError, printable_path
+from ..budget import WAYPOINTS_MAX
+from ..errors import ScenarioError
 from ..planning.flight_plan import AngleBehaviour, AngleMode, Limits, WaypointType
 from .geodesy import GeoHome
 
@@ -27,7 +27,6 @@ __all__ = [
     "MissionWaypoint",
     "Mission",
     "MissionBuilder",
-    "scenario_yaml",
     "GROUND_CLEARANCE_M",
     "DEFAULT_RADIUS_M",
     "log_warnings",
@@ -156,6 +155,13 @@ class MissionBuilder:
         self.poi_sources[name] = source
         return name
 
+    def check_count(self, n: int, where: str, what: str) -> None:
+        """Refuse a mission of ``n`` waypoint ``what`` (items, rows, placemarks) over the waypoint
+        budget before any of them is read."""
+        if n > WAYPOINTS_MAX:
+            raise self.error(where, f"{n:,} {what}, over the budget of {WAYPOINTS_MAX:,} waypoints in one plan; "
+                                    f"split the mission into several")
+
     def add(self, wp: MissionWaypoint) -> None:
         """Append a waypoint; one at the place of the previous merges into it (a stop wins)."""
         p = np.asarray(wp.position, float).copy()
@@ -281,86 +287,3 @@ class AngleTrack:
         if prev[0] == "tangent":
             return AngleBehaviour(AngleMode.TANGENT)
         return AngleBehaviour(AngleMode.SMOOTH)
-
-
-# --------------------------------------------------------------------------- scenario text
-def _num(x: float, nd: int = 4) -> float:
-    v = round(float(x), nd)
-    return 0.0 if v == 0 else v
-
-
-def _deg(x: float) -> float:
-    return _num(math.degrees(x), 3)
-
-
-def _angle(b: AngleBehaviour | None):
-    if b is None or (b.mode is AngleMode.SMOOTH and b.end is None):
-        return "smooth"
-    if b.mode is AngleMode.TANGENT:
-        return "tangent"
-    if b.mode is AngleMode.CONSTANT:
-        return {"mode": "constant", "deg": _deg(b.value)}
-    if b.mode is AngleMode.SMOOTH:
-        return {"mode": "smooth", "to_deg": _deg(b.end)}
-    if b.mode is AngleMode.RAMP:
-        d = {"mode": "ramp"}
-        if b.start is not None:
-            d["from_deg"] = _deg(b.start)
-        d["to_deg"] = _deg(b.end)
-        return d
-    return {"mode": "poi", "poi": b.poi}
-
-
-#: libyaml's emitter where PyYAML has it (the same text as the Python one, faster: the
-#: scenario.yaml that ``longtake plan`` records of lock200, 200 waypoints (``export.record_scenario``),
-#: in 0.010-0.025 s instead of 0.053-0.066 s, load average 2.5; ``longtake import``'s lines alike)
-_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-
-
-def _flow(d) -> str:
-    return yaml.dump(d, Dumper=_DUMPER, default_flow_style=True, sort_keys=False, width=10**6).strip()
-
-
-_FORMAT_NAMES = {"qgc": "QGroundControl plan", "litchi": "Litchi CSV", "wpml": "DJI WPML (KMZ)"}
-
-
-def scenario_yaml(mission: Mission) -> str:
-    """The scenario YAML of ``mission``: limits, the geodetic home (``geo.home``), POIs and one
-    line per waypoint with a comment naming the source item it came from."""
-    h = mission.home
-    lines = [
-        f"# Imported by `longtake import` from {printable_path(mission.file)} ({_FORMAT_NAMES.get(mission.format, mission.format)}).",
-        f"# Local ENU frame about the home, lat {h.lat_deg:.8f}, lon {h.lon_deg:.8f} (WGS-84), heights relative",
-        "# to home; the waypoint comments name the source item each came from.",
-    ]
-    lines += [f"# {c}" for c in mission.header]
-    lines += [f"# {w.split(': warning: ', 1)[-1]}" if ": warning: " in w else f"# {w}" for w in mission.warnings]
-    lines += [
-        _flow({"name": mission.name}).strip("{}"),
-        _flow({"description": f"{_FORMAT_NAMES.get(mission.format, mission.format)} mission {printable_path(mission.file)}"}).strip("{}"),
-        "geo:",
-        f"  home: {_flow([_num(h.lat_deg, 9), _num(h.lon_deg, 9), _num(h.alt_m, 3)])}   # lat_deg, lon_deg, alt_m",
-        "limits:",
-    ]
-    lim = mission.limits
-    for k in ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max"):
-        lines.append(f"  {k}: {getattr(lim, k):g}")
-    lines.append(f"  camera_rate_max_deg: {math.degrees(lim.camera_rate_max):g}")
-    if mission.pois:
-        lines.append("pois:")
-        for k, v in mission.pois.items():
-            lines.append(f"  {_flow({k: [_num(x) for x in v]}).strip('{}')}   # {mission.poi_sources.get(k, '')}")
-    lines.append("waypoints:")
-    for i, w in enumerate(mission.waypoints):
-        d: dict = {"name": w.name, "position": [_num(x) for x in w.position], "type": w.type.value}
-        if i == 0:
-            d["heading_deg"] = _deg(mission.initial_heading)
-            d["elevation_deg"] = _deg(mission.initial_elevation)
-        else:
-            if w.type is WaypointType.AUTONEXT:
-                d["radius"] = _num(w.radius, 3)
-            d["speed"] = _num(w.speed, 3)
-            d["heading"] = _angle(w.heading)
-            d["elevation"] = _angle(w.elevation)
-        lines.append(f"  - {_flow(d)}   # {w.source}")
-    return "\n".join(lines) + "\n"

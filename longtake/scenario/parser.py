@@ -7,6 +7,8 @@ names the field path in every error), and pass it to the section's dataclass (``
 """
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -14,11 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from ..budget import WAYPOINTS_MAX
 from ..errors import LongtakeError, ScenarioError, printable_path
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
 from ..sim.sensors import SensorNoise
 from .reader import Reader
+from .schema import LIMIT_KEYS, LIMITS, SPEED_RANGE
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
@@ -35,7 +39,6 @@ TOP_KEYS = (
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
-LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg")
 WAYPOINT_KEYS = (
     "name", "position", "type", "radius", "speed", "corridor", "heading", "elevation",
     "heading_deg", "elevation_deg",
@@ -66,24 +69,12 @@ BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
 #: every waypoint and POI lies within this distance of the first waypoint, and the first within
 #: it of the origin [m]
 WORLD_RADIUS_M = 100_000.0
-#: speeds (reference speeds, speed/climb/descent limits) [m/s]
-SPEED_RANGE = (0.01, 100.0)
-#: acc_max [m/s^2]
-ACC_RANGE = (0.01, 100.0)
-#: jerk_max [m/s^3]
-JERK_RANGE = (0.01, 10_000.0)
-#: drag lambda [1/s]
-DRAG_MAX = 10.0
-#: camera_rate_max_deg [deg/s]
-CAMERA_RATE_RANGE_DEG = (1e-3, 3600.0)
 #: camera angles (heading, ramps' ends, the start's heading) [deg]: ten turns either way
 ANGLE_MAX_DEG = 3600.0
 #: autonext radius and corridor radius [m]
 RADIUS_RANGE_M = (0.01, WORLD_RADIUS_M)
 #: mean wind and gust intensity [m/s]
 WIND_MAX = 50.0
-#: most waypoints in one plan
-WAYPOINTS_MAX = 10_000
 #: seeds: what a numpy Generator takes without a second thought
 SEED_MAX = 2**63 - 1
 
@@ -128,19 +119,9 @@ class ScenarioParser:
             return Limits()
         m = self.r.mapping(node, "limits", LIMIT_KEYS)
         kw: dict[str, float] = {}
-        for key, v in m.items():
-            path = f"limits.{key}"
-            if key == "drag":
-                kw["drag"] = self.r.number(v, path, ge=0.0, le=DRAG_MAX, unit="1/s")
-            elif key == "camera_rate_max_deg":
-                lo, hi = CAMERA_RATE_RANGE_DEG
-                kw["camera_rate_max"] = math.radians(self.r.number(v, path, ge=lo, le=hi, unit="deg/s"))
-            elif key == "acc_max":
-                kw[key] = self.r.number(v, path, ge=ACC_RANGE[0], le=ACC_RANGE[1], unit="m/s^2")
-            elif key == "jerk_max":
-                kw[key] = self.r.number(v, path, ge=JERK_RANGE[0], le=JERK_RANGE[1], unit="m/s^3")
-            else:
-                kw[key] = self.r.number(v, path, ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
+        for f in LIMITS:
+            if f.key in m:
+                kw[f.attr] = f.from_file(self.r.number(m[f.key], f"limits.{f.key}", ge=f.low, le=f.high, unit=f.unit))
         return self._wrap("limits", Limits, **kw)
 
     def wind(self, node: Any, seed: int) -> WindSpec:
@@ -435,6 +416,9 @@ class ScenarioParser:
         if doc is None:
             raise ScenarioError("the file is empty; expected a mapping with at least waypoints", file=self.file,
                                 field="line 1")
+        if isinstance(doc, dict) and "scenarios" in doc and "waypoints" not in doc:
+            raise ScenarioError("a sweep file (a study of scenarios: x axes:), not a scenario: fly it with "
+                                "longtake sweep FILE --out DIR", file=self.file)
         top = self.r.mapping(doc, "", TOP_KEYS, required=())
         name = self.r.string(top["name"], "name") if "name" in top else default_name
         description = "" if top.get("description") is None else str(top["description"])
@@ -468,9 +452,10 @@ class ScenarioParser:
             pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
         )
         sim = self.sim(top.get("sim"))
-        if sim.wind_estimate == "observer" and not limits.drag > 0:
-            raise self.r.error("sim.wind_estimate", "the wind observer needs limits.drag > 0 (with no drag the wind "
-                                                    "cannot be observed); set sim.wind_estimate: true_mean or none")
+        if not limits.drag > 0 and "wind_estimate" not in (top.get("sim") or {}):
+            # with no drag the wind does not act on the model: there is nothing to observe, and the
+            # feedforward of any estimate is zero; the default observer becomes none
+            sim = dataclasses.replace(sim, wind_estimate="none")
         return Scenario(
             name=name,
             description=description,
