@@ -145,8 +145,8 @@ def test_no_module_of_the_glue_over_600_lines_nor_a_function_over_120():
 
 
 def test_nothing_points_outside_the_repository():
-    """The design lives in docs/design.md: no file of the repository cites a document beside it
-    (the design map the project was started from, ``../shared``)."""
+    """The design lives in docs/design.md: no file of the repository cites a document beside it,
+    in the folder above the repository."""
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
     outside = "../" + "shared"
     design = "DESIGN" + ".md"
