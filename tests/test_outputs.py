@@ -182,8 +182,8 @@ def test_scenario_lines_are_the_python_emitters():
     PyYAML's own (names with quotes, nulls, booleans, exponents, negative zero)."""
     import yaml
 
-    from longtake.missions.mission import _flow
+    from longtake.scenario.writer import flow
 
     for d in ({"name": "W1 'it''s'", "n": None, "b": True, "x": [1.0, -0.0, 1e-9, 123456789.123]},
               {"limits": {"speed_max": 8.0, "drag": 0.35}}, [float("inf"), 2, "a: b"]):
-        assert _flow(d) == yaml.safe_dump(d, default_flow_style=True, sort_keys=False, width=10**6).strip()
+        assert flow(d) == yaml.safe_dump(d, default_flow_style=True, sort_keys=False, width=10**6).strip()
