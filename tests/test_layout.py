@@ -110,6 +110,17 @@ def test_no_import_circles_in_the_glue():
     assert [c for c in _cycles(_graph()) if any(_is_glue(m) for m in c)] == []
 
 
+#: subpackages that are a layer of their own, above their parent package: the app flight models
+#: fly a mission through the flight loop and the run, the mission readers below them do not
+_OWN_UNITS = ("longtake.missions.apps",)
+
+
+def _unit(name: str) -> str:
+    """The package or top-level module of the glue ``name`` belongs to."""
+    own = next((u for u in _OWN_UNITS if name == u or name.startswith(u + ".")), None)
+    return own or ".".join(name.split(".")[:2])
+
+
 def test_the_glue_packages_depend_one_way():
     """Between the glue's packages and top-level modules (``longtake.flight``, ``longtake.reports``,
     ``longtake.planned``, ...) too: ``scenario`` reads ``missions`` and never the other way, the
@@ -118,9 +129,9 @@ def test_the_glue_packages_depend_one_way():
     for name, deps in _graph().items():
         if not _is_glue(name) or name == "longtake":
             continue
-        top = ".".join(name.split(".")[:2])
-        graph.setdefault(top, set()).update(".".join(d.split(".")[:2]) for d in deps
-                                            if _is_glue(d) and d != "longtake" and not d.startswith(top + ".") and d != top)
+        top = _unit(name)
+        graph.setdefault(top, set()).update(_unit(d) for d in deps
+                                            if _is_glue(d) and d != "longtake" and _unit(d) != top)
     for deps in list(graph.values()):
         for d in deps:
             graph.setdefault(d, set())

@@ -63,6 +63,7 @@ _COMMANDS = {
     "import": "longtake.commands.import_mission",
     "export": "longtake.commands.export_mission",
     "report": "longtake.commands.report",
+    "compare": "longtake.commands.compare",
 }
 
 

@@ -332,7 +332,7 @@ class _Legs:
                 eb = self._elevation()
                 spd = prev["speed"] if prev["speed"] and prev["speed"] > 0 else self.speed_default
                 b.add(MissionWaypoint(name_k, pos, wtype, src + (f", radius {radius:g} m" if radius else ""),
-                                      radius=radius, speed=spd, heading=hb, elevation=eb))
+                                      radius=radius, speed=spd, heading=hb, elevation=eb, heading_rule=prev["hmode"]))
             else:
                 if w["hmode"] in ("fixed", "smoothTransition") and w["hangle"] is not None:
                     b.initial_heading = compass_to_enu(w["hangle"])
