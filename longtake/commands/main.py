@@ -64,6 +64,7 @@ _COMMANDS = {
     "export": "longtake.commands.export_mission",
     "report": "longtake.commands.report",
     "compare": "longtake.commands.compare",
+    "score": "longtake.commands.score",
 }
 
 
