@@ -19,7 +19,7 @@ from longtake.control.nmfc import NMFCYaw
 from longtake.flight.loop import FlightLoop
 from longtake.flight.step import Hook, Step
 
-__all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "FrameRecord", "CameraHook",
+__all__ = ["SensorHook", "HeadingChainHook", "HeadingInput", "YawStage", "CameraModelHook", "FrameRecord", "CameraHook",
            "ProgressHook", "marker_near"]
 
 
@@ -128,6 +128,30 @@ class YawStage(Hook):
         step.heading = HeadingCommand(psi, r, r_dot, tau)
 
 
+class CameraModelHook(Hook):
+    """The camera model (``eis`` or ``gimbal``, :mod:`longtake.sim.camera`) at every control step:
+    ``step.camera = model.step(true attitude, measured attitude, heading_ref psi,
+    elevation_cmd[k])``, the pose the onboard camera is rendered with and the flight is scored on
+    (the ideal camera needs no hook: it is the virtual gimbal itself)."""
+
+    def __init__(self, model, elevation_cmd) -> None:
+        self.model = model
+        self.set_elevation(elevation_cmd)
+
+    def set_elevation(self, elevation_cmd) -> None:
+        """The elevation command (N,) on the T_S grid [rad] from now on (the online planner's)."""
+        self.elevation_cmd = np.asarray(elevation_cmd, dtype=float)
+        self._n = self.elevation_cmd.size
+
+    def reset(self, loop: FlightLoop) -> None:
+        self.model.reset()
+
+    def before_step(self, step: Step) -> None:
+        k = min(step.k, self._n - 1)
+        step.camera = self.model.step(step.state.R_world_body, step.measured.R_world_body, step.heading_ref[0],
+                                      float(self.elevation_cmd[k]))
+
+
 @dataclass(frozen=True)
 class FrameRecord:
     """One onboard frame: the control step it was taken on; the POI marker found in it (u, v)
@@ -164,10 +188,12 @@ def marker_near(frame: np.ndarray, proj: np.ndarray, radius_px: float):
 class CameraHook(Hook):
     """The virtual gimbal and the onboard camera on frame steps (video rate, simulation clock).
 
-    On a step where ``clock`` has a frame due, the gimbal points the camera (heading: the
+    On a step where ``clock`` has a frame due, the camera is pointed: at the pose a camera model
+    hook put in ``step.camera`` (eis, gimbal) or, without one, by the virtual gimbal (heading: the
     heading reference's psi, which the drone's yaw follows, the pan limited to the cone;
-    elevation: ``elevation_cmd[k]``), the view is rendered, written to ``writer`` (if any), fed
-    to ``meter`` (if any) and searched for the POI marker where ``poi_rows[k]`` is finite.
+    elevation: ``elevation_cmd[k]``). The view is rendered (an EIS crop's pixels outside the
+    fisheye's circle black), written to ``writer`` (if any), fed to ``meter`` (if any) and
+    searched for the POI marker where ``poi_rows[k]`` is finite.
 
     Args:
         clock: the frame clock (``FrameClock``).
@@ -191,7 +217,67 @@ class CameraHook(Hook):
         self.last_frame: np.ndarray | None = None
         self.compute_s = 0.0
         self.keep_renderer = False
+        self.circle = None
         self._data = None
+        self._rays_cam = None
+        self.history = None
+        self.rolling_shutter_s = self.exposure_s = 0.0
+        self._pixel_rays_cache = None
+
+    def set_effects(self, rolling_shutter_s: float, exposure_s: float, dt: float) -> None:
+        """Render with a rolling shutter of readout ``rolling_shutter_s`` and a motion blur of
+        exposure ``exposure_s`` [s] (``sim/camera/effects.py``; needs ``step.camera`` at every
+        step, from a camera model hook); ``dt``: the control period [s]."""
+        from longtake.sim.camera.effects import OrientationHistory
+
+        self.rolling_shutter_s, self.exposure_s = float(rolling_shutter_s), float(exposure_s)
+        self.history = OrientationHistory(self.rolling_shutter_s + self.exposure_s, dt)
+
+    def _effects(self, frame: np.ndarray, t: float, R_ref: np.ndarray) -> np.ndarray:
+        from longtake.sim.camera.effects import motion_blur, rolling_shutter, row_times
+
+        r = self.renderer
+        rows = row_times(t, r.height, self.rolling_shutter_s)
+        rays = self._pixel_rays()
+        if self.exposure_s > 0:
+            n = min(16, max(2, int(math.ceil(self.exposure_s / 0.002))))
+            offs = -self.exposure_s * (1.0 - (np.arange(n) + 0.5) / n)
+            if self.rolling_shutter_s > 0:
+                R_sub = self.history.at((rows[None, :] + offs[:, None]).ravel()).reshape(n, r.height, 3, 3)
+            else:
+                R_sub = self.history.at(t + offs)
+            return motion_blur(frame, r.focal_px, R_ref, R_sub, rays)
+        return rolling_shutter(frame, r.focal_px, R_ref, self.history.at(rows), rays)
+
+    def _pixel_rays(self) -> np.ndarray:
+        if self._pixel_rays_cache is None:
+            from longtake.sim.camera.effects import pixel_rays
+
+            r = self.renderer
+            self._pixel_rays_cache = pixel_rays(r.width, r.height, r.focal_px)
+        return self._pixel_rays_cache
+
+    def _point(self, data, R_world_cam: np.ndarray) -> None:
+        """Set the camera to ``R_world_cam`` relative to its parent body, now."""
+        import mujoco
+
+        from longtake.sim.gimbal import mat_to_quat_wxyz
+
+        g = self.gimbal
+        R_wp = data.xmat[g.parent_id].reshape(3, 3)
+        g.model.cam_quat[g.cam_id] = mat_to_quat_wxyz(R_wp.T @ R_world_cam)
+        mujoco.mj_camlight(g.model, data)
+
+    def _rays(self) -> np.ndarray:
+        """(H, W, 3) unit rays of the pixels in the camera frame (MuJoCo: -z forward, y up)."""
+        if self._rays_cam is None:
+            r = self.renderer
+            f = r.focal_px
+            u = (np.arange(r.width) + 0.5 - 0.5 * r.width) / f
+            v = -(np.arange(r.height) + 0.5 - 0.5 * r.height) / f
+            rays = np.stack(np.broadcast_arrays(u[None, :], v[:, None], -np.ones((1, 1))), axis=-1)
+            self._rays_cam = (rays / np.linalg.norm(rays, axis=-1, keepdims=True)).astype(np.float32)
+        return self._rays_cam
 
     def reset(self, loop: FlightLoop) -> None:
         self._data = loop.vehicle.data
@@ -199,19 +285,31 @@ class CameraHook(Hook):
         self.last_frame = None
         self.compute_s = 0.0
         self.gimbal.reset()
+        if self.history is not None:
+            self.history.reset()
         if self.meter is not None:
             self.meter.reset()
 
     def before_step(self, step: Step) -> None:
         k = step.k
+        if self.history is not None:
+            self.history.push(step.t, step.camera.R_world_cam)
         if not self.clock.is_due(k):
             return
         from longtake.scoring.framing import project_point
 
         c0 = time.perf_counter()
         data = self._data
-        self.gimbal.apply(data, step.heading_ref[0], float(self.elevation_cmd[k]))
+        pose = step.camera
+        if pose is None:
+            self.gimbal.apply(data, step.heading_ref[0], float(self.elevation_cmd[k]))
+        else:
+            self._point(data, pose.R_world_cam)
         frame = self.renderer.render(data)
+        if self.history is not None:
+            frame = self._effects(frame, step.t, pose.R_world_cam)
+        if pose is not None and pose.out_of_image and self.circle is not None:
+            frame[self.circle(self._rays())] = 0
         self.last_frame = frame
         if self.writer is not None:
             self.writer.write(frame)
