@@ -228,9 +228,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
         heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
             app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
-
-    Raises:
-        ScenarioError: a setting of the flight that cannot be flown (``Scenario.check_flight``).
+    Raises ScenarioError where a setting of the flight cannot be flown (``Scenario.check_flight``).
     """
     planned.scenario.check_flight()
     import mujoco
