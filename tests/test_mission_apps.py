@@ -297,3 +297,16 @@ def test_run_as_refuses_a_scenario_and_options_that_do_not_apply(tmp_path, capsy
     assert main(["run", str(FIX / "poi_orbit.csv"), "--as", "litchi", "--controller", "pd", "--out", str(tmp_path / "y")]) == 2
     assert "--controller: does not apply with --as" in capsys.readouterr().err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_compare_refuses_a_scenario_and_an_app_named_twice(tmp_path, capsys):
+    from longtake.commands.main import main
+
+    root = Path(__file__).resolve().parents[1]
+    assert main(["compare", str(root / "scenarios" / "example1.yaml"), "--out", str(tmp_path / "c1")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--as flies a mission file" in err[0]
+    assert main(["compare", str(FIX / "poi_orbit.csv"), "--as", "dji", "--as", "dji", "--out", str(tmp_path / "c2")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "an app named twice" in err[0]
+    assert not (tmp_path / "c1").exists() and not (tmp_path / "c2").exists()
