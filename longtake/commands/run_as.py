@@ -28,8 +28,8 @@ def app_run_options(args, **kw):
                       quality=True if args.quality else None, progress=not args.no_progress, **kw)
 
 
-def _fmt(x, spec: str = ".2f") -> str:
-    return "-" if x is None else format(x, spec)
+def _fmt(x, spec: str = ".2f", unit: str = "") -> str:
+    return "-" if x is None else format(x, spec) + (f" {unit}" if unit else "")
 
 
 def run_as(args: argparse.Namespace) -> int:
@@ -48,10 +48,10 @@ def run_as(args: argparse.Namespace) -> int:
     m = run_app(args.scenario, args.as_app, out, app_run_options(args))
     p, f = m["plan"], m["flight"]
     rows = [("flown as", f"{p['app']} (the app's model: docs/app_flight_models.md)", "reference", f"{p['duration_s']:.2f} s"),
-            ("framing RMS", f"{_fmt(f.get('framing_rms_deg'))} deg", "framing max", f"{_fmt(f.get('framing_max_deg'))} deg"),
-            ("framing RMS (POI)", f"{_fmt(f.get('framing_rms_deg_poi'))} deg", "POI in frame",
+            ("framing RMS", _fmt(f.get('framing_rms_deg'), unit="deg"), "framing max", _fmt(f.get('framing_max_deg'), unit="deg")),
+            ("framing RMS (POI)", _fmt(f.get('framing_rms_deg_poi'), unit="deg"), "POI in frame",
              "-" if f.get("poi_in_frame_fraction") is None else f"{100 * f['poi_in_frame_fraction']:.0f} %"),
-            ("jolt score", f"{_fmt(f.get('jolt_score'), '.1f')} deg/s^3", "tracking RMS", f"{_fmt(f.get('tracking_rms_m'), '.3f')} m")]
+            ("jolt score", _fmt(f.get('jolt_score'), ".1f", "deg/s^3"), "tracking RMS", _fmt(f.get('tracking_rms_m'), ".3f", "m"))]
     w = [max(len(r[i]) for r in rows) for i in range(4)]
     print(f"{m['scenario']} [{f['controller']}]")
     for r in rows:
