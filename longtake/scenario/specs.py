@@ -20,6 +20,8 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..planning.flight_plan import FlightPlan
+from ..sim.camera import CAMERA_MODELS
+from ..sim.camera.params import EISParams, MechanicalGimbalParams
 from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
 from ..sim.sensors.suite import SensorsParams
@@ -30,6 +32,7 @@ __all__ = [
     "RenderSpec",
     "SimSpec",
     "CameraControlSpec",
+    "CameraModelSpec",
     "ExpectSpec",
     "BudgetSpec",
     "CONTROLLERS",
@@ -80,13 +83,18 @@ class WindSpec:
 @dataclass(frozen=True)
 class RenderSpec:
     """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
-    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
+    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all;
+    rolling_shutter_s: the sensor's readout time, top row to bottom (0: a global shutter);
+    exposure_s: the exposure time of the motion blur (0: none); both warps of the one render
+    (``sim/camera/effects.py``), off by default (their cost: bench/results/camera.md)."""
 
     width: int = 640
     height: int = 360
     fps: int = 30
     quality: bool = False
     enabled: bool = True
+    rolling_shutter_s: float = 0.0
+    exposure_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -95,6 +103,11 @@ class RenderSpec:
                 raise ScenarioError(f"must be an even whole number of pixels in [16, 7680], got {v!r}", field=f"render.{name}")
         if not (isinstance(self.fps, int) and 1 <= self.fps <= 240):
             raise ScenarioError(f"must be a whole number of frames per second in [1, 240], got {self.fps!r}", field="render.fps")
+        for name in ("rolling_shutter_s", "exposure_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 1.0 / self.fps):
+                raise ScenarioError(f"must lie in [0, 1 / fps] = [0, {1.0 / self.fps:.4g}] s, got {v!r}",
+                                    field=f"render.{name}")
 
 
 def _is_multiple(a: float, b: float) -> bool:
@@ -232,6 +245,22 @@ class CameraControlSpec:
             object.__setattr__(self, "tuning", Path(self.tuning))
 
 
+@dataclass(frozen=True)
+class CameraModelSpec:
+    """The onboard camera's model (YAML ``camera:``; docs/camera.md): ``model`` one of
+    ``CAMERA_MODELS`` (``eis``, the Bebop 2's digital stabilisation, by default; ``ideal``, the
+    paper's virtual gimbal; ``gimbal``, a mechanical three-axis gimbal) and the parameters of the
+    ``eis`` and ``gimbal`` models (each used only by its model)."""
+
+    model: str = "eis"
+    eis: EISParams = field(default_factory=EISParams)
+    gimbal: MechanicalGimbalParams = field(default_factory=MechanicalGimbalParams)
+
+    def __post_init__(self) -> None:
+        if self.model not in CAMERA_MODELS:
+            raise ScenarioError(f"expected one of {', '.join(CAMERA_MODELS)}, got {self.model!r}", field="camera.model")
+
+
 #: each ``expect:`` key -> (metrics.json path, "max" or "min"): the metric must stay below
 #: (``max``) or above (``min``) the bound.
 EXPECT_METRICS: dict[str, tuple[str, str]] = {
@@ -319,6 +348,8 @@ class Scenario:
 
     geo_home: the WGS-84 origin of the ENU frame, (lat_deg, lon_deg, alt_m), from ``geo: {home:
     [..]}`` (written by ``longtake import``; ``longtake export`` needs it); None: not given.
+    camera: the camera *controller* (YAML ``camera_control:``); camera_model: the camera itself
+    (YAML ``camera:``).
     """
 
     name: str
@@ -333,6 +364,7 @@ class Scenario:
     expect: ExpectSpec
     budget: BudgetSpec = field(default_factory=BudgetSpec)
     geo_home: tuple[float, float, float] | None = None
+    camera_model: CameraModelSpec = field(default_factory=CameraModelSpec)
 
     @property
     def pois(self) -> dict[str, np.ndarray]:
