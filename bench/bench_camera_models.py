@@ -19,7 +19,7 @@ from pathlib import Path
 
 from longtake.flight.setup import build_flight
 from longtake.planned import plan_scenario
-from longtake.flight.run import RunOptions, flight_options, run_scenario
+from longtake.run import RunOptions, flight_options, run_scenario
 from longtake.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from longtake.flight.run import RunOptions, run_scenario  # noqa: E402
+from longtake.run import RunOptions, run_scenario  # noqa: E402
 from longtake.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

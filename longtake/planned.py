@@ -3,7 +3,7 @@ metrics and their files.
 
 ``plan_scenario`` and ``write_plan_outputs`` serve ``longtake plan`` (:func:`plan_to` does both
 into an output set that appears whole or not at all); ``longtake run`` plans through
-``plan_scenario`` too, then flies (:mod:`longtake.flight.run`). ``plan_scenario`` checks the scenario's budget twice: on the
+``plan_scenario`` too, then flies (:mod:`longtake.run`). ``plan_scenario`` checks the scenario's budget twice: on the
 straight-line lower bound of the duration before planning, and on the planned duration before
 anything is sampled.
 """
@@ -18,10 +18,11 @@ import numpy as np
 from longtake.budget import SAMPLES_RATE_HZ, RunShape, check_budget, duration_lower_bound, scenario_needs
 from longtake.errors import LongtakeError, leg_label
 from longtake.outputs import iter_plan_samples, output_set, write_metrics_json, write_samples_csv, write_trajectory_json
-from longtake.missions.export import SCENARIO_FILE, record_scenario
 from longtake.planning import plan_trajectory
 from longtake.planning.camera import CameraReference, camera_reference, max_rates
 from longtake.scenario import Scenario
+from longtake.scenario.schema import limits_in_file_units
+from longtake.scenario.writer import SCENARIO_FILE, record_scenario
 
 
 __all__ = ["PlannedScenario", "plan_scenario", "plan_metrics", "write_plan_outputs", "plan_to", "check_scenario_budget"]
@@ -100,8 +101,8 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
     if horizon is not None:
         kw["horizon"] = None if horizon == 0 else int(horizon)
     bar = None
-    # the bar shows on a terminal only (tqdm's disable=None): elsewhere tqdm is not imported
-    # (0.01-0.04 s before the planning)
+    # the bar shows on a terminal only (tqdm's disable=None): elsewhere tqdm is not imported,
+    # which would delay the planning
     if progress and _on_terminal(sys.stderr):
         from tqdm import tqdm
 
@@ -139,7 +140,7 @@ def _plan_scenario(scenario: Scenario, horizon: int | None, *, restarts: bool, p
 
 
 def plan_metrics(planned: PlannedScenario) -> dict:
-    """The ``plan`` object of metrics.json (DESIGN.md keys, plus the per-leg report). The camera
+    """The ``plan`` object of metrics.json (docs/design.md keys, plus the per-leg report). The camera
     rates are exact on a plan's CameraReference; a camera with its own ``max_rates`` (the
     references an online flight published, ``longtake.online.camera``) gives them itself."""
     r = planned.result
@@ -158,7 +159,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
         "qp_solves": r.qp_solves,
         "horizon": r.horizon,
         "n_legs": r.trajectory.n_segments,
-        "camera_rate_max_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
+        "max_camera_rate_deg_s": float(np.degrees(np.max(cam_rates))) if cam_rates.size else 0.0,
         "violations": list(getattr(r, "violations", ())) + list(clearance.violations if clearance else ()),
         "clearance_min_m": None if clearance is None or clearance.min_m == float("inf") else clearance.min_m,
         "clearance": None if clearance is None else clearance.metrics(),
@@ -167,11 +168,7 @@ def plan_metrics(planned: PlannedScenario) -> dict:
                          for st in getattr(r, "camera_steps", ())],
         "max_climb": float(np.max(vz_max)),
         "max_descent": float(-np.min(vz_min)),
-        "limits": {
-            "speed_max": lim.speed_max, "climb_max": lim.climb_max, "descent_max": lim.descent_max,
-            "acc_max": lim.acc_max, "drag": lim.drag, "jerk_max": lim.jerk_max,
-            "camera_rate_max_deg": float(np.degrees(lim.camera_rate_max)),
-        },
+        "limits": limits_in_file_units(lim),
         "margins": {
             "acc": lim.acc_max - r.max_acc,
             "jerk": lim.jerk_max - r.max_jerk,
@@ -225,8 +222,8 @@ def write_plan_outputs(out_dir: Path, planned: PlannedScenario, *, plot: bool = 
     if report:
         from longtake.reports.run_page import write_run_report
 
-        # written while the worker finishes plan.png (lock200: the figure was the last 0.1-0.2 s
-        # of `longtake plan`); the output set appears once both are in, or not at all
+        # written while the worker finishes plan.png (the figure of a long plan is the last thing
+        # `longtake plan` waits for); the output set appears once both are in, or not at all
         write_run_report(out_dir, coming=("plan.png",) if drawing is not None else (),
                          samples=samples if all(v is not None for v in samples.values()) else None)
     if drawing is not None:

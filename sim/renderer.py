@@ -7,7 +7,7 @@ own ``mujoco.Renderer`` reads the variable once, when ``mujoco`` is first import
 still runs at the import of this module and sets ``MUJOCO_GL`` when unset.
 
 On a CPU (Mesa's software rasteriser) shadows, reflections and multisampling cost about ten times
-the frame time (DESIGN.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
+the frame time (docs/design.md: ~4 fps against ~40 fps at 640 x 360), so they are off by default and
 ``quality=True`` turns them on.
 
 The loop shape (frames on the simulation clock, rendering overlapped with encoding)::
@@ -312,10 +312,6 @@ class FrameClock:
     def is_due(self, step: int) -> bool:
         """True when a frame is due on control step ``step`` (step 0 is t = 0)."""
         return self.frame_index(step) is not None
-
-    def frame_time(self, i: int) -> float:
-        """Nominal time of frame ``i`` [s]."""
-        return i / self.fps
 
     def n_frames(self, n_steps: int) -> int:
         """Number of frames due on control steps 0 .. n_steps - 1."""

@@ -81,7 +81,7 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 def test_every_shipped_scenario_flies_under_the_other_models(path, model, tmp_path):
     """The default model (eis) flies them in test_scenarios; here ideal and gimbal fly them whole,
     framing within 1.5x their expect: bound (those are eis's) and the residual 0 under ideal."""
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
 
     scn = load_scenario(path)
     m = run_scenario(scn, tmp_path, RunOptions(video=False, plots=False, progress=False, camera=model)).metrics

@@ -44,7 +44,7 @@ def browser():
 ])
 def test_compare_page_plays_both_videos_in_sync(browser, tmp_path, name, app):
     from longtake.missions.apps.compare import compare_mission
-    from longtake.flight.run import RunOptions
+    from longtake.run import RunOptions
 
     made = tmp_path / "made"
     doc = compare_mission(_mission(name, tmp_path), made, None,

@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from longtake.errors import ScenarioError  # noqa: E402
-from longtake.flight.run import RunOptions, run_scenario  # noqa: E402
+from longtake.run import RunOptions, run_scenario  # noqa: E402
 from longtake.scenario import load_scenario, parse_scenario  # noqa: E402
 from longtake.sim.sensors.suite import SensorsParams  # noqa: E402
 

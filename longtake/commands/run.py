@@ -16,7 +16,7 @@ def run(args: argparse.Namespace) -> int:
         from longtake.commands.run_as import run_as
 
         return run_as(args)
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
 
     scn = load_scenario_arg(args.scenario, args.budget)
     out = args.out or default_out(args.scenario)

@@ -159,7 +159,7 @@ def composed_desired(desired: np.ndarray, frame: np.ndarray) -> np.ndarray:
 def camera_track(record: FlightRecord, targets: FlightTargets) -> CameraTrack:
     """The rendered camera at every row and its framing error: the camera model's orientation
     where the record has it (``record.cam_R``: eis, gimbal), else the virtual gimbal's (ideal)."""
-    from longtake.flight.framing import angles_from_axis, desired_axes, framing_error
+    from longtake.scoring.framing import angles_from_axis, desired_axes, framing_error
     from longtake.sim.gimbal import camera_orientation
 
     m = len(record)
@@ -221,7 +221,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         estimator: the flight's :class:`~longtake.flight.estimator.EstimatorHook`, or None
             (then no ``estimation``).
     """
-    from longtake.flight.framing import score_flight
+    from longtake.scoring.framing import score_flight
 
     track = camera_track(record, targets)
     m = len(record)
@@ -260,7 +260,7 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
     }
     meter = None if camera is None else camera.meter
     if meter is not None and len(meter.shifts) > 3:
-        from longtake.flight.jolts import image_jolt_score
+        from longtake.scoring.jolts import image_jolt_score
 
         ij, _ = image_jolt_score(meter.motion(), targets.fps, 0.5 * targets.height / math.tan(0.5 * targets.fovy))
         out["image_jolt_score"] = ij
@@ -290,7 +290,7 @@ def poi_framing(record: FlightRecord, track: CameraTrack, targets: FlightTargets
     ``framing_rms_deg_poi``, the RMS angle between the camera axis and the direction to the POI
     [deg], and ``poi_in_frame_fraction``, the share of those rows where the POI projects inside
     the image (both None without a POI row)."""
-    from longtake.flight.framing import project_point
+    from longtake.scoring.framing import project_point
 
     m = len(record)
     pois = None if targets.poi is None else targets.poi[:m]

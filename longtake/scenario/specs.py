@@ -1,4 +1,4 @@
-"""The validated scenario's typed, frozen parts (DESIGN.md "Scenario file").
+"""The validated scenario's typed, frozen parts (docs/design.md "Scenario file").
 
 The flight plan itself is a :class:`longtake.planning.FlightPlan`; this module holds what a run
 needs around it: wind and gusts, render settings, simulation rates, the camera controller, the
@@ -39,7 +39,7 @@ __all__ = [
     "EXPECT_METRICS",
 ]
 
-#: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
+#: camera controllers selectable by name: undersampled MPC with first-order hold (the
 #: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
 from ..control.controllers import CONTROLLERS  # noqa: E402  (the one table of the names)
 
@@ -56,7 +56,7 @@ def _vec3_or_raise(x, what: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WindSpec:
-    """Wind: a mean plus optional seeded gusts (issue 3), world frame ENU.
+    """Wind: a mean plus optional seeded gusts, world frame ENU.
 
     mean: (3,) mean wind [m/s].  gust_intensity: RMS of each gust component [m/s] (0: none).
     gust_time_constant: correlation time of the first-order (Dryden-like) gust filter [s].
@@ -82,7 +82,7 @@ class WindSpec:
 
 @dataclass(frozen=True)
 class RenderSpec:
-    """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
+    """Onboard video settings. width, height [px] (even, for H.264); fps [1/s];
     quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all;
     markers: a magenta sphere at each POI (over the subject's head), for the image checks;
     rolling_shutter_s: the sensor's readout time, top row to bottom (0: a global shutter);
@@ -127,7 +127,7 @@ WIND_ESTIMATES = ("observer", "true_mean", "none")
 
 @dataclass(frozen=True)
 class SimSpec:
-    """Simulation rates and model error (issues 3, 4).
+    """Simulation rates and model error.
 
     physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
     physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative
@@ -136,7 +136,8 @@ class SimSpec:
     the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
     rate_deg_s}``); wind_estimate: the wind the position loop's drag feedforward uses, one of
     ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
-    control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
+    control/wind_observer.py; the default, but with ``limits.drag: 0``, where the wind does not
+    act on the model and the default is ``none``), ``true_mean`` (told the scenario's true mean wind:
     the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
     observer's time constant [s]; yaw_limits: the vehicle's yaw rate [rad/s] and acceleration
     [rad/s^2] limits (YAML ``yaw_rate_max_deg_s``, default 100, the Bebop 2's max rotation speed
@@ -372,3 +373,16 @@ class Scenario:
     @property
     def pois(self) -> dict[str, np.ndarray]:
         return dict(self.plan.pois)
+
+    def check_flight(self) -> None:
+        """Refuse the settings only a flight reads that cannot be flown (``run`` and ``check``
+        call it; ``plan`` flies nothing and does not).
+
+        Raises:
+            ScenarioError: ``sim.wind_estimate: observer`` asked for with ``limits.drag: 0``.
+        """
+        if self.sim.wind_estimate == "observer" and not self.plan.limits.drag > 0:
+            raise ScenarioError("the wind observer needs limits.drag > 0 (with no drag the wind does not act on the "
+                                "model, so there is nothing to observe); leave sim.wind_estimate out or set it to none "
+                                "or true_mean", file=None if self.path is None else str(self.path),
+                                field="sim.wind_estimate")

@@ -38,7 +38,7 @@ def render_with_truth(scenario, video_path, *, duration_s: float, width: int, he
     ``video_path``; see :class:`RenderedFlight`."""
     from longtake.flight.setup import build_flight
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, flight_options, fly_and_score
+    from longtake.run import RunOptions, flight_options, fly_and_score
     from longtake.scenario import load_scenario
 
     scn = load_scenario(scenario) if isinstance(scenario, (str, Path)) else scenario
