@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 import longtake.scenario_world as scenario_world
-from longtake.flight.run import RunOptions, run_scenario
+from longtake.run import RunOptions, run_scenario
 from longtake.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

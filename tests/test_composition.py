@@ -10,7 +10,7 @@ import pytest
 
 from longtake.planning.composition import (ONBOARD_FOVY, composed_angles, elevation_terms, frame_offset,
                                            heading_terms)
-from longtake.flight.framing import project_point
+from longtake.scoring.framing import project_point
 from longtake.sim.world import VEHICLE_XML
 
 
@@ -61,7 +61,7 @@ def test_frame_at_puts_the_subject_at_its_image_point_in_flight(tmp_path):
     import dataclasses
     from pathlib import Path
 
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     src = Path(__file__).resolve().parents[1] / "scenarios" / "orbit_short.yaml"

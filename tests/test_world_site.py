@@ -138,7 +138,7 @@ def test_occluded_subject_span_matches_a_hand_computation(tmp_path):
     to those points cross the wall's box (slab test), within 0.2 s at both ends; and the plan
     warns about the same span."""
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
 
     _box_file(tmp_path, "wall.obj")
     scn = load_scenario(_scenario(tmp_path, "wall.obj"))

@@ -265,7 +265,7 @@ def world_spec(pois: dict[str, np.ndarray] | None = None, *, quality: bool = Fal
         clearance: horizontal clearance of the seeded objects from ``keep_clear`` and POIs [m].
         scene_xml: the scene file the world starts from (it includes the vehicle).
         markers: a magenta sphere (geom ``poi_<name>``, radius 0.5 m, no contact) at each POI,
-            found by the image checks (``longtake.flight.framing.find_marker``).
+            found by the image checks (``longtake.scoring.framing.find_marker``).
         subjects: the subject at each POI: True (a statue at each, the default), False (none), or
             POI name -> :class:`~.subject.SubjectSpec` (POIs not named get none).
         dressing: the park (generated textures on the ground and facades, trees, benches, lamps,
