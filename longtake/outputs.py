@@ -63,7 +63,7 @@ FLIGHT_HEADER = (
 #: it is the user's, and ``output_set`` refuses to touch the folder
 KNOWN_OUTPUTS = {
     "trajectory.json", "samples.csv", "metrics.json", "plan.png", "flight.csv", "flight.png",
-    "onboard.mp4", "report.html", "scenario.yaml", "flight.rrd",
+    "onboard.mp4", "report.html", "scenario.yaml", "flight.rrd", "motion.csv",
 }
 #: written last into every committed output set: the files it holds
 MANIFEST = ".longtake-set.json"

@@ -58,13 +58,17 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     ]
     if f.get("min_height_m") is not None:
         rows.append(("lowest point", f"{f['min_height_m']:.3f} m above the ground", "at", f"{f['min_height_t_s']:.2f} s"))
-    img = f.get("image")
-    if img:
+    img = f.get("image") or {}
+    if "marker_vs_projection_rms_px" in img:
         rows.append(("marker vs projection", f"{img['marker_vs_projection_rms_px']:.2f} px RMS",
                      "measured framing", f"{img['framing_rms_px_measured']:.1f} px RMS"))
-    if "image_jolt_score" in f:
-        rows.append(("image jolt score", f"{f['image_jolt_score']:.1f} deg/s^2", "gimbal clamped",
-                     f"{100 * (f.get('clamped_fraction') or 0):.1f} %"))
+    if "stability_score" in img:
+        err = img.get("rate_rms_error_deg_s") or {}
+        rows.append(("image stability", f"{_fmt(img['stability_score'], '.4f')}, ITF {_fmt(img['itf_db'], '.1f')} dB",
+                     "image jerk RMS", f"{_fmt(img['angular_jerk_rms_deg_s3'], '.0f')} deg/s^3 (from the pixels)"))
+        rows.append(("image rates vs sim", "/".join(_fmt(err.get(k), ".2f") for k in ("yaw", "pitch", "roll"))
+                     + " deg/s RMS", "of the range", f"{100 * (img.get('rate_error_fraction_of_range') or 0):.1f} %, "
+                     f"{img['frames_failed']} pairs failed"))
     if on:
         windows = f"{len(on['windows'])}, {on['interrupted']} interrupted, {on['deadline_misses']} late"
         if flown_online:

@@ -196,6 +196,9 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
 
     header, cols = flight_csv(record, flight.targets, scored.track)
     write_csv(out_dir / "flight.csv", header, cols)
+    if flight.camera is not None and failure is None and len(flight.camera.frames) >= 3 \
+            and (out_dir / "onboard.mp4").is_file():
+        _score_video(out_dir, flight, scored, metrics["flight"])
     m, tr, tg = len(record), scored.track, flight.targets
     plot_log = {
         "t": record.t, "position": record.position, "ref_position": record.ref_position,
@@ -222,6 +225,21 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
 
     write_run_report(out_dir)  # last: built from the files above
     return metrics, planned, plot_log, failure
+
+
+def _score_video(out_dir: Path, flight, scored, flight_metrics: dict) -> None:
+    """The onboard video scored from its pixels after the flight (``flight.image``, motion.csv):
+    :func:`longtake.video_score.flight_image.score_flight_video` against the camera at each frame."""
+    import numpy as np
+
+    from longtake.video_score.flight_image import MOTION_RUN_HEADER, score_flight_video
+
+    steps = np.array([f.step for f in flight.camera.frames])
+    r = flight.camera.renderer
+    image, cols = score_flight_video(out_dir / "onboard.mp4", scored.track.R_world_cam[steps], r.fovy,
+                                     flight.targets.fps)
+    flight_metrics["image"] = {**(flight_metrics.get("image") or {}), **image}
+    write_csv(out_dir / "motion.csv", MOTION_RUN_HEADER, cols)
 
 
 def _write_online_plan(out_dir: Path, online_plan: PlannedScenario, offline_metrics: dict) -> dict:

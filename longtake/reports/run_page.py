@@ -34,7 +34,7 @@ VIDEO_NAME = "onboard.mp4"
 MAX_POINTS = 1500
 DEFAULT_FPS = 30.0
 #: the folder's files the page links to, when present
-_FILES = ("onboard.mp4", "flight.csv", "samples.csv", "trajectory.json", "metrics.json", "scenario.yaml", "flight.rrd")
+_FILES = ("onboard.mp4", "flight.csv", "motion.csv", "samples.csv", "trajectory.json", "metrics.json", "scenario.yaml", "flight.rrd")
 
 _UNITS = {
     "duration_s": "s", "max_speed": "m/s", "max_acc": "m/s²", "max_jerk": "m/s³", "corridor_excursion_m": "m",
@@ -42,7 +42,7 @@ _UNITS = {
     "flown_s": "s", "framing_rms_deg": "deg", "framing_max_deg": "deg", "framing_rms_px": "px",
     "jolt_score": "deg/s³", "jolt_peak": "deg/s³", "angular_acc_rms_deg_s2": "deg/s²", "tracking_rms_m": "m",
     "tracking_max_m": "m", "yaw_tracking_rms_deg": "deg", "heading_ref_lag_rms_deg": "deg",
-    "real_time_factor": "x", "wall_s": "s", "image_jolt_score": "deg/s²", "heading_chain_s": "s",
+    "real_time_factor": "x", "wall_s": "s", "angular_jerk_rms_deg_s3": "deg/s³", "itf_db": "dB", "heading_chain_s": "s",
     "render_encode_s": "s", "marker_vs_projection_rms_px": "px", "marker_vs_projection_max_px": "px",
     "framing_rms_px_measured": "px", "clamped_fraction": "", "camera_rate_deg_s": "deg/s",
     "min_height_m": "m", "min_height_t_s": "s",
@@ -351,6 +351,16 @@ def _charts(out_dir: Path, metrics: dict, flight: dict | None, samples: dict | N
         sc["steps"] = [{"t0": k["t0"], "t1": k["t1"], "y": float(leg.get("speed_limit"))}
                        for k, leg in zip(knots, plan.get("legs", [])) if leg.get("speed_limit") is not None]
         charts.append(sc)
+        if (out_dir / "motion.csv").is_file():  # the onboard video's rates from its pixels, beside the simulator's
+            mo = read_csv_columns(out_dir / "motion.csv", ("t", "yaw_rate_deg_s", "true_yaw_rate_deg_s",
+                                                            "pitch_rate_deg_s", "true_pitch_rate_deg_s"))
+            charts.append({"id": "image-rates", "title": "camera yaw and pitch rates: from the pixels and the simulator",
+                           "unit": "deg/s", "limits": [], "series": [
+                               _series(mo["t"], mo["yaw_rate_deg_s"], "yaw, image", "#2f62c8"),
+                               _series(mo["t"], mo["true_yaw_rate_deg_s"], "yaw, simulator", "#1d2330", dash="4 3"),
+                               _series(mo["t"], mo["pitch_rate_deg_s"], "pitch, image", "#17803d"),
+                               _series(mo["t"], mo["true_pitch_rate_deg_s"], "pitch, simulator", "#5d6778",
+                                       dash="4 3")]})
     elif samples is not None and samples["t"].size:
         ts = samples["t"]
         v = np.linalg.norm(np.column_stack([samples["vx"], samples["vy"], samples["vz"]]), axis=1)
