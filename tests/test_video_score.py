@@ -317,3 +317,16 @@ def test_intrinsics_file_gives_the_same_camera_as_the_field_of_view(tmp_path):
 
     with pytest.raises(LongtakeError, match="height"):
         intrinsics_from_file(f, W, H + 2)
+
+
+def test_downscaled_scoring_keeps_the_rates(pan_video):
+    """Frames shrunk 2x (area averaging, intrinsics scaled alike): the rates within 1 deg/s RMS of
+    the truth still (half the pixels per degree, twice the noise of the full-size frames)."""
+    from longtake.video_score import ScoreSettings
+
+    video, times, truth = pan_video
+    sc = score_video(video, hfov=HFOV, settings=ScoreSettings(downscale=2))
+    assert sc.summary["settings"]["intrinsics"]["width"] == W // 2
+    assert sc.summary["settings"]["downscale"] == 2
+    err = np.degrees(sc.rates - truth / np.diff(times)[:, None])
+    assert np.all(np.sqrt(np.mean(err ** 2, axis=0)) < 1.0)

@@ -1,7 +1,8 @@
 """The image scores of a rendered flight, for metrics.json's ``flight.image`` and motion.csv.
 
 After a flight with video, the onboard video is scored from its pixels (:mod:`.video_scorer`,
-the intrinsics the renderer used: ``f = (H/2) / tan(fovy/2)``, centred, square pixels) and
+the intrinsics the renderer used: ``f = (H/2) / tan(fovy/2)``, centred, square pixels; frames
+wider than 320 px shrunk to about 320 px first, for speed) and
 held to the camera's true orientation at every frame (:mod:`.truth`). So every run with video
 says how far the pixel scores are from the simulator's, on that very shot.
 """
@@ -35,12 +36,12 @@ def score_flight_video(video, R_world_cam: np.ndarray, fovy: float, fps: float) 
     from longtake.video_score.intrinsics import Intrinsics
     from longtake.video_score.truth import compare_rates, true_pair_angles
     from longtake.video_score.video_file import open_video
-    from longtake.video_score.video_scorer import score_video
+    from longtake.video_score.video_scorer import ScoreSettings, score_video
 
     with open_video(video) as v:
         w, h = v.info.width, v.info.height
     K = Intrinsics.from_vfov(fovy, w, h)
-    sc = score_video(Path(video), hfov=K.hfov)
+    sc = score_video(Path(video), hfov=K.hfov, settings=ScoreSettings(downscale=max(1, w // 320)))
     s = sc.summary
     truth = true_pair_angles(R_world_cam)
     cmp = compare_rates(sc.angles, truth, fps)

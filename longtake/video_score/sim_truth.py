@@ -73,7 +73,7 @@ def jitter_video(src, dst, fovy: float, sigma_rad: float, seed: int = 0) -> np.n
         fps = v.info.nominal_fps
         shakes = []
         with imageio.get_writer(str(dst), fps=fps, codec="libx264", quality=None, macro_block_size=1,
-                                ffmpeg_params=["-crf", "18", "-pix_fmt", "yuv420p"]) as w:
+                                ffmpeg_params=["-crf", "18"]) as w:
             for _, gray in v.frames():
                 a = rng.normal(0.0, sigma_rad, 3)
                 shakes.append(a)

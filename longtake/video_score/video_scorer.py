@@ -34,14 +34,19 @@ class ScoreSettings:
     jolt_fps: the rate the image's acceleration and jerk are measured at [1/s] (None: the
     video's median frame rate); parallax: take the translation's parallax out of the rotations
     where the ground below the camera shows it (:mod:`.parallax`; False: the pure-rotation fit
-    of every pair)."""
+    of every pair); downscale: measure on frames shrunk by this factor (area averaging; the
+    intrinsics scaled alike): ``longtake run`` scores its 640 x 360 video at 320 x 180, four
+    times fewer pixels, within the same 5 % on the rendered orbit (bench/results/image_rates.md)."""
 
     tracker: TrackerSettings = TrackerSettings()
     windows: StabilityWindows = StabilityWindows()
     jolt_fps: float | None = None
     parallax: bool = True
+    downscale: int = 1
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.downscale, int) and self.downscale >= 1):
+            raise ValueError(f"downscale must be a whole number >= 1, got {self.downscale!r}")
         if self.jolt_fps is not None and not (math.isfinite(self.jolt_fps) and self.jolt_fps > 0):
             raise ValueError(f"jolt_fps must be a positive rate, got {self.jolt_fps!r}")
 
@@ -91,6 +96,15 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
         mask: (H, W), nonzero where corners may be taken, or None.
         progress: a callable given each frame's index after it is measured (a progress bar), or None.
     """
+    d = settings.downscale
+    if d > 1:
+        import cv2
+
+        w, h = intrinsics.width // d, intrinsics.height // d
+        intrinsics = intrinsics.scaled(w, h)
+        if mask is not None:
+            mask = cv2.resize(np.asarray(mask, np.uint8), (w, h), interpolation=cv2.INTER_NEAREST)
+        frames = ((t, cv2.resize(g, (w, h), interpolation=cv2.INTER_AREA)) for t, g in frames)
     tracker = InterFrameTracker(intrinsics, settings.tracker, mask)
     times: list[float] = []
     pairs: list[PairMotion] = []
@@ -143,6 +157,7 @@ def score_frames(frames: Iterable[tuple[float, np.ndarray]], intrinsics: Intrins
             "tracker": settings.tracker.as_dict(),
             "stability": settings.windows.as_dict(),
             "jolt_fps": fps_jolt,
+            "downscale": d,
             "mask": mask is not None,
             "model": ("pinhole without distortion; inter-frame rotation "
                       + ("from the dominant plane's homography, decomposed where the translation is measurable"
