@@ -28,7 +28,6 @@ def run_dir(tmp_path_factory):
 
 def test_run_with_video_scores_the_pixels_against_the_simulator(run_dir):
     f = json.loads((run_dir / "metrics.json").read_text())["flight"]
-    assert "image_jolt_score" not in f  # replaced by the pixel scores
     img = f["image"]
     assert img["frames"] == f["compute"]["frames"] and img["frames_failed"] == 0
     assert 0 < img["stability_score"] <= 1 and img["itf_db"] > 10

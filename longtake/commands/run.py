@@ -62,6 +62,9 @@ def _print_summary(scn, metrics: dict, out: str) -> None:
     if "marker_vs_projection_rms_px" in img:
         rows.append(("marker vs projection", f"{img['marker_vs_projection_rms_px']:.2f} px RMS",
                      "measured framing", f"{img['framing_rms_px_measured']:.1f} px RMS"))
+    if "image_jolt_score" in f:
+        rows.append(("image jolt score", f"{f['image_jolt_score']:.1f} deg/s^2", "gimbal clamped",
+                     f"{100 * (f.get('clamped_fraction') or 0):.1f} %"))
     if "stability_score" in img:
         err = img.get("rate_rms_error_deg_s") or {}
         rows.append(("image stability", f"{_fmt(img['stability_score'], '.4f')}, ITF {_fmt(img['itf_db'], '.1f')} dB",

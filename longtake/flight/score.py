@@ -146,6 +146,12 @@ def score_record(record: FlightRecord, targets: FlightTargets, *, heading_comput
         "render_encode_s": 0.0 if camera is None else camera.compute_s,
         "frames": len(frames),
     }
+    meter = None if camera is None else camera.meter
+    if meter is not None and len(meter.shifts) > 3:
+        from longtake.flight.jolts import image_jolt_score
+
+        ij, _ = image_jolt_score(meter.motion(), targets.fps, 0.5 * targets.height / math.tan(0.5 * targets.fovy))
+        out["image_jolt_score"] = ij
     det = [(*f.marker_px, *f.projection_px) for f in frames if f.marker_px is not None]
     if det:
         d = np.array(det)

@@ -258,6 +258,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     hooks.append(YawStage(NMFCYaw(dt=dt)))
     camera = None
     if options.video:
+        from longtake.flight.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter
@@ -270,7 +271,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             renderer.close()
             raise
         camera = CameraHook(clock, VirtualGimbal(model, "onboard", limits=limits), renderer, elev_cmd, pois,
-                            writer=writer)
+                            writer=writer, meter=ImageMotionMeter(factor=max(2, options.width // 160)))
         hooks.append(camera)
     if options.progress:
         video = ", video" if options.video else ""

@@ -42,7 +42,7 @@ _UNITS = {
     "flown_s": "s", "framing_rms_deg": "deg", "framing_max_deg": "deg", "framing_rms_px": "px",
     "jolt_score": "deg/s³", "jolt_peak": "deg/s³", "angular_acc_rms_deg_s2": "deg/s²", "tracking_rms_m": "m",
     "tracking_max_m": "m", "yaw_tracking_rms_deg": "deg", "heading_ref_lag_rms_deg": "deg",
-    "real_time_factor": "x", "wall_s": "s", "angular_jerk_rms_deg_s3": "deg/s³", "itf_db": "dB", "heading_chain_s": "s",
+    "real_time_factor": "x", "wall_s": "s", "image_jolt_score": "deg/s²", "angular_jerk_rms_deg_s3": "deg/s³", "itf_db": "dB", "heading_chain_s": "s",
     "render_encode_s": "s", "marker_vs_projection_rms_px": "px", "marker_vs_projection_max_px": "px",
     "framing_rms_px_measured": "px", "clamped_fraction": "", "camera_rate_deg_s": "deg/s",
     "min_height_m": "m", "min_height_t_s": "s",
