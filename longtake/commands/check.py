@@ -15,7 +15,7 @@ def _summary(scn) -> list[str]:
     """A few lines describing a valid scenario."""
     import numpy as np
 
-    from longtake.planning.camera_rate import leg_min_durations
+    from longtake.planning.camera import leg_min_durations
 
     plan = scn.plan
     P = plan.positions
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             rc = EXIT_INTERNAL_ERROR
             continue
         if not args.quiet:
-            from longtake.planning.camera_rate import format_steps, plan_camera_steps
+            from longtake.planning.camera import format_steps, plan_camera_steps
 
             print(f"{f}: ok")
             for line in _summary(scn):

@@ -47,7 +47,8 @@ class FlightOptions:
     [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
-    the built-in chain.
+    the built-in chain; keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
+    clear of, beside the flight's own (``longtake compare``: every flight on the same world).
     """
 
     controller: str = "foh_mpc"
@@ -60,6 +61,7 @@ class FlightOptions:
     max_duration_s: float | None = None
     progress: bool = False
     external_heading: bool = False
+    keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
 
 @dataclasses.dataclass
@@ -127,7 +129,11 @@ class HeadingStateTable:
 
 def poi_rows(planned: PlannedScenario, t: np.ndarray, trajectory=None) -> np.ndarray | None:
     """(T, 3) POI position where both camera angles of the leg point at a POI, NaN elsewhere
-    (legs timed by ``trajectory``, default the planned one; the online planner's flown one)."""
+    (legs timed by ``trajectory``, default the planned one; the online planner's flown one).
+    A camera that knows what it frames (an app's, ``missions.apps``) gives its own rows."""
+    own = getattr(planned.camera, "poi_rows", None)
+    if own is not None and trajectory is None:
+        return own(t)
     plan = planned.scenario.plan
     legs = (trajectory or planned.result.trajectory).segment_index(t)
     out = np.full((t.size, 3), np.nan)
@@ -168,14 +174,14 @@ def heading_reference(planned: PlannedScenario, name: str, t_end: float, camera=
     return table
 
 
-def _world(scn, planned: PlannedScenario, quality: bool, data_factory):
+def _world(scn, planned: PlannedScenario, quality: bool, data_factory, keep_clear=()):
     from longtake.control.flight_controller import FlightController, FlightControllerParams
     from longtake.sim.vehicle import Vehicle, VehicleParams
     from longtake.sim.wind import Wind, WindParams
     from longtake.sim.world import build_world
 
     path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))
-    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path])
+    model = build_world(scn.plan.pois, quality=quality, seed=scn.seed, keep_clear=[path, *keep_clear])
     model.opt.timestep = scn.sim.physics_dt
     data = data_factory(model)
     w = scn.wind
@@ -199,7 +205,7 @@ def wind_told(scn) -> tuple[float, float, float]:
 
 
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
-                 data_factory=None) -> Flight:
+                 data_factory=None, heading_hook=None) -> Flight:
     """The flight of ``planned`` (see the module docstring); nothing is flown yet.
 
     Args:
@@ -207,6 +213,8 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         options: how to fly it.
         data_factory: ``data_factory(model) -> MjData`` makes the simulation's data (default
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
+        heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
+            app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
     """
     import mujoco
 
@@ -226,7 +234,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     n_steps = int(math.ceil(duration / dt - 1e-9))
     clock = FrameClock(options.fps, dt)
 
-    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData)
+    model, data, vehicle, fc = _world(scn, planned, options.quality, data_factory or mujoco.MjData, options.keep_clear)
     chain = heading_chain(scn, name)
     heading_ref = heading_reference(planned, name, duration + 5.0)
     grid = np.arange(n_steps + 1) * dt
@@ -249,7 +257,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
     chain_hook = heading_input = None
-    if options.external_heading:
+    if heading_hook is not None:
+        hooks.append(heading_hook)
+    elif options.external_heading:
         heading_input = HeadingInput(psi0)
         hooks.append(heading_input)
     else:
