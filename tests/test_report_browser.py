@@ -87,9 +87,10 @@ def check_run_report(browser, folder: Path, shot: Path) -> None:
     duration = page.evaluate("() => document.getElementById('onboard').duration")
     assert abs(duration - flown_s) <= 1.0 / fps + 1e-6, (duration, flown_s)
 
-    # the curves are drawn: three charts, each with its series paths
+    # the curves are drawn: four charts, each with its series paths (the last: the camera's yaw and
+    # pitch rates from the video's pixels and from the simulator, motion.csv)
     n_paths = page.evaluate("() => [...document.querySelectorAll('svg.chart')].map(s => s.querySelectorAll('path.series').length)")
-    assert n_paths == [1, 2, 2]
+    assert n_paths == [1, 2, 2, 4]
 
     # click at 70 % of the framing chart's time axis: the video seeks there, the cursor follows
     box = page.locator("#chart-framing").bounding_box()
