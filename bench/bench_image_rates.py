@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from longtake.flight.jolts import jolt_score  # noqa: E402
+from longtake.scoring.jolts import jolt_score  # noqa: E402
 from longtake.video_score import Intrinsics, ScoreSettings, score_video  # noqa: E402
 from longtake.video_score.interframe import cv_rotation_from_angles  # noqa: E402
 from longtake.video_score.sim_truth import jitter_video, render_with_truth  # noqa: E402

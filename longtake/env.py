@@ -206,7 +206,9 @@ def _row_error(flight: Flight, step) -> float:
 
     vehicle = flight.vehicle
     cam_pos = vehicle.data.cam_xpos[flight.model.camera("onboard").id]
-    return row_framing_error(flight.targets, step.k, step.state.R_world_body, step.heading_ref[0], cam_pos)
+    pose = step.camera
+    return row_framing_error(flight.targets, step.k, step.state.R_world_body, step.heading_ref[0], cam_pos,
+                             None if pose is None else pose.R_world_cam)
 
 
 class FlightEnvironment(control.Environment):
@@ -235,7 +237,8 @@ class FlightEnvironment(control.Environment):
         loop = self.flight.loop
         wall = task.wall_s if task.wall_s is not None else time.perf_counter() - task._wall0
         return score_record(loop.record, self.flight.targets, heading_compute_s=task.heading_compute_s,
-                            wall_s=wall, camera=self.flight.camera, failure=self.physics.fault).metrics
+                            wall_s=wall, camera=self.flight.camera, failure=self.physics.fault,
+                            estimator=self.flight.estimator).metrics
 
 
     def close(self) -> None:
@@ -250,12 +253,13 @@ class FlightEnvironment(control.Environment):
         from longtake.outputs import write_csv
 
         record = self.flight.loop.record
-        header, cols = flight_csv(record, self.flight.targets, camera_track(record, self.flight.targets))
+        header, cols = flight_csv(record, self.flight.targets, camera_track(record, self.flight.targets),
+                                  self.flight.estimator)
         return write_csv(path, header, cols)
 
 
 _OVERRIDES = ("controller", "horizon", "restarts", "max_duration_s", "frames", "width", "height", "fps",
-              "quality", "jolt_weight")
+              "quality", "jolt_weight", "camera")
 
 
 def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
@@ -267,13 +271,14 @@ def load(scenario_path: str | os.PathLike, **overrides) -> FlightEnvironment:
             default the scenario's), ``horizon`` (receding horizon, 0: whole plan), ``restarts``,
             ``max_duration_s`` (shorter episodes), ``frames`` (add the onboard frame to the
             observation), ``width``, ``height``, ``fps``, ``quality`` (the onboard camera),
-            ``jolt_weight`` (reward weight [s^3]).
+            ``jolt_weight`` (reward weight [s^3]), ``camera`` (the camera model: ``ideal`` for the
+            paper's setting, ``eis``, ``gimbal``; default the scenario's).
 
     Raises:
         LongtakeError: an unknown override or controller; ScenarioError: a bad scenario file.
     """
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, flight_options
+    from longtake.run import RunOptions, flight_options
     from longtake.scenario import load_scenario
 
     bad = sorted(set(overrides) - set(_OVERRIDES))

@@ -17,7 +17,7 @@ SCN = Path(__file__).resolve().parents[1] / "scenarios"
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("run") / "orbit"

@@ -18,7 +18,7 @@ def run(args: argparse.Namespace) -> int:
     scn = load_scenario_arg(args.scenario, args.budget)
     out = args.out or default_out(args.scenario)
     # (plan_to starts the plot worker once the planner is imported: started before, its import
-    # competed with this process's on a loaded machine, 0.1-0.2 s more before the planning)
+    # would compete with this process's on a loaded machine)
     planned, metrics = plan_to(out, scn, args.horizon, restarts=args.restarts, plot=not args.no_plot, progress=True,
                                allow_violations=args.allow_violations, camera_rounds=args.camera_rounds)
     m = metrics["plan"]
@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_leg_table(planned.result))
     print(f"max |v| {m['max_speed']:.2f} m/s, max drag-aware acc {m['max_acc']:.2f} m/s^2 (limit "
           f"{m['limits']['acc_max']:g}), max jerk {m['max_jerk']:.2f} m/s^3 (limit {m['limits']['jerk_max']:g}), "
-          f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['camera_rate_max_deg_s']:.1f} deg/s")
+          f"corridor excursion {m['corridor_excursion_m']:.3f} m, camera rate {m['max_camera_rate_deg_s']:.1f} deg/s")
     print(f"wrote {out}/trajectory.json, samples.csv, metrics.json" + ("" if args.no_plot else ", plan.png") + ", report.html")
     warn_violations(args.scenario, m)
     from longtake.planning.camera import format_steps

@@ -10,9 +10,11 @@
   camera heading state (psi, r, r_dot) the heading chain previews (:class:`HeadingStateTable`,
   zero-phase low-passed when ``camera_control.reference_filter_hz`` > 0 for the predictive
   chains); the elevation command (zero-phase low-pass of the planned elevation, Sec. V-A);
-- the hooks in their order: sensor noise (when enabled), the heading chain (or a
+- the hooks in their order: the estimator (``sim.estimator``: the sensors and the EKF, or white
+  noise on the state), the heading chain (or a
   :class:`~longtake.flight.hooks.HeadingInput` for an outside policy), the NMFC yaw stage, the
-  virtual gimbal and onboard camera (with video), a progress bar.
+  camera model (``eis``, ``gimbal``; the ``ideal`` camera needs none), the onboard camera
+  (with video), a progress bar.
 
 Rates are checked where they are built: T_S against the physics step (``FlightLoop``), the
 video rate against T_S (``FrameClock``), T_MPC against T_S (``HeadingMPC``).
@@ -26,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from longtake.flight.loop import FlightLoop, SampledReference
-from longtake.flight.hooks import CameraHook, HeadingChainHook, HeadingInput, ProgressHook, SensorHook, YawStage
+from longtake.flight.hooks import (CameraHook, CameraModelHook, HeadingChainHook, HeadingInput, ProgressHook,
+                                   SensorHook, YawStage)
 from longtake.flight.score import FlightTargets
 from longtake.planned import PlannedScenario
 from longtake.planning.flight_plan import AngleMode
@@ -47,7 +50,9 @@ class FlightOptions:
     [px], fps [1/s]: the onboard camera; quality: shadows, reflections, multisampling;
     max_duration_s: stop early (None: the plan plus its margin); progress: a progress bar;
     external_heading: the heading reference comes from outside (``HeadingInput``) instead of
-    the built-in chain; keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
+    the built-in chain; camera: the camera model (``ideal``, ``eis``, ``gimbal``; None: the
+    scenario's ``camera.model``); rolling_shutter_s, exposure_s: the readout and exposure times of
+    the rendering effects [s] (0: off); keep_clear: more paths ((K, 3) polylines [m]) the world's buildings keep
     clear of, beside the flight's own (``longtake compare``: every flight on the same world).
     """
 
@@ -61,6 +66,9 @@ class FlightOptions:
     max_duration_s: float | None = None
     progress: bool = False
     external_heading: bool = False
+    camera: str | None = None
+    rolling_shutter_s: float = 0.0
+    exposure_s: float = 0.0
     keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
 
@@ -72,7 +80,10 @@ class Flight:
     for policies that wrap it), ``heading_ref`` the camera references it previews, ``chain_hook``
     / ``heading_input`` the hook that feeds the loop its heading reference, ``camera`` the
     camera hook (video only), ``targets`` what the flight is scored against, ``reference`` the
-    planned trajectory reference on the T_S grid.
+    planned trajectory reference on the T_S grid, ``camera_model`` the camera model's hook (eis,
+    gimbal; None for the ideal camera);
+    planned trajectory reference on the T_S grid, ``estimator`` the sensors-and-EKF hook
+    (``sim.estimator: ekf``) or None.
     """
 
     options: FlightOptions
@@ -91,6 +102,8 @@ class Flight:
     duration_s: float
     psi0: float
     reference: SampledReference
+    estimator: object = None
+    camera_model: CameraModelHook | None = None
 
     def reset(self):
         """Reset the loop at the trajectory's start, heading psi0 (the planned reference restored,
@@ -215,7 +228,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
         heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
             app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
+    Raises ScenarioError where a setting of the flight cannot be flown (``Scenario.check_flight``).
     """
+    planned.scenario.check_flight()
     import mujoco
 
     from longtake.control.elevation import zero_phase_lowpass
@@ -244,18 +259,31 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     pois = poi_rows(planned, grid)
     limits = GimbalLimits()
     cam_id = model.camera("onboard").id
+    fovy = math.radians(float(model.cam_fovy[cam_id]))
+    cam_spec = scn.camera_model
+    cam_name = cam_spec.model if options.camera is None else options.camera
     targets = FlightTargets(controller=name, video=bool(options.video), heading=head_raw, elevation=elev_raw,
-                            elevation_cmd=elev_cmd, poi=pois, limits=limits,
-                            fovy=math.radians(float(model.cam_fovy[cam_id])), width=options.width,
+                            elevation_cmd=elev_cmd, poi=pois, limits=limits, fovy=fovy, width=options.width,
                             height=options.height, fps=options.fps, steps_per_frame=clock.steps_per_frame,
-                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model))
+                            hull=vehicle_hull(model, vehicle.body_id), ground_z_m=ground_height(model),
+                            camera_model=cam_name)
     psi0 = float(head_raw[0])
 
     hooks: list = []
-    if scn.sim.sensor_noise.enabled:
+    estimator = None
+    if scn.sim.estimator_used == "noisy_state":
         from longtake.sim.sensors import NoisySensor
 
         hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
+    elif scn.sim.estimator_used == "ekf":
+        from longtake.control.ekf import EkfParams, ErrorStateEkf
+        from longtake.flight.estimator import EstimatorHook
+        from longtake.sim.sensors.suite import SensorSuite
+
+        sensors = scn.sim.sensors
+        estimator = EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed),
+                                  ErrorStateEkf(EkfParams.from_sensors(sensors), dt), ground_height(model))
+        hooks.append(estimator)
     chain_hook = heading_input = None
     if heading_hook is not None:
         hooks.append(heading_hook)
@@ -265,10 +293,24 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     else:
         chain_hook = HeadingChainHook(chain, heading_ref, psi0)
         hooks.append(chain_hook)
-    hooks.append(YawStage(NMFCYaw(dt=dt)))
+    from longtake.control.yaw_limits import HeadingLimiter
+
+    yaw_limits = scn.sim.yaw_limits
+    hooks.append(YawStage(NMFCYaw(dt=dt, limits=yaw_limits), HeadingLimiter(yaw_limits, dt)))
+    cam_model = model_hook = None
+    effects = bool(options.video) and (options.rolling_shutter_s > 0 or options.exposure_s > 0)
+    # the ideal camera is the virtual gimbal itself: no hook, unless the effects need its pose at
+    # every step (the same function, so the same orientation)
+    if cam_name != "ideal" or effects:
+        from longtake.sim.camera import make_camera_model
+
+        cam_model = make_camera_model(cam_name, eis=cam_spec.eis, gimbal=cam_spec.gimbal, dt=dt, limits=limits,
+                                      fovy=fovy, aspect=options.width / options.height)
+        model_hook = CameraModelHook(cam_model, elev_cmd)
+        hooks.append(model_hook)
     camera = None
     if options.video:
-        from longtake.flight.jolts import ImageMotionMeter
+        from longtake.scoring.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter
@@ -282,6 +324,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             raise
         camera = CameraHook(clock, VirtualGimbal(model, "onboard", limits=limits), renderer, elev_cmd, pois,
                             writer=writer, meter=ImageMotionMeter(factor=max(2, options.width // 160)))
+        camera.circle = getattr(cam_model, "outside_circle", None)
+        if effects:
+            camera.set_effects(options.rolling_shutter_s, options.exposure_s, dt)
         hooks.append(camera)
     if options.progress:
         video = ", video" if options.video else ""
@@ -290,4 +335,4 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
     loop = FlightLoop(vehicle, fc, control_dt=dt, wind_estimate=wind_told(scn), reference=reference,
                       hooks=hooks)
     return Flight(options, planned, model, data, vehicle, loop, chain, heading_ref, chain_hook, heading_input,
-                  camera, targets, n_steps, duration, psi0, reference)
+                  camera, targets, n_steps, duration, psi0, reference, estimator, model_hook)

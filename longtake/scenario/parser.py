@@ -7,6 +7,7 @@ names the field path in every error), and pass it to the section's dataclass (``
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import fields
 from pathlib import Path
@@ -14,15 +15,19 @@ from typing import Any
 
 import numpy as np
 
+from ..budget import WAYPOINTS_MAX
 from ..errors import LongtakeError, ScenarioError, printable_path
 from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, FlightPlan, Limits, PlanError, Waypoint,
                                     WaypointType)
+from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
+from ..sim.sensors.suite import SENSOR_NAMES, SensorsParams
 from .reader import Reader
+from .schema import LIMIT_KEYS, LIMITS, SPEED_RANGE
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
-from .specs import (CONTROLLERS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario,
+from .specs import (CONTROLLERS, ESTIMATORS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, CameraModelSpec, ExpectSpec, RenderSpec, Scenario,
                     SimSpec, WindSpec)
 from .yaml_loader import load_yaml
 
@@ -31,11 +36,10 @@ __all__ = ["ScenarioParser", "parse_scenario"]
 
 TOP_KEYS = (
     "name", "description", "limits", "wind", "horizon", "pois", "waypoints",
-    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "budget", "geo",
+    "seed", "render", "sim", "camera_control", "expect", "smooth_transition", "budget", "geo", "camera",
 )
 #: smooth camera transitions (Sec. II): the paper's cubic or the acceleration-continuous quintic
 SMOOTH_TRANSITIONS = {"cubic": 3, "quintic": 5}
-LIMIT_KEYS = ("speed_max", "climb_max", "descent_max", "acc_max", "drag", "jerk_max", "camera_rate_max_deg")
 WAYPOINT_KEYS = (
     "name", "position", "type", "radius", "speed", "corridor", "heading", "elevation",
     "heading_deg", "elevation_deg",
@@ -51,11 +55,14 @@ MODE_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 WIND_KEYS = ("mean", "gusts")
 GUST_KEYS = ("intensity", "time_constant_s", "seed")
-RENDER_KEYS = ("width", "height", "fps", "quality", "enabled")
+RENDER_KEYS = ("width", "height", "fps", "quality", "enabled", "rolling_shutter_s", "exposure_s")
 SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin_s", "sensor_noise", "wind_estimate",
-            "wind_observer_s")
+            "wind_observer_s", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2", "sensors", "estimator")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
+CAMERA_MODEL_KEYS = ("model", "latency_s", "mode", "fisheye_fov_deg", "lens_tilt_deg", "gimbal")
+GIMBAL_KEYS = ("rate_max_deg_s", "acc_max_deg_s2", "torque_max_n_m", "imu_rate_hz", "imu_delay_samples",
+               "imu_angle_noise_deg", "imu_rate_noise_deg_s")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
 GEO_KEYS = ("home",)
 BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
@@ -66,24 +73,12 @@ BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
 #: every waypoint and POI lies within this distance of the first waypoint, and the first within
 #: it of the origin [m]
 WORLD_RADIUS_M = 100_000.0
-#: speeds (reference speeds, speed/climb/descent limits) [m/s]
-SPEED_RANGE = (0.01, 100.0)
-#: acc_max [m/s^2]
-ACC_RANGE = (0.01, 100.0)
-#: jerk_max [m/s^3]
-JERK_RANGE = (0.01, 10_000.0)
-#: drag lambda [1/s]
-DRAG_MAX = 10.0
-#: camera_rate_max_deg [deg/s]
-CAMERA_RATE_RANGE_DEG = (1e-3, 3600.0)
 #: camera angles (heading, ramps' ends, the start's heading) [deg]: ten turns either way
 ANGLE_MAX_DEG = 3600.0
 #: autonext radius and corridor radius [m]
 RADIUS_RANGE_M = (0.01, WORLD_RADIUS_M)
 #: mean wind and gust intensity [m/s]
 WIND_MAX = 50.0
-#: most waypoints in one plan
-WAYPOINTS_MAX = 10_000
 #: seeds: what a numpy Generator takes without a second thought
 SEED_MAX = 2**63 - 1
 
@@ -128,19 +123,9 @@ class ScenarioParser:
             return Limits()
         m = self.r.mapping(node, "limits", LIMIT_KEYS)
         kw: dict[str, float] = {}
-        for key, v in m.items():
-            path = f"limits.{key}"
-            if key == "drag":
-                kw["drag"] = self.r.number(v, path, ge=0.0, le=DRAG_MAX, unit="1/s")
-            elif key == "camera_rate_max_deg":
-                lo, hi = CAMERA_RATE_RANGE_DEG
-                kw["camera_rate_max"] = math.radians(self.r.number(v, path, ge=lo, le=hi, unit="deg/s"))
-            elif key == "acc_max":
-                kw[key] = self.r.number(v, path, ge=ACC_RANGE[0], le=ACC_RANGE[1], unit="m/s^2")
-            elif key == "jerk_max":
-                kw[key] = self.r.number(v, path, ge=JERK_RANGE[0], le=JERK_RANGE[1], unit="m/s^3")
-            else:
-                kw[key] = self.r.number(v, path, ge=SPEED_RANGE[0], le=SPEED_RANGE[1], unit="m/s")
+        for f in LIMITS:
+            if f.key in m:
+                kw[f.attr] = f.from_file(self.r.number(m[f.key], f"limits.{f.key}", ge=f.low, le=f.high, unit=f.unit))
         return self._wrap("limits", Limits, **kw)
 
     def wind(self, node: Any, seed: int) -> WindSpec:
@@ -350,6 +335,9 @@ class ScenarioParser:
         for key in ("quality", "enabled"):
             if key in m:
                 kw[key] = self.r.boolean(m[key], f"render.{key}")
+        for key in ("rolling_shutter_s", "exposure_s"):
+            if key in m:
+                kw[key] = self.r.number(m[key], f"render.{key}", ge=0.0, le=1.0, unit="s")
         return self._wrap("render", RenderSpec, **kw)
 
     def sim(self, node: Any) -> SimSpec:
@@ -357,7 +345,18 @@ class ScenarioParser:
             return SimSpec()
         m = self.r.mapping(node, "sim", SIM_KEYS)
         kw = {}
+        yaw = YawLimits()
+        if "yaw_rate_max_deg_s" in m:
+            yaw = dataclasses.replace(yaw, rate_max=math.radians(
+                self.r.number(m["yaw_rate_max_deg_s"], "sim.yaw_rate_max_deg_s", ge=1.0, le=3600.0, unit="deg/s")))
+        if "yaw_acc_max_deg_s2" in m:
+            yaw = dataclasses.replace(yaw, acc_max=math.radians(
+                self.r.number(m["yaw_acc_max_deg_s2"], "sim.yaw_acc_max_deg_s2", ge=1.0, le=100_000.0,
+                              unit="deg/s^2")))
+        kw["yaw_limits"] = yaw
         for key, v in m.items():
+            if key in ("yaw_rate_max_deg_s", "yaw_acc_max_deg_s2"):
+                continue
             if key == "mass_error":
                 kw[key] = self.r.number(v, f"sim.{key}", gt=-0.5, le=0.49)
             elif key == "sensor_noise":
@@ -370,6 +369,13 @@ class ScenarioParser:
                 kw[key] = SensorNoise(**nk)  # each value checked >= 0 just above
             elif key == "duration_margin_s":
                 kw[key] = self.r.number(v, f"sim.{key}", ge=0.0, le=3600.0, unit="s")
+            elif key == "sensors":
+                kw[key] = self.sensors(v)
+            elif key == "estimator":
+                if not isinstance(v, str) or v not in ESTIMATORS:
+                    sug = _suggest(v, ESTIMATORS) if isinstance(v, str) else ""
+                    raise self.r.error("sim.estimator", f"expected one of {', '.join(ESTIMATORS)}{sug}, got {_show(v)}")
+                kw[key] = v
             elif key == "wind_estimate":
                 if not isinstance(v, str) or v not in WIND_ESTIMATES:
                     sug = _suggest(v, WIND_ESTIMATES) if isinstance(v, str) else ""
@@ -380,6 +386,38 @@ class ScenarioParser:
                 lo = 1e-5 if key == "physics_dt" else 1e-4
                 kw[key] = self.r.number(v, f"sim.{key}", ge=lo, le=10.0, unit="s")
         return self._wrap("sim", SimSpec, **kw)
+
+    def sensors(self, node: Any) -> SensorsParams | None:
+        """``sim.sensors``: ``none`` (no sensors) or a mapping of sensor name -> its parameters
+        (each a mapping of its dataclass's fields, or ``none`` for a sensor the vehicle lacks;
+        an unnamed sensor keeps its defaults)."""
+        if node is None or node == "none":
+            return None
+        m = self.r.mapping(node, "sim.sensors", tuple(SENSOR_NAMES))
+        out = {}
+        for name, cls in SENSOR_NAMES.items():
+            if name not in m:
+                continue
+            path = f"sim.sensors.{name}"
+            v = m[name]
+            if v is None or v == "none":
+                if name == "imu":
+                    raise self.r.error(path, "the IMU is required (the estimator propagates with it)")
+                out[name] = None
+                continue
+            names = tuple(f.name for f in fields(cls))
+            sub = self.r.mapping(v, path, names)
+            kw: dict[str, Any] = {}
+            for f, x in sub.items():
+                if f == "field_world":
+                    kw[f] = tuple(self.r.vec3(x, f"{path}.{f}").tolist())
+                else:
+                    kw[f] = self.r.number(x, f"{path}.{f}")
+            try:
+                out[name] = cls(**kw)
+            except ValueError as e:
+                raise self.r.error(path, str(e)) from None
+        return SensorsParams(**out)
 
     def camera(self, node: Any) -> CameraControlSpec:
         if node is None:
@@ -411,6 +449,64 @@ class ScenarioParser:
                                                       ge=0.0, le=1000.0, unit="Hz")
         return self._wrap("camera_control", CameraControlSpec, **kw)
 
+    def camera_model(self, node: Any) -> CameraModelSpec:
+        """``camera: {model: ideal | eis | gimbal, latency_s, mode, fisheye_fov_deg, lens_tilt_deg,
+        gimbal: {..}}`` (the eis keys, then the gimbal's, each read only for its model's use)."""
+        import dataclasses
+
+        from ..sim.camera import CAMERA_MODELS
+        from ..sim.camera.params import EIS_MODES, EISParams, MechanicalGimbalParams
+
+        if node is None:
+            return CameraModelSpec()
+        m = self.r.mapping(node, "camera", CAMERA_MODEL_KEYS)
+        kw: dict[str, Any] = {}
+        if "model" in m:
+            v = m["model"]
+            if not isinstance(v, str) or v not in CAMERA_MODELS:
+                sug = _suggest(v, CAMERA_MODELS) if isinstance(v, str) else ""
+                raise self.r.error("camera.model", f"expected one of {', '.join(CAMERA_MODELS)}{sug}, got {_show(v)}")
+            kw["model"] = v
+        eis: dict[str, Any] = {}
+        if "latency_s" in m:
+            eis["latency_s"] = self.r.number(m["latency_s"], "camera.latency_s", ge=0.0, le=0.5, unit="s")
+        if "mode" in m:
+            v = m["mode"]
+            if not isinstance(v, str) or v not in EIS_MODES:
+                sug = _suggest(v, tuple(EIS_MODES)) if isinstance(v, str) else ""
+                raise self.r.error("camera.mode", f"expected one of {', '.join(EIS_MODES)}{sug}, got {_show(v)}")
+            eis["mode"] = v
+        if "fisheye_fov_deg" in m:
+            eis["fisheye_fov"] = math.radians(self.r.number(m["fisheye_fov_deg"], "camera.fisheye_fov_deg", gt=0.0,
+                                                            le=360.0, unit="deg"))
+        if "lens_tilt_deg" in m:
+            eis["lens_tilt"] = math.radians(self.r.number(m["lens_tilt_deg"], "camera.lens_tilt_deg", ge=-90.0,
+                                                          le=90.0, unit="deg"))
+        kw["eis"] = self._wrap("camera", EISParams, **eis)
+        gim: dict[str, Any] = {}
+        if m.get("gimbal") is not None:
+            g = self.r.mapping(m["gimbal"], "camera.gimbal", GIMBAL_KEYS)
+            deg = math.pi / 180
+            for key, name, lo, hi, unit in (("rate_max_deg_s", "rate_max", 0.0, 3600.0, "deg/s"),
+                                            ("acc_max_deg_s2", "acc_max", 0.0, 1e6, "deg/s^2"),
+                                            ("imu_angle_noise_deg", "imu_angle_noise", None, 10.0, "deg"),
+                                            ("imu_rate_noise_deg_s", "imu_rate_noise", None, 100.0, "deg/s")):
+                if key in g:
+                    bounds = {"ge": 0.0} if lo is None else {"gt": lo}
+                    gim[name] = self.r.number(g[key], f"camera.gimbal.{key}", le=hi, unit=unit, **bounds) * deg
+            if "imu_rate_hz" in g:
+                gim["imu_rate_hz"] = self.r.number(g["imu_rate_hz"], "camera.gimbal.imu_rate_hz", gt=0.0, le=10_000.0,
+                                                   unit="Hz")
+            if "imu_delay_samples" in g:
+                gim["imu_delay_samples"] = self.r.integer(g["imu_delay_samples"], "camera.gimbal.imu_delay_samples",
+                                                          ge=0, le=100)
+            base = MechanicalGimbalParams()
+            if "torque_max_n_m" in g:
+                t = self.r.number(g["torque_max_n_m"], "camera.gimbal.torque_max_n_m", gt=0.0, le=100.0, unit="N m")
+                gim.update({ax: dataclasses.replace(getattr(base, ax), torque_max=t) for ax in ("yaw", "roll", "pitch")})
+        kw["gimbal"] = self._wrap("camera.gimbal", MechanicalGimbalParams, **gim)
+        return self._wrap("camera", CameraModelSpec, **kw)
+
     def expect(self, node: Any) -> ExpectSpec:
         if node is None:
             return ExpectSpec()
@@ -435,6 +531,9 @@ class ScenarioParser:
         if doc is None:
             raise ScenarioError("the file is empty; expected a mapping with at least waypoints", file=self.file,
                                 field="line 1")
+        if isinstance(doc, dict) and "scenarios" in doc and "waypoints" not in doc:
+            raise ScenarioError("a sweep file (a study of scenarios: x axes:), not a scenario: fly it with "
+                                "longtake sweep FILE --out DIR", file=self.file)
         top = self.r.mapping(doc, "", TOP_KEYS, required=())
         name = self.r.string(top["name"], "name") if "name" in top else default_name
         description = "" if top.get("description") is None else str(top["description"])
@@ -468,9 +567,10 @@ class ScenarioParser:
             pois=pois, initial_heading=h0, initial_elevation=e0, name=name, smooth_order=smooth_order,
         )
         sim = self.sim(top.get("sim"))
-        if sim.wind_estimate == "observer" and not limits.drag > 0:
-            raise self.r.error("sim.wind_estimate", "the wind observer needs limits.drag > 0 (with no drag the wind "
-                                                    "cannot be observed); set sim.wind_estimate: true_mean or none")
+        if not limits.drag > 0 and "wind_estimate" not in (top.get("sim") or {}):
+            # with no drag the wind does not act on the model: there is nothing to observe, and the
+            # feedforward of any estimate is zero; the default observer becomes none
+            sim = dataclasses.replace(sim, wind_estimate="none")
         return Scenario(
             name=name,
             description=description,
@@ -484,6 +584,7 @@ class ScenarioParser:
             expect=self.expect(top.get("expect")),
             budget=self.budget(top.get("budget")),
             geo_home=self.geo(top.get("geo")),
+            camera_model=self.camera_model(top.get("camera")),
         )
 
 

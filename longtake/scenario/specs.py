@@ -1,4 +1,4 @@
-"""The validated scenario's typed, frozen parts (DESIGN.md "Scenario file").
+"""The validated scenario's typed, frozen parts (docs/design.md "Scenario file").
 
 The flight plan itself is a :class:`longtake.planning.FlightPlan`; this module holds what a run
 needs around it: wind and gusts, render settings, simulation rates, the camera controller, the
@@ -20,7 +20,11 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..planning.flight_plan import FlightPlan
+from ..sim.camera import CAMERA_MODELS
+from ..sim.camera.params import EISParams, MechanicalGimbalParams
+from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
+from ..sim.sensors.suite import SensorsParams
 
 __all__ = [
     "Scenario",
@@ -28,13 +32,14 @@ __all__ = [
     "RenderSpec",
     "SimSpec",
     "CameraControlSpec",
+    "CameraModelSpec",
     "ExpectSpec",
     "BudgetSpec",
     "CONTROLLERS",
     "EXPECT_METRICS",
 ]
 
-#: camera controllers selectable by name (issue 4): undersampled MPC with first-order hold (the
+#: camera controllers selectable by name: undersampled MPC with first-order hold (the
 #: paper's), the same with zero-order hold, full-rate MPC at T_S, a non-predictive PD tracker.
 from ..control.controllers import CONTROLLERS  # noqa: E402  (the one table of the names)
 
@@ -51,7 +56,7 @@ def _vec3_or_raise(x, what: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WindSpec:
-    """Wind: a mean plus optional seeded gusts (issue 3), world frame ENU.
+    """Wind: a mean plus optional seeded gusts, world frame ENU.
 
     mean: (3,) mean wind [m/s].  gust_intensity: RMS of each gust component [m/s] (0: none).
     gust_time_constant: correlation time of the first-order (Dryden-like) gust filter [s].
@@ -77,14 +82,19 @@ class WindSpec:
 
 @dataclass(frozen=True)
 class RenderSpec:
-    """Onboard video settings (issue 5). width, height [px] (even, for H.264); fps [1/s];
-    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all."""
+    """Onboard video settings. width, height [px] (even, for H.264); fps [1/s];
+    quality: shadows, reflections and multisampling on (slow on a CPU); enabled: render at all;
+    rolling_shutter_s: the sensor's readout time, top row to bottom (0: a global shutter);
+    exposure_s: the exposure time of the motion blur (0: none); both warps of the one render
+    (``sim/camera/effects.py``), off by default (their cost: bench/results/camera.md)."""
 
     width: int = 640
     height: int = 360
     fps: int = 30
     quality: bool = False
     enabled: bool = True
+    rolling_shutter_s: float = 0.0
+    exposure_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -93,6 +103,11 @@ class RenderSpec:
                 raise ScenarioError(f"must be an even whole number of pixels in [16, 7680], got {v!r}", field=f"render.{name}")
         if not (isinstance(self.fps, int) and 1 <= self.fps <= 240):
             raise ScenarioError(f"must be a whole number of frames per second in [1, 240], got {self.fps!r}", field="render.fps")
+        for name in ("rolling_shutter_s", "exposure_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 1.0 / self.fps):
+                raise ScenarioError(f"must lie in [0, 1 / fps] = [0, {1.0 / self.fps:.4g}] s, got {v!r}",
+                                    field=f"render.{name}")
 
 
 def _is_multiple(a: float, b: float) -> bool:
@@ -100,13 +115,17 @@ def _is_multiple(a: float, b: float) -> bool:
     return n >= 1 and abs(a - n * b) <= 1e-9 * max(a, b)
 
 
+#: what the controllers see of the vehicle's state (``sim.estimator``): the EKF's estimate from the
+#: sensors, the true state, or the true state with white noise (``sim.sensor_noise``)
+ESTIMATORS = ("ekf", "truth", "noisy_state")
+
 #: what the position loop knows of the wind (``sim.wind_estimate``)
 WIND_ESTIMATES = ("observer", "true_mean", "none")
 
 
 @dataclass(frozen=True)
 class SimSpec:
-    """Simulation rates and model error (issues 3, 4).
+    """Simulation rates and model error.
 
     physics_dt: MuJoCo step [s]; control_dt: T_S, the control period [s], a whole multiple of
     physics_dt; mpc_dt: T_MPC = N T_S [s], a whole multiple of control_dt; mass_error: relative
@@ -115,9 +134,15 @@ class SimSpec:
     the state the controllers see (YAML ``sensor_noise: {position_m, velocity_m_s, attitude_deg,
     rate_deg_s}``); wind_estimate: the wind the position loop's drag feedforward uses, one of
     ``WIND_ESTIMATES``: ``observer`` (estimated online from the drag model,
-    control/wind_observer.py; the default), ``true_mean`` (told the scenario's true mean wind:
+    control/wind_observer.py; the default, but with ``limits.drag: 0``, where the wind does not
+    act on the model and the default is ``none``), ``true_mean`` (told the scenario's true mean wind:
     the paper's idealisation) or ``none`` (zero; the integral term alone); wind_observer_s: the
-    observer's time constant [s].
+    observer's time constant [s]; yaw_limits: the vehicle's yaw rate [rad/s] and acceleration
+    [rad/s^2] limits (YAML ``yaw_rate_max_deg_s``, default 100, the Bebop 2's max rotation speed
+    setting, 10-200; ``yaw_acc_max_deg_s2``, default 1000; control/yaw_limits.py); sensors:
+    the vehicle's sensors (``SensorsParams``; None: ``sensors: none``, no sensors); estimator: one
+    of ``ESTIMATORS`` or None (unset: ``noisy_state`` when ``sensor_noise`` is set, else
+    ``truth``; :attr:`estimator_used`).
     """
 
     physics_dt: float = 0.001
@@ -128,8 +153,23 @@ class SimSpec:
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
     wind_estimate: str = "observer"
     wind_observer_s: float = 0.3
+    yaw_limits: YawLimits = field(default_factory=YawLimits)
+    sensors: SensorsParams | None = field(default_factory=SensorsParams)
+    estimator: str | None = None
+
+    @property
+    def estimator_used(self) -> str:
+        """The estimator the flight uses (``estimator``, or what its absence means)."""
+        if self.estimator is not None:
+            return self.estimator
+        return "noisy_state" if self.sensor_noise.enabled else "truth"
 
     def __post_init__(self) -> None:
+        if self.estimator is not None and self.estimator not in ESTIMATORS:
+            raise ScenarioError(f"expected one of {', '.join(ESTIMATORS)}, got {self.estimator!r}",
+                                field="sim.estimator")
+        if self.estimator == "ekf" and self.sensors is None:
+            raise ScenarioError("ekf needs sensors to fuse, and sim.sensors is none", field="sim.estimator")
         if self.wind_estimate not in WIND_ESTIMATES:
             raise ScenarioError(f"expected one of {', '.join(WIND_ESTIMATES)}, got {self.wind_estimate!r}",
                                 field="sim.wind_estimate")
@@ -156,6 +196,18 @@ class SimSpec:
             raise ScenarioError(f"must be a relative error in (-0.5, 0.5), got {self.mass_error}", field="sim.mass_error")
         if not (math.isfinite(self.duration_margin_s) and self.duration_margin_s >= 0):
             raise ScenarioError(f"must be >= 0 s, got {self.duration_margin_s}", field="sim.duration_margin_s")
+        if self.sensors is not None and self.estimator_used == "ekf":   # the sensors fly: their rates
+            for name in ("imu", "gps", "barometer", "magnetometer", "range_finder", "optical_flow"):
+                sp = getattr(self.sensors, name)
+                rate = None if sp is None else sp.rate_hz
+                if rate is None:
+                    continue
+                if name == "imu" and abs(rate * self.control_dt - 1.0) > 1e-9:
+                    raise ScenarioError(f"the IMU samples at the control rate ({1.0 / self.control_dt:g} Hz), got "
+                                        f"{rate:g} Hz", field="sim.sensors.imu.rate_hz")
+                if not _is_multiple(1.0 / rate, self.control_dt):
+                    raise ScenarioError(f"its period must be a whole multiple of sim.control_dt "
+                                        f"({self.control_dt:g} s), got {rate:g} Hz", field=f"sim.sensors.{name}.rate_hz")
 
     @property
     def physics_steps_per_control(self) -> int:
@@ -192,6 +244,22 @@ class CameraControlSpec:
             )
         if self.tuning is not None:
             object.__setattr__(self, "tuning", Path(self.tuning))
+
+
+@dataclass(frozen=True)
+class CameraModelSpec:
+    """The onboard camera's model (YAML ``camera:``; docs/camera.md): ``model`` one of
+    ``CAMERA_MODELS`` (``eis``, the Bebop 2's digital stabilisation, by default; ``ideal``, the
+    paper's virtual gimbal; ``gimbal``, a mechanical three-axis gimbal) and the parameters of the
+    ``eis`` and ``gimbal`` models (each used only by its model)."""
+
+    model: str = "eis"
+    eis: EISParams = field(default_factory=EISParams)
+    gimbal: MechanicalGimbalParams = field(default_factory=MechanicalGimbalParams)
+
+    def __post_init__(self) -> None:
+        if self.model not in CAMERA_MODELS:
+            raise ScenarioError(f"expected one of {', '.join(CAMERA_MODELS)}, got {self.model!r}", field="camera.model")
 
 
 #: each ``expect:`` key -> (metrics.json path, "max" or "min"): the metric must stay below
@@ -281,6 +349,8 @@ class Scenario:
 
     geo_home: the WGS-84 origin of the ENU frame, (lat_deg, lon_deg, alt_m), from ``geo: {home:
     [..]}`` (written by ``longtake import``; ``longtake export`` needs it); None: not given.
+    camera: the camera *controller* (YAML ``camera_control:``); camera_model: the camera itself
+    (YAML ``camera:``).
     """
 
     name: str
@@ -295,7 +365,21 @@ class Scenario:
     expect: ExpectSpec
     budget: BudgetSpec = field(default_factory=BudgetSpec)
     geo_home: tuple[float, float, float] | None = None
+    camera_model: CameraModelSpec = field(default_factory=CameraModelSpec)
 
     @property
     def pois(self) -> dict[str, np.ndarray]:
         return dict(self.plan.pois)
+
+    def check_flight(self) -> None:
+        """Refuse the settings only a flight reads that cannot be flown (``run`` and ``check``
+        call it; ``plan`` flies nothing and does not).
+
+        Raises:
+            ScenarioError: ``sim.wind_estimate: observer`` asked for with ``limits.drag: 0``.
+        """
+        if self.sim.wind_estimate == "observer" and not self.plan.limits.drag > 0:
+            raise ScenarioError("the wind observer needs limits.drag > 0 (with no drag the wind does not act on the "
+                                "model, so there is nothing to observe); leave sim.wind_estimate out or set it to none "
+                                "or true_mean", file=None if self.path is None else str(self.path),
+                                field="sim.wind_estimate")

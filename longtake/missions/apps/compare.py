@@ -53,15 +53,16 @@ def compare_mission(path, out_dir, apps=None, options=None, params: dict | None 
         path: a QGroundControl, Litchi or WPML mission file.
         out_dir: the folder to write (replaced as a whole).
         apps: app names (``missions.apps.APPS``), or None.
-        options: :class:`~longtake.flight.run.RunOptions` of every flight (video, size, duration).
+        options: :class:`~longtake.run.RunOptions` of every flight (video, size, duration).
         params: app name -> its parameter dataclass (default: the app's defaults).
     """
     from longtake.errors import LongtakeError
-    from longtake.missions import read_mission, scenario_yaml
+    from longtake.missions import read_mission
     from longtake.outputs import atomic_write_text, output_set
     from longtake.planned import plan_scenario
-    from longtake.flight.run import RunOptions, run_scenario
+    from longtake.run import RunOptions, run_scenario
     from longtake.scenario.parser import parse_scenario
+    from longtake.scenario.writer import mission_scenario_yaml
 
     from . import APP_FORMATS, APPS
     from .compare_report import write_compare_report
@@ -76,7 +77,7 @@ def compare_mission(path, out_dir, apps=None, options=None, params: dict | None 
             raise LongtakeError(f"unknown app {a!r}: choose one of {', '.join(APPS)}", field="--as")
     if len(set(apps)) != len(apps):
         raise LongtakeError(f"an app named twice: {', '.join(apps)}", field="--as")
-    scn = parse_scenario(scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
+    scn = parse_scenario(mission_scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
     # every flight's world keeps clear of every path: the same buildings in every video
     planned = plan_scenario(scn, progress=options.progress)
     lt_path = planned.result.trajectory.evaluate(planned.result.trajectory.sample(2.0))

@@ -1,4 +1,4 @@
-"""``longtake run``: plan, fly, film and score one scenario (DESIGN.md "Data flow").
+"""``longtake run``: plan, fly, film and score one scenario (docs/design.md "Data flow").
 
 ``run_scenario`` is build -> fly -> score -> write:
 
@@ -72,6 +72,7 @@ class RunOptions:
     rerun: bool = False
     online: bool = False
     planner_slowdown: float = 1.0
+    camera: str | None = None
     keep_clear: tuple = dataclasses.field(default=(), compare=False)
 
     def __post_init__(self) -> None:
@@ -83,6 +84,11 @@ class RunOptions:
         if self.controller is not None and self.controller not in CONTROLLER_VARIANTS:
             raise LongtakeError(f"unknown controller {self.controller!r}: choose one of "
                                 f"{', '.join(CONTROLLER_VARIANTS)}", field="--controller")
+        from longtake.sim.camera import CAMERA_MODELS
+
+        if self.camera is not None and self.camera not in CAMERA_MODELS:
+            raise LongtakeError(f"unknown camera model {self.camera!r}: choose one of {', '.join(CAMERA_MODELS)}",
+                                field="--camera")
         if self.rerun:  # before the flight, not after it
             import importlib.util
 
@@ -125,6 +131,9 @@ def flight_options(scn: Scenario, options: RunOptions = RunOptions(), video_path
         quality=render.quality if options.quality is None else options.quality,
         max_duration_s=options.max_duration_s,
         progress=options.progress,
+        camera=options.camera,
+        rolling_shutter_s=render.rolling_shutter_s,
+        exposure_s=render.exposure_s,
         keep_clear=tuple(options.keep_clear),
     ), **overrides)
 
@@ -144,7 +153,7 @@ def fly_and_score(flight: Flight):
         failure, record = err, err.log
     wall = time.perf_counter() - wall0
     scored = score_record(record, flight.targets, heading_compute_s=flight.heading_compute_s, wall_s=wall,
-                          camera=flight.camera, failure=failure)
+                          camera=flight.camera, failure=failure, estimator=flight.estimator)
     return record, scored, failure
 
 
@@ -159,7 +168,9 @@ def run_scenario(scn: Scenario, out_dir: str | os.PathLike, options: RunOptions 
         FlightFailed: the flight crashed or diverged (flight.csv and metrics.json of what was
             flown are still written, as a whole set).
         BudgetError: the run needs more samples, steps, frames or bytes than the budget allows.
+        ScenarioError: a setting of the flight that cannot be flown (``Scenario.check_flight``).
     """
+    scn.check_flight()  # before anything is planned
     out_dir = Path(out_dir)
     fo = flight_options(scn, options)
     shape = RunShape(video=fo.video, fps=fo.fps, width=fo.width, height=fo.height)
@@ -197,7 +208,7 @@ def _run_into(out_dir: Path, scn: Scenario, options: RunOptions, shape: RunShape
         record, scored, failure = fly_and_score(flight)
     metrics["flight"] = scored.metrics
 
-    header, cols = flight_csv(record, flight.targets, scored.track)
+    header, cols = flight_csv(record, flight.targets, scored.track, flight.estimator)
     write_csv(out_dir / "flight.csv", header, cols)
     if flight.camera is not None and failure is None and len(flight.camera.frames) >= 3 \
             and (out_dir / "onboard.mp4").is_file():
