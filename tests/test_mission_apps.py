@@ -247,10 +247,10 @@ def test_fixture_flown_both_ways_briefly(tmp_path, name):
     """The app's model and longtake's plan of the same mission through the one flight loop (3 s,
     no video): both follow their reference, the app's yaw (not the MPC) drives the heading."""
     from longtake.flight.setup import FlightOptions
-    from longtake.missions import load_mission_scenario
+    from longtake.scenario.mission_files import load_mission_scenario
     from longtake.missions.apps.flight import app_planned, fly_app
     from longtake.planned import plan_scenario
-    from longtake.flight.run import flight_options, fly_and_score, RunOptions
+    from longtake.run import flight_options, fly_and_score, RunOptions
     from longtake.flight.setup import build_flight
 
     f = FIX / name if not (FIX / name).is_dir() else _kmz(FIX / name, tmp_path / f"{name}.kmz")

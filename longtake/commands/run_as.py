@@ -22,7 +22,7 @@ def mission_file(path: str) -> None:
 
 
 def app_run_options(args, **kw):
-    from longtake.flight.run import RunOptions
+    from longtake.run import RunOptions
 
     return RunOptions(video=False if args.no_video else None, width=args.width, height=args.height, fps=args.fps,
                       quality=True if args.quality else None, progress=not args.no_progress, **kw)

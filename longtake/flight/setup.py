@@ -228,7 +228,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
             ``mujoco.MjData``; the dm_env environment makes it through dm_control's Physics).
         heading_hook: a hook that sets ``step.heading_ref`` in place of the heading chain (an
             app's commanded yaw, ``missions.apps.flight.AppHeadingHook``), or None.
+    Raises ScenarioError where a setting of the flight cannot be flown (``Scenario.check_flight``).
     """
+    planned.scenario.check_flight()
     import mujoco
 
     from longtake.control.elevation import zero_phase_lowpass
@@ -308,7 +310,7 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
         hooks.append(model_hook)
     camera = None
     if options.video:
-        from longtake.flight.jolts import ImageMotionMeter
+        from longtake.scoring.jolts import ImageMotionMeter
         from longtake.sim.gimbal import VirtualGimbal
         from longtake.sim.renderer import OnboardRenderer
         from longtake.sim.video import VideoWriter

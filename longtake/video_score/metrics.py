@@ -24,7 +24,7 @@ ITF (inter-frame transformation fidelity, Liu et al. 2013)
 Image angular acceleration and jerk
     The per-pair angles give the camera's relative orientation ``R_{k+1} = R_k Exp(w_k)`` (the
     rotation vector ``w`` in MuJoCo's camera frame, :mod:`longtake.video_score`), which is
-    scored exactly as :func:`longtake.flight.jolts.jolt_score` scores the simulator's camera: resampled
+    scored exactly as :func:`longtake.scoring.jolts.jolt_score` scores the simulator's camera: resampled
     by slerp at the video rate ``fps`` and differentiated by finite differences. So
     ``image_angular_jerk_rms_deg_s3`` is comparable with ``flight.jolt_score`` and
     ``image_angular_acc_rms_deg_s2`` with ``flight.angular_acc_rms_deg_s2``; the measurement
@@ -161,7 +161,7 @@ def orientation_chain(angles) -> np.ndarray:
 def image_angular_motion(t_frames, angles, fps: float):
     """(jerk RMS [deg/s^3], acceleration RMS [deg/s^2], AngularMotion) of the image's camera
     path at the video rate ``fps`` (module docstring); None when too short (under 4 samples)."""
-    from longtake.flight.jolts import jolt_score
+    from longtake.scoring.jolts import jolt_score
 
     t = np.asarray(t_frames, dtype=float)
     if (t[-1] - t[0]) * fps < 3.0 - 1e-9:

@@ -53,16 +53,17 @@ class AppPlanResult:
 def app_planned(path, app: str | None = None, params=None, *, mission=None, scenario=None):
     """``(PlannedScenario, mission)`` for flying the mission file ``path`` as ``app`` (default:
     the app of its format) with ``params`` (default the app's defaults)."""
-    from longtake.missions import read_mission, scenario_yaml
+    from longtake.missions import read_mission
     from longtake.planned import PlannedScenario
     from longtake.scenario.parser import parse_scenario
+    from longtake.scenario.writer import mission_scenario_yaml
 
     from . import app_reference
 
     if mission is None:
         mission = read_mission(path)
     if scenario is None:
-        scenario = parse_scenario(scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
+        scenario = parse_scenario(mission_scenario_yaml(mission), file=str(path), base_dir=Path(path).parent)
     ref = app_reference(mission, app, params, dt=scenario.sim.control_dt)
     return PlannedScenario(scenario, AppPlanResult(ref.trajectory, ref), ref.camera), mission
 
@@ -70,7 +71,7 @@ def app_planned(path, app: str | None = None, params=None, *, mission=None, scen
 def fly_app(planned, options=None):
     """Build, fly and score an app's flight: ``(flight, record, scored, failure)``."""
     from longtake.flight.setup import FlightOptions, build_flight
-    from longtake.flight.run import fly_and_score
+    from longtake.run import fly_and_score
 
     ref = planned.result.reference
     options = options or FlightOptions()
@@ -117,7 +118,7 @@ def run_app(path, app: str | None, out_dir, options=None, params=None, *, missio
     """
     from longtake.budget import RunShape
     from longtake.outputs import output_set
-    from longtake.flight.run import FlightFailed, RunOptions, flight_options
+    from longtake.run import FlightFailed, RunOptions, flight_options
 
     options = options or RunOptions()
     out_dir = Path(out_dir)
@@ -144,7 +145,7 @@ def _write_run(out_dir: Path, planned, mission, options):
     from longtake.budget import SAMPLES_RATE_HZ
     from longtake.flight.score import flight_csv
     from longtake.outputs import iter_plan_samples, write_csv, write_metrics_json, write_samples_csv
-    from longtake.flight.run import flight_options
+    from longtake.run import flight_options
     from longtake.reports.run_page import write_run_report
 
     scn = planned.scenario
