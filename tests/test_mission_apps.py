@@ -286,6 +286,25 @@ def test_run_as_writes_a_run_folder_saying_which_model_flew(tmp_path, capsys):
     assert (out / "report.html").exists() and (out / "flight.csv").exists() and (out / "samples.csv").exists()
 
 
+def test_run_as_flies_the_camera_model_asked_for(tmp_path, capsys):
+    """--camera reaches the app's flight (it was dropped: every app flight flew the default eis camera)."""
+    import json
+
+    from longtake.commands.main import main
+
+    mission = tmp_path / "short.csv"
+    lines = (FIX / "poi_orbit.csv").read_text().splitlines()
+    mission.write_text("\n".join(lines[:3]) + "\n")
+    models = {}
+    for cam in ("ideal", "eis"):
+        out = tmp_path / cam
+        assert main(["run", str(mission), "--as", "litchi", "--no-video", "--no-progress", "--camera", cam,
+                     "--out", str(out)]) == 0
+        models[cam] = json.loads((out / "metrics.json").read_text())["flight"]["stabilisation"]
+    assert models["ideal"]["model"] == "ideal" and models["ideal"]["residual_max_deg"] == 0.0
+    assert models["eis"]["model"] == "eis" and models["eis"]["residual_max_deg"] > 0.0
+
+
 def test_run_as_refuses_a_scenario_and_options_that_do_not_apply(tmp_path, capsys):
     from longtake.commands.main import main
 

@@ -46,6 +46,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--as", dest="as_apps", action="append", choices=APP_CHOICES, metavar="APP",
                    help="an app model to fly (litchi, px4, dji; repeatable; default: the one of the file's format)")
     p.add_argument("--no-video", action="store_true", help="fly headless (geometric scores only)")
+    from longtake.sim.camera import CAMERA_MODELS
+
+    p.add_argument("--camera", choices=list(CAMERA_MODELS),
+                   help="camera model of every flight (default: the scenario's camera.model, else eis; ideal: the "
+                        "paper's virtual gimbal)")
     p.add_argument("--width", type=int, help="video width [px] (even)")
     p.add_argument("--height", type=int, help="video height [px] (even)")
     p.add_argument("--fps", type=int, help="video frame rate")

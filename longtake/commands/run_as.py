@@ -25,7 +25,7 @@ def app_run_options(args, **kw):
     from longtake.run import RunOptions
 
     return RunOptions(video=False if args.no_video else None, width=args.width, height=args.height, fps=args.fps,
-                      quality=True if args.quality else None, progress=not args.no_progress, **kw)
+                      quality=True if args.quality else None, progress=not args.no_progress, camera=args.camera, **kw)
 
 
 def _fmt(x, spec: str = ".2f", unit: str = "") -> str:
