@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from longtake.scoring.jolts import jolt_score  # noqa: E402
 from longtake.video_score import Intrinsics, ScoreSettings, score_video  # noqa: E402
 from longtake.video_score.interframe import cv_rotation_from_angles  # noqa: E402
-from longtake.video_score.sim_truth import jitter_video, render_with_truth  # noqa: E402
+from longtake.video_truth import jitter_video, render_with_truth  # noqa: E402
 from longtake.video_score.truth import compare_rates, true_pair_angles  # noqa: E402
 
 SCN = ROOT / "scenarios"

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from longtake.errors import LongtakeError
-from longtake.reports.run_page import (MAX_POINTS, build_run_report, camera_jerk_series, decimate_minmax,
+from longtake.reports.series import MAX_POINTS
+from longtake.reports.run_page import (build_run_report, camera_jerk_series, decimate_minmax,
                                  read_csv_columns, write_run_report)
 
 ROOT = Path(__file__).resolve().parents[1]

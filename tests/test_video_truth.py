@@ -24,7 +24,7 @@ pytest.importorskip("cv2")
 from longtake.scoring.jolts import jolt_score  # noqa: E402
 from longtake.video_score import Intrinsics, score_video  # noqa: E402
 from longtake.video_score.interframe import cv_rotation_from_angles  # noqa: E402
-from longtake.video_score.sim_truth import jitter_video, render_with_truth  # noqa: E402
+from longtake.video_truth import jitter_video, render_with_truth  # noqa: E402
 from longtake.video_score.truth import compare_rates, true_pair_angles  # noqa: E402
 
 SCN = Path(__file__).resolve().parents[1] / "scenarios"

@@ -232,6 +232,25 @@ def wind_told(scn) -> tuple[float, float, float]:
     return tuple(float(x) for x in scn.wind.mean) if scn.sim.wind_estimate == "true_mean" else (0.0, 0.0, 0.0)
 
 
+def _estimator_hook(scn, dt: float, ground_z_m: float):
+    """The hook that gives the controllers what they see (``sim.estimator_used``): the noisy state,
+    the EKF on the sensors (an :class:`~longtake.flight.estimator.EstimatorHook`), or None (the
+    true state)."""
+    if scn.sim.estimator_used == "noisy_state":
+        from longtake.sim.sensors import NoisySensor
+
+        return SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed))
+    if scn.sim.estimator_used == "ekf":
+        from longtake.control.ekf import EkfParams, ErrorStateEkf
+        from longtake.flight.estimator import EstimatorHook
+        from longtake.sim.sensors.suite import SensorSuite
+
+        sensors = scn.sim.sensors
+        return EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed), ErrorStateEkf(EkfParams.from_sensors(sensors), dt),
+                             ground_z_m)
+    return None
+
+
 def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOptions(), *,
                  data_factory=None, heading_hook=None) -> Flight:
     """The flight of ``planned`` (see the module docstring); nothing is flown yet.
@@ -287,21 +306,9 @@ def build_flight(planned: PlannedScenario, options: FlightOptions = FlightOption
                             camera_model=cam_name)
     psi0 = float(head_raw[0])
 
-    hooks: list = []
-    estimator = None
-    if scn.sim.estimator_used == "noisy_state":
-        from longtake.sim.sensors import NoisySensor
-
-        hooks.append(SensorHook(NoisySensor(scn.sim.sensor_noise, seed=scn.seed)))
-    elif scn.sim.estimator_used == "ekf":
-        from longtake.control.ekf import EkfParams, ErrorStateEkf
-        from longtake.flight.estimator import EstimatorHook
-        from longtake.sim.sensors.suite import SensorSuite
-
-        sensors = scn.sim.sensors
-        estimator = EstimatorHook(SensorSuite(sensors, dt, seed=scn.seed),
-                                  ErrorStateEkf(EkfParams.from_sensors(sensors), dt), ground_height(model))
-        hooks.append(estimator)
+    sensing = _estimator_hook(scn, dt, ground_height(model))
+    hooks: list = [] if sensing is None else [sensing]
+    estimator = None if isinstance(sensing, SensorHook) else sensing  # the EKF's, for its scores
     chain_hook = heading_input = None
     if heading_hook is not None:
         hooks.append(heading_hook)

@@ -22,14 +22,14 @@ from ..planning.flight_plan import (GROUND_Z_M, AngleBehaviour, AngleMode, Fligh
                                     WaypointType)
 from ..control.yaw_limits import YawLimits
 from ..sim.sensors import SensorNoise
-from ..sim.sensors.suite import SENSOR_NAMES, SensorsParams
 from .reader import Reader
 from .schema import LIMIT_KEYS, LIMITS, SPEED_RANGE
 from .reader import join as _join
 from .reader import show as _show
 from .reader import suggest as _suggest
-from .specs import (CONTROLLERS, ESTIMATORS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, CameraModelSpec, ExpectSpec, RenderSpec, Scenario,
+from .specs import (CONTROLLERS, ESTIMATORS, WIND_ESTIMATES, BudgetSpec, CameraControlSpec, ExpectSpec, RenderSpec, Scenario,
                     SimSpec, WindSpec)
+from .onboard_sections import OnboardSections
 from .world_section import parse_world
 from .yaml_loader import load_yaml
 
@@ -62,9 +62,6 @@ SIM_KEYS = ("physics_dt", "control_dt", "mpc_dt", "mass_error", "duration_margin
             "wind_observer_s", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2", "sensors", "estimator")
 NOISE_KEYS = ("position_m", "velocity_m_s", "attitude_deg", "rate_deg_s")
 CAMERA_KEYS = ("controller", "tuning", "reference_filter_hz")
-CAMERA_MODEL_KEYS = ("model", "latency_s", "mode", "fisheye_fov_deg", "lens_tilt_deg", "gimbal")
-GIMBAL_KEYS = ("rate_max_deg_s", "acc_max_deg_s2", "torque_max_n_m", "imu_rate_hz", "imu_delay_samples",
-               "imu_angle_noise_deg", "imu_rate_noise_deg_s")
 EXPECT_KEYS = tuple(f.name for f in fields(ExpectSpec))
 GEO_KEYS = ("home",)
 BUDGET_KEYS = tuple(f.name for f in fields(BudgetSpec))
@@ -85,7 +82,7 @@ WIND_MAX = 50.0
 SEED_MAX = 2**63 - 1
 
 
-class ScenarioParser:
+class ScenarioParser(OnboardSections):
     def __init__(self, file: str, base_dir: Path) -> None:
         self.r = Reader(file)
         self.file = file
@@ -420,38 +417,6 @@ class ScenarioParser:
                 kw[key] = self.r.number(v, f"sim.{key}", ge=lo, le=10.0, unit="s")
         return self._wrap("sim", SimSpec, **kw)
 
-    def sensors(self, node: Any) -> SensorsParams | None:
-        """``sim.sensors``: ``none`` (no sensors) or a mapping of sensor name -> its parameters
-        (each a mapping of its dataclass's fields, or ``none`` for a sensor the vehicle lacks;
-        an unnamed sensor keeps its defaults)."""
-        if node is None or node == "none":
-            return None
-        m = self.r.mapping(node, "sim.sensors", tuple(SENSOR_NAMES))
-        out = {}
-        for name, cls in SENSOR_NAMES.items():
-            if name not in m:
-                continue
-            path = f"sim.sensors.{name}"
-            v = m[name]
-            if v is None or v == "none":
-                if name == "imu":
-                    raise self.r.error(path, "the IMU is required (the estimator propagates with it)")
-                out[name] = None
-                continue
-            names = tuple(f.name for f in fields(cls))
-            sub = self.r.mapping(v, path, names)
-            kw: dict[str, Any] = {}
-            for f, x in sub.items():
-                if f == "field_world":
-                    kw[f] = tuple(self.r.vec3(x, f"{path}.{f}").tolist())
-                else:
-                    kw[f] = self.r.number(x, f"{path}.{f}")
-            try:
-                out[name] = cls(**kw)
-            except ValueError as e:
-                raise self.r.error(path, str(e)) from None
-        return SensorsParams(**out)
-
     def camera(self, node: Any) -> CameraControlSpec:
         if node is None:
             return CameraControlSpec()
@@ -481,64 +446,6 @@ class ScenarioParser:
             kw["reference_filter_hz"] = self.r.number(m["reference_filter_hz"], "camera_control.reference_filter_hz",
                                                       ge=0.0, le=1000.0, unit="Hz")
         return self._wrap("camera_control", CameraControlSpec, **kw)
-
-    def camera_model(self, node: Any) -> CameraModelSpec:
-        """``camera: {model: ideal | eis | gimbal, latency_s, mode, fisheye_fov_deg, lens_tilt_deg,
-        gimbal: {..}}`` (the eis keys, then the gimbal's, each read only for its model's use)."""
-        import dataclasses
-
-        from ..sim.camera import CAMERA_MODELS
-        from ..sim.camera.params import EIS_MODES, EISParams, MechanicalGimbalParams
-
-        if node is None:
-            return CameraModelSpec()
-        m = self.r.mapping(node, "camera", CAMERA_MODEL_KEYS)
-        kw: dict[str, Any] = {}
-        if "model" in m:
-            v = m["model"]
-            if not isinstance(v, str) or v not in CAMERA_MODELS:
-                sug = _suggest(v, CAMERA_MODELS) if isinstance(v, str) else ""
-                raise self.r.error("camera.model", f"expected one of {', '.join(CAMERA_MODELS)}{sug}, got {_show(v)}")
-            kw["model"] = v
-        eis: dict[str, Any] = {}
-        if "latency_s" in m:
-            eis["latency_s"] = self.r.number(m["latency_s"], "camera.latency_s", ge=0.0, le=0.5, unit="s")
-        if "mode" in m:
-            v = m["mode"]
-            if not isinstance(v, str) or v not in EIS_MODES:
-                sug = _suggest(v, tuple(EIS_MODES)) if isinstance(v, str) else ""
-                raise self.r.error("camera.mode", f"expected one of {', '.join(EIS_MODES)}{sug}, got {_show(v)}")
-            eis["mode"] = v
-        if "fisheye_fov_deg" in m:
-            eis["fisheye_fov"] = math.radians(self.r.number(m["fisheye_fov_deg"], "camera.fisheye_fov_deg", gt=0.0,
-                                                            le=360.0, unit="deg"))
-        if "lens_tilt_deg" in m:
-            eis["lens_tilt"] = math.radians(self.r.number(m["lens_tilt_deg"], "camera.lens_tilt_deg", ge=-90.0,
-                                                          le=90.0, unit="deg"))
-        kw["eis"] = self._wrap("camera", EISParams, **eis)
-        gim: dict[str, Any] = {}
-        if m.get("gimbal") is not None:
-            g = self.r.mapping(m["gimbal"], "camera.gimbal", GIMBAL_KEYS)
-            deg = math.pi / 180
-            for key, name, lo, hi, unit in (("rate_max_deg_s", "rate_max", 0.0, 3600.0, "deg/s"),
-                                            ("acc_max_deg_s2", "acc_max", 0.0, 1e6, "deg/s^2"),
-                                            ("imu_angle_noise_deg", "imu_angle_noise", None, 10.0, "deg"),
-                                            ("imu_rate_noise_deg_s", "imu_rate_noise", None, 100.0, "deg/s")):
-                if key in g:
-                    bounds = {"ge": 0.0} if lo is None else {"gt": lo}
-                    gim[name] = self.r.number(g[key], f"camera.gimbal.{key}", le=hi, unit=unit, **bounds) * deg
-            if "imu_rate_hz" in g:
-                gim["imu_rate_hz"] = self.r.number(g["imu_rate_hz"], "camera.gimbal.imu_rate_hz", gt=0.0, le=10_000.0,
-                                                   unit="Hz")
-            if "imu_delay_samples" in g:
-                gim["imu_delay_samples"] = self.r.integer(g["imu_delay_samples"], "camera.gimbal.imu_delay_samples",
-                                                          ge=0, le=100)
-            base = MechanicalGimbalParams()
-            if "torque_max_n_m" in g:
-                t = self.r.number(g["torque_max_n_m"], "camera.gimbal.torque_max_n_m", gt=0.0, le=100.0, unit="N m")
-                gim.update({ax: dataclasses.replace(getattr(base, ax), torque_max=t) for ax in ("yaw", "roll", "pitch")})
-        kw["gimbal"] = self._wrap("camera.gimbal", MechanicalGimbalParams, **gim)
-        return self._wrap("camera", CameraModelSpec, **kw)
 
     def expect(self, node: Any) -> ExpectSpec:
         if node is None:

@@ -1,4 +1,5 @@
-"""A short rendered flight and its truth, for validating the pixel scores (tests and bench).
+"""A short rendered flight and its truth, for validating the pixel scores (tests and bench); above
+:mod:`longtake.run` (it flies), beside :mod:`longtake.video_score` (which `run` uses to score its video).
 
 :func:`render_with_truth` plans and flies a scenario with video (the flight loop of ``longtake
 run``, cut at ``duration_s``), and returns the video's path with the camera orientation at every
