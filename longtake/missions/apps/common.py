@@ -18,7 +18,7 @@ from ..mission import Mission
 from .path import Path
 
 __all__ = ["positions", "leg_speeds", "turn_speed", "bearing", "elevation_to", "leg_of_time", "stops", "poi_of_leg",
-           "check_positive"]
+           "check_positive", "check_nonnegative"]
 
 
 def check_positive(obj, *names: str) -> None:
@@ -29,6 +29,16 @@ def check_positive(obj, *names: str) -> None:
         v = getattr(obj, n)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise LongtakeError(f"{type(obj).__name__}.{n}: expected a number > 0, got {v!r}")
+
+
+def check_nonnegative(obj, *names: str) -> None:
+    """A parameter dataclass's ``names`` must be finite and >= 0 (one line naming the field)."""
+    from longtake.errors import LongtakeError
+
+    for n in names:
+        v = getattr(obj, n)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise LongtakeError(f"{type(obj).__name__}.{n}: expected a number >= 0, got {v!r}")
 
 
 def positions(mission: Mission) -> np.ndarray:

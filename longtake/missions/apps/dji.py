@@ -24,11 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from longtake.angles import wrap_angle
-from longtake.errors import LongtakeError
 from longtake.planning.flight_plan import AngleMode, WaypointType
 
 from ..mission import Mission
-from .common import bearing, check_positive, elevation_to, end_value, leg_speeds, positions, stops, turn_speed
+from .common import bearing, check_nonnegative, check_positive, elevation_to, end_value, leg_speeds, positions, stops, turn_speed
 from .path import build_path
 from .reference import AppReference, motion_along, profile_pieces
 from .yaw import limit_yaw, unwrap_near
@@ -60,8 +59,7 @@ class DJIParams:
     def __post_init__(self) -> None:
         check_positive(self, "acc_max", "jerk_max", "turn_acc_max", "pass_turn_m", "climb_max", "descent_max",
                        "yaw_rate_max", "yaw_acc_max")
-        if not (math.isfinite(self.stop_dwell_s) and self.stop_dwell_s >= 0):
-            raise LongtakeError(f"DJIParams.stop_dwell_s: expected a number >= 0, got {self.stop_dwell_s!r}")
+        check_nonnegative(self, "stop_dwell_s")
 
 
 def fly_dji(mission: Mission, params: DJIParams = DJIParams(), dt: float = 0.005, tail_s: float = 2.0) -> AppReference:

@@ -26,7 +26,7 @@ from longtake.errors import LongtakeError
 from longtake.planning.flight_plan import AngleMode
 
 from ..mission import Mission
-from .common import bearing, check_positive, elevation_to, end_value, leg_speeds, poi_of_leg, positions, stops, turn_speed
+from .common import bearing, check_nonnegative, check_positive, elevation_to, end_value, leg_speeds, poi_of_leg, positions, stops, turn_speed
 from .path import build_path
 from .reference import AppReference, motion_along, profile_pieces
 from .yaw import limit_yaw, unwrap_near
@@ -67,8 +67,7 @@ class LitchiParams:
             raise LongtakeError(f"LitchiParams.heading_mode: expected custom or auto, got {self.heading_mode!r}")
         check_positive(self, "acc_max", "jerk_max", "turn_acc_max", "climb_max", "descent_max", "yaw_rate_max",
                        "yaw_acc_max")
-        if not (math.isfinite(self.stop_dwell_s) and self.stop_dwell_s >= 0):
-            raise LongtakeError(f"LitchiParams.stop_dwell_s: expected a number >= 0, got {self.stop_dwell_s!r}")
+        check_nonnegative(self, "stop_dwell_s")
 
 
 def waypoint_angles(mission: Mission, params: LitchiParams = LitchiParams()) -> tuple[np.ndarray, np.ndarray, list]:

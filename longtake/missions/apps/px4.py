@@ -31,7 +31,7 @@ from longtake.errors import LongtakeError
 from longtake.planning.flight_plan import AngleMode, WaypointType
 
 from ..mission import Mission
-from .common import bearing, check_positive, elevation_to, end_value, leg_speeds, positions, stops, turn_speed
+from .common import bearing, check_nonnegative, check_positive, elevation_to, end_value, leg_speeds, positions, stops, turn_speed
 from .path import build_path
 from .profile import reachable_speed
 from .reference import AppReference, motion_along, profile_pieces
@@ -75,8 +75,7 @@ class PX4Params:
         if self.mpc_yaw_mode not in (0, 3):
             raise LongtakeError(f"PX4Params.mpc_yaw_mode: expected 0 (towards the waypoint) or 3 (along the velocity), "
                                 f"got {self.mpc_yaw_mode!r}")
-        if not (math.isfinite(self.hold_s) and self.hold_s >= 0):
-            raise LongtakeError(f"PX4Params.hold_s: expected a number >= 0, got {self.hold_s!r}")
+        check_nonnegative(self, "hold_s")
 
 
 def corner_speed(alpha: float, radius: float, params: PX4Params = PX4Params()) -> float:
